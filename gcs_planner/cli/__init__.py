@@ -1,0 +1,76 @@
+"""The ``gcs-planner`` console script: parse, call the library, render. No planning logic here.
+
+Each command group lives in its own module under ``gcs_planner.cli`` and exposes
+``register(subparsers)``; the handlers it installs take ``(args, ui)`` and return an exit code.
+Exit codes come from this one place: 0 success, 1 failed operation, 2 bad input, 130 Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from gcs_planner import __version__
+from gcs_planner.cli.ui import Ui
+from gcs_planner.errors import GcsPlannerError, InputError, OperationError
+
+__all__ = ["main", "build_parser"]
+
+# One line per command group; each module registers its own subcommands.
+COMMAND_MODULES: tuple = ()
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage dump), still exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser, with every command group registered."""
+    parser = _Parser(prog="gcs-planner", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument("--quiet", "-q", action="store_true", help="no progress bars")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    subparsers = parser.add_subparsers(
+        dest="command", metavar="COMMAND", parser_class=_Parser, required=True
+    )
+    for module in COMMAND_MODULES:
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (the console script exits with it)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.debug else logging.WARNING)
+    ui = Ui(quiet=args.quiet)
+    try:
+        return int(args.func(args, ui))
+    except InputError as err:
+        return _fail(ui, err, EXIT_BAD_INPUT, args.debug)
+    except OperationError as err:
+        return _fail(ui, err, EXIT_FAILED, args.debug)
+    except GcsPlannerError as err:
+        return _fail(ui, err, EXIT_FAILED, args.debug)
+    except KeyboardInterrupt:
+        ui.err.print("interrupted")
+        return EXIT_INTERRUPTED
+
+
+def _fail(ui: Ui, err: GcsPlannerError, code: int, debug: bool) -> int:
+    if debug:
+        ui.err.print_exception()
+    ui.error(str(err))
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

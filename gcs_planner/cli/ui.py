@@ -1,0 +1,82 @@
+"""The CLI's one pair of consoles, progress bars and small argparse validators."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from gcs_planner.fileio import write_text_atomic
+from gcs_planner.progress import ProgressEvent, ProgressFn
+
+__all__ = ["Ui", "int_at_least", "write_json_atomic"]
+
+
+class Ui:
+    """Results go to stdout (``out``); progress, warnings and errors to stderr (``err``)."""
+
+    def __init__(self, *, quiet: bool = False, out: Console | None = None,
+                 err: Console | None = None) -> None:
+        self.quiet = quiet
+        self.out = out if out is not None else Console(highlight=False)
+        self.err = err if err is not None else Console(stderr=True, highlight=False)
+
+    def error(self, message: str) -> None:
+        self.err.print(f"[bold red]error:[/] {message}", markup=True, highlight=False,
+                       soft_wrap=True)
+
+    def warn(self, message: str) -> None:
+        if not self.quiet:
+            self.err.print(f"[yellow]warning:[/] {message}", soft_wrap=True)
+
+    @contextmanager
+    def progress(self, description: str, total: int) -> Iterator[ProgressFn]:
+        """A rich progress bar on stderr, handed to the library as a progress callback."""
+        if self.quiet:
+            yield lambda event: None
+            return
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                   TextColumn("{task.fields[info]}"), TimeElapsedColumn(),
+                   TimeRemainingColumn())
+        with Progress(*columns, console=self.err, transient=True) as bar:
+            task = bar.add_task(description, total=total, info="")
+
+            def update(event: ProgressEvent) -> None:
+                info = "" if event.best_cost is None else f"best {event.best_cost:.2f}"
+                bar.update(task, completed=event.done, total=event.total, info=info)
+
+            yield update
+
+
+def int_at_least(minimum: int) -> Callable[[str], int]:
+    """An argparse ``type`` for integers >= ``minimum`` (argparse names the option on error)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+
+    parse.__name__ = f"integer >= {minimum}"
+    return parse
+
+
+def write_json_atomic(path: Path, data: Any) -> None:
+    """Write JSON via a temporary file and rename, so a crash never leaves half a file."""
+    write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")

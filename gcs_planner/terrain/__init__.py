@@ -1,0 +1,1 @@
+"""Terrain: height grids, DEM tiles and the synthetic environments."""
