@@ -1,0 +1,277 @@
+"""Georeferenced DEM tiles: a height grid on a lat/lon lattice and a set of tiles over a route."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["Bounds", "Dem", "Terrain", "TileSet", "local_radii_m", "tile_key", "tile_name"]
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+# Queries this close to the outermost posts (in post units, ~1 cm at 3") count as inside, so
+# georeferences rounded to 9 decimals (as GeoTIFF writers do) still reach their own edges.
+_EDGE_TOLERANCE = 1e-4
+
+# WGS84, for the local radii that turn degrees of post spacing into metres.
+_WGS84_A = 6378137.0
+_WGS84_E2 = 6.69437999014e-3
+
+
+@dataclass(frozen=True, slots=True)
+class Bounds:
+    """Extent of the outermost post centres, degrees (not the pixel edges)."""
+
+    south: float
+    west: float
+    north: float
+    east: float
+
+    def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray:
+        """True where (lat, lon) lies within the bounds, edges included."""
+        lat_a, lon_a = np.asarray(lat, dtype=np.float64), np.asarray(lon, dtype=np.float64)
+        return (lat_a >= self.south) & (lat_a <= self.north) & (lon_a >= self.west) & (
+            lon_a <= self.east
+        )
+
+
+class Terrain(Protocol):
+    """What clearance checks and the planner need from one tile or a set of tiles."""
+
+    @property
+    def bounds(self) -> Bounds: ...
+
+    @property
+    def min_spacing_m(self) -> float: ...
+
+    def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray: ...
+
+    def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray: ...
+
+
+def local_radii_m(lat_deg: float) -> tuple[float, float]:
+    """WGS84 (meridian, parallel) radii at ``lat_deg``: metres per radian north and east."""
+    s = math.sin(math.radians(lat_deg))
+    w = math.sqrt(1.0 - _WGS84_E2 * s * s)
+    meridian = _WGS84_A * (1.0 - _WGS84_E2) / w**3
+    parallel = _WGS84_A / w * math.cos(math.radians(lat_deg))
+    return meridian, parallel
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Dem:
+    """One DEM tile: heights on posts ``lat0 - r*dlat``, ``lon0 + c*dlon`` (rows north to south).
+
+    Parameters
+    ----------
+    heights : (rows, cols) float64, metres above the vertical datum; NaN marks a void.
+        Stored as a read-only copy.
+    lat0, lon0 : degrees of the centre of post (0, 0), the north-west post. Readers resolve
+        the file's pixel convention (PixelIsArea/PixelIsPoint) to this post position.
+    dlat, dlon : post spacing, degrees, both > 0.
+    source, resolution, vertical_datum : labels carried into reports (the planner never
+        converts datums; see NOTES 4.3).
+    """
+
+    heights: FloatArray
+    lat0: float
+    lon0: float
+    dlat: float
+    dlon: float
+    source: str = ""
+    resolution: str = ""
+    vertical_datum: str = "unknown (assumed AMSL)"
+
+    def __post_init__(self) -> None:
+        h = np.array(self.heights, dtype=np.float64)
+        if h.ndim != 2 or min(h.shape) < 2:
+            raise ValueError(f"DEM heights must be 2-D with at least 2x2 posts, got {h.shape}")
+        if not (self.dlat > 0 and self.dlon > 0):
+            raise ValueError(f"post spacing must be > 0, got dlat={self.dlat}, dlon={self.dlon}")
+        if not (math.isfinite(self.lat0) and math.isfinite(self.lon0)):
+            raise ValueError(f"origin must be finite, got lat0={self.lat0}, lon0={self.lon0}")
+        h.setflags(write=False)
+        object.__setattr__(self, "heights", h)
+        for name in ("lat0", "lon0", "dlat", "dlon"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows north to south, columns west to east)."""
+        return self.heights.shape  # type: ignore[return-value]
+
+    @property
+    def bounds(self) -> Bounds:
+        """Extent of the post centres."""
+        rows, cols = self.shape
+        return Bounds(
+            south=self.lat0 - (rows - 1) * self.dlat,
+            west=self.lon0,
+            north=self.lat0,
+            east=self.lon0 + (cols - 1) * self.dlon,
+        )
+
+    @property
+    def spacing_m(self) -> tuple[float, float]:
+        """(north-south, east-west) post spacing in metres at the tile's centre latitude."""
+        b = self.bounds
+        meridian, parallel = local_radii_m(0.5 * (b.south + b.north))
+        return meridian * math.radians(self.dlat), parallel * math.radians(self.dlon)
+
+    @property
+    def min_spacing_m(self) -> float:
+        """The finer of the two post spacings, metres; clearance sampling is based on it."""
+        return min(self.spacing_m)
+
+    @property
+    def void_count(self) -> int:
+        """Number of void posts."""
+        return int(np.count_nonzero(np.isnan(self.heights)))
+
+    def _fractional_index(self, lat: ArrayLike, lon: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        lat_a, lon_a = np.broadcast_arrays(
+            np.asarray(lat, dtype=np.float64), np.asarray(lon, dtype=np.float64)
+        )
+        return (self.lat0 - lat_a) / self.dlat, (lon_a - self.lon0) / self.dlon
+
+    def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray:
+        """True where (lat, lon) lies inside the lattice of posts (edges included)."""
+        r, c = self._fractional_index(lat, lon)
+        rows, cols = self.shape
+        tol = _EDGE_TOLERANCE
+        return (r >= -tol) & (r <= rows - 1 + tol) & (c >= -tol) & (c <= cols - 1 + tol)
+
+    def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray:
+        """Bilinear height (metres) at (lat, lon) degrees, any broadcastable shapes.
+
+        NaN where the query is outside the posts or where any of the four posts around it is
+        void: an unknown height must never become a number (NOTES 1.3).
+        """
+        r, c = self._fractional_index(lat, lon)
+        rows, cols = self.shape
+        inside = self.contains(lat, lon)
+        r = np.clip(np.where(inside, r, 0.0), 0.0, rows - 1.0)
+        c = np.clip(np.where(inside, c, 0.0), 0.0, cols - 1.0)
+        r0 = np.minimum(r.astype(np.intp), rows - 2)
+        c0 = np.minimum(c.astype(np.intp), cols - 2)
+        fr, fc = r - r0, c - c0
+        h = self.heights
+        top = (1.0 - fc) * h[r0, c0] + fc * h[r0, c0 + 1]
+        bottom = (1.0 - fc) * h[r0 + 1, c0] + fc * h[r0 + 1, c0 + 1]
+        out = (1.0 - fr) * top + fr * bottom
+        return np.where(inside, out, np.nan)
+
+    def post_lat_lon(self, row: ArrayLike, col: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Degrees (lat, lon) of the centre of post (row, col)."""
+        r, c = np.asarray(row, dtype=np.float64), np.asarray(col, dtype=np.float64)
+        return self.lat0 - r * self.dlat, self.lon0 + c * self.dlon
+
+
+def tile_key(lat: ArrayLike, lon: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The 1-degree cell of each point: (floor(lat), floor(lon)), as SRTM names its tiles."""
+    return (
+        np.floor(np.asarray(lat, dtype=np.float64)).astype(np.int64),
+        np.floor(np.asarray(lon, dtype=np.float64)).astype(np.int64),
+    )
+
+
+def tile_name(lat_floor: int, lon_floor: int) -> str:
+    """SRTM-style name of a 1-degree cell, e.g. ``N44W072`` for (44, -72)."""
+    ns = "N" if lat_floor >= 0 else "S"
+    ew = "E" if lon_floor >= 0 else "W"
+    return f"{ns}{abs(lat_floor):02d}{ew}{abs(lon_floor):03d}"
+
+
+def _dem_key(dem: Dem) -> tuple[int, int]:
+    b = dem.bounds
+    lat_k, lon_k = tile_key(0.5 * (b.south + b.north), 0.5 * (b.west + b.east))
+    return int(lat_k), int(lon_k)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TileSet:
+    """Several DEM tiles answering ``height(lat, lon)`` as one terrain, without blending seams.
+
+    Each query goes to the tile of its 1-degree cell, ``(floor(lat), floor(lon))`` (a tile's
+    cell is the one holding its centre). Only when that cell has no tile, or the tile does not
+    reach the point (e.g. a query exactly on the outer north/east edge of the set), is the
+    first other tile that contains the point used. Heights of two tiles are never averaged:
+    real neighbours disagree on their shared edge by up to 174 m (NOTES 1.1).
+
+    Raises ``ValueError`` if two tiles share a cell; ``io.load_dem`` turns that into an
+    ``InputError`` naming both files.
+    """
+
+    tiles: tuple[Dem, ...]
+
+    def __post_init__(self) -> None:
+        tiles = tuple(self.tiles)
+        if not tiles:
+            raise ValueError("a tile set needs at least one tile")
+        seen: dict[tuple[int, int], str] = {}
+        for dem in tiles:
+            key = _dem_key(dem)
+            if key in seen:
+                raise ValueError(
+                    f"tiles {seen[key]!r} and {dem.source!r} both cover {tile_name(*key)}"
+                )
+            seen[key] = dem.source
+        object.__setattr__(self, "tiles", tiles)
+
+    @property
+    def keys(self) -> tuple[tuple[int, int], ...]:
+        """The (floor lat, floor lon) cell of each tile, in tile order."""
+        return tuple(_dem_key(t) for t in self.tiles)
+
+    @property
+    def bounds(self) -> Bounds:
+        """Smallest box holding every tile's posts (cells inside it may still be missing)."""
+        bs = [t.bounds for t in self.tiles]
+        return Bounds(
+            south=min(b.south for b in bs),
+            west=min(b.west for b in bs),
+            north=max(b.north for b in bs),
+            east=max(b.east for b in bs),
+        )
+
+    @property
+    def min_spacing_m(self) -> float:
+        """The finest post spacing of any tile, metres."""
+        return min(t.min_spacing_m for t in self.tiles)
+
+    def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray:
+        """True where some tile's posts reach (lat, lon)."""
+        lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float))
+        out = np.zeros(lat_a.shape, dtype=bool)
+        for dem in self.tiles:
+            out |= dem.contains(lat_a, lon_a)
+        return out
+
+    def owner(self, lat: ArrayLike, lon: ArrayLike) -> NDArray[np.intp]:
+        """Index into ``tiles`` of the tile that answers each query; -1 where none reaches it."""
+        lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float))
+        lat_k, lon_k = tile_key(lat_a, lon_a)
+        owner = np.full(lat_a.shape, -1, dtype=np.intp)
+        for i, dem in enumerate(self.tiles):
+            klat, klon = _dem_key(dem)
+            mine = (lat_k == klat) & (lon_k == klon) & dem.contains(lat_a, lon_a)
+            owner[mine] = i
+        for i, dem in enumerate(self.tiles):
+            fallback = (owner == -1) & dem.contains(lat_a, lon_a)
+            owner[fallback] = i
+        return owner
+
+    def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray:
+        """Bilinear height (metres) from the one tile that owns each query; NaN if void/outside."""
+        lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float))
+        owner = self.owner(lat_a, lon_a)
+        out = np.full(lat_a.shape, np.nan)
+        for i in np.unique(owner[owner >= 0]):
+            sel = owner == i
+            out[sel] = self.tiles[i].height(lat_a[sel], lon_a[sel])
+        return out
