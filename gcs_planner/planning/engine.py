@@ -1,0 +1,112 @@
+"""The one optimization loop every algorithm shares: ask, evaluate, track the best, tell.
+
+Algorithms only supply ``init``/``ask``/``tell`` on a population of shape ``(B, P, D)``,
+where ``B`` independent runs advance together (B = 1 for a single run). Each run draws from
+its own ``numpy.random.Generator``, so run b of a batch equals a single run with generator b.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs_planner.planning.problem import Problem
+from gcs_planner.planning.result import Budget, RunResult, StopReason
+from gcs_planner.progress import ProgressEvent, ProgressFn, report
+
+__all__ = ["Draws", "Algorithm", "minimize", "minimize_batch"]
+
+FloatArray = NDArray[np.float64]
+PROGRESS_STEPS = 100
+
+
+class Draws:
+    """Uniform draws in [0, 1) for every run of a batch, each from its own generator."""
+
+    def __init__(self, rngs: Sequence[np.random.Generator]) -> None:
+        self.rngs = tuple(rngs)
+
+    def random(self, shape: tuple[int, ...]) -> FloatArray:
+        """(B, *shape) uniform numbers; row b comes from generator b."""
+        if len(self.rngs) == 1:
+            return self.rngs[0].random(shape)[None]
+        return np.stack([rng.random(shape) for rng in self.rngs])
+
+
+class Algorithm(Protocol):
+    """A population method split into its three moves (pymoo's ask/tell)."""
+
+    name: str
+
+    def init(self, X: FloatArray, iterations: int) -> Any:
+        """State for a run of ``iterations`` generations from the initial population X."""
+
+    def ask(self, state: Any, lower: FloatArray, upper: FloatArray, draws: Draws) -> FloatArray:
+        """(B, P, D) positions to evaluate now (bounds already handled)."""
+
+    def tell(self, state: Any, X: FloatArray, F: FloatArray, t: int, draws: Draws) -> Any:
+        """The next state after positions X cost F at iteration t (1-based)."""
+
+
+def minimize(problem: Problem, algorithm: Algorithm, budget: Budget, *,
+             rng: np.random.Generator, progress: ProgressFn | None = None) -> RunResult:
+    """Run ``algorithm`` once on ``problem``; seeded entirely by ``rng``."""
+    return minimize_batch(problem, algorithm, budget, rngs=[rng], progress=progress)[0]
+
+
+def minimize_batch(problem: Problem, algorithm: Algorithm, budget: Budget, *,
+                   rngs: Sequence[np.random.Generator],
+                   progress: ProgressFn | None = None) -> tuple[RunResult, ...]:
+    """Run ``len(rngs)`` independent runs in lock step: one cost call per generation."""
+    if len(rngs) < 1:
+        raise ValueError("need at least one generator")
+    started = time.perf_counter()
+    draws = Draws(rngs)
+    lower, upper = problem.lower, problem.upper
+    iterations = budget.planned_iterations
+    X0 = lower + (upper - lower) * draws.random((budget.agents, lower.size))
+    state = algorithm.init(X0, iterations)
+    runs = len(draws.rngs)
+    best_x = np.empty((runs, lower.size))
+    best_f = np.full(runs, np.inf)
+    history = np.empty((runs, iterations))
+    every = max(1, iterations // PROGRESS_STEPS)
+    stop: StopReason = "max_iter" if iterations == budget.iterations else "max_evals"
+    done = 0
+    for t in range(1, iterations + 1):
+        X = algorithm.ask(state, lower, upper, draws)
+        F = problem.cost(X)
+        _track_best(X, F, best_x, best_f)
+        history[:, t - 1] = best_f
+        done = t
+        if (t % every == 0 or t == iterations) and report(
+                progress, ProgressEvent("optimize", t, iterations, float(best_f.min()))):
+            stop = "callback"
+            break
+        if t < iterations:
+            state = algorithm.tell(state, X, F, t, draws)
+    elapsed = (time.perf_counter() - started) / runs
+    return tuple(
+        _result(problem, algorithm.name, best_x[b], best_f[b], history[b, :done],
+                done * budget.agents, done, elapsed, stop)
+        for b in range(runs))
+
+
+def _track_best(X: FloatArray, F: FloatArray, best_x: FloatArray, best_f: FloatArray) -> None:
+    """Update the best-so-far of every run in place (the population itself is not elitist)."""
+    i = np.argmin(F, axis=1)
+    rows = np.arange(F.shape[0])
+    better = F[rows, i] < best_f
+    best_f[better] = F[rows, i][better]
+    best_x[better] = X[rows[better], i[better]]
+
+
+def _result(problem: Problem, name: str, x: FloatArray, cost: float, history: FloatArray,
+            n_evals: int, n_iter: int, elapsed: float, stop: StopReason) -> RunResult:
+    evaluate = getattr(problem, "evaluate", None)
+    breakdown = evaluate(x).as_dict() if evaluate is not None else {"F": float(cost)}
+    return RunResult(name, x, float(cost), breakdown, history, n_evals, n_iter, elapsed, stop)

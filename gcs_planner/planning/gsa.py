@@ -1,0 +1,155 @@
+"""GSA with the reference code's semantics, and CGSA: the same engine with the sine-map Kbest.
+
+Rashedi et al. 2009 as their MATLAB code runs it (ALGORITHMS.md 1.2): masses from fitness
+(eqs. 3-4), ``G(t) = G0 exp(-alpha t/T)`` (eq. 6), forces from the K heaviest agents with a
+fresh random number per (i, j, d) (eqs. 5, 7), the passive mass cancelled against the
+inertial one (eq. 8), ``v = rand * v + a`` and ``x = x + v`` (eqs. 9-10), and every
+coordinate that left the box re-drawn uniformly at the start of an iteration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs_planner.planning.chaos import kbest_schedule, sine_map
+from gcs_planner.planning.engine import Draws, minimize, minimize_batch
+from gcs_planner.planning.problem import Problem
+from gcs_planner.planning.result import Budget, RunResult
+from gcs_planner.progress import ProgressFn
+
+__all__ = ["GsaConfig", "GsaState", "Gsa", "masses", "gsa_acceleration", "run_gsa", "run_cgsa"]
+
+FloatArray = NDArray[np.float64]
+EPS = float(np.finfo(float).eps)
+
+
+@dataclass(frozen=True, slots=True)
+class GsaConfig:
+    """GSA/CGSA settings; defaults are the paper's (G0 = 100, alpha = 20, r = 1, x0 = 0.7).
+
+    ``chaos="sine"`` makes it CGSA. ``force_rand="per_pair"`` and ``velocity_rand="per_agent"``
+    are the paper's literal ``rand_j``/``rand_i``; the reference code draws per dimension.
+    ``bounds="clip"`` snaps to the box instead of re-drawing.
+    """
+
+    g0: float = 100.0
+    alpha: float = 20.0
+    final_percent: float = 2.0
+    chaos: Literal["none", "sine"] = "none"
+    sine_r: float = 1.0
+    sine_x0: float = 0.7
+    force_rand: Literal["per_dim", "per_pair"] = "per_dim"
+    velocity_rand: Literal["per_dim", "per_agent"] = "per_dim"
+    bounds: Literal["reinit", "clip"] = "reinit"
+
+    def __post_init__(self) -> None:
+        if self.g0 <= 0 or self.alpha < 0:
+            raise ValueError(f"need g0 > 0 and alpha >= 0, got {self.g0}, {self.alpha}")
+        if not 0 <= self.final_percent <= 100:
+            raise ValueError(f"final_percent must be in [0, 100], got {self.final_percent}")
+        choices = {"chaos": ("none", "sine"), "force_rand": ("per_dim", "per_pair"),
+                   "velocity_rand": ("per_dim", "per_agent"), "bounds": ("reinit", "clip")}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class GsaState:
+    """Positions and velocities, (B, P, D), plus the run's Kbest schedule (T,)."""
+
+    X: FloatArray
+    V: FloatArray
+    kbest: NDArray[np.intp]
+
+
+def masses(F: FloatArray) -> FloatArray:
+    """Normalized masses (eqs. 3-4) of costs F (B, P): best 1 before normalizing, worst 0."""
+    best = F.min(axis=-1, keepdims=True)
+    worst = F.max(axis=-1, keepdims=True)
+    span = best - worst
+    flat = span == 0  # all agents equal: every mass 1/N, as the reference code does
+    m = np.where(flat, 1.0, (F - worst) / np.where(flat, 1.0, span))
+    return m / m.sum(axis=-1, keepdims=True)
+
+
+def gsa_acceleration(X: FloatArray, X_best: FloatArray, M_best: FloatArray, G: float,
+                     r: FloatArray) -> FloatArray:
+    """Acceleration of every agent towards the Kbest agents (eqs. 5, 7, 8).
+
+    Parameters
+    ----------
+    X : (B, P, D) positions.  X_best : (B, K, D) and M_best : (B, K) the Kbest agents.
+    G : gravitational constant.  r : (B, P, K, D) or (B, P, K, 1) uniform draws.
+
+    Returns
+    -------
+    (B, P, D) ``G * sum_j r * M_j (x_j - x_i) / (R_ij + eps)``; an agent's pull on itself is
+    zero because ``x_j - x_i`` is.
+    """
+    diff = X_best[:, None, :, :] - X[:, :, None, :]
+    distance = np.sqrt(np.einsum("bpkd,bpkd->bpk", diff, diff))
+    weight = M_best[:, None, :] / (distance + EPS)
+    return G * np.einsum("bpkd,bpk->bpd", r * diff, weight)
+
+
+class Gsa:
+    """The ask/tell moves of GSA (``chaos="none"``) and CGSA (``chaos="sine"``)."""
+
+    def __init__(self, config: GsaConfig) -> None:
+        self.config = config
+        self.name = "CGSA" if config.chaos == "sine" else "GSA"
+
+    def init(self, X: FloatArray, iterations: int) -> GsaState:
+        c = self.config
+        chaos = sine_map(c.sine_x0, c.sine_r, iterations) if c.chaos == "sine" else None
+        kbest = kbest_schedule(X.shape[1], iterations, chaos, c.final_percent)
+        return GsaState(X, np.zeros_like(X), kbest)
+
+    def ask(self, state: GsaState, lower: FloatArray, upper: FloatArray,
+            draws: Draws) -> FloatArray:
+        X = state.X
+        if self.config.bounds == "clip":
+            return np.minimum(np.maximum(X, lower), upper)
+        fresh = lower + (upper - lower) * draws.random(X.shape[1:])
+        return np.where((X < lower) | (X > upper), fresh, X)
+
+    def tell(self, state: GsaState, X: FloatArray, F: FloatArray, t: int,
+             draws: Draws) -> GsaState:
+        c = self.config
+        runs, agents, dim = X.shape
+        k = int(state.kbest[t - 1])
+        M = masses(F)
+        order = np.argsort(-M, axis=-1, kind="stable")[:, :k]
+        X_best = np.take_along_axis(X, order[..., None], axis=1)
+        M_best = np.take_along_axis(M, order, axis=1)
+        G = c.g0 * np.exp(-c.alpha * t / state.kbest.size)
+        r = draws.random((agents, k, dim if c.force_rand == "per_dim" else 1))
+        a = gsa_acceleration(X, X_best, M_best, G, r)
+        v_rand = draws.random((agents, dim if c.velocity_rand == "per_dim" else 1))
+        V = v_rand * state.V + a
+        return GsaState(X + V, V, state.kbest)
+
+
+def run_gsa(problem: Problem, budget: Budget, config: GsaConfig | None = None, *,
+            rng: np.random.Generator, progress: ProgressFn | None = None) -> RunResult:
+    """One GSA run (reference semantics) on ``problem``."""
+    return minimize(problem, Gsa(config or GsaConfig()), budget, rng=rng, progress=progress)
+
+
+def run_cgsa(problem: Problem, budget: Budget, config: GsaConfig | None = None, *,
+             rng: np.random.Generator, progress: ProgressFn | None = None) -> RunResult:
+    """One CGSA run: GSA with the sine-map Kbest of eqs. (25)-(26)."""
+    cfg = GsaConfig(chaos="sine") if config is None else config
+    return minimize(problem, Gsa(cfg), budget, rng=rng, progress=progress)
+
+
+def run_gsa_batch(problem: Problem, budget: Budget, config: GsaConfig, *,
+                  rngs: list[np.random.Generator],
+                  progress: ProgressFn | None = None) -> tuple[RunResult, ...]:
+    """Independent GSA or CGSA runs in lock step, one generator each."""
+    return minimize_batch(problem, Gsa(config), budget, rngs=rngs, progress=progress)

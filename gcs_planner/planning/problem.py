@@ -1,0 +1,184 @@
+"""Optimization problems: the paper's plane-decomposed path (section 2.1) and plain boxes.
+
+Every problem offers ``lower`` and ``upper`` bounds of shape ``(D,)`` and a vectorized
+``cost(X)`` that maps ``(..., P, D)`` to ``(..., P)``: one call per population, or per batch
+of populations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from gcs_planner.planning.cost import CostBreakdown, CostConfig, path_cost
+from gcs_planner.terrain.grid import HeightGrid
+
+__all__ = ["Problem", "BoxProblem", "PathProblem", "ColumnProfiles"]
+
+FloatArray = NDArray[np.float64]
+
+
+class Problem(Protocol):
+    """What an optimizer needs: box bounds and a vectorized cost."""
+
+    @property
+    def lower(self) -> FloatArray: ...
+
+    @property
+    def upper(self) -> FloatArray: ...
+
+    def cost(self, X: FloatArray) -> FloatArray: ...
+
+
+@dataclass(frozen=True, slots=True)
+class BoxProblem:
+    """A vectorized function ``func((..., P, D)) -> (..., P)`` on a box (benchmarks, tests)."""
+
+    func: Callable[[FloatArray], FloatArray]
+    lower: FloatArray
+    upper: FloatArray
+
+    def __post_init__(self) -> None:
+        lo, hi = _bounds(self.lower, self.upper)
+        object.__setattr__(self, "lower", lo)
+        object.__setattr__(self, "upper", hi)
+
+    def cost(self, X: FloatArray) -> FloatArray:
+        return self.func(np.asarray(X, dtype=np.float64))
+
+
+class ColumnProfiles:
+    """Ground along y at a fixed set of x positions, for fast bilinear lookups.
+
+    The planes (and the segment samples) of a path problem sit at fixed x, so bilinear
+    interpolation in x is done once here; a query is then linear in y only. The result equals
+    ``grid.ground(x[k], y)``.
+    """
+
+    def __init__(self, grid: HeightGrid, xs: FloatArray) -> None:
+        ys = grid.y0 + grid.dy * np.arange(grid.shape[0])
+        columns = grid.ground(np.asarray(xs, dtype=np.float64)[:, None], ys[None, :])
+        self._flat = np.ascontiguousarray(columns).ravel()
+        self._rows = grid.shape[0]
+        self._offset = (np.arange(len(xs)) * self._rows).astype(np.intp)
+        self._y0, self._dy = grid.y0, grid.dy
+
+    def ground(self, y: FloatArray) -> FloatArray:
+        """Ground at ``(xs[k], y[..., k])`` for ``y`` of shape ``(..., len(xs))``."""
+        fy = np.minimum(np.maximum((y - self._y0) / self._dy, 0.0), self._rows - 1.0)
+        j = np.minimum(fy.astype(np.intp), self._rows - 2)
+        index = j + self._offset
+        low = self._flat[index]
+        return low + (self._flat[index + 1] - low) * (fy - j)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PathProblem:
+    """The path from ``start`` to ``goal`` through one waypoint on each of ``n`` planes.
+
+    Plane i sits at ``x_i = x_1 + (i - 1)(x_n - x_1)/(n - 1)``. The decision vector is
+    ``(y_2, z_2, ..., y_{n-1}, z_{n-1})`` (D = 2(n - 2)), bounded by ``y_bounds`` and
+    ``z_bounds``; coordinates are metres in the terrain grid's frame, z AMSL.
+    """
+
+    terrain: HeightGrid
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+    n_planes: int = 11
+    y_bounds: tuple[float, float] = (0.0, 200.0)
+    z_bounds: tuple[float, float] = (0.0, 200.0)
+    config: CostConfig = field(default_factory=CostConfig)
+    _x: FloatArray = field(init=False, repr=False)
+    _nodes: ColumnProfiles = field(init=False, repr=False)
+    _samples: ColumnProfiles | None = field(init=False, repr=False)
+    _fractions: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.n_planes < 3:
+            raise ValueError(f"n_planes must be >= 3, got {self.n_planes}")
+        if not self.goal[0] > self.start[0]:
+            raise ValueError("goal x must be greater than start x (planes run along +x)")
+        _bounds(self.lower, self.upper)
+        x = np.linspace(self.start[0], self.goal[0], self.n_planes)
+        fractions = np.arange(1, self.config.segment_samples + 1) / (
+            self.config.segment_samples + 1)
+        sample_x = (x[:-1, None] + np.diff(x)[:, None] * fractions).ravel()
+        segments = self.config.check == "segments"
+        object.__setattr__(self, "_x", x)
+        object.__setattr__(self, "_nodes", ColumnProfiles(self.terrain, x))
+        object.__setattr__(self, "_samples",
+                           ColumnProfiles(self.terrain, sample_x) if segments else None)
+        object.__setattr__(self, "_fractions", fractions)
+
+    @property
+    def dimension(self) -> int:
+        return 2 * (self.n_planes - 2)
+
+    @property
+    def lower(self) -> FloatArray:
+        return np.tile([self.y_bounds[0], self.z_bounds[0]], self.n_planes - 2).astype(float)
+
+    @property
+    def upper(self) -> FloatArray:
+        return np.tile([self.y_bounds[1], self.z_bounds[1]], self.n_planes - 2).astype(float)
+
+    @property
+    def plane_x(self) -> FloatArray:
+        """(n,) x of every plane, metres."""
+        return self._x.copy()
+
+    def node_yz(self, X: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """(..., n) node y and z of decision vectors ``X`` (..., D), start and goal included."""
+        X = np.asarray(X, dtype=np.float64)
+        lead = X.shape[:-1]
+        y = np.empty((*lead, self.n_planes))
+        z = np.empty((*lead, self.n_planes))
+        y[..., 0], z[..., 0] = self.start[1], self.start[2]
+        y[..., -1], z[..., -1] = self.goal[1], self.goal[2]
+        y[..., 1:-1] = X[..., 0::2]
+        z[..., 1:-1] = X[..., 1::2]
+        return y, z
+
+    def waypoints(self, X: ArrayLike) -> FloatArray:
+        """(..., n, 3) path nodes (x, y, z) for decision vectors ``X`` (..., D)."""
+        y, z = self.node_yz(X)
+        x = np.broadcast_to(self._x, y.shape)
+        return np.stack([x, y, z], axis=-1)
+
+    def evaluate(self, X: ArrayLike) -> CostBreakdown:
+        """F and F1..F4 for decision vectors ``X`` (..., D); arrays of shape (...)."""
+        y, z = self.node_yz(X)
+        sample_ground = sample_z = None
+        if self._samples is not None:
+            f = self._fractions
+            sample_y = y[..., :-1, None] + np.diff(y, axis=-1)[..., None] * f
+            sample_z = z[..., :-1, None] + np.diff(z, axis=-1)[..., None] * f
+            flat = sample_y.reshape(*sample_y.shape[:-2], -1)
+            sample_ground = self._samples.ground(flat).reshape(sample_y.shape)
+        return path_cost(self._x, y, z, self._nodes.ground(y), self.config,
+                         sample_ground, sample_z)
+
+    def cost(self, X: ArrayLike) -> FloatArray:
+        """F for decision vectors ``X`` (..., D) -> (...)."""
+        return self.evaluate(X).total
+
+    def straight_line(self) -> FloatArray:
+        """(D,) the decision vector of the straight segment from start to goal."""
+        t = np.linspace(0.0, 1.0, self.n_planes)[1:-1]
+        y = self.start[1] + t * (self.goal[1] - self.start[1])
+        z = self.start[2] + t * (self.goal[2] - self.start[2])
+        return np.column_stack([y, z]).ravel()
+
+
+def _bounds(lower: ArrayLike, upper: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    lo = np.array(lower, dtype=np.float64)
+    hi = np.array(upper, dtype=np.float64)
+    if lo.shape != hi.shape or lo.ndim != 1 or not np.all(hi > lo):
+        raise ValueError(f"bounds must be two (D,) arrays with upper > lower, got {lo}, {hi}")
+    lo.setflags(write=False)
+    hi.setflags(write=False)
+    return lo, hi
