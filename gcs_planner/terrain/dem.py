@@ -18,6 +18,8 @@ BoolArray = NDArray[np.bool_]
 # georeferences rounded to 9 decimals (as GeoTIFF writers do) still reach their own edges.
 _EDGE_TOLERANCE = 1e-4
 
+_SNAP = 1e-9  # post units
+
 # WGS84, for the local radii that turn degrees of post spacing into metres.
 _WGS84_A = 6378137.0
 _WGS84_E2 = 6.69437999014e-3
@@ -155,6 +157,9 @@ class Dem:
         r, c = self._fractional_index(lat, lon)
         rows, cols = self.shape
         inside = self.contains(lat, lon)
+        # Snap round-off (a post's own lat/lon recomputed in floats) onto the post.
+        r = np.where(np.abs(r - np.rint(r)) < _SNAP, np.rint(r), r)
+        c = np.where(np.abs(c - np.rint(c)) < _SNAP, np.rint(c), c)
         r = np.clip(np.where(inside, r, 0.0), 0.0, rows - 1.0)
         c = np.clip(np.where(inside, c, 0.0), 0.0, cols - 1.0)
         r0 = np.minimum(r.astype(np.intp), rows - 2)
