@@ -1,0 +1,86 @@
+"""Load any supported DEM file, or a folder of tiles, by its name."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from gcs_planner.errors import InputError
+from gcs_planner.terrain.dem import Dem, TileSet
+from gcs_planner.terrain.geotiff import read_geotiff
+from gcs_planner.terrain.npz import read_npz
+from gcs_planner.terrain.srtm import read_hgt
+
+__all__ = ["SUFFIXES", "load_dem", "load_tiles", "is_dem_file"]
+
+_READERS: dict[str, Callable[[Path], Dem]] = {
+    ".hgt": read_hgt,
+    ".hgt.zip": read_hgt,
+    ".tif": read_geotiff,
+    ".tiff": read_geotiff,
+    ".npz": read_npz,
+}
+SUFFIXES = tuple(_READERS)
+"""File endings ``load_dem`` understands (case-insensitive)."""
+
+
+def _suffix(path: Path) -> str | None:
+    name = path.name.lower()
+    # Longest first, so ".hgt.zip" wins over a bare ".zip".
+    for suffix in sorted(_READERS, key=len, reverse=True):
+        if name.endswith(suffix):
+            return suffix
+    return None
+
+
+def is_dem_file(path: str | os.PathLike[str]) -> bool:
+    """True if ``path`` is a file whose name ``load_dem`` would read."""
+    p = Path(path)
+    return p.is_file() and _suffix(p) is not None
+
+
+def _load_file(path: Path) -> Dem:
+    suffix = _suffix(path)
+    if suffix is None:
+        raise InputError(f"unknown DEM format; expected one of {', '.join(SUFFIXES)}", path=path)
+    return _READERS[suffix](path)
+
+
+def load_tiles(paths: Iterable[str | os.PathLike[str]]) -> TileSet:
+    """Load several tile files as one :class:`TileSet`.
+
+    Raises
+    ------
+    InputError
+        If a file cannot be read, none is given, or two tiles cover the same 1-degree cell.
+    """
+    dems = [_load_file(Path(p)) for p in paths]
+    if not dems:
+        raise InputError("no DEM tiles given")
+    try:
+        return TileSet(tuple(dems))
+    except ValueError as err:
+        raise InputError(str(err), path=dems[-1].source) from None
+
+
+def load_dem(path: str | os.PathLike[str]) -> Dem | TileSet:
+    """Read a DEM file (``.hgt``, ``.hgt.zip``, ``.tif``/``.tiff``, ``.npz``) or a folder.
+
+    A folder becomes a :class:`TileSet` of every DEM file directly inside it (sorted by name).
+
+    Raises
+    ------
+    InputError
+        If the path does not exist, the format is unknown, a file is bad, or a folder holds no
+        DEM file or two tiles for the same cell.
+    """
+    p = Path(path)
+    if p.is_dir():
+        files = sorted(f for f in p.iterdir() if is_dem_file(f))
+        if not files:
+            raise InputError(f"no DEM files ({', '.join(SUFFIXES)}) in folder", path=p)
+        return load_tiles(files)
+    if not p.exists():
+        raise InputError("no such file", path=p)
+    return _load_file(p)
