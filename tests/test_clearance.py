@@ -1,0 +1,146 @@
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner.terrain.clearance import leg_clearance, sample_legs
+from gcs_planner.terrain.dem import Dem, TileSet, local_radii_m
+from gcs_planner.terrain.srtm import read_hgt
+
+SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "terrain-samples"
+
+RIDGE_LON, BASE_M, CREST_M = 7.05, 500.0, 800.0
+STEP_DEG = 0.001  # ~111 m north-south, ~79 m east-west at 45 N
+
+
+def ridge_dem() -> Dem:
+    """A north-south ridge: 500 m plains rising linearly to an 800 m crest at 7.05 E.
+
+    The crest lies on a post column, so the bilinear DEM is exactly this tent function.
+    """
+    n = 101
+    lon = 7.0 + STEP_DEG * np.arange(n)
+    profile = BASE_M + (CREST_M - BASE_M) * np.clip(1 - np.abs(lon - RIDGE_LON) / 0.02, 0, 1)
+    return Dem(np.tile(profile, (n, 1)), lat0=45.1, lon0=7.0, dlat=STEP_DEG, dlon=STEP_DEG)
+
+
+def test_level_leg_over_the_ridge_has_its_minimum_at_the_crest():
+    dem = ridge_dem()
+    result = leg_clearance([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)], dem)
+    leg = result.leg(0)
+    # Samples straddle the crest at most half a post apart: ~15 m of tent slope at worst.
+    assert 100.0 <= leg.min_clearance_m <= 100.0 + 0.5 * 300 * (0.5 * STEP_DEG / 0.02)
+    assert leg.min_lon == pytest.approx(RIDGE_LON, abs=0.5 * STEP_DEG)
+    assert leg.min_lat == pytest.approx(45.05)
+    assert leg.min_fraction == pytest.approx(0.5, abs=0.01)
+    assert leg.ground_m == pytest.approx(900.0 - leg.min_clearance_m)
+    assert not leg.unknown and result.min_clearance == leg.min_clearance_m
+
+
+def test_crest_on_a_sample_gives_the_exact_clearance():
+    dem = ridge_dem()
+    # 320 gaps along a symmetric leg: sample 160 sits exactly on the crest post.
+    length = leg_clearance([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)], dem).horizontal_m[0]
+    result = leg_clearance([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)], dem,
+                           step_m=1.0001 * length / 320)
+    assert result.n_samples[0] == 321
+    assert result.min_clearance_m[0] == pytest.approx(100.0, abs=1e-9)
+    assert result.min_fraction[0] == 0.5
+
+
+def test_climbing_leg_reports_lowest_point_not_the_crest():
+    dem = ridge_dem()
+    # From 520 m over the plain (20 m AGL) up to 1400 m beyond the ridge.
+    result = leg_clearance([(45.05, 7.0, 520.0), (45.05, 7.1, 1400.0)], dem)
+    assert result.min_clearance_m[0] == pytest.approx(20.0)
+    assert result.min_fraction[0] == 0.0
+    assert result.min_lon[0] == pytest.approx(7.0)
+
+
+def test_samples_are_no_further_apart_than_half_the_post_spacing():
+    dem = ridge_dem()
+    points = [(45.01, 7.01, 900), (45.09, 7.09, 900), (45.09, 7.02, 950), (45.09, 7.02, 990)]
+    result = leg_clearance(points, dem)
+    assert result.step_m == pytest.approx(0.5 * dem.min_spacing_m)
+    gaps = result.horizontal_m / (result.n_samples - 1)
+    assert np.all(gaps <= result.step_m + 1e-9)
+    assert result.n_samples[1] > 2 and result.n_samples[2] == 2  # vertical leg: both ends
+    assert result.min_clearance_m[2] == pytest.approx(950.0 - result.ground_m[2])
+
+
+def test_lengths_are_wgs84_metres():
+    dem = ridge_dem()
+    result = leg_clearance([(45.0, 7.0, 600), (45.0, 7.02, 600), (45.01, 7.02, 1000)], dem)
+    meridian, parallel = local_radii_m(45.0)
+    assert result.horizontal_m[0] == pytest.approx(math.radians(0.02) * parallel, rel=1e-4)
+    assert result.horizontal_m[1] == pytest.approx(math.radians(0.01) * meridian, rel=1e-3)
+    assert result.length_m[1] == pytest.approx(math.hypot(result.horizontal_m[1], 400.0))
+
+
+def test_void_or_outside_samples_flag_the_leg():
+    h = ridge_dem().heights.copy()
+    h[50, 20:30] = np.nan
+    dem = Dem(h, lat0=45.1, lon0=7.0, dlat=STEP_DEG, dlon=STEP_DEG)
+    points = [(45.05, 7.01, 900), (45.05, 7.09, 900), (45.2, 7.09, 900), (45.3, 7.09, 900)]
+    result = leg_clearance(points, dem)
+    assert result.unknown.tolist() == [True, True, True]
+    assert result.min_clearance_m[0] == pytest.approx(100.0, abs=16)  # known part still counts
+    assert math.isnan(result.min_clearance_m[2]) and math.isnan(result.min_lat[2])
+    assert result.violations(50.0).tolist() == [True, True, True]
+
+
+def test_violations_flag_legs_below_the_required_clearance():
+    dem = ridge_dem()
+    result = leg_clearance([(45.05, 7.0, 600), (45.05, 7.03, 600), (45.05, 7.1, 1000)], dem)
+    assert result.violations(50.0).tolist() == [False, True]
+    assert result.min_clearance_m[1] < 0  # the second leg flies into the ridge
+
+
+def test_tileset_terrain_gives_the_same_answer_as_its_tile():
+    dem = ridge_dem()
+    points = [(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)]
+    a, b = leg_clearance(points, dem), leg_clearance(points, TileSet([dem]))
+    np.testing.assert_array_equal(a.min_clearance_m, b.min_clearance_m)
+
+
+def test_results_are_read_only_and_inputs_untouched():
+    points = np.array([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)])
+    before = points.copy()
+    result = leg_clearance(points, ridge_dem())
+    np.testing.assert_array_equal(points, before)
+    with pytest.raises(ValueError):
+        result.min_clearance_m[0] = 0.0
+
+
+@pytest.mark.parametrize(
+    ("points", "kw", "match"),
+    [([(45.0, 7.0, 1.0)], {}, "N >= 2"), ([(45, 7), (45, 8)], {}, r"\(N >= 2, 3\)"),
+     ([(45, 7, 1), (45, math.nan, 1)], {}, "finite"),
+     ([(95, 7, 1), (45, 7, 1)], {}, "-90..90"),
+     ([(45, 179, 1), (45, -179, 1)], {}, "antimeridian"),
+     ([(45, 7, 1), (45, 7.01, 1)], {"step_m": 500.0}, "half the DEM spacing")],
+)
+def test_malformed_paths_are_refused(points, kw, match):
+    with pytest.raises(ValueError, match=match):
+        leg_clearance(points, ridge_dem(), **kw)
+
+
+def test_sample_legs_interpolates_position_and_altitude_linearly():
+    s = sample_legs([(45.0, 7.0, 100.0), (45.0, 7.01, 200.0)], step_m=100.0)
+    assert s.lat.size == 9  # 786 m leg -> 8 gaps of <= 100 m
+    np.testing.assert_allclose(s.fraction, np.linspace(0, 1, 9))
+    np.testing.assert_allclose(s.alt_amsl_m, 100 + 100 * s.fraction)
+    np.testing.assert_allclose(s.lon, 7.0 + 0.01 * s.fraction)
+
+
+def test_real_leg_over_mount_washington():
+    path = SAMPLES / "N44W072.hgt"
+    if not path.is_file():
+        pytest.skip(f"real DEM sample not available: {path}")
+    dem = read_hgt(path)
+    result = leg_clearance([(44.27083, -71.36, 2000.0), (44.27083, -71.25, 2000.0)], dem)
+    # The SRTM3 maximum of the tile, 1908 m, is the post at 44.27083 N 71.30333 W.
+    assert result.min_clearance_m[0] == pytest.approx(2000.0 - 1908.0, abs=3.0)
+    assert result.min_lon[0] == pytest.approx(-71.30333, abs=1e-3)
+    assert result.horizontal_m[0] == pytest.approx(8770, abs=15)
