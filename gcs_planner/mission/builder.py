@@ -1,0 +1,204 @@
+"""Turn a planned path (geodetic nodes, AMSL) into a neutral Mission for one firmware."""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from enum import Enum, IntEnum
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from gcs_planner.errors import InputError
+from gcs_planner.mission.commands import (
+    DO_CHANGE_SPEED,
+    FRAME_GLOBAL,
+    FRAME_MISSION,
+    FRAME_RELATIVE,
+    FRAME_TERRAIN,
+    NAV_LAND,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+)
+from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
+from gcs_planner.mission.model import Firmware, Home, Mission
+
+__all__ = ["AltitudeFrame", "Finish", "BuildOptions", "HeightSource", "build_mission"]
+
+logger = logging.getLogger(__name__)
+
+
+class HeightSource(Protocol):
+    """Anything with a vectorized ground height, e.g. ``gcs_planner.terrain.dem.Dem``."""
+
+    def height(self, lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
+        """Ground height in metres AMSL at degrees lat/lon; NaN for voids or outside."""
+        ...
+
+
+class AltitudeFrame(IntEnum):
+    """Altitude frame of the positional items; values are MAV_FRAME numbers."""
+
+    AMSL = FRAME_GLOBAL
+    RELATIVE = FRAME_RELATIVE
+    TERRAIN = FRAME_TERRAIN
+
+
+class Finish(Enum):
+    """What the vehicle does at the goal."""
+
+    LAND = "land"
+    RTL = "rtl"
+    LOITER = "loiter"
+
+
+@dataclass(frozen=True, slots=True)
+class BuildOptions:
+    """Builder options; every field has a default.
+
+    ``takeoff_alt_m`` is above home; ``cruise_speed_m_s`` goes into DO_CHANGE_SPEED (ground
+    speed) and the .plan header; ``acceptance_radius_m`` into each waypoint's param2.
+    """
+
+    frame: AltitudeFrame = AltitudeFrame.AMSL
+    takeoff_alt_m: float = 30.0
+    cruise_speed_m_s: float = 10.0
+    acceptance_radius_m: float = 2.0
+    finish: Finish = Finish.LAND
+    firmware: Firmware = Firmware.ARDUPILOT
+    vehicle_type: int = 2
+
+    def __post_init__(self) -> None:
+        for name in ("takeoff_alt_m", "cruise_speed_m_s", "acceptance_radius_m"):
+            value = getattr(self, name)
+            zero_ok = name == "acceptance_radius_m"
+            if not (math.isfinite(value) and (value > 0 or (zero_ok and value == 0))):
+                raise InputError(f"must be {'>=' if zero_ok else '>'} 0, got {value}",
+                                 field=name)
+        object.__setattr__(self, "frame", AltitudeFrame(self.frame))
+        object.__setattr__(self, "finish", Finish(self.finish))
+        object.__setattr__(self, "firmware", Firmware(self.firmware))
+        if self.frame is AltitudeFrame.TERRAIN and self.firmware is not Firmware.ARDUPILOT:
+            raise InputError("the terrain frame (10) is ArduPilot-only; PX4 rejects it",
+                             field="frame")
+
+
+def _nodes_array(nodes: ArrayLike) -> NDArray[np.float64]:
+    arr = np.array(nodes, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] < 2:
+        raise InputError(f"path nodes must be (n >= 2, 3) lat/lon/alt, got {arr.shape}",
+                         field="nodes")
+    if not np.all(np.isfinite(arr)):
+        raise InputError("path nodes must be finite", field="nodes")
+    return arr
+
+
+def _frame_z(alt_amsl: NDArray[np.float64], lat: NDArray[np.float64],
+             lon: NDArray[np.float64], home: Home, options: BuildOptions,
+             terrain: HeightSource | None) -> NDArray[np.float64]:
+    """Altitudes in the chosen frame: AMSL as is, minus home, or minus the ground."""
+    if options.frame is AltitudeFrame.AMSL:
+        return alt_amsl
+    if options.frame is AltitudeFrame.RELATIVE:
+        return alt_amsl - home.alt_amsl_m
+    if terrain is None:
+        raise InputError("the terrain frame needs ground heights (a DEM)", field="terrain")
+    ground = np.asarray(terrain.height(lat, lon), dtype=np.float64)
+    if np.any(np.isnan(ground)):
+        bad = int(np.flatnonzero(np.isnan(ground))[0])
+        raise InputError(f"no ground height under path node {bad} (DEM void or outside)",
+                         field="terrain")
+    return alt_amsl - ground
+
+
+def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = None, *,
+                  terrain: HeightSource | None = None) -> Mission:
+    """Mission for a planned path: takeoff, speed, one waypoint per node, then the finish.
+
+    Parameters
+    ----------
+    nodes : (n, 3) array_like
+        Path nodes (lat_deg, lon_deg, alt_amsl_m) from start to goal, n >= 2.
+    home : Home
+        Launch position; relative altitudes are above ``home.alt_amsl_m``.
+    options : BuildOptions, optional
+        Frame, takeoff altitude, speed, acceptance radius, finish, firmware.
+    terrain : HeightSource, optional
+        Ground heights; required for the terrain frame (and for LAND in AMSL to put the
+        land altitude on the ground rather than at the goal node).
+
+    Returns
+    -------
+    Mission
+        Neutral items (seq from 0); see ``profiles.to_vehicle_items`` for the wire list.
+
+    Raises
+    ------
+    InputError
+        Bad nodes, a position out of range, or a DEM void under a terrain-frame node.
+    """
+    options = options if options is not None else BuildOptions()
+    arr = _nodes_array(nodes)
+    lat, lon, alt = arr[:, 0], arr[:, 1], arr[:, 2]
+    z = _frame_z(alt, lat, lon, home, options, terrain)
+    if options.frame is AltitudeFrame.TERRAIN:
+        logger.warning("terrain frame: the vehicle follows its own terrain data")
+    try:
+        specs = [_takeoff(home, options), _speed(options)]
+        specs += [_waypoint(la, lo, zz, options) for la, lo, zz in zip(lat, lon, z, strict=True)]
+        specs.append(_finish(lat[-1], lon[-1], alt[-1], z[-1], options, terrain))
+    except ValueError as err:
+        raise InputError(str(err), field="nodes") from None
+    items = tuple(MissionItem(seq=i, **spec) for i, spec in enumerate(specs))
+    speed = options.cruise_speed_m_s
+    return Mission(items, home, options.firmware, options.vehicle_type,
+                   cruise_speed_m_s=speed, hover_speed_m_s=speed)
+
+
+def _takeoff(home: Home, options: BuildOptions) -> dict:
+    z = options.takeoff_alt_m
+    if options.frame is AltitudeFrame.AMSL:
+        z += home.alt_amsl_m
+    # ArduPilot Copter climbs in place and ignores lat/lon (send 0/0); PX4 wants the launch point.
+    x, y = (0, 0) if options.firmware is Firmware.ARDUPILOT else (home.lat_e7, home.lon_e7)
+    return {"frame": int(options.frame), "command": NAV_TAKEOFF, "param4": math.nan,
+            "x": x, "y": y, "z": z}
+
+
+def _speed(options: BuildOptions) -> dict:
+    # param1 1 = ground speed, param3 -1 = throttle unchanged.
+    return {"frame": FRAME_MISSION, "command": DO_CHANGE_SPEED, "param1": 1.0,
+            "param2": options.cruise_speed_m_s, "param3": -1.0}
+
+
+def _waypoint(lat: float, lon: float, z: float, options: BuildOptions) -> dict:
+    return {"frame": int(options.frame), "command": NAV_WAYPOINT,
+            "param2": options.acceptance_radius_m, "param4": math.nan,
+            "x": lat_to_e7(float(lat)), "y": lon_to_e7(float(lon)), "z": float(z)}
+
+
+def _finish(lat: float, lon: float, alt_amsl: float, z: float, options: BuildOptions,
+            terrain: HeightSource | None) -> dict:
+    if options.finish is Finish.RTL:
+        return {"frame": FRAME_MISSION, "command": NAV_RETURN_TO_LAUNCH}
+    position = {"frame": int(options.frame), "x": lat_to_e7(float(lat)),
+                "y": lon_to_e7(float(lon))}
+    if options.finish is Finish.LOITER:
+        return {**position, "command": NAV_LOITER_UNLIM, "z": float(z)}
+    # Both autopilots fly to the land point and descend until touchdown; z is the ground.
+    ground = _land_ground(lat, lon, alt_amsl, options, terrain)
+    return {**position, "command": NAV_LAND, "param4": math.nan, "z": ground}
+
+
+def _land_ground(lat: float, lon: float, alt_amsl: float, options: BuildOptions,
+                 terrain: HeightSource | None) -> float:
+    if options.frame is not AltitudeFrame.AMSL:
+        return 0.0
+    if terrain is None:
+        return float(alt_amsl)
+    ground = float(np.asarray(terrain.height(np.array([lat]), np.array([lon])))[0])
+    return float(alt_amsl) if math.isnan(ground) else ground

@@ -1,0 +1,67 @@
+"""Pick the reader or writer for a mission file by its name (or, reading, by its content)."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+from gcs_planner.errors import InputError
+from gcs_planner.mission.builder import HeightSource
+from gcs_planner.mission.geojson import save_geojson
+from gcs_planner.mission.model import Firmware, Mission
+from gcs_planner.mission.plan import load_plan, save_plan
+from gcs_planner.mission.waypoints import load_waypoints, save_waypoints
+
+__all__ = ["READ_SUFFIXES", "WRITE_SUFFIXES", "load_mission", "save_mission"]
+
+_WAYPOINTS = (".waypoints", ".txt", ".mission")
+READ_SUFFIXES = (*_WAYPOINTS, ".plan")
+WRITE_SUFFIXES = (*READ_SUFFIXES, ".geojson")
+
+
+def _is_plan(path: Path) -> bool:
+    suffix = path.suffix.lower()
+    if suffix == ".plan":
+        return True
+    if suffix in _WAYPOINTS:
+        return False
+    try:
+        with path.open("rb") as handle:
+            head = handle.read(64).lstrip(b"\xef\xbb\xbf \t\r\n")
+    except OSError as err:
+        raise InputError(f"cannot read: {err.strerror}", path=str(path)) from None
+    return head.startswith(b"{")
+
+
+def load_mission(path: str | os.PathLike[str], *, firmware: Firmware | None = None) -> Mission:
+    """Read a .waypoints or .plan file.
+
+    ``firmware`` sets the profile: a .waypoints file does not record one (default
+    ArduPilot, whose convention the format follows); for a .plan it overrides firmwareType.
+    """
+    p = Path(path)
+    if _is_plan(p):
+        mission = load_plan(p)
+        if firmware is not None and firmware != mission.firmware:
+            mission = dataclasses.replace(mission, firmware=firmware)
+        return mission
+    return load_waypoints(p, firmware=Firmware.ARDUPILOT if firmware is None else firmware)
+
+
+def save_mission(mission: Mission, path: str | os.PathLike[str], *,
+                 terrain: HeightSource | None = None) -> None:
+    """Write ``mission`` atomically in the format its suffix names (GeoJSON uses ``terrain``
+    for AGL). Raises InputError for an unknown suffix.
+    """
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".plan":
+        save_plan(mission, p)
+    elif suffix in _WAYPOINTS:
+        save_waypoints(mission, p)
+    elif suffix == ".geojson":
+        save_geojson(mission, p, terrain)
+    else:
+        raise InputError(f"unknown mission format {suffix or '(none)'!r}; expected one of "
+                         f"{', '.join(WRITE_SUFFIXES)}", path=str(p))

@@ -1,0 +1,236 @@
+"""QGroundControl ``.plan`` files (JSON, mission version 2): one writer, one reader (NOTES 3.2)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from gcs_planner.errors import InputError
+from gcs_planner.fileio import write_text_atomic
+from gcs_planner.mission.commands import DO_JUMP, canonical_frame, has_location
+from gcs_planner.mission.items import (
+    ItemValueError,
+    MissionItem,
+    lat_to_e7,
+    lon_to_e7,
+    sanitize_params,
+)
+from gcs_planner.mission.model import Firmware, Home, Mission
+
+__all__ = ["plan_to_dict", "dict_to_plan", "format_plan", "parse_plan", "save_plan",
+           "load_plan"]
+
+# MAV_FRAME -> QGC AltitudeMode (QGroundControlQmlGlobal.h): 1 Relative, 2 Absolute, 4 Terrain.
+_ALT_MODE = {3: 1, 0: 2, 10: 4}
+_FIRMWARE_TYPES = {3: Firmware.ARDUPILOT, 12: Firmware.PX4, 0: Firmware.PX4}  # 0 generic: no home
+
+
+def _json_num(value: float) -> float | None:
+    return None if math.isnan(value) else value
+
+
+def _item_dict(item: MissionItem) -> dict[str, Any]:
+    params: list[Any] = [_json_num(p) for p in item.params]
+    if item.command == DO_JUMP:
+        params[0] = item.param1 + 1  # .plan jumps name the target's doJumpId
+    if item.positional:
+        params += [item.lat_deg, item.lon_deg, item.z]
+    else:
+        params += [item.x, item.y, item.z]
+    out: dict[str, Any] = {"type": "SimpleItem", "doJumpId": item.seq + 1,
+                           "command": item.command, "frame": item.frame,
+                           "autoContinue": bool(item.autocontinue), "params": params}
+    if item.positional and item.frame in _ALT_MODE:
+        out.update(AltitudeMode=_ALT_MODE[item.frame], Altitude=item.z,
+                   AMSLAltAboveTerrain=None)
+    return out
+
+
+def plan_to_dict(mission: Mission) -> dict[str, Any]:
+    """The .plan JSON object: fileType Plan, version 1, mission version 2, SimpleItems only."""
+    home = mission.home
+    frames = {item.frame for item in mission.positional_items}
+    plan_mode = _ALT_MODE.get(frames.pop(), 0) if len(frames) == 1 else 0  # 0 = Mixed
+    return {
+        "fileType": "Plan", "groundStation": "gcs-planner", "version": 1,
+        "mission": {
+            "version": 2, "firmwareType": int(mission.firmware),
+            "vehicleType": mission.vehicle_type, "cruiseSpeed": mission.cruise_speed_m_s,
+            "hoverSpeed": mission.hover_speed_m_s, "globalPlanAltitudeMode": plan_mode,
+            "plannedHomePosition": ([home.lat_deg, home.lon_deg, home.alt_amsl_m] if home
+                                    else [0.0, 0.0, 0.0]),
+            "items": [_item_dict(item) for item in mission.items],
+        },
+        "geoFence": {"version": 2, "polygons": [], "circles": []},
+        "rallyPoints": {"version": 2, "points": []},
+    }
+
+
+def format_plan(mission: Mission) -> str:
+    """The .plan text; NaN is null and ``allow_nan=False`` catches any leak."""
+    return json.dumps(plan_to_dict(mission), indent=2, allow_nan=False) + "\n"
+
+
+def save_plan(mission: Mission, path: str | os.PathLike[str]) -> None:
+    """Write ``mission`` as a .plan file atomically."""
+    write_text_atomic(path, format_plan(mission))
+
+
+class _Doc:
+    """Typed access to a parsed JSON document; every failure names its JSON path."""
+
+    def __init__(self, where: str) -> None:
+        self.where = where
+
+    def fail(self, jpath: str, message: str) -> InputError:
+        return InputError(message, path=self.where, field=jpath)
+
+    def get(self, obj: dict[str, Any], key: str, jpath: str, kind: type | tuple[type, ...],
+            default: Any = ...) -> Any:
+        if key not in obj:
+            if default is ...:
+                raise self.fail(f"{jpath}.{key}" if jpath else key, "missing")
+            return default
+        value = obj[key]
+        kinds = kind if isinstance(kind, tuple) else (kind,)
+        if isinstance(value, bool) and bool not in kinds:
+            value = None  # JSON true/false is not a number
+        if not isinstance(value, kinds):
+            names = " or ".join(k.__name__ for k in kinds)
+            raise self.fail(f"{jpath}.{key}" if jpath else key,
+                            f"expected {names}, got {obj[key]!r:.40}")
+        return value
+
+    def number(self, value: Any, jpath: str, *, null_ok: bool = False) -> float:
+        if value is None and null_ok:
+            return math.nan
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(jpath, f"expected a number, got {value!r:.40}")
+        return float(value)
+
+
+def _header(doc: _Doc, data: Any) -> dict[str, Any]:
+    if not isinstance(data, dict):
+        raise doc.fail("$", "expected a JSON object")
+    if doc.get(data, "fileType", "", str) != "Plan":
+        raise doc.fail("fileType", f"expected 'Plan', got {data['fileType']!r:.40}")
+    if doc.get(data, "version", "", int) != 1:
+        raise doc.fail("version", f"expected 1, got {data['version']!r}")
+    mission = doc.get(data, "mission", "", dict)
+    if doc.get(mission, "version", "mission", int) != 2:
+        raise doc.fail("mission.version", f"expected 2, got {mission['version']!r}")
+    return mission
+
+
+def _home(doc: _Doc, mission: dict[str, Any]) -> Home:
+    jpath = "mission.plannedHomePosition"
+    raw = doc.get(mission, "plannedHomePosition", "mission", list)
+    if len(raw) != 3:
+        raise doc.fail(jpath, f"expected [lat, lon, alt_amsl], got {len(raw)} values")
+    lat, lon, alt = (doc.number(v, f"{jpath}[{k}]", null_ok=k == 2) for k, v in enumerate(raw))
+    try:
+        return Home(lat_to_e7(lat), lon_to_e7(lon), 0.0 if math.isnan(alt) else alt)
+    except ItemValueError as err:
+        raise doc.fail(jpath, str(err)) from None
+
+
+_ITEM_FIELD = {"x": "params[4]", "y": "params[5]", "latitude": "params[4]",
+               "longitude": "params[5]", "z": "params[6]", "param1": "params[0]",
+               "param2": "params[1]", "param3": "params[2]", "param4": "params[3]",
+               "autocontinue": "autoContinue"}
+
+
+def _item(doc: _Doc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionItem:
+    jpath = f"mission.items[{index}]"
+    if not isinstance(raw, dict):
+        raise doc.fail(jpath, "expected an object")
+    kind = doc.get(raw, "type", jpath, str)
+    if kind != "SimpleItem":
+        raise doc.fail(f"{jpath}.type", f"{kind!r:.40} is not supported (SimpleItem only; "
+                       "convert survey/corridor items to waypoints in QGC first)")
+    command = doc.get(raw, "command", jpath, int)
+    frame = canonical_frame(doc.get(raw, "frame", jpath, int))
+    auto = int(doc.get(raw, "autoContinue", jpath, bool, True))
+    params = doc.get(raw, "params", jpath, list)
+    if len(params) != 7:
+        raise doc.fail(f"{jpath}.params", f"expected 7 values, got {len(params)}")
+    p = [doc.number(v, f"{jpath}.params[{k}]", null_ok=True) for k, v in enumerate(params)]
+    if command == DO_JUMP:
+        if p[0] not in jump_ids:
+            raise doc.fail(f"{jpath}.params[0]", f"DO_JUMP target doJumpId {p[0]:g} not found")
+        p[0] = float(jump_ids[p[0]])
+    try:
+        if has_location(command, frame):
+            x, y, z = lat_to_e7(p[4]), lon_to_e7(p[5]), p[6]
+        else:  # raw param5..7; null (NaN) cannot travel in MISSION_ITEM_INT's int32 x/y
+            x, y = (0 if math.isnan(v) else round(v) for v in p[4:6])
+            z = 0.0 if math.isnan(p[6]) else p[6]
+        return MissionItem(index, frame, command, 0, auto,
+                           *sanitize_params(command, tuple(p[:4])), x, y, z)
+    except (ItemValueError, OverflowError) as err:
+        name = getattr(err, "field", "params")
+        field = _ITEM_FIELD.get(name, name)
+        raise doc.fail(f"{jpath}.{field}", str(err)) from None
+
+
+def _jump_ids(doc: _Doc, items: list[Any]) -> dict[int, int]:
+    ids: dict[int, int] = {}
+    for index, raw in enumerate(items):
+        jump_id = raw.get("doJumpId", index + 1) if isinstance(raw, dict) else index + 1
+        if isinstance(jump_id, bool) or not isinstance(jump_id, int):
+            raise doc.fail(f"mission.items[{index}].doJumpId", f"not an integer: {jump_id!r:.40}")
+        ids.setdefault(jump_id, index)
+    return ids
+
+
+def dict_to_plan(data: Any, *, path: str = "<plan>") -> Mission:
+    """A Mission from a parsed .plan object; raises InputError naming the JSON path."""
+    doc = _Doc(path)
+    mission = _header(doc, data)
+    firmware_type = doc.get(mission, "firmwareType", "mission", int)
+    if firmware_type not in _FIRMWARE_TYPES:
+        raise doc.fail("mission.firmwareType", f"{firmware_type} is not 3 (ArduPilot), "
+                       "12 (PX4) or 0 (generic)")
+    home = _home(doc, mission)
+    raw_items = doc.get(mission, "items", "mission", list)
+    jump_ids = _jump_ids(doc, raw_items)
+    items = tuple(_item(doc, raw, i, jump_ids) for i, raw in enumerate(raw_items))
+    speeds = {}
+    for key, name in (("cruiseSpeed", "cruise_speed_m_s"), ("hoverSpeed", "hover_speed_m_s")):
+        speeds[name] = doc.number(doc.get(mission, key, "mission", (int, float), 15.0
+                                          if key == "cruiseSpeed" else 5.0), f"mission.{key}")
+    try:
+        return Mission(items, home, _FIRMWARE_TYPES[firmware_type],
+                       doc.get(mission, "vehicleType", "mission", int, 2), **speeds)
+    except ItemValueError as err:
+        where = f"mission.items[{err.index}]" if err.index is not None else "mission"
+        raise doc.fail(f"{where}.{_ITEM_FIELD.get(err.field, err.field)}", str(err)) from None
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not JSON (use null)")
+
+
+def parse_plan(text: str, *, path: str = "<plan>") -> Mission:
+    """A Mission from .plan text; invalid JSON and bad fields raise InputError."""
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as err:
+        raise InputError(f"not valid JSON: {err.msg}", path=path, line=err.lineno) from None
+    except (ValueError, RecursionError) as err:
+        raise InputError(f"not valid JSON: {err}", path=path) from None
+    return dict_to_plan(data, path=path)
+
+
+def load_plan(path: str | os.PathLike[str]) -> Mission:
+    """Read a .plan file; see ``parse_plan``."""
+    try:
+        text = Path(path).read_bytes().decode("utf-8-sig")
+    except OSError as err:
+        raise InputError(f"cannot read: {err.strerror}", path=str(path)) from None
+    except UnicodeDecodeError as err:
+        raise InputError(f"not UTF-8 text (byte {err.start})", path=str(path)) from None
+    return parse_plan(text, path=str(path))

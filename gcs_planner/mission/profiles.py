@@ -1,0 +1,176 @@
+"""Firmware profiles: what ArduPilot and PX4 store, and the item lists they expect on the wire."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from gcs_planner.errors import InputError
+from gcs_planner.mission.commands import (
+    DO_JUMP,
+    FRAME_GLOBAL,
+    FRAME_MISSION,
+    FRAME_RELATIVE,
+    FRAME_TERRAIN,
+    NAV_TAKEOFF,
+    NAV_VTOL_TAKEOFF,
+    NAV_WAYPOINT,
+    command_name,
+)
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.model import Firmware, Home, Mission
+
+__all__ = [
+    "FirmwareProfile", "PROFILES", "to_vehicle_items", "from_vehicle_items", "diff_items",
+    "mission_warnings",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class FirmwareProfile:
+    """Per-firmware rules for building the wire list and comparing a read-back.
+
+    Tolerances are for comparing uploaded items with a download (``diff_items``): ArduPilot
+    keeps altitude as int32 centimetres and many params in 8/16-bit slots (whole seconds,
+    metres up to 255), never stores ``autocontinue`` and returns DO_ items in frame 0; PX4
+    keeps floats (float32 params and altitude) and the frames it was given (NOTES 1.12, 2.3).
+    """
+
+    firmware: Firmware
+    home_item: bool
+    positional_frames: frozenset[int]
+    command_frame: int | None
+    z_tol_m: float
+    param_tol: float
+    compare_autocontinue: bool
+    compare_command_frame: bool
+
+
+PROFILES: dict[Firmware, FirmwareProfile] = {
+    Firmware.ARDUPILOT: FirmwareProfile(
+        Firmware.ARDUPILOT, home_item=True,
+        positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE, FRAME_TERRAIN}),
+        command_frame=None, z_tol_m=0.006, param_tol=1.0,
+        compare_autocontinue=False, compare_command_frame=False),
+    Firmware.PX4: FirmwareProfile(
+        Firmware.PX4, home_item=False,
+        positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE}),
+        command_frame=FRAME_MISSION, z_tol_m=1e-3, param_tol=1e-4,
+        compare_autocontinue=True, compare_command_frame=True),
+}
+
+
+def _shift_jump(item: MissionItem, seq: int, offset: int) -> MissionItem:
+    changes: dict[str, float | int] = {"seq": seq}
+    if item.command == DO_JUMP:
+        changes["param1"] = item.param1 + offset
+    return dataclasses.replace(item, **changes)
+
+
+def to_vehicle_items(mission: Mission) -> tuple[MissionItem, ...]:
+    """The list to upload, seq 0..count-1, as the mission's firmware expects it.
+
+    ArduPilot: a home item at seq 0 (zeros if home is unknown), real items from 1, DO_JUMP
+    targets +1. PX4: no home item, non-positional items in MAV_FRAME_MISSION. Both: current=1
+    on the first item only. Raises InputError for a frame the firmware rejects.
+    """
+    profile = PROFILES[mission.firmware]
+    for item in mission.items:
+        if item.positional and item.frame not in profile.positional_frames:
+            raise InputError(f"{mission.firmware.name} does not accept frame {item.frame} for "
+                             f"{command_name(item.command)} (item {item.seq})", field="frame")
+    offset = 1 if profile.home_item else 0
+    out = [_home_item(mission.home)] if profile.home_item else []
+    for item in mission.items:
+        moved = _shift_jump(item, item.seq + offset, offset)
+        if not item.positional and profile.command_frame is not None:
+            moved = dataclasses.replace(moved, frame=profile.command_frame)
+        out.append(dataclasses.replace(moved, current=0))
+    if out:
+        out[0] = dataclasses.replace(out[0], current=1)
+    return tuple(out)
+
+
+def _home_item(home: Home | None) -> MissionItem:
+    if home is None:
+        return MissionItem(seq=0, frame=FRAME_GLOBAL, command=NAV_WAYPOINT)
+    return MissionItem(seq=0, frame=FRAME_GLOBAL, command=NAV_WAYPOINT, x=home.lat_e7,
+                       y=home.lon_e7, z=home.alt_amsl_m)
+
+
+def from_vehicle_items(items: Sequence[MissionItem], *, firmware: Firmware,
+                       home: Home | None = None, **mission_options: object) -> Mission:
+    """A neutral Mission from a downloaded list (the inverse of ``to_vehicle_items``).
+
+    ArduPilot's seq 0 becomes ``home`` unless one is given; DO_JUMP targets shift back.
+    ``current`` is cleared (the vehicle's current item is MISSION_CURRENT's business).
+    """
+    profile = PROFILES[Firmware(firmware)]
+    body = list(items)
+    if profile.home_item and body:
+        first = body.pop(0)
+        if home is None:
+            home = Home(first.x, first.y, first.z)
+    offset = -1 if profile.home_item else 0
+    neutral = tuple(dataclasses.replace(_shift_jump(item, index, offset), current=0)
+                    for index, item in enumerate(body))
+    return Mission(neutral, home, Firmware(firmware), **mission_options)  # type: ignore[arg-type]
+
+
+def _close(a: float, b: float, tol: float) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs(a - b) <= tol * max(1.0, abs(a))
+
+
+def _diff_one(sent: MissionItem, got: MissionItem, profile: FirmwareProfile) -> list[str]:
+    where = f"item {sent.seq}"
+    diffs = [f"{where}: {name} {getattr(sent, name)} != {getattr(got, name)}"
+             for name in ("seq", "command", "x", "y", "mission_type")
+             if getattr(sent, name) != getattr(got, name)]
+    if (sent.positional or profile.compare_command_frame) and sent.frame != got.frame:
+        diffs.append(f"{where}: frame {sent.frame} != {got.frame}")
+    if profile.compare_autocontinue and sent.autocontinue != got.autocontinue:
+        diffs.append(f"{where}: autocontinue {sent.autocontinue} != {got.autocontinue}")
+    if abs(sent.z - got.z) > profile.z_tol_m * max(1.0, abs(sent.z) / 1000.0):
+        diffs.append(f"{where}: z {sent.z} != {got.z}")
+    for i, (a, b) in enumerate(zip(sent.params, got.params, strict=True), start=1):
+        nan_as_zero = profile.firmware is Firmware.ARDUPILOT and (math.isnan(a) or math.isnan(b))
+        if not (nan_as_zero or _close(a, b, profile.param_tol)):
+            diffs.append(f"{where}: param{i} {a} != {b}")
+    return diffs
+
+
+def diff_items(sent: Sequence[MissionItem], got: Sequence[MissionItem],
+               firmware: Firmware) -> list[str]:
+    """Differences between an uploaded wire list and its read-back, within the profile's
+    tolerances; an empty list means the vehicle holds the mission we sent.
+    """
+    profile = PROFILES[Firmware(firmware)]
+    if len(sent) != len(got):
+        return [f"count {len(sent)} sent, {len(got)} read back"]
+    start = 1 if profile.home_item else 0  # ArduPilot rewrites seq 0 with the real home
+    diffs: list[str] = []
+    for a, b in zip(sent[start:], got[start:], strict=True):
+        diffs.extend(_diff_one(a, b, profile))
+    return diffs
+
+
+def mission_warnings(mission: Mission) -> tuple[str, ...]:
+    """Things a pilot should know before flying this mission on its firmware (one line each)."""
+    profile = PROFILES[mission.firmware]
+    out: list[str] = []
+    for item in mission.positional_items:
+        name = f"item {item.seq} {command_name(item.command)}"
+        if item.frame == FRAME_TERRAIN and profile.firmware is Firmware.ARDUPILOT:
+            out.append(f"{name}: terrain frame; the vehicle follows its own terrain data, "
+                       "which must be loaded and may differ from ours")
+        elif item.frame not in profile.positional_frames:
+            out.append(f"{name}: frame {item.frame} is not accepted by "
+                       f"{profile.firmware.name} for a position")
+    if profile.home_item and not any(i.command in (NAV_TAKEOFF, NAV_VTOL_TAKEOFF)
+                                     for i in mission.items):
+        out.append("no NAV_TAKEOFF: ArduPilot refuses AUTO on the ground without one")
+    return tuple(dict.fromkeys(out))

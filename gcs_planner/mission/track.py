@@ -1,0 +1,113 @@
+"""Where a mission flies: AMSL positions of its flight items and the straight legs between them."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs_planner.errors import InputError
+from gcs_planner.mission.builder import HeightSource
+from gcs_planner.mission.commands import (
+    FRAME_RELATIVE,
+    FRAME_TERRAIN,
+    NAV_LAND,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_VTOL_LAND,
+    command_name,
+)
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.model import Home, Mission
+
+__all__ = ["TrackPoint", "item_alt_amsl", "flight_track", "track_array"]
+
+# NAV_ROI (80) and NAV_PATHPLANNING (81) carry a location the vehicle does not fly to.
+_NOT_FLOWN = frozenset({80, 81})
+
+
+@dataclass(frozen=True, slots=True)
+class TrackPoint:
+    """One vertex of the flight track: the item that put the vehicle there and where it is."""
+
+    seq: int
+    command: int
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+
+
+def _ground(terrain: HeightSource | None, lat: float, lon: float) -> float:
+    if terrain is None:
+        return math.nan
+    return float(np.asarray(terrain.height(np.array([lat]), np.array([lon])))[0])
+
+
+def item_alt_amsl(item: MissionItem, home: Home | None, terrain: HeightSource | None = None,
+                  *, lat_deg: float | None = None, lon_deg: float | None = None) -> float:
+    """Altitude AMSL (metres) of a positional item; NaN when it needs a DEM we lack.
+
+    Frame 3 adds the home altitude (InputError without a home); frame 10 adds the DEM
+    height at the item (or at ``lat_deg``/``lon_deg`` when the item says "here" with 0/0);
+    frames 0 and 2 are AMSL (ArduPilot reads MISSION on a position as AMSL).
+    """
+    if item.frame == FRAME_RELATIVE:
+        if home is None:
+            raise InputError(f"item {item.seq} is relative to home but the mission has no "
+                             "home position", field="home")
+        return home.alt_amsl_m + item.z
+    if item.frame == FRAME_TERRAIN:
+        lat = item.lat_deg if lat_deg is None else lat_deg
+        lon = item.lon_deg if lon_deg is None else lon_deg
+        return _ground(terrain, lat, lon) + item.z
+    return item.z
+
+
+def _flown(item: MissionItem) -> bool:
+    return item.positional and item.command < 100 and item.command not in _NOT_FLOWN
+
+
+def flight_track(mission: Mission, terrain: HeightSource | None = None
+                 ) -> tuple[TrackPoint, ...]:
+    """The vertices the vehicle flies through, in order (DO_JUMP loops are not followed).
+
+    Starts at the first flight item (the climb above home is vertical). An item with lat/lon
+    0/0 means "here" (ArduPilot), so takeoff climbs over home. LAND is approached at the
+    previous altitude and its descent is not a leg; RTL flies home at the current altitude
+    (the vehicle's RTL_ALT may differ).
+    """
+    home = mission.home
+    here = (home.lat_deg, home.lon_deg) if home else None
+    alt = math.nan
+    points: list[TrackPoint] = []
+    for item in mission.items:
+        if item.command == NAV_RETURN_TO_LAUNCH and home is not None and points:
+            points.append(TrackPoint(item.seq, item.command, home.lat_deg, home.lon_deg, alt))
+            continue
+        if not _flown(item):
+            continue
+        if item.x == 0 and item.y == 0 and here is not None:
+            lat, lon = here
+        else:
+            lat, lon = item.lat_deg, item.lon_deg
+        if item.command not in (NAV_LAND, NAV_VTOL_LAND) or not points:
+            alt = item_alt_amsl(item, home, terrain, lat_deg=lat, lon_deg=lon)
+        points.append(TrackPoint(item.seq, item.command, lat, lon, alt))
+        here = (lat, lon)
+    return tuple(points)
+
+
+def track_array(track: tuple[TrackPoint, ...]) -> NDArray[np.float64]:
+    """(N, 3) array of (lat_deg, lon_deg, alt_amsl_m), the layout terrain.clearance takes.
+
+    Raises InputError if an altitude is unknown (terrain frame without ground data).
+    """
+    arr = np.array([(p.lat_deg, p.lon_deg, p.alt_amsl_m) for p in track], dtype=np.float64)
+    arr = arr.reshape(-1, 3)
+    for p in track:
+        if math.isnan(p.alt_amsl_m):
+            raise InputError(f"item {p.seq} {command_name(p.command)}: altitude above "
+                             "terrain but no ground height there (DEM void or outside)",
+                             field="terrain")
+    return arr

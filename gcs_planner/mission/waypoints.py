@@ -1,0 +1,195 @@
+"""QGC WPL ``.waypoints`` files: one strict writer, one tolerant reader (NOTES 3.1)."""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from gcs_planner.errors import InputError
+from gcs_planner.fileio import write_text_atomic
+from gcs_planner.mission.commands import DO_JUMP, canonical_frame, has_location
+from gcs_planner.mission.items import (
+    ItemValueError,
+    MissionItem,
+    lat_to_e7,
+    lon_to_e7,
+    sanitize_params,
+)
+from gcs_planner.mission.model import Firmware, Home, Mission
+
+__all__ = ["format_waypoints", "parse_waypoints", "save_waypoints", "load_waypoints"]
+
+logger = logging.getLogger(__name__)
+
+HEADER = "QGC WPL 110"
+COLUMNS = ("index", "current", "frame", "command", "param1", "param2", "param3", "param4",
+           "latitude", "longitude", "altitude", "autocontinue")
+_INT_COLUMNS = frozenset({0, 1, 2, 3, 11})
+_INT_RE = re.compile(r"[+-]?\d+", re.ASCII)
+_FLOAT_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?nan", re.ASCII | re.I)
+# "QGC WPL 100" and "QGC WPL PB 110" are what pymavlink also accepts as 110 (home row 0).
+_HEADERS = {"QGC WPL 110": True, "QGC WPL 100": True, "QGC WPL PB 110": True,
+            "QGC WPL 120": False}
+
+
+def _num(value: float, decimals: int) -> str:
+    # %-formatting ignores the locale, so the decimal point is always "." (QGC #6784).
+    # NaN becomes 0: QGC and Mission Planner cannot read "nan"; + 0.0 drops a negative zero.
+    return f"{(0.0 if math.isnan(value) else value) + 0.0:.{decimals}f}"
+
+
+def _row(index: int, item: MissionItem) -> str:
+    params = list(item.params)
+    if item.command == DO_JUMP:
+        params[0] += 1  # file INDEX counts the home row
+    if item.positional:
+        x, y = _num(item.lat_deg, 8), _num(item.lon_deg, 8)
+    else:
+        x, y = _num(float(item.x), 8), _num(float(item.y), 8)
+    fields = [str(index), str(item.current), str(item.frame), str(item.command),
+              *(_num(p, 8) for p in params), x, y, _num(item.z, 6), str(item.autocontinue)]
+    return "\t".join(fields)
+
+
+def format_waypoints(mission: Mission) -> str:
+    """QGC WPL 110 text: header, home row 0, one TAB-separated 12-field row per item, LF.
+
+    Lat/lon get 8 decimals, z 6, other params 8; NaN params are written as 0.
+    """
+    home = mission.home
+    lat, lon, alt = (home.lat_deg, home.lon_deg, home.alt_amsl_m) if home else (0.0, 0.0, 0.0)
+    lines = [HEADER, "\t".join(["0", "1", "0", "16", *(["0.00000000"] * 4), _num(lat, 8),
+                                _num(lon, 8), _num(alt, 6), "1"])]
+    lines += [_row(item.seq + 1, item) for item in mission.items]
+    return "\n".join(lines) + "\n"
+
+
+def save_waypoints(mission: Mission, path: str | os.PathLike[str]) -> None:
+    """Write ``mission`` as a .waypoints file atomically (old file or new, never half)."""
+    write_text_atomic(path, format_waypoints(mission))
+
+
+@dataclass(frozen=True, slots=True)
+class _Row:
+    line: int
+    ints: tuple[int, int, int, int, int]  # index, current, frame, command, autocontinue
+    floats: tuple[float, ...]  # param1..param4, p5, p6, p7
+
+
+def _split_row(text: str, line: int, where: str) -> _Row:
+    fields = text.split()  # tabs or spaces, as pymavlink and Mission Planner read
+    if len(fields) != 12:
+        raise InputError(f"expected 12 fields, got {len(fields)}", path=where, line=line,
+                         field="row")
+    ints, floats = [], []
+    for col, token in enumerate(fields):
+        name = COLUMNS[col]
+        if col in _INT_COLUMNS:
+            if not _INT_RE.fullmatch(token):
+                raise InputError(f"not an integer: {token!r}", path=where, line=line, field=name)
+            ints.append(int(token))
+        elif _FLOAT_RE.fullmatch(token):
+            floats.append(float(token))
+        else:
+            hint = " (decimal comma? use '.')" if "," in token else ""
+            raise InputError(f"not a number: {token!r}{hint}", path=where, line=line,
+                             field=name)
+    return _Row(line, tuple(ints), tuple(floats))  # type: ignore[arg-type]
+
+
+def _rows(text: str, where: str) -> tuple[bool, list[_Row]]:
+    lines = [(n, s.strip()) for n, s in enumerate(text.splitlines(), start=1)]
+    lines = [(n, s) for n, s in lines if s and not s.startswith("#")]
+    if not lines:
+        raise InputError("empty file, expected a 'QGC WPL 110' header", path=where, line=1,
+                         field="header")
+    number, header = lines[0]
+    has_home = _HEADERS.get(" ".join(header.split()))
+    if has_home is None:
+        raise InputError(f"expected 'QGC WPL 110' or 'QGC WPL 120', got {header[:40]!r}",
+                         path=where, line=number, field="header")
+    rows = [_split_row(s, n, where) for n, s in lines[1:]]
+    for expected, row in enumerate(rows):
+        if row.ints[0] != expected:
+            raise InputError(f"index {row.ints[0]} out of order, expected {expected}",
+                             path=where, line=row.line, field="index")
+    return has_home, rows
+
+
+def _home(row: _Row, where: str) -> Home:
+    if row.ints[3] not in (0, 16):  # old Mission Planner files have command 0 on the home row
+        raise InputError(f"row 0 must be the home (command 16), got {row.ints[3]}",
+                         path=where, line=row.line, field="command")
+    lat, lon, alt = row.floats[4:7]
+    try:
+        return Home(lat_to_e7(lat), lon_to_e7(lon), alt)
+    except ItemValueError as err:
+        raise InputError(str(err), path=where, line=row.line, field=err.field) from None
+
+
+def _raw_int(value: float, field: str) -> int:
+    if not math.isfinite(value):
+        raise ItemValueError(field, f"{field} must be finite, got {value}")
+    if not value.is_integer():
+        logger.debug("%s %r rounded: MISSION_ITEM_INT carries it as int32", field, value)
+    return round(value)
+
+
+def _item(row: _Row, seq: int, jump_offset: int) -> MissionItem:
+    _, current, frame, command, autocontinue = row.ints
+    frame = canonical_frame(frame)
+    p1, p2, p3, p4, p5, p6, p7 = row.floats
+    if has_location(command, frame):
+        x, y = lat_to_e7(p5), lon_to_e7(p6)
+    else:
+        x, y = _raw_int(p5, "latitude"), _raw_int(p6, "longitude")
+    if command == DO_JUMP:
+        p1 -= jump_offset
+    params = sanitize_params(command, (p1, p2, p3, p4))
+    return MissionItem(seq, frame, command, current, autocontinue, *params, x, y, p7)
+
+
+_FIELD_COLUMN = {"x": "latitude", "y": "longitude", "z": "altitude", "seq": "index"}
+
+
+def parse_waypoints(text: str, *, path: str = "<text>",
+                    firmware: Firmware = Firmware.ARDUPILOT) -> Mission:
+    """Read QGC WPL 110/120 text (LF or CRLF, tabs or spaces, ``#`` lines skipped).
+
+    Row 0 of a 110 file is the home; 120 files have none. Frames 5/6/11 read as 0/3/10,
+    NaN params become 0 where the autopilot rejects NaN. ``firmware`` is the profile to
+    attach (the format does not record it). Raises InputError naming path, line and field.
+    """
+    has_home, rows = _rows(text, path)
+    home = _home(rows.pop(0), path) if has_home and rows else None
+    offset = 1 if has_home else 0
+    items = []
+    for seq, row in enumerate(rows):
+        try:
+            items.append(_item(row, seq, offset))
+        except ItemValueError as err:
+            raise InputError(str(err), path=path, line=row.line,
+                             field=_FIELD_COLUMN.get(err.field, err.field)) from None
+    try:
+        return Mission(tuple(items), home, firmware)
+    except ItemValueError as err:
+        line = rows[err.index].line if err.index is not None else None
+        raise InputError(str(err), path=path, line=line, field=err.field) from None
+
+
+def load_waypoints(path: str | os.PathLike[str], *,
+                   firmware: Firmware = Firmware.ARDUPILOT) -> Mission:
+    """Read a .waypoints file; see ``parse_waypoints``. Unreadable files raise InputError."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as err:
+        raise InputError(f"cannot read: {err.strerror}", path=str(path)) from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InputError(f"not UTF-8 text (byte {err.start})", path=str(path)) from None
+    return parse_waypoints(text, path=str(path), firmware=firmware)

@@ -1,0 +1,55 @@
+"""Shared sample missions and helpers for the mission tests (not a test module)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from gcs_planner.mission import BuildOptions, Finish, Firmware, Home, Mission, build_mission
+from gcs_planner.mission.items import MissionItem
+
+EXAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "mavlink" / "examples"
+HOME = Home.from_deg(46.518, 6.566, 412.0)
+NODES = np.array([
+    [46.5180000, 6.5660000, 450.0],
+    [46.5191234, 6.5674567, 470.25],
+    [46.5203333, 6.5689111, 480.5],
+    [46.5215123, 6.5701234, 455.123456],
+])
+
+
+def sample_mission(firmware: Firmware = Firmware.ARDUPILOT, finish: Finish = Finish.LAND,
+                   **options: object) -> Mission:
+    """A built mission over the NOTES example area."""
+    opts = BuildOptions(firmware=firmware, finish=finish, cruise_speed_m_s=8.5, **options)
+    return build_mission(NODES, HOME, opts)
+
+
+def assert_items_equal(a: MissionItem, b: MissionItem, *, nan_as_zero: bool = False) -> None:
+    """Every field equal; lat/lon exact ints, z to 1e-6 m, params exact (NaN == NaN)."""
+    for name in ("seq", "frame", "command", "current", "autocontinue", "x", "y",
+                 "mission_type"):
+        assert getattr(a, name) == getattr(b, name), (name, a, b)
+    assert abs(a.z - b.z) <= 1e-6, (a, b)
+    for pa, pb in zip(a.params, b.params, strict=True):
+        if nan_as_zero and math.isnan(pa):
+            pa = 0.0
+        assert (math.isnan(pa) and math.isnan(pb)) or abs(pa - pb) <= 1e-8, (a, b)
+
+
+def assert_missions_equal(a: Mission, b: Mission, *, nan_as_zero: bool = False,
+                          header: bool = True) -> None:
+    """Items, home and firmware equal (speeds and vehicle type too when ``header``)."""
+    assert len(a.items) == len(b.items)
+    for ia, ib in zip(a.items, b.items, strict=True):
+        assert_items_equal(ia, ib, nan_as_zero=nan_as_zero)
+    assert (a.home is None) == (b.home is None)
+    if a.home is not None:
+        assert (a.home.lat_e7, a.home.lon_e7) == (b.home.lat_e7, b.home.lon_e7)
+        assert abs(a.home.alt_amsl_m - b.home.alt_amsl_m) <= 1e-6
+    assert a.firmware == b.firmware
+    if header:
+        assert (a.vehicle_type, a.cruise_speed_m_s, a.hover_speed_m_s) == (
+            b.vehicle_type, b.cruise_speed_m_s, b.hover_speed_m_s)
