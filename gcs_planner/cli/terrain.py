@@ -1,0 +1,168 @@
+"""``gcs-planner terrain``: look inside DEM files (``info``) and query a height (``height``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from rich.table import Table
+
+from gcs_planner.cli.ui import Ui
+from gcs_planner.terrain.dem import Dem, TileSet, tile_key, tile_name
+from gcs_planner.terrain.io import load_dem
+
+__all__ = ["register", "dem_summary", "info_table", "tiles_table", "height_answer"]
+
+EXIT_OK, EXIT_NO_HEIGHT = 0, 1  # no height at the point: a failed lookup, not bad input
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def dem_summary(dem: Dem) -> dict[str, Any]:
+    """JSON-ready facts about one tile (bounds are post centres, degrees; spacing metres)."""
+    b = dem.bounds
+    h = dem.heights
+    valid = h[~np.isnan(h)]
+    ns_m, ew_m = dem.spacing_m
+    key = tile_key((b.south + b.north) / 2, (b.west + b.east) / 2)
+    return {
+        "file": dem.source,
+        "cell": tile_name(int(key[0]), int(key[1])),
+        "rows": dem.shape[0],
+        "cols": dem.shape[1],
+        "bounds": {"south": b.south, "west": b.west, "north": b.north, "east": b.east},
+        "spacing_deg": {"lat": dem.dlat, "lon": dem.dlon},
+        "spacing_m": {"north_south": ns_m, "east_west": ew_m},
+        "resolution": dem.resolution,
+        "height_min_m": _finite_or_none(float(valid.min())) if valid.size else None,
+        "height_max_m": _finite_or_none(float(valid.max())) if valid.size else None,
+        "voids": dem.void_count,
+        "void_fraction": dem.void_count / h.size,
+        "vertical_datum": dem.vertical_datum,
+    }
+
+
+def _metres(value: float | None) -> str:
+    return "-" if value is None else f"{value:.0f}"
+
+
+def _rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    b, sp, deg = s["bounds"], s["spacing_m"], s["spacing_deg"]
+    return [
+        ("file", s["file"]),
+        ("cell", s["cell"]),
+        ("size", f"{s['rows']} rows x {s['cols']} columns"),
+        ("latitude", f"{b['south']:.6f} .. {b['north']:.6f} (post centres)"),
+        ("longitude", f"{b['west']:.6f} .. {b['east']:.6f} (post centres)"),
+        ("spacing", f"{deg['lat'] * 3600:.4g}\" x {deg['lon'] * 3600:.4g}\" = "
+                    f"{sp['north_south']:.1f} m N-S x {sp['east_west']:.1f} m E-W"),
+        ("resolution", s["resolution"]),
+        ("height", f"{_metres(s['height_min_m'])} .. {_metres(s['height_max_m'])} m"),
+        ("voids", f"{s['voids']} ({100 * s['void_fraction']:.2f} %)"),
+        ("vertical datum", s["vertical_datum"]),
+    ]
+
+
+def info_table(summary: dict[str, Any]) -> Table:
+    """One tile as a two-column table: where it is, how fine, heights, voids, datum."""
+    table = Table(title="DEM tile", show_header=False)
+    table.add_column("field", style="bold")
+    table.add_column("value", overflow="fold")
+    for name, value in _rows(summary):
+        table.add_row(name, value)
+    return table
+
+
+def tiles_table(summaries: list[dict[str, Any]]) -> Table:
+    """A tile set: one row per tile (cell, size, spacing, heights, voids, datum)."""
+    table = Table(title=f"{len(summaries)} DEM tiles")
+    for name in ("cell", "file", "size", "spacing (m)", "height (m)", "voids", "datum"):
+        table.add_column(name, justify="left" if name in ("cell", "file", "datum") else "right")
+    for s in summaries:
+        sp = s["spacing_m"]
+        table.add_row(
+            s["cell"], s["file"].rsplit("/", 1)[-1], f"{s['rows']}x{s['cols']}",
+            f"{sp['north_south']:.1f} x {sp['east_west']:.1f}",
+            f"{_metres(s['height_min_m'])}..{_metres(s['height_max_m'])}", str(s["voids"]),
+            s["vertical_datum"],
+        )
+    return table
+
+
+def _tiles(terrain: Dem | TileSet) -> list[Dem]:
+    return list(terrain.tiles) if isinstance(terrain, TileSet) else [terrain]
+
+
+def _info(args: argparse.Namespace, ui: Ui) -> int:
+    summaries = [dem_summary(d) for d in _tiles(load_dem(args.file))]
+    if args.json:
+        data: Any = summaries if len(summaries) > 1 else summaries[0]
+        ui.out.print_json(json.dumps(data, allow_nan=False))
+    elif len(summaries) == 1:
+        ui.out.print(info_table(summaries[0]))
+    else:
+        ui.out.print(tiles_table(summaries))
+    return EXIT_OK
+
+
+def height_answer(terrain: Dem | TileSet, lat: float, lon: float) -> dict[str, Any]:
+    """``{"lat", "lon", "height_m", "status"}`` with status ``ok``, ``void`` or ``outside``."""
+    height = float(terrain.height(lat, lon))
+    if not bool(terrain.contains(lat, lon)):
+        status = "outside"
+    elif math.isnan(height):
+        status = "void"
+    else:
+        status = "ok"
+    return {"lat": lat, "lon": lon, "height_m": height if status == "ok" else None,
+            "status": status}
+
+
+def _height(args: argparse.Namespace, ui: Ui) -> int:
+    answer = height_answer(load_dem(args.file), args.lat, args.lon)
+    if args.json:
+        ui.out.print_json(json.dumps(answer))
+    elif answer["status"] == "ok":
+        ui.out.print(f"{answer['height_m']:.1f} m")
+    elif answer["status"] == "void":
+        ui.out.print(f"void: no height at {args.lat}, {args.lon} (void in the DEM)")
+    else:
+        ui.out.print(f"outside: {args.lat}, {args.lon} is not covered by {args.file}")
+    return EXIT_OK if answer["status"] == "ok" else EXIT_NO_HEIGHT
+
+
+def _degrees(limit: float) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number of degrees, got {text!r}") from None
+        if not -limit <= value <= limit:
+            raise argparse.ArgumentTypeError(f"must be in -{limit:g}..{limit:g}, got {value:g}")
+        return value
+
+    parse.__name__ = f"degrees in -{limit:g}..{limit:g}"
+    return parse
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Install ``terrain info`` and ``terrain height``."""
+    group = subparsers.add_parser("terrain", help="inspect DEM tiles and query heights")
+    commands = group.add_subparsers(dest="terrain_command", metavar="COMMAND", required=True)
+    info = commands.add_parser("info", help="bounds, size, spacing, heights, voids, datum")
+    info.add_argument("file", help="DEM file (.hgt, .hgt.zip, .tif, .npz) or folder of tiles")
+    info.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    info.set_defaults(func=_info)
+    height = commands.add_parser(
+        "height", help="bilinear height (m) at a point; exit 1 if void or outside")
+    height.add_argument("file", help="DEM file or folder of tiles")
+    height.add_argument("lat", type=_degrees(90), help="latitude, degrees (south negative)")
+    height.add_argument("lon", type=_degrees(180), help="longitude, degrees (west negative)")
+    height.add_argument("--json", action="store_true", help="print JSON")
+    height.set_defaults(func=_height)
