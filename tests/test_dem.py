@@ -2,6 +2,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gcs_planner.terrain.dem import Dem, TileSet, local_radii_m, tile_key, tile_name
 
@@ -139,3 +141,15 @@ def test_tileset_bounds_spacing_and_duplicate_cells():
         TileSet([south, plane_dem(44.0, -72.0)])
     with pytest.raises(ValueError, match="at least one"):
         TileSet([])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(44.0, 45.0), st.floats(-72.0, -71.0), st.integers(0, 2**32 - 1))
+def test_bilinear_height_never_leaves_its_cell_corner_range(lat, lon, seed):
+    heights = np.random.default_rng(seed).uniform(-50, 3000, (6, 6))
+    dem = Dem(heights, lat0=45.0, lon0=-72.0, dlat=0.2, dlon=0.2)
+    r = min(int((45.0 - lat) / 0.2), 4)
+    c = min(int((lon + 72.0) / 0.2), 4)
+    corners = heights[r:r + 2, c:c + 2]
+    h = float(dem.height(lat, lon))
+    assert corners.min() - 1e-9 <= h <= corners.max() + 1e-9
