@@ -53,3 +53,36 @@ def assert_missions_equal(a: Mission, b: Mission, *, nan_as_zero: bool = False,
     if header:
         assert (a.vehicle_type, a.cruise_speed_m_s, a.hover_speed_m_s) == (
             b.vehicle_type, b.cruise_speed_m_s, b.hover_speed_m_s)
+
+
+RIDGE_LON = 6.53
+RIDGE_HOME = Home.from_deg(46.50, 6.50, 400.0)
+
+
+def ridge_heights() -> np.ndarray:
+    """SRTM3 posts of cell N46E006: flat 400 m with a north-south ridge (650 m) at 6.53 E."""
+    side = 1201
+    lon = 6.0 + np.arange(side) / (side - 1)
+    ridge = 250.0 * np.exp(-0.5 * ((lon - RIDGE_LON) / 0.002) ** 2)
+    return np.tile(400.0 + ridge, (side, 1))
+
+
+def ridge_dem():
+    """The ridge cell as a terrain ``Dem`` (rows north to south)."""
+    from gcs_planner.terrain.dem import Dem
+
+    return Dem(ridge_heights(), lat0=47.0, lon0=6.0, dlat=1 / 1200, dlon=1 / 1200)
+
+
+def write_ridge_hgt(folder: Path) -> Path:
+    """Write the ridge cell as ``N46E006.hgt`` in ``folder``."""
+    from gcs_planner.terrain.srtm import write_hgt
+
+    return write_hgt(ridge_heights(), folder, 46, 6)
+
+
+def ridge_mission(alt_amsl_m: float = 500.0) -> Mission:
+    """West to east across the ridge: both waypoints 100 m above the flat ground."""
+    nodes = np.array([[46.50, 6.50, alt_amsl_m], [46.50, 6.56, alt_amsl_m]])
+    return build_mission(nodes, RIDGE_HOME, BuildOptions(takeoff_alt_m=100.0,
+                                                          finish=Finish.RTL))

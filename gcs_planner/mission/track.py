@@ -20,8 +20,10 @@ from gcs_planner.mission.commands import (
 )
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home, Mission
+from gcs_planner.terrain.clearance import PathClearance, leg_clearance
+from gcs_planner.terrain.dem import Terrain
 
-__all__ = ["TrackPoint", "item_alt_amsl", "flight_track", "track_array"]
+__all__ = ["TrackPoint", "item_alt_amsl", "flight_track", "track_array", "mission_clearance"]
 
 # NAV_ROI (80) and NAV_PATHPLANNING (81) carry a location the vehicle does not fly to.
 _NOT_FLOWN = frozenset({80, 81})
@@ -111,3 +113,20 @@ def track_array(track: tuple[TrackPoint, ...]) -> NDArray[np.float64]:
                              "terrain but no ground height there (DEM void or outside)",
                              field="terrain")
     return arr
+
+
+def mission_clearance(mission: Mission, terrain: Terrain, *, step_m: float | None = None
+                      ) -> tuple[tuple[TrackPoint, ...], PathClearance | None]:
+    """The flight track and each leg's minimum clearance above ``terrain``.
+
+    Leg i joins track points i and i+1, so it ends at item ``track[i + 1].seq``. The
+    clearance is None when the track has fewer than two points. Raises InputError for a
+    track the sampler refuses (e.g. across the antimeridian) or an unknown altitude.
+    """
+    track = flight_track(mission, terrain)
+    if len(track) < 2:
+        return track, None
+    try:
+        return track, leg_clearance(track_array(track), terrain, step_m=step_m)
+    except ValueError as err:
+        raise InputError(f"cannot sample the mission's legs: {err}", field="track") from None

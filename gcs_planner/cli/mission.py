@@ -1,0 +1,201 @@
+"""``show``, ``check``, ``convert``: look at, check against terrain and convert mission files."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from rich import box
+from rich.table import Table
+
+from gcs_planner.cli.ui import Ui
+from gcs_planner.errors import InputError
+from gcs_planner.mission.commands import command_name, frame_name
+from gcs_planner.mission.files import load_mission, save_mission
+from gcs_planner.mission.model import Firmware, Mission
+from gcs_planner.mission.profiles import PROFILES, mission_warnings
+from gcs_planner.mission.track import TrackPoint, item_alt_amsl, mission_clearance
+from gcs_planner.terrain.clearance import PathClearance
+
+__all__ = ["register", "mission_table", "legs_table"]
+
+DEFAULT_CLEARANCE_M = 10.0
+
+
+def _metres(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of metres, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be >= 0 metres, got {text}")
+    return value
+
+
+def _firmware(text: str) -> Firmware:
+    try:
+        return Firmware.parse(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def register(subparsers: Any) -> None:
+    """Install ``show``, ``check`` and ``convert``."""
+    fw = {"type": _firmware, "default": None, "metavar": "{ardupilot,px4}",
+          "help": "firmware profile (a .waypoints file does not say; default ardupilot)"}
+    show = subparsers.add_parser("show", help="table of a .waypoints/.plan mission")
+    show.add_argument("file", type=Path)
+    show.add_argument("--dem", type=Path, help="DEM file or folder: adds AGL and leg clearance")
+    show.add_argument("--firmware", **fw)
+    show.set_defaults(func=run_show)
+    check = subparsers.add_parser("check", help="check every leg's clearance above terrain; "
+                                  "exit 1 when unsafe")
+    check.add_argument("file", type=Path)
+    check.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
+    check.add_argument("--clearance", type=_metres, default=DEFAULT_CLEARANCE_M, metavar="M",
+                       help=f"required clearance in metres (default {DEFAULT_CLEARANCE_M:g})")
+    check.add_argument("--firmware", **fw)
+    check.set_defaults(func=run_check)
+    convert = subparsers.add_parser("convert", help="convert between .waypoints, .plan and "
+                                    ".geojson (by suffix)")
+    convert.add_argument("input", type=Path)
+    convert.add_argument("output", type=Path)
+    convert.add_argument("--dem", type=Path, help="DEM for AGL in a GeoJSON export")
+    convert.add_argument("--firmware", **fw)
+    convert.set_defaults(func=run_convert)
+
+
+def _load_dem(path: Path | None) -> Any:
+    if path is None:
+        return None
+    from gcs_planner.terrain.io import load_dem
+
+    return load_dem(path)
+
+
+_FRAME_LABELS = {0: "AMSL", 2: "MISSION", 3: "REL HOME", 10: "TERRAIN"}
+
+
+def _frame_label(frame: int) -> str:
+    """Frame number plus what its altitude means (the classic mix-up, NOTES 5.10)."""
+    return f"{frame} {_FRAME_LABELS.get(frame, frame_name(frame))}"
+
+
+def _fmt(value: float, digits: int = 1) -> str:
+    return "-" if math.isnan(value) else f"{value:.{digits}f}"
+
+
+def _leg_by_seq(track: tuple[TrackPoint, ...], clearance: PathClearance | None
+                ) -> dict[int, float]:
+    if clearance is None:
+        return {}
+    return {track[i + 1].seq: float(clearance.min_clearance_m[i])
+            for i in range(clearance.n_legs)}
+
+
+def mission_table(mission: Mission, *, terrain: Any = None, title: str = "") -> Table:
+    """A rich table of the items as the vehicle numbers them (ArduPilot: home at seq 0),
+    with AMSL, and given ``terrain`` the AGL of each item and the minimum clearance of the
+    leg that ends there.
+    """
+    legs = _leg_by_seq(*mission_clearance(mission, terrain)) if terrain is not None else {}
+    table = Table(title=title or None, box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1),
+                  pad_edge=False)
+    for name in ("seq", "command", "frame", "lat", "lon", "alt", "AMSL"):
+        left = name in ("command", "frame")
+        table.add_column(name, justify="left" if left else "right", no_wrap=True)
+    if terrain is not None:
+        table.add_column("AGL", justify="right")
+        table.add_column("leg min clr", justify="right")
+    offset = 1 if PROFILES[mission.firmware].home_item else 0
+    home = mission.home
+    if offset:
+        lat, lon, alt = (home.lat_deg, home.lon_deg, home.alt_amsl_m) if home else (0, 0, 0)
+        row = ["0", "HOME", _frame_label(0), f"{lat:.7f}", f"{lon:.7f}", f"{alt:.2f}", f"{alt:.1f}"]
+        table.add_row(*row, *(["", ""] if terrain is not None else []))
+    for item in mission.items:
+        table.add_row(*_item_row(item, mission, terrain, legs, offset))
+    return table
+
+
+def _item_row(item: Any, mission: Mission, terrain: Any, legs: dict[int, float],
+              offset: int) -> list[str]:
+    if item.positional:
+        amsl = item_alt_amsl(item, mission.home, terrain)
+        pos = [f"{item.lat_deg:.7f}", f"{item.lon_deg:.7f}", f"{item.z:.2f}", _fmt(amsl)]
+    else:
+        amsl, pos = math.nan, ["", "", "", ""]
+    row = [str(item.seq + offset), command_name(item.command), _frame_label(item.frame), *pos]
+    if terrain is not None:
+        agl = math.nan
+        if item.positional and not math.isnan(amsl) and (item.x or item.y):
+            agl = amsl - float(terrain.height([item.lat_deg], [item.lon_deg])[0])
+        leg = legs.get(item.seq)
+        row += [_fmt(agl) if item.positional else "", "" if leg is None else _fmt(leg)]
+    return row
+
+
+def legs_table(track: tuple[TrackPoint, ...], clearance: PathClearance, required_m: float,
+               offset: int) -> Table:
+    """One row per leg: its end items, min clearance, where, length, and OK/LOW/NO DATA."""
+    table = Table(title=f"legs, required clearance {required_m:g} m", box=box.SIMPLE_HEAD,
+                  padding=(0, 0, 0, 1), pad_edge=False)
+    for name in ("leg", "from", "to", "min clr m", "at lat", "at lon", "length m", "status"):
+        table.add_column(name, justify="right" if name != "status" else "left")
+    bad = clearance.violations(required_m)
+    for i, leg in enumerate(clearance.legs()):
+        status = "NO DATA" if leg.unknown else ("LOW" if bad[i] else "OK")
+        style = "red" if bad[i] else None
+        table.add_row(str(i), str(track[i].seq + offset), str(track[i + 1].seq + offset),
+                      _fmt(leg.min_clearance_m), _fmt(leg.min_lat, 6), _fmt(leg.min_lon, 6),
+                      _fmt(leg.length_m, 0), status, style=style)
+    return table
+
+
+def _warn_all(ui: Ui, mission: Mission) -> None:
+    for warning in mission_warnings(mission):
+        ui.warn(warning)
+
+
+def run_show(args: argparse.Namespace, ui: Ui) -> int:
+    mission = load_mission(args.file, firmware=args.firmware)
+    terrain = _load_dem(args.dem)
+    title = f"{args.file.name}: {len(mission.items)} items, {mission.firmware.name}"
+    ui.out.print(mission_table(mission, terrain=terrain, title=title))
+    _warn_all(ui, mission)
+    return 0
+
+
+def run_check(args: argparse.Namespace, ui: Ui) -> int:
+    mission = load_mission(args.file, firmware=args.firmware)
+    terrain = _load_dem(args.dem)
+    _warn_all(ui, mission)
+    track, clearance = mission_clearance(mission, terrain)
+    if clearance is None:
+        ui.warn("fewer than two flight positions: no legs to check")
+        return 0
+    offset = 1 if PROFILES[mission.firmware].home_item else 0
+    ui.out.print(legs_table(track, clearance, args.clearance, offset))
+    bad = [i for i, flag in enumerate(clearance.violations(args.clearance)) if flag]
+    if bad:
+        legs = ", ".join(f"{i} (seq {track[i].seq + offset}->{track[i + 1].seq + offset}, "
+                         f"{_fmt(float(clearance.min_clearance_m[i]))} m)" for i in bad)
+        ui.error(f"{args.file}: unsafe: {len(bad)} of {clearance.n_legs} legs below "
+                 f"{args.clearance:g} m clearance or without DEM data: legs {legs}")
+        return 1
+    ui.out.print(f"OK: every leg clears the terrain by >= {args.clearance:g} m "
+                 f"(lowest {clearance.min_clearance:.1f} m)")
+    return 0
+
+
+def run_convert(args: argparse.Namespace, ui: Ui) -> int:
+    mission = load_mission(args.input, firmware=args.firmware)
+    terrain = _load_dem(args.dem)
+    if args.output.resolve() == args.input.resolve():
+        raise InputError("output is the input file; choose another name", path=str(args.output))
+    save_mission(mission, args.output, terrain=terrain)
+    _warn_all(ui, mission)
+    ui.out.print(f"wrote {args.output} ({len(mission.items)} items)")
+    return 0

@@ -1,0 +1,144 @@
+"""CLI show / check / convert on the shared examples, our exports and a generated ridge DEM."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from mission_samples import EXAMPLES, ridge_mission, write_ridge_hgt
+
+from gcs_planner.cli import main
+from gcs_planner.mission import save_mission
+from gcs_planner.mission.waypoints import format_waypoints, load_waypoints
+
+
+@pytest.fixture(autouse=True)
+def wide_console(monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")
+
+
+@pytest.fixture(scope="module")
+def ridge_hgt(tmp_path_factory):
+    return write_ridge_hgt(tmp_path_factory.mktemp("dem"))
+
+
+def _examples() -> list:
+    if not EXAMPLES.is_dir():
+        pytest.skip(f"shared examples folder missing: {EXAMPLES}")
+    return [EXAMPLES / "example.waypoints", EXAMPLES / "example.plan"]
+
+
+@pytest.mark.parametrize("name", ["example.waypoints", "example.plan"])
+def test_show_lists_the_shared_examples(capsys, name):
+    path = next(p for p in _examples() if p.name == name)
+    assert main(["show", str(path)]) == 0
+    out = capsys.readouterr().out
+    for text in ("HOME", "NAV_TAKEOFF", "DO_CHANGE_SPEED", "46.5191234", "470.50",
+                 "NAV_RETURN_TO_LAUNCH", "3 REL HOME"):
+        assert text in out
+
+
+def test_show_with_dem_adds_agl_and_leg_clearance(capsys, tmp_path, ridge_hgt):
+    path = tmp_path / "ridge.plan"
+    save_mission(ridge_mission(), path)
+    assert main(["show", str(path), "--dem", str(ridge_hgt)]) == 0
+    out = capsys.readouterr().out
+    assert "AGL" in out and "leg min clr" in out and "-150." in out
+
+
+@pytest.mark.parametrize("name", ["example.waypoints", "example.plan"])
+def test_check_passes_the_examples_over_flat_ground(capsys, ridge_hgt, name):
+    path = next(p for p in _examples() if p.name == name)
+    assert main(["check", str(path), "--dem", str(ridge_hgt), "--clearance", "10"]) == 0
+    assert "OK: every leg clears the terrain by >= 10 m" in capsys.readouterr().out
+
+
+def test_check_fails_a_leg_through_a_ridge_with_high_end_points(capsys, tmp_path, ridge_hgt):
+    path = tmp_path / "ridge.waypoints"
+    save_mission(ridge_mission(), path)
+    assert main(["check", str(path), "--dem", str(ridge_hgt)]) == 1
+    captured = capsys.readouterr()
+    assert "LOW" in captured.out
+    # Out across the ridge and RTL back across it; the takeoff climb (leg 0) is fine.
+    assert "unsafe: 2 of 3 legs below 10 m" in captured.err
+    assert "legs 1 (seq 3->4, -150.0 m), 2 (seq 4->5, -150.0 m)" in captured.err
+    high = tmp_path / "high.waypoints"
+    save_mission(ridge_mission(700.0), high)
+    assert main(["check", str(high), "--dem", str(ridge_hgt), "--clearance", "30"]) == 0
+
+
+def test_check_outside_the_dem_is_unsafe_no_data(capsys, tmp_path, ridge_hgt):
+    wp = _examples()[0]
+    text = wp.read_text().replace("46.5", "45.5")  # move the mission off the tile
+    moved = tmp_path / "moved.waypoints"
+    moved.write_text(text)
+    assert main(["check", str(moved), "--dem", str(ridge_hgt)]) == 1
+    assert "NO DATA" in capsys.readouterr().out
+
+
+def test_check_requires_a_dem(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["check", "x.waypoints"])
+    assert info.value.code == 2
+
+
+def test_convert_waypoints_plan_waypoints_is_exact(capsys, tmp_path):
+    src = _examples()[0]
+    plan, back = tmp_path / "a.plan", tmp_path / "b.waypoints"
+    assert main(["convert", str(src), str(plan)]) == 0
+    assert main(["convert", str(plan), str(back)]) == 0
+    assert format_waypoints(load_waypoints(back)) == format_waypoints(load_waypoints(src))
+    assert json.loads(plan.read_text())["mission"]["firmwareType"] == 3
+
+
+def test_convert_to_geojson_with_dem(tmp_path, ridge_hgt):
+    src = _examples()[1]
+    out = tmp_path / "m.geojson"
+    assert main(["convert", str(src), str(out), "--dem", str(ridge_hgt)]) == 0
+    line = json.loads(out.read_text())["features"][0]
+    assert line["properties"]["agl_m"][0] == pytest.approx(42.0, abs=0.01)
+
+
+BAD_WAYPOINTS = {
+    "header": ("QGC WPL 999\n", "bad.waypoints:1: field 'header'"),
+    "11 fields": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\n",
+                  "bad.waypoints:2: field 'row'"),
+    "13 fields": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\t1\n",
+                  "bad.waypoints:2: field 'row'"),
+    "command": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"
+                "1\t0\t3\t16.5\t0\t0\t0\t0\t1\t2\t3\t1\n", "bad.waypoints:3: field 'command'"),
+    "lat 95": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"
+               "1\t0\t3\t16\t0\t0\t0\t0\t95\t2\t3\t1\n", "bad.waypoints:3: field 'latitude'"),
+    "frame": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"
+              "1\t0\t99\t16\t0\t0\t0\t0\t1\t2\t3\t1\n", "bad.waypoints:3: field 'frame'"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_WAYPOINTS))
+def test_bad_input_is_one_line_exit_2_and_leaves_the_output_untouched(capsys, tmp_path,
+                                                                      case):
+    text, expected = BAD_WAYPOINTS[case]
+    bad, out = tmp_path / "bad.waypoints", tmp_path / "out.plan"
+    bad.write_text(text)
+    out.write_text("previous content\n")
+    assert main(["convert", str(bad), str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expected in err
+    assert out.read_text() == "previous content\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.waypoints", "out.plan"]
+
+
+def test_plan_missing_home_is_exit_2_naming_the_json_path(capsys, tmp_path):
+    src = _examples()[1]
+    data = json.loads(src.read_text())
+    del data["mission"]["plannedHomePosition"]
+    bad, out = tmp_path / "bad.plan", tmp_path / "out.waypoints"
+    bad.write_text(json.dumps(data))
+    shutil.copy(_examples()[0], out)
+    before = out.read_bytes()
+    assert main(["show", str(bad)]) == 2
+    assert main(["convert", str(bad), str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.plan: field 'mission.plannedHomePosition': missing" in err
+    assert out.read_bytes() == before

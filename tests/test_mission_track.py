@@ -1,0 +1,75 @@
+"""Flight track: AMSL per vertex, takeoff over home, land approach, RTL; leg clearance."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from mission_samples import (
+    EXAMPLES,
+    HOME,
+    NODES,
+    RIDGE_LON,
+    ridge_dem,
+    ridge_mission,
+    sample_mission,
+)
+
+from gcs_planner.errors import InputError
+from gcs_planner.mission import AltitudeFrame
+from gcs_planner.mission.files import load_mission
+from gcs_planner.mission.track import flight_track, mission_clearance, track_array
+
+
+def test_track_climbs_over_home_then_follows_the_nodes_and_approaches_land_level():
+    track = flight_track(sample_mission())
+    assert (track[0].lat_deg, track[0].lon_deg, track[0].alt_amsl_m) == (
+        HOME.lat_deg, HOME.lon_deg, 442.0)
+    assert [p.alt_amsl_m for p in track[1:5]] == list(NODES[:, 2])
+    assert track[-1].command == 21 and track[-1].alt_amsl_m == NODES[-1, 2]
+
+
+def test_relative_and_amsl_missions_fly_the_same_track():
+    a = track_array(flight_track(sample_mission()))
+    b = track_array(flight_track(sample_mission(frame=AltitudeFrame.RELATIVE)))
+    assert a == pytest.approx(b, abs=1e-9)
+
+
+def test_rtl_returns_home_at_the_current_altitude():
+    track = flight_track(ridge_mission())
+    assert track[-1].command == 20
+    assert (track[-1].lat_deg, track[-1].lon_deg, track[-1].alt_amsl_m) == (46.5, 6.5, 500.0)
+
+
+def test_relative_altitude_without_home_is_an_input_error():
+    path = EXAMPLES / "example.waypoints"
+    if not path.exists():
+        pytest.skip(f"shared example missing: {path}")
+    mission = dataclasses.replace(load_mission(path), home=None)
+    with pytest.raises(InputError, match="relative to home but the mission has no home"):
+        flight_track(mission)
+
+
+def test_terrain_frame_without_ground_data_is_unknown_altitude():
+    base = ridge_mission()
+    items = tuple(dataclasses.replace(i, frame=10, z=100.0) if i.command == 16 else i
+                  for i in base.items)
+    mission = dataclasses.replace(base, items=items)
+    assert math.isnan(flight_track(mission)[1].alt_amsl_m)
+    assert flight_track(mission, ridge_dem())[1].alt_amsl_m == pytest.approx(500.0, abs=0.01)
+    with pytest.raises(InputError, match="no ground height"):
+        track_array(flight_track(mission))
+
+
+def test_clearance_catches_a_leg_through_a_ridge_with_safe_end_points():
+    track, clearance = mission_clearance(ridge_mission(), ridge_dem())
+    crossing = [i for i in range(clearance.n_legs)
+                if track[i + 1].command == 16 and track[i + 1].lon_deg == 6.56]
+    assert len(crossing) == 1
+    leg = clearance.leg(crossing[0])
+    assert leg.min_clearance_m == pytest.approx(-150.0, abs=2.0)
+    assert leg.min_lon == pytest.approx(RIDGE_LON, abs=0.001)
+    assert clearance.violations(10.0)[crossing[0]]
+    _, high = mission_clearance(ridge_mission(700.0), ridge_dem())
+    assert not high.violations(10.0).any()
