@@ -81,10 +81,13 @@ def test_files_saved_by_pymavlink_load_in_ours(tmp_path):
     loader = mavwp.MAVWPLoader()
     loader.load(str(source))
     loader.wp(2).comment = "a comment line pymavlink writes"
+    loader.wp(3).param4 = math.nan  # NAV_WAYPOINT yaw: pymavlink writes "nan"
+    loader.wp(2).param1 = math.nan  # DO_CHANGE_SPEED param1: NaN not allowed there
     resaved = tmp_path / "pymavlink.waypoints"
     loader.save(str(resaved))
-    assert "#" in resaved.read_text()
+    assert "#" in resaved.read_text() and "nan" in resaved.read_text()
     back = load_waypoints(resaved)
+    assert math.isnan(back.items[2].param4) and back.items[1].param1 == 0.0
     assert len(back.items) == loader.count() - 1
     for item in back.items:
         wp = loader.wp(item.seq + 1)
@@ -184,7 +187,11 @@ def _mission_strategy(nan: bool) -> st.SearchStrategy[Mission]:
     @st.composite
     def missions(draw: st.DrawFn) -> Mission:
         n = draw(st.integers(0, 8))
-        items = tuple(item(i, draw) for i in range(n))
+        items = [item(i, draw) for i in range(n)]
+        if n and draw(st.booleans()):  # a DO_JUMP back to any item, shifted by each format
+            items.append(MissionItem(n, 2, 177, param1=float(draw(st.integers(0, n - 1))),
+                                     param2=float(draw(st.integers(-1, 5)))))
+        items = tuple(items)
         home = HOME if draw(st.booleans()) else None
         return Mission(items, home, draw(st.sampled_from(list(Firmware))))
 

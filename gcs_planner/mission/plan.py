@@ -187,7 +187,11 @@ def _jump_ids(doc: _Doc, items: list[Any]) -> dict[int, int]:
 
 
 def dict_to_plan(data: Any, *, path: str = "<plan>") -> Mission:
-    """A Mission from a parsed .plan object; raises InputError naming the JSON path."""
+    """A Mission from a parsed .plan object; raises InputError naming the JSON path.
+
+    A .plan has no ``current`` flag (QGC sets it at upload), so items read back with 0;
+    null params are NaN where the autopilot allows it, else 0.
+    """
     doc = _Doc(path)
     mission = _header(doc, data)
     firmware_type = doc.get(mission, "firmwareType", "mission", int)

@@ -167,6 +167,9 @@ def mission_warnings(mission: Mission) -> tuple[str, ...]:
         if item.frame == FRAME_TERRAIN and profile.firmware is Firmware.ARDUPILOT:
             out.append(f"{name}: terrain frame; the vehicle follows its own terrain data, "
                        "which must be loaded and may differ from ours")
+        elif item.frame == FRAME_MISSION:
+            out.append(f"{name}: frame 2 (MISSION) on a position: ArduPilot reads the "
+                       "altitude as AMSL, PX4 rejects it; use frame 0 or 3")
         elif item.frame not in profile.positional_frames:
             out.append(f"{name}: frame {item.frame} is not accepted by "
                        f"{profile.firmware.name} for a position")
