@@ -120,31 +120,38 @@ def path_cost(x: FloatArray, y: FloatArray, z: FloatArray, ground: FloatArray,
     dx = x[1:] - x[:-1]
     dy = y[..., 1:] - y[..., :-1]
     dz = z[..., 1:] - z[..., :-1]
-    horizontal = np.sqrt(dx * dx + dy * dy)
-    length = np.sqrt(horizontal * horizontal + dz * dz).sum(axis=-1)  # eqs. (12)-(13)
+    # In-place arithmetic below: these arrays are tiny, so numpy's per-call overhead dominates.
+    horizontal = dy * dy
+    horizontal += dx * dx
+    length = dz * dz
+    length += horizontal
+    length = np.sqrt(length, out=length).sum(axis=-1)  # eqs. (12)-(13)
+    np.sqrt(horizontal, out=horizontal)
 
     # eq. (15) as the angle between consecutive horizontal projections, via atan2 for robustness
-    cross = dx[:-1] * dy[..., 1:] - dy[..., :-1] * dx[1:]
-    dot = dx[:-1] * dx[1:] + dy[..., :-1] * dy[..., 1:]
+    cross = dy[..., 1:] * dx[:-1]
+    cross -= dy[..., :-1] * dx[1:]
+    dot = dy[..., :-1] * dy[..., 1:]
+    dot += dx[:-1] * dx[1:]
     scale = config.penalty_scale
-    turn = _threshold_penalty(np.arctan2(np.abs(cross), dot), config.max_turn_rad,
+    turn = _threshold_penalty(np.arctan2(np.abs(cross, out=cross), dot), config.max_turn_rad,
                               config.k_turn * scale)  # eqs. (16)-(17)
-    climb = _threshold_penalty(np.arctan2(np.abs(dz), horizontal), config.max_climb_rad,
-                               config.k_climb * scale)  # eqs. (19)-(21)
+    climb = _threshold_penalty(np.arctan2(np.abs(dz, out=dz), horizontal),
+                               config.max_climb_rad, config.k_climb * scale)  # eqs. (19)-(21)
 
-    height = _height_violation(z, ground, config).sum(axis=-1)  # eqs. (22)-(23)
+    below = ground + config.clearance_m
+    below -= z
+    height = np.maximum(below, z - config.ceiling_m, out=below)  # eq. (22)
+    height = np.maximum(height, 0.0, out=height).sum(axis=-1)  # eq. (23)
     if config.check == "segments" and sample_ground is not None and sample_z is not None:
-        below = np.maximum(sample_ground + config.clearance_m - sample_z, 0.0)
-        height = height + below.sum(axis=(-2, -1))
-    height = config.k_height * height
+        below = sample_ground + config.clearance_m
+        below -= sample_z
+        height += np.maximum(below, 0.0, out=below).sum(axis=(-2, -1))
+    height *= config.k_height
     return CostBreakdown(length + turn + climb + height, length, turn, climb, height)
 
 
 def _threshold_penalty(angle_rad: FloatArray, limit_rad: float, weight: float) -> FloatArray:
     """Sum over the last axis of ``weight * angle`` where the angle exceeds its limit."""
-    return weight * (angle_rad * (angle_rad > limit_rad)).sum(axis=-1)
-
-
-def _height_violation(z: FloatArray, ground: FloatArray, config: CostConfig) -> FloatArray:
-    """max(z - h_max, h_min - z) where positive, else 0 (metres), per node."""
-    return np.maximum(np.maximum(z - config.ceiling_m, ground + config.clearance_m - z), 0.0)
+    angle_rad *= angle_rad > limit_rad
+    return weight * angle_rad.sum(axis=-1)

@@ -32,9 +32,10 @@ class Draws:
 
     def random(self, shape: tuple[int, ...]) -> FloatArray:
         """(B, *shape) uniform numbers; row b comes from generator b."""
-        if len(self.rngs) == 1:
-            return self.rngs[0].random(shape)[None]
-        return np.stack([rng.random(shape) for rng in self.rngs])
+        out = np.empty((len(self.rngs), *shape))
+        for row, rng in zip(out, self.rngs, strict=True):  # one call per run, not per agent
+            rng.random(out=row)
+        return out
 
 
 class Algorithm(Protocol):

@@ -69,12 +69,11 @@ class GsaState:
 
 def masses(F: FloatArray) -> FloatArray:
     """Normalized masses (eqs. 3-4) of costs F (B, P): best 1 before normalizing, worst 0."""
-    best = F.min(axis=-1, keepdims=True)
-    worst = F.max(axis=-1, keepdims=True)
-    span = best - worst
-    flat = span == 0  # all agents equal: every mass 1/N, as the reference code does
-    m = np.where(flat, 1.0, (F - worst) / np.where(flat, 1.0, span))
-    return m / m.sum(axis=-1, keepdims=True)
+    # m_i = (f_i - worst)/(best - worst); the denominator cancels in M_i = m_i / sum m_j
+    m = F.max(axis=-1, keepdims=True) - F
+    total = m.sum(axis=-1, keepdims=True)
+    flat = total == 0  # all agents equal: every mass 1/N, as the reference code does
+    return np.where(flat, 1.0 / F.shape[-1], m / np.where(flat, 1.0, total))
 
 
 def gsa_acceleration(X: FloatArray, X_best: FloatArray, M_best: FloatArray, G: float,
@@ -94,7 +93,8 @@ def gsa_acceleration(X: FloatArray, X_best: FloatArray, M_best: FloatArray, G: f
     diff = X_best[:, None, :, :] - X[:, :, None, :]
     distance = np.sqrt(np.einsum("bpkd,bpkd->bpk", diff, diff))
     weight = M_best[:, None, :] / (distance + EPS)
-    return G * np.einsum("bpkd,bpk->bpd", r * diff, weight)
+    diff *= r
+    return G * np.einsum("bpkd,bpk->bpd", diff, weight)
 
 
 class Gsa:
@@ -124,9 +124,10 @@ class Gsa:
         runs, agents, dim = X.shape
         k = int(state.kbest[t - 1])
         M = masses(F)
-        order = np.argsort(-M, axis=-1, kind="stable")[:, :k]
-        X_best = np.take_along_axis(X, order[..., None], axis=1)
-        M_best = np.take_along_axis(M, order, axis=1)
+        rows = np.arange(runs)[:, None]
+        order = np.argsort(-M, axis=-1, kind="stable")[:, :k]  # heaviest first, as MATLAB
+        X_best = X[rows, order]
+        M_best = M[rows, order]
         G = c.g0 * np.exp(-c.alpha * t / state.kbest.size)
         r = draws.random((agents, k, dim if c.force_rand == "per_dim" else 1))
         a = gsa_acceleration(X, X_best, M_best, G, r)
