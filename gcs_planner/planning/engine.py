@@ -8,7 +8,7 @@ its own ``numpy.random.Generator``, so run b of a batch equals a single run with
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -18,7 +18,7 @@ from gcs_planner.planning.problem import Problem
 from gcs_planner.planning.result import Budget, RunResult, StopReason
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 
-__all__ = ["Draws", "Algorithm", "minimize", "minimize_batch"]
+__all__ = ["Draws", "Algorithm", "Sampler", "uniform_sampler", "minimize", "minimize_batch"]
 
 FloatArray = NDArray[np.float64]
 PROGRESS_STEPS = 100
@@ -38,6 +38,16 @@ class Draws:
         return out
 
 
+Sampler = Callable[[Draws, int, FloatArray, FloatArray], FloatArray]
+"""``sampler(draws, agents, lower, upper) -> (B, agents, D)``: the initial population."""
+
+
+def uniform_sampler(draws: Draws, agents: int, lower: FloatArray,
+                    upper: FloatArray) -> FloatArray:
+    """Uniform in the box: the paper's initialisation (Step 1)."""
+    return lower + (upper - lower) * draws.random((agents, lower.size))
+
+
 class Algorithm(Protocol):
     """A population method split into its three moves (pymoo's ask/tell)."""
 
@@ -54,22 +64,30 @@ class Algorithm(Protocol):
 
 
 def minimize(problem: Problem, algorithm: Algorithm, budget: Budget, *,
-             rng: np.random.Generator, progress: ProgressFn | None = None) -> RunResult:
+             rng: np.random.Generator, progress: ProgressFn | None = None,
+             sampler: Sampler = uniform_sampler) -> RunResult:
     """Run ``algorithm`` once on ``problem``; seeded entirely by ``rng``."""
-    return minimize_batch(problem, algorithm, budget, rngs=[rng], progress=progress)[0]
+    return minimize_batch(problem, algorithm, budget, rngs=[rng], progress=progress,
+                          sampler=sampler)[0]
 
 
 def minimize_batch(problem: Problem, algorithm: Algorithm, budget: Budget, *,
-                   rngs: Sequence[np.random.Generator],
-                   progress: ProgressFn | None = None) -> tuple[RunResult, ...]:
-    """Run ``len(rngs)`` independent runs in lock step: one cost call per generation."""
+                   rngs: Sequence[np.random.Generator], progress: ProgressFn | None = None,
+                   sampler: Sampler = uniform_sampler) -> tuple[RunResult, ...]:
+    """Run ``len(rngs)`` independent runs in lock step: one cost call per generation.
+
+    ``sampler`` draws the initial population (uniform in the box by default, as the paper).
+    """
     if len(rngs) < 1:
         raise ValueError("need at least one generator")
     started = time.perf_counter()
     draws = Draws(rngs)
     lower, upper = problem.lower, problem.upper
     iterations = budget.planned_iterations
-    X0 = lower + (upper - lower) * draws.random((budget.agents, lower.size))
+    X0 = sampler(draws, budget.agents, lower, upper)
+    if X0.shape != (len(draws.rngs), budget.agents, lower.size):
+        raise ValueError(f"sampler returned shape {X0.shape}, expected "
+                         f"{(len(draws.rngs), budget.agents, lower.size)}")
     state = algorithm.init(X0, iterations)
     runs = len(draws.rngs)
     best_x = np.empty((runs, lower.size))

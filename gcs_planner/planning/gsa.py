@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.planning.chaos import kbest_schedule, sine_map
-from gcs_planner.planning.engine import Draws, minimize, minimize_batch
+from gcs_planner.planning.engine import Draws, Sampler, minimize, uniform_sampler
 from gcs_planner.planning.problem import Problem
 from gcs_planner.planning.result import Budget, RunResult
 from gcs_planner.progress import ProgressFn
@@ -137,20 +137,18 @@ class Gsa:
 
 
 def run_gsa(problem: Problem, budget: Budget, config: GsaConfig | None = None, *,
-            rng: np.random.Generator, progress: ProgressFn | None = None) -> RunResult:
+            rng: np.random.Generator, progress: ProgressFn | None = None,
+            sampler: Sampler = uniform_sampler) -> RunResult:
     """One GSA run (reference semantics) on ``problem``."""
-    return minimize(problem, Gsa(config or GsaConfig()), budget, rng=rng, progress=progress)
+    return minimize(problem, Gsa(config or GsaConfig()), budget, rng=rng, progress=progress,
+                    sampler=sampler)
 
 
 def run_cgsa(problem: Problem, budget: Budget, config: GsaConfig | None = None, *,
-             rng: np.random.Generator, progress: ProgressFn | None = None) -> RunResult:
+             rng: np.random.Generator, progress: ProgressFn | None = None,
+            sampler: Sampler = uniform_sampler) -> RunResult:
     """One CGSA run: GSA with the sine-map Kbest of eqs. (25)-(26)."""
     cfg = GsaConfig(chaos="sine") if config is None else config
-    return minimize(problem, Gsa(cfg), budget, rng=rng, progress=progress)
+    return minimize(problem, Gsa(cfg), budget, rng=rng, progress=progress,
+                    sampler=sampler)
 
-
-def run_gsa_batch(problem: Problem, budget: Budget, config: GsaConfig, *,
-                  rngs: list[np.random.Generator],
-                  progress: ProgressFn | None = None) -> tuple[RunResult, ...]:
-    """Independent GSA or CGSA runs in lock step, one generator each."""
-    return minimize_batch(problem, Gsa(config), budget, rngs=rngs, progress=progress)

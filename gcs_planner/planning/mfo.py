@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs_planner.planning.engine import Draws, minimize, minimize_batch
+from gcs_planner.planning.engine import Draws, Sampler, minimize, uniform_sampler
 from gcs_planner.planning.problem import Problem
 from gcs_planner.planning.result import Budget, RunResult
 from gcs_planner.progress import ProgressFn
@@ -89,14 +89,9 @@ class Mfo:
 
 
 def run_mfo(problem: Problem, budget: Budget, config: MfoConfig | None = None, *,
-            rng: np.random.Generator, progress: ProgressFn | None = None) -> RunResult:
+            rng: np.random.Generator, progress: ProgressFn | None = None,
+            sampler: Sampler = uniform_sampler) -> RunResult:
     """One MFO run on ``problem``."""
-    return minimize(problem, Mfo(config or MfoConfig()), budget, rng=rng, progress=progress)
+    return minimize(problem, Mfo(config or MfoConfig()), budget, rng=rng, progress=progress,
+                    sampler=sampler)
 
-
-def run_mfo_batch(problem: Problem, budget: Budget, config: MfoConfig | None = None, *,
-                  rngs: list[np.random.Generator],
-                  progress: ProgressFn | None = None) -> tuple[RunResult, ...]:
-    """Independent MFO runs in lock step, one generator each."""
-    return minimize_batch(problem, Mfo(config or MfoConfig()), budget, rngs=rngs,
-                          progress=progress)
