@@ -14,14 +14,14 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from gcs_planner import __version__
-from gcs_planner.cli import mission, terrain
+from gcs_planner.cli import bench, mission, terrain
 from gcs_planner.cli.ui import Ui
 from gcs_planner.errors import GcsPlannerError, InputError, OperationError
 
 __all__ = ["main", "build_parser"]
 
 # One line per command group; each module registers its own subcommands.
-COMMAND_MODULES: tuple = (terrain, mission)
+COMMAND_MODULES: tuple = (bench, terrain, mission)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 

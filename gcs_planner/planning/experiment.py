@@ -53,6 +53,8 @@ class Table1Settings:
     def __post_init__(self) -> None:
         if self.runs < 1:
             raise ValueError(f"runs must be >= 1, got {self.runs}")
+        if self.planes < 3:
+            raise ValueError(f"planes must be >= 3, got {self.planes}")
         unknown = [a for a in self.algorithms if a not in ALGORITHMS]
         if unknown:
             raise ValueError(f"unknown algorithm {unknown[0]!r}; choose from {list(ALGORITHMS)}")

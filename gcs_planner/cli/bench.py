@@ -1,0 +1,115 @@
+"""``gcs-planner bench table1``: reproduce the paper's Table 1 and print it beside the paper's."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from rich.table import Table
+
+from gcs_planner.cli.ui import Ui, int_at_least, write_json_atomic
+from gcs_planner.errors import InputError
+from gcs_planner.planning.experiment import (
+    ALGORITHMS,
+    PAPER_TABLE1,
+    AlgorithmStats,
+    Table1Settings,
+    run_table1,
+)
+
+__all__ = ["register", "table1_tables", "table1_json"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    bench = subparsers.add_parser("bench", help="reproduce the paper's experiments")
+    commands = bench.add_subparsers(dest="bench_command", metavar="BENCH", required=True)
+    table1 = commands.add_parser(
+        "table1", help="GSA, CGSA and MFO on the paper's two maps (its Table 1)",
+        description="Run every algorithm --runs times on both paper environments and print "
+                    "mean and std beside the paper's figures.")
+    table1.add_argument("--runs", type=int_at_least(1), default=30)
+    table1.add_argument("--iterations", type=int_at_least(1), default=3000)
+    table1.add_argument("--agents", type=int_at_least(2), default=50)
+    table1.add_argument("--planes", type=int_at_least(3), default=11,
+                        help="n, waypoint planes including start and goal (default 11)")
+    table1.add_argument("--check", choices=("waypoints", "segments"), default="waypoints",
+                        help="h_min at waypoints only (the paper) or along every segment")
+    table1.add_argument("--units", choices=("deg", "rad"), default="deg",
+                        help="unit of the turn and climb penalties (default deg)")
+    table1.add_argument("--seed", type=int, default=0)
+    table1.add_argument("--algorithms", type=_algorithm_list, default=tuple(ALGORITHMS),
+                        help="comma-separated subset of " + ",".join(ALGORITHMS))
+    table1.add_argument("--json", type=Path, metavar="FILE", help="also write the results here")
+    table1.set_defaults(func=run_table1_command)
+
+
+def _algorithm_list(text: str) -> tuple[str, ...]:
+    names = tuple(name.strip().upper() for name in text.split(",") if name.strip())
+    unknown = [n for n in names if n not in ALGORITHMS]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(
+            f"unknown algorithm {unknown[0] if unknown else text!r}; "
+            f"choose from {','.join(ALGORITHMS)}")
+    return names
+
+
+def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
+    settings = Table1Settings(runs=args.runs, iterations=args.iterations, agents=args.agents,
+                              planes=args.planes, check=args.check, units=args.units,
+                              seed=args.seed, algorithms=args.algorithms)
+    if args.json is not None and not args.json.parent.is_dir():
+        raise InputError("folder does not exist", path=str(args.json))
+    total = len(settings.environments) * len(settings.algorithms) * settings.iterations
+    with ui.progress("Table 1", total) as progress:
+        stats = run_table1(settings, progress=progress)
+    for table in table1_tables(stats, settings):
+        ui.out.print(table)
+    if args.json is not None:
+        write_json_atomic(args.json, table1_json(stats, settings))
+        ui.err.print(f"wrote {args.json}")
+    return 0
+
+
+def table1_tables(stats: list[AlgorithmStats], settings: Table1Settings) -> tuple[Table, Table]:
+    """The paper's layout (mean, std per algorithm, ours beside the paper's) and the details."""
+    caption = (f"{settings.runs} runs, N = {settings.agents}, T = {settings.iterations}, "
+               f"n = {settings.planes}, checks: {settings.check}, penalties in {settings.units}")
+    main = Table(title="Table 1: final cost over runs", caption=caption)
+    main.add_column("Environment")
+    main.add_column("")
+    for alg in settings.algorithms:
+        main.add_column(f"{alg} mean", justify="right")
+        main.add_column(f"{alg} std", justify="right")
+    by_key = {(s.environment, s.algorithm): s for s in stats}
+    for env in settings.environments:
+        ours = [f"{v:.2f}" for a in settings.algorithms
+                for v in (by_key[env, a].mean, by_key[env, a].std)]
+        paper = [f"{v:.2f}" for a in settings.algorithms for v in PAPER_TABLE1[env][a]]
+        main.add_row(env, "ours", *ours)
+        main.add_row("", "[dim]paper[/]", *(f"[dim]{p}[/]" for p in paper), end_section=True)
+    details = Table(title="Details")
+    for column in ("Environment", "Algorithm", "best", "worst", "feasible", "s / run"):
+        details.add_column(column, justify="left" if column[0].isupper() else "right")
+    for s in stats:
+        details.add_row(s.environment, s.algorithm, f"{s.costs.min():.2f}",
+                        f"{s.costs.max():.2f}", f"{s.feasible_rate:.0%}",
+                        f"{s.seconds_per_run:.3f}")
+    return main, details
+
+
+def table1_json(stats: list[AlgorithmStats], settings: Table1Settings) -> dict[str, Any]:
+    """Settings and, per environment and algorithm, the figures of ``AlgorithmStats.to_json``."""
+    environments: dict[str, dict[str, Any]] = {}
+    for s in stats:
+        environments.setdefault(s.environment, {})[s.algorithm] = s.to_json()
+    return {
+        "settings": {
+            "runs": settings.runs, "iterations": settings.iterations, "agents": settings.agents,
+            "planes": settings.planes, "check": settings.check, "units": settings.units,
+            "seed": settings.seed,
+        },
+        "paper": {env: {a: {"mean": m, "std": sd} for a, (m, sd) in algs.items()}
+                  for env, algs in PAPER_TABLE1.items()},
+        "environments": environments,
+    }
