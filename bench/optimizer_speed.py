@@ -12,11 +12,10 @@ import argparse
 import statistics
 import time
 
-import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from gcs_planner.planning.engine import minimize, minimize_batch
+from gcs_planner.planning.engine import minimize, minimize_batch, spawn_generators
 from gcs_planner.planning.experiment import ALGORITHMS, Table1Settings, paper_problem
 from gcs_planner.planning.result import Budget
 from gcs_planner.terrain.synthetic import complex_environment
@@ -40,7 +39,7 @@ class TimedProblem:
 def measure(problem, algorithm: str, budget: Budget, batch: int, seed: int) -> tuple[float, float]:
     """(seconds per run, share of time in the cost) of one single or batched call."""
     timed = TimedProblem(problem)
-    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(batch)]
+    rngs = spawn_generators(seed, batch)
     started = time.perf_counter()
     if batch == 1:
         minimize(timed, ALGORITHMS[algorithm](), budget, rng=rngs[0])

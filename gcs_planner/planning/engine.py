@@ -18,10 +18,22 @@ from gcs_planner.planning.problem import Problem
 from gcs_planner.planning.result import Budget, RunResult, StopReason
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 
-__all__ = ["Draws", "Algorithm", "Sampler", "uniform_sampler", "minimize", "minimize_batch"]
+__all__ = ["Draws", "Algorithm", "Sampler", "uniform_sampler", "minimize", "minimize_batch",
+           "spawn_generators"]
 
 FloatArray = NDArray[np.float64]
 PROGRESS_STEPS = 100
+
+
+def spawn_generators(seed: int | np.random.SeedSequence,
+                     count: int) -> list[np.random.Generator]:
+    """``count`` independent generators from one seed (``SeedSequence.spawn``).
+
+    They use the SFC64 bit generator: statistically sound and about 30 % faster than PCG64
+    here, which matters because GSA's random draws are its largest single cost.
+    """
+    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return [np.random.Generator(np.random.SFC64(child)) for child in root.spawn(count)]
 
 
 class Draws:

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.planning.cost import CostConfig
-from gcs_planner.planning.engine import Algorithm, minimize_batch
+from gcs_planner.planning.engine import Algorithm, minimize_batch, spawn_generators
 from gcs_planner.planning.gsa import Gsa, GsaConfig
 from gcs_planner.planning.mfo import Mfo, MfoConfig
 from gcs_planner.planning.problem import PathProblem
@@ -119,7 +119,7 @@ def run_table1(settings: Table1Settings, *,
                 for name in settings.environments}
     stats = []
     for index, ((env, alg), seed) in enumerate(zip(pairs, seeds, strict=True)):
-        rngs = [np.random.default_rng(s) for s in seed.spawn(settings.runs)]
+        rngs = spawn_generators(seed, settings.runs)
         offset = index * budget.iterations
         results = minimize_batch(problems[env], ALGORITHMS[alg](), budget, rngs=rngs,
                                  progress=_shifted(progress, offset, len(pairs) * budget.iterations,

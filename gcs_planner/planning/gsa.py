@@ -9,6 +9,7 @@ coordinate that left the box re-drawn uniformly at the start of an iteration.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -92,9 +93,10 @@ def gsa_acceleration(X: FloatArray, X_best: FloatArray, M_best: FloatArray, G: f
     """
     diff = X_best[:, None, :, :] - X[:, :, None, :]
     distance = np.sqrt(np.einsum("bpkd,bpkd->bpk", diff, diff))
-    weight = M_best[:, None, :] / (distance + EPS)
+    distance += EPS
+    weight = np.divide((G * M_best)[:, None, :], distance, out=distance)
     diff *= r
-    return G * np.einsum("bpkd,bpk->bpd", diff, weight)
+    return np.einsum("bpkd,bpk->bpd", diff, weight)
 
 
 class Gsa:
@@ -115,7 +117,9 @@ class Gsa:
         X = state.X
         if self.config.bounds == "clip":
             return np.minimum(np.maximum(X, lower), upper)
-        fresh = lower + (upper - lower) * draws.random(X.shape[1:])
+        fresh = draws.random(X.shape[1:])
+        fresh *= upper - lower
+        fresh += lower
         return np.where((X < lower) | (X > upper), fresh, X)
 
     def tell(self, state: GsaState, X: FloatArray, F: FloatArray, t: int,
@@ -128,11 +132,11 @@ class Gsa:
         order = np.argsort(-M, axis=-1, kind="stable")[:, :k]  # heaviest first, as MATLAB
         X_best = X[rows, order]
         M_best = M[rows, order]
-        G = c.g0 * np.exp(-c.alpha * t / state.kbest.size)
+        G = c.g0 * math.exp(-c.alpha * t / state.kbest.size)
         r = draws.random((agents, k, dim if c.force_rand == "per_dim" else 1))
         a = gsa_acceleration(X, X_best, M_best, G, r)
-        v_rand = draws.random((agents, dim if c.velocity_rand == "per_dim" else 1))
-        V = v_rand * state.V + a
+        V = draws.random((agents, dim if c.velocity_rand == "per_dim" else 1)) * state.V
+        V += a
         return GsaState(X + V, V, state.kbest)
 
 
