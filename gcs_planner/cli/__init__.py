@@ -23,6 +23,9 @@ __all__ = ["main", "build_parser"]
 # One line per command group; each module registers its own subcommands.
 COMMAND_MODULES: tuple = (bench, terrain, mission)
 
+DESCRIPTION = ("Plan safe 3D UAV paths over terrain with the chaotic gravitational search "
+               "algorithm, and turn them into MAVLink missions.")
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
@@ -35,7 +38,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, with every command group registered."""
-    parser = _Parser(prog="gcs-planner", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="gcs-planner", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bars")
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
