@@ -1,0 +1,31 @@
+"""MAVLink link: one connection per vehicle, mission transfers, simulated vehicle, faults.
+
+Importing this package sets ``MAVLINK20`` before pymavlink is first imported (NOTES 4.1).
+"""
+
+from gcs_planner.link.connection import Vehicle, VehicleLink
+from gcs_planner.link.control import ClearMachine, SetCurrentMachine
+from gcs_planner.link.download import DownloadMachine, DownloadResult
+from gcs_planner.link.faults import FaultConfig, FaultShim
+from gcs_planner.link.fly import FlightLog, Position, arm, fly_mission, set_auto
+from gcs_planner.link.mav import GCS, Peer
+from gcs_planner.link.ops import (
+    UploadReport,
+    clear_mission,
+    download_items,
+    download_mission,
+    for_vehicle,
+    set_current,
+    upload_items,
+    upload_mission,
+)
+from gcs_planner.link.transfer import Timeouts, TransferError
+from gcs_planner.link.upload import UploadMachine, UploadResult
+
+__all__ = [
+    "GCS", "ClearMachine", "DownloadMachine", "DownloadResult", "FaultConfig", "FaultShim",
+    "FlightLog", "Peer", "Position", "SetCurrentMachine", "Timeouts", "TransferError",
+    "UploadMachine", "UploadReport", "UploadResult", "Vehicle", "VehicleLink", "arm",
+    "clear_mission", "download_items", "download_mission", "fly_mission", "for_vehicle",
+    "set_auto", "set_current", "upload_items", "upload_mission",
+]

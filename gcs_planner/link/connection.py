@@ -1,0 +1,226 @@
+"""One MAVLink connection per vehicle: one receive loop that dispatches, GCS heartbeat at 1 Hz."""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+from gcs_planner.errors import InputError, OperationError
+from gcs_planner.link.mav import GCS, Message, Peer, addressed_to, is_from, mavlink, mavutil
+from gcs_planner.link.transfer import Transfer
+from gcs_planner.mission.model import Firmware
+
+__all__ = ["Vehicle", "VehicleLink"]
+
+logger = logging.getLogger(__name__)
+
+# Heartbeats from these MAV_TYPEs are not vehicles (NOTES 4.3: first heartbeat may be a GCS).
+_NOT_VEHICLES = frozenset({6, 18, 26, 27})  # GCS, ONBOARD_CONTROLLER, GIMBAL, ADSB
+
+
+@dataclass(frozen=True, slots=True)
+class Vehicle:
+    """A vehicle found from its HEARTBEAT; ``firmware`` picks the mission profile."""
+
+    peer: Peer
+    autopilot: int
+    mav_type: int
+
+    @property
+    def firmware(self) -> Firmware:
+        return Firmware(self.autopilot)
+
+
+class VehicleLink:
+    """A pymavlink connection with the only receive loop; transfers run through ``run``.
+
+    Every received message goes to the active transfer (one at a time) and to subscribers,
+    so no caller steals another's messages (NOTES 4.4). Use as a context manager.
+    """
+
+    def __init__(self, conn: Any, *, me: Peer = GCS, heartbeat_s: float = 1.0,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.conn, self.me, self.clock = conn, me, clock
+        self.heartbeat_s = heartbeat_s
+        self.vehicle: Vehicle | None = None
+        self.heartbeats: dict[Peer, Message] = {}
+        self.legacy_set_current: set[Peer] = set()
+        self._lock = threading.RLock()
+        self._send_lock = threading.Lock()
+        self._transfer: Transfer | None = None
+        self._transfer_done = threading.Event()
+        self._heard = threading.Condition(self._lock)
+        self._subscribers: list[tuple[frozenset[str], queue.Queue[Message]]] = []
+        self._stop = threading.Event()
+        self._beat_at = -1e9
+        self._thread = threading.Thread(target=self._loop, name="mavlink-rx", daemon=True)
+        self._thread.start()
+
+    @classmethod
+    def open(cls, connection: str, *, baud: int = 57600, me: Peer = GCS,
+             heartbeat_s: float = 1.0) -> VehicleLink:
+        """Open a mavutil connection string (udpin:, udpout:, tcp:, tcpin:, serial + baud).
+
+        Raises InputError (one line) when it cannot be opened.
+        """
+        try:
+            conn = mavutil.mavlink_connection(connection, baud=baud, source_system=me.system,
+                                              source_component=me.component, retries=1)
+        except (OSError, ValueError, ImportError) as err:  # serial errors are OSErrors
+            raise InputError(f"cannot open connection {connection!r}: {err}",
+                             field="connect") from None
+        return cls(conn, me=me, heartbeat_s=heartbeat_s)
+
+    def __enter__(self) -> VehicleLink:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the receive loop and close the connection."""
+        self._stop.set()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=5)
+        self.conn.close()
+
+    def send(self, msg: Message) -> None:
+        with self._send_lock:
+            try:
+                self.conn.mav.send(msg)
+            except OSError as err:
+                logger.debug("send failed: %s", err)
+
+    def _loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                msg = self.conn.recv_msg()
+            except (OSError, ValueError) as err:  # a closed socket ends the loop
+                logger.debug("receive failed: %s", err)
+                if self._stop.wait(0.05):
+                    return
+                msg = None
+            now = self.clock()
+            if msg is not None and msg.get_type() != "BAD_DATA":
+                self._dispatch(msg, now)
+            self._tick(now)
+            if msg is None:
+                self.conn.select(0.002)
+
+    def _dispatch(self, msg: Message, now: float) -> None:
+        with self._lock:
+            if msg.get_type() == "HEARTBEAT":
+                self.heartbeats[Peer(msg.get_srcSystem(), msg.get_srcComponent())] = msg
+                self._heard.notify_all()
+            out = self._transfer.on_message(msg, now) if self._transfer else []
+            for types, q in self._subscribers:
+                if msg.get_type() in types:
+                    q.put(msg)
+        self._send_all(out)
+
+    def _tick(self, now: float) -> None:
+        if now - self._beat_at >= self.heartbeat_s:
+            self._beat_at = now
+            self.send(mavlink.MAVLink_heartbeat_message(
+                mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                mavlink.MAV_STATE_ACTIVE, 3))
+        with self._lock:
+            out = self._transfer.on_tick(now) if self._transfer else []
+        self._send_all(out)
+
+    def _send_all(self, out: list[Message]) -> None:
+        for msg in out:
+            self.send(msg)
+        with self._lock:
+            if self._transfer is not None and self._transfer.done:
+                self._transfer_done.set()
+
+    def wait_vehicle(self, timeout_s: float = 5.0) -> Vehicle:
+        """Wait for a vehicle's HEARTBEAT and target it (system and component explicitly).
+
+        Raises OperationError when none is heard in time, InputError for an autopilot that
+        is neither ArduPilot nor PX4.
+        """
+        end = self.clock() + timeout_s
+        with self._lock:
+            while True:
+                found = [(p, m) for p, m in self.heartbeats.items()
+                         if m.type not in _NOT_VEHICLES and m.autopilot != 8]
+                if found:
+                    return self._target(*found[0])
+                left = end - self.clock()
+                if left <= 0:
+                    raise OperationError(f"no vehicle heartbeat within {timeout_s:g} s",
+                                         stage="connect")
+                self._heard.wait(min(left, 0.1))
+
+    def _target(self, peer: Peer, msg: Message) -> Vehicle:
+        if msg.autopilot not in (Firmware.ARDUPILOT, Firmware.PX4):
+            name = mavlink.enums["MAV_AUTOPILOT"].get(msg.autopilot)
+            label = name.name.removeprefix("MAV_AUTOPILOT_") if name else str(msg.autopilot)
+            raise InputError(f"vehicle {peer} runs autopilot {msg.autopilot} ({label}); "
+                             "only ArduPilot and PX4 are supported", field="connect")
+        self.vehicle = Vehicle(peer, msg.autopilot, msg.type)
+        return self.vehicle
+
+    def run(self, transfer: Transfer, *, wait_s: float) -> Transfer:
+        """Run ``transfer`` to its end (at most ``wait_s`` plus a second) and return it."""
+        with self._lock:
+            if self._transfer is not None:
+                raise RuntimeError("one transfer at a time per vehicle")
+            self._transfer_done.clear()
+            self._transfer = transfer
+            out = transfer.start(self.clock())
+        try:
+            self._send_all(out)
+            if not self._transfer_done.wait(wait_s + 1.0):
+                raise OperationError(f"transfer did not end within {wait_s:g} s",
+                                     stage="link", result="TIMEOUT")
+        finally:
+            with self._lock:
+                self._transfer = None
+        return transfer
+
+    @contextmanager
+    def subscribe(self, *types: str) -> Iterator[queue.Queue[Message]]:
+        """A queue receiving every message of ``types`` the loop sees, while inside."""
+        entry: tuple[frozenset[str], queue.Queue[Message]] = (frozenset(types), queue.Queue())
+        with self._lock:
+            self._subscribers.append(entry)
+        try:
+            yield entry[1]
+        finally:
+            with self._lock:
+                self._subscribers.remove(entry)
+
+    def command(self, command: int, *params: float, timeout_s: float = 1.5,
+                retries: int = 3) -> int:
+        """COMMAND_LONG to the vehicle, re-sent until its COMMAND_ACK; returns MAV_RESULT."""
+        vehicle = self._require_vehicle()
+        p = [float(x) for x in params] + [0.0] * (7 - len(params))
+        with self.subscribe("COMMAND_ACK") as acks:
+            for confirmation in range(retries + 1):
+                self.send(mavlink.MAVLink_command_long_message(
+                    vehicle.peer.system, vehicle.peer.component, command, confirmation, *p))
+                end = self.clock() + timeout_s
+                while (left := end - self.clock()) > 0:
+                    try:
+                        ack = acks.get(timeout=left)
+                    except queue.Empty:
+                        break
+                    if (is_from(ack, vehicle.peer) and ack.command == command
+                            and addressed_to(ack, self.me)):
+                        return int(ack.result)
+        raise OperationError(f"no COMMAND_ACK for command {command}", stage="command",
+                             result="TIMEOUT")
+
+    def _require_vehicle(self) -> Vehicle:
+        if self.vehicle is None:
+            raise RuntimeError("call wait_vehicle() first")
+        return self.vehicle

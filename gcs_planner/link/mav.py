@@ -1,0 +1,114 @@
+"""The one place pymavlink is imported: MAVLink 2 dialect, message builders, item conversion."""
+
+from __future__ import annotations
+
+import os
+
+# pymavlink picks v1 or v2 dialect modules at import (NOTES 4.1): set this before mavutil.
+os.environ.setdefault("MAVLINK20", "1")
+
+import math  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from typing import Any  # noqa: E402
+
+from pymavlink import mavutil  # noqa: E402
+
+from gcs_planner.mission.items import MissionItem  # noqa: E402
+
+__all__ = [
+    "mavutil", "mavlink", "Message", "Peer", "GCS", "result_name", "item_to_msg",
+    "msg_to_item", "is_from", "addressed_to", "Codec",
+]
+
+mavlink: Any = mavutil.mavlink
+Message = Any  # a decoded pymavlink MAVLink_message; pymavlink ships no type stubs
+
+if mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pragma: no cover - import-order guard
+    raise ImportError("pymavlink was imported before MAVLINK20 was set; import "
+                      "gcs_planner.link first")
+
+
+@dataclass(frozen=True, slots=True)
+class Peer:
+    """A MAVLink system/component pair (who sent a message, or whom it is for)."""
+
+    system: int
+    component: int
+
+    def __str__(self) -> str:
+        return f"{self.system}/{self.component}"
+
+
+GCS = Peer(255, 190)
+"""Our ids: GCS system 255, MAV_COMP_ID_MISSIONPLANNER 190 (as QGC; never 0 = broadcast)."""
+
+_RESULT_NAMES = {v.name.removeprefix("MAV_MISSION_"): k
+                 for k, v in mavlink.enums["MAV_MISSION_RESULT"].items()}
+
+
+def result_name(code: int) -> str:
+    """MAV_MISSION_RESULT number to its short name (``NO_SPACE``), or ``RESULT_<n>``."""
+    entry = mavlink.enums["MAV_MISSION_RESULT"].get(code)
+    return entry.name.removeprefix("MAV_MISSION_") if entry else f"RESULT_{code}"
+
+
+def is_from(msg: Message, peer: Peer) -> bool:
+    """True when ``msg`` was sent by ``peer``."""
+    return msg.get_srcSystem() == peer.system and msg.get_srcComponent() == peer.component
+
+
+def addressed_to(msg: Message, me: Peer) -> bool:
+    """True when ``msg`` targets ``me`` (or broadcasts, id 0); untargeted messages pass."""
+    system = getattr(msg, "target_system", 0)
+    component = getattr(msg, "target_component", 0)
+    return system in (0, me.system) and component in (0, me.component)
+
+
+def item_to_msg(item: MissionItem, target: Peer) -> Message:
+    """MISSION_ITEM_INT for ``item`` addressed to ``target`` (x/y stay exact ints)."""
+    f = item.to_int_fields()
+    return mavlink.MAVLink_mission_item_int_message(
+        target.system, target.component, f["seq"], f["frame"], f["command"], f["current"],
+        f["autocontinue"], f["param1"], f["param2"], f["param3"], f["param4"], int(f["x"]),
+        int(f["y"]), f["z"], f["mission_type"])
+
+
+def msg_to_item(msg: Message) -> MissionItem:
+    """A MissionItem from MISSION_ITEM_INT, or from the deprecated float MISSION_ITEM.
+
+    Raises ``ItemValueError`` (a ValueError) naming the field for values no item may hold.
+    """
+    fields = msg.to_dict()
+    if msg.get_type() == "MISSION_ITEM":
+        item = MissionItem.from_int_fields({**fields, "x": 0, "y": 0})
+        if item.positional:
+            x, y = round(fields["x"] * 1e7), round(fields["y"] * 1e7)
+        else:
+            x, y = _raw_int(fields["x"]), _raw_int(fields["y"])
+        return MissionItem.from_int_fields({**fields, "x": x, "y": y})
+    return MissionItem.from_int_fields(fields)
+
+
+def _raw_int(value: float) -> int:
+    return int(value) if math.isfinite(value) else 0
+
+
+class Codec:
+    """Packs messages as one system/component and parses bytes, without any socket.
+
+    Gives in-memory messages real headers (source ids, sequence) so the fake-clock harness
+    exercises exactly what a socket would carry.
+    """
+
+    def __init__(self, me: Peer) -> None:
+        self.me = me
+        self._tx = mavlink.MAVLink(None, srcSystem=me.system, srcComponent=me.component)
+        self._rx = mavlink.MAVLink(None)
+        self._rx.robust_parsing = True
+
+    def pack(self, msg: Message) -> bytes:
+        return bytes(msg.pack(self._tx))
+
+    def parse(self, data: bytes) -> list[Message]:
+        out = self._rx.parse_buffer(data) or []
+        return [m for m in out if m.get_type() != "BAD_DATA"]

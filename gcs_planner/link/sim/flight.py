@@ -1,0 +1,139 @@
+"""A simple kinematic flight through a mission: straight legs at the mission's speed."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+from gcs_planner.mission.builder import HeightSource
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.model import Home
+from gcs_planner.mission.track import item_alt_amsl
+
+__all__ = ["Phase", "TrackSample", "Flight"]
+
+_M_PER_DEG = 111_319.49  # WGS84 equatorial metres per degree; legs are short (NOTES 2.6)
+_FLY_TO = frozenset({16, 17, 18, 19, 31, 82})
+NAV_TAKEOFF, NAV_LAND, NAV_RTL, NAV_LOITER_UNLIM, DO_CHANGE_SPEED = 22, 21, 20, 17, 178
+
+
+class Phase(Enum):
+    """What the simulated vehicle is doing."""
+
+    GROUND = "ground"
+    MISSION = "mission"
+    HOLD = "hold"  # loiter at the end of the mission or after an unlimited loiter
+    LANDED = "landed"
+
+
+@dataclass(frozen=True, slots=True)
+class TrackSample:
+    """One physics step: simulated time (s), position, and the item being flown."""
+
+    t_s: float
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    seq: int
+
+
+class Flight:
+    """Flies ``items`` (vehicle numbering) from ``home``; ``step`` returns reached seqs.
+
+    Horizontal and vertical motion share one straight 3-D line per leg (what the planner's
+    clearance check assumes); takeoff and landing are vertical at ``climb_m_s``.
+    """
+
+    def __init__(self, home: Home, *, speed_m_s: float = 10.0, climb_m_s: float = 3.0,
+                 terrain: HeightSource | None = None) -> None:
+        self.home, self.terrain = home, terrain
+        self.lat, self.lon, self.alt = home.lat_deg, home.lon_deg, home.alt_amsl_m
+        self.speed_m_s, self.climb_m_s = speed_m_s, climb_m_s
+        self.phase = Phase.GROUND
+        self.items: tuple[MissionItem, ...] = ()
+        self.seq = 0
+        self.t_s = 0.0
+        self.track: list[TrackSample] = []
+        self._landing = False
+
+    def start(self, items: tuple[MissionItem, ...], seq: int) -> None:
+        """Begin flying ``items`` at ``seq``."""
+        self.items, self.seq, self.phase = items, seq, Phase.MISSION
+        self._landing = False
+
+    def step(self, dt_s: float) -> list[int]:
+        """Advance ``dt_s`` simulated seconds; the seqs reached meanwhile, in order."""
+        self.t_s += dt_s
+        reached: list[int] = []
+        budget = dt_s
+        while self.phase is Phase.MISSION and budget > 0 and len(reached) < 50:
+            if self.seq >= len(self.items):
+                self.phase = Phase.HOLD
+                break
+            budget, done = self._advance(self.items[self.seq], budget)
+            if not done:
+                break
+            reached.append(self.seq)
+            if self.phase is Phase.MISSION:
+                self.seq += 1
+        if self.phase is not Phase.GROUND:
+            self.track.append(TrackSample(self.t_s, self.lat, self.lon, self.alt, self.seq))
+        return reached
+
+    def _advance(self, item: MissionItem, budget: float) -> tuple[float, bool]:
+        """Spend up to ``budget`` s on ``item``; (time left, item reached)."""
+        cmd = item.command
+        if cmd == NAV_TAKEOFF:
+            return self._move(self.lat, self.lon, self._alt_of(item), budget, self.climb_m_s)
+        if cmd in _FLY_TO:
+            lat, lon = self._where(item)
+            left, done = self._move(lat, lon, self._alt_of(item), budget, self.speed_m_s)
+            if done and cmd == NAV_LOITER_UNLIM:
+                self.phase = Phase.HOLD
+            return left, done
+        if cmd in (NAV_LAND, NAV_RTL):
+            return self._land(item, budget)
+        if cmd == DO_CHANGE_SPEED and item.param2 > 0:
+            self.speed_m_s = item.param2
+        return budget, True
+
+    def _land(self, item: MissionItem, budget: float) -> tuple[float, bool]:
+        if item.command == NAV_RTL:
+            lat, lon, ground = self.home.lat_deg, self.home.lon_deg, self.home.alt_amsl_m
+        else:
+            (lat, lon), ground = self._where(item), self._alt_of(item)
+        if not self._landing:
+            budget, arrived = self._move(lat, lon, self.alt, budget, self.speed_m_s)
+            if not arrived:
+                return budget, False
+            self._landing = True
+        budget, down = self._move(lat, lon, ground, budget, self.climb_m_s)
+        if down:
+            self.phase = Phase.LANDED
+        return budget, down
+
+    def _where(self, item: MissionItem) -> tuple[float, float]:
+        if item.x == 0 and item.y == 0:  # ArduPilot: 0/0 means "here"
+            return self.lat, self.lon
+        return item.lat_deg, item.lon_deg
+
+    def _alt_of(self, item: MissionItem) -> float:
+        lat, lon = self._where(item)
+        alt = item_alt_amsl(item, self.home, self.terrain, lat_deg=lat, lon_deg=lon)
+        return self.alt if math.isnan(alt) else alt
+
+    def _move(self, lat: float, lon: float, alt: float, budget: float,
+              speed: float) -> tuple[float, bool]:
+        north = (lat - self.lat) * _M_PER_DEG
+        east = (lon - self.lon) * _M_PER_DEG * math.cos(math.radians(self.lat))
+        dist = math.sqrt(north * north + east * east + (alt - self.alt) ** 2)
+        reach = speed * budget
+        if dist <= reach:
+            self.lat, self.lon, self.alt = lat, lon, alt
+            return budget - dist / speed, True
+        f = reach / dist
+        self.lat += f * (lat - self.lat)
+        self.lon += f * (lon - self.lon)
+        self.alt += f * (alt - self.alt)
+        return 0.0, False

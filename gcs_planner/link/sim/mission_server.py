@@ -1,0 +1,222 @@
+"""The vehicle side of the mission protocol: receive, store and serve a mission per profile."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from enum import Enum
+
+from gcs_planner.link.mav import Message, Peer, addressed_to, item_to_msg, mavlink, msg_to_item
+from gcs_planner.link.sim.profiles import VehicleProfile
+from gcs_planner.mission.items import ItemValueError, MissionItem
+
+__all__ = ["ServerState", "MissionServer", "validate_item"]
+
+logger = logging.getLogger(__name__)
+
+ACCEPTED, ERROR, UNSUPPORTED_FRAME, UNSUPPORTED, NO_SPACE, INVALID = 0, 1, 2, 3, 4, 5
+INVALID_SEQUENCE, DENIED, CANCELLED = 13, 14, 15
+_FIELD_CODES = {"param1": 6, "param2": 7, "param3": 8, "param4": 9, "x": 10, "y": 11, "z": 12,
+                "frame": UNSUPPORTED_FRAME, "command": UNSUPPORTED}
+_MISSION_MSGS = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM",
+                           "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
+                           "MISSION_ACK", "MISSION_CLEAR_ALL"})
+
+
+class ServerState(Enum):
+    """What the vehicle's mission protocol is doing."""
+
+    IDLE = "idle"
+    RECEIVING = "receiving"
+    SENDING = "sending"
+
+
+def validate_item(item: MissionItem, profile: VehicleProfile, count: int) -> int | None:
+    """The MAV_MISSION_RESULT the autopilot would answer ``item`` with, or None if fine."""
+    if item.command not in profile.commands:
+        return UNSUPPORTED
+    if item.positional and item.frame not in profile.positional_frames:
+        return UNSUPPORTED_FRAME
+    if (not item.positional and profile.command_frames is not None
+            and item.frame not in profile.command_frames):
+        return UNSUPPORTED  # PX4 rejects DO_ items outside MAV_FRAME_MISSION
+    low = 1 if profile.home_item else 0  # ArduPilot refuses a jump to home (seq 0)
+    if item.command == 177 and not (low <= item.param1 < count and item.param1.is_integer()):
+        return ERROR
+    return None
+
+
+class MissionServer:
+    """Pure protocol logic; ``on_message``/``on_tick`` return the messages to send."""
+
+    def __init__(self, profile: VehicleProfile, me: Peer, *, capacity: int | None = None,
+                 mission: tuple[MissionItem, ...] = ()) -> None:
+        self.profile, self.me = profile, me
+        self.capacity = profile.capacity if capacity is None else capacity
+        self.mission: list[MissionItem] = list(mission)
+        self.version = 0  # bumped whenever the stored mission changes
+        self.state = ServerState.IDLE
+        self.partner: Peer | None = None
+        self.busy_check = lambda: False  # set by the vehicle: True while flying AUTO
+        self._incoming: list[MissionItem] = []
+        self._count = self._expected = 0
+        self._heard_at = self._asked_at = 0.0
+        self._last_upload: tuple[Peer, int] | None = None
+
+    def handles(self, msg: Message) -> bool:
+        return msg.get_type() in _MISSION_MSGS and addressed_to(msg, self.me)
+
+    def on_message(self, msg: Message, now: float) -> list[Message]:
+        if not self.handles(msg):
+            return []
+        sender = Peer(msg.get_srcSystem(), msg.get_srcComponent())
+        if getattr(msg, "mission_type", 0) not in (0, 255):
+            return [self._ack(sender, UNSUPPORTED, msg.mission_type)]
+        handler = getattr(self, "_on_" + msg.get_type().lower())
+        return handler(msg, sender, now)
+
+    def _ack(self, to: Peer, code: int, mission_type: int = 0) -> Message:
+        return mavlink.MAVLink_mission_ack_message(to.system, to.component, code, mission_type)
+
+    def _request(self, now: float) -> list[Message]:
+        assert self.partner is not None
+        self._asked_at = now
+        cls = (mavlink.MAVLink_mission_request_int_message if self.profile.request_int
+               else mavlink.MAVLink_mission_request_message)
+        return [cls(self.partner.system, self.partner.component, self._expected, 0)]
+
+    # --- upload (GCS -> vehicle) -------------------------------------------------------
+    def _on_mission_count(self, msg: Message, sender: Peer, now: float) -> list[Message]:
+        if self.state is not ServerState.IDLE and sender != self.partner:
+            return [self._ack(sender, DENIED if not self.profile.atomic else ERROR)]
+        if self.state is ServerState.RECEIVING and self.profile.atomic:
+            if self._expected == 0:  # PX4: a repeated COUNT before item 0 re-requests it
+                return self._request(now)
+            return [self._ack(sender, ERROR)]  # PX4: "busy"; the transfer continues
+        if msg.count > self.capacity:
+            return [self._ack(sender, NO_SPACE)]
+        if msg.count == 0:
+            self._store([])
+            self.state = ServerState.IDLE
+            return [self._ack(sender, ACCEPTED)]
+        self.state, self.partner = ServerState.RECEIVING, sender
+        self._count, self._expected, self._heard_at = msg.count, 0, now
+        self._incoming = []
+        if not self.profile.atomic:  # ArduPilot truncates at COUNT (ArduPilot/ardupilot#138)
+            self._store(self.mission[:msg.count])
+        return self._request(now)
+
+    def _on_mission_item(self, msg: Message, sender: Peer, now: float) -> list[Message]:
+        return self._on_mission_item_int(msg, sender, now)
+
+    def _on_mission_item_int(self, msg: Message, sender: Peer, now: float) -> list[Message]:
+        if self.state is not ServerState.RECEIVING:
+            return self._item_when_idle(msg, sender)
+        if sender != self.partner:
+            return [self._ack(sender, DENIED)] if not self.profile.atomic else []
+        self._heard_at = now
+        if msg.seq != self._expected:
+            return [self._ack(sender, INVALID_SEQUENCE)] if self.profile.nack_out_of_order else []
+        code, item = self._decode(msg)
+        if code is not None:
+            self.state = ServerState.IDLE  # both autopilots end the upload here
+            return [self._ack(sender, code)]
+        self._accept(item)
+        if self._expected < self._count:
+            return self._request(now)
+        if self.profile.atomic:
+            self._store(self._incoming)
+        self.state = ServerState.IDLE
+        self._last_upload = (sender, self._count - 1)
+        return [self._ack(sender, ACCEPTED)]
+
+    def _item_when_idle(self, msg: Message, sender: Peer) -> list[Message]:
+        if self.profile.reack_last and self._last_upload == (sender, msg.seq):
+            return [self._ack(sender, ACCEPTED)]  # PX4 re-ACKs a lost final ACK (#9547)
+        return [self._ack(sender, ERROR)]
+
+    def _decode(self, msg: Message) -> tuple[int | None, MissionItem]:
+        try:
+            item = msg_to_item(msg)
+        except ItemValueError as err:
+            return _FIELD_CODES.get(err.field, INVALID), MissionItem(seq=0, frame=2, command=16)
+        return validate_item(item, self.profile, self._count), item
+
+    def _accept(self, item: MissionItem) -> None:
+        stored = self._as_stored(item)
+        if self.profile.atomic:
+            self._incoming.append(stored)
+        elif item.seq < len(self.mission):
+            self._store(self.mission[:item.seq] + [stored] + self.mission[item.seq + 1:])
+        else:
+            self._store(self.mission + [stored])
+        self._expected += 1
+
+    def _as_stored(self, item: MissionItem) -> MissionItem:
+        if self.profile.atomic:
+            return dataclasses.replace(item, current=0)
+        # ArduPilot: altitude as int32 cm, autocontinue not kept, NaN yaw stored as 0.
+        params = {f"param{i}": 0.0 if math.isnan(p) else p
+                  for i, p in enumerate(item.params, start=1)}
+        return dataclasses.replace(item, current=0, autocontinue=1, z=round(item.z * 100) / 100,
+                                   **params)
+
+    def _store(self, items: list[MissionItem]) -> None:
+        self.mission = list(items)
+        self.version += 1
+
+    # --- download, clear ---------------------------------------------------------------
+    def _on_mission_request_list(self, msg: Message, sender: Peer, now: float
+                                 ) -> list[Message]:
+        if self.state is ServerState.RECEIVING:
+            return [self._ack(sender, DENIED)] if not self.profile.atomic else []
+        self.state, self.partner = ServerState.SENDING, sender
+        self._heard_at = now
+        return [mavlink.MAVLink_mission_count_message(sender.system, sender.component,
+                                                      len(self.mission), 0)]
+
+    def _on_mission_request(self, msg: Message, sender: Peer, now: float) -> list[Message]:
+        return self._on_mission_request_int(msg, sender, now)
+
+    def _on_mission_request_int(self, msg: Message, sender: Peer, now: float
+                                ) -> list[Message]:
+        if self.state is ServerState.RECEIVING:
+            return [self._ack(sender, DENIED)] if not self.profile.atomic else []
+        if msg.seq >= len(self.mission):
+            return [self._ack(sender, INVALID_SEQUENCE if not self.profile.atomic else ERROR)]
+        self._heard_at = now
+        item = self.mission[msg.seq]
+        if not self.profile.atomic and not item.positional:
+            item = dataclasses.replace(item, frame=0)  # ArduPilot returns DO_ items in frame 0
+        return [item_to_msg(item, sender)]
+
+    def _on_mission_ack(self, msg: Message, sender: Peer, now: float) -> list[Message]:
+        if self.state is ServerState.SENDING and sender == self.partner:
+            self.state = ServerState.IDLE
+        return []
+
+    def _on_mission_clear_all(self, msg: Message, sender: Peer, now: float) -> list[Message]:
+        if self.profile.atomic and self.state is not ServerState.IDLE:
+            return []  # PX4: "IGN CLEAR CMD: Busy" and no ack (NOTES 1.5)
+        if self.busy_check():
+            return [self._ack(sender, ERROR, msg.mission_type)]  # ArduPilot: not in AUTO
+        self.state = ServerState.IDLE
+        self._store([])
+        return [self._ack(sender, ACCEPTED, msg.mission_type)]
+
+    def on_tick(self, now: float) -> list[Message]:
+        if self.state is ServerState.SENDING and now - self._heard_at > self.profile.abort_s:
+            self.state = ServerState.IDLE
+        if self.state is not ServerState.RECEIVING:
+            return []
+        if now - self._heard_at > self.profile.abort_s:
+            self.state = ServerState.IDLE
+            logger.info("mission upload timeout at item %d", self._expected)
+            if self.profile.abort_ack:
+                assert self.partner is not None
+                return [self._ack(self.partner, CANCELLED)]
+            return []
+        if now - self._asked_at >= self.profile.rerequest_s:
+            return self._request(now)
+        return []

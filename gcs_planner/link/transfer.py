@@ -1,0 +1,119 @@
+"""What every transfer state machine shares: deadlines, the error type and message filtering."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Literal, Protocol
+
+from gcs_planner.errors import OperationError
+from gcs_planner.link.mav import Message, Peer, addressed_to, is_from
+
+__all__ = ["Timeouts", "TransferError", "Transfer", "VehicleMission", "mission_msg_for_us",
+           "RESULT_FIELDS"]
+
+VehicleMission = Literal["unchanged", "mixed", "unknown", "cleared"]
+
+# MAV_MISSION_RESULT -> the item field it blames (NOTES 1.10).
+RESULT_FIELDS = {2: "frame", 3: "command", 6: "param1", 7: "param2", 8: "param3", 9: "param4",
+                 10: "x (latitude)", 11: "y (longitude)", 12: "z (altitude)"}
+
+
+@dataclass(frozen=True, slots=True)
+class Timeouts:
+    """Every deadline and retry count of the mission transfers, in seconds.
+
+    The vehicle owns re-requests during an upload (ArduPilot every >= 1 s), so ``idle_s``,
+    the wait for its next request, is tolerant by default (NOTES 1.8, 5.1); ``item_retry_s``
+    paces our own re-requests while downloading (spec 250 ms).
+
+    Attributes
+    ----------
+    ack_s : wait before re-sending MISSION_COUNT, REQUEST_LIST, CLEAR_ALL or a command.
+    retries : re-sends of those before giving up.
+    idle_s : longest silence from the vehicle inside a transfer.
+    item_retry_s : download: re-request the missing item after this long.
+    final_resends : upload: re-sends of the last item when the final ACK is missing.
+    base_s, per_item_s : overall deadline = base_s + per_item_s * count.
+    error_grace_s : an error ACK ends a transfer only if the vehicle then stays silent this
+        long; stale ACKs (answers to duplicates of an earlier transfer) are common on lossy
+        links. Longer than ArduPilot's 1 s re-request.
+    """
+
+    ack_s: float = 1.5
+    retries: int = 5
+    idle_s: float = 3.0
+    item_retry_s: float = 0.25
+    final_resends: int = 2
+    base_s: float = 10.0
+    per_item_s: float = 1.0
+    error_grace_s: float = 1.2
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type == "int":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                    raise ValueError(f"{f.name} must be an integer >= 0, got {value!r}")
+            elif not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{f.name} must be a number of seconds > 0, got {value!r}")
+
+    def deadline_s(self, count: int) -> float:
+        """Overall time allowed for a transfer of ``count`` items."""
+        return self.base_s + self.per_item_s * count
+
+
+_STATE_TEXT = {
+    "unchanged": "; the vehicle keeps its previous mission",
+    "mixed": "; the vehicle's mission may now MIX old and new items (ArduPilot stores items "
+             "as they arrive): re-upload or clear it before flying",
+    "unknown": "; the vehicle's mission may have changed: download it to check, or clear it",
+    "cleared": "; the vehicle's mission was cleared",
+}
+
+
+class TransferError(OperationError):
+    """A transfer failed; says what the vehicle now holds (``vehicle_mission``).
+
+    ``field`` names the item field a MAV_MISSION_RESULT blames, where it does.
+    """
+
+    def __init__(self, message: str, *, stage: str, seq: int | None = None,
+                 result: str | None = None, field: str | None = None,
+                 vehicle_mission: VehicleMission = "unchanged") -> None:
+        self.field = field
+        self.detail = message if field is None else f"field {field}: {message}"
+        self.vehicle_mission: VehicleMission = vehicle_mission
+        if field is not None:
+            message = f"field {field}: {message}"
+        if stage in ("upload", "verify") or vehicle_mission != "unchanged":
+            message += _STATE_TEXT[vehicle_mission]
+        super().__init__(message, stage=stage, seq=seq, result=result)
+
+
+class Transfer(Protocol):
+    """A transfer driven by messages and time; it never touches a socket or a clock."""
+
+    @property
+    def done(self) -> bool:
+        """True once the outcome is known (success or failure)."""
+        ...
+
+    def start(self, now: float) -> list[Message]:
+        """Begin at time ``now``; returns the messages to send."""
+        ...
+
+    def on_message(self, msg: Message, now: float) -> list[Message]:
+        """Feed one received message; returns the messages to send."""
+        ...
+
+    def on_tick(self, now: float) -> list[Message]:
+        """Let time pass (deadlines, re-sends); returns the messages to send."""
+        ...
+
+
+def mission_msg_for_us(msg: Message, vehicle: Peer, me: Peer, mission_type: int) -> bool:
+    """Sender, target and mission_type filter for mission messages (NOTES 4.3, 5.9)."""
+    if not is_from(msg, vehicle) or not addressed_to(msg, me):
+        return False
+    return getattr(msg, "mission_type", mission_type) == mission_type
