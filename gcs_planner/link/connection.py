@@ -72,7 +72,10 @@ class VehicleLink:
         try:
             conn = mavutil.mavlink_connection(connection, baud=baud, source_system=me.system,
                                               source_component=me.component, retries=1)
-        except (OSError, ValueError, ImportError) as err:  # serial errors are OSErrors
+        except ImportError:
+            raise InputError(f"cannot open {connection!r}: serial links need pyserial "
+                             "(pip install pyserial)", field="connect") from None
+        except (OSError, ValueError) as err:  # serial errors are OSErrors
             raise InputError(f"cannot open connection {connection!r}: {err}",
                              field="connect") from None
         return cls(conn, me=me, heartbeat_s=heartbeat_s)

@@ -1,0 +1,142 @@
+"""``upload``, ``download``, ``clear`` and ``sim``: talk to a vehicle, or be one."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from gcs_planner.cli.ui import Ui, int_at_least
+from gcs_planner.errors import InputError
+from gcs_planner.link import (
+    FaultConfig,
+    Timeouts,
+    VehicleLink,
+    clear_mission,
+    download_mission,
+    upload_mission,
+)
+from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
+from gcs_planner.mission.files import load_mission, save_mission
+
+__all__ = ["register"]
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be > 0 seconds, got {text}")
+    return value
+
+
+def _probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a probability, got {text!r}") from None
+    if not 0 <= value < 1:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1), got {text}")
+    return value
+
+
+def _connect_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--connect", required=True, metavar="CONN",
+                        help="mavutil connection: udpin:HOST:PORT, udpout:HOST:PORT, "
+                             "tcp:HOST:PORT, tcpin:HOST:PORT or a serial device")
+    parser.add_argument("--baud", type=int_at_least(1), default=57600, help="serial baud")
+    parser.add_argument("--timeout", type=_seconds, default=10.0, metavar="S",
+                        help="seconds to wait for the vehicle's heartbeat and the base of "
+                             "each transfer's deadline (default 10)")
+
+
+def register(subparsers: Any) -> None:
+    """Install ``upload``, ``download``, ``clear`` and ``sim``."""
+    up = subparsers.add_parser("upload", help="upload a mission file and verify it")
+    up.add_argument("file", type=Path)
+    _connect_args(up)
+    up.add_argument("--verify", action=argparse.BooleanOptionalAction, default=True,
+                    help="read the mission back and compare item by item (default on)")
+    up.set_defaults(func=run_upload)
+    down = subparsers.add_parser("download", help="download the vehicle's mission to a file")
+    _connect_args(down)
+    down.add_argument("--out", type=Path, required=True, help=".waypoints or .plan file")
+    down.set_defaults(func=run_download)
+    clear = subparsers.add_parser("clear", help="delete the vehicle's mission")
+    _connect_args(clear)
+    clear.set_defaults(func=run_clear)
+    _register_sim(subparsers)
+
+
+def _register_sim(subparsers: Any) -> None:
+    sim = subparsers.add_parser("sim", help="run a simulated vehicle until Ctrl-C")
+    sim.add_argument("--listen", required=True, metavar="CONNECTION",
+                     help="e.g. udpin:127.0.0.1:14550 (GCS then uses udpout:...)")
+    sim.add_argument("--profile", choices=("ardupilot", "px4"), default="ardupilot")
+    for name in ("loss", "duplicate", "reorder"):
+        sim.add_argument(f"--{name}", type=_probability, default=0.0, metavar="P",
+                         help=f"{name} probability per packet, each direction")
+    sim.add_argument("--delay", type=int_at_least(0), default=0, metavar="MS",
+                     help="delay of every packet in milliseconds")
+    sim.add_argument("--seed", type=int, default=0, help="seed of the fault shim")
+    sim.add_argument("--capacity", type=int_at_least(1), default=None, metavar="N",
+                     help="most items the vehicle stores (more: NO_SPACE)")
+    sim.add_argument("--speedup", type=_seconds, default=1.0, metavar="K",
+                     help="simulated flight time runs K times faster")
+    sim.set_defaults(func=run_sim)
+
+
+def _open(args: argparse.Namespace, ui: Ui) -> VehicleLink:
+    link = VehicleLink.open(args.connect, baud=args.baud)
+    try:
+        vehicle = link.wait_vehicle(args.timeout)
+    except BaseException:
+        link.close()
+        raise
+    if not ui.quiet:
+        ui.err.print(f"vehicle {vehicle.peer}: {vehicle.firmware.name}")
+    return link
+
+
+def run_upload(args: argparse.Namespace, ui: Ui) -> int:
+    mission = load_mission(args.file)  # a bad file fails before any connection opens
+    timeouts = Timeouts(base_s=args.timeout)
+    with _open(args, ui) as link, ui.progress("Upload", len(mission.items)) as progress:
+        report = upload_mission(link, mission, verify=args.verify, timeouts=timeouts,
+                                progress=progress)
+    state = "verified" if report.verified else "accepted, not verified"
+    ui.out.print(f"uploaded {report.count} items to {report.firmware.name}: {state}")
+    return 0
+
+
+def run_download(args: argparse.Namespace, ui: Ui) -> int:
+    if args.out.suffix.lower() not in (".waypoints", ".txt", ".mission", ".plan"):
+        raise InputError("expected a .waypoints or .plan file", path=str(args.out),
+                         field="out")
+    with _open(args, ui) as link, ui.progress("Download", 0) as progress:
+        mission = download_mission(link, timeouts=Timeouts(base_s=args.timeout),
+                                   progress=progress)
+    save_mission(mission, args.out)
+    ui.out.print(f"downloaded {len(mission.items)} items to {args.out}")
+    return 0
+
+
+def run_clear(args: argparse.Namespace, ui: Ui) -> int:
+    with _open(args, ui) as link:
+        clear_mission(link, timeouts=Timeouts(base_s=args.timeout))
+    ui.out.print("vehicle mission cleared")
+    return 0
+
+
+def run_sim(args: argparse.Namespace, ui: Ui) -> int:
+    faults = FaultConfig(loss=args.loss, duplicate=args.duplicate, reorder=args.reorder,
+                         delay_s=args.delay / 1000.0)
+    config = SimConfig(profile=vehicle_profile(args.profile), capacity=args.capacity,
+                       speedup=args.speedup)
+    with SimServer(SimVehicle(config), args.listen, faults=faults, seed=args.seed) as server:
+        ui.err.print(f"simulated {args.profile} vehicle on {args.listen} (Ctrl-C stops)")
+        server.serve_forever()
+    return 0
