@@ -27,6 +27,8 @@ class CostConfig:
     """Weights and limits of eqs. (16), (20), (22); the paper's values are the defaults.
 
     ``clearance_m`` is h_min above ground (h_min = ground + 5); ``ceiling_m`` is h_max (AMSL).
+    ``ceiling_agl_m`` (None in the paper) also caps the height above ground, at the nodes and,
+    in segments mode, at the segment samples; it is penalized like h_max.
     ``check="segments"`` also applies the h_min test of eq. (22) at ``segment_samples``
     equally spaced interior points of every segment (ALGORITHMS.md section 5); the paper
     checks the waypoints only.
@@ -42,6 +44,7 @@ class CostConfig:
     units: Units = "deg"
     check: Check = "waypoints"
     segment_samples: int = 9
+    ceiling_agl_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.units not in ("deg", "rad"):
@@ -53,6 +56,9 @@ class CostConfig:
         for name in ("k_turn", "k_climb", "k_height", "clearance_m"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.ceiling_agl_m is not None and not self.ceiling_agl_m > self.clearance_m:
+            raise ValueError(f"ceiling_agl_m must be > clearance_m ({self.clearance_m}), "
+                             f"got {self.ceiling_agl_m}")
         if not 0 < self.max_turn_deg <= 180 or not 0 < self.max_climb_deg <= 90:
             raise ValueError("max_turn_deg must be in (0, 180] and max_climb_deg in (0, 90]")
 
@@ -142,10 +148,14 @@ def path_cost(x: FloatArray, y: FloatArray, z: FloatArray, ground: FloatArray,
     below = ground + config.clearance_m
     below -= z
     height = np.maximum(below, z - config.ceiling_m, out=below)  # eq. (22)
+    if config.ceiling_agl_m is not None:
+        height = np.maximum(height, z - ground - config.ceiling_agl_m, out=height)
     height = np.maximum(height, 0.0, out=height).sum(axis=-1)  # eq. (23)
     if config.check == "segments" and sample_ground is not None and sample_z is not None:
         below = sample_ground + config.clearance_m
         below -= sample_z
+        if config.ceiling_agl_m is not None:
+            below = np.maximum(below, sample_z - sample_ground - config.ceiling_agl_m, out=below)
         height += np.maximum(below, 0.0, out=below).sum(axis=(-2, -1))
     height *= config.k_height
     return CostBreakdown(length + turn + climb + height, length, turn, climb, height)

@@ -83,6 +83,8 @@ class PathProblem:
     Plane i sits at ``x_i = x_1 + (i - 1)(x_n - x_1)/(n - 1)``. The decision vector is
     ``(y_2, z_2, ..., y_{n-1}, z_{n-1})`` (D = 2(n - 2)), bounded by ``y_bounds`` and
     ``z_bounds``; coordinates are metres in the terrain grid's frame, z AMSL.
+    ``plane_z_bounds`` (None in the paper) narrows z per interior plane: two (n-2,) arrays,
+    e.g. from the ground under each plane, so real-terrain searches skip hopeless heights.
     """
 
     terrain: HeightGrid
@@ -92,6 +94,7 @@ class PathProblem:
     y_bounds: tuple[float, float] = (0.0, 200.0)
     z_bounds: tuple[float, float] = (0.0, 200.0)
     config: CostConfig = field(default_factory=CostConfig)
+    plane_z_bounds: tuple[FloatArray, FloatArray] | None = None
     _x: FloatArray = field(init=False, repr=False)
     _nodes: ColumnProfiles = field(init=False, repr=False)
     _samples: ColumnProfiles | None = field(init=False, repr=False)
@@ -102,6 +105,13 @@ class PathProblem:
             raise ValueError(f"n_planes must be >= 3, got {self.n_planes}")
         if not self.goal[0] > self.start[0]:
             raise ValueError("goal x must be greater than start x (planes run along +x)")
+        if self.plane_z_bounds is not None:
+            zlo, zhi = (np.array(b, dtype=np.float64) for b in self.plane_z_bounds)
+            if zlo.shape != (self.n_planes - 2,) or zhi.shape != zlo.shape:
+                raise ValueError(f"plane_z_bounds must be two ({self.n_planes - 2},) arrays")
+            zlo.setflags(write=False)
+            zhi.setflags(write=False)
+            object.__setattr__(self, "plane_z_bounds", (zlo, zhi))
         _bounds(self.lower, self.upper)
         x = np.linspace(self.start[0], self.goal[0], self.n_planes)
         fractions = np.arange(1, self.config.segment_samples + 1) / (
@@ -120,11 +130,17 @@ class PathProblem:
 
     @property
     def lower(self) -> FloatArray:
-        return np.tile([self.y_bounds[0], self.z_bounds[0]], self.n_planes - 2).astype(float)
+        out = np.tile([self.y_bounds[0], self.z_bounds[0]], self.n_planes - 2).astype(float)
+        if self.plane_z_bounds is not None:
+            out[1::2] = self.plane_z_bounds[0]
+        return out
 
     @property
     def upper(self) -> FloatArray:
-        return np.tile([self.y_bounds[1], self.z_bounds[1]], self.n_planes - 2).astype(float)
+        out = np.tile([self.y_bounds[1], self.z_bounds[1]], self.n_planes - 2).astype(float)
+        if self.plane_z_bounds is not None:
+            out[1::2] = self.plane_z_bounds[1]
+        return out
 
     @property
     def plane_x(self) -> FloatArray:

@@ -1,0 +1,109 @@
+"""The DEM resampled once onto a route-aligned grid, so the optimizer's lookups stay fast.
+
+The optimizer looks ground up on a ``HeightGrid`` in the route frame (x along the route, y
+across it), so ``PathProblem``'s column lookups work unchanged. Posts sit at half the DEM
+spacing by default: bilinear-of-bilinear then stays within a few metres of the DEM (-4.3 m
+worst on the 1" default tile, -2.9 m on SRTM3, measured), which the request's clearance
+margin absorbs; the plan is judged on the DEM itself afterwards. Void or missing posts
+become a wall far above the terrain, so paths avoid them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs_planner.geo import RouteFrame, route_to_geodetic
+from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.grid import HeightGrid
+
+__all__ = ["Corridor", "build_corridor", "WALL_ABOVE_M"]
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+WALL_ABOVE_M = 5000.0
+"""How far above the highest known ground void/outside posts are put."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Corridor:
+    """The DEM resampled onto a route-aligned grid.
+
+    Attributes
+    ----------
+    frame : the route frame the grid lives in.
+    grid : DEM heights (metres AMSL, voids walled) on posts ``spacing_m`` apart, x in
+        ``[-spacing_m, length + spacing_m]`` and y in ``[-width_m/2, width_m/2]``.
+    unknown : (rows, cols) True where a post, or a grid cell touching it, has no DEM height.
+    width_m, spacing_m : corridor width across the route and post spacing, metres.
+    known_min_m, known_max_m : lowest and highest height over known posts, metres.
+    """
+
+    frame: RouteFrame
+    grid: HeightGrid
+    unknown: BoolArray
+    width_m: float
+    spacing_m: float
+    known_min_m: float
+    known_max_m: float
+
+    @property
+    def wall_m(self) -> float:
+        """The height void/outside posts were given, metres."""
+        return self.known_max_m + WALL_ABOVE_M
+
+
+def _heights(terrain: Terrain, frame: RouteFrame, xs: FloatArray,
+                  ys: FloatArray) -> FloatArray:
+    """DEM heights (ny, nx) at route-frame posts ``xs`` x ``ys``; NaN for void/outside."""
+    gx, gy = np.meshgrid(xs, ys)
+    lat, lon, _ = route_to_geodetic(gx, gy, 0.0, frame)
+    return terrain.height(lat, lon)
+
+
+def build_corridor(terrain: Terrain, frame: RouteFrame, *, width_m: float,
+                   spacing_m: float | None = None) -> Corridor:
+    """Resample ``terrain`` onto a route-aligned grid.
+
+    Parameters
+    ----------
+    terrain : a ``Dem`` or ``TileSet``.
+    frame : the route frame.
+    width_m : corridor width across the route, metres (> 0).
+    spacing_m : grid post spacing, metres; default half the DEM's finest post spacing.
+
+    Returns
+    -------
+    Corridor
+
+    Raises
+    ------
+    ValueError
+        If no post of the corridor has ground data (the caller names the points).
+    """
+    step = float(spacing_m) if spacing_m is not None else 0.5 * float(terrain.min_spacing_m)
+    if not (width_m > 0 and step > 0):
+        raise ValueError(f"width_m and spacing_m must be > 0, got {width_m}, {step}")
+    nx = int(math.ceil((frame.length_m + 2 * step) / step)) + 1
+    ny = max(2, int(math.ceil(width_m / step)) + 1)
+    dy = width_m / (ny - 1)
+    xs = -step + step * np.arange(nx)
+    ys = -0.5 * width_m + dy * np.arange(ny)
+    z = _heights(terrain, frame, xs, ys)
+    void = np.isnan(z)
+    if void.all():
+        raise ValueError("the corridor has no ground data")
+    low, high = float(np.nanmin(z)), float(np.nanmax(z))
+    unknown = void.copy()  # a post is unknown if any cell around it has a void corner
+    unknown[1:, :] |= void[:-1, :]
+    unknown[:-1, :] |= void[1:, :]
+    unknown[:, 1:] |= unknown[:, :-1].copy()
+    unknown[:, :-1] |= unknown[:, 1:].copy()
+    unknown.setflags(write=False)
+    grid = HeightGrid(np.where(void, high + WALL_ABOVE_M, z), x0=-step, y0=-0.5 * width_m,
+                      dx=step, dy=dy)
+    return Corridor(frame, grid, unknown, float(width_m), step, low, high)

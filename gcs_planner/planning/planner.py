@@ -1,0 +1,204 @@
+"""The library entry point: plan a route between two lat/lon points over a DEM.
+
+``plan_route`` builds the route-frame problem (``route.py``), seeds the population around
+terrain-following paths (``seeding.py``), runs CGSA (or GSA/MFO), polishes the best path
+(``refine.py``) and judges it on the DEM (``report.py``). A plan that breaks the clearance
+anywhere comes back with ``feasible=False`` and the reason, never as a success.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs_planner.geo import RouteFrame
+from gcs_planner.planning.engine import Algorithm, Sampler, minimize, uniform_sampler
+from gcs_planner.planning.gsa import Gsa, GsaConfig
+from gcs_planner.planning.mfo import Mfo, MfoConfig
+from gcs_planner.planning.problem import PathProblem
+from gcs_planner.planning.refine import compass_search
+from gcs_planner.planning.report import Limits, SegmentReport, segment_reports, verdict
+from gcs_planner.planning.result import Budget, StopReason
+from gcs_planner.planning.route import (
+    RouteRequest,
+    RouteSettings,
+    geodetic_waypoints,
+    route_problem,
+)
+from gcs_planner.planning.seeding import seed_paths, seeded_sampler
+from gcs_planner.progress import ProgressEvent, ProgressFn, report
+from gcs_planner.terrain.clearance import PathClearance
+
+__all__ = ["RoutePlan", "plan_route", "route_sampler", "algorithm_for"]
+
+FloatArray = NDArray[np.float64]
+_UNIFORM_SHARE = 0.2
+_LIFT_ROUNDS = 4
+_LIFT_STEP_M = 0.5
+_MIN_SHARE = 0.05
+
+
+def _frozen(a: FloatArray) -> FloatArray:
+    out = np.array(a, dtype=np.float64)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class RoutePlan:
+    """A planned route. Arrays are read-only copies.
+
+    Attributes
+    ----------
+    feasible, reason : the DEM verdict; ``reason`` is ``"ok"`` or the first broken limit.
+    route_xyz : (n, 3) waypoints in the route frame, metres (z AMSL).
+    geodetic : (n, 3) waypoints as (lat deg, lon deg, alt AMSL m).
+    cost : F1..F4 and F on the optimizer's problem.
+    segments : per-leg report on the DEM.  min_clearance_m : lowest over all legs.
+    history : (T,) optimizer best-so-far cost per iteration.
+    n_evals : cost evaluations (optimizer and polish).  stop_reason : why the optimizer stopped.
+    timing_s : seconds per stage (``problem``, ``seed``, ``optimize``, ``refine``, ``report``,
+        ``total``).
+    """
+
+    feasible: bool
+    reason: str
+    frame: RouteFrame
+    settings: RouteSettings
+    route_xyz: FloatArray
+    geodetic: FloatArray
+    x: FloatArray
+    cost: Mapping[str, float]
+    segments: tuple[SegmentReport, ...]
+    min_clearance_m: float
+    required_clearance_m: float
+    history: FloatArray
+    n_evals: int
+    stop_reason: StopReason
+    timing_s: Mapping[str, float]
+
+    def __post_init__(self) -> None:
+        for name in ("route_xyz", "geodetic", "x", "history"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        object.__setattr__(self, "cost", MappingProxyType(dict(self.cost)))
+        object.__setattr__(self, "timing_s", MappingProxyType(dict(self.timing_s)))
+
+    @property
+    def elapsed_s(self) -> float:
+        return self.timing_s["total"]
+
+
+def algorithm_for(name: str) -> Algorithm:
+    """The optimizer of a request's ``algorithm`` field."""
+    if name == "mfo":
+        return Mfo(MfoConfig())
+    return Gsa(GsaConfig(chaos="sine" if name == "cgsa" else "none"))
+
+
+def route_sampler(problem: PathProblem, seeding: str) -> tuple[Sampler, FloatArray]:
+    """The initial-population sampler and the seed paths (m, D) (none for uniform)."""
+    if seeding == "uniform":
+        return uniform_sampler, np.empty((0, problem.dimension))
+    seeds = seed_paths(problem)
+    spread = 0.05 * (problem.upper - problem.lower)
+    return seeded_sampler(seeds, spread, uniform_fraction=_UNIFORM_SHARE), seeds
+
+
+def _polish(problem: PathProblem, x: FloatArray, cost: float) -> tuple[FloatArray, int]:
+    """Compass-search polish of the optimizer's best; probes start at 2 % of the box."""
+    step = 0.02 * (problem.upper - problem.lower)
+    found = compass_search(problem, x, step, min_step=0.05)
+    return (found.x if found.cost <= cost else x), found.n_evals
+
+
+def plan_route(request: RouteRequest, *, rng: np.random.Generator,
+               progress: ProgressFn | None = None) -> RoutePlan:
+    """Plan ``request``; reproducible from ``rng``.
+
+    Parameters
+    ----------
+    request : endpoints, terrain, limits and options.
+    rng : the run's random generator.
+    progress : optional callback; ``"optimize"`` events as the optimizer runs, then
+        ``"refine"`` and ``"report"``. Returning True stops the optimizer early.
+
+    Returns
+    -------
+    RoutePlan
+        Also when infeasible: ``feasible`` is False and ``reason`` says why.
+
+    Raises
+    ------
+    InputError
+        For bad input (endpoints off the DEM or below ground/clearance, a route leaving the
+        DEM or crossing voids, a clearance impossible under the ceiling).
+    """
+    clock = [time.perf_counter()]
+    timing: dict[str, float] = {}
+
+    def lap(name: str) -> None:
+        now = time.perf_counter()
+        timing[name] = now - clock[-1]
+        clock.append(now)
+
+    problem, corridor, settings = route_problem(request)
+    lap("problem")
+    sampler, _ = route_sampler(problem, request.seeding)
+    lap("seed")
+    run = minimize(problem, algorithm_for(request.algorithm),
+                   Budget(request.iterations, request.agents), rng=rng, progress=progress,
+                   sampler=sampler)
+    lap("optimize")
+    x, polish_evals = _polish(problem, run.x, run.cost)
+    report(progress, ProgressEvent("refine", 1, 1, float(problem.cost(x[None])[0])))
+    lap("refine")
+    x, route_xyz, geodetic, segments, clear = _lift(problem, x, corridor.frame, request)
+    feasible, reason = verdict(segments, geodetic, _limits(request))
+    if run.stop_reason == "callback":
+        reason += " (optimizer stopped early by the progress callback)"
+    report(progress, ProgressEvent("report", 1, 1))
+    lap("report")
+    timing["total"] = clock[-1] - clock[0]
+    return RoutePlan(feasible, reason, corridor.frame, settings, route_xyz, geodetic, x,
+                     problem.evaluate(x).as_dict(), segments, clear.min_clearance,
+                     request.clearance_m, run.history, run.n_evals + polish_evals,
+                     run.stop_reason, timing)
+
+
+def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame, request: RouteRequest,
+          ) -> tuple[FloatArray, FloatArray, FloatArray, tuple[SegmentReport, ...],
+                     PathClearance]:
+    """Raise nodes of legs the DEM finds too low, until every leg clears (a few rounds).
+
+    The optimizer's grid is a resampled DEM; where a leg dips below the clearance on the DEM
+    itself (by the resampling error), its nodes go up by the deficit plus a safety step. A
+    leg hanging from the fixed start or goal lifts its free node by deficit / fraction.
+    """
+    x = x.copy()
+    for _ in range(_LIFT_ROUNDS + 1):
+        route_xyz = problem.waypoints(x)
+        geodetic = geodetic_waypoints(problem, x, frame)
+        segments, clear = segment_reports(route_xyz, geodetic, request.terrain)
+        deficit = request.clearance_m + _LIFT_STEP_M - clear.min_clearance_m
+        low = np.nan_to_num(deficit, nan=0.0) > _LIFT_STEP_M
+        if not low.any():
+            break
+        f = np.nan_to_num(clear.min_fraction, nan=0.5)
+        legs = np.flatnonzero(low)
+        d, f = deficit[legs], f[legs]
+        from_start, to_goal = legs == 0, legs + 1 == problem.n_planes - 1
+        up = np.zeros(problem.n_planes)
+        np.maximum.at(up, legs, np.where(to_goal, d / np.maximum(1.0 - f, _MIN_SHARE), d))
+        np.maximum.at(up, legs + 1, np.where(from_start, d / np.maximum(f, _MIN_SHARE), d))
+        x[1::2] = np.minimum(x[1::2] + up[1:-1], problem.upper[1::2])
+    return x, route_xyz, geodetic, segments, clear
+
+
+def _limits(request: RouteRequest) -> Limits:
+    return Limits(request.clearance_m, request.max_turn_deg, request.max_climb_deg,
+                  request.ceiling_amsl_m, request.ceiling_agl_m)
