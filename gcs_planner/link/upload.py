@@ -22,7 +22,7 @@ __all__ = ["UploadState", "UploadResult", "UploadMachine"]
 
 logger = logging.getLogger(__name__)
 
-ACCEPTED, INVALID_SEQUENCE = 0, 13
+ACCEPTED, INVALID_SEQUENCE, CANCELLED = 0, 13, 15
 _REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
 
 
@@ -147,6 +147,8 @@ class UploadMachine:
         assert self._pending is not None
         _, name, seq, code = self._pending
         what = "rejected the mission" if seq is None else "rejected the item"
+        if code == CANCELLED:  # ArduPilot's own upload timeout, or a PX4 cancel
+            what = "cancelled the upload"
         self._fail(f"vehicle {what}", now, seq=seq, result=name,
                    field=RESULT_FIELDS.get(code) if seq is not None else None)
 

@@ -1,0 +1,199 @@
+"""Mission transfers over real UDP sockets on 127.0.0.1 against the simulated vehicle."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+from link_fixtures import FAST, QUICK, free_port, waypoints
+
+from gcs_planner.errors import InputError, OperationError
+from gcs_planner.link import (
+    FaultConfig,
+    Peer,
+    TransferError,
+    VehicleLink,
+    clear_mission,
+    download_items,
+    download_mission,
+    set_current,
+    upload_items,
+    upload_mission,
+)
+from gcs_planner.link.mav import mavlink
+from gcs_planner.mission import Firmware, to_vehicle_items
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.progress import ProgressEvent
+
+BOTH = [Firmware.ARDUPILOT, Firmware.PX4]
+
+
+@pytest.mark.parametrize("firmware", BOTH, ids=["ardupilot", "px4"])
+@pytest.mark.parametrize("n", [1, 2, 100, 700])
+def test_upload_then_download_round_trips_exactly(sim_udp, gcs, firmware, n):
+    vehicle, _, conn = sim_udp(FAST[firmware])
+    link = gcs(conn)
+    assert link.vehicle.firmware is firmware
+    mission = waypoints(n, firmware)
+    events: list[ProgressEvent] = []
+    report = upload_mission(link, mission, timeouts=QUICK, progress=events.append)
+    assert report.verified and report.acked
+    sent = to_vehicle_items(mission)
+    got = download_items(link, timeouts=QUICK)
+    assert len(got) == len(sent)
+    start = 1 if firmware is Firmware.ARDUPILOT else 0
+    for a, b in zip(sent[start:], got[start:], strict=True):
+        assert (a.seq, a.frame, a.command, a.x, a.y) == (b.seq, b.frame, b.command, b.x, b.y)
+        assert abs(a.z - b.z) < 1e-6 and a.params == b.params
+    uploads = [e for e in events if e.stage == "upload"]
+    assert uploads[-1].done == uploads[-1].total == len(sent)
+    assert download_mission(link, timeouts=QUICK).items == mission.items
+
+
+@pytest.mark.parametrize("firmware", BOTH, ids=["ardupilot", "px4"])
+def test_lossy_link_with_duplicates_and_reordering_still_uploads_and_verifies(
+        sim_udp, gcs, firmware):
+    faults = FaultConfig(loss=0.3, duplicate=0.1, reorder=0.1, reorder_hold_s=0.005)
+    vehicle, server, conn = sim_udp(FAST[firmware], faults=faults, seed=7)
+    link = gcs(conn)
+    report = upload_mission(link, waypoints(30, firmware), timeouts=QUICK)
+    assert report.verified
+    assert server.ingress.dropped > 0 and server.egress.dropped > 0
+    assert server.egress.duplicated > 0
+
+
+def test_vehicle_that_never_answers_times_out_within_the_deadline():
+    port = free_port()
+    with VehicleLink.open(f"udpin:127.0.0.1:{port}") as listener, \
+            VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
+        # a silent "vehicle": heartbeats as ArduPilot 1/1, never a mission answer
+        listener.conn.mav.srcSystem, listener.conn.mav.srcComponent = 1, 1
+        stop = threading.Event()
+
+        def beat() -> None:
+            while not stop.wait(0.05):
+                listener.send(mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 3, 3))
+
+        thread = threading.Thread(target=beat, daemon=True)
+        thread.start()
+        try:
+            link.wait_vehicle(2.0)
+            with pytest.raises(TransferError, match="did not request item 0") as err:
+                upload_mission(link, waypoints(3), timeouts=QUICK)
+            assert err.value.result == "TIMEOUT"
+            assert err.value.vehicle_mission == "unknown"
+        finally:
+            stop.set()
+            thread.join()
+
+
+def test_no_space_is_named_and_leaves_the_mission_unchanged(sim_udp, gcs):
+    vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], capacity=5)
+    link = gcs(conn)
+    upload_mission(link, waypoints(3), timeouts=QUICK)
+    before = vehicle.mission
+    with pytest.raises(TransferError, match="NO_SPACE.*keeps its previous mission"):
+        upload_mission(link, waypoints(10), timeouts=QUICK)
+    assert vehicle.mission == before
+
+
+@pytest.mark.parametrize("firmware", BOTH, ids=["ardupilot", "px4"])
+def test_invalid_item_is_named_with_its_seq_and_field(sim_udp, gcs, firmware):
+    _, _, conn = sim_udp(FAST[firmware])
+    link = gcs(conn)
+    bad = waypoints(4, firmware)
+    items = list(to_vehicle_items(bad))
+    items[2] = MissionItem(seq=2, frame=0, command=31000, x=1, y=2)  # unknown command
+    with pytest.raises(TransferError) as err:
+        upload_items(link, items, timeouts=QUICK)
+    assert err.value.seq == 2 and err.value.result == "UNSUPPORTED"
+    assert err.value.field == "command"
+    expected = "mixed" if firmware is Firmware.ARDUPILOT else "unchanged"
+    assert err.value.vehicle_mission == expected
+
+
+def test_interrupted_upload_keeps_px4_mission_and_reports_mix_on_ardupilot(sim_udp, gcs):
+    for firmware, left in ((Firmware.PX4, "unchanged"), (Firmware.ARDUPILOT, "mixed")):
+        vehicle, server, conn = sim_udp(FAST[firmware])
+        link = gcs(conn)
+        upload_mission(link, waypoints(6, firmware), timeouts=QUICK)
+        old = vehicle.mission
+
+        def cut(event: ProgressEvent, server=server) -> None:
+            if event.stage == "upload" and event.done == 3:
+                server.ingress.config = FaultConfig(loss=0.99, max_consecutive_losses=10**9)
+
+        with pytest.raises(TransferError, match="stopped requesting|cancelled") as err:
+            upload_mission(link, waypoints(8, firmware, alt_m=600.0), timeouts=QUICK,
+                           progress=cut)
+        assert err.value.vehicle_mission == left
+        with server.lock:
+            now = vehicle.mission
+        if firmware is Firmware.PX4:
+            assert now == old
+        else:
+            assert now != old and "MIX" in str(err.value)
+
+
+def test_second_gcs_on_the_same_link_does_not_break_a_transfer(sim_udp, gcs):
+    vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT])
+    link = gcs(conn)
+    other = VehicleLink.open(conn, me=Peer(254, 190))
+    stop = threading.Event()
+
+    def chatter() -> None:  # another GCS downloading and acking on its own ids
+        while not stop.wait(0.01):
+            other.send(mavlink.MAVLink_mission_request_list_message(1, 1, 0))
+            other.send(mavlink.MAVLink_mission_request_int_message(1, 1, 0, 0))
+            other.send(mavlink.MAVLink_mission_ack_message(1, 1, 1, 0))
+
+    thread = threading.Thread(target=chatter, daemon=True)
+    with other:
+        thread.start()
+        try:
+            assert upload_mission(link, waypoints(40), timeouts=QUICK).verified
+        finally:
+            stop.set()
+            thread.join()
+
+
+def test_set_current_falls_back_to_the_legacy_message(sim_udp, gcs):
+    vehicle, _, conn = sim_udp(FAST[Firmware.PX4], legacy_set_current=True)
+    link = gcs(conn)
+    upload_mission(link, waypoints(5, Firmware.PX4), timeouts=QUICK)
+    assert set_current(link, 3, timeouts=QUICK) is True
+    assert vehicle.current == 3
+    assert set_current(link, 1, timeouts=QUICK) is True  # remembered per vehicle
+
+
+def test_clear_empties_the_vehicle_mission(sim_udp, gcs):
+    vehicle, _, conn = sim_udp(FAST[Firmware.PX4])
+    link = gcs(conn)
+    upload_mission(link, waypoints(5, Firmware.PX4), timeouts=QUICK)
+    clear_mission(link, timeouts=QUICK)
+    assert vehicle.mission == ()
+    assert download_items(link, timeouts=QUICK) == ()
+
+
+def test_connection_that_cannot_open_is_an_input_error():
+    with pytest.raises(InputError, match="cannot open connection"):
+        VehicleLink.open("udpin:8.8.8.8:9")
+
+
+def test_no_heartbeat_is_an_operation_error():
+    with VehicleLink.open(f"udpout:127.0.0.1:{free_port()}") as link, \
+            pytest.raises(OperationError, match="no vehicle heartbeat within 0.2 s"):
+        link.wait_vehicle(0.2)
+
+
+def test_wrong_kind_of_vehicle_is_an_input_error():
+    port = free_port()
+    with VehicleLink.open(f"udpin:127.0.0.1:{port}", me=Peer(1, 1)) as fake, \
+            VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
+        for _ in range(100):
+            if link.heartbeats:
+                break
+            fake.send(mavlink.MAVLink_heartbeat_message(2, 0, 0, 0, 3, 3))  # GENERIC
+            threading.Event().wait(0.02)
+        with pytest.raises(InputError, match="autopilot 0 .GENERIC.*only ArduPilot and PX4"):
+            link.wait_vehicle(1.0)
