@@ -1,0 +1,79 @@
+"""``gcs-planner plot``: PNG views of a mission over terrain and of a Table 1 run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from gcs_planner.cli.ui import Ui
+from gcs_planner.errors import InputError
+from gcs_planner.mission.files import load_mission
+from gcs_planner.mission.track import flight_track, track_array
+from gcs_planner.plot import save_convergence, save_paper_paths, save_profile, save_route_map
+from gcs_planner.terrain.io import load_dem
+
+__all__ = ["register"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    plot = subparsers.add_parser("plot", help="PNG plots of a mission over terrain or of "
+                                 "'bench table1 --json' results (extra 'plot')")
+    kinds = plot.add_subparsers(dest="plot_command", metavar="PLOT", required=True)
+    mission = kinds.add_parser("mission", help="map (hillshade, legs coloured by clearance) "
+                               "and vertical profile of a .waypoints/.plan mission")
+    mission.add_argument("file", type=Path)
+    mission.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
+    mission.add_argument("--clearance", type=float, default=10.0,
+                         help="required clearance in metres, marked on both plots (default 10)")
+    mission.add_argument("--map", type=Path, help="map PNG (default FILE-map.png)")
+    mission.add_argument("--profile", type=Path, help="profile PNG (default FILE-profile.png)")
+    mission.set_defaults(func=run_plot_mission)
+    for name, help_text in (("convergence", "mean best-so-far curves (the paper's Figs. 6, 8)"),
+                            ("paths", "best paths over the paper's maps (Figs. 5, 7)")):
+        kind = kinds.add_parser(name, help=help_text)
+        kind.add_argument("table1", type=Path, help="JSON from 'bench table1 --json'")
+        kind.add_argument("--out", type=Path, required=True, help="PNG to write")
+        kind.set_defaults(func=run_plot_table1)
+
+
+def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
+    mission = load_mission(args.file)
+    terrain = load_dem(args.dem)
+    points = track_array(flight_track(mission, terrain))
+    if len(points) < 2:
+        raise InputError("fewer than two flight positions: nothing to plot", path=str(args.file))
+    stem = args.file.with_suffix("")
+    outputs = (args.map or Path(f"{stem}-map.png"), args.profile or Path(f"{stem}-profile.png"))
+    for out in outputs:
+        _check_folder(out)
+    title = f"{args.file.name} over {args.dem.name}"
+    try:
+        save_route_map(terrain, points, args.clearance, outputs[0], title=title)
+        save_profile(terrain, points, args.clearance, outputs[1], title=title)
+    except ValueError as err:  # the leg sampler refuses the track (e.g. antimeridian)
+        raise InputError(f"cannot plot the mission's legs: {err}", path=str(args.file)) from None
+    for out in outputs:
+        ui.out.print(f"wrote {out}")
+    return 0
+
+
+def run_plot_table1(args: argparse.Namespace, ui: Ui) -> int:
+    try:
+        table1 = json.loads(args.table1.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise InputError(f"cannot read JSON: {err}", path=str(args.table1)) from None
+    _check_folder(args.out)
+    save = save_convergence if args.plot_command == "convergence" else save_paper_paths
+    try:
+        save(table1, args.out)
+    except (KeyError, TypeError, ValueError) as err:
+        raise InputError(f"not a 'bench table1 --json' file: {err}",
+                         path=str(args.table1)) from None
+    ui.out.print(f"wrote {args.out}")
+    return 0
+
+
+def _check_folder(out: Path) -> None:
+    if not out.parent.is_dir():
+        raise InputError("folder does not exist", path=str(out))
