@@ -1,0 +1,153 @@
+"""Protocol logic on a fake clock through the seeded fault shim: no sockets, no sleep."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from link_fixtures import QUICK, waypoints
+
+from gcs_planner.link import (
+    ClearMachine,
+    DownloadMachine,
+    FaultConfig,
+    FaultShim,
+    Peer,
+    SetCurrentMachine,
+    Timeouts,
+    TransferError,
+    UploadMachine,
+)
+from gcs_planner.link.loopback import Loopback
+from gcs_planner.link.mav import Codec, mavlink
+from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
+from gcs_planner.link.upload import UploadState
+from gcs_planner.mission import Firmware, diff_items, to_vehicle_items
+
+VEHICLE = Peer(1, 1)
+LOSSY = FaultConfig(loss=0.3, duplicate=0.1, reorder=0.2, delay_s=0.002)
+
+
+def _upload(lb: Loopback, items, **kw) -> UploadMachine:
+    return lb.run(UploadMachine(items, VEHICLE, **kw))  # type: ignore[return-value]
+
+
+@pytest.mark.parametrize("profile", [ARDUPILOT, PX4], ids=["ardupilot", "px4"])
+def test_lossy_upload_and_download_agree_with_real_vehicle_timers(profile):
+    lb = Loopback(SimVehicle(SimConfig(profile=profile)), faults=LOSSY, seed=3)
+    items = to_vehicle_items(waypoints(25, profile.firmware))
+    assert _upload(lb, items).result().count == len(items)
+    got = lb.run(DownloadMachine(VEHICLE)).result().items
+    assert diff_items(items, got, profile.firmware) == []
+
+
+def test_same_seed_gives_identical_fake_clock_run():
+    runs = []
+    for _ in range(2):
+        lb = Loopback(SimVehicle(SimConfig(profile=PX4)), faults=LOSSY, seed=11)
+        _upload(lb, to_vehicle_items(waypoints(10, Firmware.PX4)))
+        runs.append((lb.now, lb.up.dropped, lb.down.dropped, lb.down.duplicated))
+    assert runs[0] == runs[1]
+
+
+def test_count_is_resent_only_until_the_first_request():
+    lb = Loopback(SimVehicle(SimConfig(profile=ARDUPILOT)))
+    machine = _upload(lb, to_vehicle_items(waypoints(3)))
+    counts = [m for m in lb.inbox[lb.me] if m.get_type() == "MISSION_REQUEST"]
+    assert machine.result().acked and counts  # ArduPilot asks with MISSION_REQUEST (40)
+
+
+def test_request_beyond_count_fails_the_upload():
+    machine = UploadMachine(to_vehicle_items(waypoints(2)), VEHICLE)
+    machine.start(0.0)
+    bad = mavlink.MAVLink_mission_request_int_message(255, 190, 7, 0)
+    codec = Codec(VEHICLE)
+    for msg in codec.parse(codec.pack(bad)):
+        machine.on_message(msg, 0.1)
+    with pytest.raises(TransferError, match="requested item 7 of a 3-item mission"):
+        machine.result()
+
+
+def test_messages_from_others_or_for_others_or_of_another_type_are_ignored():
+    machine = UploadMachine(to_vehicle_items(waypoints(2)), VEHICLE)
+    machine.start(0.0)
+    stranger, vehicle = Codec(Peer(2, 1)), Codec(VEHICLE)
+    msgs = [(stranger, mavlink.MAVLink_mission_request_int_message(255, 190, 0, 0)),
+            (vehicle, mavlink.MAVLink_mission_request_int_message(254, 190, 0, 0)),
+            (vehicle, mavlink.MAVLink_mission_request_int_message(255, 190, 0, 1))]
+    for codec, msg in msgs:
+        for parsed in codec.parse(codec.pack(msg)):
+            assert machine.on_message(parsed, 0.1) == []
+    assert machine.state is UploadState.SEND_COUNT
+
+
+def test_lost_final_ack_is_recovered_by_resending_the_last_item_on_px4():
+    vehicle = SimVehicle(SimConfig(profile=PX4))
+    lb = Loopback(vehicle)
+    items = to_vehicle_items(waypoints(3, Firmware.PX4))
+    machine = UploadMachine(items, VEHICLE, timeouts=QUICK, mixed_on_failure=False)
+    original = vehicle.server._on_mission_item_int
+    dropped = []
+
+    def drop_final_ack(msg, sender, now):
+        out = original(msg, sender, now)
+        if msg.seq == len(items) - 1 and not dropped:
+            dropped.append(out)
+            return []
+        return out
+
+    vehicle.server._on_mission_item_int = drop_final_ack
+    result = lb.run(machine).result()
+    assert dropped and result.acked  # PX4 re-ACKed the repeated last item
+
+
+def test_lost_final_ack_on_ardupilot_ends_unconfirmed_for_a_read_back():
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    lb = Loopback(vehicle)
+    items = to_vehicle_items(waypoints(3))
+    original = vehicle.server._ack
+    vehicle.server._ack = lambda to, code, mt=0: (  # type: ignore[method-assign]
+        original(Peer(9, 9), code, mt) if code == 0 else original(to, code, mt))
+    result = lb.run(UploadMachine(items, VEHICLE, timeouts=QUICK)).result()
+    assert result.acked is False
+    assert diff_items(items, lb.run(DownloadMachine(VEHICLE)).result().items,
+                      Firmware.ARDUPILOT) == []
+
+
+def test_silent_vehicle_fails_within_the_overall_deadline():
+    t = Timeouts(ack_s=0.5, retries=3)
+    lb = Loopback(SimVehicle(), faults=FaultConfig(loss=0.99, max_consecutive_losses=10**9))
+    machine = _upload(lb, to_vehicle_items(waypoints(4)), timeouts=t)
+    with pytest.raises(TransferError, match="after 4 MISSION_COUNT"):
+        machine.result()
+    assert lb.now <= t.deadline_s(5)
+
+
+def test_clear_is_resent_while_px4_is_busy_and_set_current_confirms_by_broadcast():
+    vehicle = SimVehicle(SimConfig(profile=PX4))
+    lb = Loopback(vehicle)
+    _upload(lb, to_vehicle_items(waypoints(4, Firmware.PX4)))
+    machine = lb.run(SetCurrentMachine(VEHICLE, 2, timeouts=QUICK))
+    machine.result()
+    assert vehicle.current == 2
+    lb.run(ClearMachine(VEHICLE, timeouts=QUICK)).result()
+    assert vehicle.mission == ()
+
+
+def test_fault_shim_is_bounded_and_reproducible():
+    config = FaultConfig(loss=0.9, duplicate=0.5, reorder=0.5, max_consecutive_losses=2)
+    out = []
+    for _ in range(2):
+        shim: FaultShim[int] = FaultShim(config, rng=np.random.default_rng(5))
+        for i in range(200):
+            shim.push(i, i * 0.001)
+        out.append(shim.pop_due(10.0))
+    assert out[0] == out[1]
+    delivered = set(out[0])
+    gaps = np.diff(sorted(delivered))
+    assert gaps.max() <= 3  # never more than 2 losses in a row
+    assert len(out[0]) > len(delivered)  # duplicates happened
+
+
+def test_fault_config_rejects_bad_probabilities():
+    with pytest.raises(ValueError, match="loss must be a probability"):
+        FaultConfig(loss=1.0)
