@@ -7,7 +7,7 @@ different seeds; planning time is the median. The reference is the best cost of 
 ``scipy.optimize.differential_evolution`` runs on the same ``PathProblem`` (vectorized): one
 from a Latin hypercube, one whose initial population also holds the planner's two seed paths.
 
-    python bench/terrain_routes.py [--routes 10] [--repeats 3] [--de-iter 1000]
+    python bench/terrain_routes.py [--routes 10] [--repeats 3] [--de-iter 1000] [--tiles ...]
 """
 
 from __future__ import annotations
@@ -104,6 +104,8 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--de-iter", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--tiles", nargs="*", default=list(TILES), help="tile file names")
+    parser.add_argument("--no-timing", action="store_true", help="skip the 5 km timing table")
     args = parser.parse_args()
     console = Console()
     if not SAMPLES.is_dir():
@@ -113,7 +115,7 @@ def main() -> int:
     for col in ("tile", "route", "km", "feasible", "min clear m", "mean cost", "DE best",
                 "gap %", "plan s (median)"):
         table.add_column(col, justify="right")
-    for tile in TILES:
+    for tile in args.tiles:
         path = SAMPLES / tile
         if not path.is_file():
             continue
@@ -131,7 +133,8 @@ def main() -> int:
             console.print(f"{tile} route {i}: gap {gap:+.2f} %, {row.feasible}/{row.runs} "
                           f"feasible, {row.seconds:.2f} s", highlight=False)
     console.print(table)
-    console.print(timing_table(args.seed))
+    if not args.no_timing:
+        console.print(timing_table(args.seed))
     return 0
 
 

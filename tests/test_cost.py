@@ -115,3 +115,22 @@ def test_batch_of_runs_matches_one_population_at_a_time():
 def test_invalid_cost_settings_are_refused(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         CostConfig(**bad)
+
+
+def test_agl_ceiling_penalizes_nodes_and_segment_samples_above_it():
+    nodes = [(0, 0, 10), (100, 0, 150), (200, 0, 10)]
+    assert cost_of(nodes, clearance_m=5).height == 0.0
+    capped = cost_of(nodes, clearance_m=5, ceiling_agl_m=100.0)
+    assert capped.height == pytest.approx(30.0 * 50.0)  # k_height * 50 m over, at node 2
+    x = np.array([0.0, 100.0, 200.0])
+    z = np.array([10.0, 150.0, 10.0])
+    sample_z = np.array([[80.0], [80.0]])
+    out = path_cost(x, np.zeros(3), z, np.zeros(3),
+                    CostConfig(clearance_m=5, ceiling_agl_m=60.0, check="segments",
+                               segment_samples=1), np.zeros((2, 1)), sample_z)
+    assert out.height == pytest.approx(30.0 * (90.0 + 20.0 + 20.0))
+
+
+def test_agl_ceiling_must_exceed_the_clearance():
+    with pytest.raises(ValueError, match="ceiling_agl_m must be > clearance_m"):
+        CostConfig(clearance_m=30.0, ceiling_agl_m=20.0)

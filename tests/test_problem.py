@@ -42,3 +42,19 @@ def test_too_few_planes_are_refused(env):
 def test_box_problem_refuses_inverted_bounds():
     with pytest.raises(ValueError, match="upper > lower"):
         BoxProblem(lambda X: X.sum(-1), np.ones(2), np.zeros(2))
+
+
+def test_plane_z_bounds_narrow_z_per_interior_plane(env):
+    lo = np.arange(9, dtype=float)
+    hi = lo + 50.0
+    p = PathProblem(env.terrain, env.start, env.goal, 11, env.y_bounds, env.z_bounds,
+                    plane_z_bounds=(lo, hi))
+    np.testing.assert_array_equal(p.lower[1::2], lo)
+    np.testing.assert_array_equal(p.upper[1::2], hi)
+    np.testing.assert_array_equal(p.lower[0::2], env.y_bounds[0])
+
+
+def test_plane_z_bounds_of_the_wrong_length_are_refused(env):
+    with pytest.raises(ValueError, match=r"plane_z_bounds must be two \(9,\) arrays"):
+        PathProblem(env.terrain, env.start, env.goal, 11, env.y_bounds, env.z_bounds,
+                    plane_z_bounds=(np.zeros(3), np.ones(3)))
