@@ -1,0 +1,78 @@
+"""SimVehicle behaviour per profile, driven directly on a fake clock."""
+
+from __future__ import annotations
+
+import math
+
+from link_fixtures import waypoints
+
+from gcs_planner.link import Peer, UploadMachine
+from gcs_planner.link.loopback import Loopback
+from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink
+from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
+from gcs_planner.mission import Firmware, to_vehicle_items
+from gcs_planner.mission.items import MissionItem
+
+VEHICLE = Peer(1, 1)
+
+
+def _feed(vehicle: SimVehicle, msg, now: float = 0.0):
+    codec = Codec(GCS)
+    return [out for m in codec.parse(codec.pack(msg)) for out in vehicle.on_message(m, now)]
+
+
+def test_ardupilot_nacks_out_of_order_items_and_px4_ignores_them():
+    for profile, expected in ((ARDUPILOT, [13]), (PX4, [])):
+        vehicle = SimVehicle(SimConfig(profile=profile))
+        _feed(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0))
+        item = MissionItem(seq=2, frame=0, command=16, x=1, y=1, z=10.0)
+        out = _feed(vehicle, item_to_msg(item, VEHICLE))
+        assert [m.type for m in out if m.get_type() == "MISSION_ACK"] == expected
+
+
+def test_profiles_request_with_their_own_message_and_re_request_on_their_timer():
+    for profile, kind in ((ARDUPILOT, "MISSION_REQUEST"), (PX4, "MISSION_REQUEST_INT")):
+        vehicle = SimVehicle(SimConfig(profile=profile))
+        out = _feed(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0))
+        assert [m.get_type() for m in out] == [kind]
+        again = [m for m in vehicle.on_tick(profile.rerequest_s + 0.001)
+                 if m.get_type() == kind]
+        assert again and again[0].seq == 0
+
+
+def test_nan_where_not_allowed_is_invalid_param():
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    _feed(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 1, 0))
+    bad = mavlink.MAVLink_mission_item_int_message(1, 1, 0, 0, 16, 0, 1, math.nan, 0, 0, 0,
+                                                   1, 1, 10.0, 0)
+    out = _feed(vehicle, bad)
+    assert [m.type for m in out] == [6]  # INVALID_PARAM1
+
+
+def test_ardupilot_refuses_auto_without_takeoff_and_clear_while_flying():
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    lb = Loopback(vehicle)
+    lb.run(UploadMachine(to_vehicle_items(waypoints(3)), VEHICLE))
+    _feed(vehicle, mavlink.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0))
+    out = _feed(vehicle, mavlink.MAVLink_command_long_message(1, 1, 176, 0, 1, 3, 0, 0, 0, 0, 0))
+    assert any(m.get_type() == "STATUSTEXT" and "Takeoff" in m.text for m in out)
+    assert not vehicle.flying
+
+
+def test_home_position_is_sent_on_request():
+    vehicle = SimVehicle(SimConfig(profile=PX4))
+    out = _feed(vehicle, mavlink.MAVLink_command_long_message(1, 1, 512, 0, 242, 0, 0, 0, 0,
+                                                              0, 0))
+    home = [m for m in out if m.get_type() == "HOME_POSITION"]
+    assert home and home[0].latitude == vehicle.config.home.lat_e7
+
+
+def test_mission_current_reports_total_without_the_home_item():
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    Loopback(vehicle).run(UploadMachine(to_vehicle_items(waypoints(4)), VEHICLE))
+    status = [m for m in vehicle.on_tick(5.0) if m.get_type() == "MISSION_CURRENT"]
+    assert status and status[0].total == 4 and status[0].seq == 1
+    px4 = SimVehicle(SimConfig(profile=PX4))
+    empty = [m for m in px4.on_tick(5.0) if m.get_type() == "MISSION_CURRENT"]
+    assert empty[0].total == 65535 and empty[0].mission_state == 1
+    assert Firmware.PX4 is px4.profile.firmware
