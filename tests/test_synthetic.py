@@ -31,3 +31,18 @@ def test_start_and_goal_satisfy_h_min_on_both_maps():
     for env in (simple_environment(), complex_environment()):
         for x, y, z in (env.start, env.goal):
             assert z >= env.terrain.ground(x, y) + 5.0
+
+
+def test_paper_map_as_a_dem_gives_the_grid_heights_at_mapped_points():
+    import numpy as np
+
+    from gcs_planner.terrain.synthetic import geodetic_to_local, local_to_geodetic, paper_dem
+
+    env = complex_environment()
+    dem = paper_dem(env)
+    x = np.array([1.0, 70.0, 135.0, 201.0, 60.5])
+    y = np.array([5.0, 78.0, 120.0, 190.0, 30.0])
+    lat, lon, _ = local_to_geodetic(x, y, np.zeros(5))
+    np.testing.assert_allclose(dem.height(lat, lon), env.terrain.ground(x, y), atol=1e-6)
+    back_x, back_y, _ = geodetic_to_local(lat, lon, np.zeros(5))
+    np.testing.assert_allclose([back_x, back_y], [x, y], atol=1e-8)

@@ -7,14 +7,17 @@ inside their footprints; peaks are ``h * exp(-((x - xc)/s)^2 - ((y - yc)/s)^2)``
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs_planner.terrain.dem import Dem, local_radii_m
 from gcs_planner.terrain.grid import HeightGrid
 
-__all__ = ["PaperEnvironment", "simple_environment", "complex_environment", "PAPER_ENVIRONMENTS"]
+__all__ = ["PaperEnvironment", "simple_environment", "complex_environment", "PAPER_ENVIRONMENTS",
+           "PAPER_ORIGIN", "paper_dem", "local_to_geodetic", "geodetic_to_local"]
 
 FloatArray = NDArray[np.float64]
 
@@ -95,3 +98,46 @@ def complex_environment() -> PaperEnvironment:
 
 
 PAPER_ENVIRONMENTS = {"simple": simple_environment, "complex": complex_environment}
+
+
+# Where the paper's maps are placed to fly them as missions: the map's (0, 0) corner, in the
+# open North Atlantic like the embedded default tile, so nobody mistakes them for real ground.
+PAPER_ORIGIN = (46.5, -30.5)
+
+
+def _degrees_per_metre() -> tuple[float, float]:
+    north, east = local_radii_m(PAPER_ORIGIN[0])
+    return math.degrees(1.0 / north), math.degrees(1.0 / east)
+
+
+def local_to_geodetic(x: FloatArray, y: FloatArray, z: FloatArray
+                      ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Paper-map metres (x east, y north, z AMSL) to (lat, lon, alt AMSL) at ``PAPER_ORIGIN``.
+
+    The mapping is linear (plate carree at the origin), so ``paper_dem`` gives exactly the
+    grid's bilinear heights at the mapped points; over 210 m it differs from a geodesic
+    projection by millimetres.
+    """
+    per_north, per_east = _degrees_per_metre()
+    lat = PAPER_ORIGIN[0] + np.asarray(y, dtype=float) * per_north
+    lon = PAPER_ORIGIN[1] + np.asarray(x, dtype=float) * per_east
+    return lat, lon, np.asarray(z, dtype=float)
+
+
+def geodetic_to_local(lat: FloatArray, lon: FloatArray, alt: FloatArray
+                      ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The inverse of ``local_to_geodetic``."""
+    per_north, per_east = _degrees_per_metre()
+    x = (np.asarray(lon, dtype=float) - PAPER_ORIGIN[1]) / per_east
+    y = (np.asarray(lat, dtype=float) - PAPER_ORIGIN[0]) / per_north
+    return x, y, np.asarray(alt, dtype=float)
+
+
+def paper_dem(env: PaperEnvironment) -> Dem:
+    """The environment's grid as a DEM at ``PAPER_ORIGIN`` (rows flipped to north first)."""
+    grid = env.terrain
+    per_north, per_east = _degrees_per_metre()
+    lat_top, lon_left, _ = local_to_geodetic(grid.x0, grid.y1, 0.0)
+    return Dem(grid.z[::-1], float(lat_top), float(lon_left), grid.dy * per_north,
+               grid.dx * per_east, source=f"paper {env.name} environment (synthetic)",
+               resolution=f"{grid.dx:g} m", vertical_datum="synthetic (metres AMSL)")
