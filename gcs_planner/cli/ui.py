@@ -22,7 +22,7 @@ from rich.progress import (
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.progress import ProgressEvent, ProgressFn
 
-__all__ = ["Ui", "int_at_least", "write_json_atomic"]
+__all__ = ["Ui", "int_at_least", "write_json_atomic", "stage_progress", "STAGE_LABELS"]
 
 
 class Ui:
@@ -59,6 +59,37 @@ class Ui:
                 bar.update(task, completed=event.done, total=event.total, info=info)
 
             yield update
+
+
+STAGE_LABELS = {"optimize": "Planning", "refine": "Polishing", "report": "Checking terrain",
+                "upload": "Uploading", "verify": "Verifying", "download": "Downloading",
+                "fly": "Flying"}
+
+
+@contextmanager
+def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
+    """One progress bar per stage of a pipeline, each added when its first event arrives."""
+    if ui.quiet:
+        yield lambda event: None
+        return
+    columns = (TextColumn("{task.description:<17}"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("{task.fields[info]}"), TimeElapsedColumn())
+    with Progress(*columns, console=ui.err) as bar:
+        tasks: dict[str, Any] = {}
+
+        def update(event: ProgressEvent) -> None:
+            if event.stage not in tasks:
+                label = STAGE_LABELS.get(event.stage, event.stage)
+                tasks[event.stage] = bar.add_task(label, total=event.total or None, info="")
+            info = ""
+            if event.best_cost is not None:
+                info = f"best {event.best_cost:.1f}"
+            elif event.seq is not None:
+                info = f"item {event.seq}"
+            bar.update(tasks[event.stage], completed=event.done, total=event.total or None,
+                       info=info)
+
+        yield update
 
 
 def int_at_least(minimum: int) -> Callable[[str], int]:

@@ -66,6 +66,7 @@ def fly_mission(link: VehicleLink, last_seq: int, *, timeout_s: float,
     vehicle = link.vehicle
     if vehicle is None:
         raise RuntimeError("call link.wait_vehicle() first")
+    first = 1 if vehicle.firmware is Firmware.ARDUPILOT else 0  # ArduPilot's seq 0 is home
     reached: list[int] = []
     positions: list[Position] = []
     end = link.clock() + timeout_s
@@ -88,5 +89,6 @@ def fly_mission(link: VehicleLink, last_seq: int, *, timeout_s: float,
                                           msg.lon / 1e7, msg.alt / 1000))
             elif not reached or msg.seq != reached[-1]:  # PX4 repeats the last one
                 reached.append(msg.seq)
-                report(progress, ProgressEvent("fly", len(reached), last_seq + 1, seq=msg.seq))
+                report(progress, ProgressEvent("fly", len(reached), last_seq + 1 - first,
+                                               seq=msg.seq))
     return FlightLog(tuple(reached), tuple(positions))

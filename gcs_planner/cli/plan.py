@@ -1,0 +1,225 @@
+"""``plan``, ``fly`` and ``demo``: from a mission request to files and a verified, flown mission."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from rich.table import Table
+
+import gcs_planner
+from gcs_planner.cli.ui import Ui, int_at_least, stage_progress
+from gcs_planner.errors import InputError
+from gcs_planner.request import MissionRequest, load_request
+from gcs_planner.service import PlannerService, PlanResult, simulated_vehicle
+
+__all__ = ["register", "summary_table", "legs_table", "result_json"]
+
+# CLI flag -> request key; the flags override the request file.
+_OVERRIDES = {
+    "dem": "terrain.dem", "seed": "planner.seed", "algorithm": "planner.algorithm",
+    "iterations": "planner.iterations", "agents": "planner.agents", "planes": "planner.planes",
+    "clearance": "constraints.clearance_m", "firmware": "mission.firmware",
+    "frame": "mission.frame", "finish": "mission.finish",
+}
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _request_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--dem", help="DEM file or folder (overrides [terrain] dem)")
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--algorithm", choices=("cgsa", "gsa", "mfo"))
+    parser.add_argument("--iterations", type=int_at_least(1))
+    parser.add_argument("--agents", type=int_at_least(2))
+    parser.add_argument("--planes", type=int_at_least(3))
+    parser.add_argument("--clearance", type=float, metavar="M", help="minimum clearance, m")
+    parser.add_argument("--firmware", choices=("ardupilot", "px4"))
+    parser.add_argument("--frame", choices=("amsl", "relative", "terrain"))
+    parser.add_argument("--finish", choices=("land", "rtl", "loiter"))
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--timeout", type=_positive_seconds, default=10.0, metavar="S",
+                        help="seconds to wait for the vehicle (default 10)")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    plan = subparsers.add_parser("plan", help="plan a mission request and write its files")
+    plan.add_argument("request", type=Path, help="mission request (.toml)")
+    plan.add_argument("--out", type=Path, metavar="FILE.waypoints")
+    plan.add_argument("--plan-json", type=Path, metavar="FILE.plan")
+    plan.add_argument("--geojson", type=Path, metavar="FILE.geojson")
+    plan.add_argument("--upload", metavar="CONN", help="also upload and verify over MAVLink")
+    _request_options(plan)
+    plan.set_defaults(func=run_plan)
+    fly = subparsers.add_parser("fly", help="plan, upload, verify, arm, AUTO and follow the "
+                                "flight until the mission ends")
+    fly.add_argument("request", type=Path, help="mission request (.toml)")
+    fly.add_argument("--connect", required=True, metavar="CONN")
+    _request_options(fly)
+    fly.set_defaults(func=run_fly)
+    demo = subparsers.add_parser("demo", help="plan missions/demo.toml, fly it on an "
+                                 "in-process simulated vehicle, print the summary")
+    demo.add_argument("--speedup", type=_positive_seconds, default=60.0,
+                      help="simulated time runs this many times faster (default 60)")
+    demo.add_argument("--out-dir", type=Path, metavar="DIR",
+                      help="where the mission files go (default missions/out)")
+    demo.add_argument("--json", action="store_true", help="print the result as JSON")
+    demo.set_defaults(func=run_demo, timeout=10.0)
+
+
+def _load(args: argparse.Namespace) -> MissionRequest:
+    overrides = {key: getattr(args, flag) for flag, key in _OVERRIDES.items()}
+    if overrides["terrain.dem"] is not None:
+        overrides["terrain.dem"] = str(Path(overrides["terrain.dem"]).resolve())
+    return load_request(args.request, overrides)
+
+
+def _plan(service: PlannerService, request: MissionRequest, ui: Ui,
+          outputs: dict[str, Path | None] | None = None) -> PlanResult:
+    result = service.plan(request)
+    for warning in result.warnings:
+        ui.warn(warning)
+    if not result.feasible:
+        _show(ui, result, as_json=False)
+    return service.export(result, outputs)
+
+
+def run_plan(args: argparse.Namespace, ui: Ui) -> int:
+    request = _load(args)
+    outputs = {"waypoints": args.out, "plan": args.plan_json, "geojson": args.geojson}
+    with stage_progress(ui) as progress:
+        service = PlannerService(progress=progress)
+        result = _plan(service, request, ui, outputs)
+        if args.upload:
+            result = service.upload(result, args.upload, timeout_s=args.timeout)
+    _show(ui, result, as_json=args.json)
+    return 0
+
+
+def run_fly(args: argparse.Namespace, ui: Ui) -> int:
+    request = _load(args)
+    with stage_progress(ui) as progress:
+        service = PlannerService(progress=progress)
+        result = service.fly(_plan(service, request, ui), args.connect, timeout_s=args.timeout)
+    _show(ui, result, as_json=args.json)
+    return 0
+
+
+def demo_request_path() -> Path:
+    """``missions/demo.toml`` of this checkout (or of the working directory)."""
+    for root in (Path(gcs_planner.__file__).resolve().parents[1], Path.cwd()):
+        candidate = root / "missions" / "demo.toml"
+        if candidate.is_file():
+            return candidate
+    raise InputError("missions/demo.toml not found; run from the gcs-planner checkout",
+                     path="missions/demo.toml")
+
+
+def run_demo(args: argparse.Namespace, ui: Ui) -> int:
+    request = load_request(demo_request_path())
+    outputs = None
+    if args.out_dir is not None:
+        outputs = {kind: args.out_dir / f"{request.name}.{kind}"
+                   for kind in ("waypoints", "plan", "geojson")}
+    with stage_progress(ui) as progress:
+        service = PlannerService(progress=progress)
+        result = _plan(service, request, ui, outputs)
+        with simulated_vehicle(result, speedup=args.speedup) as connection:
+            result = service.fly(result, connection, timeout_s=args.timeout)
+    _show(ui, result, as_json=args.json)
+    return 0
+
+
+def _show(ui: Ui, result: PlanResult, *, as_json: bool) -> None:
+    if as_json:
+        ui.out.print_json(json.dumps(result_json(result), allow_nan=False))
+        return
+    ui.out.print(summary_table(result))
+    ui.out.print(legs_table(result))
+    for path in result.files:
+        ui.out.print(f"wrote {path}")
+    if result.upload is not None:
+        up = result.upload
+        ui.out.print(f"uploaded {up.count} items to {up.firmware.name}: "
+                     f"{'verified' if up.verified else 'NOT verified'}")
+    if result.flight is not None:
+        reached = result.flight.reached
+        ui.out.print(f"flown to the end: {len(reached)} items reached, seq {reached[0]}.."
+                     f"{reached[-1]}")
+
+
+def summary_table(result: PlanResult) -> Table:
+    """The one-screen summary of a plan and what happened to it."""
+    legs = result.legs
+    table = Table(title=f"Mission {result.request.name}", show_header=False)
+    table.add_column(style="bold")
+    table.add_column()
+    verdict = "[green]safe[/]" if result.feasible else f"[red]UNSAFE[/]: {result.reason}"
+    rows = (
+        ("terrain", result.terrain_name),
+        ("route", f"{result.length_m / 1000:.2f} km in {len(legs)} legs, "
+                  f"{len(result.mission.items)} mission items"),
+        ("clearance", f"min {result.min_clearance_m:.1f} m "
+                      f"(required {result.request.clearance_m:g} m)"),
+        ("max climb / turn", f"{max(s.climb_deg for s in legs):.1f} / "
+                             f"{max(s.turn_deg for s in legs):.1f} deg"),
+        ("cost F", f"{result.cost['F']:.1f} (length {result.cost['F1']:.1f})"),
+        ("planning", f"{result.timing_s['plan']:.2f} s, {result.request.planner.algorithm}, "
+                     f"seed {result.request.planner.seed}"),
+        ("verdict", verdict),
+    )
+    for name, value in rows:
+        table.add_row(name, value)
+    return table
+
+
+def legs_table(result: PlanResult) -> Table:
+    """Per leg: length, lowest clearance and where, highest AGL, climb and turn."""
+    table = Table(title="Legs (judged on the DEM)")
+    for column in ("leg", "length", "min clear", "lowest at (lat, lon)", "max AGL", "climb",
+                   "turn"):
+        table.add_column(column, justify="right", no_wrap=True)
+    required = result.request.clearance_m
+    for s in result.legs:
+        clear = f"{s.min_clearance_m:.1f} m"
+        table.add_row(str(s.index), f"{s.length_m:.0f} m",
+                      clear if s.min_clearance_m >= required else f"[red]{clear}[/]",
+                      f"{s.min_lat:.5f}, {s.min_lon:.5f}", f"{s.max_agl_m:.0f} m",
+                      f"{s.climb_deg:.1f}°", f"{s.turn_deg:.1f}°")
+    return table
+
+
+def result_json(result: PlanResult) -> dict[str, Any]:
+    """The result for scripts: verdict, metrics, path, legs, files, upload and flight."""
+    out: dict[str, Any] = {
+        "request": result.request.name, "terrain": result.terrain_name,
+        "feasible": result.feasible, "reason": result.reason,
+        "length_m": result.length_m, "min_clearance_m": result.min_clearance_m,
+        "required_clearance_m": result.request.clearance_m, "cost": dict(result.cost),
+        "planning_s": result.timing_s["plan"], "mission_items": len(result.mission.items),
+        "path": result.path.tolist(),
+        "legs": [{"index": s.index, "length_m": s.length_m, "min_clearance_m": s.min_clearance_m,
+                  "min_lat": s.min_lat, "min_lon": s.min_lon, "max_agl_m": s.max_agl_m,
+                  "climb_deg": s.climb_deg, "turn_deg": s.turn_deg, "unknown": s.unknown}
+                 for s in result.legs],
+        "files": [str(p) for p in result.files], "warnings": list(result.warnings),
+        "upload": None, "flight": None,
+    }
+    if result.upload is not None:
+        out["upload"] = {"count": result.upload.count, "verified": result.upload.verified,
+                         "firmware": result.upload.firmware.name}
+    if result.flight is not None:
+        out["flight"] = {"reached": list(result.flight.reached),
+                         "positions": len(result.flight.positions)}
+    return out

@@ -1,0 +1,252 @@
+"""The planner service: request -> terrain -> plan -> checks -> mission -> files -> vehicle.
+
+The CLI and library users call only this. Each step returns a new frozen ``PlanResult``;
+nothing is written or uploaded for a plan that failed its checks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import socket
+import time
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs_planner.errors import InputError, OperationError
+from gcs_planner.mission import (
+    AltitudeFrame,
+    BuildOptions,
+    Finish,
+    Firmware,
+    Home,
+    Mission,
+    build_mission,
+    mission_warnings,
+    save_mission,
+)
+from gcs_planner.planning.cost import CostConfig
+from gcs_planner.planning.engine import minimize
+from gcs_planner.planning.experiment import ALGORITHMS
+from gcs_planner.planning.planner import plan_route
+from gcs_planner.planning.problem import PathProblem
+from gcs_planner.planning.report import Limits, SegmentReport, segment_reports, verdict
+from gcs_planner.planning.result import Budget
+from gcs_planner.planning.route import Endpoint, RouteRequest
+from gcs_planner.progress import ProgressFn
+from gcs_planner.request import MissionRequest, Point
+from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
+from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.io import load_dem
+from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, local_to_geodetic, paper_dem
+
+__all__ = ["PlanResult", "PlannerService", "simulated_vehicle"]
+
+FloatArray = NDArray[np.float64]
+PAPER_MARGIN_M = 2.0  # paper maps: aim this far above h_min so the fine DEM check holds
+DEM_ITERATIONS, PAPER_ITERATIONS = 400, 3000
+
+
+@dataclass(frozen=True, slots=True)
+class PlanResult:
+    """Everything one request produced; later steps fill ``files``, ``upload``, ``flight``.
+
+    ``path`` is (n, 3) lat deg, lon deg, alt AMSL m from start to goal; ``legs`` the per-leg
+    metrics judged on the DEM; ``feasible``/``reason`` the verdict; ``cost`` F1..F4 and F.
+    """
+
+    request: MissionRequest
+    terrain_name: str
+    path: FloatArray
+    legs: tuple[SegmentReport, ...]
+    feasible: bool
+    reason: str
+    cost: Mapping[str, float]
+    mission: Mission
+    history: FloatArray
+    timing_s: Mapping[str, float]
+    warnings: tuple[str, ...] = ()
+    files: tuple[Path, ...] = ()
+    upload: object | None = None
+    flight: object | None = None
+    terrain: Terrain | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def min_clearance_m(self) -> float:
+        return min(leg.min_clearance_m for leg in self.legs)
+
+    @property
+    def length_m(self) -> float:
+        return sum(leg.length_m for leg in self.legs)
+
+
+class PlannerService:
+    """The whole pipeline; ``progress`` receives every long step's events."""
+
+    def __init__(self, *, progress: ProgressFn | None = None) -> None:
+        self.progress = progress
+
+    def plan(self, request: MissionRequest) -> PlanResult:
+        """Plan ``request`` and build its mission. Infeasible plans are returned, not raised."""
+        started = time.perf_counter()
+        terrain, name = load_terrain(request)
+        planned = (_plan_paper if request.paper else _plan_dem)(request, terrain, self.progress)
+        path, legs, feasible, reason, cost, history = planned
+        mission = _mission(request, path, terrain)
+        timing = {"plan": time.perf_counter() - started}
+        return PlanResult(request, name, path, legs, feasible, reason, cost, mission,
+                          history, MappingProxyType(timing),
+                          tuple(mission_warnings(mission)), terrain=terrain)
+
+    def export(self, result: PlanResult, outputs: Mapping[str, Path | None] | None = None
+               ) -> PlanResult:
+        """Write the mission files (atomically); refuses an unsafe plan."""
+        _require_safe(result, "export")
+        files = tuple(output_files(result.request, outputs))
+        for path in files:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        for path in files:
+            save_mission(result.mission, path, terrain=result.terrain)
+        return dataclasses.replace(result, files=result.files + files)
+
+    def upload(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0
+               ) -> PlanResult:
+        """Upload and verify the mission; raises OperationError unless verified."""
+        from gcs_planner.link import Timeouts, VehicleLink, upload_mission
+
+        _require_safe(result, "upload")
+        with VehicleLink.open(connection) as link:
+            link.wait_vehicle(timeout_s)
+            report = upload_mission(link, result.mission, verify=True,
+                                    timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
+        return dataclasses.replace(result, upload=report)
+
+    def fly(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
+            flight_timeout_s: float | None = None) -> PlanResult:
+        """Upload, verify, arm, AUTO, and follow the flight until the last item is reached."""
+        from gcs_planner.link import Timeouts, VehicleLink, fly_mission, for_vehicle, upload_mission
+
+        _require_safe(result, "fly")
+        with VehicleLink.open(connection) as link:
+            vehicle = link.wait_vehicle(timeout_s)
+            report = upload_mission(link, result.mission, verify=True,
+                                    timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
+            last = for_vehicle(result.mission, vehicle)[-1].seq
+            limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
+            log = fly_mission(link, last, timeout_s=limit, progress=self.progress)
+        return dataclasses.replace(result, upload=report, flight=log)
+
+
+def load_terrain(request: MissionRequest) -> tuple[Terrain, str]:
+    """The request's DEM (file or folder), paper map, or the embedded default tile."""
+    if request.paper is not None:
+        env = PAPER_ENVIRONMENTS[request.paper]()
+        return paper_dem(env), f"paper {request.paper} map"
+    if request.dem is None:
+        return default_dem(), DEFAULT_TILE_NAME
+    if not request.dem.exists():
+        raise InputError("DEM file or folder not found", path=str(request.dem),
+                         field="terrain.dem")
+    return load_dem(request.dem), request.dem.name
+
+
+def output_files(request: MissionRequest, overrides: Mapping[str, Path | None] | None = None
+                 ) -> list[Path]:
+    """Files to write: the CLI's, else the request's ``[output]``, else all three in out/."""
+    chosen = {k: v for k, v in (overrides or {}).items() if v is not None}
+    if not chosen:
+        chosen = {k: v for k, v in dataclasses.asdict(request.outputs).items() if v is not None}
+    if not chosen:
+        base = (request.source.parent if request.source else Path(".")) / "out"
+        chosen = {kind: base / f"{request.name}.{kind}" for kind in ("waypoints", "plan",
+                                                                     "geojson")}
+    return [Path(p) for p in chosen.values()]
+
+
+def _endpoint(point: Point) -> Endpoint:
+    return Endpoint(point.lat, point.lon, point.alt_m, point.alt_ref)  # type: ignore[arg-type]
+
+
+def _plan_dem(request: MissionRequest, terrain: Terrain, progress: ProgressFn | None):
+    c, p = request.constraints, request.planner
+    route = RouteRequest(
+        _endpoint(request.start), _endpoint(request.goal), terrain,  # type: ignore[arg-type]
+        clearance_m=request.clearance_m, ceiling_amsl_m=c.ceiling_amsl_m,
+        ceiling_agl_m=c.ceiling_agl_m, max_turn_deg=c.max_turn_deg,
+        max_climb_deg=c.max_climb_deg, corridor_m=p.corridor_m, n_planes=p.planes,
+        algorithm=p.algorithm, seeding=p.seeding,  # type: ignore[arg-type]
+        iterations=p.iterations or DEM_ITERATIONS, agents=p.agents,
+        terrain_name=str(request.dem) if request.dem else DEFAULT_TILE_NAME)
+    plan = plan_route(route, rng=np.random.default_rng(p.seed), progress=progress)
+    return (plan.geodetic, plan.segments, plan.feasible, plan.reason, dict(plan.cost),
+            plan.history)
+
+
+def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn | None):
+    """The paper's plane decomposition on its own map, then flown at ``PAPER_ORIGIN``."""
+    env = PAPER_ENVIRONMENTS[request.paper]()  # type: ignore[index]
+    c, p = request.constraints, request.planner
+    ceiling = c.ceiling_amsl_m if c.ceiling_amsl_m is not None else 200.0
+    config = CostConfig(max_turn_deg=c.max_turn_deg, max_climb_deg=c.max_climb_deg,
+                        clearance_m=request.clearance_m + PAPER_MARGIN_M, ceiling_m=ceiling,
+                        units=p.units, check=p.check)  # type: ignore[arg-type]
+    start = (request.start.x, request.start.y, request.start.z) if request.start else env.start
+    goal = (request.goal.x, request.goal.y, request.goal.z) if request.goal else env.goal
+    problem = PathProblem(env.terrain, start, goal, p.planes or 11, env.y_bounds,  # type: ignore
+                          env.z_bounds, config)
+    algorithm = ALGORITHMS[p.algorithm.upper()]()
+    run = minimize(problem, algorithm, Budget(p.iterations or PAPER_ITERATIONS, p.agents),
+                   rng=np.random.default_rng(p.seed), progress=progress)
+    xyz = problem.waypoints(run.x)
+    geodetic = np.column_stack(local_to_geodetic(xyz[:, 0], xyz[:, 1], xyz[:, 2]))
+    legs, _ = segment_reports(xyz, geodetic, terrain)
+    feasible, reason = verdict(legs, geodetic, Limits(request.clearance_m, c.max_turn_deg,
+                                                       c.max_climb_deg, ceiling, c.ceiling_agl_m))
+    return geodetic, legs, feasible, reason, dict(run.breakdown), run.history
+
+
+def _mission(request: MissionRequest, path: FloatArray, terrain: Terrain) -> Mission:
+    m = request.mission
+    ground = float(terrain.height(path[:1, 0], path[:1, 1])[0])
+    home = Home.from_deg(float(path[0, 0]), float(path[0, 1]), ground)
+    options = BuildOptions(frame=AltitudeFrame[m.frame.upper()],
+                           takeoff_alt_m=m.takeoff_alt_m, cruise_speed_m_s=m.speed_m_s,
+                           acceptance_radius_m=m.acceptance_radius_m,
+                           finish=Finish(m.finish), firmware=Firmware.parse(m.firmware))
+    return build_mission(path, home, options, terrain=terrain)
+
+
+def _require_safe(result: PlanResult, action: str) -> None:
+    if not result.feasible:
+        raise OperationError(f"the plan is unsafe ({result.reason}); nothing was "
+                             f"{'written' if action == 'export' else 'sent'}", stage=action)
+
+
+def _flight_time_s(result: PlanResult) -> float:
+    return result.length_m / result.request.mission.speed_m_s
+
+
+def free_udp_port() -> int:
+    """A UDP port on 127.0.0.1 that nothing listens on right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextmanager
+def simulated_vehicle(result: PlanResult, *, speedup: float = 50.0,
+                      profile: str | None = None) -> Iterator[str]:
+    """A simulated vehicle at the plan's start on a free loopback port; yields the GCS side."""
+    from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
+
+    port = free_udp_port()
+    name = profile or result.request.mission.firmware
+    config = SimConfig(profile=vehicle_profile(name), home=result.mission.home or Home(0, 0, 0),
+                       speedup=speedup, terrain=result.terrain)
+    with SimServer(SimVehicle(config), f"udpin:127.0.0.1:{port}"):
+        yield f"udpout:127.0.0.1:{port}"

@@ -1,0 +1,86 @@
+"""``plan`` and ``demo`` as a user runs them: files, JSON, exit codes, one-line errors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gcs_planner.cli import main
+
+MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+DEMO_ROUTE = """
+[route]
+start = { lat = 46.06, lon = -29.94, alt_m = 40 }
+goal = { lat = 46.10, lon = -29.90, alt_m = 40 }
+[planner]
+iterations = 120
+"""
+
+
+def request(tmp_path, extra="", text=DEMO_ROUTE):
+    path = tmp_path / "req.toml"
+    path.write_text(text + extra)
+    return path
+
+
+def test_plan_writes_the_requested_files_and_reports_json(tmp_path, capsys):
+    out, plan = tmp_path / "a.waypoints", tmp_path / "a.plan"
+    code = main(["--quiet", "plan", str(request(tmp_path)), "--out", str(out),
+                 "--plan-json", str(plan), "--json"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["feasible"] and result["min_clearance_m"] >= 30.0
+    assert result["files"] == [str(out), str(plan)]
+    assert out.read_text().startswith("QGC WPL 110\n")
+    assert json.loads(plan.read_text())["fileType"] == "Plan"
+
+
+def test_flags_override_the_request(tmp_path, capsys):
+    code = main(["--quiet", "plan", str(request(tmp_path)), "--json", "--clearance", "35",
+                 "--firmware", "px4", "--geojson", str(tmp_path / "a.geojson")])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["required_clearance_m"] == 35.0 and result["min_clearance_m"] >= 35.0
+    assert json.loads((tmp_path / "a.geojson").read_text())["type"] == "FeatureCollection"
+
+
+@pytest.mark.parametrize("extra, code, needle", [
+    ("[planner]\nsed = 1\n", 2, "planner.sed"),
+    ("[terrain]\ndem = 'missing.hgt'\n", 2, "missing.hgt"),
+    ("[constraints]\nmax_climb_deg = 1.0\n", 1, "unsafe"),
+])
+def test_bad_requests_and_unsafe_plans_exit_non_zero_and_write_nothing(tmp_path, capsys,
+                                                                      extra, code, needle):
+    text = DEMO_ROUTE.replace("[planner]\niterations = 120\n", "") + extra
+    out = tmp_path / "x.waypoints"
+    assert main(["--quiet", "plan", str(request(tmp_path, text=text)), "--out", str(out)]) == code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]
+    assert not out.exists() and not (tmp_path / "out").exists()
+
+
+def test_start_outside_the_dem_names_the_point(tmp_path, capsys):
+    text = DEMO_ROUTE.replace("lat = 46.06, lon = -29.94", "lat = 47.5, lon = -29.94")
+    assert main(["--quiet", "plan", str(request(tmp_path, text=text))]) == 2
+    err = capsys.readouterr().err
+    assert "47.5" in err and len(err.strip().splitlines()) == 1
+
+
+def test_demo_plans_uploads_verifies_and_flies_to_the_end(tmp_path, capsys):
+    code = main(["--quiet", "demo", "--out-dir", str(tmp_path), "--speedup", "400", "--json"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["upload"]["verified"] is True
+    assert result["flight"]["reached"] == list(range(1, result["mission_items"] + 1))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo.geojson", "demo.plan",
+                                                          "demo.waypoints"]
+
+
+def test_python_m_lists_every_command_with_one_line_each():
+    help_text = subprocess.run([sys.executable, "-m", "gcs_planner", "--help"], check=True,
+                               capture_output=True, text=True).stdout
+    for command in ("plan", "fly", "demo", "bench", "terrain", "show", "check", "convert",
+                    "upload", "download", "clear", "sim", "plot"):
+        assert f"    {command} " in help_text
