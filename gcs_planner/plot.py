@@ -83,14 +83,17 @@ def save_route_map(terrain: Terrain, points: ArrayLike, required_m: float, out: 
     dx = math.radians(abs(lons[1] - lons[0])) * east_m
     extent = (lons[0], lons[-1], lats[-1], lats[0])
     fig, ax = plt.subplots(figsize=(8, 7), dpi=110)
-    ax.imshow(heights, extent=extent, cmap="terrain", aspect="auto")
+    from matplotlib.colors import ListedColormap
+
+    land = ListedColormap(plt.get_cmap("terrain")(np.linspace(0.25, 1.0, 256)))  # no sea blue
+    ax.imshow(heights, extent=extent, cmap=land, aspect="auto")
     ax.imshow(hillshade(heights, dy, dx), extent=extent, cmap="gray", alpha=0.45, aspect="auto")
     xy = np.column_stack([samples.lon, samples.lat])
     segments = np.stack([xy[:-1], xy[1:]], axis=1)
     keep = samples.leg[:-1] == samples.leg[1:]
     finite = clearance[np.isfinite(clearance)]
     top = max(float(finite.max()) if finite.size else required_m, required_m + 1.0)
-    low = min(float(finite.min()) if finite.size else 0.0, required_m - 1.0)
+    low = min(float(finite.min()) if finite.size else 0.0, 0.0)  # red spans 0..required
     lines = LineCollection(segments[keep], cmap="RdYlGn", linewidths=3,
                            norm=TwoSlopeNorm(vmin=low, vcenter=required_m, vmax=top))
     lines.set_array(np.minimum(clearance[:-1], clearance[1:])[keep])
