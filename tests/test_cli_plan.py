@@ -84,3 +84,23 @@ def test_python_m_lists_every_command_with_one_line_each():
     for command in ("plan", "fly", "demo", "bench", "terrain", "show", "check", "convert",
                     "upload", "download", "clear", "sim", "plot"):
         assert f"    {command} " in help_text
+
+
+def test_goal_below_ground_is_bad_input_naming_the_goal(tmp_path, capsys):
+    text = DEMO_ROUTE.replace("goal = { lat = 46.10, lon = -29.90, alt_m = 40 }",
+                              'goal = { lat = 46.10, lon = -29.90, alt_m = 100, alt_ref = "amsl" }')
+    assert main(["--quiet", "plan", str(request(tmp_path, text=text))]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "goal" in err and "below" in err and len(err.splitlines()) == 1
+
+
+def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, capsys, sim_udp):
+    from gcs_planner.link.sim import ARDUPILOT
+
+    fast = ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0)
+    _, _, connection = sim_udp(fast, speedup=400.0, position_s=0.05)
+    code = main(["--quiet", "fly", str(request(tmp_path)), "--connect", connection, "--json"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["upload"]["verified"]
+    assert result["flight"]["reached"][-1] == result["mission_items"]
