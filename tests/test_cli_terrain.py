@@ -89,7 +89,7 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
     with pytest.raises(SystemExit) as exit_info:
         main(["terrain", "height", str(bad), "91", "0"])
     assert exit_info.value.code == 2
-    assert "must be in -90..90" in capsys.readouterr().err
+    assert "must be a latitude in degrees in [-90, 90], got 91" in capsys.readouterr().err
 
 
 def test_height_answer_distinguishes_void_from_outside():

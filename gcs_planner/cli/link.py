@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import Any
 
-from gcs_planner.cli.ui import Ui, int_at_least
+from gcs_planner.cli.ui import Ui, float_in, int_at_least
 from gcs_planner.errors import InputError
 from gcs_planner.link import (
     FaultConfig,
@@ -22,25 +21,11 @@ from gcs_planner.mission.files import load_mission, save_mission
 
 __all__ = ["register"]
 
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be > 0 seconds, got {text}")
-    return value
+SECONDS = float_in(0.0, what="a number of seconds", low_open=True)
+SPEEDUP = float_in(0.0, what="a speed-up factor", low_open=True)
+PROBABILITY = float_in(0.0, 1.0, what="a probability", high_open=True)
 
 
-def _probability(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a probability, got {text!r}") from None
-    if not 0 <= value < 1:
-        raise argparse.ArgumentTypeError(f"must be in [0, 1), got {text}")
-    return value
 
 
 def _connect_args(parser: argparse.ArgumentParser) -> None:
@@ -48,7 +33,7 @@ def _connect_args(parser: argparse.ArgumentParser) -> None:
                         help="mavutil connection: udpin:HOST:PORT, udpout:HOST:PORT, "
                              "tcp:HOST:PORT, tcpin:HOST:PORT or a serial device")
     parser.add_argument("--baud", type=int_at_least(1), default=57600, help="serial baud")
-    parser.add_argument("--timeout", type=_seconds, default=10.0, metavar="S",
+    parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle's heartbeat and the base of "
                              "each transfer's deadline (default 10)")
 
@@ -77,14 +62,14 @@ def _register_sim(subparsers: Any) -> None:
                      help="e.g. udpin:127.0.0.1:14550 (GCS then uses udpout:...)")
     sim.add_argument("--profile", choices=("ardupilot", "px4"), default="ardupilot")
     for name in ("loss", "duplicate", "reorder"):
-        sim.add_argument(f"--{name}", type=_probability, default=0.0, metavar="P",
+        sim.add_argument(f"--{name}", type=PROBABILITY, default=0.0, metavar="P",
                          help=f"{name} probability per packet, each direction")
     sim.add_argument("--delay", type=int_at_least(0), default=0, metavar="MS",
                      help="delay of every packet in milliseconds")
     sim.add_argument("--seed", type=int, default=0, help="seed of the fault shim")
     sim.add_argument("--capacity", type=int_at_least(1), default=None, metavar="N",
                      help="most items the vehicle stores (more: NO_SPACE)")
-    sim.add_argument("--speedup", type=_seconds, default=1.0, metavar="K",
+    sim.add_argument("--speedup", type=SPEEDUP, default=1.0, metavar="K",
                      help="simulated flight time runs K times faster")
     sim.set_defaults(func=run_sim)
 

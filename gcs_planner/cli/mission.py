@@ -10,7 +10,7 @@ from typing import Any
 from rich import box
 from rich.table import Table
 
-from gcs_planner.cli.ui import Ui
+from gcs_planner.cli.ui import Ui, float_in
 from gcs_planner.errors import InputError
 from gcs_planner.mission.commands import command_name, frame_name
 from gcs_planner.mission.files import load_mission, save_mission
@@ -22,16 +22,8 @@ from gcs_planner.terrain.clearance import PathClearance
 __all__ = ["register", "mission_table", "legs_table"]
 
 DEFAULT_CLEARANCE_M = 10.0
+METRES = float_in(0.0, what="a number of metres")
 
-
-def _metres(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of metres, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be >= 0 metres, got {text}")
-    return value
 
 
 def _firmware(text: str) -> Firmware:
@@ -54,7 +46,7 @@ def register(subparsers: Any) -> None:
                                   "exit 1 when unsafe")
     check.add_argument("file", type=Path)
     check.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
-    check.add_argument("--clearance", type=_metres, default=DEFAULT_CLEARANCE_M, metavar="M",
+    check.add_argument("--clearance", type=METRES, default=DEFAULT_CLEARANCE_M, metavar="M",
                        help=f"required clearance in metres (default {DEFAULT_CLEARANCE_M:g})")
     check.add_argument("--firmware", **fw)
     check.set_defaults(func=run_check)

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 from rich.table import Table
 
 import gcs_planner
+from gcs_planner.cli.link import SECONDS, SPEEDUP
+from gcs_planner.cli.mission import METRES
 from gcs_planner.cli.ui import Ui, int_at_least, stage_progress
 from gcs_planner.errors import InputError
 from gcs_planner.request import MissionRequest, load_request
 from gcs_planner.service import PlannerService, PlanResult, simulated_vehicle
 
 __all__ = ["register", "summary_table", "legs_table", "result_json"]
+
 
 # CLI flag -> request key; the flags override the request file.
 _OVERRIDES = {
@@ -27,15 +29,6 @@ _OVERRIDES = {
 }
 
 
-def _positive_seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
-
 
 def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dem", help="DEM file or folder (overrides [terrain] dem)")
@@ -44,12 +37,12 @@ def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--iterations", type=int_at_least(1))
     parser.add_argument("--agents", type=int_at_least(2))
     parser.add_argument("--planes", type=int_at_least(3))
-    parser.add_argument("--clearance", type=float, metavar="M", help="minimum clearance, m")
+    parser.add_argument("--clearance", type=METRES, metavar="M", help="minimum clearance, m")
     parser.add_argument("--firmware", choices=("ardupilot", "px4"))
     parser.add_argument("--frame", choices=("amsl", "relative", "terrain"))
     parser.add_argument("--finish", choices=("land", "rtl", "loiter"))
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--timeout", type=_positive_seconds, default=10.0, metavar="S",
+    parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle (default 10)")
 
 
@@ -70,7 +63,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     fly.set_defaults(func=run_fly)
     demo = subparsers.add_parser("demo", help="plan missions/demo.toml, fly it on an "
                                  "in-process simulated vehicle, print the summary")
-    demo.add_argument("--speedup", type=_positive_seconds, default=60.0,
+    demo.add_argument("--speedup", type=SPEEDUP, default=60.0,
                       help="simulated time runs this many times faster (default 60)")
     demo.add_argument("--out-dir", type=Path, metavar="DIR",
                       help="where the mission files go (default missions/out)")

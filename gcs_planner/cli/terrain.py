@@ -5,18 +5,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from rich.table import Table
 
-from gcs_planner.cli.ui import Ui
+from gcs_planner.cli.ui import Ui, float_in
 from gcs_planner.terrain.dem import Dem, TileSet, tile_key, tile_name
 from gcs_planner.terrain.io import load_dem
 
 __all__ = ["register", "dem_summary", "info_table", "tiles_table", "height_answer"]
 
+LATITUDE = float_in(-90.0, 90.0, what="a latitude in degrees")
+LONGITUDE = float_in(-180.0, 180.0, what="a longitude in degrees")
 EXIT_OK, EXIT_NO_HEIGHT = 0, 1  # no height at the point: a failed lookup, not bad input
 
 
@@ -137,19 +138,6 @@ def _height(args: argparse.Namespace, ui: Ui) -> int:
     return EXIT_OK if answer["status"] == "ok" else EXIT_NO_HEIGHT
 
 
-def _degrees(limit: float) -> Callable[[str], float]:
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number of degrees, got {text!r}") from None
-        if not -limit <= value <= limit:
-            raise argparse.ArgumentTypeError(f"must be in -{limit:g}..{limit:g}, got {value:g}")
-        return value
-
-    parse.__name__ = f"degrees in -{limit:g}..{limit:g}"
-    return parse
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Install ``terrain info`` and ``terrain height``."""
@@ -162,7 +150,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     height = commands.add_parser(
         "height", help="bilinear height (m) at a point; exit 1 if void or outside")
     height.add_argument("file", help="DEM file or folder of tiles")
-    height.add_argument("lat", type=_degrees(90), help="latitude, degrees (south negative)")
-    height.add_argument("lon", type=_degrees(180), help="longitude, degrees (west negative)")
+    height.add_argument("lat", type=LATITUDE, help="latitude, degrees (south negative)")
+    height.add_argument("lon", type=LONGITUDE, help="longitude, degrees (west negative)")
     height.add_argument("--json", action="store_true", help="print JSON")
     height.set_defaults(func=_height)

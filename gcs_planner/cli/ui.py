@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -22,7 +23,7 @@ from rich.progress import (
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.progress import ProgressEvent, ProgressFn
 
-__all__ = ["Ui", "int_at_least", "write_json_atomic", "stage_progress", "STAGE_LABELS"]
+__all__ = ["Ui", "int_at_least", "float_in", "write_json_atomic", "stage_progress", "STAGE_LABELS"]
 
 
 class Ui:
@@ -90,6 +91,34 @@ def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
                        info=info)
 
         yield update
+
+
+def float_in(low: float | None = None, high: float | None = None, *, what: str = "a number",
+             low_open: bool = False, high_open: bool = False) -> Callable[[str], float]:
+    """An argparse ``type`` for finite numbers in a range (open or closed at either end)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+        too_low = low is not None and (value <= low if low_open else value < low)
+        too_high = high is not None and (value >= high if high_open else value > high)
+        if not math.isfinite(value) or too_low or too_high:
+            bounds = _range(low, high, low_open, high_open)
+            raise argparse.ArgumentTypeError(f"must be {what} {bounds}, got {text}")
+        return value
+
+    parse.__name__ = what
+    return parse
+
+
+def _range(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
+    if high is None:
+        return f"{'>' if low_open else '>='} {low:g}"
+    if low is None:
+        return f"{'<' if high_open else '<='} {high:g}"
+    return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
 
 
 def int_at_least(minimum: int) -> Callable[[str], int]:
