@@ -134,10 +134,8 @@ def save_profile(terrain: Terrain, points: ArrayLike, required_m: float, out: Pa
 def save_convergence(table1: dict[str, Any], out: Path) -> None:
     """The paper's Figs. 6 and 8: mean best-so-far cost per iteration, one panel per map."""
     plt = require_matplotlib()
-    environments = _environments(table1)
-    fig, axes = plt.subplots(1, len(environments), figsize=(6 * len(environments), 4.5),
-                             dpi=110, squeeze=False)
-    for ax, (env, algorithms) in zip(axes[0], environments.items(), strict=True):
+    fig, panels = _panels(plt, table1, height_in=4.5)
+    for ax, env, algorithms in panels:
         for name, entry in algorithms.items():
             ax.plot(entry["curve_iterations"], entry["mean_curve"], label=name,
                     color=ALGORITHM_COLOURS.get(name))
@@ -152,10 +150,8 @@ def save_paper_paths(table1: dict[str, Any], out: Path) -> None:
     plt = require_matplotlib()
     from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS
 
-    environments = _environments(table1)
-    fig, axes = plt.subplots(1, len(environments), figsize=(6 * len(environments), 5.5),
-                             dpi=110, squeeze=False)
-    for ax, (env, algorithms) in zip(axes[0], environments.items(), strict=True):
+    fig, panels = _panels(plt, table1, height_in=5.5)
+    for ax, env, algorithms in panels:
         if env not in PAPER_ENVIRONMENTS:
             raise InputError(f"unknown environment {env!r}", field="environments")
         grid = PAPER_ENVIRONMENTS[env]().terrain
@@ -172,12 +168,17 @@ def save_paper_paths(table1: dict[str, Any], out: Path) -> None:
     _save(fig, out, plt)
 
 
-def _environments(table1: dict[str, Any]) -> dict[str, dict[str, Any]]:
+def _panels(plt: Any, table1: dict[str, Any], *, height_in: float
+            ) -> tuple[Any, list[tuple[Any, str, dict[str, Any]]]]:
+    """One panel per environment of a ``bench table1 --json`` result, side by side."""
     environments = table1.get("environments") if isinstance(table1, dict) else None
     if not isinstance(environments, dict) or not environments:
         raise InputError("not a 'bench table1 --json' file: no 'environments'",
                          field="environments")
-    return environments
+    fig, axes = plt.subplots(1, len(environments), figsize=(6 * len(environments), height_in),
+                             dpi=110, squeeze=False)
+    return fig, [(ax, env, algs) for ax, (env, algs) in zip(axes[0], environments.items(),
+                                                          strict=True)]
 
 
 def _save(fig: Any, out: Path, plt: Any) -> None:
