@@ -9,12 +9,14 @@ compared with the thresholds in degrees; the penalty ``k * angle`` uses ``units`
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CostConfig", "CostBreakdown", "path_cost"]
+__all__ = ["CostConfig", "CostBreakdown", "path_cost", "segment_cost", "height_excess",
+           "sample_excess"]
 
 FloatArray = NDArray[np.float64]
 Units = Literal["deg", "rad"]
@@ -94,6 +96,11 @@ class CostBreakdown:
     def feasible(self) -> NDArray[np.bool_]:
         return (self.turn == 0) & (self.climb == 0) & (self.height == 0)
 
+    def reshaped(self, shape: tuple[int, ...]) -> CostBreakdown:
+        """The same figures with every array reshaped to ``shape``."""
+        return CostBreakdown(*(np.reshape(a, shape) for a in
+                               (self.total, self.length, self.turn, self.climb, self.height)))
+
     def as_dict(self, index: int | tuple[int, ...] = ()) -> dict[str, float]:
         """F1..F4 and F of one path, as plain floats (for reports and JSON)."""
         return {
@@ -123,45 +130,105 @@ def path_cost(x: FloatArray, y: FloatArray, z: FloatArray, ground: FloatArray,
     -------
     CostBreakdown with arrays of shape ``(...)``.
     """
-    dx = x[1:] - x[:-1]
-    dy = y[..., 1:] - y[..., :-1]
-    dz = z[..., 1:] - z[..., :-1]
-    # In-place arithmetic below: these arrays are tiny, so numpy's per-call overhead dominates.
+    lead = y.shape[:-1]
+    rows = [np.reshape(a, (-1, a.shape[-1])).T for a in (y, z, ground)]
+    yT, zT, groundT = rows
+    excess = height_excess(zT, groundT, config)
+    if config.check == "segments" and sample_ground is not None and sample_z is not None:
+        def flat(a: FloatArray) -> FloatArray:
+            return np.reshape(a, (-1, a.shape[-2] * a.shape[-1])).T
+        excess = np.concatenate([excess, sample_excess(flat(sample_z), flat(sample_ground),
+                                                       config)])
+    parts = segment_cost(x[1:] - x[:-1], yT[1:] - yT[:-1], zT[1:] - zT[:-1], excess, config)
+    return parts.reshaped(lead)
+
+
+def height_excess(z: FloatArray, ground: FloatArray, config: CostConfig) -> FloatArray:
+    """Metres by which nodes break h_min, h_max (and the AGL ceiling): eq. (22) before max(0)."""
+    below = ground + config.clearance_m
+    below -= z
+    excess = np.maximum(below, z - config.ceiling_m, out=below)
+    if config.ceiling_agl_m is not None:
+        excess = np.maximum(excess, z - ground - config.ceiling_agl_m, out=excess)
+    return excess
+
+
+def sample_excess(z: FloatArray, ground: FloatArray, config: CostConfig) -> FloatArray:
+    """Like ``height_excess`` for segment samples, which are tested against h_min (and AGL)."""
+    below = ground + config.clearance_m
+    below -= z
+    if config.ceiling_agl_m is not None:
+        below = np.maximum(below, z - ground - config.ceiling_agl_m, out=below)
+    return below
+
+
+def segment_cost(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatArray,
+                 config: CostConfig, excess_offset: float = 0.0) -> CostBreakdown:
+    """F1..F4 of M paths from their segments' extents and their checked points' height excess.
+
+    The layout is quantity first, paths last, so every row is contiguous over the paths:
+    numpy's SIMD loops (arctan2 above all) only run on contiguous operands.
+
+    Parameters
+    ----------
+    dx : (n-1,) segment extents along x, metres, all > 0.
+    dy, dz : (n-1, M) segment extents along y and z, metres.
+    excess : (E, M) height excess (``height_excess``/``sample_excess``) of every checked point.
+    excess_offset : positive excess of points left out of ``excess`` (fixed start and goal).
+
+    Returns
+    -------
+    CostBreakdown with arrays of shape ``(M,)``.
+    """
+    segments = dy.shape[0]
+    dx = dx[:, None]
+    # One buffer holds every thresholded quantity [turns | climbs | height excess] so that the
+    # masking and the three sums are one numpy call each: the arrays are small and numpy's
+    # per-call overhead dominates.
+    q = np.empty((2 * segments - 1 + excess.shape[0], dy.shape[1]))
+    turns, climbs = q[:segments - 1], q[segments - 1:2 * segments - 1]
+    # eq. (15): dx > 0, so headings lie in (-90, 90) deg and the turn is their difference
+    heading = np.arctan2(dy, dx)
+    np.subtract(heading[1:], heading[:-1], out=turns)
     horizontal = dy * dy
     horizontal += dx * dx
     length = dz * dz
     length += horizontal
-    length = np.sqrt(length, out=length).sum(axis=-1)  # eqs. (12)-(13)
-    np.sqrt(horizontal, out=horizontal)
-
-    # eq. (15) as the angle between consecutive horizontal projections, via atan2 for robustness
-    cross = dy[..., 1:] * dx[:-1]
-    cross -= dy[..., :-1] * dx[1:]
-    dot = dy[..., :-1] * dy[..., 1:]
-    dot += dx[:-1] * dx[1:]
-    scale = config.penalty_scale
-    turn = _threshold_penalty(np.arctan2(np.abs(cross, out=cross), dot), config.max_turn_rad,
-                              config.k_turn * scale)  # eqs. (16)-(17)
-    climb = _threshold_penalty(np.arctan2(np.abs(dz, out=dz), horizontal),
-                               config.max_climb_rad, config.k_climb * scale)  # eqs. (19)-(21)
-
-    below = ground + config.clearance_m
-    below -= z
-    height = np.maximum(below, z - config.ceiling_m, out=below)  # eq. (22)
-    if config.ceiling_agl_m is not None:
-        height = np.maximum(height, z - ground - config.ceiling_agl_m, out=height)
-    height = np.maximum(height, 0.0, out=height).sum(axis=-1)  # eq. (23)
-    if config.check == "segments" and sample_ground is not None and sample_z is not None:
-        below = sample_ground + config.clearance_m
-        below -= sample_z
-        if config.ceiling_agl_m is not None:
-            below = np.maximum(below, sample_z - sample_ground - config.ceiling_agl_m, out=below)
-        height += np.maximum(below, 0.0, out=below).sum(axis=(-2, -1))
-    height *= config.k_height
+    length = np.sqrt(length, out=length).sum(axis=0)  # eqs. (12)-(13)
+    np.arctan2(dz, np.sqrt(horizontal, out=horizontal), out=climbs)  # eq. (19)
+    np.abs(q[:2 * segments - 1], out=q[:2 * segments - 1])
+    q[2 * segments - 1:] = excess
+    q *= q > _limits(segments, excess.shape[0], config)  # eqs. (16), (20), (22)-(23)
+    sums = _group_sums(q, segments - 1, 2 * segments - 1)
+    if excess_offset:
+        sums[2] += excess_offset
+    sums *= _weights(config)
+    turn, climb, height = sums
     return CostBreakdown(length + turn + climb + height, length, turn, climb, height)
 
 
-def _threshold_penalty(angle_rad: FloatArray, limit_rad: float, weight: float) -> FloatArray:
-    """Sum over the last axis of ``weight * angle`` where the angle exceeds its limit."""
-    angle_rad *= angle_rad > limit_rad
-    return weight * angle_rad.sum(axis=-1)
+def _group_sums(q: FloatArray, first: int, second: int) -> FloatArray:
+    """(3, M) sums of ``q[:first]``, ``q[first:second]`` and ``q[second:]``."""
+    if first > 0:  # reduceat takes an empty group's sum from the next row, not 0
+        return np.add.reduceat(q, [0, first, second], axis=0)
+    return np.stack([np.zeros(q.shape[1]), q[first:second].sum(axis=0),
+                     q[second:].sum(axis=0)])
+
+
+@lru_cache(maxsize=64)
+def _limits(segments: int, points: int, config: CostConfig) -> FloatArray:
+    """(rows, 1) thresholds of the buffer of ``segment_cost``: turn, climb (radians), 0 m."""
+    limits = np.zeros((2 * segments - 1 + points, 1))
+    limits[:segments - 1] = config.max_turn_rad
+    limits[segments - 1:2 * segments - 1] = config.max_climb_rad
+    limits.setflags(write=False)
+    return limits
+
+
+@lru_cache(maxsize=64)
+def _weights(config: CostConfig) -> FloatArray:
+    """(3, 1) penalty weights of turn (eq. 17), climb (eq. 21) and height (eq. 24)."""
+    scale = config.penalty_scale
+    weights = np.array([[config.k_turn * scale], [config.k_climb * scale], [config.k_height]])
+    weights.setflags(write=False)
+    return weights

@@ -14,7 +14,13 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gcs_planner.planning.cost import CostBreakdown, CostConfig, path_cost
+from gcs_planner.planning.cost import (
+    CostBreakdown,
+    CostConfig,
+    height_excess,
+    sample_excess,
+    segment_cost,
+)
 from gcs_planner.terrain.grid import HeightGrid
 
 __all__ = ["Problem", "BoxProblem", "PathProblem", "ColumnProfiles"]
@@ -63,17 +69,25 @@ class ColumnProfiles:
         ys = grid.y0 + grid.dy * np.arange(grid.shape[0])
         columns = grid.ground(np.asarray(xs, dtype=np.float64)[:, None], ys[None, :])
         self._flat = np.ascontiguousarray(columns).ravel()
+        self._rise = np.append(self._flat[1:] - self._flat[:-1], 0.0)
         self._rows = grid.shape[0]
         self._offset = (np.arange(len(xs)) * self._rows).astype(np.intp)
+        self._offset_rows = self._offset[:, None]
         self._y0, self._dy = grid.y0, grid.dy
 
-    def ground(self, y: FloatArray) -> FloatArray:
-        """Ground at ``(xs[k], y[..., k])`` for ``y`` of shape ``(..., len(xs))``."""
+    def ground(self, y: FloatArray, column_axis: int = -1) -> FloatArray:
+        """Ground at ``(xs[k], y[..., k])`` for ``y`` of shape ``(..., len(xs))``.
+
+        With ``column_axis=0`` the columns run along the first axis instead: ``y[k, ...]``.
+        """
         fy = np.minimum(np.maximum((y - self._y0) / self._dy, 0.0), self._rows - 1.0)
         j = np.minimum(fy.astype(np.intp), self._rows - 2)
-        index = j + self._offset
-        low = self._flat[index]
-        return low + (self._flat[index + 1] - low) * (fy - j)
+        fy -= j
+        j += self._offset if column_axis == -1 else self._offset_rows
+        # (post, rise to the next post) per index: the same bilinear formula, fewer calls
+        fy *= self._rise[j]
+        fy += self._flat[j]
+        return fy
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -96,7 +110,10 @@ class PathProblem:
     config: CostConfig = field(default_factory=CostConfig)
     plane_z_bounds: tuple[FloatArray, FloatArray] | None = None
     _x: FloatArray = field(init=False, repr=False)
-    _nodes: ColumnProfiles = field(init=False, repr=False)
+    _inner: ColumnProfiles = field(init=False, repr=False)
+    _end_excess: float = field(init=False, repr=False)
+    _dx: FloatArray = field(init=False, repr=False)
+    _ends: FloatArray = field(init=False, repr=False)
     _samples: ColumnProfiles | None = field(init=False, repr=False)
     _fractions: FloatArray = field(init=False, repr=False)
 
@@ -119,10 +136,19 @@ class PathProblem:
         sample_x = (x[:-1, None] + np.diff(x)[:, None] * fractions).ravel()
         segments = self.config.check == "segments"
         object.__setattr__(self, "_x", x)
-        object.__setattr__(self, "_nodes", ColumnProfiles(self.terrain, x))
+        object.__setattr__(self, "_inner", ColumnProfiles(self.terrain, x[1:-1]))
+        object.__setattr__(self, "_end_excess", self._endpoint_excess(x))
+        object.__setattr__(self, "_dx", x[1:] - x[:-1])
+        object.__setattr__(self, "_ends", np.array([self.start[1:], self.goal[1:]])[..., None])
         object.__setattr__(self, "_samples",
                            ColumnProfiles(self.terrain, sample_x) if segments else None)
         object.__setattr__(self, "_fractions", fractions)
+
+    def _endpoint_excess(self, x: FloatArray) -> float:
+        """Positive height excess of the fixed start and goal (eq. 22), summed."""
+        z = np.array([self.start[2], self.goal[2]])
+        ground = self.terrain.ground(x[[0, -1]], np.array([self.start[1], self.goal[1]]))
+        return float(np.maximum(height_excess(z, ground, self.config), 0.0).sum())
 
     @property
     def dimension(self) -> int:
@@ -167,20 +193,43 @@ class PathProblem:
 
     def evaluate(self, X: ArrayLike) -> CostBreakdown:
         """F and F1..F4 for decision vectors ``X`` (..., D); arrays of shape (...)."""
-        y, z = self.node_yz(X)
-        sample_ground = sample_z = None
-        if self._samples is not None:
-            f = self._fractions
-            sample_y = y[..., :-1, None] + np.diff(y, axis=-1)[..., None] * f
-            sample_z = z[..., :-1, None] + np.diff(z, axis=-1)[..., None] * f
-            flat = sample_y.reshape(*sample_y.shape[:-2], -1)
-            sample_ground = self._samples.ground(flat).reshape(sample_y.shape)
-        return path_cost(self._x, y, z, self._nodes.ground(y), self.config,
-                         sample_ground, sample_z)
+        X = np.asarray(X, dtype=np.float64)
+        return self._evaluate_columns(X).reshaped(X.shape[:-1])
 
     def cost(self, X: ArrayLike) -> FloatArray:
         """F for decision vectors ``X`` (..., D) -> (...)."""
-        return self.evaluate(X).total
+        X = np.asarray(X, dtype=np.float64)
+        return self._evaluate_columns(X).total.reshape(X.shape[:-1])
+
+    def _evaluate_columns(self, X: FloatArray) -> CostBreakdown:
+        """F1..F4 of the M = X.size / D paths of ``X``, as (M,) arrays.
+
+        Works on nodes laid out (2, n, M), one path per column, so that every row handed to
+        numpy is contiguous over the paths (see ``segment_cost``).
+        """
+        paths = X.size // self.dimension
+        nodes = np.empty((2, self.n_planes, paths))
+        nodes[:, 0] = self._ends[0]
+        nodes[:, -1] = self._ends[1]
+        # (M, D) interleaved (y2, z2, y3, ...) -> (2, n-2, M), a view; one strided copy
+        nodes[:, 1:-1] = X.reshape(paths, self.n_planes - 2, 2).transpose(2, 1, 0)
+        d = nodes[:, 1:] - nodes[:, :-1]
+        y, z = nodes[0, 1:-1], nodes[1, 1:-1]
+        excess = height_excess(z, self._inner.ground(y, column_axis=0), self.config)
+        if self._samples is not None:
+            excess = np.concatenate([excess, self._sample_excess(nodes, d)])
+        return segment_cost(self._dx, d[0], d[1], excess, self.config, self._end_excess)
+
+    def _sample_excess(self, nodes: FloatArray, d: FloatArray) -> FloatArray:
+        """((n-1) S, M) height excess at the interior samples of every segment (segments mode).
+
+        ``nodes`` (2, n, M) holds node y and z, ``d`` (2, n-1, M) the segments' dy and dz.
+        """
+        f = self._fractions[:, None]
+        samples = nodes[:, :-1, None, :] + d[:, :, None, :] * f  # (2, n-1, S, M)
+        shape = (-1, nodes.shape[2])
+        ground = self._samples.ground(samples[0].reshape(shape), column_axis=0)  # type: ignore
+        return sample_excess(samples[1].reshape(shape), ground, self.config)
 
     def straight_line(self) -> FloatArray:
         """(D,) the decision vector of the straight segment from start to goal."""
