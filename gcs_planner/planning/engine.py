@@ -49,6 +49,20 @@ class Draws:
             rng.random(out=row)
         return out
 
+    def random_parts(self, *shapes: tuple[int, ...]) -> tuple[FloatArray, ...]:
+        """One (B, *shape) array per shape, filled as consecutive ``random`` calls would be.
+
+        Each generator fills one contiguous block with a single call (its stream is the same
+        as with one call per shape), which saves numpy's per-call overhead on small draws.
+        """
+        sizes = [int(np.prod(shape)) for shape in shapes]
+        block = np.empty((len(self.rngs), sum(sizes)))
+        for row, rng in zip(block, self.rngs, strict=True):
+            rng.random(out=row)
+        bounds = np.cumsum([0, *sizes])
+        return tuple(block[:, a:b].reshape(len(self.rngs), *shape)
+                     for a, b, shape in zip(bounds[:-1], bounds[1:], shapes, strict=True))
+
 
 Sampler = Callable[[Draws, int, FloatArray, FloatArray], FloatArray]
 """``sampler(draws, agents, lower, upper) -> (B, agents, D)``: the initial population."""
@@ -131,9 +145,11 @@ def _track_best(X: FloatArray, F: FloatArray, best_x: FloatArray, best_f: FloatA
     """Update the best-so-far of every run in place (the population itself is not elitist)."""
     i = np.argmin(F, axis=1)
     rows = np.arange(F.shape[0])
-    better = F[rows, i] < best_f
-    best_f[better] = F[rows, i][better]
-    best_x[better] = X[rows[better], i[better]]
+    f = F[rows, i]
+    better = f < best_f
+    if better.any():  # rare late in a run: skip the fancy indexing then
+        best_f[better] = f[better]
+        best_x[better] = X[rows[better], i[better]]
 
 
 def _result(problem: Problem, name: str, x: FloatArray, cost: float, history: FloatArray,

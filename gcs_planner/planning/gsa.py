@@ -133,9 +133,10 @@ class Gsa:
         X_best = X[rows, order]
         M_best = M[rows, order]
         G = c.g0 * math.exp(-c.alpha * t / state.kbest.size)
-        r = draws.random((agents, k, dim if c.force_rand == "per_dim" else 1))
+        r, V = draws.random_parts((agents, k, dim if c.force_rand == "per_dim" else 1),
+                                  (agents, dim if c.velocity_rand == "per_dim" else 1))
         a = gsa_acceleration(X, X_best, M_best, G, r)
-        V = draws.random((agents, dim if c.velocity_rand == "per_dim" else 1)) * state.V
+        V = V * state.V
         V += a
         return GsaState(X + V, V, state.kbest)
 
