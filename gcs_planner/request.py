@@ -37,6 +37,9 @@ __all__ = ["MissionRequest", "Point", "Constraints", "PlannerOptions", "MissionO
            "Outputs", "load_request", "parse_request", "PAPER_MAPS"]
 
 PAPER_MAPS = ("simple", "complex")
+MAX_AGENTS = 500  # GSA's pair terms grow with agents squared
+MAX_ITERATIONS = 100_000
+MAX_PLANES = 201
 _CHOICES = {
     "alt_ref": ("agl", "amsl"), "algorithm": ("cgsa", "gsa", "mfo"),
     "seeding": ("terrain", "uniform"), "check": ("segments", "waypoints"),
@@ -271,16 +274,31 @@ def _check_semantics(request: MissionRequest, where: str | None) -> None:
             raise InputError(f"on this terrain the point must be given as {wanted}",
                              path=where, field=f"route.{key}")
     p, m = request.planner, request.mission
-    positive = (("planner.agents", p.agents, 2), ("planner.iterations", p.iterations, 1),
-                ("planner.planes", p.planes, 3))
-    for name, value, least in positive:
+    ranges = (("planner.agents", p.agents, 2, MAX_AGENTS), ("planner.iterations", p.iterations, 1,
+              MAX_ITERATIONS), ("planner.planes", p.planes, 3, MAX_PLANES),
+              ("planner.seed", p.seed, 0, None))
+    for name, value, least, most in ranges:
         if value is not None and value < least:
             raise InputError(f"must be >= {least}, got {value}", path=where, field=name)
+        if value is not None and most is not None and value > most:
+            raise InputError(f"must be <= {most}, got {value}", path=where, field=name)
     for name, value in (("mission.speed_m_s", m.speed_m_s),
                         ("mission.takeoff_alt_m", m.takeoff_alt_m),
                         ("planner.corridor_m", p.corridor_m)):
         if value is not None and not value > 0:
             raise InputError(f"must be > 0, got {value}", path=where, field=name)
+    c = request.constraints
+    limits = (("constraints.clearance_m", c.clearance_m, 0.0, None, False),
+              ("constraints.ceiling_agl_m", c.ceiling_agl_m, 0.0, None, True),
+              ("constraints.max_turn_deg", c.max_turn_deg, 0.0, 180.0, True),
+              ("constraints.max_climb_deg", c.max_climb_deg, 0.0, 89.0, True))
+    for name, value, low, high, low_open in limits:
+        if value is None:
+            continue
+        if value < low or (low_open and value == low) or (high is not None and value > high):
+            allowed = f"in ({low:g}, {high:g}]" if high is not None else (
+                f"> {low:g}" if low_open else f">= {low:g}")
+            raise InputError(f"must be {allowed}, got {value:g}", path=where, field=name)
     if m.frame == "terrain" and m.firmware == "px4":
         raise InputError("the terrain frame (10) is ArduPilot only", path=where,
                          field="mission.frame")

@@ -43,7 +43,12 @@ from gcs_planner.request import MissionRequest, Point
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.terrain.io import load_dem
-from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, local_to_geodetic, paper_dem
+from gcs_planner.terrain.synthetic import (
+    PAPER_ENVIRONMENTS,
+    PaperEnvironment,
+    local_to_geodetic,
+    paper_dem,
+)
 
 __all__ = ["PlanResult", "PlannerService", "simulated_vehicle"]
 
@@ -168,21 +173,47 @@ def output_files(request: MissionRequest, overrides: Mapping[str, Path | None] |
     return [Path(p) for p in chosen.values()]
 
 
-def _endpoint(point: Point) -> Endpoint:
-    return Endpoint(point.lat, point.lon, point.alt_m, point.alt_ref)  # type: ignore[arg-type]
+# Fields of the route planner's errors, as the keys of the request that set them.
+_REQUEST_KEYS = {
+    "start": "route.start", "goal": "route.goal", "clearance_m": "constraints.clearance_m",
+    "ceiling_agl_m": "constraints.ceiling_agl_m", "ceiling_amsl_m": "constraints.ceiling_amsl_m",
+    "max_turn_deg": "constraints.max_turn_deg", "max_climb_deg": "constraints.max_climb_deg",
+    "corridor_m": "planner.corridor_m", "n_planes": "planner.planes",
+    "iterations": "planner.iterations", "algorithm": "planner.algorithm",
+}
+
+
+def _in_request_terms(err: InputError, request: MissionRequest, prefix: str = "") -> InputError:
+    """The planner's error re-said against the request file and its dotted key."""
+    field = f"{prefix}.{err.field}" if prefix else _REQUEST_KEYS.get(err.field or "", err.field)
+    source = None if request.source is None else str(request.source)
+    where = f" (DEM {err.path})" if err.path and err.path != source else ""
+    return InputError(err.message + where, path=source or err.path, field=field)
+
+
+def _endpoint(point: Point, key: str, request: MissionRequest) -> Endpoint:
+    try:
+        return Endpoint(point.lat, point.lon, point.alt_m, point.alt_ref)  # type: ignore[arg-type]
+    except InputError as err:
+        raise _in_request_terms(err, request, f"route.{key}") from None
 
 
 def _plan_dem(request: MissionRequest, terrain: Terrain, progress: ProgressFn | None):
     c, p = request.constraints, request.planner
-    route = RouteRequest(
-        _endpoint(request.start), _endpoint(request.goal), terrain,  # type: ignore[arg-type]
-        clearance_m=request.clearance_m, ceiling_amsl_m=c.ceiling_amsl_m,
-        ceiling_agl_m=c.ceiling_agl_m, max_turn_deg=c.max_turn_deg,
-        max_climb_deg=c.max_climb_deg, corridor_m=p.corridor_m, n_planes=p.planes,
-        algorithm=p.algorithm, seeding=p.seeding,  # type: ignore[arg-type]
-        iterations=p.iterations or DEM_ITERATIONS, agents=p.agents,
-        terrain_name=str(request.dem) if request.dem else DEFAULT_TILE_NAME)
-    plan = plan_route(route, rng=np.random.default_rng(p.seed), progress=progress)
+    start = _endpoint(request.start, "start", request)  # type: ignore[arg-type]
+    goal = _endpoint(request.goal, "goal", request)  # type: ignore[arg-type]
+    try:
+        route = RouteRequest(
+            start, goal, terrain, clearance_m=request.clearance_m,
+            ceiling_amsl_m=c.ceiling_amsl_m, ceiling_agl_m=c.ceiling_agl_m,
+            max_turn_deg=c.max_turn_deg, max_climb_deg=c.max_climb_deg,
+            corridor_m=p.corridor_m, n_planes=p.planes,
+            algorithm=p.algorithm, seeding=p.seeding,  # type: ignore[arg-type]
+            iterations=p.iterations or DEM_ITERATIONS, agents=p.agents,
+            terrain_name=str(request.dem) if request.dem else DEFAULT_TILE_NAME)
+        plan = plan_route(route, rng=np.random.default_rng(p.seed), progress=progress)
+    except InputError as err:
+        raise _in_request_terms(err, request) from None
     return (plan.geodetic, plan.segments, plan.feasible, plan.reason, dict(plan.cost),
             plan.history)
 
@@ -195,8 +226,8 @@ def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn 
     config = CostConfig(max_turn_deg=c.max_turn_deg, max_climb_deg=c.max_climb_deg,
                         clearance_m=request.clearance_m + PAPER_MARGIN_M, ceiling_m=ceiling,
                         units=p.units, check=p.check)  # type: ignore[arg-type]
-    start = (request.start.x, request.start.y, request.start.z) if request.start else env.start
-    goal = (request.goal.x, request.goal.y, request.goal.z) if request.goal else env.goal
+    start = _paper_point(request, "start", env)
+    goal = _paper_point(request, "goal", env)
     problem = PathProblem(env.terrain, start, goal, p.planes or 11, env.y_bounds,  # type: ignore
                           env.z_bounds, config)
     algorithm = ALGORITHMS[p.algorithm.upper()]()
@@ -208,6 +239,22 @@ def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn 
     feasible, reason = verdict(legs, geodetic, Limits(request.clearance_m, c.max_turn_deg,
                                                        c.max_climb_deg, ceiling, c.ceiling_agl_m))
     return geodetic, legs, feasible, reason, dict(run.breakdown), run.history
+
+
+def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
+                 ) -> tuple[float, float, float]:
+    """The start or goal in the map's metres (the paper's S and T by default), checked."""
+    point = getattr(request, key)
+    if point is None:
+        return env.start if key == "start" else env.goal
+    grid = env.terrain
+    inside = grid.x0 <= point.x <= grid.x1 and grid.y0 <= point.y <= grid.y1
+    if not inside:
+        raise InputError(f"({point.x:g}, {point.y:g}) is outside the {env.name} map "
+                         f"(x {grid.x0:g}..{grid.x1:g}, y {grid.y0:g}..{grid.y1:g} m)",
+                         path=None if request.source is None else str(request.source),
+                         field=f"route.{key}")
+    return (point.x, point.y, point.z)
 
 
 def _mission(request: MissionRequest, path: FloatArray, terrain: Terrain) -> Mission:

@@ -37,3 +37,21 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
         write_bytes_atomic(target, "not bytes")  # type: ignore[arg-type]
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["mission.plan"]
+
+
+def test_a_missing_folder_is_bad_input_naming_the_file(tmp_path):
+    from gcs_planner.errors import InputError
+
+    target = tmp_path / "absent" / "x.plan"
+    with pytest.raises(InputError, match="cannot write here") as info:
+        write_text_atomic(target, "x")
+    assert info.value.path == str(target)
+
+
+def test_a_folder_in_place_of_the_file_is_bad_input(tmp_path):
+    from gcs_planner.errors import InputError
+
+    (tmp_path / "x.plan").mkdir()
+    with pytest.raises(InputError, match="cannot write here"):
+        write_text_atomic(tmp_path / "x.plan", "x")
+    assert [p.name for p in tmp_path.iterdir()] == ["x.plan"]

@@ -81,12 +81,15 @@ def test_path_below_the_clearance_is_never_returned_as_success(monkeypatch):
 
 
 def test_feasible_plans_always_prove_the_clearance_even_from_a_poor_start():
+    feasible = 0
     for k in range(3):
         request = ridge_request(seeding="uniform", iterations=1, agents=2, margin_m=0.0)
         plan = plan_route(request, rng=np.random.default_rng(k))
         assert plan.feasible == (plan.reason == "ok")
         if plan.feasible:
+            feasible += 1
             assert plan.min_clearance_m >= request.clearance_m
+    assert feasible > 0  # the lift repair turns even a one-generation path into a safe one
 
 
 def test_progress_reports_stages_and_can_stop_the_optimizer():

@@ -8,7 +8,7 @@ from typing import Any
 
 from rich.table import Table
 
-from gcs_planner.cli.ui import Ui, int_at_least, write_json_atomic
+from gcs_planner.cli.ui import MAX_AGENTS, Ui, int_at_least, write_json_atomic
 from gcs_planner.errors import InputError
 from gcs_planner.planning.experiment import (
     ALGORITHMS,
@@ -30,14 +30,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "mean and std beside the paper's figures.")
     table1.add_argument("--runs", type=int_at_least(1), default=30)
     table1.add_argument("--iterations", type=int_at_least(1), default=3000)
-    table1.add_argument("--agents", type=int_at_least(2), default=50)
+    table1.add_argument("--agents", type=int_at_least(2, MAX_AGENTS), default=50)
     table1.add_argument("--planes", type=int_at_least(3), default=11,
                         help="n, waypoint planes including start and goal (default 11)")
     table1.add_argument("--check", choices=("waypoints", "segments"), default="waypoints",
                         help="h_min at waypoints only (the paper) or along every segment")
     table1.add_argument("--units", choices=("deg", "rad"), default="deg",
                         help="unit of the turn and climb penalties (default deg)")
-    table1.add_argument("--seed", type=int, default=0)
+    table1.add_argument("--seed", type=int_at_least(0), default=0)
     table1.add_argument("--algorithms", type=_algorithm_list, default=tuple(ALGORITHMS),
                         help="comma-separated subset of " + ",".join(ALGORITHMS))
     table1.add_argument("--json", type=Path, metavar="FILE", help="also write the results here")

@@ -12,7 +12,7 @@ from rich.table import Table
 import gcs_planner
 from gcs_planner.cli.link import SECONDS, SPEEDUP
 from gcs_planner.cli.mission import METRES
-from gcs_planner.cli.ui import Ui, int_at_least, stage_progress
+from gcs_planner.cli.ui import MAX_AGENTS, Ui, int_at_least, stage_progress
 from gcs_planner.errors import InputError
 from gcs_planner.request import MissionRequest, load_request
 from gcs_planner.service import PlannerService, PlanResult, simulated_vehicle
@@ -32,10 +32,10 @@ _OVERRIDES = {
 
 def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dem", help="DEM file or folder (overrides [terrain] dem)")
-    parser.add_argument("--seed", type=int)
+    parser.add_argument("--seed", type=int_at_least(0))
     parser.add_argument("--algorithm", choices=("cgsa", "gsa", "mfo"))
     parser.add_argument("--iterations", type=int_at_least(1))
-    parser.add_argument("--agents", type=int_at_least(2))
+    parser.add_argument("--agents", type=int_at_least(2, MAX_AGENTS))
     parser.add_argument("--planes", type=int_at_least(3))
     parser.add_argument("--clearance", type=METRES, metavar="M", help="minimum clearance, m")
     parser.add_argument("--firmware", choices=("ardupilot", "px4"))
@@ -78,13 +78,14 @@ def _load(args: argparse.Namespace) -> MissionRequest:
     return load_request(args.request, overrides)
 
 
-def _plan(service: PlannerService, request: MissionRequest, ui: Ui,
+def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: bool,
           outputs: dict[str, Path | None] | None = None) -> PlanResult:
+    """Plan and write the files; an unsafe plan is shown (why) before export refuses it."""
     result = service.plan(request)
     for warning in result.warnings:
         ui.warn(warning)
     if not result.feasible:
-        _show(ui, result, as_json=False)
+        _show(ui, result, as_json=as_json)
     return service.export(result, outputs)
 
 
@@ -93,7 +94,7 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
     outputs = {"waypoints": args.out, "plan": args.plan_json, "geojson": args.geojson}
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
-        result = _plan(service, request, ui, outputs)
+        result = _plan(service, request, ui, as_json=args.json, outputs=outputs)
         if args.upload:
             result = service.upload(result, args.upload, timeout_s=args.timeout)
     _show(ui, result, as_json=args.json)
@@ -104,7 +105,8 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
     request = _load(args)
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
-        result = service.fly(_plan(service, request, ui), args.connect, timeout_s=args.timeout)
+        result = service.fly(_plan(service, request, ui, as_json=args.json), args.connect,
+                             timeout_s=args.timeout)
     _show(ui, result, as_json=args.json)
     return 0
 
@@ -127,7 +129,7 @@ def run_demo(args: argparse.Namespace, ui: Ui) -> int:
                    for kind in ("waypoints", "plan", "geojson")}
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
-        result = _plan(service, request, ui, outputs)
+        result = _plan(service, request, ui, as_json=args.json, outputs=outputs)
         with simulated_vehicle(result, speedup=args.speedup) as connection:
             result = service.fly(result, connection, timeout_s=args.timeout)
     _show(ui, result, as_json=args.json)

@@ -22,8 +22,10 @@ from rich.progress import (
 
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.progress import ProgressEvent, ProgressFn
+from gcs_planner.request import MAX_AGENTS
 
-__all__ = ["Ui", "int_at_least", "float_in", "write_json_atomic", "stage_progress", "STAGE_LABELS"]
+__all__ = ["Ui", "int_at_least", "float_in", "write_json_atomic", "stage_progress", "STAGE_LABELS",
+           "MAX_AGENTS"]
 
 
 class Ui:
@@ -121,8 +123,8 @@ def _range(low: float | None, high: float | None, low_open: bool, high_open: boo
     return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
 
 
-def int_at_least(minimum: int) -> Callable[[str], int]:
-    """An argparse ``type`` for integers >= ``minimum`` (argparse names the option on error)."""
+def int_at_least(minimum: int, maximum: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type`` for integers in [minimum, maximum] (argparse names the option)."""
 
     def parse(text: str) -> int:
         try:
@@ -131,6 +133,8 @@ def int_at_least(minimum: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be <= {maximum}, got {value}")
         return value
 
     parse.__name__ = f"integer >= {minimum}"
