@@ -104,3 +104,28 @@ def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, cap
     result = json.loads(capsys.readouterr().out)
     assert result["upload"]["verified"]
     assert result["flight"]["reached"][-1] == result["mission_items"]
+
+
+@pytest.mark.parametrize("text, field", [
+    ("[route]\nstart = { lat = 95, lon = 0 }\ngoal = { lat = 46.1, lon = -29.9 }\n",
+     "route.start.lat"),
+    (DEMO_ROUTE.replace("alt_m = 40 }\ngoal", "alt_m = 10 }\ngoal"), "route.start"),
+    ("[terrain]\npaper = 'simple'\n[route]\nstart = { x = -1e9, y = 0, z = 0 }\n",
+     "route.start"),
+    (DEMO_ROUTE + "seed = -3\n", "planner.seed"),
+    (DEMO_ROUTE + "agents = 100000000\n", "planner.agents"),
+])
+def test_bad_points_and_options_name_the_request_key(tmp_path, capsys, text, field):
+    path = request(tmp_path, text=text)
+    assert main(["--quiet", "plan", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{path}: field '{field}'" in err
+
+
+def test_unsafe_plan_with_json_prints_the_verdict_as_json(tmp_path, capsys):
+    text = DEMO_ROUTE + "[constraints]\nmax_climb_deg = 1.0\n"
+    assert main(["--quiet", "plan", str(request(tmp_path, text=text)), "--json"]) == 1
+    captured = capsys.readouterr()
+    result = json.loads(captured.out)
+    assert result["feasible"] is False and "climb" in result["reason"]
+    assert result["files"] == [] and "unsafe" in captured.err
