@@ -129,3 +129,8 @@ def test_unsafe_plan_with_json_prints_the_verdict_as_json(tmp_path, capsys):
     result = json.loads(captured.out)
     assert result["feasible"] is False and "climb" in result["reason"]
     assert result["files"] == [] and "unsafe" in captured.err
+
+
+def test_global_flags_also_work_after_the_subcommand(tmp_path, capsys):
+    assert main(["plan", str(request(tmp_path)), "-q", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["feasible"] is True

@@ -47,7 +47,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     for module in COMMAND_MODULES:
         module.register(subparsers)
+    _add_global_flags(parser, top=True)
     return parser
+
+
+def _add_global_flags(parser: argparse.ArgumentParser, *, top: bool = False) -> None:
+    """``--quiet`` and ``--debug`` work after any subcommand too (``plan x.toml -q``)."""
+    if not top:
+        # SUPPRESS: a subcommand sets the flag only when given, so the global value stands
+        parser.add_argument("--quiet", "-q", action="store_true", default=argparse.SUPPRESS,
+                            help="no progress bars")
+        parser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                            help="show tracebacks and debug logs")
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                _add_global_flags(sub)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
