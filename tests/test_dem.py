@@ -5,7 +5,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs_planner.terrain.dem import Dem, TileSet, local_radii_m, tile_key, tile_name
+from gcs_planner.terrain.dem import (
+    Dem,
+    TileSet,
+    datum_is_amsl,
+    local_radii_m,
+    tile_key,
+    tile_name,
+)
 
 
 def plane_dem(lat_sw: float = 44.0, lon_sw: float = -72.0, n: int = 11,
@@ -128,6 +135,31 @@ def test_tileset_outer_edge_falls_back_to_the_tile_that_reaches_it():
     assert tiles.height(45.0, -71.0) == south.height(45.0, -71.0)
     assert tiles.owner(np.array([45.0, 45.1]), np.array([-71.0, -71.0])).tolist() == [0, -1]
     assert tiles.contains(45.0, -71.0) and not tiles.contains(45.1, -71.0)
+
+
+def test_height_at_is_a_python_float_and_nan_for_void_or_outside():
+    dem = plane_dem()
+    h = dem.heights.copy()
+    h[5, 5] = np.nan
+    voided = Dem(h, lat0=45.0, lon0=-72.0, dlat=0.1, dlon=0.1)
+    south, north = two_tiles_disagreeing_on_the_seam()
+    tiles = TileSet((south, north))
+    for terrain in (dem, tiles):
+        value = terrain.height_at(44.5, -71.5)
+        assert type(value) is float and value == float(terrain.height(44.5, -71.5))
+        assert math.isnan(terrain.height_at(43.5, -71.5))
+    assert tiles.height_at(45.0, -72.0) == 510.0
+    assert math.isnan(voided.height_at(44.5, -71.5))
+
+
+@pytest.mark.parametrize(("label", "amsl"), [
+    ("EGM96 geoid (EPSG:5773)", True), ("EGM2008 geoid (EPSG:3855)", True),
+    ("MSL height (EPSG:5714)", True), ("EGM96 geoid (SRTM)", True),
+    ("EGM96 geoid (DTED E96)", True), ("synthetic (metres AMSL)", True),
+    ("unknown (assumed AMSL)", False), ("EPSG:4979", False), ("EPSG:9999", False), ("", False),
+])
+def test_datum_is_amsl_only_for_geoid_or_msl_labels(label, amsl):
+    assert datum_is_amsl(label) is amsl
 
 
 def test_tileset_bounds_spacing_and_duplicate_cells():

@@ -151,6 +151,28 @@ def test_not_a_tiff_and_multiband_are_refused(tmp_path):
         read_geotiff(path)
 
 
+DEFAULT_TILE = Path(__file__).resolve().parents[1] / "terrain" / "default_N46W030.tif"
+
+
+@pytest.mark.parametrize("size", [5000, 20000, 300000])
+def test_truncated_deflate_tiff_is_an_input_error_naming_the_file(tmp_path, size):
+    cut = tmp_path / "cut.tif"
+    cut.write_bytes(DEFAULT_TILE.read_bytes()[:size])
+    with pytest.raises(InputError, match=r"cut\.tif: truncated or corrupt") as info:
+        read_geotiff(cut)
+    assert "\n" not in str(info.value)
+
+
+def test_truncated_uncompressed_tiff_is_an_input_error_naming_the_file(tmp_path):
+    rng = np.random.default_rng(3)
+    dem = Dem(rng.uniform(0, 900, (200, 200)), lat0=46.0, lon0=7.0, dlat=1e-3, dlon=1e-3)
+    data = geotiff.geotiff_bytes(dem, compress=False)
+    cut = tmp_path / "half.tif"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(InputError, match=r"half\.tif: truncated or corrupt"):
+        read_geotiff(cut)
+
+
 def test_lzw_without_imagecodecs_gives_one_clear_line(tmp_path, monkeypatch):
     path = write_tiff(tmp_path / "lzw.tif", grid(), WGS84_AREA)
     with tifffile.TiffFile(path) as tif:

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Bounds", "Dem", "Terrain", "TileSet", "local_radii_m", "tile_key", "tile_name"]
+__all__ = ["Bounds", "Dem", "Terrain", "TileSet", "datum_is_amsl", "local_radii_m", "tile_key",
+           "tile_name"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -23,6 +25,9 @@ _SNAP = 1e-9  # post units
 # WGS84, for the local radii that turn degrees of post spacing into metres.
 _WGS84_A = 6378137.0
 _WGS84_E2 = 6.69437999014e-3
+
+# Gravity-related (geoid / mean sea level) vertical CRS codes: EGM96, EGM2008, MSL height, EGM84.
+_AMSL_EPSG = frozenset({5773, 3855, 5714, 5798})
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,7 +58,25 @@ class Terrain(Protocol):
 
     def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray: ...
 
+    def height_at(self, lat: float, lon: float) -> float: ...
+
     def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray: ...
+
+
+def datum_is_amsl(label: str) -> bool:
+    """True when a DEM's ``vertical_datum`` label names a geoid or mean-sea-level datum.
+
+    Heights on such a datum are AMSL to within a metre or so, which is what AGL and clearance
+    assume. False for an unknown/assumed label, an ellipsoidal or unrecognised EPSG code
+    (e.g. ``"EPSG:4979"``), or an empty label.
+    """
+    text = label.lower()
+    if not text.strip() or "unknown" in text or "assumed" in text:
+        return False
+    codes = [int(code) for code in re.findall(r"epsg:\s*(\d+)", text)]
+    if codes:
+        return all(code in _AMSL_EPSG for code in codes)
+    return re.search(r"\b(geoid|msl|amsl|egm\d*)\b", text) is not None
 
 
 def local_radii_m(lat_deg: float) -> tuple[float, float]:
@@ -171,6 +194,10 @@ class Dem:
         out = (1.0 - fr) * top + fr * bottom
         return np.where(inside, out, np.nan)
 
+    def height_at(self, lat: float, lon: float) -> float:
+        """Bilinear height (metres) at one point, degrees; NaN where void or outside."""
+        return float(self.height(lat, lon))
+
     def post_lat_lon(self, row: ArrayLike, col: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Degrees (lat, lon) of the centre of post (row, col)."""
         r, c = np.asarray(row, dtype=np.float64), np.asarray(col, dtype=np.float64)
@@ -280,3 +307,7 @@ class TileSet:
             sel = owner == i
             out[sel] = self.tiles[i].height(lat_a[sel], lon_a[sel])
         return out
+
+    def height_at(self, lat: float, lon: float) -> float:
+        """Height (metres) at one point from the tile that owns it; NaN if void/outside."""
+        return float(self.height(lat, lon))

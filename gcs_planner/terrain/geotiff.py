@@ -7,6 +7,7 @@ import io
 import math
 import os
 import re
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -108,8 +109,13 @@ def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
         )
     try:
         return page.asarray()
-    except (ValueError, KeyError, ImportError) as err:
+    except ImportError as err:
         raise InputError(f"cannot decode raster: {err}", path=path) from None
+    except (zlib.error, ValueError, KeyError, EOFError, RuntimeError) as err:
+        # A cut-off download: the strip/tile offsets point past the end of the file, so the
+        # codec (zlib.error, imagecodecs' RuntimeError subclasses) or the reader fails.
+        raise InputError(f"truncated or corrupt raster, cannot decode it: {err}",
+                         path=path) from None
 
 
 def read_geotiff(path: str | os.PathLike[str]) -> Dem:
@@ -122,7 +128,8 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem:
     ------
     InputError
         If the file is not a TIFF, has no scale+tiepoint georeference, is not geographic
-        EPSG:4326, has several bands, or needs a codec that is not installed.
+        EPSG:4326, has several bands, needs a codec that is not installed, or is
+        truncated or corrupt.
     """
     p = Path(path)
     try:
