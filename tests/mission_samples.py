@@ -55,6 +55,22 @@ def assert_missions_equal(a: Mission, b: Mission, *, nan_as_zero: bool = False,
             b.vehicle_type, b.cruise_speed_m_s, b.hover_speed_m_s)
 
 
+class FlatGround:
+    """Ground at a fixed height, NaN north of ``void_north_of``; records one-point lookups."""
+
+    def __init__(self, height_m: float, void_north_of: float = 90.0) -> None:
+        self.height_m, self.void_north_of = height_m, void_north_of
+        self.point_queries: list[tuple[float, float]] = []
+
+    def height(self, lat, lon):
+        lat = np.asarray(lat, dtype=float)
+        return np.where(lat > self.void_north_of, np.nan, self.height_m + 0.0 * lat)
+
+    def height_at(self, lat: float, lon: float) -> float:
+        self.point_queries.append((lat, lon))
+        return math.nan if lat > self.void_north_of else self.height_m
+
+
 RIDGE_LON = 6.53
 RIDGE_HOME = Home.from_deg(46.50, 6.50, 400.0)
 

@@ -6,21 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from mission_samples import HOME, NODES, sample_mission
+from mission_samples import HOME, NODES, FlatGround, sample_mission
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission import AltitudeFrame, BuildOptions, Finish, Firmware, build_mission
-
-
-class FlatGround:
-    """Ground at a fixed height, NaN north of ``void_north_of``."""
-
-    def __init__(self, height_m: float, void_north_of: float = 90.0) -> None:
-        self.height_m, self.void_north_of = height_m, void_north_of
-
-    def height(self, lat, lon):
-        lat = np.asarray(lat, dtype=float)
-        return np.where(lat > self.void_north_of, np.nan, self.height_m + 0.0 * lat)
 
 
 def test_default_mission_is_takeoff_speed_waypoints_land_in_amsl():
@@ -71,6 +60,13 @@ def test_finish_choices():
     assert (loiter.command, loiter.z, loiter.param4) == (17, NODES[-1, 2], 0.0)
     land = build_mission(NODES, HOME, BuildOptions(), terrain=FlatGround(401.5)).items[-1]
     assert land.z == 401.5
+
+
+def test_land_ground_is_one_point_lookup_through_height_at():
+    ground = FlatGround(401.5)
+    build_mission(NODES, HOME, BuildOptions(), terrain=ground)
+    assert ground.point_queries == [(NODES[-1, 0], NODES[-1, 1])]
+    assert all(type(v) is float for v in ground.point_queries[0])
 
 
 def test_bad_nodes_and_options_are_input_errors():

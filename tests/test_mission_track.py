@@ -11,6 +11,7 @@ from mission_samples import (
     HOME,
     NODES,
     RIDGE_LON,
+    FlatGround,
     ridge_dem,
     ridge_mission,
     sample_mission,
@@ -60,6 +61,16 @@ def test_terrain_frame_without_ground_data_is_unknown_altitude():
     assert flight_track(mission, ridge_dem())[1].alt_amsl_m == pytest.approx(500.0, abs=0.01)
     with pytest.raises(InputError, match="no ground height"):
         track_array(flight_track(mission))
+
+
+def test_terrain_frame_items_look_up_one_point_each_through_height_at():
+    base = ridge_mission()
+    items = tuple(dataclasses.replace(i, frame=10, z=100.0) if i.command == 16 else i
+                  for i in base.items)
+    ground = FlatGround(380.0)
+    track = flight_track(dataclasses.replace(base, items=items), ground)
+    assert [p.alt_amsl_m for p in track[1:3]] == [480.0, 480.0]
+    assert ground.point_queries == [(p.lat_deg, p.lon_deg) for p in track[1:3]]
 
 
 def test_clearance_catches_a_leg_through_a_ridge_with_safe_end_points():

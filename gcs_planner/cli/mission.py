@@ -123,7 +123,7 @@ def _item_row(item: Any, mission: Mission, terrain: Any, legs: dict[int, float],
     if terrain is not None:
         agl = math.nan
         if item.positional and not math.isnan(amsl) and (item.x or item.y):
-            agl = amsl - float(terrain.height([item.lat_deg], [item.lon_deg])[0])
+            agl = amsl - terrain.height_at(item.lat_deg, item.lon_deg)
         leg = legs.get(item.seq)
         row += [_fmt(agl) if item.positional else "", "" if leg is None else _fmt(leg)]
     return row

@@ -33,10 +33,14 @@ logger = logging.getLogger(__name__)
 
 
 class HeightSource(Protocol):
-    """Anything with a vectorized ground height, e.g. ``gcs_planner.terrain.dem.Dem``."""
+    """Ground heights, vectorized and for one point, e.g. ``gcs_planner.terrain.dem.Dem``."""
 
     def height(self, lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
         """Ground height in metres AMSL at degrees lat/lon; NaN for voids or outside."""
+        ...
+
+    def height_at(self, lat: float, lon: float) -> float:
+        """Ground height in metres AMSL at one point; NaN for a void or outside."""
         ...
 
 
@@ -200,5 +204,5 @@ def _land_ground(lat: float, lon: float, alt_amsl: float, options: BuildOptions,
         return 0.0
     if terrain is None:
         return float(alt_amsl)
-    ground = float(np.asarray(terrain.height(np.array([lat]), np.array([lon])))[0])
+    ground = terrain.height_at(float(lat), float(lon))
     return float(alt_amsl) if math.isnan(ground) else ground

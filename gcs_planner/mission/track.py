@@ -43,7 +43,7 @@ class TrackPoint:
 def _ground(terrain: HeightSource | None, lat: float, lon: float) -> float:
     if terrain is None:
         return math.nan
-    return float(np.asarray(terrain.height(np.array([lat]), np.array([lon])))[0])
+    return terrain.height_at(lat, lon)
 
 
 def item_alt_amsl(item: MissionItem, home: Home | None, terrain: HeightSource | None = None,
