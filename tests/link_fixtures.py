@@ -1,14 +1,13 @@
-"""Shared helpers for the link tests: free ports, a simulator on UDP, a connected link."""
+"""Shared helpers for the link tests: a simulator on UDP, a connected link."""
 
 from __future__ import annotations
 
-import socket
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack
 
 import pytest
 
-from gcs_planner.link import FaultConfig, Timeouts, VehicleLink
+from gcs_planner.link import FaultConfig, Timeouts, VehicleLink, free_udp_port
 from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimServer, SimVehicle
 from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission import Firmware, Home, Mission
@@ -23,10 +22,8 @@ QUICK = Timeouts(ack_s=0.1, retries=5, idle_s=0.8, item_retry_s=0.02, error_grac
 """GCS timeouts scaled to loopback; still longer than the FAST vehicle re-requests."""
 
 
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+free_port = free_udp_port
+"""Kept under its old name for the tests that import it from here."""
 
 
 def waypoints(n: int, firmware: Firmware = Firmware.ARDUPILOT, *, alt_m: float = 500.0
@@ -48,7 +45,7 @@ def sim_udp() -> Iterator[SimFactory]:
         def start(profile: VehicleProfile = FAST[Firmware.ARDUPILOT], *,
                   faults: FaultConfig | None = None, seed: int = 0,
                   **config: object) -> tuple[SimVehicle, SimServer, str]:
-            port = free_port()
+            port = free_udp_port()
             vehicle = SimVehicle(SimConfig(profile=profile, **config))  # type: ignore[arg-type]
             server = stack.enter_context(
                 SimServer(vehicle, f"udpin:127.0.0.1:{port}", faults=faults, seed=seed))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from link_fixtures import QUICK, waypoints
 
+from gcs_planner.errors import OperationError
 from gcs_planner.link import (
     ClearMachine,
     DownloadMachine,
@@ -16,9 +17,10 @@ from gcs_planner.link import (
     Timeouts,
     TransferError,
     UploadMachine,
+    arm,
 )
 from gcs_planner.link.loopback import Loopback
-from gcs_planner.link.mav import Codec, mavlink
+from gcs_planner.link.mav import Codec, mavlink, result_name
 from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
 from gcs_planner.link.upload import UploadState
 from gcs_planner.mission import Firmware, diff_items, to_vehicle_items
@@ -50,10 +52,27 @@ def test_same_seed_gives_identical_fake_clock_run():
 
 
 def test_count_is_resent_only_until_the_first_request():
-    lb = Loopback(SimVehicle(SimConfig(profile=ARDUPILOT)))
-    machine = _upload(lb, to_vehicle_items(waypoints(3)))
-    counts = [m for m in lb.inbox[lb.me] if m.get_type() == "MISSION_REQUEST"]
-    assert machine.result().acked and counts  # ArduPilot asks with MISSION_REQUEST (40)
+    # 30 ms each way: the 3 items take longer than QUICK.ack_s, so a machine that kept its
+    # MISSION_COUNT timer running after the first request would send another count
+    lb = Loopback(SimVehicle(SimConfig(profile=ARDUPILOT)), faults=FaultConfig(delay_s=0.03))
+    machine = UploadMachine(to_vehicle_items(waypoints(3)), VEHICLE, timeouts=QUICK)
+    log: list[tuple[str, str]] = []
+    send, on_message = lb.send, machine.on_message
+
+    def logged_send(msgs, sender=None):
+        log.extend(("out", m.get_type()) for m in msgs)
+        send(msgs, sender)
+
+    def logged_on_message(msg, now):
+        log.append(("in", msg.get_type()))
+        return on_message(msg, now)
+
+    lb.send, machine.on_message = logged_send, logged_on_message  # type: ignore[method-assign]
+    lb.run(machine)
+    assert machine.result().acked and lb.now > QUICK.ack_s
+    first = log.index(("in", "MISSION_REQUEST"))  # ArduPilot asks with MISSION_REQUEST (40)
+    assert ("out", "MISSION_COUNT") in log[:first]
+    assert [e for e in log[first:] if e == ("out", "MISSION_COUNT")] == []
 
 
 def test_request_beyond_count_fails_the_upload():
@@ -148,6 +167,34 @@ def test_fault_shim_is_bounded_and_reproducible():
     assert len(out[0]) > len(delivered)  # duplicates happened
 
 
+def test_refused_set_current_with_an_unknown_result_code_is_named_not_a_key_error():
+    machine = SetCurrentMachine(VEHICLE, 2, timeouts=QUICK)
+    machine.start(0.0)
+    codec = Codec(VEHICLE)
+    nack = mavlink.MAVLink_command_ack_message(224, 42, 0, 0, 255, 190)  # 42: no such result
+    for msg in codec.parse(codec.pack(nack)):
+        machine.on_message(msg, 0.1)
+    with pytest.raises(TransferError, match="refused the new current item") as err:
+        machine.result()
+    assert err.value.result == "RESULT_42"
+
+
+def test_result_names_are_short_for_both_result_enums():
+    assert result_name(4) == "NO_SPACE"
+    assert result_name(2, "MAV_RESULT") == "DENIED"
+    assert result_name(42, "MAV_RESULT") == "RESULT_42"
+
+
 def test_fault_config_rejects_bad_probabilities():
     with pytest.raises(ValueError, match="loss must be a probability"):
         FaultConfig(loss=1.0)
+
+
+def test_refused_arm_with_an_unknown_result_code_is_named_not_a_key_error():
+    class Refusing:  # a link whose vehicle answers every command with a code we don't know
+        def command(self, command: int, *params: float) -> int:
+            return 42
+
+    with pytest.raises(OperationError, match="refused to arm") as err:
+        arm(Refusing())  # type: ignore[arg-type]
+    assert err.value.result == "RESULT_42"

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import re
+import socket
 import threading
+import time
 
 import pytest
-from link_fixtures import FAST, QUICK, free_port, waypoints
+from link_fixtures import FAST, QUICK, waypoints
 
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.link import (
@@ -16,11 +19,13 @@ from gcs_planner.link import (
     clear_mission,
     download_items,
     download_mission,
+    free_udp_port,
     set_current,
     upload_items,
     upload_mission,
 )
 from gcs_planner.link.mav import mavlink
+from gcs_planner.link.sim import SimServer, SimVehicle
 from gcs_planner.mission import Firmware, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.progress import ProgressEvent
@@ -63,7 +68,7 @@ def test_lossy_link_with_duplicates_and_reordering_still_uploads_and_verifies(
 
 
 def test_vehicle_that_never_answers_times_out_within_the_deadline():
-    port = free_port()
+    port = free_udp_port()
     with VehicleLink.open(f"udpin:127.0.0.1:{port}") as listener, \
             VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
         # a silent "vehicle": heartbeats as ArduPilot 1/1, never a mission answer
@@ -181,13 +186,13 @@ def test_connection_that_cannot_open_is_an_input_error():
 
 
 def test_no_heartbeat_is_an_operation_error():
-    with VehicleLink.open(f"udpout:127.0.0.1:{free_port()}") as link, \
+    with VehicleLink.open(f"udpout:127.0.0.1:{free_udp_port()}") as link, \
             pytest.raises(OperationError, match="no vehicle heartbeat within 0.2 s"):
         link.wait_vehicle(0.2)
 
 
 def test_wrong_kind_of_vehicle_is_an_input_error():
-    port = free_port()
+    port = free_udp_port()
     with VehicleLink.open(f"udpin:127.0.0.1:{port}", me=Peer(1, 1)) as fake, \
             VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
         for _ in range(100):
@@ -197,3 +202,82 @@ def test_wrong_kind_of_vehicle_is_an_input_error():
             threading.Event().wait(0.02)
         with pytest.raises(InputError, match="autopilot 0 .GENERIC.*only ArduPilot and PX4"):
             link.wait_vehicle(1.0)
+
+
+@pytest.mark.parametrize("conn", ["udpin:127.0.0.1:99999", "udpout:127.0.0.1:99999",
+                                  "udpin:127.0.0.1:x", "udp:127.0.0.1:1:2",
+                                  "udpin:no-such-host.invalid:14550"])
+def test_every_connection_that_cannot_open_is_one_input_error_naming_it(conn):
+    with pytest.raises(InputError, match=re.escape(repr(conn))) as err:
+        VehicleLink.open(conn)
+    assert err.value.field == "connect" and "\n" not in str(err.value)
+
+
+def test_unknown_connection_form_lists_the_accepted_forms_not_pyserial():
+    with pytest.raises(InputError, match="'bogus': expected udpin:HOST:PORT.*tcpin:HOST:PORT "
+                                         "or an existing serial device path"):
+        VehicleLink.open("bogus")
+
+
+def test_simulator_that_cannot_listen_is_an_input_error_naming_the_connection():
+    server = SimServer(SimVehicle(), "udpin:127.0.0.1:99999")
+    with pytest.raises(InputError, match="field 'listen'.*'udpin:127.0.0.1:99999'"):
+        server.start()
+
+
+def test_free_udp_port_can_be_bound_on_loopback():
+    port = free_udp_port()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", port))
+    assert 1 <= port <= 65535
+
+
+def test_require_vehicle_is_public_and_needs_wait_vehicle_first(sim_udp):
+    _, _, conn = sim_udp(FAST[Firmware.PX4])
+    with VehicleLink.open(conn) as link:
+        with pytest.raises(RuntimeError, match="call wait_vehicle"):
+            link.require_vehicle()
+        vehicle = link.wait_vehicle(3.0)
+        assert link.require_vehicle() is vehicle
+
+
+class _Exploding:
+    """A transfer whose first tick raises, as a bug in a machine would."""
+
+    done = False
+
+    def start(self, now: float) -> list:
+        return []
+
+    def on_message(self, msg, now: float) -> list:
+        return []
+
+    def on_tick(self, now: float) -> list:
+        raise ZeroDivisionError("boom")
+
+
+def test_dead_receive_loop_is_raised_from_every_wait_not_a_timeout(sim_udp, gcs):
+    _, _, conn = sim_udp(FAST[Firmware.ARDUPILOT])
+    link = gcs(conn)
+    t0 = time.monotonic()
+    with pytest.raises(OperationError, match="receive loop stopped: ZeroDivisionError: boom"):
+        link.run(_Exploding(), wait_s=30.0)  # type: ignore[arg-type]
+    assert time.monotonic() - t0 < 2.0
+    for wait in (lambda: upload_mission(link, waypoints(2), timeouts=QUICK),
+                 lambda: link.wait_vehicle(3.0), lambda: link.command(400, 1.0)):
+        with pytest.raises(OperationError, match="ZeroDivisionError: boom") as err:
+            wait()
+        assert isinstance(err.value.__cause__, ZeroDivisionError)
+
+
+def test_dead_simulator_thread_is_raised_from_serve_forever_and_stop(monkeypatch):
+    vehicle = SimVehicle()
+    monkeypatch.setattr(vehicle, "on_tick", lambda now: 1 / 0)
+    server = SimServer(vehicle, f"udpin:127.0.0.1:{free_udp_port()}").start()
+    try:
+        with pytest.raises(OperationError, match="simulated vehicle stopped: "
+                                                 "ZeroDivisionError"):
+            server.serve_forever()
+    finally:
+        with pytest.raises(OperationError, match="ZeroDivisionError"):
+            server.stop()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +25,7 @@ __all__ = ["register"]
 SECONDS = float_in(0.0, what="a number of seconds", low_open=True)
 SPEEDUP = float_in(0.0, what="a speed-up factor", low_open=True)
 PROBABILITY = float_in(0.0, 1.0, what="a probability", high_open=True)
-
-
+OUT_SUFFIXES = (".waypoints", ".txt", ".mission", ".plan")
 
 
 def _connect_args(parser: argparse.ArgumentParser) -> None:
@@ -36,6 +36,8 @@ def _connect_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle's heartbeat and the base of "
                              "each transfer's deadline (default 10)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the result as one JSON object instead of a line")
 
 
 def register(subparsers: Any) -> None:
@@ -86,6 +88,13 @@ def _open(args: argparse.Namespace, ui: Ui) -> VehicleLink:
     return link
 
 
+def _result(ui: Ui, args: argparse.Namespace, line: str, data: dict[str, Any]) -> None:
+    if args.json:
+        ui.out.print_json(json.dumps({"command": args.command, **data}))
+    else:
+        ui.out.print(line)
+
+
 def run_upload(args: argparse.Namespace, ui: Ui) -> int:
     mission = load_mission(args.file)  # a bad file fails before any connection opens
     timeouts = Timeouts(base_s=args.timeout)
@@ -93,26 +102,38 @@ def run_upload(args: argparse.Namespace, ui: Ui) -> int:
         report = upload_mission(link, mission, verify=args.verify, timeouts=timeouts,
                                 progress=progress)
     state = "verified" if report.verified else "accepted, not verified"
-    ui.out.print(f"uploaded {report.count} items to {report.firmware.name}: {state}")
+    _result(ui, args, f"uploaded {report.count} items to {report.firmware.name}: {state}",
+            {"file": str(args.file), "count": report.count, "firmware": report.firmware.name,
+             "acked": report.acked, "verified": report.verified})
     return 0
 
 
+def _check_out(path: Path) -> None:
+    if path.suffix.lower() not in OUT_SUFFIXES:
+        raise InputError("expected a .waypoints or .plan file", path=str(path), field="out")
+    folder = path.parent
+    if not folder.is_dir():
+        problem = "is not a folder" if folder.exists() else "does not exist"
+        raise InputError(f"folder {str(folder)!r} {problem}", path=str(path), field="out")
+
+
 def run_download(args: argparse.Namespace, ui: Ui) -> int:
-    if args.out.suffix.lower() not in (".waypoints", ".txt", ".mission", ".plan"):
-        raise InputError("expected a .waypoints or .plan file", path=str(args.out),
-                         field="out")
+    _check_out(args.out)  # before connecting: never download what cannot be written
     with _open(args, ui) as link, ui.progress("Download", 0) as progress:
         mission = download_mission(link, timeouts=Timeouts(base_s=args.timeout),
                                    progress=progress)
     save_mission(mission, args.out)
-    ui.out.print(f"downloaded {len(mission.items)} items to {args.out}")
+    _result(ui, args, f"downloaded {len(mission.items)} items to {args.out}",
+            {"file": str(args.out), "count": len(mission.items),
+             "firmware": mission.firmware.name})
     return 0
 
 
 def run_clear(args: argparse.Namespace, ui: Ui) -> int:
     with _open(args, ui) as link:
         clear_mission(link, timeouts=Timeouts(base_s=args.timeout))
-    ui.out.print("vehicle mission cleared")
+        firmware = link.require_vehicle().firmware
+    _result(ui, args, "vehicle mission cleared", {"cleared": True, "firmware": firmware.name})
     return 0
 
 
@@ -123,5 +144,5 @@ def run_sim(args: argparse.Namespace, ui: Ui) -> int:
                        speedup=args.speedup)
     with SimServer(SimVehicle(config), args.listen, faults=faults, seed=args.seed) as server:
         ui.err.print(f"simulated {args.profile} vehicle on {args.listen} (Ctrl-C stops)")
-        server.serve_forever()
+        server.serve_forever()  # OperationError (exit 1, one line) if the sim thread dies
     return 0

@@ -19,6 +19,7 @@ from gcs_planner.link.ops import (
     upload_items,
     upload_mission,
 )
+from gcs_planner.link.ports import check_connection, free_udp_port
 from gcs_planner.link.transfer import Timeouts, TransferError
 from gcs_planner.link.upload import UploadMachine, UploadResult
 
@@ -26,6 +27,6 @@ __all__ = [
     "GCS", "ClearMachine", "DownloadMachine", "DownloadResult", "FaultConfig", "FaultShim",
     "FlightLog", "Peer", "Position", "SetCurrentMachine", "Timeouts", "TransferError",
     "UploadMachine", "UploadReport", "UploadResult", "Vehicle", "VehicleLink", "arm",
-    "clear_mission", "download_items", "download_mission", "fly_mission", "for_vehicle",
-    "set_auto", "set_current", "upload_items", "upload_mission",
+    "check_connection", "clear_mission", "download_items", "download_mission", "fly_mission",
+    "for_vehicle", "free_udp_port", "set_auto", "set_current", "upload_items", "upload_mission",
 ]

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from gcs_planner.errors import InputError, OperationError
-from gcs_planner.link.mav import GCS, Message, Peer, addressed_to, is_from, mavlink, mavutil
+from gcs_planner.link.mav import GCS, Message, Peer, addressed_to, is_from, mavlink
+from gcs_planner.link.ports import open_connection
 from gcs_planner.link.transfer import Transfer
 from gcs_planner.mission.model import Firmware
 
@@ -59,25 +60,19 @@ class VehicleLink:
         self._subscribers: list[tuple[frozenset[str], queue.Queue[Message]]] = []
         self._stop = threading.Event()
         self._beat_at = -1e9
+        self._failure: BaseException | None = None
         self._thread = threading.Thread(target=self._loop, name="mavlink-rx", daemon=True)
         self._thread.start()
 
     @classmethod
     def open(cls, connection: str, *, baud: int = 57600, me: Peer = GCS,
              heartbeat_s: float = 1.0) -> VehicleLink:
-        """Open a mavutil connection string (udpin:, udpout:, tcp:, tcpin:, serial + baud).
+        """Open a connection string (udpin:, udpout:, udp:, tcp:, tcpin:, serial + baud).
 
-        Raises InputError (one line) when it cannot be opened.
+        Raises InputError (one line naming ``connection``) when it cannot be opened.
         """
-        try:
-            conn = mavutil.mavlink_connection(connection, baud=baud, source_system=me.system,
-                                              source_component=me.component, retries=1)
-        except ImportError:
-            raise InputError(f"cannot open {connection!r}: serial links need pyserial "
-                             "(pip install pyserial)", field="connect") from None
-        except (OSError, ValueError) as err:  # serial errors are OSErrors
-            raise InputError(f"cannot open connection {connection!r}: {err}",
-                             field="connect") from None
+        conn = open_connection(connection, baud=baud, source_system=me.system,
+                               source_component=me.component, retries=1)
         return cls(conn, me=me, heartbeat_s=heartbeat_s)
 
     def __enter__(self) -> VehicleLink:
@@ -101,6 +96,26 @@ class VehicleLink:
                 logger.debug("send failed: %s", err)
 
     def _loop(self) -> None:
+        try:
+            self._receive_until_stopped()
+        except Exception as err:
+            # Top-level guard of the receive thread: the exception cannot propagate to any
+            # caller from here, so it is recorded and every wait re-raises it (check_alive)
+            # instead of timing out with a misleading message.
+            logger.debug("receive loop died", exc_info=True)
+            with self._lock:
+                self._failure = err
+                self._transfer_done.set()
+                self._heard.notify_all()
+
+    def check_alive(self) -> None:
+        """Raise OperationError naming the cause if the receive loop died."""
+        err = self._failure
+        if err is not None:
+            raise OperationError(f"the receive loop stopped: {type(err).__name__}: {err}",
+                                 stage="link") from err
+
+    def _receive_until_stopped(self) -> None:
         while not self._stop.is_set():
             try:
                 msg = self.conn.recv_msg()
@@ -153,6 +168,7 @@ class VehicleLink:
         end = self.clock() + timeout_s
         with self._lock:
             while True:
+                self.check_alive()
                 found = [(p, m) for p, m in self.heartbeats.items()
                          if m.type not in _NOT_VEHICLES and m.autopilot != 8]
                 if found:
@@ -177,12 +193,15 @@ class VehicleLink:
         with self._lock:
             if self._transfer is not None:
                 raise RuntimeError("one transfer at a time per vehicle")
+            self.check_alive()
             self._transfer_done.clear()
             self._transfer = transfer
             out = transfer.start(self.clock())
         try:
             self._send_all(out)
-            if not self._transfer_done.wait(wait_s + 1.0):
+            ended = self._transfer_done.wait(wait_s + 1.0)
+            self.check_alive()
+            if not ended:
                 raise OperationError(f"transfer did not end within {wait_s:g} s",
                                      stage="link", result="TIMEOUT")
         finally:
@@ -205,25 +224,28 @@ class VehicleLink:
     def command(self, command: int, *params: float, timeout_s: float = 1.5,
                 retries: int = 3) -> int:
         """COMMAND_LONG to the vehicle, re-sent until its COMMAND_ACK; returns MAV_RESULT."""
-        vehicle = self._require_vehicle()
+        vehicle = self.require_vehicle()
         p = [float(x) for x in params] + [0.0] * (7 - len(params))
         with self.subscribe("COMMAND_ACK") as acks:
             for confirmation in range(retries + 1):
+                self.check_alive()
                 self.send(mavlink.MAVLink_command_long_message(
                     vehicle.peer.system, vehicle.peer.component, command, confirmation, *p))
                 end = self.clock() + timeout_s
                 while (left := end - self.clock()) > 0:
                     try:
-                        ack = acks.get(timeout=left)
+                        ack = acks.get(timeout=min(left, 0.1))
                     except queue.Empty:
-                        break
+                        self.check_alive()
+                        continue
                     if (is_from(ack, vehicle.peer) and ack.command == command
                             and addressed_to(ack, self.me)):
                         return int(ack.result)
         raise OperationError(f"no COMMAND_ACK for command {command}", stage="command",
                              result="TIMEOUT")
 
-    def _require_vehicle(self) -> Vehicle:
+    def require_vehicle(self) -> Vehicle:
+        """The vehicle found by ``wait_vehicle()``; RuntimeError if it was not called."""
         if self.vehicle is None:
             raise RuntimeError("call wait_vehicle() first")
         return self.vehicle

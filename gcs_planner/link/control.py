@@ -135,5 +135,5 @@ class SetCurrentMachine(_Retrying):
                 return self._send(now)
             if msg.result != ACCEPTED:
                 self._fail("vehicle refused the new current item", seq=self.seq,
-                           result=mavlink.enums["MAV_RESULT"][msg.result].name)
+                           result=result_name(msg.result, "MAV_RESULT"))
         return []

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from gcs_planner.errors import OperationError
 from gcs_planner.link.connection import VehicleLink
-from gcs_planner.link.mav import is_from, mavlink
+from gcs_planner.link.mav import is_from, mavlink, result_name
 from gcs_planner.mission.model import Firmware
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 
@@ -39,8 +39,8 @@ class FlightLog:
 
 def _check(result: int, what: str) -> None:
     if result != mavlink.MAV_RESULT_ACCEPTED:
-        name = mavlink.enums["MAV_RESULT"][result].name.removeprefix("MAV_RESULT_")
-        raise OperationError(f"vehicle refused to {what}", stage="fly", result=name)
+        raise OperationError(f"vehicle refused to {what}", stage="fly",
+                             result=result_name(result, "MAV_RESULT"))
 
 
 def arm(link: VehicleLink) -> None:
@@ -50,9 +50,7 @@ def arm(link: VehicleLink) -> None:
 
 def set_auto(link: VehicleLink) -> None:
     """Switch to AUTO/mission mode with DO_SET_MODE for the vehicle's firmware."""
-    vehicle = link.vehicle
-    if vehicle is None:
-        raise RuntimeError("call link.wait_vehicle() first")
+    vehicle = link.require_vehicle()
     _check(link.command(CMD_SET_MODE, *_AUTO[vehicle.firmware]), "switch to AUTO")
 
 
@@ -63,9 +61,7 @@ def fly_mission(link: VehicleLink, last_seq: int, *, timeout_s: float,
     Raises OperationError when the vehicle refuses, or ``last_seq`` is not reached within
     ``timeout_s`` (the log so far is in the message).
     """
-    vehicle = link.vehicle
-    if vehicle is None:
-        raise RuntimeError("call link.wait_vehicle() first")
+    vehicle = link.require_vehicle()
     first = 1 if vehicle.firmware is Firmware.ARDUPILOT else 0  # ArduPilot's seq 0 is home
     reached: list[int] = []
     positions: list[Position] = []
@@ -81,6 +77,7 @@ def fly_mission(link: VehicleLink, last_seq: int, *, timeout_s: float,
             try:
                 msg = inbox.get(timeout=min(left, 0.2))
             except queue.Empty:
+                link.check_alive()
                 continue
             if not is_from(msg, vehicle.peer):
                 continue

@@ -42,14 +42,17 @@ class Peer:
 GCS = Peer(255, 190)
 """Our ids: GCS system 255, MAV_COMP_ID_MISSIONPLANNER 190 (as QGC; never 0 = broadcast)."""
 
-_RESULT_NAMES = {v.name.removeprefix("MAV_MISSION_"): k
-                 for k, v in mavlink.enums["MAV_MISSION_RESULT"].items()}
+_PREFIXES = {"MAV_MISSION_RESULT": "MAV_MISSION_", "MAV_RESULT": "MAV_RESULT_"}
 
 
-def result_name(code: int) -> str:
-    """MAV_MISSION_RESULT number to its short name (``NO_SPACE``), or ``RESULT_<n>``."""
-    entry = mavlink.enums["MAV_MISSION_RESULT"].get(code)
-    return entry.name.removeprefix("MAV_MISSION_") if entry else f"RESULT_{code}"
+def result_name(code: int, enum: str = "MAV_MISSION_RESULT") -> str:
+    """A result number to its short name (``NO_SPACE``, ``DENIED``), or ``RESULT_<n>``.
+
+    ``enum`` is ``MAV_MISSION_RESULT`` (mission ACKs) or ``MAV_RESULT`` (COMMAND_ACK);
+    codes a newer firmware may send and our dialect lacks still get a name.
+    """
+    entry = mavlink.enums[enum].get(code)
+    return entry.name.removeprefix(_PREFIXES[enum]) if entry else f"RESULT_{code}"
 
 
 def is_from(msg: Message, peer: Peer) -> bool:

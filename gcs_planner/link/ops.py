@@ -34,17 +34,11 @@ class UploadReport:
     elapsed_s: float
 
 
-def _vehicle(link: VehicleLink) -> Vehicle:
-    if link.vehicle is None:
-        raise RuntimeError("call link.wait_vehicle() first")
-    return link.vehicle
-
-
 def upload_items(link: VehicleLink, items: Sequence[MissionItem], *,
                  timeouts: Timeouts | None = None, progress: ProgressFn | None = None
                  ) -> UploadResult:
     """Upload a wire list as is (no verification); raises TransferError on failure."""
-    vehicle = _vehicle(link)
+    vehicle = link.require_vehicle()
     t = timeouts if timeouts is not None else Timeouts()
     machine = UploadMachine(items, vehicle.peer, timeouts=t, me=link.me, progress=progress,
                             mixed_on_failure=vehicle.firmware is Firmware.ARDUPILOT)
@@ -56,7 +50,7 @@ def download_items(link: VehicleLink, *, timeouts: Timeouts | None = None,
                    progress: ProgressFn | None = None, stage: str = "download"
                    ) -> tuple[MissionItem, ...]:
     """The vehicle's mission as wire items (ArduPilot: home at seq 0)."""
-    vehicle = _vehicle(link)
+    vehicle = link.require_vehicle()
     t = timeouts if timeouts is not None else Timeouts()
     machine = DownloadMachine(vehicle.peer, timeouts=t, me=link.me, progress=progress,
                               stage=stage)
@@ -69,7 +63,7 @@ def download_mission(link: VehicleLink, *, timeouts: Timeouts | None = None,
                      progress: ProgressFn | None = None) -> Mission:
     """The vehicle's mission as a neutral Mission of its firmware."""
     items = download_items(link, timeouts=timeouts, progress=progress)
-    return from_vehicle_items(items, firmware=_vehicle(link).firmware)
+    return from_vehicle_items(items, firmware=link.require_vehicle().firmware)
 
 
 def for_vehicle(mission: Mission, vehicle: Vehicle) -> tuple[MissionItem, ...]:
@@ -100,7 +94,7 @@ def upload_mission(link: VehicleLink, mission: Mission, *, verify: bool = True,
         Upload or verification failed; its ``vehicle_mission`` and message say what the
         vehicle now holds (e.g. possibly mixed on ArduPilot).
     """
-    vehicle = _vehicle(link)
+    vehicle = link.require_vehicle()
     items = for_vehicle(mission, vehicle)
     result = upload_items(link, items, timeouts=timeouts, progress=progress)
     if not (verify or not result.acked):
@@ -121,7 +115,7 @@ def upload_mission(link: VehicleLink, mission: Mission, *, verify: bool = True,
 
 def clear_mission(link: VehicleLink, *, timeouts: Timeouts | None = None) -> None:
     """Delete the vehicle's mission; raises TransferError (mission unchanged) on refusal."""
-    machine = ClearMachine(_vehicle(link).peer, timeouts=timeouts, me=link.me)
+    machine = ClearMachine(link.require_vehicle().peer, timeouts=timeouts, me=link.me)
     t = machine.timeouts
     link.run(machine, wait_s=t.ack_s * (t.retries + 2))
     machine.result()
@@ -132,7 +126,7 @@ def set_current(link: VehicleLink, seq: int, *, timeouts: Timeouts | None = None
 
     Remembers per vehicle that DO_SET_MISSION_CURRENT is unsupported, as MAVProxy does.
     """
-    peer = _vehicle(link).peer
+    peer = link.require_vehicle().peer
     machine = SetCurrentMachine(peer, seq, timeouts=timeouts, me=link.me,
                                 legacy=peer in link.legacy_set_current)
     t = machine.timeouts

@@ -9,9 +9,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from gcs_planner.errors import InputError
+from gcs_planner.errors import OperationError
 from gcs_planner.link.faults import FaultConfig, FaultShim
-from gcs_planner.link.mav import Message, mavutil
+from gcs_planner.link.mav import Message
+from gcs_planner.link.ports import open_connection
 from gcs_planner.link.sim.vehicle import SimVehicle
 
 __all__ = ["SimServer"]
@@ -40,21 +41,23 @@ class SimServer:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._conn = None
+        self._failure: Exception | None = None
 
     def start(self) -> SimServer:
         """Open the connection and start serving; raises InputError if it cannot open."""
         c = self.vehicle.config
-        try:
-            self._conn = mavutil.mavlink_connection(
-                self.connection, source_system=c.system, source_component=c.component)
-        except (OSError, ValueError) as err:
-            raise InputError(f"cannot open {self.connection!r}: {err}",
-                             field="listen") from None
+        self._conn = open_connection(self.connection, field="listen", source_system=c.system,
+                                     source_component=c.component)
         self._thread = threading.Thread(target=self._run, name="sim-vehicle", daemon=True)
         self._thread.start()
         return self
 
     def stop(self) -> None:
+        """Join the thread and close the socket; OperationError if the thread had died."""
+        self._shutdown()
+        self.check_alive()
+
+    def _shutdown(self) -> None:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5)
@@ -66,15 +69,38 @@ class SimServer:
     def __enter__(self) -> SimServer:
         return self.start()
 
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        self._shutdown()
+        if exc_type is None:  # don't hide the error already on its way out
+            self.check_alive()
+
+    def check_alive(self) -> None:
+        """Raise OperationError naming the cause if the server thread died."""
+        err = self._failure
+        if err is not None:
+            raise OperationError(f"the simulated vehicle stopped: {type(err).__name__}: "
+                                 f"{err}", stage="sim") from err
 
     def serve_forever(self) -> None:
-        """Block until ``stop()`` from another thread or Ctrl-C."""
+        """Block until ``stop()`` from another thread or Ctrl-C.
+
+        Raises OperationError (naming the cause) as soon as the server thread dies.
+        """
         while not self._stop.wait(0.2):
-            pass
+            self.check_alive()
+        self.check_alive()
 
     def _run(self) -> None:
+        try:
+            self._serve()
+        except Exception as err:
+            # Top-level guard of the server thread: nothing above it can catch this, so it is
+            # recorded for serve_forever()/stop() to re-raise instead of the sim going silent.
+            logger.debug("simulated vehicle died", exc_info=True)
+            self._failure = err
+            self._stop.set()
+
+    def _serve(self) -> None:
         conn = self._conn
         assert conn is not None
         while not self._stop.is_set():
