@@ -10,6 +10,7 @@ from mission_samples import HOME, assert_missions_equal, sample_mission
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission import (
+    PROFILES,
     Firmware,
     Mission,
     MissionItem,
@@ -95,3 +96,43 @@ def test_warnings_name_terrain_frame_and_missing_takeoff():
     no_takeoff = tuple(dataclasses.replace(i, seq=i.seq - 1) for i in base.items[1:])
     assert any("NAV_TAKEOFF" in w for w in
                mission_warnings(dataclasses.replace(base, items=no_takeoff)))
+
+
+def test_seq_offset_is_the_wire_seq_of_the_first_item():
+    assert PROFILES[Firmware.ARDUPILOT].seq_offset == 1
+    assert PROFILES[Firmware.PX4].seq_offset == 0
+    for firmware in Firmware:
+        mission = sample_mission(firmware)
+        wire = to_vehicle_items(mission)
+        offset = PROFILES[firmware].seq_offset
+        assert [w.command for w in wire[offset:]] == [i.command for i in mission.items]
+
+
+def _with_frame(mission, frame, indices=None):
+    items = tuple(dataclasses.replace(i, frame=frame)
+                  if i.positional and (indices is None or i.seq in indices) else i
+                  for i in mission.items)
+    return dataclasses.replace(mission, items=items)
+
+
+def test_identical_warnings_collapse_into_one_line_of_wire_seqs():
+    # takeoff 0, speed 1, waypoints 2-5, land 6 -> wire 1, (2), 3-7 on ArduPilot
+    warnings = mission_warnings(_with_frame(sample_mission(), 10))
+    terrain = [w for w in warnings if "terrain frame" in w]
+    assert len(terrain) == 1
+    assert terrain[0].startswith("items 1, 3-7: terrain frame; the vehicle follows")
+
+
+def test_a_single_warning_names_the_item_by_wire_seq():
+    one = mission_warnings(_with_frame(sample_mission(), 10, {2}))
+    assert one == ("item 3 NAV_WAYPOINT: terrain frame; the vehicle follows its own terrain "
+                   "data, which must be loaded and may differ from ours",)
+    px4 = mission_warnings(_with_frame(sample_mission(Firmware.PX4), 10, {2}))
+    assert px4 == ("item 2 NAV_WAYPOINT: frame 10 is not accepted by PX4 for a position",)
+
+
+def test_upload_frame_error_names_the_wire_seq():
+    with pytest.raises(InputError, match=r"ARDUPILOT does not accept frame 2 .*\(item 3\)"):
+        to_vehicle_items(_with_frame(sample_mission(), 2, {2}))
+    with pytest.raises(InputError, match=r"PX4 does not accept frame 10 .*\(item 2\)"):
+        to_vehicle_items(_with_frame(sample_mission(Firmware.PX4), 10, {2}))

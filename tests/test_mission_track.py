@@ -18,7 +18,7 @@ from mission_samples import (
 )
 
 from gcs_planner.errors import InputError
-from gcs_planner.mission import AltitudeFrame
+from gcs_planner.mission import AltitudeFrame, Firmware
 from gcs_planner.mission.files import load_mission
 from gcs_planner.mission.track import flight_track, mission_clearance, track_array
 
@@ -61,6 +61,23 @@ def test_terrain_frame_without_ground_data_is_unknown_altitude():
     assert flight_track(mission, ridge_dem())[1].alt_amsl_m == pytest.approx(500.0, abs=0.01)
     with pytest.raises(InputError, match="no ground height"):
         track_array(flight_track(mission))
+
+
+@pytest.mark.parametrize(("firmware", "wire"), [(Firmware.ARDUPILOT, 1), (Firmware.PX4, 0)])
+def test_track_errors_name_the_item_by_wire_seq(firmware, wire):
+    relative = sample_mission(firmware, frame=AltitudeFrame.RELATIVE)
+    with pytest.raises(InputError, match=rf"^field .home.: item {wire} is relative to home"):
+        flight_track(dataclasses.replace(relative, home=None))
+    assert [p.wire_seq - p.seq for p in flight_track(relative)] == [wire] * 6
+
+
+def test_unknown_altitude_error_names_the_wire_seq():
+    base = ridge_mission()
+    items = tuple(dataclasses.replace(i, frame=10, z=100.0) if i.command == 16 else i
+                  for i in base.items)
+    track = flight_track(dataclasses.replace(base, items=items))
+    with pytest.raises(InputError, match=r"^field 'terrain': item 3 NAV_WAYPOINT: altitude"):
+        track_array(track)
 
 
 def test_terrain_frame_items_look_up_one_point_each_through_height_at():

@@ -47,6 +47,15 @@ class FirmwareProfile:
     compare_autocontinue: bool
     compare_command_frame: bool
 
+    @property
+    def seq_offset(self) -> int:
+        """Wire seq of neutral item 0: 1 on ArduPilot (home is seq 0), 0 on PX4.
+
+        Every user-facing item number (tables, warnings, errors, files) is the wire seq,
+        ``item.seq + seq_offset``.
+        """
+        return 1 if self.home_item else 0
+
 
 PROFILES: dict[Firmware, FirmwareProfile] = {
     Firmware.ARDUPILOT: FirmwareProfile(
@@ -77,11 +86,12 @@ def to_vehicle_items(mission: Mission) -> tuple[MissionItem, ...]:
     on the first item only. Raises InputError for a frame the firmware rejects.
     """
     profile = PROFILES[mission.firmware]
+    offset = profile.seq_offset
     for item in mission.items:
         if item.positional and item.frame not in profile.positional_frames:
             raise InputError(f"{mission.firmware.name} does not accept frame {item.frame} for "
-                             f"{command_name(item.command)} (item {item.seq})", field="frame")
-    offset = 1 if profile.home_item else 0
+                             f"{command_name(item.command)} (item {item.seq + offset})",
+                             field="frame")
     out = [_home_item(mission.home)] if profile.home_item else []
     for item in mission.items:
         moved = _shift_jump(item, item.seq + offset, offset)
@@ -113,7 +123,7 @@ def from_vehicle_items(items: Sequence[MissionItem], *, firmware: Firmware,
         first = body.pop(0)
         if home is None:
             home = Home(first.x, first.y, first.z)
-    offset = -1 if profile.home_item else 0
+    offset = -profile.seq_offset
     neutral = tuple(dataclasses.replace(_shift_jump(item, index, offset), current=0)
                     for index, item in enumerate(body))
     return Mission(neutral, home, Firmware(firmware), **mission_options)  # type: ignore[arg-type]
@@ -158,22 +168,50 @@ def diff_items(sent: Sequence[MissionItem], got: Sequence[MissionItem],
     return diffs
 
 
+def _seq_ranges(seqs: Sequence[int]) -> str:
+    """``[1, 3, 4, 5]`` -> ``"1, 3-5"``."""
+    runs: list[list[int]] = []
+    for seq in sorted(set(seqs)):
+        if runs and seq == runs[-1][1] + 1:
+            runs[-1][1] = seq
+        else:
+            runs.append([seq, seq])
+    return ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in runs)
+
+
+def _frame_problem(item: MissionItem, profile: FirmwareProfile) -> str | None:
+    if item.frame == FRAME_TERRAIN and profile.firmware is Firmware.ARDUPILOT:
+        return ("terrain frame; the vehicle follows its own terrain data, which must be "
+                "loaded and may differ from ours")
+    if item.frame == FRAME_MISSION:
+        return ("frame 2 (MISSION) on a position: ArduPilot reads the altitude as AMSL, "
+                "PX4 rejects it; use frame 0 or 3")
+    if item.frame not in profile.positional_frames:
+        return f"frame {item.frame} is not accepted by {profile.firmware.name} for a position"
+    return None
+
+
 def mission_warnings(mission: Mission) -> tuple[str, ...]:
-    """Things a pilot should know before flying this mission on its firmware (one line each)."""
+    """Things a pilot should know before flying this mission on its firmware (one line each).
+
+    Items are numbered by wire seq (ArduPilot: the first item is 1). Items sharing a problem
+    share one line: ``"item 3 NAV_WAYPOINT: ..."`` for one, ``"items 1, 3-25: ..."`` for many.
+    """
     profile = PROFILES[mission.firmware]
-    out: list[str] = []
+    by_problem: dict[str, list[MissionItem]] = {}
     for item in mission.positional_items:
-        name = f"item {item.seq} {command_name(item.command)}"
-        if item.frame == FRAME_TERRAIN and profile.firmware is Firmware.ARDUPILOT:
-            out.append(f"{name}: terrain frame; the vehicle follows its own terrain data, "
-                       "which must be loaded and may differ from ours")
-        elif item.frame == FRAME_MISSION:
-            out.append(f"{name}: frame 2 (MISSION) on a position: ArduPilot reads the "
-                       "altitude as AMSL, PX4 rejects it; use frame 0 or 3")
-        elif item.frame not in profile.positional_frames:
-            out.append(f"{name}: frame {item.frame} is not accepted by "
-                       f"{profile.firmware.name} for a position")
+        problem = _frame_problem(item, profile)
+        if problem is not None:
+            by_problem.setdefault(problem, []).append(item)
+    out: list[str] = []
+    for problem, items in by_problem.items():
+        if len(items) == 1:
+            item = items[0]
+            where = f"item {item.seq + profile.seq_offset} {command_name(item.command)}"
+        else:
+            where = "items " + _seq_ranges([i.seq + profile.seq_offset for i in items])
+        out.append(f"{where}: {problem}")
     if profile.home_item and not any(i.command in (NAV_TAKEOFF, NAV_VTOL_TAKEOFF)
                                      for i in mission.items):
         out.append("no NAV_TAKEOFF: ArduPilot refuses AUTO on the ground without one")
-    return tuple(dict.fromkeys(out))
+    return tuple(out)

@@ -20,6 +20,7 @@ from gcs_planner.mission.commands import (
 )
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home, Mission
+from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.terrain.clearance import PathClearance, leg_clearance
 from gcs_planner.terrain.dem import Terrain
 
@@ -31,13 +32,18 @@ _NOT_FLOWN = frozenset({80, 81})
 
 @dataclass(frozen=True, slots=True)
 class TrackPoint:
-    """One vertex of the flight track: the item that put the vehicle there and where it is."""
+    """One vertex of the flight track: the item that put the vehicle there and where it is.
+
+    ``seq`` is the neutral item index (``mission.items[seq]``); ``wire_seq`` is the number
+    the vehicle, files and every message use (ArduPilot: ``seq + 1``).
+    """
 
     seq: int
     command: int
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
+    wire_seq: int
 
 
 def _ground(terrain: HeightSource | None, lat: float, lon: float) -> float:
@@ -47,17 +53,20 @@ def _ground(terrain: HeightSource | None, lat: float, lon: float) -> float:
 
 
 def item_alt_amsl(item: MissionItem, home: Home | None, terrain: HeightSource | None = None,
-                  *, lat_deg: float | None = None, lon_deg: float | None = None) -> float:
+                  *, lat_deg: float | None = None, lon_deg: float | None = None,
+                  seq_offset: int = 0) -> float:
     """Altitude AMSL (metres) of a positional item; NaN when it needs a DEM we lack.
 
     Frame 3 adds the home altitude (InputError without a home); frame 10 adds the DEM
     height at the item (or at ``lat_deg``/``lon_deg`` when the item says "here" with 0/0);
-    frames 0 and 2 are AMSL (ArduPilot reads MISSION on a position as AMSL).
+    frames 0 and 2 are AMSL (ArduPilot reads MISSION on a position as AMSL). The error
+    names the item as ``item.seq + seq_offset`` (pass the profile's offset for a neutral
+    item, 0 for a wire item).
     """
     if item.frame == FRAME_RELATIVE:
         if home is None:
-            raise InputError(f"item {item.seq} is relative to home but the mission has no "
-                             "home position", field="home")
+            raise InputError(f"item {item.seq + seq_offset} is relative to home but the "
+                             "mission has no home position", field="home")
         return home.alt_amsl_m + item.z
     if item.frame == FRAME_TERRAIN:
         lat = item.lat_deg if lat_deg is None else lat_deg
@@ -80,12 +89,15 @@ def flight_track(mission: Mission, terrain: HeightSource | None = None
     (the vehicle's RTL_ALT may differ).
     """
     home = mission.home
+    offset = PROFILES[mission.firmware].seq_offset
     here = (home.lat_deg, home.lon_deg) if home else None
     alt = math.nan
     points: list[TrackPoint] = []
     for item in mission.items:
+        wire = item.seq + offset
         if item.command == NAV_RETURN_TO_LAUNCH and home is not None and points:
-            points.append(TrackPoint(item.seq, item.command, home.lat_deg, home.lon_deg, alt))
+            points.append(TrackPoint(item.seq, item.command, home.lat_deg, home.lon_deg, alt,
+                                     wire))
             continue
         if not _flown(item):
             continue
@@ -94,8 +106,9 @@ def flight_track(mission: Mission, terrain: HeightSource | None = None
         else:
             lat, lon = item.lat_deg, item.lon_deg
         if item.command not in (NAV_LAND, NAV_VTOL_LAND) or not points:
-            alt = item_alt_amsl(item, home, terrain, lat_deg=lat, lon_deg=lon)
-        points.append(TrackPoint(item.seq, item.command, lat, lon, alt))
+            alt = item_alt_amsl(item, home, terrain, lat_deg=lat, lon_deg=lon,
+                                seq_offset=offset)
+        points.append(TrackPoint(item.seq, item.command, lat, lon, alt, wire))
         here = (lat, lon)
     return tuple(points)
 
@@ -109,7 +122,7 @@ def track_array(track: tuple[TrackPoint, ...]) -> NDArray[np.float64]:
     arr = arr.reshape(-1, 3)
     for p in track:
         if math.isnan(p.alt_amsl_m):
-            raise InputError(f"item {p.seq} {command_name(p.command)}: altitude above "
+            raise InputError(f"item {p.wire_seq} {command_name(p.command)}: altitude above "
                              "terrain but no ground height there (DEM void or outside)",
                              field="terrain")
     return arr
@@ -119,7 +132,8 @@ def mission_clearance(mission: Mission, terrain: Terrain, *, step_m: float | Non
                       ) -> tuple[tuple[TrackPoint, ...], PathClearance | None]:
     """The flight track and each leg's minimum clearance above ``terrain``.
 
-    Leg i joins track points i and i+1, so it ends at item ``track[i + 1].seq``. The
+    Leg i joins track points i and i+1, so it ends at item ``track[i + 1].seq`` (wire
+    ``track[i + 1].wire_seq``). The
     clearance is None when the track has fewer than two points. Raises InputError for a
     track the sampler refuses (e.g. across the antimeridian) or an unknown altitude.
     """
