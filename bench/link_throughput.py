@@ -1,80 +1,117 @@
 """Seconds to upload and verify 10, 100 and 700 items at 0, 10 and 30 % loss, on loopback UDP.
 
 The simulator runs behind the seeded fault shim (loss in both directions, so a request and
-its item each may be lost) with loopback-speed re-requests; real autopilots re-request every
-0.25 s (PX4) or 1 s (ArduPilot), which on a lossy radio adds about
-``items * p / (1 - p) * interval`` seconds. Prints a rich table of medians.
+its item each may be lost). Which timers a table used is in its title:
 
-    python bench/link_throughput.py [--runs 3] [--profile px4|ardupilot] [--rerequest-ms 20]
+- default: loopback-speed timers. The simulator re-requests a missing item after
+  ``--rerequest-ms`` (20 ms) and the GCS re-requests during the verify download as often;
+  GCS ``ack_s`` 0.1 s, ``idle_s`` 2 s. This measures the protocol and our code, not the radio.
+- ``--real-timers``: the profiles' own re-request timers (ArduPilot 1 s, PX4 0.25 s) and the
+  GCS's default ``Timeouts()`` (item re-request 0.25 s, ``ack_s`` 1.5 s, ``idle_s`` 3 s), with
+  only the overall deadline widened (``per_item_s`` 3 s) so slow runs are timed, not cut.
+  On a lossy link each lost request or item then costs about one re-request interval.
+
+Prints a rich table of medians over the runs that succeeded; a cell also says how many runs
+failed and at which stage with which result (e.g. ``upload TIMEOUT``).
+
+    python bench/link_throughput.py [--runs 3] [--profile px4 ardupilot] [--sizes 10 100 700]
+                                    [--rerequest-ms 20 | --real-timers]
 """
 
 from __future__ import annotations
 
 import argparse
-import socket
 import statistics
 import time
 
 from rich.console import Console
 from rich.table import Table
 
-from gcs_planner.link import FaultConfig, Timeouts, VehicleLink, upload_mission
+from gcs_planner.errors import OperationError
+from gcs_planner.link import FaultConfig, Timeouts, VehicleLink, free_udp_port, upload_mission
 from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
-from gcs_planner.mission import Home, Mission
+from gcs_planner.link.sim.profiles import VehicleProfile
+from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
 
 SIZES = (10, 100, 700)
 LOSSES = (0.0, 0.1, 0.3)
+REAL_TIMEOUTS = Timeouts(per_item_s=3.0)
+"""GCS defaults; only the overall deadline is wider (the slowest real-timer runs need it)."""
 
 
-def _mission(n: int, firmware) -> Mission:
+def _mission(n: int, firmware: Firmware) -> Mission:
     items = tuple(MissionItem(seq=i, frame=0, command=16, x=461_000_000 + 100 * i,
                               y=-299_000_000 - 100 * i, z=500.0 + i) for i in range(n))
     return Mission(items, Home.from_deg(46.1, -29.9, 420.0), firmware)
 
 
-def _port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+def timers(profile: str, rerequest_s: float | None) -> tuple[VehicleProfile, Timeouts]:
+    """Simulator profile and GCS timeouts: real ones when ``rerequest_s`` is None."""
+    prof = vehicle_profile(profile)
+    if rerequest_s is None:
+        return prof, REAL_TIMEOUTS
+    return (prof.with_timing(rerequest_s=rerequest_s),
+            Timeouts(ack_s=0.1, item_retry_s=rerequest_s, idle_s=2.0, per_item_s=0.2))
 
 
-def one_run(n: int, loss: float, *, profile: str, rerequest_s: float, seed: int) -> float:
-    """Seconds for one verified upload of ``n`` items at ``loss``."""
-    prof = vehicle_profile(profile).with_timing(rerequest_s=rerequest_s)
-    port = _port()
-    faults = FaultConfig(loss=loss)
-    timeouts = Timeouts(ack_s=0.1, item_retry_s=rerequest_s, idle_s=2.0, per_item_s=0.2)
+def one_run(n: int, loss: float, *, profile: str, rerequest_s: float | None,
+            seed: int) -> float:
+    """Seconds for one verified upload of ``n`` items at ``loss``; OperationError if failed."""
+    prof, timeouts = timers(profile, rerequest_s)
+    port = free_udp_port()
     vehicle = SimVehicle(SimConfig(profile=prof))
-    with SimServer(vehicle, f"udpin:127.0.0.1:{port}", faults=faults, seed=seed), \
-            VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
+    with SimServer(vehicle, f"udpin:127.0.0.1:{port}", faults=FaultConfig(loss=loss),
+                   seed=seed), VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
         link.wait_vehicle(5.0)
         t0 = time.perf_counter()
         report = upload_mission(link, _mission(n, prof.firmware), timeouts=timeouts)
         elapsed = time.perf_counter() - t0
-    assert report.verified
+    if not report.verified:
+        raise OperationError("upload was not verified", stage="bench")
     return elapsed
+
+
+def cell(n: int, loss: float, *, runs: int, profile: str, rerequest_s: float | None) -> str:
+    """Median seconds over the runs that succeeded, and how many failed and why."""
+    times, failures = [], []
+    for seed in range(runs):
+        try:
+            times.append(one_run(n, loss, profile=profile, rerequest_s=rerequest_s,
+                                 seed=seed))
+        except OperationError as err:
+            failures.append(f"{err.stage} {err.result}")
+    text = f"{statistics.median(times):.3f}" if times else "-"
+    why = ", ".join(sorted(set(failures)))
+    return text + (f" ({len(failures)} failed: {why})" if failures else "")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
-    parser.add_argument("--profile", choices=("px4", "ardupilot"), default="px4")
-    parser.add_argument("--rerequest-ms", type=float, default=20.0)
+    parser.add_argument("--profile", choices=("px4", "ardupilot"), nargs="+",
+                        default=["px4"])
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--rerequest-ms", type=float, default=20.0)
+    group.add_argument("--real-timers", action="store_true",
+                       help="the profiles' re-request timers and the GCS default Timeouts")
     args = parser.parse_args()
-    table = Table(title=f"upload + verify, seconds (median of {args.runs}; {args.profile} "
-                        f"sim, re-request {args.rerequest_ms:g} ms, loopback UDP)")
+    rerequest_s = None if args.real_timers else args.rerequest_ms / 1e3
+    used = ("real timers: ArduPilot 1 s, PX4 0.25 s; GCS default Timeouts"
+            if rerequest_s is None else f"re-request {args.rerequest_ms:g} ms, loopback timers")
+    table = Table(title=f"upload + verify, seconds (median of {args.runs}; {used}; "
+                        "loopback UDP)")
+    table.add_column("sim")
     table.add_column("items", justify="right")
     for loss in LOSSES:
         table.add_column(f"{loss:.0%} loss", justify="right")
-    for n in SIZES:
-        row = [str(n)]
-        for loss in LOSSES:
-            times = [one_run(n, loss, profile=args.profile, rerequest_s=args.rerequest_ms / 1e3,
-                             seed=run) for run in range(args.runs)]
-            row.append(f"{statistics.median(times):.3f}")
-        table.add_row(*row)
-    Console().print(table)
+    for profile in args.profile:
+        for n in args.sizes:
+            table.add_row(profile, str(n), *(cell(n, loss, runs=args.runs, profile=profile,
+                                                  rerequest_s=rerequest_s)
+                                             for loss in LOSSES))
+    Console(width=120).print(table)
 
 
 if __name__ == "__main__":
