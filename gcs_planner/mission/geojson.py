@@ -1,4 +1,11 @@
-"""GeoJSON export (RFC 7946): the flight track as a LineString, the items as Points."""
+"""GeoJSON export (RFC 7946): the flight track as a LineString, the items as Points.
+
+Positions are 2-D ``[lon, lat]``: RFC 7946 makes a third coordinate the height above the WGS84
+ellipsoid, and ours are AMSL (tens of metres apart, the geoid offset), so heights travel as
+properties instead: the LineString has per-vertex ``alt_amsl_m`` and ``agl_m`` arrays, each
+Point its ``alt_amsl_m`` and ``agl_m`` (AGL null without a DEM or over a void). ``seq`` is the
+wire seq (ArduPilot: home is 0, items from 1).
+"""
 
 from __future__ import annotations
 
@@ -14,6 +21,7 @@ from gcs_planner.mission.builder import HeightSource
 from gcs_planner.mission.commands import command_name, frame_name
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Mission
+from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.mission.track import flight_track, item_alt_amsl
 
 __all__ = ["mission_to_geojson", "format_geojson", "save_geojson"]
@@ -33,20 +41,24 @@ def _agl(terrain: HeightSource | None, lat: list[float], lon: list[float],
 
 def _item_feature(item: MissionItem, mission: Mission, terrain: HeightSource | None
                   ) -> dict[str, Any]:
-    amsl = item_alt_amsl(item, mission.home, terrain)
-    agl = _agl(terrain, [item.lat_deg], [item.lon_deg], [amsl])[0]
-    props = {"seq": item.seq, "command": item.command, "command_name": command_name(item.command),
-             "frame": item.frame, "frame_name": frame_name(item.frame), "z": item.z,
+    offset = PROFILES[mission.firmware].seq_offset
+    amsl = item_alt_amsl(item, mission.home, terrain, seq_offset=offset)
+    agl = None
+    if terrain is not None:
+        agl = _num(amsl - terrain.height_at(item.lat_deg, item.lon_deg))
+    props = {"seq": item.seq + offset, "command": item.command,
+             "command_name": command_name(item.command), "frame": item.frame,
+             "frame_name": frame_name(item.frame), "z": item.z,
              "params": [_num(p) for p in item.params], "alt_amsl_m": _num(amsl), "agl_m": agl}
-    # GeoJSON positions are [lon, lat, alt]; the third value is AMSL when we know it.
-    coords = [item.lon_deg, item.lat_deg] + ([] if math.isnan(amsl) else [round(amsl, 3)])
-    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": coords},
+    return {"type": "Feature",
+            "geometry": {"type": "Point", "coordinates": [item.lon_deg, item.lat_deg]},
             "properties": props}
 
 
 def mission_to_geojson(mission: Mission, terrain: HeightSource | None = None) -> dict[str, Any]:
-    """A FeatureCollection: the track (LineString, with AMSL and AGL per vertex) and each
-    positional item with a real position (Point). AGL is null without ``terrain``.
+    """A FeatureCollection: the track (LineString) and each positional item with a real
+    position (Point), all 2-D; AMSL and AGL heights are properties, AGL null without
+    ``terrain``.
     """
     track = flight_track(mission, terrain)
     lat = [p.lat_deg for p in track]
@@ -54,9 +66,8 @@ def mission_to_geojson(mission: Mission, terrain: HeightSource | None = None) ->
     alt = [p.alt_amsl_m for p in track]
     line = {"type": "Feature",
             "geometry": {"type": "LineString",
-                         "coordinates": [[lo, la] + ([] if math.isnan(a) else [round(a, 3)])
-                                         for la, lo, a in zip(lat, lon, alt, strict=True)]},
-            "properties": {"name": "track", "seq": [p.seq for p in track],
+                         "coordinates": [[lo, la] for la, lo in zip(lat, lon, strict=True)]},
+            "properties": {"name": "track", "seq": [p.wire_seq for p in track],
                            "alt_amsl_m": [_num(a) for a in alt],
                            "agl_m": _agl(terrain, lat, lon, alt)}}
     points = [_item_feature(item, mission, terrain) for item in mission.positional_items
