@@ -6,10 +6,16 @@ import json
 import shutil
 
 import pytest
-from mission_samples import EXAMPLES, ridge_mission, write_ridge_hgt
+from mission_samples import (
+    EXAMPLES,
+    RIDGE_HOME,
+    ridge_dem,
+    ridge_mission,
+    write_ridge_hgt,
+)
 
 from gcs_planner.cli import main
-from gcs_planner.mission import save_mission
+from gcs_planner.mission import AltitudeFrame, BuildOptions, Finish, build_mission, save_mission
 from gcs_planner.mission.waypoints import format_waypoints, load_waypoints
 
 
@@ -142,3 +148,82 @@ def test_plan_missing_home_is_exit_2_naming_the_json_path(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "bad.plan: field 'mission.plannedHomePosition': missing" in err
     assert out.read_bytes() == before
+
+
+def _terrain_frame_ridge(tmp_path):
+    nodes = [[46.50, 6.50, 500.0], [46.50, 6.505, 500.0], [46.50, 6.51, 500.0]]
+    options = BuildOptions(frame=AltitudeFrame.TERRAIN, takeoff_alt_m=100.0, finish=Finish.RTL)
+    path = tmp_path / "r_terrain.waypoints"
+    save_mission(build_mission(nodes, RIDGE_HOME, options, terrain=ridge_dem()), path)
+    return path
+
+
+def test_show_numbers_warnings_by_wire_seq_in_one_line(capsys, tmp_path):
+    path = _terrain_frame_ridge(tmp_path)  # takeoff 1, speed 2, waypoints 3-5, RTL 6
+    assert main(["show", str(path)]) == 0
+    captured = capsys.readouterr()
+    assert "NAV_TAKEOFF" in captured.out
+    lines = [line for line in captured.err.splitlines() if "terrain frame" in line]
+    assert len(lines) == 1 and "items 1, 3-5: terrain frame" in lines[0]
+    assert "item 0" not in captured.err
+
+
+def test_show_json_lists_the_items_by_wire_seq(capsys, tmp_path, ridge_hgt):
+    src = _examples()[0]
+    assert main(["show", str(src), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["firmware"] == "ARDUPILOT" and data["home"]["alt_amsl_m"] == 412.0
+    assert [i["seq"] for i in data["items"]] == [1, 2, 3, 4, 5]
+    assert data["items"][0]["command_name"] == "NAV_TAKEOFF"
+    assert data["items"][3]["alt_amsl_m"] == 470.5 and data["items"][3]["agl_m"] is None
+    path = tmp_path / "ridge.plan"
+    save_mission(ridge_mission(), path)
+    assert main(["show", str(path), "--dem", str(ridge_hgt), "--json"]) == 0
+    items = json.loads(capsys.readouterr().out)["items"]
+    assert items[2]["agl_m"] == pytest.approx(100.0, abs=0.01)
+    assert items[3]["leg_min_clearance_m"] == pytest.approx(-150.0, abs=0.5)
+
+
+def test_check_json_gives_verdict_legs_and_offenders_with_the_same_exit_codes(
+        capsys, tmp_path, ridge_hgt):
+    path = tmp_path / "ridge.waypoints"
+    save_mission(ridge_mission(), path)
+    assert main(["check", str(path), "--dem", str(ridge_hgt), "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["verdict"] == "unsafe" and data["required_clearance_m"] == 10.0
+    assert [(leg["from_seq"], leg["to_seq"]) for leg in data["legs"]] == [(1, 3), (3, 4),
+                                                                        (4, 5)]
+    assert [leg["leg"] for leg in data["offending_legs"]] == [1, 2]
+    assert data["offending_legs"][0]["min_clearance_m"] == pytest.approx(-150.0, abs=0.5)
+    safe = _examples()[0]
+    assert main(["check", str(safe), "--dem", str(ridge_hgt), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["verdict"] == "safe" and data["offending_legs"] == []
+    assert all(leg["status"] == "OK" for leg in data["legs"])
+
+
+def test_convert_json_names_the_output_and_item_count(capsys, tmp_path):
+    out = tmp_path / "a.plan"
+    assert main(["convert", str(_examples()[0]), str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["output"] == str(out) and data["items"] == 5
+
+
+@pytest.mark.parametrize(("epsg", "label"), [(None, "unknown (assumed AMSL)"),
+                                             (4979, "EPSG:4979")])
+def test_show_and_check_warn_once_when_the_dem_datum_is_not_amsl(capsys, tmp_path, epsg,
+                                                                 label):
+    from gcs_planner.terrain.geotiff import write_geotiff
+
+    dem = write_geotiff(ridge_dem(), tmp_path / "ridge.tif", vertical_epsg=epsg)
+    src = _examples()[0]
+    for command in ("show", "check"):
+        assert main([command, str(src), "--dem", str(dem)]) == 0
+        err = capsys.readouterr().err
+        assert err.count("not a geoid/MSL datum") == 1 and repr(label) in err
+        assert "AGL and clearance assume its heights are AMSL" in err
+
+
+def test_a_geoid_dem_gives_no_datum_warning(capsys, ridge_hgt):
+    assert main(["check", str(_examples()[0]), "--dem", str(ridge_hgt)]) == 0
+    assert "geoid/MSL" not in capsys.readouterr().err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -18,12 +19,13 @@ from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.profiles import PROFILES, mission_warnings
 from gcs_planner.mission.track import TrackPoint, item_alt_amsl, mission_clearance
 from gcs_planner.terrain.clearance import PathClearance
+from gcs_planner.terrain.dem import Dem, TileSet, datum_is_amsl
 
-__all__ = ["register", "mission_table", "legs_table"]
+__all__ = ["register", "mission_table", "legs_table", "mission_json", "check_json",
+           "datum_warning"]
 
 DEFAULT_CLEARANCE_M = 10.0
 METRES = float_in(0.0, what="a number of metres")
-
 
 
 def _firmware(text: str) -> Firmware:
@@ -41,6 +43,7 @@ def register(subparsers: Any) -> None:
     show.add_argument("file", type=Path)
     show.add_argument("--dem", type=Path, help="DEM file or folder: adds AGL and leg clearance")
     show.add_argument("--firmware", **fw)
+    show.add_argument("--json", action="store_true", help="print the items as JSON")
     show.set_defaults(func=run_show)
     check = subparsers.add_parser("check", help="check every leg's clearance above terrain; "
                                   "exit 1 when unsafe")
@@ -49,6 +52,8 @@ def register(subparsers: Any) -> None:
     check.add_argument("--clearance", type=METRES, default=DEFAULT_CLEARANCE_M, metavar="M",
                        help=f"required clearance in metres (default {DEFAULT_CLEARANCE_M:g})")
     check.add_argument("--firmware", **fw)
+    check.add_argument("--json", action="store_true",
+                       help="print the verdict and per-leg clearance as JSON")
     check.set_defaults(func=run_check)
     convert = subparsers.add_parser("convert", help="convert between .waypoints, .plan and "
                                     ".geojson (by suffix)")
@@ -56,6 +61,8 @@ def register(subparsers: Any) -> None:
     convert.add_argument("output", type=Path)
     convert.add_argument("--dem", type=Path, help="DEM for AGL in a GeoJSON export")
     convert.add_argument("--firmware", **fw)
+    convert.add_argument("--json", action="store_true",
+                         help="print the output file and item count as JSON")
     convert.set_defaults(func=run_convert)
 
 
@@ -65,6 +72,21 @@ def _load_dem(path: Path | None) -> Any:
     from gcs_planner.terrain.io import load_dem
 
     return load_dem(path)
+
+
+def datum_warning(terrain: Dem | TileSet | None) -> str | None:
+    """One line when a DEM's vertical datum is not a geoid/MSL one (AGL assumes AMSL), else None."""
+    if terrain is None:
+        return None
+    tiles = terrain.tiles if isinstance(terrain, TileSet) else (terrain,)
+    labels = list(dict.fromkeys(t.vertical_datum for t in tiles
+                                if not datum_is_amsl(t.vertical_datum)))
+    if not labels:
+        return None
+    named = ", ".join(repr(label) for label in labels)
+    return (f"DEM vertical datum {named} is not a geoid/MSL datum: AGL and clearance assume "
+            "its heights are AMSL (an ellipsoidal height differs by the geoid offset, tens "
+            "of metres)")
 
 
 _FRAME_LABELS = {0: "AMSL", 2: "MISSION", 3: "REL HOME", 10: "TERRAIN"}
@@ -79,12 +101,28 @@ def _fmt(value: float, digits: int = 1) -> str:
     return "-" if math.isnan(value) else f"{value:.{digits}f}"
 
 
+def _num(value: float) -> float | None:
+    return None if math.isnan(value) else value
+
+
 def _leg_by_seq(track: tuple[TrackPoint, ...], clearance: PathClearance | None
                 ) -> dict[int, float]:
     if clearance is None:
         return {}
     return {track[i + 1].seq: float(clearance.min_clearance_m[i])
             for i in range(clearance.n_legs)}
+
+
+def _item_heights(item: Any, mission: Mission, terrain: Any) -> tuple[float, float]:
+    """(AMSL, AGL) of an item, NaN where unknown (AGL also for items "here" at 0/0)."""
+    if not item.positional:
+        return math.nan, math.nan
+    amsl = item_alt_amsl(item, mission.home, terrain,
+                         seq_offset=PROFILES[mission.firmware].seq_offset)
+    agl = math.nan
+    if terrain is not None and not math.isnan(amsl) and (item.x or item.y):
+        agl = amsl - terrain.height_at(item.lat_deg, item.lon_deg)
+    return amsl, agl
 
 
 def mission_table(mission: Mission, *, terrain: Any = None, title: str = "") -> Table:
@@ -101,7 +139,7 @@ def mission_table(mission: Mission, *, terrain: Any = None, title: str = "") -> 
     if terrain is not None:
         table.add_column("AGL", justify="right")
         table.add_column("leg min clr", justify="right")
-    offset = 1 if PROFILES[mission.firmware].home_item else 0
+    offset = PROFILES[mission.firmware].seq_offset
     home = mission.home
     if offset:
         lat, lon, alt = (home.lat_deg, home.lon_deg, home.alt_amsl_m) if home else (0, 0, 0)
@@ -114,71 +152,128 @@ def mission_table(mission: Mission, *, terrain: Any = None, title: str = "") -> 
 
 def _item_row(item: Any, mission: Mission, terrain: Any, legs: dict[int, float],
               offset: int) -> list[str]:
+    amsl, agl = _item_heights(item, mission, terrain)
+    pos = ["", "", "", ""]
     if item.positional:
-        amsl = item_alt_amsl(item, mission.home, terrain)
         pos = [f"{item.lat_deg:.7f}", f"{item.lon_deg:.7f}", f"{item.z:.2f}", _fmt(amsl)]
-    else:
-        amsl, pos = math.nan, ["", "", "", ""]
     row = [str(item.seq + offset), command_name(item.command), _frame_label(item.frame), *pos]
     if terrain is not None:
-        agl = math.nan
-        if item.positional and not math.isnan(amsl) and (item.x or item.y):
-            agl = amsl - terrain.height_at(item.lat_deg, item.lon_deg)
         leg = legs.get(item.seq)
         row += [_fmt(agl) if item.positional else "", "" if leg is None else _fmt(leg)]
     return row
 
 
-def legs_table(track: tuple[TrackPoint, ...], clearance: PathClearance, required_m: float,
-               offset: int) -> Table:
-    """One row per leg: its end items, min clearance, where, length, and OK/LOW/NO DATA."""
+def mission_json(mission: Mission, *, terrain: Any = None) -> dict[str, Any]:
+    """The items for scripts, numbered by wire seq; AMSL/AGL/leg clearance null if unknown."""
+    offset = PROFILES[mission.firmware].seq_offset
+    legs = _leg_by_seq(*mission_clearance(mission, terrain)) if terrain is not None else {}
+    home = mission.home
+    items = []
+    for item in mission.items:
+        amsl, agl = _item_heights(item, mission, terrain)
+        leg = legs.get(item.seq)
+        items.append({
+            "seq": item.seq + offset, "command": item.command,
+            "command_name": command_name(item.command), "frame": item.frame,
+            "params": [_num(p) for p in item.params],
+            "lat_deg": item.lat_deg if item.positional else None,
+            "lon_deg": item.lon_deg if item.positional else None,
+            "z": item.z, "alt_amsl_m": _num(amsl), "agl_m": _num(agl),
+            "leg_min_clearance_m": None if leg is None else _num(leg)})
+    return {"firmware": mission.firmware.name,
+            "home": None if home is None else {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg,
+                                               "alt_amsl_m": home.alt_amsl_m},
+            "items": items, "warnings": list(mission_warnings(mission))}
+
+
+def _leg_status(unknown: bool, bad: bool) -> str:
+    return "NO DATA" if unknown else ("LOW" if bad else "OK")
+
+
+def legs_table(track: tuple[TrackPoint, ...], clearance: PathClearance,
+               required_m: float) -> Table:
+    """One row per leg: its end items (wire seq), min clearance, where, length, and
+    OK/LOW/NO DATA.
+    """
     table = Table(title=f"legs, required clearance {required_m:g} m", box=box.SIMPLE_HEAD,
                   padding=(0, 0, 0, 1), pad_edge=False)
     for name in ("leg", "from", "to", "min clr m", "at lat", "at lon", "length m", "status"):
         table.add_column(name, justify="right" if name != "status" else "left")
     bad = clearance.violations(required_m)
     for i, leg in enumerate(clearance.legs()):
-        status = "NO DATA" if leg.unknown else ("LOW" if bad[i] else "OK")
         style = "red" if bad[i] else None
-        table.add_row(str(i), str(track[i].seq + offset), str(track[i + 1].seq + offset),
+        table.add_row(str(i), str(track[i].wire_seq), str(track[i + 1].wire_seq),
                       _fmt(leg.min_clearance_m), _fmt(leg.min_lat, 6), _fmt(leg.min_lon, 6),
-                      _fmt(leg.length_m, 0), status, style=style)
+                      _fmt(leg.length_m, 0), _leg_status(leg.unknown, bool(bad[i])),
+                      style=style)
     return table
 
 
-def _warn_all(ui: Ui, mission: Mission) -> None:
+def check_json(track: tuple[TrackPoint, ...], clearance: PathClearance | None,
+               required_m: float) -> dict[str, Any]:
+    """Verdict (``safe``/``unsafe``/``no legs``), required clearance, each leg's minimum
+    clearance between wire seqs (null where unknown), and the offending legs.
+    """
+    if clearance is None:
+        return {"verdict": "no legs", "required_clearance_m": required_m,
+                "min_clearance_m": None, "legs": [], "offending_legs": []}
+    bad = clearance.violations(required_m)
+    legs = [{"leg": i, "from_seq": track[i].wire_seq, "to_seq": track[i + 1].wire_seq,
+             "min_clearance_m": _num(leg.min_clearance_m), "at_lat": _num(leg.min_lat),
+             "at_lon": _num(leg.min_lon), "length_m": _num(leg.length_m),
+             "status": _leg_status(leg.unknown, bool(bad[i]))}
+            for i, leg in enumerate(clearance.legs())]
+    return {"verdict": "unsafe" if bad.any() else "safe", "required_clearance_m": required_m,
+            "min_clearance_m": _num(clearance.min_clearance), "legs": legs,
+            "offending_legs": [leg for leg, flag in zip(legs, bad, strict=True) if flag]}
+
+
+def _print_json(ui: Ui, data: dict[str, Any]) -> None:
+    ui.out.print_json(json.dumps(data, allow_nan=False))
+
+
+def _warn_all(ui: Ui, mission: Mission, terrain: Any = None) -> None:
     for warning in mission_warnings(mission):
         ui.warn(warning)
+    datum = datum_warning(terrain)
+    if datum is not None:
+        ui.warn(datum)
 
 
 def run_show(args: argparse.Namespace, ui: Ui) -> int:
     mission = load_mission(args.file, firmware=args.firmware)
     terrain = _load_dem(args.dem)
-    title = f"{args.file.name}: {len(mission.items)} items, {mission.firmware.name}"
-    ui.out.print(mission_table(mission, terrain=terrain, title=title))
-    _warn_all(ui, mission)
+    if args.json:
+        _print_json(ui, {"file": str(args.file), **mission_json(mission, terrain=terrain)})
+    else:
+        title = f"{args.file.name}: {len(mission.items)} items, {mission.firmware.name}"
+        ui.out.print(mission_table(mission, terrain=terrain, title=title))
+    _warn_all(ui, mission, terrain)
     return 0
 
 
 def run_check(args: argparse.Namespace, ui: Ui) -> int:
     mission = load_mission(args.file, firmware=args.firmware)
     terrain = _load_dem(args.dem)
-    _warn_all(ui, mission)
+    _warn_all(ui, mission, terrain)
     track, clearance = mission_clearance(mission, terrain)
+    if args.json:
+        _print_json(ui, {"file": str(args.file), **check_json(track, clearance, args.clearance)})
     if clearance is None:
         ui.warn("fewer than two flight positions: no legs to check")
         return 0
-    offset = 1 if PROFILES[mission.firmware].home_item else 0
-    ui.out.print(legs_table(track, clearance, args.clearance, offset))
+    if not args.json:
+        ui.out.print(legs_table(track, clearance, args.clearance))
     bad = [i for i, flag in enumerate(clearance.violations(args.clearance)) if flag]
     if bad:
-        legs = ", ".join(f"{i} (seq {track[i].seq + offset}->{track[i + 1].seq + offset}, "
+        legs = ", ".join(f"{i} (seq {track[i].wire_seq}->{track[i + 1].wire_seq}, "
                          f"{_fmt(float(clearance.min_clearance_m[i]))} m)" for i in bad)
         ui.error(f"{args.file}: unsafe: {len(bad)} of {clearance.n_legs} legs below "
                  f"{args.clearance:g} m clearance or without DEM data: legs {legs}")
         return 1
-    ui.out.print(f"OK: every leg clears the terrain by >= {args.clearance:g} m "
-                 f"(lowest {clearance.min_clearance:.1f} m)")
+    if not args.json:
+        ui.out.print(f"OK: every leg clears the terrain by >= {args.clearance:g} m "
+                     f"(lowest {clearance.min_clearance:.1f} m)")
     return 0
 
 
@@ -189,5 +284,9 @@ def run_convert(args: argparse.Namespace, ui: Ui) -> int:
         raise InputError("output is the input file; choose another name", path=str(args.output))
     save_mission(mission, args.output, terrain=terrain)
     _warn_all(ui, mission)
-    ui.out.print(f"wrote {args.output} ({len(mission.items)} items)")
+    if args.json:
+        _print_json(ui, {"input": str(args.input), "output": str(args.output),
+                         "items": len(mission.items), "firmware": mission.firmware.name})
+    else:
+        ui.out.print(f"wrote {args.output} ({len(mission.items)} items)")
     return 0
