@@ -114,7 +114,7 @@ def _info(args: argparse.Namespace, ui: Ui) -> int:
 
 def height_answer(terrain: Dem | TileSet, lat: float, lon: float) -> dict[str, Any]:
     """``{"lat", "lon", "height_m", "status"}`` with status ``ok``, ``void`` or ``outside``."""
-    height = float(terrain.height(lat, lon))
+    height = terrain.height_at(lat, lon)
     if not bool(terrain.contains(lat, lon)):
         status = "outside"
     elif math.isnan(height):
