@@ -7,13 +7,13 @@ nothing is written or uploaded for a plan that failed its checks.
 from __future__ import annotations
 
 import dataclasses
-import socket
 import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,7 +41,7 @@ from gcs_planner.planning.route import Endpoint, RouteRequest
 from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest, Point
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
-from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.dem import Terrain, datum_warning
 from gcs_planner.terrain.io import load_dem
 from gcs_planner.terrain.synthetic import (
     PAPER_ENVIRONMENTS,
@@ -49,6 +49,9 @@ from gcs_planner.terrain.synthetic import (
     local_to_geodetic,
     paper_dem,
 )
+
+if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is involved
+    from gcs_planner.link import FlightLog, UploadReport
 
 __all__ = ["PlanResult", "PlannerService", "simulated_vehicle"]
 
@@ -77,8 +80,8 @@ class PlanResult:
     timing_s: Mapping[str, float]
     warnings: tuple[str, ...] = ()
     files: tuple[Path, ...] = ()
-    upload: object | None = None
-    flight: object | None = None
+    upload: UploadReport | None = None
+    flight: FlightLog | None = None
     terrain: Terrain | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -104,9 +107,10 @@ class PlannerService:
         path, legs, feasible, reason, cost, history = planned
         mission = _mission(request, path, terrain)
         timing = {"plan": time.perf_counter() - started}
+        datum = datum_warning(terrain)  # type: ignore[arg-type]
+        warnings = (*([datum] if datum else []), *mission_warnings(mission))
         return PlanResult(request, name, path, legs, feasible, reason, cost, mission,
-                          history, MappingProxyType(timing),
-                          tuple(mission_warnings(mission)), terrain=terrain)
+                          history, MappingProxyType(timing), warnings, terrain=terrain)
 
     def export(self, result: PlanResult, outputs: Mapping[str, Path | None] | None = None
                ) -> PlanResult:
@@ -158,6 +162,7 @@ def load_terrain(request: MissionRequest) -> tuple[Terrain, str]:
         raise InputError("DEM file or folder not found", path=str(request.dem),
                          field="terrain.dem")
     return load_dem(request.dem), request.dem.name
+
 
 
 def output_files(request: MissionRequest, overrides: Mapping[str, Path | None] | None = None
@@ -259,7 +264,7 @@ def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
 
 def _mission(request: MissionRequest, path: FloatArray, terrain: Terrain) -> Mission:
     m = request.mission
-    ground = float(terrain.height(path[:1, 0], path[:1, 1])[0])
+    ground = terrain.height_at(float(path[0, 0]), float(path[0, 1]))
     home = Home.from_deg(float(path[0, 0]), float(path[0, 1]), ground)
     options = BuildOptions(frame=AltitudeFrame[m.frame.upper()],
                            takeoff_alt_m=m.takeoff_alt_m, cruise_speed_m_s=m.speed_m_s,
@@ -278,17 +283,11 @@ def _flight_time_s(result: PlanResult) -> float:
     return result.length_m / result.request.mission.speed_m_s
 
 
-def free_udp_port() -> int:
-    """A UDP port on 127.0.0.1 that nothing listens on right now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @contextmanager
 def simulated_vehicle(result: PlanResult, *, speedup: float = 50.0,
                       profile: str | None = None) -> Iterator[str]:
     """A simulated vehicle at the plan's start on a free loopback port; yields the GCS side."""
+    from gcs_planner.link import free_udp_port
     from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
 
     port = free_udp_port()

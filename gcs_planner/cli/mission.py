@@ -19,10 +19,9 @@ from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.profiles import PROFILES, mission_warnings
 from gcs_planner.mission.track import TrackPoint, item_alt_amsl, mission_clearance
 from gcs_planner.terrain.clearance import PathClearance
-from gcs_planner.terrain.dem import Dem, TileSet, datum_is_amsl
+from gcs_planner.terrain.dem import datum_warning
 
-__all__ = ["register", "mission_table", "legs_table", "mission_json", "check_json",
-           "datum_warning"]
+__all__ = ["register", "mission_table", "legs_table", "mission_json", "check_json"]
 
 DEFAULT_CLEARANCE_M = 10.0
 METRES = float_in(0.0, what="a number of metres")
@@ -73,20 +72,6 @@ def _load_dem(path: Path | None) -> Any:
 
     return load_dem(path)
 
-
-def datum_warning(terrain: Dem | TileSet | None) -> str | None:
-    """One line when a DEM's vertical datum is not a geoid/MSL one (AGL assumes AMSL), else None."""
-    if terrain is None:
-        return None
-    tiles = terrain.tiles if isinstance(terrain, TileSet) else (terrain,)
-    labels = list(dict.fromkeys(t.vertical_datum for t in tiles
-                                if not datum_is_amsl(t.vertical_datum)))
-    if not labels:
-        return None
-    named = ", ".join(repr(label) for label in labels)
-    return (f"DEM vertical datum {named} is not a geoid/MSL datum: AGL and clearance assume "
-            "its heights are AMSL (an ellipsoidal height differs by the geoid offset, tens "
-            "of metres)")
 
 
 _FRAME_LABELS = {0: "AMSL", 2: "MISSION", 3: "REL HOME", 10: "TERRAIN"}

@@ -31,7 +31,8 @@ class Timeouts:
     ----------
     ack_s : wait before re-sending MISSION_COUNT, REQUEST_LIST, CLEAR_ALL or a command.
     retries : re-sends of those before giving up.
-    idle_s : longest silence from the vehicle inside a transfer.
+    idle_s : longest silence from the vehicle inside a transfer; longer than ArduPilot's 8 s
+        upload abort, so we never give up on a transfer the vehicle is still retrying.
     item_retry_s : download: re-request the missing item after this long.
     final_resends : upload: re-sends of the last item when the final ACK is missing.
     base_s, per_item_s : overall deadline = base_s + per_item_s * count.
@@ -42,7 +43,7 @@ class Timeouts:
 
     ack_s: float = 1.5
     retries: int = 5
-    idle_s: float = 3.0
+    idle_s: float = 8.5
     item_retry_s: float = 0.25
     final_resends: int = 2
     base_s: float = 10.0

@@ -10,8 +10,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Bounds", "Dem", "Terrain", "TileSet", "datum_is_amsl", "local_radii_m", "tile_key",
-           "tile_name"]
+__all__ = ["Bounds", "Dem", "Terrain", "TileSet", "datum_is_amsl", "datum_warning",
+           "local_radii_m", "tile_key", "tile_name"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -311,3 +311,17 @@ class TileSet:
     def height_at(self, lat: float, lon: float) -> float:
         """Height (metres) at one point from the tile that owns it; NaN if void/outside."""
         return float(self.height(lat, lon))
+
+def datum_warning(terrain: Dem | TileSet | None) -> str | None:
+    """One line when a DEM's vertical datum is not a geoid/MSL one (AGL assumes AMSL)."""
+    if terrain is None:
+        return None
+    tiles = terrain.tiles if isinstance(terrain, TileSet) else (terrain,)
+    labels = list(dict.fromkeys(t.vertical_datum for t in tiles
+                                if not datum_is_amsl(t.vertical_datum)))
+    if not labels:
+        return None
+    named = ", ".join(repr(label) for label in labels)
+    return (f"DEM vertical datum {named} is not a geoid/MSL datum: AGL and clearance assume "
+            "its heights are AMSL (an ellipsoidal height differs by the geoid offset, tens "
+            "of metres)")
