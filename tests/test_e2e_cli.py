@@ -1,12 +1,12 @@
 """End to end through the console script, as a user would: plan, check, sim, upload, download."""
 
-import socket
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from gcs_planner.link import free_udp_port
 from gcs_planner.mission import Firmware, diff_items, load_mission, to_vehicle_items
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH
 
@@ -26,16 +26,10 @@ def cli(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout)
 
 
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @pytest.fixture
 def sim_process():
     """``gcs-planner sim`` in its own process on a free port; always terminated."""
-    port = free_port()
+    port = free_udp_port()
     process = subprocess.Popen([sys.executable, "-m", "gcs_planner", "sim", "--listen",
                                 f"udpin:127.0.0.1:{port}"], stdout=subprocess.DEVNULL,
                                stderr=subprocess.PIPE, text=True)
