@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
-from gcs_planner.cli.ui import Ui, float_in, int_at_least
+from gcs_planner.cli.ui import PROBABILITY, SECONDS, SPEEDUP, Ui, int_at_least
 from gcs_planner.errors import InputError
 from gcs_planner.link import (
     FaultConfig,
@@ -18,13 +17,11 @@ from gcs_planner.link import (
     upload_mission,
 )
 from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
+from gcs_planner.mission import mission_warnings
 from gcs_planner.mission.files import load_mission, save_mission
 
 __all__ = ["register"]
 
-SECONDS = float_in(0.0, what="a number of seconds", low_open=True)
-SPEEDUP = float_in(0.0, what="a speed-up factor", low_open=True)
-PROBABILITY = float_in(0.0, 1.0, what="a probability", high_open=True)
 OUT_SUFFIXES = (".waypoints", ".txt", ".mission", ".plan")
 
 
@@ -90,13 +87,15 @@ def _open(args: argparse.Namespace, ui: Ui) -> VehicleLink:
 
 def _result(ui: Ui, args: argparse.Namespace, line: str, data: dict[str, Any]) -> None:
     if args.json:
-        ui.out.print_json(json.dumps({"command": args.command, **data}))
+        ui.print_json({"command": args.command, **data})
     else:
         ui.out.print(line)
 
 
 def run_upload(args: argparse.Namespace, ui: Ui) -> int:
     mission = load_mission(args.file)  # a bad file fails before any connection opens
+    for warning in mission_warnings(mission):
+        ui.warn(warning)
     timeouts = Timeouts(base_s=args.timeout)
     with _open(args, ui) as link, ui.progress("Upload", len(mission.items)) as progress:
         report = upload_mission(link, mission, verify=args.verify, timeouts=timeouts,

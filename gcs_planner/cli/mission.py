@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -11,7 +10,7 @@ from typing import Any
 from rich import box
 from rich.table import Table
 
-from gcs_planner.cli.ui import Ui, float_in
+from gcs_planner.cli.ui import METRES, Ui
 from gcs_planner.errors import InputError
 from gcs_planner.mission.commands import command_name, frame_name
 from gcs_planner.mission.files import load_mission, save_mission
@@ -24,7 +23,6 @@ from gcs_planner.terrain.dem import datum_warning
 __all__ = ["register", "mission_table", "legs_table", "mission_json", "check_json"]
 
 DEFAULT_CLEARANCE_M = 10.0
-METRES = float_in(0.0, what="a number of metres")
 
 
 def _firmware(text: str) -> Firmware:
@@ -214,7 +212,7 @@ def check_json(track: tuple[TrackPoint, ...], clearance: PathClearance | None,
 
 
 def _print_json(ui: Ui, data: dict[str, Any]) -> None:
-    ui.out.print_json(json.dumps(data, allow_nan=False))
+    ui.print_json(data)
 
 
 def _warn_all(ui: Ui, mission: Mission, terrain: Any = None) -> None:

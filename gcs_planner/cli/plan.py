@@ -3,16 +3,21 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
 from rich.table import Table
 
 import gcs_planner
-from gcs_planner.cli.link import SECONDS, SPEEDUP
-from gcs_planner.cli.mission import METRES
-from gcs_planner.cli.ui import MAX_AGENTS, Ui, int_at_least, stage_progress
+from gcs_planner.cli.ui import (
+    MAX_AGENTS,
+    METRES,
+    SECONDS,
+    SPEEDUP,
+    Ui,
+    int_at_least,
+    stage_progress,
+)
 from gcs_planner.errors import InputError
 from gcs_planner.request import MissionRequest, load_request
 from gcs_planner.service import PlannerService, PlanResult, simulated_vehicle
@@ -105,8 +110,12 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
     request = _load(args)
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
-        result = service.fly(_plan(service, request, ui, as_json=args.json), args.connect,
-                             timeout_s=args.timeout)
+        result = _plan(service, request, ui, as_json=args.json)
+        try:
+            result = service.fly(result, args.connect, timeout_s=args.timeout)
+        except KeyboardInterrupt:
+            ui.warn("stopped following the flight: the vehicle may still be armed in AUTO")
+            raise
     _show(ui, result, as_json=args.json)
     return 0
 
@@ -138,7 +147,7 @@ def run_demo(args: argparse.Namespace, ui: Ui) -> int:
 
 def _show(ui: Ui, result: PlanResult, *, as_json: bool) -> None:
     if as_json:
-        ui.out.print_json(json.dumps(result_json(result), allow_nan=False))
+        ui.print_json(result_json(result))
         return
     ui.out.print(summary_table(result))
     ui.out.print(legs_table(result))

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from gcs_planner.cli.ui import Ui
+from gcs_planner.cli.ui import METRES, Ui
 from gcs_planner.errors import InputError
 from gcs_planner.mission.files import load_mission
 from gcs_planner.mission.track import flight_track, track_array
@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                "and vertical profile of a .waypoints/.plan mission")
     mission.add_argument("file", type=Path)
     mission.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
-    mission.add_argument("--clearance", type=float, default=10.0,
+    mission.add_argument("--clearance", type=METRES, default=10.0,
                          help="required clearance in metres, marked on both plots (default 10)")
     mission.add_argument("--map", type=Path, help="map PNG (default FILE-map.png)")
     mission.add_argument("--profile", type=Path, help="profile PNG (default FILE-profile.png)")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from typing import Any
 
@@ -104,7 +103,7 @@ def _info(args: argparse.Namespace, ui: Ui) -> int:
     summaries = [dem_summary(d) for d in _tiles(load_dem(args.file))]
     if args.json:
         data: Any = summaries if len(summaries) > 1 else summaries[0]
-        ui.out.print_json(json.dumps(data, allow_nan=False))
+        ui.print_json(data)
     elif len(summaries) == 1:
         ui.out.print(info_table(summaries[0]))
     else:
@@ -128,7 +127,7 @@ def height_answer(terrain: Dem | TileSet, lat: float, lon: float) -> dict[str, A
 def _height(args: argparse.Namespace, ui: Ui) -> int:
     answer = height_answer(load_dem(args.file), args.lat, args.lon)
     if args.json:
-        ui.out.print_json(json.dumps(answer))
+        ui.print_json(answer)
     elif answer["status"] == "ok":
         ui.out.print(f"{answer['height_m']:.1f} m")
     elif answer["status"] == "void":

@@ -24,8 +24,8 @@ from gcs_planner.fileio import write_text_atomic
 from gcs_planner.progress import ProgressEvent, ProgressFn
 from gcs_planner.request import MAX_AGENTS
 
-__all__ = ["Ui", "int_at_least", "float_in", "write_json_atomic", "stage_progress", "STAGE_LABELS",
-           "MAX_AGENTS"]
+__all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
+           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS"]
 
 
 class Ui:
@@ -41,6 +41,10 @@ class Ui:
         self.err.print(f"[bold red]error:[/] {message}", markup=True, highlight=False,
                        soft_wrap=True)
 
+    def print_json(self, data: Any) -> None:
+        """One JSON document on stdout for scripts (NaN is refused, as JSON has none)."""
+        self.out.print_json(json.dumps(data, allow_nan=False))
+
     def warn(self, message: str) -> None:
         if not self.quiet:
             self.err.print(f"[yellow]warning:[/] {message}", soft_wrap=True)
@@ -51,10 +55,8 @@ class Ui:
         if self.quiet:
             yield lambda event: None
             return
-        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                   TextColumn("{task.fields[info]}"), TimeElapsedColumn(),
-                   TimeRemainingColumn())
-        with Progress(*columns, console=self.err, transient=True) as bar:
+        with Progress(*_columns("{task.description}"), TimeRemainingColumn(), console=self.err,
+                      transient=True) as bar:
             task = bar.add_task(description, total=total, info="")
 
             def update(event: ProgressEvent) -> None:
@@ -62,6 +64,12 @@ class Ui:
                 bar.update(task, completed=event.done, total=event.total, info=info)
 
             yield update
+
+
+def _columns(description: str) -> tuple[Any, ...]:
+    """The columns every progress bar shows: what, bar, done/total, best cost or item, time."""
+    return (TextColumn(description), BarColumn(), MofNCompleteColumn(),
+            TextColumn("{task.fields[info]}"), TimeElapsedColumn())
 
 
 STAGE_LABELS = {"optimize": "Planning", "refine": "Polishing", "report": "Checking terrain",
@@ -75,9 +83,7 @@ def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
     if ui.quiet:
         yield lambda event: None
         return
-    columns = (TextColumn("{task.description:<17}"), BarColumn(), MofNCompleteColumn(),
-               TextColumn("{task.fields[info]}"), TimeElapsedColumn())
-    with Progress(*columns, console=ui.err) as bar:
+    with Progress(*_columns("{task.description:<17}"), console=ui.err) as bar:
         tasks: dict[str, Any] = {}
 
         def update(event: ProgressEvent) -> None:
@@ -113,6 +119,12 @@ def float_in(low: float | None = None, high: float | None = None, *, what: str =
 
     parse.__name__ = what
     return parse
+
+
+SECONDS = float_in(0.0, what="a number of seconds", low_open=True)
+SPEEDUP = float_in(0.0, what="a speed-up factor", low_open=True)
+PROBABILITY = float_in(0.0, 1.0, what="a probability", high_open=True)
+METRES = float_in(0.0, what="a number of metres")
 
 
 def _range(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:

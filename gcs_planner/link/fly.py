@@ -73,7 +73,8 @@ def fly_mission(link: VehicleLink, last_seq: int, *, timeout_s: float,
             left = end - link.clock()
             if left <= 0:
                 raise OperationError(f"item {last_seq} not reached within {timeout_s:g} s "
-                                     f"(reached {reached})", stage="fly", result="TIMEOUT")
+                                     f"(reached {reached}); the vehicle is still armed in "
+                                     "AUTO: take control", stage="fly", result="TIMEOUT")
             try:
                 msg = inbox.get(timeout=min(left, 0.2))
             except queue.Empty:
