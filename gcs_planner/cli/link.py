@@ -65,7 +65,7 @@ def _register_sim(subparsers: Any) -> None:
                          help=f"{name} probability per packet, each direction")
     sim.add_argument("--delay", type=int_at_least(0), default=0, metavar="MS",
                      help="delay of every packet in milliseconds")
-    sim.add_argument("--seed", type=int, default=0, help="seed of the fault shim")
+    sim.add_argument("--seed", type=int_at_least(0), default=0, help="seed of the fault shim")
     sim.add_argument("--capacity", type=int_at_least(1), default=None, metavar="N",
                      help="most items the vehicle stores (more: NO_SPACE)")
     sim.add_argument("--speedup", type=SPEEDUP, default=1.0, metavar="K",
