@@ -10,7 +10,6 @@ import numpy as np
 from gcs_planner.mission import BuildOptions, Finish, Firmware, Home, Mission, build_mission
 from gcs_planner.mission.items import MissionItem
 
-EXAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "mavlink" / "examples"
 HOME = Home.from_deg(46.518, 6.566, 412.0)
 NODES = np.array([
     [46.5180000, 6.5660000, 450.0],

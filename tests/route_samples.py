@@ -1,13 +1,11 @@
 """Generated DEMs and requests shared by the route-planning tests."""
 
-from pathlib import Path
 
 import numpy as np
 
 from gcs_planner.planning.route import Endpoint, RouteRequest
 from gcs_planner.terrain.dem import Dem
 
-SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "terrain-samples"
 STEP = 1.0 / 1200.0  # 3 arc-seconds, ~91 m at 10 N
 LAT0, LON0 = 10.05, 20.0  # north-west post
 RIDGE_LON = 20.05

@@ -1,14 +1,12 @@
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from shared_data import terrain_sample
 
 from gcs_planner.terrain.clearance import leg_clearance, sample_legs
 from gcs_planner.terrain.dem import Dem, TileSet, local_radii_m
 from gcs_planner.terrain.srtm import read_hgt
-
-SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "terrain-samples"
 
 RIDGE_LON, BASE_M, CREST_M = 7.05, 500.0, 800.0
 STEP_DEG = 0.001  # ~111 m north-south, ~79 m east-west at 45 N
@@ -135,9 +133,7 @@ def test_sample_legs_interpolates_position_and_altitude_linearly():
 
 
 def test_real_leg_over_mount_washington():
-    path = SAMPLES / "N44W072.hgt"
-    if not path.is_file():
-        pytest.skip(f"real DEM sample not available: {path}")
+    path = terrain_sample("N44W072.hgt")
     dem = read_hgt(path)
     result = leg_clearance([(44.27083, -71.36, 2000.0), (44.27083, -71.25, 2000.0)], dem)
     # The SRTM3 maximum of the tile, 1908 m, is the post at 44.27083 N 71.30333 W.

@@ -7,12 +7,12 @@ import shutil
 
 import pytest
 from mission_samples import (
-    EXAMPLES,
     RIDGE_HOME,
     ridge_dem,
     ridge_mission,
     write_ridge_hgt,
 )
+from shared_data import MAVLINK_EXAMPLES as EXAMPLES
 
 from gcs_planner.cli import main
 from gcs_planner.mission import AltitudeFrame, BuildOptions, Finish, build_mission, save_mission

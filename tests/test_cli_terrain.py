@@ -5,14 +5,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from rich.console import Console
+from shared_data import terrain_sample
 
 from gcs_planner.cli import main
 from gcs_planner.cli.terrain import dem_summary, height_answer, info_table, tiles_table
 from gcs_planner.terrain.dem import Dem
 from gcs_planner.terrain.io import load_dem
 from gcs_planner.terrain.srtm import write_hgt
-
-SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "terrain-samples"
 
 
 @pytest.fixture
@@ -102,8 +101,6 @@ def test_height_answer_distinguishes_void_from_outside():
 
 
 def test_real_tile_height_from_the_command_line(capsys):
-    path = SAMPLES / "N44W072.hgt"
-    if not path.is_file():
-        pytest.skip(f"real DEM sample not available: {path}")
+    path = terrain_sample("N44W072.hgt")
     code, out, _ = run(capsys, "terrain", "height", str(path), "44.1756325", "-71.5965699")
     assert (code, out.strip()) == (0, "804.6 m")

@@ -3,6 +3,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tifffile
+from shared_data import terrain_sample
 
 from gcs_planner.errors import InputError
 from gcs_planner.terrain import geotiff
@@ -10,16 +11,9 @@ from gcs_planner.terrain.dem import Dem
 from gcs_planner.terrain.geotiff import read_geotiff, write_geotiff
 from gcs_planner.terrain.srtm import read_hgt
 
-SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "terrain-samples"
 COPERNICUS = "Copernicus_DSM_10_N45_00_E005_00_DEM.tif"
 
 
-def sample(name: str) -> Path:
-    path = SAMPLES / name
-    if not path.is_file():
-        pytest.skip(f"real DEM sample not available: {path} (shared/terrain-samples is "
-                    "outside the repository)")
-    return path
 
 
 def geokeys(*pairs: tuple[int, int]) -> list[int]:
@@ -190,8 +184,8 @@ def test_lzw_without_imagecodecs_gives_one_clear_line(tmp_path, monkeypatch):
 
 
 def test_real_n43e006_hgt_and_tiff_agree_everywhere():
-    hgt = read_hgt(sample("N43E006.hgt"))
-    tif = read_geotiff(sample("N43E006.tiff"))
+    hgt = read_hgt(terrain_sample("N43E006.hgt"))
+    tif = read_geotiff(terrain_sample("N43E006.tiff"))
     np.testing.assert_array_equal(tif.heights, hgt.heights)
     # Tiepoints in the file are rounded to 9 decimals: positions agree to ~1e-9 degree.
     for a, b in [(tif.lat0, hgt.lat0), (tif.lon0, hgt.lon0), (tif.dlat, hgt.dlat)]:
@@ -206,7 +200,7 @@ def test_real_n43e006_hgt_and_tiff_agree_everywhere():
 
 
 def test_real_copernicus_point_tile_has_its_peak_at_the_stated_place():
-    dem = read_geotiff(sample(COPERNICUS))
+    dem = read_geotiff(terrain_sample(COPERNICUS))
     assert dem.shape == (500, 500) and dem.void_count == 0
     assert "EGM2008" in dem.vertical_datum
     row, col = np.unravel_index(np.argmax(dem.heights), dem.shape)

@@ -9,7 +9,8 @@ import math
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from mission_samples import EXAMPLES, assert_missions_equal, sample_mission
+from mission_samples import assert_missions_equal, sample_mission
+from shared_data import MAVLINK_EXAMPLES as EXAMPLES
 from test_mission_waypoints import _mission_strategy
 
 from gcs_planner.errors import InputError

@@ -7,7 +7,6 @@ import math
 
 import pytest
 from mission_samples import (
-    EXAMPLES,
     HOME,
     NODES,
     RIDGE_LON,
@@ -16,6 +15,7 @@ from mission_samples import (
     ridge_mission,
     sample_mission,
 )
+from shared_data import MAVLINK_EXAMPLES as EXAMPLES
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission import AltitudeFrame, Firmware

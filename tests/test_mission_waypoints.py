@@ -9,7 +9,8 @@ import re
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from mission_samples import EXAMPLES, HOME, assert_missions_equal, sample_mission
+from mission_samples import HOME, assert_missions_equal, sample_mission
+from shared_data import MAVLINK_EXAMPLES as EXAMPLES
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission import Finish, Firmware, Mission

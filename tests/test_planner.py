@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from route_samples import SAMPLES, ridge_request
+from route_samples import ridge_request
+from shared_data import TERRAIN_SAMPLES as SAMPLES
 
 from gcs_planner.planning import planner
 from gcs_planner.planning.planner import RoutePlan, plan_route

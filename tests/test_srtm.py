@@ -1,21 +1,11 @@
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
+from shared_data import terrain_sample
 
 from gcs_planner.errors import InputError
 from gcs_planner.terrain.srtm import hgt_bytes, parse_hgt_name, read_hgt, write_hgt
-
-SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "terrain-samples"
-
-
-def sample(name: str) -> Path:
-    path = SAMPLES / name
-    if not path.is_file():
-        pytest.skip(f"real DEM sample not available: {path} (shared/terrain-samples is "
-                    "outside the repository)")
-    return path
 
 
 def ramp(side: int) -> np.ndarray:
@@ -118,7 +108,7 @@ def test_encoder_refuses_wrong_size_and_out_of_range_heights():
 
 
 def test_real_n44w072_matches_srtm_py_expectations():
-    dem = read_hgt(sample("N44W072.hgt"))
+    dem = read_hgt(terrain_sample("N44W072.hgt"))
     assert dem.height(44.0, -72.0) == 341.0
     assert 801.0 <= dem.height(44.1756325, -71.5965699) <= 814.0
     assert dem.height(44.1756325, -71.5965699) == pytest.approx(804.6, abs=0.05)
