@@ -22,10 +22,6 @@ QUICK = Timeouts(ack_s=0.1, retries=5, idle_s=0.8, item_retry_s=0.02, error_grac
 """GCS timeouts scaled to loopback; still longer than the FAST vehicle re-requests."""
 
 
-free_port = free_udp_port
-"""Kept under its old name for the tests that import it from here."""
-
-
 def waypoints(n: int, firmware: Firmware = Firmware.ARDUPILOT, *, alt_m: float = 500.0
               ) -> Mission:
     """A neutral mission of ``n`` AMSL waypoints with distinct, exact values."""

@@ -1,14 +1,18 @@
-"""``gcs-planner upload/download/clear`` against the simulator, and their bad-input lines."""
+"""``gcs-planner upload/download/clear/sim`` against the simulator: results, JSON, bad input."""
 
 from __future__ import annotations
 
 import io
+import json
 
-from link_fixtures import FAST, free_port, waypoints
+import pytest
+from link_fixtures import FAST, waypoints
 from rich.console import Console
 
 from gcs_planner.cli import main
 from gcs_planner.cli.link import run_upload
+from gcs_planner.link import free_udp_port
+from gcs_planner.link.sim import SimVehicle
 from gcs_planner.mission import Firmware, save_mission
 
 
@@ -45,7 +49,7 @@ def test_upload_failure_is_one_line_exit_1_and_says_what_the_vehicle_holds(
 def test_bad_inputs_give_one_line_and_a_nonzero_exit(tmp_path, capsys):
     broken = tmp_path / "bad.waypoints"
     broken.write_text("QGC WPL 110\n0\t1\tx\n")
-    port = free_port()
+    port = free_udp_port()
     cases = [
         (["upload", str(broken), "--connect", f"udpout:127.0.0.1:{port}"], 2),
         (["clear", "--connect", "udpin:8.8.8.8:9"], 2),
@@ -70,3 +74,60 @@ def test_upload_progress_bar_renders_on_the_ui_console(sim_udp, tmp_path):
     args = build_parser().parse_args(["upload", str(path), "--connect", conn])
     assert run_upload(args, ui) == 0
     assert "Upload" in err.getvalue()
+
+
+def test_json_results_say_what_the_result_line_says(sim_udp, tmp_path, capsys):
+    _, _, conn = sim_udp(FAST[Firmware.PX4])
+    path = tmp_path / "m.plan"
+    save_mission(waypoints(4, Firmware.PX4), path)
+    link = ["--connect", conn, "--timeout", "3", "--json"]
+    code, out, err = _run(["upload", str(path), *link], capsys)
+    assert code == 0, err
+    assert json.loads(out) == {"command": "upload", "file": str(path), "count": 4,
+                               "firmware": "PX4", "acked": True, "verified": True}
+    back = tmp_path / "back.waypoints"
+    code, out, err = _run(["download", *link, "--out", str(back)], capsys)
+    assert code == 0 and back.exists(), err
+    assert json.loads(out) == {"command": "download", "file": str(back), "count": 4,
+                               "firmware": "PX4"}
+    code, out, err = _run(["clear", *link], capsys)
+    assert code == 0, err
+    assert json.loads(out) == {"command": "clear", "cleared": True, "firmware": "PX4"}
+
+
+@pytest.mark.parametrize("out, problem", [("nonexistent/dir/x.waypoints", "does not exist"),
+                                          ("file.txt/x.plan", "is not a folder")])
+def test_download_checks_the_output_folder_before_connecting(tmp_path, capsys, out, problem):
+    (tmp_path / "file.txt").write_text("")
+    target = tmp_path / out
+    # nothing listens on the port: reaching the connection would fail with exit code 1
+    argv = ["download", "--connect", f"udpout:127.0.0.1:{free_udp_port()}", "--timeout",
+            "0.3", "--out", str(target)]
+    code, stdout, err = _run(argv, capsys)
+    assert code == 2 and stdout == "", err
+    assert f"{target}: field 'out': folder" in err and problem in err
+    assert len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["clear", "--connect", "udpin:127.0.0.1:99999"], "'udpin:127.0.0.1:99999': expected"),
+    (["clear", "--connect", "bogus"], "'bogus': expected udpin:HOST:PORT"),
+    (["sim", "--listen", "udpin:127.0.0.1:99999"], "field 'listen'"),
+])
+def test_connection_that_cannot_open_is_one_line_exit_2(capsys, argv, expected):
+    code, out, err = _run(argv, capsys)
+    assert code == 2 and out == "", err
+    assert expected in err and "pyserial" not in err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("error:")
+
+
+def test_sim_exits_1_with_one_line_when_its_thread_dies(monkeypatch, capsys):
+    def broken(self, now):
+        raise ZeroDivisionError("boom")
+
+    monkeypatch.setattr(SimVehicle, "on_tick", broken)
+    code, _, err = _run(["sim", "--listen", f"udpin:127.0.0.1:{free_udp_port()}"], capsys)
+    assert code == 1
+    lines = err.strip().splitlines()
+    assert lines[-1] == "error: sim: the simulated vehicle stopped: ZeroDivisionError: boom"
+    assert len([line for line in lines if line.startswith("error:")]) == 1
