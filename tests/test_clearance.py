@@ -47,6 +47,12 @@ def test_crest_on_a_sample_gives_the_exact_clearance():
     assert result.min_fraction[0] == 0.5
 
 
+def test_highest_agl_is_over_the_plain_beside_the_ridge():
+    # the leg starts and ends over the 500 m plain: 400 m above it at 900 m AMSL
+    result = leg_clearance([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)], ridge_dem())
+    assert result.max_agl_m[0] == pytest.approx(400.0)
+
+
 def test_climbing_leg_reports_lowest_point_not_the_crest():
     dem = ridge_dem()
     # From 520 m over the plain (20 m AGL) up to 1400 m beyond the ridge.

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs_planner.terrain.clearance import PathClearance, leg_clearance, sample_legs
+from gcs_planner.terrain.clearance import PathClearance, leg_clearance
 from gcs_planner.terrain.dem import Terrain
 
 __all__ = ["SegmentReport", "Limits", "segment_reports", "verdict", "turn_angles_deg"]
@@ -65,12 +65,6 @@ def turn_angles_deg(xy: FloatArray) -> FloatArray:
     return out
 
 
-def _max_agl(geodetic: FloatArray, terrain: Terrain, step_m: float) -> FloatArray:
-    """(L,) highest height above the DEM along each leg (NaN samples ignored)."""
-    s = sample_legs(geodetic, step_m=step_m)
-    agl = s.alt_amsl_m - terrain.height(s.lat, s.lon)
-    return np.fmax.reduceat(np.where(np.isnan(agl), -np.inf, agl), s.starts)
-
 
 def segment_reports(route_xyz: FloatArray, geodetic: FloatArray,
                     terrain: Terrain) -> tuple[tuple[SegmentReport, ...], PathClearance]:
@@ -83,7 +77,7 @@ def segment_reports(route_xyz: FloatArray, geodetic: FloatArray,
     turns = turn_angles_deg(route_xyz[:, :2])
     leg_turn = np.maximum(turns[:-1], turns[1:])
     climb = np.degrees(np.arctan2(np.abs(np.diff(geodetic[:, 2])), clear.horizontal_m))
-    top = _max_agl(geodetic, terrain, clear.step_m)
+    top = clear.max_agl_m
     reports = tuple(
         SegmentReport(i, float(clear.length_m[i]), float(clear.horizontal_m[i]),
                       float(clear.min_clearance_m[i]), float(clear.min_lat[i]),

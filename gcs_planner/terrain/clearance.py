@@ -72,6 +72,7 @@ class PathClearance:
     n_samples : samples taken on the leg (ends included).
     unknown : True if any sample fell on a void or outside the DEM (clearance not proven).
     step_m : the largest spacing allowed between samples, metres.
+    max_agl_m : highest ``alt_amsl_m - ground`` over the leg's known samples, metres.
     """
 
     min_clearance_m: FloatArray
@@ -84,6 +85,7 @@ class PathClearance:
     n_samples: IntArray
     unknown: BoolArray
     step_m: float
+    max_agl_m: FloatArray  # (L,) highest height above the DEM on the leg (-inf: no data)
 
     @property
     def n_legs(self) -> int:
@@ -214,4 +216,5 @@ def leg_clearance(
         horizontal_m=s.horizontal_m, length_m=_frozen(np.hypot(s.horizontal_m, climb), float),
         n_samples=_frozen(np.diff(np.append(s.starts, clear.size)), np.intp),
         unknown=_frozen(np.logical_or.reduceat(bad, s.starts), bool), step_m=step,
+        max_agl_m=_frozen(np.fmax.reduceat(np.where(bad, -np.inf, clear), s.starts), float),
     )
