@@ -7,6 +7,7 @@ its own ``numpy.random.Generator``, so run b of a batch equals a single run with
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
@@ -55,13 +56,16 @@ class Draws:
         Each generator fills one contiguous block with a single call (its stream is the same
         as with one call per shape), which saves numpy's per-call overhead on small draws.
         """
-        sizes = [int(np.prod(shape)) for shape in shapes]
-        block = np.empty((len(self.rngs), sum(sizes)))
+        runs = len(self.rngs)
+        sizes = [math.prod(shape) for shape in shapes]  # math.prod: np.prod costs ~4 us here
+        block = np.empty((runs, sum(sizes)))
         for row, rng in zip(block, self.rngs, strict=True):
             rng.random(out=row)
-        bounds = np.cumsum([0, *sizes])
-        return tuple(block[:, a:b].reshape(len(self.rngs), *shape)
-                     for a, b, shape in zip(bounds[:-1], bounds[1:], shapes, strict=True))
+        parts, start = [], 0
+        for size, shape in zip(sizes, shapes, strict=True):
+            parts.append(block[:, start:start + size].reshape(runs, *shape))
+            start += size
+        return tuple(parts)
 
 
 Sampler = Callable[[Draws, int, FloatArray, FloatArray], FloatArray]

@@ -73,6 +73,9 @@ def masses(F: FloatArray) -> FloatArray:
     # m_i = (f_i - worst)/(best - worst); the denominator cancels in M_i = m_i / sum m_j
     m = F.max(axis=-1, keepdims=True) - F
     total = m.sum(axis=-1, keepdims=True)
+    if total.all():  # the usual case: skip the equal-costs branch and its extra calls
+        m /= total
+        return m
     flat = total == 0  # all agents equal: every mass 1/N, as the reference code does
     return np.where(flat, 1.0 / F.shape[-1], m / np.where(flat, 1.0, total))
 
