@@ -126,30 +126,32 @@ class PlannerService:
     def upload(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0
                ) -> PlanResult:
         """Upload and verify the mission; raises OperationError unless verified."""
-        from gcs_planner.link import Timeouts, VehicleLink, upload_mission
-
-        _require_safe(result, "upload")
-        with VehicleLink.open(connection) as link:
-            link.wait_vehicle(timeout_s)
-            report = upload_mission(link, result.mission, verify=True,
-                                    timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
-        return dataclasses.replace(result, upload=report)
+        with self._uploaded(result, connection, timeout_s, "upload") as (_, _, report):
+            return dataclasses.replace(result, upload=report)
 
     def fly(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
             flight_timeout_s: float | None = None) -> PlanResult:
         """Upload, verify, arm, AUTO, and follow the flight until the last item is reached."""
-        from gcs_planner.link import Timeouts, VehicleLink, fly_mission, for_vehicle, upload_mission
+        from gcs_planner.link import fly_mission, for_vehicle
 
-        _require_safe(result, "fly")
-        with VehicleLink.open(connection) as link:
-            vehicle = link.wait_vehicle(timeout_s)
-            report = upload_mission(link, result.mission, verify=True,
-                                    timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
+        with self._uploaded(result, connection, timeout_s, "fly") as (link, vehicle, report):
             last = for_vehicle(result.mission, vehicle)[-1].seq
             limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
             log = fly_mission(link, last, timeout_s=limit, progress=self.progress)
         return dataclasses.replace(result, upload=report, flight=log)
 
+    @contextmanager
+    def _uploaded(self, result: PlanResult, connection: str, timeout_s: float,
+                  action: str) -> Iterator[tuple]:
+        """An open link to the vehicle that now holds the verified mission (safe plans only)."""
+        from gcs_planner.link import Timeouts, VehicleLink, upload_mission
+
+        _require_safe(result, action)
+        with VehicleLink.open(connection) as link:
+            vehicle = link.wait_vehicle(timeout_s)
+            report = upload_mission(link, result.mission, verify=True,
+                                    timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
+            yield link, vehicle, report
 
 def load_terrain(request: MissionRequest) -> tuple[Terrain, str]:
     """The request's DEM (file or folder), paper map, or the embedded default tile."""
