@@ -3,7 +3,9 @@
 Usage: python bench/optimizer_speed.py [--iterations 3000] [--repeats 3] [--batch 10]
        [--planes 11 21 41] [--agents 50 100] [--algorithms MFO GSA CGSA]
 
-Each figure is the median over ``--repeats`` measurements on the complex paper map.
+Each figure is the median over ``--repeats`` measurements on the complex paper map, after a
+warm-up run: the compiled kernels load once per process (or compile on the very first use
+after installing), and the script prints that one-time cost first.
 """
 
 from __future__ import annotations
@@ -59,6 +61,14 @@ def main() -> None:
     parser.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS))
     args = parser.parse_args()
     env = complex_environment()
+    console = Console()
+    started = time.perf_counter()
+    warm_up = paper_problem(env, Table1Settings(planes=args.planes[0]))
+    for algorithm in args.algorithms:
+        measure(warm_up, algorithm, Budget(5, 4), 1, 0)
+        measure(warm_up, algorithm, Budget(5, 4), 2, 0)
+    console.print(f"one-time kernel load (compile on first use): "
+                  f"{time.perf_counter() - started:.2f} s")
     table = Table(title=f"Seconds per run, T = {args.iterations}, median of {args.repeats}")
     for column in ("algorithm", "n", "N", "single s", "cost share", f"batched ({args.batch}) s/run",
                    "cost share"):
@@ -73,7 +83,7 @@ def main() -> None:
                            for r in range(args.repeats)]
                 table.add_row(algorithm, str(n), str(agents),
                               *_cells(single), *_cells(batched))
-    Console().print(table)
+    console.print(table)
 
 
 def _cells(samples: list[tuple[float, float]]) -> tuple[str, str]:

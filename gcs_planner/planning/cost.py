@@ -8,11 +8,13 @@ compared with the thresholds in degrees; the penalty ``k * angle`` uses ``units`
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 __all__ = ["CostConfig", "CostBreakdown", "path_cost", "segment_cost", "height_excess",
@@ -166,8 +168,7 @@ def segment_cost(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatAr
                  config: CostConfig, excess_offset: float = 0.0) -> CostBreakdown:
     """F1..F4 of M paths from their segments' extents and their checked points' height excess.
 
-    The layout is quantity first, paths last, so every row is contiguous over the paths:
-    numpy's SIMD loops (arctan2 above all) only run on contiguous operands.
+    The layout is quantity first, paths last: row ``s`` of ``dy`` holds segment s of every path.
 
     Parameters
     ----------
@@ -180,55 +181,56 @@ def segment_cost(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatAr
     -------
     CostBreakdown with arrays of shape ``(M,)``.
     """
-    segments = dy.shape[0]
-    dx = dx[:, None]
-    # One buffer holds every thresholded quantity [turns | climbs | height excess] so that the
-    # masking and the three sums are one numpy call each: the arrays are small and numpy's
-    # per-call overhead dominates.
-    q = np.empty((2 * segments - 1 + excess.shape[0], dy.shape[1]))
-    turns, climbs = q[:segments - 1], q[segments - 1:2 * segments - 1]
-    # eq. (15): dx > 0, so headings lie in (-90, 90) deg and the turn is their difference
-    heading = np.arctan2(dy, dx)
-    np.subtract(heading[1:], heading[:-1], out=turns)
-    horizontal = dy * dy
-    horizontal += dx * dx
-    length = dz * dz
-    length += horizontal
-    length = np.sqrt(length, out=length).sum(axis=0)  # eqs. (12)-(13)
-    np.arctan2(dz, np.sqrt(horizontal, out=horizontal), out=climbs)  # eq. (19)
-    np.abs(q[:2 * segments - 1], out=q[:2 * segments - 1])
-    q[2 * segments - 1:] = excess
-    q *= q > _limits(segments, excess.shape[0], config)  # eqs. (16), (20), (22)-(23)
-    sums = _group_sums(q, segments - 1, 2 * segments - 1)
-    if excess_offset:
-        sums[2] += excess_offset
-    sums *= _weights(config)
-    turn, climb, height = sums
-    return CostBreakdown(length + turn + climb + height, length, turn, climb, height)
+    total, length, turn, climb, height = _segment_sums(
+        dx, dy, dz, excess, config.max_turn_rad, config.max_climb_rad, _weights(config),
+        excess_offset)
+    return CostBreakdown(total, length, turn, climb, height)
 
 
-def _group_sums(q: FloatArray, first: int, second: int) -> FloatArray:
-    """(3, M) sums of ``q[:first]``, ``q[first:second]`` and ``q[second:]``."""
-    if first > 0:  # reduceat takes an empty group's sum from the next row, not 0
-        return np.add.reduceat(q, [0, first, second], axis=0)
-    return np.stack([np.zeros(q.shape[1]), q[first:second].sum(axis=0),
-                     q[second:].sum(axis=0)])
+@njit(cache=True, nogil=True)
+def _segment_sums(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatArray,
+                  max_turn: float, max_climb: float, weights: FloatArray,
+                  excess_offset: float) -> FloatArray:  # pragma: no cover - compiled
+    """(5, M) rows F, F1, F2, F3, F4 of ``segment_cost``, in one compiled pass over the paths.
 
-
-@lru_cache(maxsize=64)
-def _limits(segments: int, points: int, config: CostConfig) -> FloatArray:
-    """(rows, 1) thresholds of the buffer of ``segment_cost``: turn, climb (radians), 0 m."""
-    limits = np.zeros((2 * segments - 1 + points, 1))
-    limits[:segments - 1] = config.max_turn_rad
-    limits[segments - 1:2 * segments - 1] = config.max_climb_rad
-    limits.setflags(write=False)
-    return limits
+    Compiled, not numpy: at the paper's sizes (10 segments, 50 paths) numpy's per-call
+    overhead was most of the optimizer's time. The limits are tested on cosines and tangents,
+    so ``atan2`` only runs for the angles that are penalized.
+    """
+    segments, paths = dy.shape
+    cos_turn, tan_climb = math.cos(max_turn), math.tan(max_climb)
+    out = np.empty((5, paths))
+    for m in range(paths):
+        length = turn = climb = 0.0
+        previous = 0.0  # horizontal length of the previous segment
+        for s in range(segments):
+            squared = dx[s] * dx[s] + dy[s, m] * dy[s, m]
+            horizontal = math.sqrt(squared)
+            length += math.sqrt(squared + dz[s, m] * dz[s, m])  # eqs. (12)-(13)
+            if abs(dz[s, m]) > horizontal * tan_climb:  # eqs. (19)-(20): climb over its limit
+                climb += math.atan2(abs(dz[s, m]), horizontal)
+            if s > 0:  # eqs. (15)-(16): the angle between consecutive horizontal directions
+                dot = dx[s - 1] * dx[s] + dy[s - 1, m] * dy[s, m]
+                if dot < previous * horizontal * cos_turn:
+                    cross = dx[s - 1] * dy[s, m] - dy[s - 1, m] * dx[s]
+                    turn += math.atan2(abs(cross), dot)
+            previous = horizontal
+        height = excess_offset
+        for e in range(excess.shape[0]):  # eqs. (22)-(23)
+            if excess[e, m] > 0.0:
+                height += excess[e, m]
+        turn *= weights[0]
+        climb *= weights[1]
+        height *= weights[2]
+        out[0, m] = length + turn + climb + height
+        out[1, m], out[2, m], out[3, m], out[4, m] = length, turn, climb, height
+    return out
 
 
 @lru_cache(maxsize=64)
 def _weights(config: CostConfig) -> FloatArray:
-    """(3, 1) penalty weights of turn (eq. 17), climb (eq. 21) and height (eq. 24)."""
+    """Penalty weights of turn (eq. 17), climb (eq. 21) and height (eq. 24), per rad or m."""
     scale = config.penalty_scale
-    weights = np.array([[config.k_turn * scale], [config.k_climb * scale], [config.k_height]])
+    weights = np.array([config.k_turn * scale, config.k_climb * scale, config.k_height])
     weights.setflags(write=False)
     return weights

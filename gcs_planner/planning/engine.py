@@ -83,7 +83,7 @@ class Algorithm(Protocol):
 
     name: str
 
-    def init(self, X: FloatArray, iterations: int) -> Any:
+    def init(self, X: FloatArray, iterations: int, draws: Draws) -> Any:
         """State for a run of ``iterations`` generations from the initial population X."""
 
     def ask(self, state: Any, lower: FloatArray, upper: FloatArray, draws: Draws) -> FloatArray:
@@ -118,7 +118,7 @@ def minimize_batch(problem: Problem, algorithm: Algorithm, budget: Budget, *,
     if X0.shape != (len(draws.rngs), budget.agents, lower.size):
         raise ValueError(f"sampler returned shape {X0.shape}, expected "
                          f"{(len(draws.rngs), budget.agents, lower.size)}")
-    state = algorithm.init(X0, iterations)
+    state = algorithm.init(X0, iterations, draws)
     runs = len(draws.rngs)
     best_x = np.empty((runs, lower.size))
     best_f = np.full(runs, np.inf)

@@ -14,15 +14,18 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from gcs_planner.planning.chaos import kbest_schedule, sine_map
 from gcs_planner.planning.engine import Draws, Sampler, minimize, uniform_sampler
 from gcs_planner.planning.problem import Problem
 from gcs_planner.planning.result import Budget, RunResult
+from gcs_planner.planning.sfc64 import new_streams, sfc64_fill, sfc64_next
 from gcs_planner.progress import ProgressFn
 
-__all__ = ["GsaConfig", "GsaState", "Gsa", "masses", "gsa_acceleration", "run_gsa", "run_cgsa"]
+__all__ = ["GsaConfig", "GsaState", "Gsa", "masses", "gsa_move", "redraw_outside", "run_gsa",
+           "run_cgsa"]
 
 FloatArray = NDArray[np.float64]
 EPS = float(np.finfo(float).eps)
@@ -61,11 +64,16 @@ class GsaConfig:
 
 @dataclass(frozen=True, slots=True)
 class GsaState:
-    """Positions and velocities, (B, P, D), plus the run's Kbest schedule (T,)."""
+    """Positions and velocities (B, P, D), the Kbest schedule (T,) and every run's stream.
+
+    ``streams`` (B, 4) holds the SFC64 state the compiled moves draw their uniforms from; the
+    moves advance it in place, like a ``Generator``.
+    """
 
     X: FloatArray
     V: FloatArray
     kbest: NDArray[np.intp]
+    streams: NDArray[np.uint64]
 
 
 def masses(F: FloatArray) -> FloatArray:
@@ -80,26 +88,74 @@ def masses(F: FloatArray) -> FloatArray:
     return np.where(flat, 1.0 / F.shape[-1], m / np.where(flat, 1.0, total))
 
 
-def gsa_acceleration(X: FloatArray, X_best: FloatArray, M_best: FloatArray, G: float,
-                     r: FloatArray) -> FloatArray:
-    """Acceleration of every agent towards the Kbest agents (eqs. 5, 7, 8).
+@njit(cache=True, nogil=True)
+def gsa_move(X: FloatArray, V: FloatArray, M: FloatArray, heaviest: NDArray[np.intp],
+             G: float, streams: NDArray[np.uint64], force_per_dim: bool,
+             velocity_per_dim: bool) -> tuple[FloatArray, FloatArray]:  # pragma: no cover
+    """Next positions and velocities (eqs. 5, 7-10), in one compiled pass over the agents.
 
     Parameters
     ----------
-    X : (B, P, D) positions.  X_best : (B, K, D) and M_best : (B, K) the Kbest agents.
-    G : gravitational constant.  r : (B, P, K, D) or (B, P, K, 1) uniform draws.
+    X, V : (B, P, D) positions and velocities.  M : (B, P) normalized masses.
+    heaviest : (B, K) indices of the Kbest agents.  G : gravitational constant.
+    streams : (B, 4) SFC64 states, advanced in place.
+    force_per_dim, velocity_per_dim : a fresh uniform per dimension (the reference code) or
+        one per pair (i, j) and per agent i (the paper's ``rand_j``, ``rand_i``).
 
     Returns
     -------
-    (B, P, D) ``G * sum_j r * M_j (x_j - x_i) / (R_ij + eps)``; an agent's pull on itself is
-    zero because ``x_j - x_i`` is.
+    ``X + v`` and ``v = rand * V + a`` with ``a_i = G sum_j rand M_j (x_j - x_i)/(R_ij + eps)``;
+    an agent's pull on itself is zero because ``x_j - x_i`` is.
+
+    Compiled, not numpy: numpy needs (B, P, K, D) temporaries, about twenty calls and 11,000
+    drawn numbers per iteration, which were most of the optimizer's time at the paper's sizes.
     """
-    diff = X_best[:, None, :, :] - X[:, :, None, :]
-    distance = np.sqrt(np.einsum("bpkd,bpkd->bpk", diff, diff))
-    distance += EPS
-    weight = np.divide((G * M_best)[:, None, :], distance, out=distance)
-    diff *= r
-    return np.einsum("bpkd,bpk->bpd", diff, weight)
+    runs, agents, dim = X.shape
+    X_next, V_next = np.empty_like(X), np.empty_like(V)
+    a, u = np.empty(dim), np.empty(dim)
+    for b in range(runs):
+        s0, s1, s2, s3 = streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3]
+        for i in range(agents):
+            a[:] = 0.0
+            for j in heaviest[b]:
+                # the draws first, so that the arithmetic below runs as plain vector loops
+                s0, s1, s2, s3 = sfc64_fill(u, force_per_dim, s0, s1, s2, s3)
+                squared = 0.0
+                for d in range(dim):
+                    diff = X[b, j, d] - X[b, i, d]
+                    squared += diff * diff
+                weight = G * M[b, j] / (math.sqrt(squared) + EPS)  # eqs. (5), (7)-(8)
+                for d in range(dim):
+                    a[d] += u[d] * (X[b, j, d] - X[b, i, d]) * weight
+            s0, s1, s2, s3 = sfc64_fill(u, velocity_per_dim, s0, s1, s2, s3)
+            for d in range(dim):  # eqs. (9)-(10)
+                v = u[d] * V[b, i, d] + a[d]
+                V_next[b, i, d] = v
+                X_next[b, i, d] = X[b, i, d] + v
+        streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3] = s0, s1, s2, s3
+    return X_next, V_next
+
+
+@njit(cache=True, nogil=True)
+def redraw_outside(X: FloatArray, lower: FloatArray, upper: FloatArray,
+                   streams: NDArray[np.uint64]) -> FloatArray:  # pragma: no cover - compiled
+    """X (B, P, D) with every coordinate outside [lower, upper] re-drawn uniformly inside.
+
+    The reference code's bound handling, with one uniform from the run's stream per
+    coordinate re-drawn.
+    """
+    runs, agents, dim = X.shape
+    out = X.copy()
+    for b in range(runs):
+        s0, s1, s2, s3 = streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3]
+        for i in range(agents):
+            for d in range(dim):
+                if lower[d] <= X[b, i, d] <= upper[d]:
+                    continue
+                u, s0, s1, s2, s3 = sfc64_next(s0, s1, s2, s3)
+                out[b, i, d] = lower[d] + (upper[d] - lower[d]) * u
+        streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3] = s0, s1, s2, s3
+    return out
 
 
 class Gsa:
@@ -109,39 +165,28 @@ class Gsa:
         self.config = config
         self.name = "CGSA" if config.chaos == "sine" else "GSA"
 
-    def init(self, X: FloatArray, iterations: int) -> GsaState:
+    def init(self, X: FloatArray, iterations: int, draws: Draws) -> GsaState:
         c = self.config
         chaos = sine_map(c.sine_x0, c.sine_r, iterations) if c.chaos == "sine" else None
         kbest = kbest_schedule(X.shape[1], iterations, chaos, c.final_percent)
-        return GsaState(X, np.zeros_like(X), kbest)
+        return GsaState(X, np.zeros_like(X), kbest, new_streams(draws.rngs))
 
     def ask(self, state: GsaState, lower: FloatArray, upper: FloatArray,
             draws: Draws) -> FloatArray:
-        X = state.X
         if self.config.bounds == "clip":
-            return np.minimum(np.maximum(X, lower), upper)
-        fresh = draws.random(X.shape[1:])
-        fresh *= upper - lower
-        fresh += lower
-        return np.where((X < lower) | (X > upper), fresh, X)
+            return np.minimum(np.maximum(state.X, lower), upper)
+        return redraw_outside(state.X, lower, upper, state.streams)
 
     def tell(self, state: GsaState, X: FloatArray, F: FloatArray, t: int,
              draws: Draws) -> GsaState:
         c = self.config
-        runs, agents, dim = X.shape
-        k = int(state.kbest[t - 1])
         M = masses(F)
-        rows = np.arange(runs)[:, None]
-        order = np.argsort(-M, axis=-1, kind="stable")[:, :k]  # heaviest first, as MATLAB
-        X_best = X[rows, order]
-        M_best = M[rows, order]
+        k = int(state.kbest[t - 1])
+        heaviest = np.argsort(-M, axis=-1, kind="stable")[:, :k]  # heaviest first, as MATLAB
         G = c.g0 * math.exp(-c.alpha * t / state.kbest.size)
-        r, V = draws.random_parts((agents, k, dim if c.force_rand == "per_dim" else 1),
-                                  (agents, dim if c.velocity_rand == "per_dim" else 1))
-        a = gsa_acceleration(X, X_best, M_best, G, r)
-        V = V * state.V
-        V += a
-        return GsaState(X + V, V, state.kbest)
+        X_next, V_next = gsa_move(X, state.V, M, heaviest, G, state.streams,
+                                  c.force_rand == "per_dim", c.velocity_rand == "per_dim")
+        return GsaState(X_next, V_next, state.kbest, state.streams)
 
 
 def run_gsa(problem: Problem, budget: Budget, config: GsaConfig | None = None, *,

@@ -67,7 +67,7 @@ class Mfo:
     def __init__(self, config: MfoConfig) -> None:
         self.config = config
 
-    def init(self, X: FloatArray, iterations: int) -> MfoState:
+    def init(self, X: FloatArray, iterations: int, draws: Draws) -> MfoState:
         return MfoState(X, np.empty_like(X), np.full(X.shape[:2], np.inf), iterations)
 
     def ask(self, state: MfoState, lower: FloatArray, upper: FloatArray,
