@@ -7,7 +7,6 @@ its own ``numpy.random.Generator``, so run b of a batch equals a single run with
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
@@ -30,8 +29,8 @@ def spawn_generators(seed: int | np.random.SeedSequence,
                      count: int) -> list[np.random.Generator]:
     """``count`` independent generators from one seed (``SeedSequence.spawn``).
 
-    They use the SFC64 bit generator: statistically sound and about 30 % faster than PCG64
-    here, which matters because GSA's random draws are its largest single cost.
+    They use the SFC64 bit generator: statistically sound, about 30 % faster than PCG64 here,
+    and the generator GSA's compiled move continues in registers (``planning.sfc64``).
     """
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     return [np.random.Generator(np.random.SFC64(child)) for child in root.spawn(count)]
@@ -49,23 +48,6 @@ class Draws:
         for row, rng in zip(out, self.rngs, strict=True):  # one call per run, not per agent
             rng.random(out=row)
         return out
-
-    def random_parts(self, *shapes: tuple[int, ...]) -> tuple[FloatArray, ...]:
-        """One (B, *shape) array per shape, filled as consecutive ``random`` calls would be.
-
-        Each generator fills one contiguous block with a single call (its stream is the same
-        as with one call per shape), which saves numpy's per-call overhead on small draws.
-        """
-        runs = len(self.rngs)
-        sizes = [math.prod(shape) for shape in shapes]  # math.prod: np.prod costs ~4 us here
-        block = np.empty((runs, sum(sizes)))
-        for row, rng in zip(block, self.rngs, strict=True):
-            rng.random(out=row)
-        parts, start = [], 0
-        for size, shape in zip(sizes, shapes, strict=True):
-            parts.append(block[:, start:start + size].reshape(runs, *shape))
-            start += size
-        return tuple(parts)
 
 
 Sampler = Callable[[Draws, int, FloatArray, FloatArray], FloatArray]
