@@ -31,7 +31,16 @@ def test_column_profiles_equal_bilinear_ground(env):
     xs = np.array([1.0, 20.25, 133.3, 201.0])
     profiles = ColumnProfiles(env.terrain, xs)
     y = np.random.default_rng(0).uniform(0, 200, (50, 4))
-    np.testing.assert_allclose(profiles.ground(y), env.terrain.ground(xs, y), atol=1e-9)
+    np.testing.assert_allclose(profiles.ground(y.T).T, env.terrain.ground(xs, y), atol=1e-9)
+
+
+def test_column_profiles_clamp_to_the_grid_edges_like_the_grid(env):
+    xs = np.array([1.0, 77.7])
+    profiles = ColumnProfiles(env.terrain, xs)
+    y = np.array([[-500.0, -0.5, 1e9], [-1.0, 250.0, 1e6]])  # (columns, queries)
+    expected = env.terrain.ground(xs[:, None], y)
+    np.testing.assert_allclose(profiles.ground(y), expected, atol=1e-9)
+    assert profiles.ground(y[:, :, None]).shape == (2, 3, 1)
 
 
 def test_too_few_planes_are_refused(env):

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from gcs_planner.planning.cost import (
@@ -67,27 +68,36 @@ class ColumnProfiles:
 
     def __init__(self, grid: HeightGrid, xs: FloatArray) -> None:
         ys = grid.y0 + grid.dy * np.arange(grid.shape[0])
-        columns = grid.ground(np.asarray(xs, dtype=np.float64)[:, None], ys[None, :])
-        self._flat = np.ascontiguousarray(columns).ravel()
-        self._rise = np.append(self._flat[1:] - self._flat[:-1], 0.0)
-        self._rows = grid.shape[0]
-        self._offset = (np.arange(len(xs)) * self._rows).astype(np.intp)
-        self._offset_rows = self._offset[:, None]
-        self._y0, self._dy = grid.y0, grid.dy
+        self._columns = np.ascontiguousarray(
+            grid.ground(np.asarray(xs, dtype=np.float64)[:, None], ys[None, :]))
+        self._y0, self._dy = float(grid.y0), float(grid.dy)
 
-    def ground(self, y: FloatArray, column_axis: int = -1) -> FloatArray:
-        """Ground at ``(xs[k], y[..., k])`` for ``y`` of shape ``(..., len(xs))``.
+    def ground(self, y: FloatArray) -> FloatArray:
+        """Ground at ``(xs[k], y[k, ...])`` for ``y`` of shape ``(len(xs), ...)``."""
+        y = np.asarray(y, dtype=np.float64)
+        flat = y.reshape(self._columns.shape[0], -1)
+        return _column_ground(self._columns, self._y0, self._dy, flat).reshape(y.shape)
 
-        With ``column_axis=0`` the columns run along the first axis instead: ``y[k, ...]``.
-        """
-        fy = np.minimum(np.maximum((y - self._y0) / self._dy, 0.0), self._rows - 1.0)
-        j = np.minimum(fy.astype(np.intp), self._rows - 2)
-        fy -= j
-        j += self._offset if column_axis == -1 else self._offset_rows
-        # (post, rise to the next post) per index: the same bilinear formula, fewer calls
-        fy *= self._rise[j]
-        fy += self._flat[j]
-        return fy
+
+@njit(cache=True, nogil=True)
+def _column_ground(columns: FloatArray, y0: float, dy: float,
+                   y: FloatArray) -> FloatArray:  # pragma: no cover - compiled
+    """(k, M) heights at ``y[k, m]`` on column k: linear between posts, clamped to the ends.
+
+    Compiled: it runs on every cost evaluation, where numpy took nine calls.
+    """
+    count, rows = columns.shape
+    out = np.empty(y.shape)
+    for k in range(count):
+        for m in range(y.shape[1]):
+            f = (y[k, m] - y0) / dy
+            if not f > 0.0:  # below the first post, or NaN
+                f = 0.0
+            elif f > rows - 1.0:
+                f = rows - 1.0
+            j = min(int(f), rows - 2)
+            out[k, m] = columns[k, j] + (f - j) * (columns[k, j + 1] - columns[k, j])
+    return out
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -215,7 +225,7 @@ class PathProblem:
         nodes[:, 1:-1] = X.reshape(paths, self.n_planes - 2, 2).transpose(2, 1, 0)
         d = nodes[:, 1:] - nodes[:, :-1]
         y, z = nodes[0, 1:-1], nodes[1, 1:-1]
-        excess = height_excess(z, self._inner.ground(y, column_axis=0), self.config)
+        excess = height_excess(z, self._inner.ground(y), self.config)
         if self._samples is not None:
             excess = np.concatenate([excess, self._sample_excess(nodes, d)])
         return segment_cost(self._dx, d[0], d[1], excess, self.config, self._end_excess)
@@ -228,7 +238,7 @@ class PathProblem:
         f = self._fractions[:, None]
         samples = nodes[:, :-1, None, :] + d[:, :, None, :] * f  # (2, n-1, S, M)
         shape = (-1, nodes.shape[2])
-        ground = self._samples.ground(samples[0].reshape(shape), column_axis=0)  # type: ignore
+        ground = self._samples.ground(samples[0].reshape(shape))  # type: ignore
         return sample_excess(samples[1].reshape(shape), ground, self.config)
 
     def straight_line(self) -> FloatArray:
