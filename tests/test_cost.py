@@ -58,6 +58,23 @@ def test_climb_above_the_limit_costs_k_times_the_angle():
     assert parts.turn == 0.0
 
 
+def test_angles_exactly_at_their_limit_are_free():
+    assert cost_of([(0, 0, 10), (10, 0, 20), (20, 0, 20)]).climb == 0.0  # 45 deg climb
+    # headings -45 and +45 deg: a 90 deg turn against a 90 deg limit
+    assert cost_of([(0, 10, 10), (10, 0, 10), (20, 10, 10)], max_turn_deg=90.0).turn == 0.0
+    assert cost_of([(0, 10, 10), (10, 0, 10), (20, 10, 10)]).turn == pytest.approx(20.0 * 90.0)
+
+
+def test_nan_heights_make_the_path_infeasible_not_free():
+    nodes = np.array([(0, 0, 10), (10, 0, 10), (20, 0, 10)], dtype=float)
+    ground = np.array([0.0, np.nan, 0.0])
+    parts = path_cost(nodes[:, 0], nodes[:, 1], nodes[:, 2], ground, CostConfig())
+    assert np.isnan(parts.total) and not parts.feasible
+    nodes[1, 1] = np.nan
+    parts = path_cost(nodes[:, 0], nodes[:, 1], nodes[:, 2], np.zeros(3), CostConfig())
+    assert np.isnan(parts.total) and not parts.feasible
+
+
 def test_descent_counts_like_climb():
     up = cost_of([(0, 0, 10), (10, 0, 30), (20, 0, 30)]).climb
     down = cost_of([(0, 0, 30), (10, 0, 10), (20, 0, 10)]).climb

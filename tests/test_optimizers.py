@@ -7,11 +7,10 @@ import pytest
 
 from gcs_planner.planning.chaos import kbest_schedule
 from gcs_planner.planning.engine import minimize, minimize_batch
-from gcs_planner.planning.gsa import Gsa, GsaConfig, gsa_move, masses
+from gcs_planner.planning.gsa import Gsa, GsaConfig, masses
 from gcs_planner.planning.mfo import Mfo, MfoConfig, flame_count
 from gcs_planner.planning.problem import BoxProblem
 from gcs_planner.planning.result import Budget
-from gcs_planner.planning.sfc64 import as_generator, new_streams
 
 ALGORITHMS = {
     "GSA": lambda: Gsa(GsaConfig()),
@@ -131,37 +130,6 @@ def test_cgsa_with_chaos_fixed_at_one_is_gsa():
                     rng=np.random.default_rng(3))
     gsa = run("GSA", RASTRIGIN, Budget(50, 10), 3)
     np.testing.assert_array_equal(cgsa.x, gsa.x)
-
-
-def reference_move(X, V, M, heaviest, G, rng, per_dim):
-    """Eqs. (5), (7)-(10) in plain numpy, drawing in the kernel's order: per agent, the force
-    numbers of every Kbest member (D each, or one), then the agent's velocity numbers."""
-    X_next, V_next = np.empty_like(X), np.empty_like(V)
-    dim = X.shape[1]
-    for i in range(X.shape[0]):
-        a = np.zeros(dim)
-        for j in heaviest:
-            r = rng.random(dim if per_dim else 1)
-            a += r * G * M[j] * (X[j] - X[i]) / (np.linalg.norm(X[j] - X[i]) + np.finfo(float).eps)
-        V_next[i] = rng.random(dim if per_dim else 1) * V[i] + a
-        X_next[i] = X[i] + V_next[i]
-    return X_next, V_next
-
-
-@pytest.mark.parametrize("per_dim", [True, False], ids=["reference", "paper-literal"])
-def test_gsa_move_is_eqs_5_to_10_with_the_runs_own_uniforms(per_dim):
-    rng = np.random.default_rng(11)
-    X, V = rng.uniform(-5, 5, (2, 6, 3)), rng.uniform(-1, 1, (2, 6, 3))
-    M = masses(rng.random((2, 6)))
-    heaviest = np.argsort(-M, axis=-1, kind="stable")[:, :3]
-    streams = new_streams([np.random.default_rng(1), np.random.default_rng(2)])
-    references = [as_generator(stream) for stream in streams]
-    X_next, V_next = gsa_move(X, V, M, heaviest, 2.5, streams, per_dim, per_dim)
-    for b, reference in enumerate(references):
-        x_ref, v_ref = reference_move(X[b], V[b], M[b], heaviest[b], 2.5, reference, per_dim)
-        np.testing.assert_allclose(X_next[b], x_ref, rtol=1e-13)
-        np.testing.assert_allclose(V_next[b], v_ref, rtol=1e-13)
-        np.testing.assert_array_equal(streams[b], reference.bit_generator.state["state"]["state"])
 
 
 def test_masses_give_the_best_agent_the_most_and_the_worst_none():

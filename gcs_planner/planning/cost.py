@@ -3,7 +3,7 @@
 Paths come in as node coordinates: ``x`` of shape ``(n,)`` (fixed planes) and ``y``, ``z`` of
 shape ``(..., n)``; ground heights at the nodes (and optionally at interior samples of every
 segment) are supplied by the caller, who knows the terrain. Angles are computed in radians and
-compared with the thresholds in degrees; the penalty ``k * angle`` uses ``units``.
+compared with the thresholds (given in degrees); the penalty ``k * angle`` uses ``units``.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ FloatArray = NDArray[np.float64]
 Units = Literal["deg", "rad"]
 Check = Literal["waypoints", "segments"]
 _DEGREES_PER_RADIAN = 180.0 / np.pi
+_SLACK = 1e-9  # of the kernel's quick angle tests: they may only err towards the exact test
 
 
 @dataclass(frozen=True, slots=True)
@@ -181,10 +182,9 @@ def segment_cost(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatAr
     -------
     CostBreakdown with arrays of shape ``(M,)``.
     """
-    total, length, turn, climb, height = _segment_sums(
-        dx, dy, dz, excess, config.max_turn_rad, config.max_climb_rad, _weights(config),
-        excess_offset)
-    return CostBreakdown(total, length, turn, climb, height)
+    sums = _segment_sums(dx, dy, dz, excess, config.max_turn_rad, config.max_climb_rad,
+                         _weights(config), excess_offset)
+    return CostBreakdown(*sums)  # five views of one (5, M) buffer
 
 
 @njit(cache=True, nogil=True)
@@ -194,11 +194,13 @@ def _segment_sums(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatA
     """(5, M) rows F, F1, F2, F3, F4 of ``segment_cost``, in one compiled pass over the paths.
 
     Compiled, not numpy: at the paper's sizes (10 segments, 50 paths) numpy's per-call
-    overhead was most of the optimizer's time. The limits are tested on cosines and tangents,
-    so ``atan2`` only runs for the angles that are penalized.
+    overhead was most of the optimizer's time. A cheap test on cosines and tangents, with a
+    little slack, skips the angles that are clearly within their limit; ``atan2`` decides the
+    rest exactly as eqs. (16) and (20) read. NaN is never skipped, so it stays visible.
     """
     segments, paths = dy.shape
-    cos_turn, tan_climb = math.cos(max_turn), math.tan(max_climb)
+    turn_filter = math.cos(max_turn) + _SLACK  # an angle is within its limit if cos >= this
+    climb_filter = math.tan(max_climb) * (1.0 - _SLACK)  # ... or if tan <= this
     out = np.empty((5, paths))
     for m in range(paths):
         length = turn = climb = 0.0
@@ -207,23 +209,30 @@ def _segment_sums(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatA
             squared = dx[s] * dx[s] + dy[s, m] * dy[s, m]
             horizontal = math.sqrt(squared)
             length += math.sqrt(squared + dz[s, m] * dz[s, m])  # eqs. (12)-(13)
-            if abs(dz[s, m]) > horizontal * tan_climb:  # eqs. (19)-(20): climb over its limit
-                climb += math.atan2(abs(dz[s, m]), horizontal)
+            if not abs(dz[s, m]) <= horizontal * climb_filter:  # eqs. (19)-(20)
+                angle = math.atan2(abs(dz[s, m]), horizontal)
+                if not angle <= max_climb:
+                    climb += angle
             if s > 0:  # eqs. (15)-(16): the angle between consecutive horizontal directions
                 dot = dx[s - 1] * dx[s] + dy[s - 1, m] * dy[s, m]
-                if dot < previous * horizontal * cos_turn:
+                if not dot >= previous * horizontal * turn_filter:
                     cross = dx[s - 1] * dy[s, m] - dy[s - 1, m] * dx[s]
-                    turn += math.atan2(abs(cross), dot)
+                    angle = math.atan2(abs(cross), dot)
+                    if not angle <= max_turn:
+                        turn += angle
             previous = horizontal
         height = excess_offset
         for e in range(excess.shape[0]):  # eqs. (22)-(23)
-            if excess[e, m] > 0.0:
+            if not excess[e, m] <= 0.0:
                 height += excess[e, m]
         turn *= weights[0]
         climb *= weights[1]
         height *= weights[2]
         out[0, m] = length + turn + climb + height
-        out[1, m], out[2, m], out[3, m], out[4, m] = length, turn, climb, height
+        out[1, m] = length
+        out[2, m] = turn
+        out[3, m] = climb
+        out[4, m] = height
     return out
 
 

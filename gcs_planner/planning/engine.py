@@ -2,7 +2,8 @@
 
 Algorithms only supply ``init``/``ask``/``tell`` on a population of shape ``(B, P, D)``,
 where ``B`` independent runs advance together (B = 1 for a single run). Each run draws from
-its own ``numpy.random.Generator``, so run b of a batch equals a single run with generator b.
+its own ``numpy.random.Generator`` (or from a stream seeded from it), so run b of a batch
+equals a single run with generator b.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ def spawn_generators(seed: int | np.random.SeedSequence,
     """``count`` independent generators from one seed (``SeedSequence.spawn``).
 
     They use the SFC64 bit generator: statistically sound, about 30 % faster than PCG64 here,
-    and the generator GSA's compiled move continues in registers (``planning.sfc64``).
+    and the generator GSA's compiled move continues in registers (``planning.gsa_kernels``).
     """
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     return [np.random.Generator(np.random.SFC64(child)) for child in root.spawn(count)]
@@ -61,7 +62,11 @@ def uniform_sampler(draws: Draws, agents: int, lower: FloatArray,
 
 
 class Algorithm(Protocol):
-    """A population method split into its three moves (pymoo's ask/tell)."""
+    """A population method split into its three moves (pymoo's ask/tell).
+
+    States are immutable except for random-number streams, which advance in place like a
+    ``Generator`` does: a state is meant to be used once.
+    """
 
     name: str
 

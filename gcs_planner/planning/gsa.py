@@ -14,21 +14,18 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from gcs_planner.planning.chaos import kbest_schedule, sine_map
 from gcs_planner.planning.engine import Draws, Sampler, minimize, uniform_sampler
+from gcs_planner.planning.gsa_kernels import gsa_move, new_streams, redraw_outside
 from gcs_planner.planning.problem import Problem
 from gcs_planner.planning.result import Budget, RunResult
-from gcs_planner.planning.sfc64 import new_streams, sfc64_fill, sfc64_next
 from gcs_planner.progress import ProgressFn
 
-__all__ = ["GsaConfig", "GsaState", "Gsa", "masses", "gsa_move", "redraw_outside", "run_gsa",
-           "run_cgsa"]
+__all__ = ["GsaConfig", "GsaState", "Gsa", "masses", "run_gsa", "run_cgsa"]
 
 FloatArray = NDArray[np.float64]
-EPS = float(np.finfo(float).eps)
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,76 +85,6 @@ def masses(F: FloatArray) -> FloatArray:
     return np.where(flat, 1.0 / F.shape[-1], m / np.where(flat, 1.0, total))
 
 
-@njit(cache=True, nogil=True)
-def gsa_move(X: FloatArray, V: FloatArray, M: FloatArray, heaviest: NDArray[np.intp],
-             G: float, streams: NDArray[np.uint64], force_per_dim: bool,
-             velocity_per_dim: bool) -> tuple[FloatArray, FloatArray]:  # pragma: no cover
-    """Next positions and velocities (eqs. 5, 7-10), in one compiled pass over the agents.
-
-    Parameters
-    ----------
-    X, V : (B, P, D) positions and velocities.  M : (B, P) normalized masses.
-    heaviest : (B, K) indices of the Kbest agents.  G : gravitational constant.
-    streams : (B, 4) SFC64 states, advanced in place.
-    force_per_dim, velocity_per_dim : a fresh uniform per dimension (the reference code) or
-        one per pair (i, j) and per agent i (the paper's ``rand_j``, ``rand_i``).
-
-    Returns
-    -------
-    ``X + v`` and ``v = rand * V + a`` with ``a_i = G sum_j rand M_j (x_j - x_i)/(R_ij + eps)``;
-    an agent's pull on itself is zero because ``x_j - x_i`` is.
-
-    Compiled, not numpy: numpy needs (B, P, K, D) temporaries, about twenty calls and 11,000
-    drawn numbers per iteration, which were most of the optimizer's time at the paper's sizes.
-    """
-    runs, agents, dim = X.shape
-    X_next, V_next = np.empty_like(X), np.empty_like(V)
-    a, u = np.empty(dim), np.empty(dim)
-    for b in range(runs):
-        s0, s1, s2, s3 = streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3]
-        for i in range(agents):
-            a[:] = 0.0
-            for j in heaviest[b]:
-                # the draws first, so that the arithmetic below runs as plain vector loops
-                s0, s1, s2, s3 = sfc64_fill(u, force_per_dim, s0, s1, s2, s3)
-                squared = 0.0
-                for d in range(dim):
-                    diff = X[b, j, d] - X[b, i, d]
-                    squared += diff * diff
-                weight = G * M[b, j] / (math.sqrt(squared) + EPS)  # eqs. (5), (7)-(8)
-                for d in range(dim):
-                    a[d] += u[d] * (X[b, j, d] - X[b, i, d]) * weight
-            s0, s1, s2, s3 = sfc64_fill(u, velocity_per_dim, s0, s1, s2, s3)
-            for d in range(dim):  # eqs. (9)-(10)
-                v = u[d] * V[b, i, d] + a[d]
-                V_next[b, i, d] = v
-                X_next[b, i, d] = X[b, i, d] + v
-        streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3] = s0, s1, s2, s3
-    return X_next, V_next
-
-
-@njit(cache=True, nogil=True)
-def redraw_outside(X: FloatArray, lower: FloatArray, upper: FloatArray,
-                   streams: NDArray[np.uint64]) -> FloatArray:  # pragma: no cover - compiled
-    """X (B, P, D) with every coordinate outside [lower, upper] re-drawn uniformly inside.
-
-    The reference code's bound handling, with one uniform from the run's stream per
-    coordinate re-drawn.
-    """
-    runs, agents, dim = X.shape
-    out = X.copy()
-    for b in range(runs):
-        s0, s1, s2, s3 = streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3]
-        for i in range(agents):
-            for d in range(dim):
-                if lower[d] <= X[b, i, d] <= upper[d]:
-                    continue
-                u, s0, s1, s2, s3 = sfc64_next(s0, s1, s2, s3)
-                out[b, i, d] = lower[d] + (upper[d] - lower[d]) * u
-        streams[b, 0], streams[b, 1], streams[b, 2], streams[b, 3] = s0, s1, s2, s3
-    return out
-
-
 class Gsa:
     """The ask/tell moves of GSA (``chaos="none"``) and CGSA (``chaos="sine"``)."""
 
@@ -182,7 +109,8 @@ class Gsa:
         c = self.config
         M = masses(F)
         k = int(state.kbest[t - 1])
-        heaviest = np.argsort(-M, axis=-1, kind="stable")[:, :k]  # heaviest first, as MATLAB
+        # heaviest first, as MATLAB; contiguous, so that the kernel has a single signature
+        heaviest = np.ascontiguousarray(np.argsort(-M, axis=-1, kind="stable")[:, :k])
         G = c.g0 * math.exp(-c.alpha * t / state.kbest.size)
         X_next, V_next = gsa_move(X, state.V, M, heaviest, G, state.streams,
                                   c.force_rand == "per_dim", c.velocity_rand == "per_dim")

@@ -214,8 +214,8 @@ class PathProblem:
     def _evaluate_columns(self, X: FloatArray) -> CostBreakdown:
         """F1..F4 of the M = X.size / D paths of ``X``, as (M,) arrays.
 
-        Works on nodes laid out (2, n, M), one path per column, so that every row handed to
-        numpy is contiguous over the paths (see ``segment_cost``).
+        Works on nodes laid out (2, n, M), one path per column: the numpy steps run on rows
+        contiguous over the paths, and the compiled ones get C-contiguous arrays.
         """
         paths = X.size // self.dimension
         nodes = np.empty((2, self.n_planes, paths))
