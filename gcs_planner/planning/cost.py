@@ -14,8 +14,9 @@ from functools import lru_cache
 from typing import Literal
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from gcs_planner.planning.jit import compiled
 
 __all__ = ["CostConfig", "CostBreakdown", "path_cost", "segment_cost", "height_excess",
            "sample_excess"]
@@ -187,7 +188,7 @@ def segment_cost(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatAr
     return CostBreakdown(*sums)  # five views of one (5, M) buffer
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def _segment_sums(dx: FloatArray, dy: FloatArray, dz: FloatArray, excess: FloatArray,
                   max_turn: float, max_climb: float, weights: FloatArray,
                   excess_offset: float) -> FloatArray:  # pragma: no cover - compiled

@@ -23,6 +23,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from gcs_planner.planning.jit import compiled
+
 __all__ = ["new_streams", "as_generator", "gsa_move", "redraw_outside"]
 
 FloatArray = NDArray[np.float64]
@@ -74,7 +76,7 @@ def _sfc64_fill(out: FloatArray, per_element: bool, a: np.uint64, b: np.uint64,
     return a, b, c, w
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def gsa_move(X: FloatArray, V: FloatArray, M: FloatArray, heaviest: NDArray[np.intp],
              G: float, streams: StreamArray, force_per_dim: bool,
              velocity_per_dim: bool) -> tuple[FloatArray, FloatArray]:  # pragma: no cover
@@ -119,7 +121,7 @@ def gsa_move(X: FloatArray, V: FloatArray, M: FloatArray, heaviest: NDArray[np.i
     return X_next, V_next
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def redraw_outside(X: FloatArray, lower: FloatArray, upper: FloatArray,
                    streams: StreamArray) -> FloatArray:  # pragma: no cover - compiled
     """X (B, P, D) with every coordinate outside [lower, upper] re-drawn uniformly inside.

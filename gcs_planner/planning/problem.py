@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from gcs_planner.planning.cost import (
@@ -22,6 +21,7 @@ from gcs_planner.planning.cost import (
     sample_excess,
     segment_cost,
 )
+from gcs_planner.planning.jit import compiled
 from gcs_planner.terrain.grid import HeightGrid
 
 __all__ = ["Problem", "BoxProblem", "PathProblem", "ColumnProfiles"]
@@ -79,7 +79,7 @@ class ColumnProfiles:
         return _column_ground(self._columns, self._y0, self._dy, flat).reshape(y.shape)
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def _column_ground(columns: FloatArray, y0: float, dy: float,
                    y: FloatArray) -> FloatArray:  # pragma: no cover - compiled
     """(k, M) heights at ``y[k, m]`` on column k: linear between posts, clamped to the ends.
