@@ -15,7 +15,7 @@ import pymap3d
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["RouteFrame", "geodetic_to_route", "route_to_geodetic", "enu_to_route",
-           "route_to_enu"]
+           "route_to_enu", "ceil_cm", "quantize_geodetic"]
 
 FloatArray = NDArray[np.float64]
 _WGS84_A = 6378137.0
@@ -124,3 +124,33 @@ def route_to_geodetic(x_m: ArrayLike, y_m: ArrayLike, z_m: ArrayLike,
     drop = -(e * e + n * n) / (2.0 * _mean_radius_m(frame.lat0))
     lat, lon, _ = pymap3d.enu2geodetic(e, n, drop, frame.lat0, frame.lon0, 0.0)
     return np.asarray(lat, dtype=np.float64), np.asarray(lon, dtype=np.float64), z.copy()
+
+
+def ceil_cm(value_m: float, base_m: float = 0.0) -> float:
+    """The smallest whole-centimetre ``z`` with ``base_m + z >= value_m`` in floats.
+
+    Mission altitudes are rounded up, never to nearest: ArduPilot stores whole centimetres
+    and files print a few decimals, and clearance must never shrink on the way. ``base_m``
+    is what the altitude is relative to (home, or the ground for the terrain frame), added
+    back exactly as the checks add it. A plain ``ceil(v * 100) / 100`` is off by a
+    centimetre where ``v * 100`` rounds up in floats (0.07 * 100 = 7.000000000000001), so
+    the result is corrected to the smallest such value.
+    """
+    if not (math.isfinite(value_m) and math.isfinite(base_m)):
+        raise ValueError(f"altitude must be finite, got {value_m} above {base_m}")
+    k = math.ceil((value_m - base_m) * 100.0)
+    while base_m + (k - 1) / 100.0 >= value_m:
+        k -= 1
+    while base_m + k / 100.0 < value_m:
+        k += 1
+    return k / 100.0
+
+
+def quantize_geodetic(points: ArrayLike) -> FloatArray:
+    """(N, 3) (lat, lon, alt AMSL) as a mission stores them: degE7 lat/lon, altitudes rounded
+    up to the centimetre. Checking this path checks what is written and sent."""
+    p = np.array(points, dtype=np.float64)
+    out = np.empty_like(p)
+    out[..., :2] = np.round(p[..., :2] * 1e7) / 1e7
+    out[..., 2] = np.vectorize(ceil_cm, otypes=[np.float64])(p[..., 2])
+    return out

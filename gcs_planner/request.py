@@ -5,7 +5,8 @@ A request has six optional tables; unknown tables or keys are rejected by name::
     [route]        start = {lat, lon, alt_m = 50, alt_ref = "agl"|"amsl"}, goal = {...}
                    (paper scenarios: start/goal = {x, y, z} in the map's metres)
     [terrain]      dem = "file or folder" (relative to the request) | paper = "simple"|"complex"
-                   (default: the embedded default tile terrain/default_N46W030.tif)
+                   (default: the embedded default tile terrain/default_N46W030.tif),
+                   vertical_error_m = 0 (the DEM's vertical error, added to every clearance)
     [constraints]  clearance_m = 30 (paper: 5), ceiling_agl_m, ceiling_amsl_m (paper: 200),
                    max_turn_deg = 60, max_climb_deg = 45
     [planner]      algorithm = "cgsa"|"gsa"|"mfo", agents = 50, iterations = 400 (paper: 3000),
@@ -40,6 +41,7 @@ PAPER_MAPS = ("simple", "complex")
 MAX_AGENTS = 500  # GSA's pair terms grow with agents squared
 MAX_ITERATIONS = 100_000
 MAX_PLANES = 201
+MAX_VERTICAL_ERROR_M = 500.0  # SRTM's LE90 is ~16 m; beyond this a DEM says nothing
 _CHOICES = {
     "alt_ref": ("agl", "amsl"), "algorithm": ("cgsa", "gsa", "mfo"),
     "seeding": ("terrain", "uniform"), "check": ("segments", "waypoints"),
@@ -119,11 +121,17 @@ class MissionRequest:
     mission: MissionOptions = field(default_factory=MissionOptions)
     outputs: Outputs = field(default_factory=Outputs)
     source: Path | None = None
+    vertical_error_m: float = 0.0
 
     @property
     def clearance_m(self) -> float:
         c = self.constraints.clearance_m
         return c if c is not None else (5.0 if self.paper else 30.0)
+
+    @property
+    def required_clearance_m(self) -> float:
+        """``clearance_m`` plus the DEM's vertical error: what every en-route leg must prove."""
+        return self.clearance_m + self.vertical_error_m
 
 
 _TABLES: dict[str, type] = {"constraints": Constraints, "planner": PlannerOptions,
@@ -155,11 +163,15 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     route = _table(merged, "route", where)
     _only(route, ("start", "goal"), "route", where)
     terrain = _table(merged, "terrain", where)
-    _only(terrain, ("dem", "paper"), "terrain", where)
+    _only(terrain, ("dem", "paper", "vertical_error_m"), "terrain", where)
     if "dem" in terrain and "paper" in terrain:
         raise InputError("give either 'dem' or 'paper', not both", path=where, field="terrain")
     paper = _value(terrain, "paper", str, "terrain", where)
     dem = _value(terrain, "dem", str, "terrain", where)
+    vertical_error = _value(terrain, "vertical_error_m", float, "terrain", where)
+    if vertical_error is not None and not 0.0 <= vertical_error <= MAX_VERTICAL_ERROR_M:
+        raise InputError(f"must be in [0, {MAX_VERTICAL_ERROR_M:g}] m, got {vertical_error:g}",
+                         path=where, field="terrain.vertical_error_m")
     sections = {name: _section(merged, name, cls, where) for name, cls in _TABLES.items()}
     outputs = Outputs(**{k: None if v is None else base / v
                          for k, v in _as_dict(sections["output"]).items()})
@@ -168,7 +180,8 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
         start=_point(route, "start", where), goal=_point(route, "goal", where),
         dem=None if dem is None else base / dem, paper=paper,
         constraints=sections["constraints"], planner=sections["planner"],
-        mission=sections["mission"], outputs=outputs, source=source)
+        mission=sections["mission"], outputs=outputs, source=source,
+        vertical_error_m=vertical_error or 0.0)
     _check_semantics(request, where)
     return request
 

@@ -1,7 +1,10 @@
-"""The planner service: request -> terrain -> plan -> checks -> mission -> files -> vehicle.
+"""The planner service: request -> terrain -> plan -> mission -> checks -> files -> vehicle.
 
 The CLI and library users call only this. Each step returns a new frozen ``PlanResult``;
-nothing is written or uploaded for a plan that failed its checks.
+nothing is written or uploaded for a plan that failed its checks. The final verdict is
+computed on the mission as it will be written and sent (degE7 positions, altitudes rounded
+up to the centimetre, every flown leg including the takeoff climb and an RTL's return),
+with the exact clearance of each leg on the DEM.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.errors import InputError, OperationError
+from gcs_planner.geo import ceil_cm, quantize_geodetic
 from gcs_planner.mission import (
     AltitudeFrame,
     BuildOptions,
@@ -30,12 +34,20 @@ from gcs_planner.mission import (
     mission_warnings,
     save_mission,
 )
+from gcs_planner.mission.commands import NAV_WAYPOINT
+from gcs_planner.mission.track import mission_clearance, track_array
 from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.engine import minimize
 from gcs_planner.planning.experiment import ALGORITHMS
 from gcs_planner.planning.planner import plan_route
 from gcs_planner.planning.problem import PathProblem
-from gcs_planner.planning.report import Limits, SegmentReport, segment_reports, verdict
+from gcs_planner.planning.report import (
+    Limits,
+    SegmentReport,
+    leg_reports,
+    segment_reports,
+    verdict,
+)
 from gcs_planner.planning.result import Budget
 from gcs_planner.planning.route import Endpoint, RouteRequest
 from gcs_planner.progress import ProgressFn
@@ -64,8 +76,9 @@ DEM_ITERATIONS, PAPER_ITERATIONS = 400, 3000
 class PlanResult:
     """Everything one request produced; later steps fill ``files``, ``upload``, ``flight``.
 
-    ``path`` is (n, 3) lat deg, lon deg, alt AMSL m from start to goal; ``legs`` the per-leg
-    metrics judged on the DEM; ``feasible``/``reason`` the verdict; ``cost`` F1..F4 and F.
+    ``path`` is (n, 3) lat deg, lon deg, alt AMSL m from start to goal, as the mission stores
+    it; ``legs`` the mission's flown legs (numbered by wire seq) with their exact clearance on
+    the DEM; ``feasible``/``reason`` the verdict on them; ``cost`` F1..F4 and F.
     """
 
     request: MissionRequest
@@ -86,10 +99,24 @@ class PlanResult:
 
     @property
     def min_clearance_m(self) -> float:
-        return min(leg.min_clearance_m for leg in self.legs)
+        """Lowest exact clearance over the en-route legs (not the takeoff/landing verticals)."""
+        return min((leg.min_clearance_m for leg in self.legs if not leg.terminal),
+                   default=float("nan"))
+
+    @property
+    def lowest_leg(self) -> SegmentReport | None:
+        """The en-route leg with the lowest clearance, where the report says it lies."""
+        en_route = [leg for leg in self.legs if not leg.terminal]
+        return min(en_route, key=lambda leg: leg.min_clearance_m, default=None)
+
+    @property
+    def required_clearance_m(self) -> float:
+        """Clearance plus the DEM's vertical error: what every en-route leg had to prove."""
+        return self.request.required_clearance_m
 
     @property
     def length_m(self) -> float:
+        """Length of every flown leg, metres (the takeoff climb included)."""
         return sum(leg.length_m for leg in self.legs)
 
 
@@ -104,8 +131,12 @@ class PlannerService:
         started = time.perf_counter()
         terrain, name = load_terrain(request)
         planned = (_plan_paper if request.paper else _plan_dem)(request, terrain, self.progress)
-        path, legs, feasible, reason, cost, history = planned
+        path, route_legs, feasible, reason, cost, history = planned
         mission = _mission(request, path, terrain)
+        legs = mission_legs(mission, terrain, route_legs)
+        written_ok, written_reason = verdict(legs, _limits(request))
+        if feasible and not written_ok:
+            feasible, reason = False, f"as written: {written_reason}"
         timing = {"plan": time.perf_counter() - started}
         datum = datum_warning(terrain)  # type: ignore[arg-type]
         warnings = (*([datum] if datum else []), *mission_warnings(mission))
@@ -217,7 +248,8 @@ def _plan_dem(request: MissionRequest, terrain: Terrain, progress: ProgressFn | 
             corridor_m=p.corridor_m, n_planes=p.planes,
             algorithm=p.algorithm, seeding=p.seeding,  # type: ignore[arg-type]
             iterations=p.iterations or DEM_ITERATIONS, agents=p.agents,
-            terrain_name=str(request.dem) if request.dem else DEFAULT_TILE_NAME)
+            terrain_name=str(request.dem) if request.dem else DEFAULT_TILE_NAME,
+            vertical_error_m=request.vertical_error_m)
         plan = plan_route(route, rng=np.random.default_rng(p.seed), progress=progress)
     except InputError as err:
         raise _in_request_terms(err, request) from None
@@ -231,7 +263,8 @@ def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn 
     c, p = request.constraints, request.planner
     ceiling = c.ceiling_amsl_m if c.ceiling_amsl_m is not None else 200.0
     config = CostConfig(max_turn_deg=c.max_turn_deg, max_climb_deg=c.max_climb_deg,
-                        clearance_m=request.clearance_m + PAPER_MARGIN_M, ceiling_m=ceiling,
+                        clearance_m=request.required_clearance_m + PAPER_MARGIN_M,
+                        ceiling_m=ceiling,
                         units=p.units, check=p.check)  # type: ignore[arg-type]
     start = _paper_point(request, "start", env)
     goal = _paper_point(request, "goal", env)
@@ -241,11 +274,45 @@ def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn 
     run = minimize(problem, algorithm, Budget(p.iterations or PAPER_ITERATIONS, p.agents),
                    rng=np.random.default_rng(p.seed), progress=progress)
     xyz = problem.waypoints(run.x)
-    geodetic = np.column_stack(local_to_geodetic(xyz[:, 0], xyz[:, 1], xyz[:, 2]))
+    geodetic = quantize_geodetic(np.column_stack(local_to_geodetic(xyz[:, 0], xyz[:, 1],
+                                                                   xyz[:, 2])))
     legs, _ = segment_reports(xyz, geodetic, terrain)
-    feasible, reason = verdict(legs, geodetic, Limits(request.clearance_m, c.max_turn_deg,
-                                                       c.max_climb_deg, ceiling, c.ceiling_agl_m))
+    feasible, reason = verdict(legs, _limits(request))
     return geodetic, legs, feasible, reason, dict(run.breakdown), run.history
+
+
+def _limits(request: MissionRequest) -> Limits:
+    c = request.constraints
+    ceiling = c.ceiling_amsl_m
+    if ceiling is None and request.paper:
+        ceiling = 200.0
+    return Limits(request.clearance_m, c.max_turn_deg, c.max_climb_deg, ceiling,
+                  c.ceiling_agl_m, request.vertical_error_m)
+
+
+def mission_legs(mission: Mission, terrain: Terrain,
+                 route_legs: tuple[SegmentReport, ...]) -> tuple[SegmentReport, ...]:
+    """The mission's flown legs with their exact clearance, numbered by wire seq.
+
+    Legs between two planned waypoints are ``route`` legs and take their turn and climb
+    from the planner's report (``route_legs``, in order; those limits are judged on the
+    planner's geometry); the takeoff climb, the landing and an RTL's return are judged for
+    clearance and ceilings too.
+    """
+    track, clearance = mission_clearance(mission, terrain)
+    if clearance is None:
+        return ()
+    geodetic = track_array(track)
+    seqs = np.array([p.wire_seq for p in track])
+    waypoint = np.array([p.command == NAV_WAYPOINT for p in track])
+    route = waypoint[:-1] & waypoint[1:]
+    turns, climbs = np.zeros(clearance.n_legs), np.zeros(clearance.n_legs)
+    if int(route.sum()) == len(route_legs):
+        turns[route] = [leg.turn_deg for leg in route_legs]
+        climbs[route] = [leg.climb_deg for leg in route_legs]
+    else:  # not the planner's mission shape: judge the written geometry
+        route[:] = False
+    return leg_reports(geodetic, clearance, seqs, route, turns, climbs)
 
 
 def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
@@ -267,7 +334,7 @@ def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
 def _mission(request: MissionRequest, path: FloatArray, terrain: Terrain) -> Mission:
     m = request.mission
     ground = terrain.height_at(float(path[0, 0]), float(path[0, 1]))
-    home = Home.from_deg(float(path[0, 0]), float(path[0, 1]), ground)
+    home = Home.from_deg(float(path[0, 0]), float(path[0, 1]), ceil_cm(ground))
     options = BuildOptions(frame=AltitudeFrame[m.frame.upper()],
                            takeoff_alt_m=m.takeoff_alt_m, cruise_speed_m_s=m.speed_m_s,
                            acceptance_radius_m=m.acceptance_radius_m,

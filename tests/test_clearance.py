@@ -23,28 +23,30 @@ def ridge_dem() -> Dem:
     return Dem(np.tile(profile, (n, 1)), lat0=45.1, lon0=7.0, dlat=STEP_DEG, dlon=STEP_DEG)
 
 
-def test_level_leg_over_the_ridge_has_its_minimum_at_the_crest():
+def test_level_leg_over_the_ridge_has_its_exact_minimum_on_the_crest():
     dem = ridge_dem()
     result = leg_clearance([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)], dem)
     leg = result.leg(0)
-    # Samples straddle the crest at most half a post apart: ~15 m of tent slope at worst.
-    assert 100.0 <= leg.min_clearance_m <= 100.0 + 0.5 * 300 * (0.5 * STEP_DEG / 0.02)
-    assert leg.min_lon == pytest.approx(RIDGE_LON, abs=0.5 * STEP_DEG)
+    assert leg.min_clearance_m == pytest.approx(100.0, abs=1e-9)
+    assert leg.min_lon == pytest.approx(RIDGE_LON, abs=1e-12)
     assert leg.min_lat == pytest.approx(45.05)
-    assert leg.min_fraction == pytest.approx(0.5, abs=0.01)
-    assert leg.ground_m == pytest.approx(900.0 - leg.min_clearance_m)
+    assert leg.min_fraction == pytest.approx(0.5, abs=1e-12)
+    assert leg.ground_m == pytest.approx(CREST_M)
     assert not leg.unknown and result.min_clearance == leg.min_clearance_m
 
 
-def test_crest_on_a_sample_gives_the_exact_clearance():
-    dem = ridge_dem()
-    # 320 gaps along a symmetric leg: sample 160 sits exactly on the crest post.
-    length = leg_clearance([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)], dem).horizontal_m[0]
-    result = leg_clearance([(45.05, 7.01, 900.0), (45.05, 7.09, 900.0)], dem,
-                           step_m=1.0001 * length / 320)
-    assert result.n_samples[0] == 321
-    assert result.min_clearance_m[0] == pytest.approx(100.0, abs=1e-9)
-    assert result.min_fraction[0] == 0.5
+def test_sharp_crest_between_two_half_post_samples_is_found_exactly():
+    # A one-post-wide ridge (300 m over one post). The old check sampled every half post;
+    # with the crest midway between two samples it saw the leg ~75 m higher than it is.
+    h = np.full((21, 21), BASE_M)
+    h[:, 10] = CREST_M
+    dem = Dem(h, lat0=45.02, lon0=7.0, dlat=STEP_DEG, dlon=STEP_DEG)
+    points = [(45.01, 7.00025, 900.0), (45.01, 7.01975, 900.0)]
+    exact = leg_clearance(points, dem).min_clearance_m[0]
+    s = sample_legs(points, step_m=0.5 * dem.min_spacing_m)
+    sampled = (s.alt_amsl_m - dem.height(s.lat, s.lon)).min()
+    assert exact == pytest.approx(900.0 - CREST_M, abs=1e-9)
+    assert sampled > exact + 50.0
 
 
 def test_highest_agl_is_over_the_plain_beside_the_ridge():
@@ -62,15 +64,41 @@ def test_climbing_leg_reports_lowest_point_not_the_crest():
     assert result.min_lon[0] == pytest.approx(7.0)
 
 
-def test_samples_are_no_further_apart_than_half_the_post_spacing():
+def test_vertical_and_zero_length_legs_and_a_leg_through_a_post():
     dem = ridge_dem()
-    points = [(45.01, 7.01, 900), (45.09, 7.09, 900), (45.09, 7.02, 950), (45.09, 7.02, 990)]
+    ground = float(dem.height(45.05, RIDGE_LON))
+    points = [(45.05, RIDGE_LON, 810.0), (45.05, RIDGE_LON, 950.0), (45.05, RIDGE_LON, 950.0),
+              (45.04, 7.04, 950.0)]  # the last leg runs diagonally through posts
     result = leg_clearance(points, dem)
-    assert result.step_m == pytest.approx(0.5 * dem.min_spacing_m)
-    gaps = result.horizontal_m / (result.n_samples - 1)
-    assert np.all(gaps <= result.step_m + 1e-9)
-    assert result.n_samples[1] > 2 and result.n_samples[2] == 2  # vertical leg: both ends
-    assert result.min_clearance_m[2] == pytest.approx(950.0 - result.ground_m[2])
+    assert result.min_clearance_m[0] == pytest.approx(810.0 - ground, abs=1e-9)
+    assert result.max_agl_m[0] == pytest.approx(950.0 - ground, abs=1e-9)
+    assert result.min_fraction[0] == 0.0 and result.horizontal_m[0] == 0.0
+    assert result.min_clearance_m[1] == result.max_agl_m[1] == pytest.approx(950.0 - ground)
+    assert result.min_clearance_m[2] == pytest.approx(950.0 - ground, abs=1e-9)  # the crest
+    assert result.n_pieces[2] > 10
+
+
+def test_takeoff_and_landing_verticals_need_only_stay_above_ground():
+    dem = ridge_dem()
+    g0, g1 = float(dem.height(45.05, 7.01)), float(dem.height(45.05, 7.09))
+    points = [(45.05, 7.01, g0 + 10.0), (45.05, 7.01, g0 + 400.0), (45.05, 7.09, g1 + 400.0),
+              (45.05, 7.09, g1 + 5.0)]
+    result = leg_clearance(points, dem)
+    assert result.terminal.tolist() == [True, False, True]
+    assert result.violations(30.0).tolist() == [False, False, False]
+    assert result.min_clearance == pytest.approx(100.0)  # en-route legs only
+    below = leg_clearance([(45.05, 7.01, g0 - 1.0), *points[1:]], dem)
+    assert below.violations(30.0).tolist() == [True, False, False]
+
+
+def test_a_vertical_leg_en_route_is_judged_like_any_other():
+    dem = ridge_dem()
+    g = float(dem.height(45.05, 7.03))
+    points = [(45.05, 7.01, g + 100.0), (45.05, 7.03, g + 100.0), (45.05, 7.03, g + 10.0),
+              (45.05, 7.04, g + 300.0)]
+    result = leg_clearance(points, dem)
+    assert result.terminal.tolist() == [False, False, False]
+    assert result.violations(30.0).tolist() == [False, True, True]
 
 
 def test_lengths_are_wgs84_metres():
@@ -89,7 +117,7 @@ def test_void_or_outside_samples_flag_the_leg():
     points = [(45.05, 7.01, 900), (45.05, 7.09, 900), (45.2, 7.09, 900), (45.3, 7.09, 900)]
     result = leg_clearance(points, dem)
     assert result.unknown.tolist() == [True, True, True]
-    assert result.min_clearance_m[0] == pytest.approx(100.0, abs=16)  # known part still counts
+    assert result.min_clearance_m[0] == pytest.approx(100.0, abs=1e-9)  # known part counts
     assert math.isnan(result.min_clearance_m[2]) and math.isnan(result.min_lat[2])
     assert result.violations(50.0).tolist() == [True, True, True]
 
@@ -122,8 +150,7 @@ def test_results_are_read_only_and_inputs_untouched():
     [([(45.0, 7.0, 1.0)], {}, "N >= 2"), ([(45, 7), (45, 8)], {}, r"\(N >= 2, 3\)"),
      ([(45, 7, 1), (45, math.nan, 1)], {}, "finite"),
      ([(95, 7, 1), (45, 7, 1)], {}, "-90..90"),
-     ([(45, 179, 1), (45, -179, 1)], {}, "antimeridian"),
-     ([(45, 7, 1), (45, 7.01, 1)], {"step_m": 500.0}, "half the DEM spacing")],
+     ([(45, 179, 1), (45, -179, 1)], {}, "antimeridian")],
 )
 def test_malformed_paths_are_refused(points, kw, match):
     with pytest.raises(ValueError, match=match):
@@ -143,6 +170,7 @@ def test_real_leg_over_mount_washington():
     dem = read_hgt(path)
     result = leg_clearance([(44.27083, -71.36, 2000.0), (44.27083, -71.25, 2000.0)], dem)
     # The SRTM3 maximum of the tile, 1908 m, is the post at 44.27083 N 71.30333 W.
-    assert result.min_clearance_m[0] == pytest.approx(2000.0 - 1908.0, abs=3.0)
+    # (the leg passes 0.4 m south of the post row, where the ground is 8 mm lower)
+    assert result.min_clearance_m[0] == pytest.approx(2000.0 - 1908.0, abs=0.01)
     assert result.min_lon[0] == pytest.approx(-71.30333, abs=1e-3)
     assert result.horizontal_m[0] == pytest.approx(8770, abs=15)

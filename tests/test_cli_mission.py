@@ -57,7 +57,7 @@ def test_show_with_dem_adds_agl_and_leg_clearance(capsys, tmp_path, ridge_hgt):
 def test_check_passes_the_examples_over_flat_ground(capsys, ridge_hgt, name):
     path = next(p for p in _examples() if p.name == name)
     assert main(["check", str(path), "--dem", str(ridge_hgt), "--clearance", "10"]) == 0
-    assert "OK: every leg clears the terrain by >= 10 m" in capsys.readouterr().out
+    assert "OK: every en-route leg clears the terrain by >= 10 m" in capsys.readouterr().out
 
 
 def test_check_fails_a_leg_through_a_ridge_with_high_end_points(capsys, tmp_path, ridge_hgt):
@@ -68,7 +68,7 @@ def test_check_fails_a_leg_through_a_ridge_with_high_end_points(capsys, tmp_path
     assert "LOW" in captured.out
     # Out across the ridge and RTL back across it; the takeoff climb (leg 0) is fine.
     assert "unsafe: 2 of 3 legs below 10 m" in captured.err
-    assert "legs 1 (seq 3->4, -150.0 m), 2 (seq 4->5, -150.0 m)" in captured.err
+    assert "legs 1 (seq 3->4, -150.00 m), 2 (seq 4->5, -150.00 m)" in captured.err
     high = tmp_path / "high.waypoints"
     save_mission(ridge_mission(700.0), high)
     assert main(["check", str(high), "--dem", str(ridge_hgt), "--clearance", "30"]) == 0

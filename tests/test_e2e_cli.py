@@ -48,7 +48,7 @@ def test_plan_check_upload_download_round_trip(tmp_path: Path, sim_process: str)
     assert run.returncode == 0, run.stderr
     run = cli("check", str(planned), "--dem", str(DEFAULT_TILE_PATH), "--clearance", "30")
     assert run.returncode == 0, run.stdout + run.stderr
-    assert "OK: every leg clears the terrain" in run.stdout
+    assert "OK: every en-route leg clears the terrain" in run.stdout
     run = cli("upload", str(planned), "--connect", sim_process)
     assert run.returncode == 0, run.stderr
     assert "verified" in run.stdout

@@ -27,6 +27,21 @@ def test_default_mission_is_takeoff_speed_waypoints_land_in_amsl():
     assert mission.home == HOME
 
 
+def test_altitudes_are_whole_centimetres_rounded_up_in_every_frame():
+    nodes = NODES.copy()
+    nodes[:, 2] = [450.001, 470.0, 480.07, 455.0000001]
+    for frame in AltitudeFrame:
+        mission = build_mission(nodes, HOME, BuildOptions(frame=frame, takeoff_alt_m=30.004),
+                                terrain=FlatGround(400.0))
+        offset = {AltitudeFrame.AMSL: 0.0, AltitudeFrame.RELATIVE: HOME.alt_amsl_m,
+                  AltitudeFrame.TERRAIN: 400.0}[frame]
+        wps = [i.z for i in mission.items if i.command == 16]
+        assert all(z * 100 == pytest.approx(round(z * 100), abs=1e-6) for z in wps)
+        assert all(0 <= z - (n - offset) < 0.01 for z, n in zip(wps, nodes[:, 2], strict=True))
+        takeoff = mission.items[0].z - (HOME.alt_amsl_m if frame is AltitudeFrame.AMSL else 0)
+        assert 30.004 <= takeoff + 1e-9 and takeoff < 30.004 + 0.01
+
+
 def test_relative_frame_subtracts_home_altitude():
     mission = sample_mission(frame=AltitudeFrame.RELATIVE)
     wps = [i for i in mission.items if i.command == 16]

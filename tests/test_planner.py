@@ -8,7 +8,7 @@ from shared_data import TERRAIN_SAMPLES as SAMPLES
 from gcs_planner.planning import planner
 from gcs_planner.planning.planner import RoutePlan, plan_route
 from gcs_planner.planning.route import Endpoint, RouteRequest
-from gcs_planner.terrain.clearance import leg_clearance
+from gcs_planner.terrain.clearance import sample_legs
 from gcs_planner.terrain.default_tile import default_dem
 
 FAST = {"iterations": 150, "agents": 30}
@@ -25,9 +25,9 @@ def test_plan_over_a_ridge_is_feasible_with_clearance_along_every_segment(ridge_
     assert plan.feasible, plan.reason
     assert plan.reason == "ok"
     assert plan.min_clearance_m >= request.clearance_m
-    # an independent, four times denser check on the DEM itself
-    dense = leg_clearance(plan.geodetic, request.terrain, step_m=request.terrain.min_spacing_m / 8)
-    assert dense.min_clearance >= request.clearance_m
+    # an independent brute-force check on the DEM itself, every 0.5 m
+    s = sample_legs(plan.geodetic, step_m=0.5)
+    assert (s.alt_amsl_m - request.terrain.height(s.lat, s.lon)).min() >= request.clearance_m
     assert all(s.min_clearance_m >= request.clearance_m for s in plan.segments)
     assert max(s.climb_deg for s in plan.segments) <= request.max_climb_deg
     assert max(s.turn_deg for s in plan.segments) <= request.max_turn_deg
@@ -44,7 +44,11 @@ def test_plan_holds_both_frames_cost_report_history_and_timing(ridge_plan):
     n = plan.settings.n_planes
     assert plan.route_xyz.shape == plan.geodetic.shape == (n, 3)
     assert len(plan.segments) == n - 1
-    np.testing.assert_array_equal(plan.route_xyz[:, 2], plan.geodetic[:, 2])
+    # the geodetic path is what a mission stores: altitudes rounded up to the centimetre
+    assert np.all((plan.geodetic[:, 2] >= plan.route_xyz[:, 2])
+                  & (plan.geodetic[:, 2] < plan.route_xyz[:, 2] + 0.01))
+    np.testing.assert_allclose(plan.geodetic[:, 2] * 100, np.rint(plan.geodetic[:, 2] * 100),
+                               atol=1e-6)
     assert plan.geodetic[0, :2] == pytest.approx([10.0, 20.035])
     assert plan.geodetic[-1, :2] == pytest.approx([10.0, 20.065])
     assert set(plan.cost) == {"F1", "F2", "F3", "F4", "F"}

@@ -51,7 +51,7 @@ def test_plane_bounds_follow_the_ground_and_the_ceiling():
 @pytest.mark.parametrize(("start", "match"), [
     (Endpoint(11.0, 20.035), r"start \(11.0000000, 20.0350000\) is outside the DEM"),
     (Endpoint(10.0, 20.035, 50.0, "amsl"), "m below ground"),
-    (Endpoint(10.0, 20.035, 10.0), "below the requested clearance of 30 m"),
+    (Endpoint(10.0, 20.035, 10.0), "below the required clearance of 30 m"),
 ])
 def test_bad_start_is_named(start, match):
     with pytest.raises(InputError, match=match) as err:

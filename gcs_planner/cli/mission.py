@@ -10,7 +10,7 @@ from typing import Any
 from rich import box
 from rich.table import Table
 
-from gcs_planner.cli.ui import METRES, Ui
+from gcs_planner.cli.ui import METRES, Ui, required_text
 from gcs_planner.errors import InputError
 from gcs_planner.mission.commands import command_name, frame_name
 from gcs_planner.mission.files import load_mission, save_mission
@@ -48,6 +48,8 @@ def register(subparsers: Any) -> None:
     check.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
     check.add_argument("--clearance", type=METRES, default=DEFAULT_CLEARANCE_M, metavar="M",
                        help=f"required clearance in metres (default {DEFAULT_CLEARANCE_M:g})")
+    check.add_argument("--vertical-error", type=METRES, default=0.0, metavar="M",
+                       help="the DEM's vertical error, added to the clearance (default 0)")
     check.add_argument("--firmware", **fw)
     check.add_argument("--json", action="store_true",
                        help="print the verdict and per-leg clearance as JSON")
@@ -169,44 +171,55 @@ def mission_json(mission: Mission, *, terrain: Any = None) -> dict[str, Any]:
             "items": items, "warnings": list(mission_warnings(mission))}
 
 
-def _leg_status(unknown: bool, bad: bool) -> str:
-    return "NO DATA" if unknown else ("LOW" if bad else "OK")
+def _leg_status(unknown: bool, bad: bool, terminal: bool) -> str:
+    if unknown:
+        return "NO DATA"
+    if bad:
+        return "BELOW GROUND" if terminal else "LOW"
+    return "VERTICAL" if terminal else "OK"
 
 
 def legs_table(track: tuple[TrackPoint, ...], clearance: PathClearance,
                required_m: float) -> Table:
-    """One row per leg: its end items (wire seq), min clearance, where, length, and
-    OK/LOW/NO DATA.
+    """One row per leg: its end items (wire seq), exact min clearance, where, highest AGL,
+    length, and OK/LOW/NO DATA (VERTICAL for the takeoff/landing legs, which must only stay
+    above ground).
     """
-    table = Table(title=f"legs, required clearance {required_m:g} m", box=box.SIMPLE_HEAD,
-                  padding=(0, 0, 0, 1), pad_edge=False)
-    for name in ("leg", "from", "to", "min clr m", "at lat", "at lon", "length m", "status"):
+    table = Table(title=f"legs, required clearance {required_m:g} m (exact)",
+                  box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1), pad_edge=False)
+    for name in ("leg", "from", "to", "min clr m", "at lat", "at lon", "max AGL m", "length m",
+                 "status"):
         table.add_column(name, justify="right" if name != "status" else "left")
     bad = clearance.violations(required_m)
     for i, leg in enumerate(clearance.legs()):
         style = "red" if bad[i] else None
         table.add_row(str(i), str(track[i].wire_seq), str(track[i + 1].wire_seq),
-                      _fmt(leg.min_clearance_m), _fmt(leg.min_lat, 6), _fmt(leg.min_lon, 6),
-                      _fmt(leg.length_m, 0), _leg_status(leg.unknown, bool(bad[i])),
-                      style=style)
+                      _fmt(leg.min_clearance_m, 2), _fmt(leg.min_lat, 6), _fmt(leg.min_lon, 6),
+                      _fmt(leg.max_agl_m), _fmt(leg.length_m, 0),
+                      _leg_status(leg.unknown, bool(bad[i]), leg.terminal), style=style)
     return table
 
 
 def check_json(track: tuple[TrackPoint, ...], clearance: PathClearance | None,
-               required_m: float) -> dict[str, Any]:
-    """Verdict (``safe``/``unsafe``/``no legs``), required clearance, each leg's minimum
-    clearance between wire seqs (null where unknown), and the offending legs.
+               required_m: float, vertical_error_m: float = 0.0) -> dict[str, Any]:
+    """Verdict (``safe``/``unsafe``/``no legs``), required clearance (``required_m`` plus the
+    DEM error), each leg's exact minimum clearance between wire seqs (null where unknown),
+    whether it is a takeoff/landing vertical (``terminal``), and the offending legs.
     """
+    head = {"required_clearance_m": required_m + vertical_error_m, "clearance_m": required_m,
+            "vertical_error_m": vertical_error_m}
     if clearance is None:
-        return {"verdict": "no legs", "required_clearance_m": required_m,
-                "min_clearance_m": None, "legs": [], "offending_legs": []}
-    bad = clearance.violations(required_m)
+        return {"verdict": "no legs", **head, "min_clearance_m": None, "legs": [],
+                "offending_legs": []}
+    bad = clearance.violations(required_m + vertical_error_m)
     legs = [{"leg": i, "from_seq": track[i].wire_seq, "to_seq": track[i + 1].wire_seq,
              "min_clearance_m": _num(leg.min_clearance_m), "at_lat": _num(leg.min_lat),
-             "at_lon": _num(leg.min_lon), "length_m": _num(leg.length_m),
-             "status": _leg_status(leg.unknown, bool(bad[i]))}
+             "at_lon": _num(leg.min_lon), "at_fraction": _num(leg.min_fraction),
+             "max_agl_m": None if not math.isfinite(leg.max_agl_m) else leg.max_agl_m,
+             "length_m": _num(leg.length_m), "terminal": leg.terminal,
+             "status": _leg_status(leg.unknown, bool(bad[i]), leg.terminal)}
             for i, leg in enumerate(clearance.legs())]
-    return {"verdict": "unsafe" if bad.any() else "safe", "required_clearance_m": required_m,
+    return {"verdict": "unsafe" if bad.any() else "safe", **head,
             "min_clearance_m": _num(clearance.min_clearance), "legs": legs,
             "offending_legs": [leg for leg, flag in zip(legs, bad, strict=True) if flag]}
 
@@ -240,23 +253,31 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
     terrain = _load_dem(args.dem)
     _warn_all(ui, mission, terrain)
     track, clearance = mission_clearance(mission, terrain)
+    required = args.clearance + args.vertical_error
     if args.json:
-        _print_json(ui, {"file": str(args.file), **check_json(track, clearance, args.clearance)})
+        _print_json(ui, {"file": str(args.file), **check_json(track, clearance, args.clearance,
+                                                              args.vertical_error)})
     if clearance is None:
         ui.warn("fewer than two flight positions: no legs to check")
         return 0
     if not args.json:
-        ui.out.print(legs_table(track, clearance, args.clearance))
-    bad = [i for i, flag in enumerate(clearance.violations(args.clearance)) if flag]
+        ui.out.print(legs_table(track, clearance, required))
+    bad = [i for i, flag in enumerate(clearance.violations(required)) if flag]
     if bad:
         legs = ", ".join(f"{i} (seq {track[i].wire_seq}->{track[i + 1].wire_seq}, "
-                         f"{_fmt(float(clearance.min_clearance_m[i]))} m)" for i in bad)
+                         f"{_fmt(float(clearance.min_clearance_m[i]), 2)} m)" for i in bad)
         ui.error(f"{args.file}: unsafe: {len(bad)} of {clearance.n_legs} legs below "
-                 f"{args.clearance:g} m clearance or without DEM data: legs {legs}")
+                 f"{required_text(args.clearance, args.vertical_error)} clearance (takeoff and "
+                 f"landing verticals: below ground) or without DEM data: legs {legs}")
         return 1
     if not args.json:
-        ui.out.print(f"OK: every leg clears the terrain by >= {args.clearance:g} m "
-                     f"(lowest {clearance.min_clearance:.1f} m)")
+        low = clearance.lowest_leg
+        where = "" if low is None else (
+            f" on leg {low} (seq {track[low].wire_seq}->{track[low + 1].wire_seq}) near "
+            f"{clearance.min_lat[low]:.6f}, {clearance.min_lon[low]:.6f}")
+        ui.out.print(f"OK: every en-route leg clears the terrain by >= "
+                     f"{required_text(args.clearance, args.vertical_error)} (exact; lowest "
+                     f"{clearance.min_clearance:.2f} m{where})")
     return 0
 
 

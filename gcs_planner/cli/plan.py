@@ -16,6 +16,7 @@ from gcs_planner.cli.ui import (
     SPEEDUP,
     Ui,
     int_at_least,
+    required_text,
     stage_progress,
 )
 from gcs_planner.errors import InputError
@@ -31,6 +32,7 @@ _OVERRIDES = {
     "iterations": "planner.iterations", "agents": "planner.agents", "planes": "planner.planes",
     "clearance": "constraints.clearance_m", "firmware": "mission.firmware",
     "frame": "mission.frame", "finish": "mission.finish",
+    "vertical_error": "terrain.vertical_error_m",
 }
 
 
@@ -43,6 +45,8 @@ def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--agents", type=int_at_least(2, MAX_AGENTS))
     parser.add_argument("--planes", type=int_at_least(3))
     parser.add_argument("--clearance", type=METRES, metavar="M", help="minimum clearance, m")
+    parser.add_argument("--vertical-error", type=METRES, metavar="M",
+                        help="the DEM's vertical error, added to the clearance, m")
     parser.add_argument("--firmware", choices=("ardupilot", "px4"))
     parser.add_argument("--frame", choices=("amsl", "relative", "terrain"))
     parser.add_argument("--finish", choices=("land", "rtl", "loiter"))
@@ -166,18 +170,23 @@ def _show(ui: Ui, result: PlanResult, *, as_json: bool) -> None:
 def summary_table(result: PlanResult) -> Table:
     """The one-screen summary of a plan and what happened to it."""
     legs = result.legs
+    route = [s for s in legs if s.kind == "route"]
     table = Table(title=f"Mission {result.request.name}", show_header=False)
     table.add_column(style="bold")
     table.add_column()
     verdict = "[green]safe[/]" if result.feasible else f"[red]UNSAFE[/]: {result.reason}"
+    low = result.lowest_leg
+    where = "" if low is None else (f" on leg {low.index} (seq {low.from_seq}->{low.to_seq}) "
+                                    f"near {low.min_lat:.6f}, {low.min_lon:.6f}")
+    required = required_text(result.request.clearance_m, result.request.vertical_error_m)
     rows = (
         ("terrain", result.terrain_name),
-        ("route", f"{result.length_m / 1000:.2f} km in {len(legs)} legs, "
+        ("route", f"{sum(s.length_m for s in route) / 1000:.2f} km in {len(route)} legs, "
                   f"{len(result.mission.items)} mission items"),
-        ("clearance", f"min {result.min_clearance_m:.1f} m "
-                      f"(required {result.request.clearance_m:g} m)"),
-        ("max climb / turn", f"{max(s.climb_deg for s in legs):.1f} / "
-                             f"{max(s.turn_deg for s in legs):.1f} deg"),
+        ("clearance", f"min {result.min_clearance_m:.2f} m{where} (exact, as written; "
+                      f"required {required})"),
+        ("max climb / turn", f"{max((s.climb_deg for s in route), default=0.0):.1f} / "
+                             f"{max((s.turn_deg for s in route), default=0.0):.1f} deg"),
         ("cost F", f"{result.cost['F']:.1f} (length {result.cost['F1']:.1f})"),
         ("planning", f"{result.timing_s['plan']:.2f} s, {result.request.planner.algorithm}, "
                      f"seed {result.request.planner.seed}"),
@@ -189,18 +198,22 @@ def summary_table(result: PlanResult) -> Table:
 
 
 def legs_table(result: PlanResult) -> Table:
-    """Per leg: length, lowest clearance and where, highest AGL, climb and turn."""
-    table = Table(title="Legs (judged on the DEM)")
-    for column in ("leg", "length", "min clear", "lowest at (lat, lon)", "max AGL", "climb",
-                   "turn"):
+    """Per flown leg of the mission as written: wire seqs, kind, length, exact lowest
+    clearance and where, highest AGL, climb and turn."""
+    table = Table(title="Legs as written (exact clearance on the DEM; takeoff and landing "
+                  "verticals need only stay above ground)")
+    for column in ("leg", "seq", "kind", "length", "min clear", "lowest at (lat, lon)",
+                   "max AGL", "climb", "turn"):
         table.add_column(column, justify="right", no_wrap=True)
-    required = result.request.clearance_m
+    required = result.required_clearance_m
     for s in result.legs:
-        clear = f"{s.min_clearance_m:.1f} m"
-        table.add_row(str(s.index), f"{s.length_m:.0f} m",
-                      clear if s.min_clearance_m >= required else f"[red]{clear}[/]",
+        clear = f"{s.min_clearance_m:.2f} m"
+        low = s.min_clearance_m < (0.0 if s.terminal else required) or s.unknown
+        route = s.kind == "route"
+        table.add_row(str(s.index), f"{s.from_seq}->{s.to_seq}", s.kind, f"{s.length_m:.0f} m",
+                      f"[red]{clear}[/]" if low else clear,
                       f"{s.min_lat:.5f}, {s.min_lon:.5f}", f"{s.max_agl_m:.0f} m",
-                      f"{s.climb_deg:.1f}°", f"{s.turn_deg:.1f}°")
+                      f"{s.climb_deg:.1f}°" if route else "", f"{s.turn_deg:.1f}°" if route else "")
     return table
 
 
@@ -210,10 +223,13 @@ def result_json(result: PlanResult) -> dict[str, Any]:
         "request": result.request.name, "terrain": result.terrain_name,
         "feasible": result.feasible, "reason": result.reason,
         "length_m": result.length_m, "min_clearance_m": result.min_clearance_m,
-        "required_clearance_m": result.request.clearance_m, "cost": dict(result.cost),
+        "required_clearance_m": result.required_clearance_m,
+        "clearance_m": result.request.clearance_m,
+        "vertical_error_m": result.request.vertical_error_m, "cost": dict(result.cost),
         "planning_s": result.timing_s["plan"], "mission_items": len(result.mission.items),
         "path": result.path.tolist(),
-        "legs": [{"index": s.index, "length_m": s.length_m, "min_clearance_m": s.min_clearance_m,
+        "legs": [{"index": s.index, "from_seq": s.from_seq, "to_seq": s.to_seq,
+                  "kind": s.kind, "length_m": s.length_m, "min_clearance_m": s.min_clearance_m,
                   "min_lat": s.min_lat, "min_lon": s.min_lon, "max_agl_m": s.max_agl_m,
                   "climb_deg": s.climb_deg, "turn_deg": s.turn_deg, "unknown": s.unknown}
                  for s in result.legs],

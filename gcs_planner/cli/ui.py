@@ -25,7 +25,7 @@ from gcs_planner.progress import ProgressEvent, ProgressFn
 from gcs_planner.request import MAX_AGENTS
 
 __all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
-           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS"]
+           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "required_text"]
 
 
 class Ui:
@@ -156,3 +156,11 @@ def int_at_least(minimum: int, maximum: int | None = None) -> Callable[[str], in
 def write_json_atomic(path: Path, data: Any) -> None:
     """Write JSON via a temporary file and rename, so a crash never leaves half a file."""
     write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def required_text(clearance_m: float, vertical_error_m: float) -> str:
+    """"30 m" or "46 m (30 m + 16 m DEM error)"."""
+    if not vertical_error_m:
+        return f"{clearance_m:g} m"
+    total = clearance_m + vertical_error_m
+    return f"{total:g} m ({clearance_m:g} m + {vertical_error_m:g} m DEM error)"

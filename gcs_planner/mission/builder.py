@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gcs_planner.errors import InputError
+from gcs_planner.geo import ceil_cm
 from gcs_planner.mission.commands import (
     DO_CHANGE_SPEED,
     FRAME_GLOBAL,
@@ -104,11 +105,19 @@ def _nodes_array(nodes: ArrayLike) -> NDArray[np.float64]:
 def _frame_z(alt_amsl: NDArray[np.float64], lat: NDArray[np.float64],
              lon: NDArray[np.float64], home: Home, options: BuildOptions,
              terrain: HeightSource | None) -> NDArray[np.float64]:
-    """Altitudes in the chosen frame: AMSL as is, minus home, or minus the ground."""
+    """Altitudes in the chosen frame (AMSL as is, minus home, or minus the ground), rounded
+    up to the centimetre: what files and ArduPilot store, never below what was planned."""
+    base = _frame_base(lat, lon, home, options, terrain)
+    return np.array([ceil_cm(float(a), float(b)) for a, b in zip(alt_amsl, base, strict=True)])
+
+
+def _frame_base(lat: NDArray[np.float64], lon: NDArray[np.float64], home: Home,
+                options: BuildOptions, terrain: HeightSource | None) -> NDArray[np.float64]:
+    """What each altitude is measured from: 0 (AMSL), home, or the ground under it."""
     if options.frame is AltitudeFrame.AMSL:
-        return alt_amsl
+        return np.zeros_like(lat)
     if options.frame is AltitudeFrame.RELATIVE:
-        return alt_amsl - home.alt_amsl_m
+        return np.full_like(lat, home.alt_amsl_m)
     if terrain is None:
         raise InputError("the terrain frame needs ground heights (a DEM)", field="terrain")
     ground = np.asarray(terrain.height(lat, lon), dtype=np.float64)
@@ -116,7 +125,7 @@ def _frame_z(alt_amsl: NDArray[np.float64], lat: NDArray[np.float64],
         bad = int(np.flatnonzero(np.isnan(ground))[0])
         raise InputError(f"no ground height under path node {bad} (DEM void or outside)",
                          field="terrain")
-    return alt_amsl - ground
+    return ground
 
 
 def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = None, *,
@@ -167,6 +176,7 @@ def _takeoff(home: Home, options: BuildOptions) -> dict:
     z = options.takeoff_alt_m
     if options.frame is AltitudeFrame.AMSL:
         z += home.alt_amsl_m
+    z = ceil_cm(z)
     # ArduPilot Copter climbs in place and ignores lat/lon (send 0/0); PX4 wants the launch point.
     x, y = (0, 0) if options.firmware is Firmware.ARDUPILOT else (home.lat_e7, home.lon_e7)
     return {"frame": int(options.frame), "command": NAV_TAKEOFF, "param4": math.nan,

@@ -128,19 +128,19 @@ def track_array(track: tuple[TrackPoint, ...]) -> NDArray[np.float64]:
     return arr
 
 
-def mission_clearance(mission: Mission, terrain: Terrain, *, step_m: float | None = None
+def mission_clearance(mission: Mission, terrain: Terrain
                       ) -> tuple[tuple[TrackPoint, ...], PathClearance | None]:
-    """The flight track and each leg's minimum clearance above ``terrain``.
+    """The flight track and each leg's exact minimum clearance above ``terrain``.
 
     Leg i joins track points i and i+1, so it ends at item ``track[i + 1].seq`` (wire
     ``track[i + 1].wire_seq``). The
     clearance is None when the track has fewer than two points. Raises InputError for a
-    track the sampler refuses (e.g. across the antimeridian) or an unknown altitude.
+    track the check refuses (e.g. across the antimeridian) or an unknown altitude.
     """
     track = flight_track(mission, terrain)
     if len(track) < 2:
         return track, None
     try:
-        return track, leg_clearance(track_array(track), terrain, step_m=step_m)
+        return track, leg_clearance(track_array(track), terrain)
     except ValueError as err:
-        raise InputError(f"cannot sample the mission's legs: {err}", field="track") from None
+        raise InputError(f"cannot check the mission's legs: {err}", field="track") from None

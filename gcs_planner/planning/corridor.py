@@ -1,11 +1,14 @@
 """The DEM resampled once onto a route-aligned grid, so the optimizer's lookups stay fast.
 
-The optimizer looks ground up on a ``HeightGrid`` in the route frame (x along the route, y
-across it), so ``PathProblem``'s column lookups work unchanged. Posts sit at half the DEM
-spacing by default: bilinear-of-bilinear then stays within a few metres of the DEM (-4.3 m
-worst on the 1" default tile, -2.9 m on SRTM3, measured), which the request's clearance
-margin absorbs; the plan is judged on the DEM itself afterwards. Void or missing posts
-become a wall far above the terrain, so paths avoid them.
+The grid (``HeightGrid`` in the route frame: x along the route, y across it) holds the DEM
+height at each post, half a DEM spacing apart; it sets the search box and seeds the
+population. The ground the cost function checks comes from ``upper_columns``: at the fixed x
+of every plane and segment sample, a profile across the corridor that is never below the DEM
+anywhere on that line (the DEM height at each post, raised by the most the DEM rises above
+the straight chords to its neighbours, found exactly by ``terrain.clearance``). So the
+optimizer cannot cut a crest it checks; it only tends to lift over ground that is not quite
+as high as the profile says, by the few metres a crest rises above a chord. Void or missing
+posts become a wall far above the terrain, so paths avoid them.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.geo import RouteFrame, route_to_geodetic
+from gcs_planner.terrain.clearance import leg_clearance
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.terrain.grid import HeightGrid
 
@@ -41,6 +45,7 @@ class Corridor:
     unknown : (rows, cols) True where a post, or a grid cell touching it, has no DEM height.
     width_m, spacing_m : corridor width across the route and post spacing, metres.
     known_min_m, known_max_m : lowest and highest height over known posts, metres.
+    terrain : the DEM the grid was resampled from.
     """
 
     frame: RouteFrame
@@ -50,11 +55,39 @@ class Corridor:
     spacing_m: float
     known_min_m: float
     known_max_m: float
+    terrain: Terrain
 
     @property
     def wall_m(self) -> float:
         """The height void/outside posts were given, metres."""
         return self.known_max_m + WALL_ABOVE_M
+
+    def upper_columns(self, xs: FloatArray) -> FloatArray:
+        """(len(xs), rows) ground across the corridor at route x = ``xs``, on the grid's rows.
+
+        Linear interpolation along each column is never below the DEM on that column's line:
+        each post holds the DEM height plus the largest rise of the DEM above the straight
+        chord of either interval next to it (``leg_clearance`` of the chords, exact on the
+        bilinear DEM). Posts next to a void or outside the DEM get the wall.
+        """
+        g = self.grid
+        ys = g.y0 + g.dy * np.arange(g.shape[0])
+        gx, gy = np.meshgrid(np.asarray(xs, dtype=np.float64), ys, indexing="ij")
+        lat, lon, _ = route_to_geodetic(gx, gy, 0.0, self.frame)
+        z = self.terrain.height(lat, lon)
+        wall = np.isnan(z)
+        chords = np.column_stack([lat.ravel(), lon.ravel(), np.where(wall, 0.0, z).ravel()])
+        clear = leg_clearance(chords, self.terrain)
+        # leg j of column k joins posts j, j+1; the leg from a column's last post to the next
+        # column's first is not a chord and is dropped
+        rise = np.append(-clear.min_clearance_m, np.nan).reshape(gx.shape)[:, :-1]
+        void = np.append(clear.unknown, False).reshape(gx.shape)[:, :-1] | np.isnan(rise)
+        lift = np.zeros(gx.shape)
+        lift[:, :-1] = np.fmax(lift[:, :-1], np.where(void, 0.0, rise))
+        lift[:, 1:] = np.fmax(lift[:, 1:], np.where(void, 0.0, rise))
+        wall[:, :-1] |= void
+        wall[:, 1:] |= void
+        return np.where(wall, self.wall_m, z + lift)
 
 
 def _heights(terrain: Terrain, frame: RouteFrame, xs: FloatArray,
@@ -106,4 +139,4 @@ def build_corridor(terrain: Terrain, frame: RouteFrame, *, width_m: float,
     unknown.setflags(write=False)
     grid = HeightGrid(np.where(void, high + WALL_ABOVE_M, z), x0=-step, y0=-0.5 * width_m,
                       dx=step, dy=dy)
-    return Corridor(frame, grid, unknown, float(width_m), step, low, high)
+    return Corridor(frame, grid, unknown, float(width_m), step, low, high, terrain)

@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs_planner.planning.jit import compiled
+from gcs_planner.jit import compiled
 
 __all__ = ["CostConfig", "CostBreakdown", "path_cost", "segment_cost", "height_excess",
            "sample_excess"]

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from gcs_planner.planning.jit import compiled
+from gcs_planner.jit import compiled
 
 __all__ = ["new_streams", "as_generator", "gsa_move", "redraw_outside"]
 

@@ -2,8 +2,10 @@
 
 ``plan_route`` builds the route-frame problem (``route.py``), seeds the population around
 terrain-following paths (``seeding.py``), runs CGSA (or GSA/MFO), polishes the best path
-(``refine.py``) and judges it on the DEM (``report.py``). A plan that breaks the clearance
-anywhere comes back with ``feasible=False`` and the reason, never as a success.
+(``refine.py``), lifts legs the exact check finds too low, and judges the path as a mission
+will store it (degE7 lat/lon, altitudes rounded up to the centimetre) with the exact
+clearance on the DEM (``report.py``). A plan that breaks the clearance anywhere comes back
+with ``feasible=False`` and the reason, never as a success.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs_planner.geo import RouteFrame
+from gcs_planner.geo import RouteFrame, quantize_geodetic
 from gcs_planner.planning.engine import Algorithm, Sampler, minimize, uniform_sampler
 from gcs_planner.planning.gsa import Gsa, GsaConfig
 from gcs_planner.planning.mfo import Mfo, MfoConfig
@@ -57,9 +59,11 @@ class RoutePlan:
     ----------
     feasible, reason : the DEM verdict; ``reason`` is ``"ok"`` or the first broken limit.
     route_xyz : (n, 3) waypoints in the route frame, metres (z AMSL).
-    geodetic : (n, 3) waypoints as (lat deg, lon deg, alt AMSL m).
+    geodetic : (n, 3) waypoints as (lat deg, lon deg, alt AMSL m), quantized as a mission
+        stores them (``geo.quantize_geodetic``); the verdict is on exactly these.
     cost : F1..F4 and F on the optimizer's problem.
-    segments : per-leg report on the DEM.  min_clearance_m : lowest over all legs.
+    segments : per-leg report, exact on the DEM.  min_clearance_m : lowest over all legs.
+    required_clearance_m : what every leg had to prove (clearance plus DEM vertical error).
     history : (T,) optimizer best-so-far cost per iteration.
     n_evals : cost evaluations (optimizer and polish).  stop_reason : why the optimizer stopped.
     timing_s : seconds per stage (``problem``, ``seed``, ``optimize``, ``refine``, ``report``,
@@ -158,7 +162,7 @@ def plan_route(request: RouteRequest, *, rng: np.random.Generator,
     report(progress, ProgressEvent("refine", 1, 1, float(problem.cost(x[None])[0])))
     lap("refine")
     x, route_xyz, geodetic, segments, clear = _lift(problem, x, corridor.frame, request)
-    feasible, reason = verdict(segments, geodetic, _limits(request))
+    feasible, reason = verdict(segments, _limits(request))
     if run.stop_reason == "callback":
         reason += " (optimizer stopped early by the progress callback)"
     report(progress, ProgressEvent("report", 1, 1))
@@ -166,25 +170,27 @@ def plan_route(request: RouteRequest, *, rng: np.random.Generator,
     timing["total"] = clock[-1] - clock[0]
     return RoutePlan(feasible, reason, corridor.frame, settings, route_xyz, geodetic, x,
                      problem.evaluate(x).as_dict(), segments, clear.min_clearance,
-                     request.clearance_m, run.history, run.n_evals + polish_evals,
+                     request.required_clearance_m, run.history, run.n_evals + polish_evals,
                      run.stop_reason, timing)
 
 
 def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame, request: RouteRequest,
           ) -> tuple[FloatArray, FloatArray, FloatArray, tuple[SegmentReport, ...],
                      PathClearance]:
-    """Raise nodes of legs the DEM finds too low, until every leg clears (a few rounds).
+    """Raise nodes of legs the exact check finds too low, until every leg clears.
 
-    The optimizer's grid is a resampled DEM; where a leg dips below the clearance on the DEM
-    itself (by the resampling error), its nodes go up by the deficit plus a safety step. A
-    leg hanging from the fixed start or goal lifts its free node by deficit / fraction.
+    The optimizer sees the ground at samples along each segment; a crest between two
+    samples can still cut the clearance. Where the exact clearance of the quantized path (as
+    it will be written) dips below the requirement, the leg's nodes go up by the deficit plus
+    a safety step; a leg hanging from the fixed start or goal lifts its free node by
+    deficit / fraction. A few rounds; what remains is reported by the verdict.
     """
     x = x.copy()
     for _ in range(_LIFT_ROUNDS + 1):
         route_xyz = problem.waypoints(x)
-        geodetic = geodetic_waypoints(problem, x, frame)
+        geodetic = quantize_geodetic(geodetic_waypoints(problem, x, frame))
         segments, clear = segment_reports(route_xyz, geodetic, request.terrain)
-        deficit = request.clearance_m + _LIFT_STEP_M - clear.min_clearance_m
+        deficit = request.required_clearance_m + _LIFT_STEP_M - clear.min_clearance_m
         low = np.nan_to_num(deficit, nan=0.0) > _LIFT_STEP_M
         if not low.any():
             break
@@ -201,4 +207,4 @@ def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame, request: Route
 
 def _limits(request: RouteRequest) -> Limits:
     return Limits(request.clearance_m, request.max_turn_deg, request.max_climb_deg,
-                  request.ceiling_amsl_m, request.ceiling_agl_m)
+                  request.ceiling_amsl_m, request.ceiling_agl_m, request.vertical_error_m)

@@ -14,6 +14,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from gcs_planner.jit import compiled
 from gcs_planner.planning.cost import (
     CostBreakdown,
     CostConfig,
@@ -21,7 +22,6 @@ from gcs_planner.planning.cost import (
     sample_excess,
     segment_cost,
 )
-from gcs_planner.planning.jit import compiled
 from gcs_planner.terrain.grid import HeightGrid
 
 __all__ = ["Problem", "BoxProblem", "PathProblem", "ColumnProfiles"]
@@ -63,14 +63,27 @@ class ColumnProfiles:
 
     The planes (and the segment samples) of a path problem sit at fixed x, so bilinear
     interpolation in x is done once here; a query is then linear in y only. The result equals
-    ``grid.ground(x[k], y)``.
+    ``grid.ground(x[k], y)``, or, given ``columns`` (xs -> (k, rows) heights on the grid's
+    rows), the linear interpolation of those (e.g. ``Corridor.upper_columns``).
     """
 
-    def __init__(self, grid: HeightGrid, xs: FloatArray) -> None:
-        ys = grid.y0 + grid.dy * np.arange(grid.shape[0])
-        self._columns = np.ascontiguousarray(
-            grid.ground(np.asarray(xs, dtype=np.float64)[:, None], ys[None, :]))
+    def __init__(self, grid: HeightGrid, xs: FloatArray,
+                 columns: Callable[[FloatArray], FloatArray] | None = None) -> None:
+        xs = np.asarray(xs, dtype=np.float64)
+        if columns is None:
+            ys = grid.y0 + grid.dy * np.arange(grid.shape[0])
+            heights = grid.ground(xs[:, None], ys[None, :])
+        else:
+            heights = columns(xs)
+        self._columns = np.ascontiguousarray(heights, dtype=np.float64)
         self._y0, self._dy = float(grid.y0), float(grid.dy)
+
+    def select(self, index: ArrayLike) -> ColumnProfiles:
+        """The profiles of columns ``index`` (in that order), without recomputing them."""
+        out = object.__new__(ColumnProfiles)
+        out._columns = np.ascontiguousarray(self._columns[np.asarray(index, dtype=np.intp)])
+        out._y0, out._dy = self._y0, self._dy
+        return out
 
     def ground(self, y: FloatArray) -> FloatArray:
         """Ground at ``(xs[k], y[k, ...])`` for ``y`` of shape ``(len(xs), ...)``."""
@@ -109,6 +122,8 @@ class PathProblem:
     ``z_bounds``; coordinates are metres in the terrain grid's frame, z AMSL.
     ``plane_z_bounds`` (None in the paper) narrows z per interior plane: two (n-2,) arrays,
     e.g. from the ground under each plane, so real-terrain searches skip hopeless heights.
+    ``columns`` (None: the grid's own bilinear ground) gives the ground the cost checks at
+    the planes and samples, as (k, rows) heights on the grid's rows for k fixed x positions.
     """
 
     terrain: HeightGrid
@@ -119,12 +134,14 @@ class PathProblem:
     z_bounds: tuple[float, float] = (0.0, 200.0)
     config: CostConfig = field(default_factory=CostConfig)
     plane_z_bounds: tuple[FloatArray, FloatArray] | None = None
+    columns: Callable[[FloatArray], FloatArray] | None = field(default=None, repr=False)
     _x: FloatArray = field(init=False, repr=False)
     _inner: ColumnProfiles = field(init=False, repr=False)
     _end_excess: float = field(init=False, repr=False)
     _dx: FloatArray = field(init=False, repr=False)
     _ends: FloatArray = field(init=False, repr=False)
     _samples: ColumnProfiles | None = field(init=False, repr=False)
+    _edges: ColumnProfiles = field(init=False, repr=False)
     _fractions: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -141,17 +158,24 @@ class PathProblem:
             object.__setattr__(self, "plane_z_bounds", (zlo, zhi))
         _bounds(self.lower, self.upper)
         x = np.linspace(self.start[0], self.goal[0], self.n_planes)
-        fractions = np.arange(1, self.config.segment_samples + 1) / (
-            self.config.segment_samples + 1)
-        sample_x = (x[:-1, None] + np.diff(x)[:, None] * fractions).ravel()
+        count = self.config.segment_samples
+        fractions = np.arange(1, count + 1) / (count + 1)
+        # every plane and segment sample, in flight order: plane i is column i * (count + 1)
+        along = np.arange(count + 2) / (count + 1)
+        edge_x = x[:-1, None] + np.diff(x)[:, None] * along  # (n-1, count+2)
+        all_x = np.append(edge_x[:, :-1].ravel(), x[-1])
+        profiles = ColumnProfiles(self.terrain, all_x, self.columns)
+        plane = np.arange(self.n_planes) * (count + 1)
+        sample = (plane[:-1, None] + np.arange(1, count + 1)).ravel()
         segments = self.config.check == "segments"
         object.__setattr__(self, "_x", x)
-        object.__setattr__(self, "_inner", ColumnProfiles(self.terrain, x[1:-1]))
+        object.__setattr__(self, "_inner", profiles.select(plane[1:-1]))
+        object.__setattr__(self, "_edges", profiles.select(
+            (plane[:-1, None] + np.arange(count + 2)).ravel()))
         object.__setattr__(self, "_end_excess", self._endpoint_excess(x))
         object.__setattr__(self, "_dx", x[1:] - x[:-1])
         object.__setattr__(self, "_ends", np.array([self.start[1:], self.goal[1:]])[..., None])
-        object.__setattr__(self, "_samples",
-                           ColumnProfiles(self.terrain, sample_x) if segments else None)
+        object.__setattr__(self, "_samples", profiles.select(sample) if segments else None)
         object.__setattr__(self, "_fractions", fractions)
 
     def _endpoint_excess(self, x: FloatArray) -> float:
@@ -240,6 +264,25 @@ class PathProblem:
         shape = (-1, nodes.shape[2])
         ground = self._samples.ground(samples[0].reshape(shape))  # type: ignore
         return sample_excess(samples[1].reshape(shape), ground, self.config)
+
+    def edge_ground(self, ya: ArrayLike, yb: ArrayLike) -> FloatArray:
+        """Ground the cost checks along straight edges plane i -> i+1, (..., n-1, S+2).
+
+        ``ya``, ``yb`` (..., n-1) are the edges' y at both ends; the S+2 points are the
+        plane, the S segment samples and the next plane, as the cost sees them.
+        """
+        ya, yb = np.broadcast_arrays(np.asarray(ya, dtype=np.float64),
+                                     np.asarray(yb, dtype=np.float64))
+        f = np.arange(self.config.segment_samples + 2) / (self.config.segment_samples + 1)
+        y = ya[..., None] + (yb - ya)[..., None] * f  # (..., n-1, S+2)
+        lead = y.shape[:-2]
+        flat = np.moveaxis(y.reshape(-1, *y.shape[-2:]), 0, -1)  # (n-1, S+2, M)
+        ground = self._edges.ground(flat.reshape(-1, flat.shape[-1]))
+        return np.moveaxis(ground.reshape(flat.shape), -1, 0).reshape(*lead, *y.shape[-2:])
+
+    def plane_ground(self, y: ArrayLike) -> FloatArray:
+        """Ground the cost checks at the interior planes, for y of shape (n-2, ...)."""
+        return self._inner.ground(np.asarray(y, dtype=np.float64))
 
     def straight_line(self) -> FloatArray:
         """(D,) the decision vector of the straight segment from start to goal."""

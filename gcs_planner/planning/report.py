@@ -1,8 +1,14 @@
-"""Per-segment report of a planned path, judged on the DEM itself, and its verdict.
+"""Per-leg report of a planned path or a mission's flown legs, and the verdict on them.
 
-Clearance comes from ``terrain.clearance.leg_clearance`` on the geodetic legs (samples at
-<= half the DEM spacing), not from the optimizer's resampled grid, so a plan is only called
-feasible when the real DEM proves the requested clearance along every segment.
+Clearance always comes from ``terrain.clearance.leg_clearance``, the exact lowest height
+above the DEM's bilinear surface along each straight leg, never from the optimizer's grid or
+a sampler. A plan is only called safe when that exact check proves the required clearance
+(plus the DEM's vertical error) along every en-route leg.
+
+Leg kinds: ``route`` legs join the planned waypoints (turn and climb limits apply);
+``takeoff``/``landing`` are the vertical legs over the launch and landing points, which must
+only stay above ground; ``transit`` legs are any other flown legs (e.g. an RTL's return),
+judged for clearance like route legs.
 """
 
 from __future__ import annotations
@@ -15,20 +21,24 @@ from numpy.typing import NDArray
 from gcs_planner.terrain.clearance import PathClearance, leg_clearance
 from gcs_planner.terrain.dem import Terrain
 
-__all__ = ["SegmentReport", "Limits", "segment_reports", "verdict", "turn_angles_deg"]
+__all__ = ["SegmentReport", "Limits", "segment_reports", "leg_reports", "verdict",
+           "turn_angles_deg", "climb_angles_deg", "LEG_KINDS"]
 
 FloatArray = NDArray[np.float64]
 _ANGLE_TOLERANCE_DEG = 1e-6
+LEG_KINDS = ("route", "takeoff", "landing", "transit")
 
 
 @dataclass(frozen=True, slots=True)
 class SegmentReport:
-    """One segment (leg) of the path: waypoint ``index`` to ``index + 1``.
+    """One leg, from vertex ``from_seq`` to ``to_seq`` (path node indices, or the mission's
+    wire seqs).
 
-    Clearance is the lowest height above the DEM along the leg (metres) and where it occurs
-    (degrees, fraction 0..1 along the leg); ``max_agl_m`` the highest; ``turn_deg`` the larger
-    horizontal turn at the leg's two ends; ``climb_deg`` the flight-path angle; ``unknown``
-    True if some sample fell on a void or off the DEM.
+    Clearance is the exact lowest height above the DEM along the leg (metres) and where it
+    occurs (degrees, fraction 0..1 along the leg); ``max_agl_m`` the highest; ``max_amsl_m``
+    the higher end's altitude; ``turn_deg`` the larger horizontal turn at the leg's two ends;
+    ``climb_deg`` the flight-path angle; ``unknown`` True if part of the leg lies on a void or
+    off the DEM; ``kind`` one of ``LEG_KINDS``.
     """
 
     index: int
@@ -42,17 +52,36 @@ class SegmentReport:
     turn_deg: float
     climb_deg: float
     unknown: bool
+    kind: str = "route"
+    from_seq: int = 0
+    to_seq: int = 1
+    max_amsl_m: float = float("nan")
+
+    @property
+    def terminal(self) -> bool:
+        """A vertical takeoff or landing leg (judged only for staying above ground)."""
+        return self.kind in ("takeoff", "landing")
 
 
 @dataclass(frozen=True, slots=True)
 class Limits:
-    """What a plan must satisfy (metres, degrees; None = no limit)."""
+    """What a plan must satisfy (metres, degrees; None = no limit).
+
+    ``vertical_error_m`` is the DEM's vertical error, added to ``clearance_m`` wherever
+    clearance is judged (``required_m``).
+    """
 
     clearance_m: float
     max_turn_deg: float
     max_climb_deg: float
     ceiling_amsl_m: float | None = None
     ceiling_agl_m: float | None = None
+    vertical_error_m: float = 0.0
+
+    @property
+    def required_m(self) -> float:
+        """The clearance every en-route leg must prove on the DEM, metres."""
+        return self.clearance_m + self.vertical_error_m
 
 
 def turn_angles_deg(xy: FloatArray) -> FloatArray:
@@ -65,51 +94,110 @@ def turn_angles_deg(xy: FloatArray) -> FloatArray:
     return out
 
 
+def climb_angles_deg(altitudes: FloatArray, horizontal_m: FloatArray) -> FloatArray:
+    """(L,) flight-path angle of each leg, degrees (90 for a vertical leg)."""
+    return np.degrees(np.arctan2(np.abs(np.diff(altitudes)), horizontal_m))
+
+
+def _kinds(clear: PathClearance, route: NDArray[np.bool_]) -> list[str]:
+    n = clear.n_legs
+    lead = np.logical_and.accumulate(clear.terminal)
+    kinds = []
+    for i in range(n):
+        if route[i]:
+            kinds.append("route")
+        elif clear.terminal[i]:
+            kinds.append("takeoff" if lead[i] else "landing")
+        else:
+            kinds.append("transit")
+    return kinds
+
+
+def leg_reports(geodetic: FloatArray, clear: PathClearance, seqs: NDArray[np.intp],
+                route: NDArray[np.bool_], turn_deg: FloatArray, climb_deg: FloatArray
+                ) -> tuple[SegmentReport, ...]:
+    """Reports for the legs of ``geodetic`` (N, 3) whose exact clearance is ``clear``.
+
+    ``seqs`` (N,) numbers the vertices; ``route`` (L,) marks the planned legs, whose turn
+    and climb (``turn_deg``, ``climb_deg``, (L,)) come from the planner's own geometry;
+    other legs report no turn and the climb of their geodetic ends.
+    """
+    climb = np.where(route, climb_deg, climb_angles_deg(geodetic[:, 2], clear.horizontal_m))
+    top = np.maximum(geodetic[:-1, 2], geodetic[1:, 2])
+    kinds = _kinds(clear, route)
+    return tuple(
+        SegmentReport(i, float(clear.length_m[i]), float(clear.horizontal_m[i]),
+                      float(clear.min_clearance_m[i]), float(clear.min_lat[i]),
+                      float(clear.min_lon[i]), float(clear.min_fraction[i]),
+                      float(clear.max_agl_m[i]), float(turn_deg[i] if route[i] else 0.0),
+                      float(climb[i]), bool(clear.unknown[i]), kinds[i], int(seqs[i]),
+                      int(seqs[i + 1]), float(top[i]))
+        for i in range(clear.n_legs))
+
 
 def segment_reports(route_xyz: FloatArray, geodetic: FloatArray,
                     terrain: Terrain) -> tuple[tuple[SegmentReport, ...], PathClearance]:
-    """Reports for the legs of a path given in both frames, (n, 3) each.
+    """Reports for the legs of a planned path given in both frames, (n, 3) each.
 
-    Turns use the route frame (the optimizer's geometry); lengths, climb and clearance use
-    the geodetic legs as the vehicle flies them.
+    Turn and climb limits are judged on the optimizer's geometry (``route_xyz``: route
+    frame, altitudes before rounding; rounding up to the centimetre steepens a 250 m leg by
+    at most 0.002 deg); lengths and the exact clearance use the geodetic legs as the vehicle
+    flies them (``geodetic``, as the mission stores them). Every leg is a ``route`` leg.
     """
     clear = leg_clearance(geodetic, terrain)
     turns = turn_angles_deg(route_xyz[:, :2])
     leg_turn = np.maximum(turns[:-1], turns[1:])
-    climb = np.degrees(np.arctan2(np.abs(np.diff(geodetic[:, 2])), clear.horizontal_m))
-    top = clear.max_agl_m
-    reports = tuple(
-        SegmentReport(i, float(clear.length_m[i]), float(clear.horizontal_m[i]),
-                      float(clear.min_clearance_m[i]), float(clear.min_lat[i]),
-                      float(clear.min_lon[i]), float(clear.min_fraction[i]), float(top[i]),
-                      float(leg_turn[i]), float(climb[i]), bool(clear.unknown[i]))
-        for i in range(clear.n_legs))
-    return reports, clear
+    climb = climb_angles_deg(route_xyz[:, 2], np.hypot(*np.diff(route_xyz[:, :2], axis=0).T))
+    route = np.ones(clear.n_legs, dtype=bool)
+    seqs = np.arange(clear.n_legs + 1)
+    return leg_reports(geodetic, clear, seqs, route, leg_turn, climb), clear
 
 
-def verdict(segments: tuple[SegmentReport, ...], geodetic: FloatArray,
-            limits: Limits) -> tuple[bool, str]:
-    """(feasible, reason): the first limit the path breaks, or ``"ok"``."""
+def _where(s: SegmentReport) -> str:
+    return f"leg {s.index} (seq {s.from_seq}->{s.to_seq}) near ({s.min_lat:.7f}, {s.min_lon:.7f})"
+
+
+def _clearance_fault(s: SegmentReport, limits: Limits) -> str | None:
+    if s.unknown:
+        return f"leg {s.index} (seq {s.from_seq}->{s.to_seq}) crosses a DEM void or leaves the DEM"
+    if s.terminal:
+        if not s.min_clearance_m >= 0.0:
+            return f"{_where(s)}: the {s.kind} leg is {-s.min_clearance_m:.2f} m below ground"
+        return None
+    if not s.min_clearance_m >= limits.required_m:
+        error = (f" ({limits.clearance_m:g} m + {limits.vertical_error_m:g} m DEM error)"
+                 if limits.vertical_error_m else "")
+        return (f"{_where(s)}: clearance {s.min_clearance_m:.2f} m is below the required "
+                f"{limits.required_m:g} m{error}")
+    return None
+
+
+def verdict(segments: tuple[SegmentReport, ...], limits: Limits) -> tuple[bool, str]:
+    """(feasible, reason): the first limit the legs break, or ``"ok"``.
+
+    Clearance applies to every flown leg (terminal legs: only above ground), the ceilings
+    to every leg including the takeoff climb, turn and climb limits to the planned
+    (``route``) legs.
+    """
     for s in segments:
-        at = f"segment {s.index} near ({s.min_lat:.7f}, {s.min_lon:.7f})"
-        if s.unknown:
-            return False, f"segment {s.index} crosses a DEM void or leaves the DEM"
-        if not s.min_clearance_m >= limits.clearance_m:
-            return False, (f"{at}: clearance {s.min_clearance_m:.1f} m is below the required "
-                           f"{limits.clearance_m:g} m")
+        fault = _clearance_fault(s, limits)
+        if fault is not None:
+            return False, fault
+    route = [s for s in segments if s.kind == "route"]
     checks = (
-        ("turn", [s.turn_deg for s in segments], limits.max_turn_deg, "deg"),
-        ("climb angle", [s.climb_deg for s in segments], limits.max_climb_deg, "deg"),
-        ("height above ground", [s.max_agl_m for s in segments], limits.ceiling_agl_m, "m"),
+        ("turn", route, "turn_deg", limits.max_turn_deg, "deg"),
+        ("climb angle", route, "climb_deg", limits.max_climb_deg, "deg"),
+        ("height above ground", list(segments), "max_agl_m", limits.ceiling_agl_m, "m"),
     )
-    for name, values, limit, unit in checks:
-        if limit is not None and max(values) > limit + _ANGLE_TOLERANCE_DEG:
-            i = int(np.argmax(values))
-            return False, f"segment {i}: {name} {values[i]:.1f} {unit} exceeds {limit:g} {unit}"
-    top = float(np.max(geodetic[:, 2]))
-    if limits.ceiling_amsl_m is not None and top > limits.ceiling_amsl_m:
-        i = int(np.argmax(geodetic[:, 2]))
-        return False, (f"waypoint {i}: {top:.1f} m AMSL is above the ceiling "
-                       f"{limits.ceiling_amsl_m:g} m")
+    for name, legs, attr, limit, unit in checks:
+        values = [getattr(s, attr) for s in legs]
+        if limit is not None and values and max(values) > limit + _ANGLE_TOLERANCE_DEG:
+            s = legs[int(np.argmax(values))]
+            return False, (f"leg {s.index} (seq {s.from_seq}->{s.to_seq}): {name} "
+                           f"{getattr(s, attr):.1f} {unit} exceeds {limit:g} {unit}")
+    if limits.ceiling_amsl_m is not None and segments:
+        s = max(segments, key=lambda leg: leg.max_amsl_m)
+        if s.max_amsl_m > limits.ceiling_amsl_m:
+            return False, (f"leg {s.index} (seq {s.from_seq}->{s.to_seq}): {s.max_amsl_m:.2f} m "
+                           f"AMSL is above the ceiling {limits.ceiling_amsl_m:g} m")
     return True, "ok"
-

@@ -59,8 +59,9 @@ class RouteRequest:
 
     Distances in metres, angles in degrees. ``None`` means "scaled to the route" (corridor,
     planes) or "no limit" (ceilings). ``margin_m`` is extra clearance the optimizer aims for,
-    absorbing the resampled grid's sub-sample error; the plan is judged against
-    ``clearance_m`` on the DEM itself.
+    for legs to keep between the optimizer's segment samples; the plan is judged against
+    ``required_clearance_m`` (``clearance_m`` plus the DEM's ``vertical_error_m``) exactly on
+    the DEM itself.
     """
 
     start: Endpoint
@@ -79,14 +80,18 @@ class RouteRequest:
     iterations: int = 400
     agents: int = 50
     terrain_name: str | None = None
+    vertical_error_m: float = 0.0
 
     def __post_init__(self) -> None:
         _check(self.clearance_m >= 0 and self.margin_m >= 0, "clearance_m",
                f"clearance_m and margin_m must be >= 0, got {self.clearance_m}, {self.margin_m}")
+        _check(self.vertical_error_m >= 0, "vertical_error_m",
+               f"vertical_error_m must be >= 0, got {self.vertical_error_m}")
         if self.ceiling_agl_m is not None:
-            _check(self.ceiling_agl_m > self.clearance_m + self.margin_m, "ceiling_agl_m",
-                   f"ceiling_agl_m must exceed clearance_m + margin_m "
-                   f"({self.clearance_m + self.margin_m} m), got {self.ceiling_agl_m}")
+            least = self.required_clearance_m + self.margin_m
+            _check(self.ceiling_agl_m > least, "ceiling_agl_m",
+                   f"ceiling_agl_m must exceed the clearance plus DEM error and margin "
+                   f"({least:g} m), got {self.ceiling_agl_m}")
         _check(0 < self.max_turn_deg <= 180, "max_turn_deg",
                f"max_turn_deg must be in (0, 180], got {self.max_turn_deg}")
         _check(0 < self.max_climb_deg < 90, "max_climb_deg",
@@ -101,6 +106,11 @@ class RouteRequest:
                f"seeding must be 'terrain' or 'uniform', got {self.seeding!r}")
         _check(self.iterations >= 1 and self.agents >= 2, "iterations",
                f"need iterations >= 1 and agents >= 2, got {self.iterations}, {self.agents}")
+
+    @property
+    def required_clearance_m(self) -> float:
+        """The clearance every leg must prove on the DEM: ``clearance_m + vertical_error_m``."""
+        return self.clearance_m + self.vertical_error_m
 
     @property
     def where(self) -> str | None:
@@ -157,9 +167,9 @@ def endpoint_amsl_m(point: Endpoint, name: str, request: RouteRequest) -> float:
     if alt < ground:
         raise InputError(f"{at} is {ground - alt:.1f} m below ground ({ground:.1f} m AMSL)",
                          path=request.where, field=name)
-    if alt - ground < request.clearance_m:
-        raise InputError(f"{at} is {alt - ground:.1f} m above ground, below the requested "
-                         f"clearance of {request.clearance_m:g} m", path=request.where,
+    if alt - ground < request.required_clearance_m:
+        raise InputError(f"{at} is {alt - ground:.1f} m above ground, below the required "
+                         f"clearance of {request.required_clearance_m:g} m", path=request.where,
                          field=name)
     return alt
 
@@ -189,8 +199,8 @@ def _plane_z_bounds(request: RouteRequest, corridor: Corridor, x: FloatArray,
     high_ground = np.nanmax(np.where(np.isnan(known), -np.inf, known), axis=1)
     headroom = max(300.0, 0.1 * corridor.frame.length_m)
     high = high_ground + (request.ceiling_agl_m or clearance + headroom)
-    if request.ceiling_amsl_m is not None:
-        high = np.minimum(high, request.ceiling_amsl_m)
+    if request.ceiling_amsl_m is not None:  # whole cm below it: altitudes are rounded up
+        high = np.minimum(high, math.floor(request.ceiling_amsl_m * 100.0) / 100.0)
     return low, high
 
 
@@ -203,7 +213,7 @@ def _impossible(request: RouteRequest, corridor: Corridor, x: FloatArray,
         lat, lon, _ = route_to_geodetic(x[i + 1], 0.0, 0.0, corridor.frame)
         ceiling = request.ceiling_amsl_m
         raise InputError(
-            f"clearance {request.clearance_m:g} m is impossible under the ceiling "
+            f"clearance {request.required_clearance_m:g} m is impossible under the ceiling "
             f"{ceiling if ceiling is not None else float('nan'):g} m AMSL: the lowest ground "
             f"across the corridor near ({float(lat):.7f}, {float(lon):.7f}) needs "
             f"{low[i]:.1f} m", path=request.where, field="ceiling_amsl_m")
@@ -233,7 +243,7 @@ def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor, RouteSe
                          field="ceiling_amsl_m")
     corridor = build_corridor(request.terrain, frame, width_m=settings.corridor_m,
                               spacing_m=settings.grid_spacing_m)
-    clearance = request.clearance_m + request.margin_m
+    clearance = request.required_clearance_m + request.margin_m
     x = np.linspace(0.0, frame.length_m, settings.n_planes)
     low, high = _plane_z_bounds(request, corridor, x, clearance)
     _impossible(request, corridor, x, low, high)
@@ -246,7 +256,7 @@ def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor, RouteSe
     problem = PathProblem(corridor.grid, (0.0, 0.0, z_s), (frame.length_m, 0.0, z_t),
                           settings.n_planes, (-half, half), (float(low.min()),
                                                              float(high.max())),
-                          config, (low, high))
+                          config, (low, high), columns=corridor.upper_columns)
     return problem, corridor, settings
 
 

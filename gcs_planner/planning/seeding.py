@@ -26,16 +26,9 @@ _LANE_PENALTY = 1e6
 
 
 def _edge_ground(problem: PathProblem, ya: FloatArray, yb: FloatArray) -> FloatArray:
-    """Ground (..., n-1, S+2) along each horizontal edge plane i -> i+1, ends included.
-
-    ``ya``, ``yb`` broadcast to ``(..., n-1)``; sampled where the problem samples segments.
-    """
-    x = problem.plane_x
-    f = np.linspace(0.0, 1.0, problem.config.segment_samples + 2)
-    sx = x[:-1, None] + np.diff(x)[:, None] * f  # (n-1, S)
-    ya, yb = np.broadcast_arrays(ya, yb)
-    sy = ya[..., None] + (yb - ya)[..., None] * f
-    return problem.terrain.ground(np.broadcast_to(sx, sy.shape), sy)
+    """Ground (..., n-1, S+2) along each horizontal edge plane i -> i+1, ends included, as
+    the cost function checks it (``PathProblem.edge_ground``)."""
+    return problem.edge_ground(ya, yb)
 
 
 def _edge_ground_max(problem: PathProblem, ya: FloatArray, yb: FloatArray) -> FloatArray:
@@ -89,7 +82,8 @@ def _lane_costs(problem: PathProblem, lanes: FloatArray) -> FloatArray:
     Y = np.broadcast_to(lanes, (n, lanes.size)).copy()
     Y[0], Y[-1] = problem.start[1], problem.goal[1]
     x = problem.plane_x
-    node = problem.terrain.ground(x[:, None], Y) + c.clearance_m
+    node = np.empty(Y.shape)
+    node[1:-1] = problem.plane_ground(Y[1:-1]) + c.clearance_m
     node[0], node[-1] = problem.start[2], problem.goal[2]
     ya, yb = Y[:-1, :, None], Y[1:, None, :]
     need = _edge_ground_max(problem, np.swapaxes(ya, 0, -1), np.swapaxes(yb, 0, -1))

@@ -18,7 +18,7 @@ BoolArray = NDArray[np.bool_]
 
 # Queries this close to the outermost posts (in post units, ~1 cm at 3") count as inside, so
 # georeferences rounded to 9 decimals (as GeoTIFF writers do) still reach their own edges.
-_EDGE_TOLERANCE = 1e-4
+EDGE_TOLERANCE = 1e-4
 
 _SNAP = 1e-9  # post units
 
@@ -168,7 +168,7 @@ class Dem:
         """True where (lat, lon) lies inside the lattice of posts (edges included)."""
         r, c = self._fractional_index(lat, lon)
         rows, cols = self.shape
-        tol = _EDGE_TOLERANCE
+        tol = EDGE_TOLERANCE
         return (r >= -tol) & (r <= rows - 1 + tol) & (c >= -tol) & (c <= cols - 1 + tol)
 
     def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray:

@@ -1,4 +1,4 @@
-"""The one way the planner compiles its hot loops with numba."""
+"""The one way the project compiles its hot loops with numba (optimizer and clearance)."""
 
 from __future__ import annotations
 
