@@ -36,9 +36,10 @@ from scipy.optimize import differential_evolution
 
 from gcs_planner.errors import InputError
 from gcs_planner.geo import RouteFrame
+from gcs_planner.mission.track import mission_clearance
 from gcs_planner.planning.planner import plan_route, route_sampler
 from gcs_planner.planning.problem import PathProblem
-from gcs_planner.planning.random_routes import check_mission, random_routes
+from gcs_planner.planning.random_routes import random_routes
 from gcs_planner.planning.route import Endpoint, RouteRequest, route_problem
 from gcs_planner.request import parse_request
 from gcs_planner.service import PlannerService
@@ -104,9 +105,11 @@ def plan_one(service: PlannerService, start: Endpoint, goal: Endpoint, dem: Path
     out = Outcome(length, seconds, result.feasible, False, result.reason,
                   reported_min_m=result.min_clearance_m)
     if result.feasible:  # only these are exported
-        check = check_mission(result.mission, result.terrain, clearance_m)
-        out.lowest_m, out.low = check.lowest_m, int(check.low.sum())
-        out.judged, out.terminal_low = int(check.judged.sum()), int(check.exempt_low.sum())
+        _, clear = mission_clearance(result.mission, result.terrain)
+        bad = clear.violations(clearance_m)
+        out.lowest_m, out.low = clear.min_clearance, int((bad & ~clear.terminal).sum())
+        out.judged, out.terminal_low = int((~clear.terminal).sum()), int(
+            (bad & clear.terminal).sum())
     return out
 
 

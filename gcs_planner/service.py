@@ -34,7 +34,7 @@ from gcs_planner.mission import (
     mission_warnings,
     save_mission,
 )
-from gcs_planner.mission.commands import NAV_WAYPOINT
+from gcs_planner.mission.commands import NAV_RETURN_TO_LAUNCH, NAV_WAYPOINT
 from gcs_planner.mission.track import mission_clearance, track_array
 from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.engine import minimize
@@ -312,7 +312,10 @@ def mission_legs(mission: Mission, terrain: Terrain,
         climbs[route] = [leg.climb_deg for leg in route_legs]
     else:  # not the planner's mission shape: judge the written geometry
         route[:] = False
-    return leg_reports(geodetic, clearance, seqs, route, turns, climbs)
+    legs = leg_reports(geodetic, clearance, seqs, route, turns, climbs)
+    return tuple(dataclasses.replace(leg, kind="return")
+                 if track[leg.index + 1].command == NAV_RETURN_TO_LAUNCH else leg
+                 for leg in legs)
 
 
 def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment

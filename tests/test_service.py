@@ -98,3 +98,17 @@ def test_fly_uploads_verifies_and_reaches_every_item_on_the_simulator(demo_plan)
         result = PlannerService().fly(demo_plan, connection, timeout_s=5.0)
     assert result.upload.verified and result.upload.count == len(demo_plan.mission.items) + 1
     assert result.flight.reached == tuple(range(1, len(demo_plan.mission.items) + 1))
+
+
+def test_an_rtl_return_through_the_mountains_is_refused_naming_the_leg(tmp_path):
+    # The demo's goal lies in a valley 780 m below the launch point: RTL flies straight home
+    # from there, no lower than the goal, through the ridge between. Every flown leg is
+    # judged, so the plan is unsafe and nothing is written.
+    request = load_request(MISSIONS / "demo.toml", {**QUICK, "mission.finish": "rtl"})
+    result = PlannerService().plan(request)
+    assert not result.feasible
+    assert "as written: return leg" in result.reason and "RTL flies straight home" in result.reason
+    assert result.legs[-1].kind == "return" and result.legs[-1].min_clearance_m < 0
+    with pytest.raises(OperationError, match="nothing was written"):
+        PlannerService().export(result, {"waypoints": tmp_path / "x.waypoints"})
+    assert not (tmp_path / "x.waypoints").exists()

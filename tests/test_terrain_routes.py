@@ -1,9 +1,10 @@
 """Seeded routes over high relief on every DEM tile, planned through the service end to end.
 
 ``random_routes`` draws the routes; each is planned by ``PlannerService`` and must come back
-feasible or refused with a reason. A feasible plan's mission (the one ``export`` writes) must
-keep the requested clearance on every judged leg, exactly, and its .waypoints file must read
-back to the same legs' minima. The real tiles live in ../shared and skip when absent.
+feasible (all of these do; the planner would otherwise say why). Its mission (the one
+``export`` writes) must keep the requested clearance on every en-route leg, by the exact
+check, and its .waypoints file must read back to exactly the same legs' minima. The real
+tiles live in ../shared and skip when absent.
 """
 
 from __future__ import annotations
@@ -16,10 +17,10 @@ import numpy as np
 import pytest
 from shared_data import terrain_sample
 
-from gcs_planner.errors import InputError
 from gcs_planner.geo import RouteFrame
 from gcs_planner.mission.files import load_mission
-from gcs_planner.planning.random_routes import check_mission, random_routes, route_line
+from gcs_planner.mission.track import mission_clearance
+from gcs_planner.planning.random_routes import random_routes, route_line
 from gcs_planner.planning.route import Endpoint
 from gcs_planner.request import parse_request
 from gcs_planner.service import PlannerService
@@ -64,30 +65,24 @@ def test_route_is_feasible_with_exact_clearance_or_refused_with_reason(tile, k, 
     dem, terrain = _tile(tile)  # skips when a shared tile is absent
     start, goal = _routes(tile)[k]
     service = PlannerService()
-    try:
-        result = service.plan(_request(start, goal, dem, seed=k))
-    except InputError as err:
-        assert str(err).strip(), "refused without a reason"
-        return
-    if not result.feasible:
-        assert result.reason.strip() and result.reason != "ok", result.reason
-        return
-    check = check_mission(result.mission, result.terrain, CLEARANCE_M)
-    legs = check.clearance.min_clearance_m
-    assert check.judged.sum() >= 2
-    assert not check.low.any(), (
-        f"{tile} route {k}: legs {np.flatnonzero(check.low).tolist()} below "
-        f"{CLEARANCE_M} m: {legs[check.low].tolist()}")
-    assert not check.exempt_low.any(), legs[check.exempt_low].tolist()
-    assert check.lowest_m >= CLEARANCE_M
+    # these seeded routes all plan (measured); a refusal would at least have to say why
+    result = service.plan(_request(start, goal, dem, seed=k))
+    assert result.feasible, result.reason
+    _, clear = mission_clearance(result.mission, result.terrain)
+    legs = clear.min_clearance_m
+    bad = clear.violations(CLEARANCE_M)
+    assert (~clear.terminal).sum() >= 2 and clear.terminal[0]  # the takeoff climb
+    assert not bad.any(), (f"{tile} route {k}: legs {np.flatnonzero(bad).tolist()} below "
+                           f"{CLEARANCE_M} m: {legs[bad].tolist()}")
+    assert clear.min_clearance >= CLEARANCE_M
+    assert result.min_clearance_m == clear.min_clearance
 
     out = tmp_path / "x.waypoints"
     exported = service.export(result, {"waypoints": out})
     assert exported.files == (out,)
-    again = check_mission(load_mission(out), result.terrain, CLEARANCE_M)
-    np.testing.assert_array_equal(again.judged, check.judged)
-    np.testing.assert_allclose(again.clearance.min_clearance_m, legs, rtol=0, atol=1e-3)
-    assert not again.low.any()
+    _, again = mission_clearance(load_mission(out), result.terrain)
+    np.testing.assert_array_equal(again.min_clearance_m, legs)  # the file holds what was checked
+    assert not again.violations(CLEARANCE_M).any()
 
 
 # --- random_routes itself -------------------------------------------------------------------

@@ -13,30 +13,21 @@ draws straight start -> goal lines that
   ``draws`` such lines, counting only lines whose relief is at least ``min_relief_m``.
 
 Everything comes from ``rng`` in a fixed order, so the same seed gives the same routes.
-
-``check_mission`` is the check such a test or benchmark applies to the mission a plan
-exports: the exact clearance of every flown leg but the vertical takeoff climb over home.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from gcs_planner.geo import RouteFrame, route_to_geodetic
-from gcs_planner.mission.commands import NAV_TAKEOFF, NAV_VTOL_TAKEOFF
-from gcs_planner.mission.model import Mission
-from gcs_planner.mission.track import TrackPoint, mission_clearance
 from gcs_planner.planning.route import Endpoint
-from gcs_planner.terrain.clearance import PathClearance
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 
-__all__ = ["MissionCheck", "RouteLine", "check_mission", "judged_legs", "random_routes",
-           "route_line"]
+__all__ = ["RouteLine", "random_routes", "route_line"]
 
 _ATTEMPTS_PER_ROUTE = 2000  # draws before giving up on a tile that has no such ground
 
@@ -133,55 +124,3 @@ def _routes(terrain: Terrain, rng: np.random.Generator, count: int,
             raise ValueError(f"no {lengths[0]:g}-{lengths[1]:g} m line with ground data and "
                              f">= {min_relief_m:g} m of relief in {_ATTEMPTS_PER_ROUTE} draws")
         yield best[1], best[2]
-
-
-def judged_legs(track: Sequence[TrackPoint], clearance: PathClearance) -> NDArray[np.bool_]:
-    """(L,) True for the legs of a flight track held to the requested clearance.
-
-    All but the terminal legs: the vertical takeoff climb over home (the first leg of a built
-    mission, where the vehicle is still climbing out from the ground) and a final vertical
-    leg only have to stay above ground (``MissionCheck.exempt_low``). The clearance's own
-    ``terminal`` flags decide when it has them; else the legs starting at a TAKEOFF item.
-    """
-    terminal = getattr(clearance, "terminal", None)
-    if terminal is not None:
-        return ~np.asarray(terminal, dtype=bool)
-    return np.array([p.command not in (NAV_TAKEOFF, NAV_VTOL_TAKEOFF) for p in track[:-1]],
-                    dtype=bool)
-
-
-@dataclass(frozen=True, slots=True)
-class MissionCheck:
-    """A mission's flown legs against ``required_m``: ``clearance`` per leg, ``judged`` mask."""
-
-    clearance: PathClearance
-    judged: NDArray[np.bool_]
-    required_m: float
-
-    @property
-    def low(self) -> NDArray[np.bool_]:
-        """Judged legs that do not prove ``required_m`` (too low, or over a void)."""
-        return self.judged & self.clearance.violations(self.required_m)
-
-    @property
-    def exempt_low(self) -> NDArray[np.bool_]:
-        """Terminal (unjudged) legs that go below ground (or over a void)."""
-        return ~self.judged & self.clearance.violations(0.0)
-
-    @property
-    def lowest_m(self) -> float:
-        """Lowest clearance over the judged legs, metres (NaN if none had ground data)."""
-        values = self.clearance.min_clearance_m[self.judged]
-        values = values[~np.isnan(values)]
-        return float(values.min()) if values.size else math.nan
-
-
-def check_mission(mission: Mission, terrain: Terrain, required_m: float) -> MissionCheck:
-    """The exact clearance of ``mission``'s flown legs over ``terrain`` (``mission_clearance``).
-
-    Raises ``ValueError`` if the mission flies no leg, ``InputError`` as ``mission_clearance``.
-    """
-    track, clearance = mission_clearance(mission, terrain)
-    if clearance is None:
-        raise ValueError(f"the mission flies no leg ({len(track)} track point(s))")
-    return MissionCheck(clearance, judged_legs(track, clearance), float(required_m))

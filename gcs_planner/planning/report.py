@@ -7,8 +7,8 @@ a sampler. A plan is only called safe when that exact check proves the required 
 
 Leg kinds: ``route`` legs join the planned waypoints (turn and climb limits apply);
 ``takeoff``/``landing`` are the vertical legs over the launch and landing points, which must
-only stay above ground; ``transit`` legs are any other flown legs (e.g. an RTL's return),
-judged for clearance like route legs.
+only stay above ground; ``return`` is an RTL's straight flight home and ``transit`` any other
+flown leg, both judged for clearance like route legs.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ __all__ = ["SegmentReport", "Limits", "segment_reports", "leg_reports", "verdict
 
 FloatArray = NDArray[np.float64]
 _ANGLE_TOLERANCE_DEG = 1e-6
-LEG_KINDS = ("route", "takeoff", "landing", "transit")
+LEG_KINDS = ("route", "takeoff", "landing", "return", "transit")
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,13 +153,22 @@ def segment_reports(route_xyz: FloatArray, geodetic: FloatArray,
     return leg_reports(geodetic, clear, seqs, route, leg_turn, climb), clear
 
 
+def _leg(s: SegmentReport) -> str:
+    kind = "" if s.kind == "route" else f"{s.kind} "
+    return f"{kind}leg {s.index} (seq {s.from_seq}->{s.to_seq})"
+
+
 def _where(s: SegmentReport) -> str:
-    return f"leg {s.index} (seq {s.from_seq}->{s.to_seq}) near ({s.min_lat:.7f}, {s.min_lon:.7f})"
+    return f"{_leg(s)} near ({s.min_lat:.7f}, {s.min_lon:.7f})"
+
+
+_RETURN_NOTE = ("; RTL flies straight home, no lower than where it starts, without avoiding "
+                "terrain")
 
 
 def _clearance_fault(s: SegmentReport, limits: Limits) -> str | None:
     if s.unknown:
-        return f"leg {s.index} (seq {s.from_seq}->{s.to_seq}) crosses a DEM void or leaves the DEM"
+        return f"{_leg(s)} crosses a DEM void or leaves the DEM"
     if s.terminal:
         if not s.min_clearance_m >= 0.0:
             return f"{_where(s)}: the {s.kind} leg is {-s.min_clearance_m:.2f} m below ground"
@@ -167,8 +176,9 @@ def _clearance_fault(s: SegmentReport, limits: Limits) -> str | None:
     if not s.min_clearance_m >= limits.required_m:
         error = (f" ({limits.clearance_m:g} m + {limits.vertical_error_m:g} m DEM error)"
                  if limits.vertical_error_m else "")
+        note = _RETURN_NOTE if s.kind == "return" else ""
         return (f"{_where(s)}: clearance {s.min_clearance_m:.2f} m is below the required "
-                f"{limits.required_m:g} m{error}")
+                f"{limits.required_m:g} m{error}{note}")
     return None
 
 
@@ -193,11 +203,11 @@ def verdict(segments: tuple[SegmentReport, ...], limits: Limits) -> tuple[bool, 
         values = [getattr(s, attr) for s in legs]
         if limit is not None and values and max(values) > limit + _ANGLE_TOLERANCE_DEG:
             s = legs[int(np.argmax(values))]
-            return False, (f"leg {s.index} (seq {s.from_seq}->{s.to_seq}): {name} "
+            return False, (f"{_leg(s)}: {name} "
                            f"{getattr(s, attr):.1f} {unit} exceeds {limit:g} {unit}")
     if limits.ceiling_amsl_m is not None and segments:
         s = max(segments, key=lambda leg: leg.max_amsl_m)
         if s.max_amsl_m > limits.ceiling_amsl_m:
-            return False, (f"leg {s.index} (seq {s.from_seq}->{s.to_seq}): {s.max_amsl_m:.2f} m "
+            return False, (f"{_leg(s)}: {s.max_amsl_m:.2f} m "
                            f"AMSL is above the ceiling {limits.ceiling_amsl_m:g} m")
     return True, "ok"

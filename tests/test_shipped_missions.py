@@ -1,0 +1,60 @@
+"""``gcs-planner check`` passes on every mission the project writes from its shipped requests.
+
+Each request in ``missions/`` (and the demo in other frames, finishes and firmwares) is
+planned with ``gcs-planner plan`` into a .waypoints and a .plan file; ``check`` then reads
+each file back and must find every leg clear by the clearance the request asked for (plus
+its DEM error) on the same DEM. This is "what is written is what was checked", end to end.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from gcs_planner.cli import main
+from gcs_planner.request import load_request
+from gcs_planner.service import load_terrain
+from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH
+from gcs_planner.terrain.npz import write_npz
+
+MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+REQUESTS = sorted(MISSIONS.glob("*.toml"))
+VARIANTS = [(path.name, ()) for path in REQUESTS] + [
+    ("demo.toml", ("--frame", "relative")),
+    ("demo.toml", ("--firmware", "px4", "--finish", "loiter")),
+    ("demo.toml", ("--frame", "terrain", "--vertical-error", "4")),
+]
+
+
+def _dem_for(request_path: Path, tmp_path: Path) -> Path:
+    request = load_request(request_path)
+    if request.paper is not None:
+        terrain, _ = load_terrain(request)
+        return write_npz(terrain, tmp_path / f"paper-{request.paper}.npz")
+    return request.dem or DEFAULT_TILE_PATH
+
+
+def test_every_shipped_request_is_covered():
+    assert {"demo.toml", "valley.toml", "paper-simple.toml", "paper-complex.toml"} <= {
+        p.name for p in REQUESTS}
+
+
+@pytest.mark.parametrize(("name", "flags"), VARIANTS,
+                         ids=[f"{n}{' '.join(f)}" for n, f in VARIANTS])
+def test_check_passes_on_what_plan_wrote(name, flags, tmp_path, capsys):
+    source = MISSIONS / name
+    waypoints, plan = tmp_path / "m.waypoints", tmp_path / "m.plan"
+    code = main(["--quiet", "plan", str(source), "--out", str(waypoints),
+                 "--plan-json", str(plan), *flags])
+    assert code == 0, capsys.readouterr()
+    request = load_request(source)
+    error = float(flags[flags.index("--vertical-error") + 1]) if "--vertical-error" in flags \
+        else request.vertical_error_m
+    dem = _dem_for(source, tmp_path)
+    for written in (waypoints, plan):
+        capsys.readouterr()
+        code = main(["--quiet", "check", str(written), "--dem", str(dem), "--clearance",
+                     f"{request.clearance_m!r}", "--vertical-error", f"{error!r}"])
+        assert code == 0, capsys.readouterr()
+        assert "OK: every en-route leg clears the terrain" in capsys.readouterr().out
