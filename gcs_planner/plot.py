@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_bytes_atomic
-from gcs_planner.terrain.clearance import sample_legs
+from gcs_planner.terrain.clearance import PathClearance, leg_clearance, sample_legs
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 
 __all__ = ["require_matplotlib", "hillshade", "save_route_map", "save_profile",
@@ -64,9 +64,17 @@ def _map_window(terrain: Terrain, lat: FloatArray, lon: FloatArray
     return lats, lons, terrain.height(grid_lat, grid_lon)
 
 
+def _lowest_title(clear: PathClearance, required_m: float) -> str:
+    bad = int(clear.violations(required_m).sum())
+    low = clear.min_clearance
+    text = f"lowest exact clearance {low:.1f} m" if np.isfinite(low) else "no ground data"
+    return text + (f", {bad} leg(s) below {required_m:g} m" if bad else "")
+
+
 def save_route_map(terrain: Terrain, points: ArrayLike, required_m: float, out: Path, *,
                    title: str = "") -> None:
-    """Top view: hillshaded terrain, the path coloured by its clearance every few metres.
+    """Top view: hillshaded terrain, the path coloured by its clearance every few metres,
+    and each leg's exact lowest point (``leg_clearance``) marked, red where it is too low.
 
     ``points`` is (N, 3) lat, lon, alt AMSL; clearance below ``required_m`` shows red.
     """
@@ -75,7 +83,8 @@ def save_route_map(terrain: Terrain, points: ArrayLike, required_m: float, out: 
     from matplotlib.colors import TwoSlopeNorm
 
     p = np.asarray(points, dtype=np.float64)
-    samples = sample_legs(p, step_m=0.5 * terrain.min_spacing_m)
+    clear = leg_clearance(p, terrain)
+    samples = sample_legs(p, step_m=0.5 * terrain.min_spacing_m)  # for drawing only
     clearance = samples.alt_amsl_m - terrain.height(samples.lat, samples.lon)
     lats, lons, heights = _map_window(terrain, p[:, 0], p[:, 1])
     north_m, east_m = local_radii_m(float(lats.mean()))
@@ -99,20 +108,30 @@ def save_route_map(terrain: Terrain, points: ArrayLike, required_m: float, out: 
     lines.set_array(np.minimum(clearance[:-1], clearance[1:])[keep])
     ax.add_collection(lines)
     ax.plot(p[:, 1], p[:, 0], "o", ms=4, color="black")
+    bad = clear.violations(required_m)
+    for flag, colour, label in ((False, "white", "lowest point of a leg"),
+                                (True, "red", "leg below the clearance")):
+        sel = (bad == flag) & np.isfinite(clear.min_lat)
+        if sel.any():
+            ax.plot(clear.min_lon[sel], clear.min_lat[sel], "v", ms=7, color=colour,
+                    mec="black", label=label)
     ax.plot(p[0, 1], p[0, 0], "^", ms=10, color="white", mec="black", label="start")
     ax.plot(p[-1, 1], p[-1, 0], "s", ms=9, color="white", mec="black", label="goal")
     fig.colorbar(lines, ax=ax, label=f"clearance above ground, m (required {required_m:g})")
-    ax.set(xlabel="longitude, deg", ylabel="latitude, deg", title=title or "Path over terrain")
+    ax.set(xlabel="longitude, deg", ylabel="latitude, deg",
+           title=f"{title or 'Path over terrain'}\n{_lowest_title(clear, required_m)}")
     ax.legend(loc="upper right")
     _save(fig, out, plt)
 
 
 def save_profile(terrain: Terrain, points: ArrayLike, required_m: float, out: Path, *,
                  title: str = "") -> None:
-    """Side view along the route: ground, required clearance and the path, AMSL."""
+    """Side view along the route: ground, required clearance and the path, AMSL, with each
+    leg's exact lowest point marked (red where it is too low)."""
     plt = require_matplotlib()
     p = np.asarray(points, dtype=np.float64)
-    samples = sample_legs(p, step_m=0.5 * terrain.min_spacing_m)
+    clear = leg_clearance(p, terrain)
+    samples = sample_legs(p, step_m=0.5 * terrain.min_spacing_m)  # for drawing only
     ground = terrain.height(samples.lat, samples.lon)
     leg_start_m = np.concatenate(([0.0], np.cumsum(samples.horizontal_m)[:-1]))
     distance_km = (leg_start_m[samples.leg] + samples.fraction
@@ -125,8 +144,16 @@ def save_profile(terrain: Terrain, points: ArrayLike, required_m: float, out: Pa
     ax.plot(distance_km, samples.alt_amsl_m, color="navy", lw=2, label="path")
     nodes = samples.starts.tolist() + [samples.leg.size - 1]
     ax.plot(distance_km[nodes], samples.alt_amsl_m[nodes], "o", color="navy", ms=4)
+    at_km = (leg_start_m + clear.min_fraction * clear.horizontal_m) / 1000.0
+    at_alt = p[:-1, 2] + clear.min_fraction * np.diff(p[:, 2])
+    bad = clear.violations(required_m)
+    ax.plot(at_km[~bad], at_alt[~bad], "v", ms=6, color="white", mec="black",
+            label="lowest point of a leg (exact)")
+    if bad.any():
+        ax.plot(at_km[bad], at_alt[bad], "v", ms=7, color="red", mec="black",
+                label="leg below the clearance")
     ax.set(xlabel="distance along the path, km", ylabel="altitude AMSL, m", ylim=(floor, None),
-           title=title or "Vertical profile")
+           title=f"{title or 'Vertical profile'}\n{_lowest_title(clear, required_m)}")
     ax.legend(loc="best")
     _save(fig, out, plt)
 

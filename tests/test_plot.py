@@ -9,9 +9,11 @@ import pytest
 from gcs_planner.cli import main
 from gcs_planner.errors import InputError
 from gcs_planner.mission.builder import build_mission
-from gcs_planner.mission.files import save_mission
+from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.model import Home
+from gcs_planner.mission.track import mission_clearance
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH, default_dem
+from gcs_planner.terrain.io import load_dem
 
 matplotlib = pytest.importorskip("matplotlib", reason="the 'plot' extra is not installed")
 from matplotlib.image import imread  # noqa: E402
@@ -52,9 +54,15 @@ def test_table1_plots_are_non_trivial_pngs_of_the_expected_size(kind, size, tabl
     assert n_colours > 50
 
 
-def test_mission_map_and_profile_are_written_beside_the_mission(mission_file):
+def test_mission_map_and_profile_are_written_beside_the_mission(mission_file, capsys):
     assert main(["plot", "mission", str(mission_file), "--dem", str(DEFAULT_TILE_PATH),
                  "--clearance", "30"]) == 0
+    _, clear = mission_clearance(load_mission(mission_file), load_dem(DEFAULT_TILE_PATH))
+    out = capsys.readouterr().out
+    bad = int(clear.violations(30.0).sum())
+    assert bad == 2  # the sample mission dives into the mountains
+    assert (f"lowest exact clearance {clear.min_clearance:.2f} m on the en-route legs; {bad} of "
+            f"{clear.n_legs} legs below 30 m") in out
     stem = mission_file.with_suffix("")
     for name, size in ((f"{stem}-map.png", (770, 880)), (f"{stem}-profile.png", (495, 1100))):
         pixels, n_colours = colours(name)

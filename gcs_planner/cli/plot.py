@@ -9,7 +9,7 @@ from pathlib import Path
 from gcs_planner.cli.ui import METRES, Ui
 from gcs_planner.errors import InputError
 from gcs_planner.mission.files import load_mission
-from gcs_planner.mission.track import flight_track, track_array
+from gcs_planner.mission.track import flight_track, mission_clearance, track_array
 from gcs_planner.plot import save_convergence, save_paper_paths, save_profile, save_route_map
 from gcs_planner.terrain.io import load_dem
 
@@ -51,10 +51,17 @@ def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
     try:
         save_route_map(terrain, points, args.clearance, outputs[0], title=title)
         save_profile(terrain, points, args.clearance, outputs[1], title=title)
-    except ValueError as err:  # the leg sampler refuses the track (e.g. antimeridian)
+    except ValueError as err:  # the leg check refuses the track (e.g. antimeridian)
         raise InputError(f"cannot plot the mission's legs: {err}", path=str(args.file)) from None
     for out in outputs:
         ui.out.print(f"wrote {out}")
+    _, clear = mission_clearance(mission, terrain)
+    if clear is not None:
+        bad = int(clear.violations(args.clearance).sum())
+        ui.out.print(f"lowest exact clearance {clear.min_clearance:.2f} m on the en-route legs; "
+                     f"{bad} of {clear.n_legs} legs below {args.clearance:g} m or without data"
+                     if bad else f"lowest exact clearance {clear.min_clearance:.2f} m: every "
+                     f"en-route leg clears {args.clearance:g} m")
     return 0
 
 
