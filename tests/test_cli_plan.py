@@ -134,3 +134,29 @@ def test_unsafe_plan_with_json_prints_the_verdict_as_json(tmp_path, capsys):
 def test_global_flags_also_work_after_the_subcommand(tmp_path, capsys):
     assert main(["plan", str(request(tmp_path)), "-q", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["feasible"] is True
+
+
+def test_dem_vertical_error_is_planned_for_reported_and_checked(tmp_path, capsys):
+    out = tmp_path / "e.waypoints"
+    code = main(["--quiet", "plan", str(request(tmp_path, "[terrain]\nvertical_error_m = 8\n")),
+                 "--json", "--out", str(out)])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["vertical_error_m"] == 8.0 and result["required_clearance_m"] == 38.0
+    assert result["min_clearance_m"] >= 38.0
+    assert main(["--quiet", "plan", str(request(tmp_path)), "--vertical-error", "8"]) == 0
+    text = capsys.readouterr().out
+    assert "required 38 m" in text and "(30 m + 8 m)" in text
+    # 40 m AGL endpoints cannot prove 30 m + 12 m: refused by name
+    capsys.readouterr()
+    assert main(["--quiet", "plan", str(request(tmp_path)), "--vertical-error", "12"]) == 2
+    assert "below the required clearance of 42 m" in capsys.readouterr().err
+    dem = str(MISSIONS.parent / "terrain" / "default_N46W030.tif")
+    assert main(["--quiet", "check", str(out), "--dem", dem, "--clearance", "30",
+                 "--vertical-error", "8"]) == 0
+    low = result["min_clearance_m"]
+    capsys.readouterr()
+    assert main(["--quiet", "check", str(out), "--dem", dem, "--clearance", "30",
+                 "--vertical-error", f"{low - 30 + 0.01:.2f}", "--json"]) == 1
+    checked = json.loads(capsys.readouterr().out)
+    assert checked["verdict"] == "unsafe" and checked["vertical_error_m"] > 8

@@ -62,6 +62,9 @@ def test_paper_map_needs_no_route_and_has_its_own_defaults():
     (ROUTE + "[terrain]\ndem = 'a.hgt'\npaper = 'simple'\n", "terrain"),
     ("[terrain]\npaper = 'simple'\n[route]\nstart = { lat = 1, lon = 2 }\n", "route.start"),
     (ROUTE + "[constraints]\nclearance_m = nan\n", "constraints.clearance_m"),
+    (ROUTE + "[terrain]\nvertical_error_m = -1\n", "terrain.vertical_error_m"),
+    (ROUTE + "[terrain]\nvertical_error_m = 1e6\n", "terrain.vertical_error_m"),
+    (ROUTE + "[terrain]\nvertical_error_m = 'srtm'\n", "terrain.vertical_error_m"),
 ])
 def test_bad_requests_name_the_file_and_the_key(tmp_path, text, field):
     path = write(tmp_path, text)
@@ -76,3 +79,10 @@ def test_invalid_toml_and_missing_file_are_bad_input(tmp_path):
         load_request(write(tmp_path, "[route\n"))
     with pytest.raises(InputError, match="cannot read"):
         load_request(Path(tmp_path / "absent.toml"))
+
+
+def test_dem_vertical_error_adds_to_the_required_clearance(tmp_path):
+    request = load_request(write(tmp_path, ROUTE + "[terrain]\nvertical_error_m = 16\n"
+                                 "[constraints]\nclearance_m = 30\n"))
+    assert request.vertical_error_m == 16.0 and request.required_clearance_m == 46.0
+    assert load_request(write(tmp_path, ROUTE)).required_clearance_m == 30.0

@@ -16,7 +16,6 @@ from gcs_planner.cli.ui import (
     SPEEDUP,
     Ui,
     int_at_least,
-    required_text,
     stage_progress,
 )
 from gcs_planner.errors import InputError
@@ -176,22 +175,29 @@ def summary_table(result: PlanResult) -> Table:
     table.add_column()
     verdict = "[green]safe[/]" if result.feasible else f"[red]UNSAFE[/]: {result.reason}"
     low = result.lowest_leg
-    where = "" if low is None else (f" on leg {low.index} (seq {low.from_seq}->{low.to_seq}) "
-                                    f"near {low.min_lat:.6f}, {low.min_lon:.6f}")
-    required = required_text(result.request.clearance_m, result.request.vertical_error_m)
-    rows = (
+    required = result.required_clearance_m
+    error = result.request.vertical_error_m
+    rows = [
         ("terrain", result.terrain_name),
         ("route", f"{sum(s.length_m for s in route) / 1000:.2f} km in {len(route)} legs, "
                   f"{len(result.mission.items)} mission items"),
-        ("clearance", f"min {result.min_clearance_m:.2f} m{where} (exact, as written; "
-                      f"required {required})"),
+        ("clearance", f"min {result.min_clearance_m:.2f} m (exact, as written), "
+                      f"required {required:g} m"),
+    ]
+    if error:
+        rows.append(("DEM error", f"{error:g} m, in the required clearance "
+                                  f"({result.request.clearance_m:g} m + {error:g} m)"))
+    if low is not None:
+        rows.append(("lowest at", f"leg {low.index} (seq {low.from_seq}->{low.to_seq}) near "
+                                  f"{low.min_lat:.5f}, {low.min_lon:.5f}"))
+    rows += [
         ("max climb / turn", f"{max((s.climb_deg for s in route), default=0.0):.1f} / "
                              f"{max((s.turn_deg for s in route), default=0.0):.1f} deg"),
         ("cost F", f"{result.cost['F']:.1f} (length {result.cost['F1']:.1f})"),
         ("planning", f"{result.timing_s['plan']:.2f} s, {result.request.planner.algorithm}, "
                      f"seed {result.request.planner.seed}"),
         ("verdict", verdict),
-    )
+    ]
     for name, value in rows:
         table.add_row(name, value)
     return table
@@ -199,21 +205,21 @@ def summary_table(result: PlanResult) -> Table:
 
 def legs_table(result: PlanResult) -> Table:
     """Per flown leg of the mission as written: wire seqs, kind, length, exact lowest
-    clearance and where, highest AGL, climb and turn."""
-    table = Table(title="Legs as written (exact clearance on the DEM; takeoff and landing "
-                  "verticals need only stay above ground)")
-    for column in ("leg", "seq", "kind", "length", "min clear", "lowest at (lat, lon)",
-                   "max AGL", "climb", "turn"):
+    clearance and where, highest AGL, climb and turn (metres and degrees)."""
+    table = Table(title="Legs as written: exact clearance on the DEM (takeoff and landing "
+                  "verticals need only stay above ground)", padding=(0, 1, 0, 0))
+    for column in ("leg", "seq", "kind", "len m", "min clr m", "lowest at", "max AGL",
+                   "climb", "turn"):
         table.add_column(column, justify="right", no_wrap=True)
     required = result.required_clearance_m
     for s in result.legs:
-        clear = f"{s.min_clearance_m:.2f} m"
+        clear = f"{s.min_clearance_m:.2f}"
         low = s.min_clearance_m < (0.0 if s.terminal else required) or s.unknown
         route = s.kind == "route"
-        table.add_row(str(s.index), f"{s.from_seq}->{s.to_seq}", s.kind, f"{s.length_m:.0f} m",
+        table.add_row(str(s.index), f"{s.from_seq}-{s.to_seq}", s.kind, f"{s.length_m:.0f}",
                       f"[red]{clear}[/]" if low else clear,
-                      f"{s.min_lat:.5f}, {s.min_lon:.5f}", f"{s.max_agl_m:.0f} m",
-                      f"{s.climb_deg:.1f}°" if route else "", f"{s.turn_deg:.1f}°" if route else "")
+                      f"{s.min_lat:.5f} {s.min_lon:.5f}", f"{s.max_agl_m:.0f}",
+                      f"{s.climb_deg:.1f}" if route else "", f"{s.turn_deg:.1f}" if route else "")
     return table
 
 
