@@ -68,7 +68,8 @@ if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is inv
 __all__ = ["PlanResult", "PlannerService", "simulated_vehicle"]
 
 FloatArray = NDArray[np.float64]
-PAPER_MARGIN_M = 2.0  # paper maps: aim this far above h_min so the fine DEM check holds
+PAPER_MARGIN_M = 2.0  # paper maps: aim this far above h_min so the exact DEM check holds
+PAPER_CEILING_M = 200.0  # the paper's h_max
 DEM_ITERATIONS, PAPER_ITERATIONS = 400, 3000
 
 
@@ -261,10 +262,10 @@ def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn 
     """The paper's plane decomposition on its own map, then flown at ``PAPER_ORIGIN``."""
     env = PAPER_ENVIRONMENTS[request.paper]()  # type: ignore[index]
     c, p = request.constraints, request.planner
-    ceiling = c.ceiling_amsl_m if c.ceiling_amsl_m is not None else 200.0
+    limits = _limits(request)
     config = CostConfig(max_turn_deg=c.max_turn_deg, max_climb_deg=c.max_climb_deg,
-                        clearance_m=request.required_clearance_m + PAPER_MARGIN_M,
-                        ceiling_m=ceiling,
+                        clearance_m=limits.required_m + PAPER_MARGIN_M,
+                        ceiling_m=limits.ceiling_amsl_m,  # type: ignore[arg-type]
                         units=p.units, check=p.check)  # type: ignore[arg-type]
     start = _paper_point(request, "start", env)
     goal = _paper_point(request, "goal", env)
@@ -277,15 +278,16 @@ def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn 
     geodetic = quantize_geodetic(np.column_stack(local_to_geodetic(xyz[:, 0], xyz[:, 1],
                                                                    xyz[:, 2])))
     legs, _ = segment_reports(xyz, geodetic, terrain)
-    feasible, reason = verdict(legs, _limits(request))
+    feasible, reason = verdict(legs, limits)
     return geodetic, legs, feasible, reason, dict(run.breakdown), run.history
 
 
 def _limits(request: MissionRequest) -> Limits:
+    """The request's limits; a paper map's ceiling defaults to its h_max, 200 m."""
     c = request.constraints
     ceiling = c.ceiling_amsl_m
     if ceiling is None and request.paper:
-        ceiling = 200.0
+        ceiling = PAPER_CEILING_M
     return Limits(request.clearance_m, c.max_turn_deg, c.max_climb_deg, ceiling,
                   c.ceiling_agl_m, request.vertical_error_m)
 
