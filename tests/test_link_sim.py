@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from link_fixtures import waypoints
 
 from gcs_planner.link import Peer, UploadMachine
 from gcs_planner.link.loopback import Loopback
-from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink
+from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink, wire_altitude
 from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
 from gcs_planner.mission import Firmware, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
@@ -76,3 +77,28 @@ def test_mission_current_reports_total_without_the_home_item():
     empty = [m for m in px4.on_tick(5.0) if m.get_type() == "MISSION_CURRENT"]
     assert empty[0].total == 65535 and empty[0].mission_state == 1
     assert Firmware.PX4 is px4.profile.firmware
+
+
+def test_wire_altitude_never_lets_the_vehicle_store_less_than_planned():
+    # Every whole-centimetre altitude from -500 m to 9000 m: the float32 sent is >= the
+    # altitude (PX4 keeps it), and ArduPilot's (int32)(z * 100.0f) gives at least its
+    # centimetres; nearest-float32 alone loses a centimetre for 1 value in 18.
+    k = np.arange(-50_000, 900_000, 7)
+    z = k / 100.0
+    sent = np.array([wire_altitude(v) for v in z], dtype=np.float32)
+    assert np.all(sent.astype(np.float64) >= z)
+    ulp = np.spacing(np.abs(z).astype(np.float32)).astype(np.float64)
+    assert np.all(sent.astype(np.float64) - z <= ulp)  # one float32 step at most
+    stored = np.trunc(sent * np.float32(100.0)).astype(np.int64)
+    assert np.all(stored >= k)
+    nearest = np.trunc(z.astype(np.float32) * np.float32(100.0)).astype(np.int64)
+    assert (nearest < k).mean() > 0.03  # what plain float32 would have done
+
+
+def test_positional_altitudes_go_out_rounded_up_other_param7_as_is():
+    wp = MissionItem(seq=1, frame=0, command=16, x=461000000, y=-299000000, z=1079.59)
+    msg = item_to_msg(wp, VEHICLE)
+    assert msg.z >= 1079.59 and np.float32(msg.z) == msg.z
+    assert int(np.float32(msg.z) * np.float32(100.0)) == 107959
+    speed = MissionItem(seq=2, frame=2, command=178, param1=1.0, param2=10.0, z=0.3)
+    assert item_to_msg(speed, VEHICLE).z == 0.3

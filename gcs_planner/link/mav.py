@@ -11,6 +11,7 @@ import math  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 from typing import Any  # noqa: E402
 
+import numpy as np  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 from gcs_planner.mission.items import MissionItem  # noqa: E402
@@ -67,13 +68,32 @@ def addressed_to(msg: Message, me: Peer) -> bool:
     return system in (0, me.system) and component in (0, me.component)
 
 
+def wire_altitude(z: float) -> float:
+    """The float32 to send for altitude ``z`` so that what the vehicle stores is never lower.
+
+    The wire carries float32, whose nearest value can lie below ``z``; ArduPilot then stores
+    ``(int32)(z * 100.0f)``, truncating (AP_Mission::mavlink_int_to_mission_cmd), which for
+    one centimetre value in 18 gives the centimetre below. So: the smallest float32 >= z whose
+    ArduPilot centimetres are >= ``ceil(z * 100)``; PX4 keeps that float32 itself.
+    """
+    f = np.float32(z)
+    if float(f) < z:
+        f = np.nextafter(f, np.float32(np.inf))
+    cm = math.ceil(round(z * 100.0, 6))
+    while math.trunc(float(f * np.float32(100.0))) < cm:
+        f = np.nextafter(f, np.float32(np.inf))
+    return float(f)
+
+
 def item_to_msg(item: MissionItem, target: Peer) -> Message:
-    """MISSION_ITEM_INT for ``item`` addressed to ``target`` (x/y stay exact ints)."""
+    """MISSION_ITEM_INT for ``item`` addressed to ``target``: x/y stay exact ints, a
+    position's altitude never rounds down on the wire or in the vehicle (``wire_altitude``)."""
     f = item.to_int_fields()
+    z = wire_altitude(float(f["z"])) if item.positional else f["z"]
     return mavlink.MAVLink_mission_item_int_message(
         target.system, target.component, f["seq"], f["frame"], f["command"], f["current"],
         f["autocontinue"], f["param1"], f["param2"], f["param3"], f["param4"], int(f["x"]),
-        int(f["y"]), f["z"], f["mission_type"])
+        int(f["y"]), z, f["mission_type"])
 
 
 def msg_to_item(msg: Message) -> MissionItem:
