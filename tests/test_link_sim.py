@@ -93,6 +93,9 @@ def test_wire_altitude_never_lets_the_vehicle_store_less_than_planned():
     assert np.all(stored >= k)
     nearest = np.trunc(z.astype(np.float32) * np.float32(100.0)).astype(np.int64)
     assert (nearest < k).mean() > 0.03  # what plain float32 would have done
+    # a value read back (already the float32 sent) goes out unchanged: no creeping up
+    again = np.array([wire_altitude(float(v)) for v in sent], dtype=np.float32)
+    np.testing.assert_array_equal(again, sent)
 
 
 def test_positional_altitudes_go_out_rounded_up_other_param7_as_is():

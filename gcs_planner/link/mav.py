@@ -74,12 +74,16 @@ def wire_altitude(z: float) -> float:
     The wire carries float32, whose nearest value can lie below ``z``; ArduPilot then stores
     ``(int32)(z * 100.0f)``, truncating (AP_Mission::mavlink_int_to_mission_cmd), which for
     one centimetre value in 18 gives the centimetre below. So: the smallest float32 >= z whose
-    ArduPilot centimetres are >= ``ceil(z * 100)``; PX4 keeps that float32 itself.
+    ArduPilot centimetres are >= ``ceil(z * 100)``; PX4 keeps that float32 itself. A value
+    within one float32 step above a whole centimetre counts as that centimetre, so a value
+    read back from a vehicle goes out again unchanged.
     """
     f = np.float32(z)
     if float(f) < z:
         f = np.nextafter(f, np.float32(np.inf))
-    cm = math.ceil(round(z * 100.0, 6))
+    cm = math.ceil(z * 100.0)
+    if (cm - 1) / 100.0 >= z - abs(float(np.spacing(f))):
+        cm -= 1
     while math.trunc(float(f * np.float32(100.0))) < cm:
         f = np.nextafter(f, np.float32(np.inf))
     return float(f)
