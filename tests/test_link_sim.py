@@ -9,10 +9,11 @@ from link_fixtures import waypoints
 
 from gcs_planner.link import Peer, UploadMachine
 from gcs_planner.link.loopback import Loopback
-from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink, wire_altitude
+from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink, msg_to_item
 from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
 from gcs_planner.mission import Firmware, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.profiles import wire_altitude
 
 VEHICLE = Peer(1, 1)
 
@@ -105,3 +106,17 @@ def test_positional_altitudes_go_out_rounded_up_other_param7_as_is():
     assert int(np.float32(msg.z) * np.float32(100.0)) == 107959
     speed = MissionItem(seq=2, frame=2, command=178, param1=1.0, param2=10.0, z=0.3)
     assert item_to_msg(speed, VEHICLE).z == 0.3
+
+
+def test_ardupilot_sim_stores_truncated_centimetres_as_the_real_firmware_does():
+    # SITL (ArduCopter) stored 1079.5895157572866 sent as the nearest float32 as 1079.58: the
+    # sim must too, so a GCS that sends plain float32 fails its verify here as on a vehicle.
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    raw = mavlink.MAVLink_mission_item_int_message(
+        1, 1, 1, 0, 16, 0, 1, 0, 2.0, 0, 0, 461000000, -299000000, 1079.5895157572866, 0)
+    stored = vehicle.server._as_stored(msg_to_item(raw))
+    assert stored.z == 1079.58
+    rounded_up = msg_to_item(item_to_msg(MissionItem(seq=1, frame=0, command=16, x=461000000,
+                                                     y=-299000000, z=1079.5895157572866),
+                                         VEHICLE))
+    assert vehicle.server._as_stored(rounded_up).z == 1079.59

@@ -11,10 +11,10 @@ import math  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 from typing import Any  # noqa: E402
 
-import numpy as np  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 from gcs_planner.mission.items import MissionItem  # noqa: E402
+from gcs_planner.mission.profiles import wire_altitude  # noqa: E402
 
 __all__ = [
     "mavutil", "mavlink", "Message", "Peer", "GCS", "result_name", "item_to_msg",
@@ -66,27 +66,6 @@ def addressed_to(msg: Message, me: Peer) -> bool:
     system = getattr(msg, "target_system", 0)
     component = getattr(msg, "target_component", 0)
     return system in (0, me.system) and component in (0, me.component)
-
-
-def wire_altitude(z: float) -> float:
-    """The float32 to send for altitude ``z`` so that what the vehicle stores is never lower.
-
-    The wire carries float32, whose nearest value can lie below ``z``; ArduPilot then stores
-    ``(int32)(z * 100.0f)``, truncating (AP_Mission::mavlink_int_to_mission_cmd), which for
-    one centimetre value in 18 gives the centimetre below. So: the smallest float32 >= z whose
-    ArduPilot centimetres are >= ``ceil(z * 100)``; PX4 keeps that float32 itself. A value
-    within one float32 step above a whole centimetre counts as that centimetre, so a value
-    read back from a vehicle goes out again unchanged.
-    """
-    f = np.float32(z)
-    if float(f) < z:
-        f = np.nextafter(f, np.float32(np.inf))
-    cm = math.ceil(z * 100.0)
-    if (cm - 1) / 100.0 >= z - abs(float(np.spacing(f))):
-        cm -= 1
-    while math.trunc(float(f * np.float32(100.0))) < cm:
-        f = np.nextafter(f, np.float32(np.inf))
-    return float(f)
 
 
 def item_to_msg(item: MissionItem, target: Peer) -> Message:

@@ -7,6 +7,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from gcs_planner.errors import InputError
 from gcs_planner.mission.commands import (
     DO_JUMP,
@@ -24,8 +26,47 @@ from gcs_planner.mission.model import Firmware, Home, Mission
 
 __all__ = [
     "FirmwareProfile", "PROFILES", "to_vehicle_items", "from_vehicle_items", "diff_items",
-    "mission_warnings",
+    "mission_warnings", "wire_altitude", "stored_altitude", "ardupilot_centimetres",
 ]
+
+_F32_100 = np.float32(100.0)
+
+
+def ardupilot_centimetres(z: float) -> int:
+    """What ArduPilot stores for an altitude received as float32 ``z``: ``(int32)(z * 100.0f)``,
+    truncated (AP_Mission::mavlink_int_to_mission_cmd)."""
+    return math.trunc(float(np.float32(z) * _F32_100))
+
+
+def wire_altitude(z: float) -> float:
+    """The float32 to send for altitude ``z`` so that what the vehicle stores is never lower.
+
+    The nearest float32 can lie below ``z``, and ArduPilot truncates ``z * 100.0f`` to whole
+    centimetres, which for one centimetre value in 18 gives the centimetre below. So: the
+    smallest float32 >= z whose ArduPilot centimetres are >= ``ceil(z * 100)``; PX4 keeps that
+    float32 itself. A value within one float32 step above a whole centimetre counts as that
+    centimetre, so a value read back from a vehicle goes out again unchanged.
+    """
+    f = np.float32(z)
+    if float(f) < z:
+        f = np.nextafter(f, np.float32(np.inf))
+    cm = math.ceil(z * 100.0)
+    if (cm - 1) / 100.0 >= z - abs(float(np.spacing(f))):
+        cm -= 1
+    if ardupilot_centimetres(f) < cm:  # up to the centimetre itself at once, then a step or two
+        f = max(f, np.float32(cm / 100.0))
+    while ardupilot_centimetres(f) < cm:
+        f = np.nextafter(f, np.float32(np.inf))
+    return float(f)
+
+
+def stored_altitude(z: float, firmware: Firmware) -> float:
+    """The altitude a vehicle holds, and reads back, after ``z`` was sent (``wire_altitude``):
+    ArduPilot whole centimetres, PX4 the float32 itself."""
+    f = np.float32(wire_altitude(z))
+    if Firmware(firmware) is Firmware.ARDUPILOT:
+        return float(np.float32(ardupilot_centimetres(f) / 100.0))
+    return float(f)
 
 
 @dataclass(frozen=True, slots=True)
@@ -144,7 +185,12 @@ def _diff_one(sent: MissionItem, got: MissionItem, profile: FirmwareProfile) -> 
         diffs.append(f"{where}: frame {sent.frame} != {got.frame}")
     if profile.compare_autocontinue and sent.autocontinue != got.autocontinue:
         diffs.append(f"{where}: autocontinue {sent.autocontinue} != {got.autocontinue}")
-    if abs(sent.z - got.z) > profile.z_tol_m * max(1.0, abs(sent.z) / 1000.0):
+    if sent.positional:  # as the firmware stores it, to one float32 step
+        expected = stored_altitude(sent.z, profile.firmware)
+        if abs(expected - got.z) > abs(float(np.spacing(np.float32(expected)))):
+            diffs.append(f"{where}: z {got.z!r} read back, {expected!r} expected for "
+                         f"{sent.z!r} sent (off by {got.z - expected:+.4f} m)")
+    elif abs(sent.z - got.z) > profile.z_tol_m * max(1.0, abs(sent.z) / 1000.0):
         diffs.append(f"{where}: z {sent.z} != {got.z}")
     for i, (a, b) in enumerate(zip(sent.params, got.params, strict=True), start=1):
         nan_as_zero = profile.firmware is Firmware.ARDUPILOT and (math.isnan(a) or math.isnan(b))

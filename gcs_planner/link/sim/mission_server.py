@@ -10,6 +10,7 @@ from enum import Enum
 from gcs_planner.link.mav import Message, Peer, addressed_to, item_to_msg, mavlink, msg_to_item
 from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission.items import ItemValueError, MissionItem
+from gcs_planner.mission.profiles import ardupilot_centimetres
 
 __all__ = ["ServerState", "MissionServer", "validate_item"]
 
@@ -156,10 +157,11 @@ class MissionServer:
     def _as_stored(self, item: MissionItem) -> MissionItem:
         if self.profile.atomic:
             return dataclasses.replace(item, current=0)
-        # ArduPilot: altitude as int32 cm, autocontinue not kept, NaN yaw stored as 0.
+        # ArduPilot: altitude as int32 cm (truncated), autocontinue not kept, NaN yaw as 0.
         params = {f"param{i}": 0.0 if math.isnan(p) else p
                   for i, p in enumerate(item.params, start=1)}
-        return dataclasses.replace(item, current=0, autocontinue=1, z=round(item.z * 100) / 100,
+        z = ardupilot_centimetres(item.z) / 100 if item.positional else item.z
+        return dataclasses.replace(item, current=0, autocontinue=1, z=z,
                                    **params)
 
     def _store(self, items: list[MissionItem]) -> None:
