@@ -68,11 +68,13 @@ def addressed_to(msg: Message, me: Peer) -> bool:
     return system in (0, me.system) and component in (0, me.component)
 
 
-def item_to_msg(item: MissionItem, target: Peer) -> Message:
-    """MISSION_ITEM_INT for ``item`` addressed to ``target``: x/y stay exact ints, a
-    position's altitude never rounds down on the wire or in the vehicle (``wire_altitude``)."""
+def item_to_msg(item: MissionItem, target: Peer, *, round_up: bool = True) -> Message:
+    """MISSION_ITEM_INT for ``item`` addressed to ``target``: x/y stay exact ints; with
+    ``round_up`` (a GCS uploading) a position's altitude never rounds down on the wire or in
+    the vehicle (``wire_altitude``), without it (a vehicle reporting) it is the nearest
+    float32, as autopilots send what they hold."""
     f = item.to_int_fields()
-    z = wire_altitude(float(f["z"])) if item.positional else f["z"]
+    z = wire_altitude(float(f["z"])) if round_up and item.positional else f["z"]
     return mavlink.MAVLink_mission_item_int_message(
         target.system, target.component, f["seq"], f["frame"], f["command"], f["current"],
         f["autocontinue"], f["param1"], f["param2"], f["param3"], f["param4"], int(f["x"]),

@@ -185,9 +185,9 @@ def _diff_one(sent: MissionItem, got: MissionItem, profile: FirmwareProfile) -> 
         diffs.append(f"{where}: frame {sent.frame} != {got.frame}")
     if profile.compare_autocontinue and sent.autocontinue != got.autocontinue:
         diffs.append(f"{where}: autocontinue {sent.autocontinue} != {got.autocontinue}")
-    if sent.positional:  # as the firmware stores it, to one float32 step
+    if sent.positional:  # as the firmware stores it, to one float32 step (and 6 decimals)
         expected = stored_altitude(sent.z, profile.firmware)
-        if abs(expected - got.z) > abs(float(np.spacing(np.float32(expected)))):
+        if abs(expected - got.z) > abs(float(np.spacing(np.float32(expected)))) + 1e-6:
             diffs.append(f"{where}: z {got.z!r} read back, {expected!r} expected for "
                          f"{sent.z!r} sent (off by {got.z - expected:+.4f} m)")
     elif abs(sent.z - got.z) > profile.z_tol_m * max(1.0, abs(sent.z) / 1000.0):

@@ -191,7 +191,7 @@ class MissionServer:
         item = self.mission[msg.seq]
         if not self.profile.atomic and not item.positional:
             item = dataclasses.replace(item, frame=0)  # ArduPilot returns DO_ items in frame 0
-        return [item_to_msg(item, sender)]
+        return [item_to_msg(item, sender, round_up=False)]
 
     def _on_mission_ack(self, msg: Message, sender: Peer, now: float) -> list[Message]:
         if self.state is ServerState.SENDING and sender == self.partner:
