@@ -35,7 +35,7 @@ from gcs_planner.mission import (
     save_mission,
 )
 from gcs_planner.mission.commands import NAV_RETURN_TO_LAUNCH, NAV_WAYPOINT
-from gcs_planner.mission.track import mission_clearance, track_array
+from gcs_planner.mission.track import TrackLeg, mission_clearance
 from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.engine import minimize
 from gcs_planner.planning.experiment import ALGORITHMS
@@ -100,15 +100,17 @@ class PlanResult:
 
     @property
     def min_clearance_m(self) -> float:
-        """Lowest exact clearance over the en-route legs (not the takeoff/landing verticals)."""
-        return min((leg.min_clearance_m for leg in self.legs if not leg.terminal),
-                   default=float("nan"))
+        """Lowest exact clearance over the en-route legs (not takeoff and landing; NaN if
+        none has ground data)."""
+        low = self.lowest_leg
+        return float("nan") if low is None else low.min_clearance_m
 
     @property
     def lowest_leg(self) -> SegmentReport | None:
-        """The en-route leg with the lowest clearance, where the report says it lies."""
-        en_route = [leg for leg in self.legs if not leg.terminal]
-        return min(en_route, key=lambda leg: leg.min_clearance_m, default=None)
+        """The en-route leg with the lowest known clearance, where the report says it lies."""
+        known = [leg for leg in self.legs
+                 if not leg.terminal and not np.isnan(leg.min_clearance_m)]
+        return min(known, key=lambda leg: leg.min_clearance_m, default=None)
 
     @property
     def required_clearance_m(self) -> float:
@@ -294,30 +296,35 @@ def _limits(request: MissionRequest) -> Limits:
 
 def mission_legs(mission: Mission, terrain: Terrain,
                  route_legs: tuple[SegmentReport, ...]) -> tuple[SegmentReport, ...]:
-    """The mission's flown legs with their exact clearance, numbered by wire seq.
+    """Every leg the mission flies with its exact clearance, numbered by wire seq.
 
     Legs between two planned waypoints are ``route`` legs and take their turn and climb
     from the planner's report (``route_legs``, in order; those limits are judged on the
-    planner's geometry); the takeoff climb, the landing and an RTL's return are judged for
-    clearance and ceilings too.
+    planner's geometry); the takeoff climb, the landing, an RTL's return and a DO_JUMP's leg
+    back are judged for clearance and ceilings too.
     """
-    track, clearance = mission_clearance(mission, terrain)
+    legs, clearance = mission_clearance(mission, terrain)
     if clearance is None:
         return ()
-    geodetic = track_array(track)
-    seqs = np.array([p.wire_seq for p in track])
-    waypoint = np.array([p.command == NAV_WAYPOINT for p in track])
-    route = waypoint[:-1] & waypoint[1:]
+    seqs = np.array([(leg.start.wire_seq, leg.end.wire_seq) for leg in legs])
+    alts = np.array([(leg.start.alt_amsl_m, leg.end.alt_amsl_m) for leg in legs])
+    route = np.array([not leg.jump and leg.start.command == NAV_WAYPOINT
+                      and leg.end.command == NAV_WAYPOINT for leg in legs])
+    if int(route.sum()) != len(route_legs):
+        raise RuntimeError(f"the mission has {int(route.sum())} waypoint legs for "
+                           f"{len(route_legs)} planned legs")  # a builder bug, not input
     turns, climbs = np.zeros(clearance.n_legs), np.zeros(clearance.n_legs)
-    if int(route.sum()) == len(route_legs):
-        turns[route] = [leg.turn_deg for leg in route_legs]
-        climbs[route] = [leg.climb_deg for leg in route_legs]
-    else:  # not the planner's mission shape: judge the written geometry
-        route[:] = False
-    legs = leg_reports(geodetic, clearance, seqs, route, turns, climbs)
-    return tuple(dataclasses.replace(leg, kind="return")
-                 if track[leg.index + 1].command == NAV_RETURN_TO_LAUNCH else leg
-                 for leg in legs)
+    turns[route] = [leg.turn_deg for leg in route_legs]
+    climbs[route] = [leg.climb_deg for leg in route_legs]
+    reports = leg_reports(clearance, seqs, alts, route, turns, climbs)
+    return tuple(dataclasses.replace(report, kind=_leg_kind(leg, report.kind))
+                 for leg, report in zip(legs, reports, strict=True))
+
+
+def _leg_kind(leg: TrackLeg, kind: str) -> str:
+    if leg.jump:
+        return "jump"
+    return "return" if leg.end.command == NAV_RETURN_TO_LAUNCH else kind
 
 
 def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
@@ -339,6 +346,9 @@ def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
 def _mission(request: MissionRequest, path: FloatArray, terrain: Terrain) -> Mission:
     m = request.mission
     ground = terrain.height_at(float(path[0, 0]), float(path[0, 1]))
+    if not np.isfinite(ground):  # the planner checked the start; this would be a bug
+        raise InputError("no ground height at the start (DEM void or outside)",
+                         field="route.start")
     home = Home.from_deg(float(path[0, 0]), float(path[0, 1]), ceil_cm(ground))
     options = BuildOptions(frame=AltitudeFrame[m.frame.upper()],
                            takeoff_alt_m=m.takeoff_alt_m, cruise_speed_m_s=m.speed_m_s,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from shared_data import terrain_sample
 
-from gcs_planner.terrain.clearance import leg_clearance, sample_legs
+from gcs_planner.terrain.clearance import leg_clearance, sample_legs, segment_clearance
 from gcs_planner.terrain.dem import Dem, TileSet, local_radii_m
 from gcs_planner.terrain.srtm import read_hgt
 
@@ -174,3 +174,26 @@ def test_real_leg_over_mount_washington():
     assert result.min_clearance_m[0] == pytest.approx(2000.0 - 1908.0, abs=0.01)
     assert result.min_lon[0] == pytest.approx(-71.30333, abs=1e-3)
     assert result.horizontal_m[0] == pytest.approx(8770, abs=15)
+
+
+def test_many_short_legs_leaving_the_launch_point_are_en_route_not_takeoff():
+    # 400 legs of 0.9 m each fly 360 m at 2 m AGL: only those within 1 m of the launch
+    # point are takeoff legs; the rest must prove the clearance (review finding).
+    dem = ridge_dem()
+    lon = 7.01 + np.arange(401) * 0.9 / 78_700.0
+    ground = dem.height(np.full(401, 45.05), lon)
+    points = np.column_stack([np.full(401, 45.05), lon, ground + 2.0])
+    result = leg_clearance(points, dem)
+    assert result.terminal.sum() <= 4  # within 1 m of the first or the last point
+    assert result.violations(30.0)[2:-2].all()
+    assert result.min_clearance == pytest.approx(2.0, abs=0.5)
+
+
+def test_separate_legs_are_judged_like_a_path_of_them():
+    dem = ridge_dem()
+    a = np.array([(45.05, 7.01, 900.0), (45.04, 7.09, 700.0)])
+    b = np.array([(45.05, 7.09, 900.0), (45.06, 7.01, 700.0)])
+    legs = segment_clearance(a, b, dem)
+    one = leg_clearance(np.vstack([a[:1], b[:1]]), dem)
+    assert legs.min_clearance_m[0] == one.min_clearance_m[0] == pytest.approx(100.0)
+    assert legs.min_clearance_m[1] < 0 and not legs.terminal.any()

@@ -5,10 +5,12 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 from mission_samples import (
     HOME,
     NODES,
+    RIDGE_HOME,
     RIDGE_LON,
     FlatGround,
     ridge_dem,
@@ -18,8 +20,9 @@ from mission_samples import (
 from shared_data import MAVLINK_EXAMPLES as EXAMPLES
 
 from gcs_planner.errors import InputError
-from gcs_planner.mission import AltitudeFrame, Firmware
+from gcs_planner.mission import AltitudeFrame, BuildOptions, Firmware, build_mission
 from gcs_planner.mission.files import load_mission
+from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.track import flight_track, mission_clearance, track_array
 
 
@@ -91,13 +94,35 @@ def test_terrain_frame_items_look_up_one_point_each_through_height_at():
 
 
 def test_clearance_catches_a_leg_through_a_ridge_with_safe_end_points():
-    track, clearance = mission_clearance(ridge_mission(), ridge_dem())
-    crossing = [i for i in range(clearance.n_legs)
-                if track[i + 1].command == 16 and track[i + 1].lon_deg == 6.56]
+    legs, clearance = mission_clearance(ridge_mission(), ridge_dem())
+    crossing = [i for i, leg in enumerate(legs)
+                if leg.end.command == 16 and leg.end.lon_deg == 6.56]
     assert len(crossing) == 1
     leg = clearance.leg(crossing[0])
-    assert leg.min_clearance_m == pytest.approx(-150.0, abs=2.0)
+    assert leg.min_clearance_m == pytest.approx(-150.0, abs=1e-6)  # exact: the crest
     assert leg.min_lon == pytest.approx(RIDGE_LON, abs=0.001)
     assert clearance.violations(10.0)[crossing[0]]
     _, high = mission_clearance(ridge_mission(700.0), ridge_dem())
     assert not high.violations(10.0).any()
+
+
+def test_a_do_jump_back_is_a_flown_leg_and_is_judged():
+    # Up over the ridge at 700 m, down to 500 m beyond it, then DO_JUMP back to the first
+    # waypoint: that leg crosses the 650 m crest at 500 m (review finding: ``check`` used to
+    # call such a mission safe, as it never looked at the jump).
+    nodes = np.array([[46.50, 6.50, 500.0], [46.50, RIDGE_LON, 700.0], [46.50, 6.56, 500.0]])
+    base = build_mission(nodes, RIDGE_HOME, BuildOptions(takeoff_alt_m=100.0))
+    *body, land = base.items
+    jump = MissionItem(seq=len(body), frame=2, command=177, param1=2.0, param2=3.0)
+    mission = dataclasses.replace(base, items=(*body, jump,
+                                               dataclasses.replace(land, seq=len(body) + 1)))
+    legs, clearance = mission_clearance(mission, ridge_dem())
+    jumps = [i for i, leg in enumerate(legs) if leg.jump]
+    assert len(jumps) == 1 and (legs[jumps[0]].start.seq, legs[jumps[0]].end.seq) == (4, 2)
+    assert not clearance.terminal[jumps[0]]
+    bad = clearance.violations(10.0)
+    assert bad[jumps[0]] and clearance.min_clearance_m[jumps[0]] < -100.0
+    assert not bad[[i for i in range(len(legs)) if i != jumps[0]]].any()
+    never = dataclasses.replace(mission, items=tuple(
+        dataclasses.replace(i, param2=0.0) if i.command == 177 else i for i in mission.items))
+    assert not any(leg.jump for leg in mission_clearance(never, ridge_dem())[0])

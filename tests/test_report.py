@@ -89,14 +89,15 @@ def test_terminal_legs_need_only_stay_above_ground_but_obey_the_ceilings():
     geodetic = np.array([(10.0, 20.035, ground + 5.0), (10.0, 20.035, ground + 700.0),
                          (10.0, 20.065, ground + 700.0)])
     clear = leg_clearance(geodetic, DEM)
-    legs = leg_reports(geodetic, clear, np.arange(3), np.array([False, True]),
-                       np.zeros(2), np.zeros(2))
+    seqs, alts = [(0, 1), (1, 2)], np.column_stack([geodetic[:-1, 2], geodetic[1:, 2]])
+    legs = leg_reports(clear, seqs, alts, np.array([False, True]), np.zeros(2), np.zeros(2))
     assert [s.kind for s in legs] == ["takeoff", "route"]
     assert verdict(legs, LIMITS) == (True, "ok")
     ok, reason = verdict(legs, Limits(30.0, 60.0, 45.0, ceiling_agl_m=600.0))
     assert not ok and "height above ground" in reason
     geodetic[0, 2] = ground - 0.5
-    legs = leg_reports(geodetic, leg_clearance(geodetic, DEM), np.arange(3),
-                       np.array([False, True]), np.zeros(2), np.zeros(2))
+    alts = np.column_stack([geodetic[:-1, 2], geodetic[1:, 2]])
+    legs = leg_reports(leg_clearance(geodetic, DEM), seqs, alts, np.array([False, True]),
+                       np.zeros(2), np.zeros(2))
     ok, reason = verdict(legs, LIMITS)
     assert not ok and "takeoff leg is 0.50 m below ground" in reason

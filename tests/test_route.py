@@ -114,3 +114,8 @@ def test_bad_options_name_their_field(option, match):
 def test_bad_latitude_is_rejected():
     with pytest.raises(InputError, match="latitude must lie in -90..90"):
         Endpoint(95.0, 0.0)
+
+
+def test_endpoints_are_taken_at_the_degE7_a_mission_stores():
+    point = Endpoint(46.074296171, -29.958656577)
+    assert (point.lat, point.lon) == (46.0742962, -29.9586566)

@@ -112,3 +112,16 @@ def test_an_rtl_return_through_the_mountains_is_refused_naming_the_leg(tmp_path)
     with pytest.raises(OperationError, match="nothing was written"):
         PlannerService().export(result, {"waypoints": tmp_path / "x.waypoints"})
     assert not (tmp_path / "x.waypoints").exists()
+
+
+def test_a_start_exactly_at_the_clearance_on_a_slope_stays_feasible():
+    # The start is checked where it is written (degE7): before, rounding moved it 1.6 mm
+    # up-slope after the check and the first leg read 29.998 m for 30 (review finding).
+    lat, lon = 46.074296171, -29.958656577
+    request = parse_request({
+        "route": {"start": {"lat": lat, "lon": lon, "alt_m": 30.0},
+                  "goal": {"lat": lat + 0.01, "lon": lon + 0.012, "alt_m": 30.0}},
+        "constraints": {"clearance_m": 30.0}, "planner": {"iterations": 30}})
+    result = PlannerService().plan(request)
+    assert result.feasible, result.reason
+    assert result.min_clearance_m >= 30.0

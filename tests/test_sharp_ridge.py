@@ -13,7 +13,7 @@ import pytest
 
 from gcs_planner.cli import main
 from gcs_planner.mission.files import load_mission
-from gcs_planner.mission.track import mission_clearance
+from gcs_planner.mission.track import flight_track, mission_clearance
 from gcs_planner.planning.planner import plan_route
 from gcs_planner.planning.route import Endpoint, RouteRequest
 from gcs_planner.terrain.clearance import leg_clearance, sample_legs
@@ -71,7 +71,7 @@ def test_cli_plan_exports_a_mission_that_clears_the_knife_edges(tmp_path):
     assert not clear.violations(CLEARANCE_M).any()
     assert clear.min_clearance >= CLEARANCE_M
     points = np.array([(p.lat_deg, p.lon_deg, p.alt_amsl_m)
-                       for p in mission_clearance(mission, terrain)[0]])
+                       for p in flight_track(mission, terrain)])
     assert _dense_min(points[1:], terrain) >= CLEARANCE_M  # after the takeoff climb; old: 18.8 m
     assert main(["--quiet", "check", str(out), "--dem", str(dem_path), "--clearance",
                  str(CLEARANCE_M)]) == 0

@@ -16,7 +16,7 @@ from gcs_planner.mission.commands import command_name, frame_name
 from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.profiles import PROFILES, mission_warnings
-from gcs_planner.mission.track import TrackPoint, item_alt_amsl, mission_clearance
+from gcs_planner.mission.track import TrackLeg, item_alt_amsl, mission_clearance
 from gcs_planner.terrain.clearance import PathClearance
 from gcs_planner.terrain.dem import datum_warning
 
@@ -86,16 +86,22 @@ def _fmt(value: float, digits: int = 1) -> str:
     return "-" if math.isnan(value) else f"{value:.{digits}f}"
 
 
+def _floor_cm(value: float) -> str:
+    """A clearance for a message, rounded down: a value below the limit never reads as it."""
+    return "-" if math.isnan(value) else f"{math.floor(value * 100.0) / 100.0:.2f}"
+
+
 def _num(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
-def _leg_by_seq(track: tuple[TrackPoint, ...], clearance: PathClearance | None
+def _leg_by_seq(legs: tuple[TrackLeg, ...], clearance: PathClearance | None
                 ) -> dict[int, float]:
+    """The lowest clearance of the track leg that ends at each item (DO_JUMP legs aside)."""
     if clearance is None:
         return {}
-    return {track[i + 1].seq: float(clearance.min_clearance_m[i])
-            for i in range(clearance.n_legs)}
+    return {leg.end.seq: float(clearance.min_clearance_m[i])
+            for i, leg in enumerate(legs) if not leg.jump}
 
 
 def _item_heights(item: Any, mission: Mission, terrain: Any) -> tuple[float, float]:
@@ -179,11 +185,11 @@ def _leg_status(unknown: bool, bad: bool, terminal: bool) -> str:
     return "VERTICAL" if terminal else "OK"
 
 
-def legs_table(track: tuple[TrackPoint, ...], clearance: PathClearance,
+def legs_table(legs: tuple[TrackLeg, ...], clearance: PathClearance,
                required_m: float) -> Table:
-    """One row per leg: its end items (wire seq), exact min clearance, where, highest AGL,
-    length, and OK/LOW/NO DATA (VERTICAL for the takeoff/landing legs, which must only stay
-    above ground).
+    """One row per leg: its end items (wire seq; "jump" for a DO_JUMP's leg back), exact min
+    clearance, where, highest AGL, length, and OK/LOW/NO DATA (VERTICAL for the takeoff and
+    landing legs, which must only stay above ground).
     """
     table = Table(title=f"legs, required clearance {required_m:g} m (exact)",
                   box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1), pad_edge=False)
@@ -193,35 +199,38 @@ def legs_table(track: tuple[TrackPoint, ...], clearance: PathClearance,
     bad = clearance.violations(required_m)
     for i, leg in enumerate(clearance.legs()):
         style = "red" if bad[i] else None
-        table.add_row(str(i), str(track[i].wire_seq), str(track[i + 1].wire_seq),
-                      _fmt(leg.min_clearance_m, 2), _fmt(leg.min_lat, 6), _fmt(leg.min_lon, 6),
+        jump = " jump" if legs[i].jump else ""
+        table.add_row(str(i), str(legs[i].start.wire_seq), f"{legs[i].end.wire_seq}{jump}",
+                      _floor_cm(leg.min_clearance_m), _fmt(leg.min_lat, 6), _fmt(leg.min_lon, 6),
                       _fmt(leg.max_agl_m), _fmt(leg.length_m, 0),
                       _leg_status(leg.unknown, bool(bad[i]), leg.terminal), style=style)
     return table
 
 
-def check_json(track: tuple[TrackPoint, ...], clearance: PathClearance | None,
-               required_m: float, vertical_error_m: float = 0.0) -> dict[str, Any]:
-    """Verdict (``safe``/``unsafe``/``no legs``), required clearance (``required_m`` plus the
-    DEM error), each leg's exact minimum clearance between wire seqs (null where unknown),
-    whether it is a takeoff/landing vertical (``terminal``), and the offending legs.
+def check_json(legs: tuple[TrackLeg, ...], clearance: PathClearance | None,
+               clearance_m: float, vertical_error_m: float = 0.0) -> dict[str, Any]:
+    """Verdict (``safe``/``unsafe``/``no legs``), required clearance (``clearance_m`` plus
+    the DEM error), each leg's exact minimum clearance between wire seqs (null where
+    unknown), whether it is a takeoff/landing leg (``terminal``) or a DO_JUMP's leg back
+    (``jump``), and the offending legs.
     """
-    head = {"required_clearance_m": required_m + vertical_error_m, "clearance_m": required_m,
+    required = clearance_m + vertical_error_m
+    head = {"required_clearance_m": required, "clearance_m": clearance_m,
             "vertical_error_m": vertical_error_m}
     if clearance is None:
         return {"verdict": "no legs", **head, "min_clearance_m": None, "legs": [],
                 "offending_legs": []}
-    bad = clearance.violations(required_m + vertical_error_m)
-    legs = [{"leg": i, "from_seq": track[i].wire_seq, "to_seq": track[i + 1].wire_seq,
+    bad = clearance.violations(required)
+    rows = [{"leg": i, "from_seq": legs[i].start.wire_seq, "to_seq": legs[i].end.wire_seq,
              "min_clearance_m": _num(leg.min_clearance_m), "at_lat": _num(leg.min_lat),
              "at_lon": _num(leg.min_lon), "at_fraction": _num(leg.min_fraction),
              "max_agl_m": None if not math.isfinite(leg.max_agl_m) else leg.max_agl_m,
-             "length_m": _num(leg.length_m), "terminal": leg.terminal,
+             "length_m": _num(leg.length_m), "terminal": leg.terminal, "jump": legs[i].jump,
              "status": _leg_status(leg.unknown, bool(bad[i]), leg.terminal)}
             for i, leg in enumerate(clearance.legs())]
     return {"verdict": "unsafe" if bad.any() else "safe", **head,
-            "min_clearance_m": _num(clearance.min_clearance), "legs": legs,
-            "offending_legs": [leg for leg, flag in zip(legs, bad, strict=True) if flag]}
+            "min_clearance_m": _num(clearance.min_clearance), "legs": rows,
+            "offending_legs": [row for row, flag in zip(rows, bad, strict=True) if flag]}
 
 
 def _print_json(ui: Ui, data: dict[str, Any]) -> None:
@@ -252,32 +261,35 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
     mission = load_mission(args.file, firmware=args.firmware)
     terrain = _load_dem(args.dem)
     _warn_all(ui, mission, terrain)
-    track, clearance = mission_clearance(mission, terrain)
+    legs, clearance = mission_clearance(mission, terrain)
     required = args.clearance + args.vertical_error
     if args.json:
-        _print_json(ui, {"file": str(args.file), **check_json(track, clearance, args.clearance,
+        _print_json(ui, {"file": str(args.file), **check_json(legs, clearance, args.clearance,
                                                               args.vertical_error)})
     if clearance is None:
         ui.warn("fewer than two flight positions: no legs to check")
         return 0
     if not args.json:
-        ui.out.print(legs_table(track, clearance, required))
+        ui.out.print(legs_table(legs, clearance, required))
     bad = [i for i, flag in enumerate(clearance.violations(required)) if flag]
     if bad:
-        legs = ", ".join(f"{i} (seq {track[i].wire_seq}->{track[i + 1].wire_seq}, "
-                         f"{_fmt(float(clearance.min_clearance_m[i]), 2)} m)" for i in bad)
+        named = ", ".join(f"{i} (seq {legs[i].start.wire_seq}->{legs[i].end.wire_seq}"
+                          f"{', DO_JUMP' if legs[i].jump else ''}, "
+                          f"{_floor_cm(float(clearance.min_clearance_m[i]))} m)" for i in bad)
         ui.error(f"{args.file}: unsafe: {len(bad)} of {clearance.n_legs} legs below "
                  f"{required_text(args.clearance, args.vertical_error)} clearance (takeoff and "
-                 f"landing verticals: below ground) or without DEM data: legs {legs}")
+                 f"landing verticals: below ground) or without DEM data: legs {named}")
         return 1
     if not args.json:
         low = clearance.lowest_leg
-        where = "" if low is None else (
-            f" on leg {low} (seq {track[low].wire_seq}->{track[low + 1].wire_seq}) near "
-            f"{clearance.min_lat[low]:.6f}, {clearance.min_lon[low]:.6f}")
+        if low is None:
+            ui.out.print("OK: no en-route legs; the takeoff and landing legs stay above ground")
+            return 0
         ui.out.print(f"OK: every en-route leg clears the terrain by >= "
                      f"{required_text(args.clearance, args.vertical_error)} (exact; lowest "
-                     f"{clearance.min_clearance:.2f} m{where})")
+                     f"{_floor_cm(clearance.min_clearance)} m on leg {low} (seq "
+                     f"{legs[low].start.wire_seq}->{legs[low].end.wire_seq}) near "
+                     f"{clearance.min_lat[low]:.6f}, {clearance.min_lon[low]:.6f})")
     return 0
 
 

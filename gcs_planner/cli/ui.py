@@ -42,8 +42,9 @@ class Ui:
                        soft_wrap=True)
 
     def print_json(self, data: Any) -> None:
-        """One JSON document on stdout for scripts (NaN is refused, as JSON has none)."""
-        self.out.print_json(json.dumps(data, allow_nan=False))
+        """One JSON document on stdout for scripts; NaN and infinities (no ground data, an
+        unbounded value) become null, as JSON has no such numbers."""
+        self.out.print_json(json.dumps(_finite(data), allow_nan=False))
 
     def warn(self, message: str) -> None:
         if not self.quiet:
@@ -156,6 +157,16 @@ def int_at_least(minimum: int, maximum: int | None = None) -> Callable[[str], in
 def write_json_atomic(path: Path, data: Any) -> None:
     """Write JSON via a temporary file and rename, so a crash never leaves half a file."""
     write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def _finite(data: Any) -> Any:
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {key: _finite(value) for key, value in data.items()}
+    if isinstance(data, list | tuple):
+        return [_finite(value) for value in data]
+    return data
 
 
 def required_text(clearance_m: float, vertical_error_m: float) -> str:

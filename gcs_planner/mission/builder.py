@@ -213,6 +213,6 @@ def _land_ground(lat: float, lon: float, alt_amsl: float, options: BuildOptions,
     if options.frame is not AltitudeFrame.AMSL:
         return 0.0
     if terrain is None:
-        return float(alt_amsl)
+        return ceil_cm(float(alt_amsl))
     ground = terrain.height_at(float(lat), float(lon))
-    return float(alt_amsl) if math.isnan(ground) else ground
+    return ceil_cm(float(alt_amsl) if math.isnan(ground) else ground)

@@ -1,4 +1,9 @@
-"""Where a mission flies: AMSL positions of its flight items and the straight legs between them."""
+"""Where a mission flies: AMSL positions of its flight items and the straight legs between them.
+
+The legs are the track's consecutive pairs plus, for every DO_JUMP, the leg it flies from the
+last position before it back to its target, so ``mission_clearance`` judges every straight
+line the vehicle can fly.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +16,7 @@ from numpy.typing import NDArray
 from gcs_planner.errors import InputError
 from gcs_planner.mission.builder import HeightSource
 from gcs_planner.mission.commands import (
+    DO_JUMP,
     FRAME_RELATIVE,
     FRAME_TERRAIN,
     NAV_LAND,
@@ -21,10 +27,11 @@ from gcs_planner.mission.commands import (
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home, Mission
 from gcs_planner.mission.profiles import PROFILES
-from gcs_planner.terrain.clearance import PathClearance, leg_clearance
+from gcs_planner.terrain.clearance import PathClearance, segment_clearance, terminal_legs
 from gcs_planner.terrain.dem import Terrain
 
-__all__ = ["TrackPoint", "item_alt_amsl", "flight_track", "track_array", "mission_clearance"]
+__all__ = ["TrackPoint", "TrackLeg", "item_alt_amsl", "flight_track", "flight_legs",
+           "track_array", "mission_clearance"]
 
 # NAV_ROI (80) and NAV_PATHPLANNING (81) carry a location the vehicle does not fly to.
 _NOT_FLOWN = frozenset({80, 81})
@@ -44,6 +51,16 @@ class TrackPoint:
     lon_deg: float
     alt_amsl_m: float
     wire_seq: int
+
+
+@dataclass(frozen=True, slots=True)
+class TrackLeg:
+    """A straight leg the vehicle flies, ``start`` to ``end``; ``jump`` for a DO_JUMP's leg
+    back to its target (the track has it only once, however often it is flown)."""
+
+    start: TrackPoint
+    end: TrackPoint
+    jump: bool = False
 
 
 def _ground(terrain: HeightSource | None, lat: float, lon: float) -> float:
@@ -128,19 +145,40 @@ def track_array(track: tuple[TrackPoint, ...]) -> NDArray[np.float64]:
     return arr
 
 
-def mission_clearance(mission: Mission, terrain: Terrain
-                      ) -> tuple[tuple[TrackPoint, ...], PathClearance | None]:
-    """The flight track and each leg's exact minimum clearance above ``terrain``.
+def flight_legs(mission: Mission, track: tuple[TrackPoint, ...]) -> tuple[TrackLeg, ...]:
+    """The legs of ``track`` in order, then one leg per DO_JUMP (repeat count not 0) from the
+    last position before it to the first flown item at or after its target."""
+    legs = [TrackLeg(a, b) for a, b in zip(track[:-1], track[1:], strict=True)]
+    for item in mission.items:
+        if item.command != DO_JUMP or item.param2 == 0:
+            continue
+        before = [p for p in track if p.seq < item.seq]
+        after = [p for p in track if p.seq >= int(item.param1)]
+        if before and after and after[0] is not before[-1]:
+            legs.append(TrackLeg(before[-1], after[0], jump=True))
+    return tuple(legs)
 
-    Leg i joins track points i and i+1, so it ends at item ``track[i + 1].seq`` (wire
-    ``track[i + 1].wire_seq``). The
-    clearance is None when the track has fewer than two points. Raises InputError for a
-    track the check refuses (e.g. across the antimeridian) or an unknown altitude.
+
+def mission_clearance(mission: Mission, terrain: Terrain
+                      ) -> tuple[tuple[TrackLeg, ...], PathClearance | None]:
+    """Every leg the mission flies (``flight_legs``) and its exact clearance above ``terrain``.
+
+    Leg i of the clearance is ``legs[i]``; legs name their ends by item (``seq``) and wire seq
+    (``wire_seq``). The takeoff and landing legs (``PathClearance.terminal``) are those at the
+    ends of the track; a DO_JUMP leg never is one. The clearance is None when the track has
+    fewer than two points. Raises InputError for a track the check refuses (e.g. across the
+    antimeridian) or an unknown altitude.
     """
     track = flight_track(mission, terrain)
     if len(track) < 2:
-        return track, None
+        return (), None
+    points = track_array(track)
+    legs = flight_legs(mission, track)
+    index = {id(p): i for i, p in enumerate(track)}
+    ends = np.array([(index[id(leg.start)], index[id(leg.end)]) for leg in legs])
     try:
-        return track, leg_clearance(track_array(track), terrain)
+        terminal = np.append(terminal_legs(points), np.zeros(len(legs) - len(track) + 1, bool))
+        return legs, segment_clearance(points[ends[:, 0]], points[ends[:, 1]], terrain,
+                                       terminal=terminal)
     except ValueError as err:
         raise InputError(f"cannot check the mission's legs: {err}", field="track") from None

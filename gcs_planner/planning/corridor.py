@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.geo import RouteFrame, route_to_geodetic
-from gcs_planner.terrain.clearance import leg_clearance
+from gcs_planner.terrain.clearance import segment_clearance
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.terrain.grid import HeightGrid
 
@@ -67,7 +67,7 @@ class Corridor:
 
         Linear interpolation along each column is never below the DEM on that column's line:
         each post holds the DEM height plus the largest rise of the DEM above the straight
-        chord of either interval next to it (``leg_clearance`` of the chords, exact on the
+        chord of either interval next to it (``segment_clearance`` of the chords, exact on the
         bilinear DEM). Posts next to a void or outside the DEM get the wall.
         """
         g = self.grid
@@ -76,12 +76,12 @@ class Corridor:
         lat, lon, _ = route_to_geodetic(gx, gy, 0.0, self.frame)
         z = self.terrain.height(lat, lon)
         wall = np.isnan(z)
-        chords = np.column_stack([lat.ravel(), lon.ravel(), np.where(wall, 0.0, z).ravel()])
-        clear = leg_clearance(chords, self.terrain)
-        # leg j of column k joins posts j, j+1; the leg from a column's last post to the next
-        # column's first is not a chord and is dropped
-        rise = np.append(-clear.min_clearance_m, np.nan).reshape(gx.shape)[:, :-1]
-        void = np.append(clear.unknown, False).reshape(gx.shape)[:, :-1] | np.isnan(rise)
+        posts = np.stack([lat, lon, np.where(wall, 0.0, z)], axis=-1)  # (k, rows, 3)
+        # chord j of column k joins posts j and j+1
+        clear = segment_clearance(posts[:, :-1].reshape(-1, 3), posts[:, 1:].reshape(-1, 3),
+                                  self.terrain)
+        rise = -clear.min_clearance_m.reshape(gx.shape[0], -1)
+        void = clear.unknown.reshape(rise.shape) | np.isnan(rise)
         lift = np.zeros(gx.shape)
         lift[:, :-1] = np.fmax(lift[:, :-1], np.where(void, 0.0, rise))
         lift[:, 1:] = np.fmax(lift[:, 1:], np.where(void, 0.0, rise))

@@ -7,12 +7,14 @@ a sampler. A plan is only called safe when that exact check proves the required 
 
 Leg kinds: ``route`` legs join the planned waypoints (turn and climb limits apply);
 ``takeoff``/``landing`` are the vertical legs over the launch and landing points, which must
-only stay above ground; ``return`` is an RTL's straight flight home and ``transit`` any other
-flown leg, both judged for clearance like route legs.
+only stay above ground; ``return`` is an RTL's straight flight home, ``jump`` a DO_JUMP's
+leg back to its target and ``transit`` any other flown leg, all judged for clearance like
+route legs.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +28,7 @@ __all__ = ["SegmentReport", "Limits", "segment_reports", "leg_reports", "verdict
 
 FloatArray = NDArray[np.float64]
 _ANGLE_TOLERANCE_DEG = 1e-6
-LEG_KINDS = ("route", "takeoff", "landing", "return", "transit")
+LEG_KINDS = ("route", "takeoff", "landing", "return", "jump", "transit")
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,25 +115,28 @@ def _kinds(clear: PathClearance, route: NDArray[np.bool_]) -> list[str]:
     return kinds
 
 
-def leg_reports(geodetic: FloatArray, clear: PathClearance, seqs: NDArray[np.intp],
-                route: NDArray[np.bool_], turn_deg: FloatArray, climb_deg: FloatArray
-                ) -> tuple[SegmentReport, ...]:
-    """Reports for the legs of ``geodetic`` (N, 3) whose exact clearance is ``clear``.
+def leg_reports(clear: PathClearance, seqs: NDArray[np.intp], alts: FloatArray,
+                route: NDArray[np.bool_], turn_deg: FloatArray, climb_deg: FloatArray,
+                kinds: list[str] | None = None) -> tuple[SegmentReport, ...]:
+    """Reports for L legs whose exact clearance is ``clear``.
 
-    ``seqs`` (N,) numbers the vertices; ``route`` (L,) marks the planned legs, whose turn
-    and climb (``turn_deg``, ``climb_deg``, (L,)) come from the planner's own geometry;
-    other legs report no turn and the climb of their geodetic ends.
+    ``seqs`` and ``alts`` (L, 2) give each leg's end vertices (numbers, AMSL metres);
+    ``route`` (L,) marks the planned legs, whose turn and climb (``turn_deg``, ``climb_deg``)
+    come from the planner's own geometry; other legs report no turn and the climb of their
+    ends. ``kinds`` overrides the leg kinds (default: route, takeoff, landing, transit).
     """
-    climb = np.where(route, climb_deg, climb_angles_deg(geodetic[:, 2], clear.horizontal_m))
-    top = np.maximum(geodetic[:-1, 2], geodetic[1:, 2])
-    kinds = _kinds(clear, route)
+    ends = np.asarray(alts, dtype=np.float64)
+    own = np.degrees(np.arctan2(np.abs(ends[:, 1] - ends[:, 0]), clear.horizontal_m))
+    climb = np.where(route, climb_deg, own)
+    top = ends.max(axis=1)
+    kinds = kinds if kinds is not None else _kinds(clear, route)
     return tuple(
         SegmentReport(i, float(clear.length_m[i]), float(clear.horizontal_m[i]),
                       float(clear.min_clearance_m[i]), float(clear.min_lat[i]),
                       float(clear.min_lon[i]), float(clear.min_fraction[i]),
                       float(clear.max_agl_m[i]), float(turn_deg[i] if route[i] else 0.0),
-                      float(climb[i]), bool(clear.unknown[i]), kinds[i], int(seqs[i]),
-                      int(seqs[i + 1]), float(top[i]))
+                      float(climb[i]), bool(clear.unknown[i]), kinds[i], int(seqs[i][0]),
+                      int(seqs[i][1]), float(top[i]))
         for i in range(clear.n_legs))
 
 
@@ -149,8 +154,15 @@ def segment_reports(route_xyz: FloatArray, geodetic: FloatArray,
     leg_turn = np.maximum(turns[:-1], turns[1:])
     climb = climb_angles_deg(route_xyz[:, 2], np.hypot(*np.diff(route_xyz[:, :2], axis=0).T))
     route = np.ones(clear.n_legs, dtype=bool)
-    seqs = np.arange(clear.n_legs + 1)
-    return leg_reports(geodetic, clear, seqs, route, leg_turn, climb), clear
+    nodes = np.arange(clear.n_legs + 1)
+    seqs = np.column_stack([nodes[:-1], nodes[1:]])
+    alts = np.column_stack([geodetic[:-1, 2], geodetic[1:, 2]])
+    return leg_reports(clear, seqs, alts, route, leg_turn, climb), clear
+
+
+def _floor_cm(value: float) -> str:
+    """A clearance for a message, rounded down: a value below a limit never reads as it."""
+    return f"{math.floor(value * 100.0) / 100.0:.2f}"
 
 
 def _leg(s: SegmentReport) -> str:
@@ -177,7 +189,7 @@ def _clearance_fault(s: SegmentReport, limits: Limits) -> str | None:
         error = (f" ({limits.clearance_m:g} m + {limits.vertical_error_m:g} m DEM error)"
                  if limits.vertical_error_m else "")
         note = _RETURN_NOTE if s.kind == "return" else ""
-        return (f"{_where(s)}: clearance {s.min_clearance_m:.2f} m is below the required "
+        return (f"{_where(s)}: clearance {_floor_cm(s.min_clearance_m)} m is below the required "
                 f"{limits.required_m:g} m{error}{note}")
     return None
 

@@ -35,7 +35,11 @@ _MAX_SAMPLED_HEADING_DEG = 45.0  # segments up to this far off the axis are samp
 
 @dataclass(frozen=True, slots=True)
 class Endpoint:
-    """A start or goal: degrees, and a height above ground (``"agl"``) or sea level."""
+    """A start or goal: degrees, and a height above ground (``"agl"``) or sea level.
+
+    Lat/lon are taken at 1e-7 degrees, as missions store them (degE7), so the point checked
+    against the DEM is the point written and flown.
+    """
 
     lat: float
     lon: float
@@ -51,6 +55,8 @@ class Endpoint:
         if self.alt_ref not in ("agl", "amsl"):
             raise InputError(f"alt_ref must be 'agl' or 'amsl', got {self.alt_ref!r}",
                              field="alt_ref")
+        object.__setattr__(self, "lat", round(float(self.lat) * 1e7) / 1e7)
+        object.__setattr__(self, "lon", round(float(self.lon) * 1e7) / 1e7)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -25,15 +25,9 @@ _CLIMB_SAFETY = 0.98  # stay just inside the climb limit so round-off cannot tri
 _LANE_PENALTY = 1e6
 
 
-def _edge_ground(problem: PathProblem, ya: FloatArray, yb: FloatArray) -> FloatArray:
-    """Ground (..., n-1, S+2) along each horizontal edge plane i -> i+1, ends included, as
-    the cost function checks it (``PathProblem.edge_ground``)."""
-    return problem.edge_ground(ya, yb)
-
-
 def _edge_ground_max(problem: PathProblem, ya: FloatArray, yb: FloatArray) -> FloatArray:
-    """Highest ground along each edge, (..., n-1)."""
-    return _edge_ground(problem, ya, yb).max(axis=-1)
+    """Highest ground the cost checks along each edge, (..., n-1)."""
+    return problem.edge_ground(ya, yb).max(axis=-1)
 
 
 def _end_requirement(need: FloatArray, z_end: float) -> FloatArray:
@@ -55,7 +49,7 @@ def terrain_following_z(problem: PathProblem, y: FloatArray) -> FloatArray:
     Start and goal keep their heights; the result is clipped to the problem's z bounds.
     """
     y = np.asarray(y, dtype=np.float64)
-    ground = _edge_ground(problem, y[..., :-1], y[..., 1:]) + problem.config.clearance_m
+    ground = problem.edge_ground(y[..., :-1], y[..., 1:]) + problem.config.clearance_m
     need = ground.max(axis=-1)
     z_s, z_t = problem.start[2], problem.goal[2]
     # The first and last legs hang from fixed ends, so their far node must lift the whole leg.

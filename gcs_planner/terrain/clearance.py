@@ -21,16 +21,17 @@ from gcs_planner.jit import compiled
 from gcs_planner.terrain.dem import EDGE_TOLERANCE, Dem, Terrain, TileSet
 
 __all__ = ["LegClearance", "LegSamples", "PathClearance", "VERTICAL_LEG_M", "leg_clearance",
-           "sample_legs"]
+           "segment_clearance", "terminal_legs", "sample_legs"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 BoolArray = NDArray[np.bool_]
 
 VERTICAL_LEG_M = 1.0
-"""A leg shorter than this horizontally is vertical; the leading and trailing runs of vertical
-legs (the takeoff climb over home, a final descent) are judged only for staying above ground,
-since being below the clearance there is the point of taking off and landing."""
+"""The takeoff and landing legs are the leading (trailing) legs that stay within this distance,
+horizontally, of the path's first (last) point: the climb over home to the first waypoint, a
+final descent over the landing point. They are judged only for staying above ground, since
+being below the clearance there is the point of taking off and landing."""
 
 
 def _frozen(a: ArrayLike, dtype: type) -> NDArray:
@@ -86,10 +87,10 @@ class PathClearance:
     max_agl_m : exact highest ``alt - ground`` over the leg's known ground (-inf: no data).
     horizontal_m : ground distance of the leg (WGS84, local ENU at its start), metres.
     length_m : 3-D length, ``hypot(horizontal_m, climb)``, metres.
-    n_pieces : pieces the leg was cut into (one per DEM cell crossed).
+    n_pieces : pieces the leg was cut into (one per DEM cell it passes through).
     unknown : True if any part of the leg lies on a void or off the DEM (not proven).
-    terminal : True for the leading and trailing vertical legs (``VERTICAL_LEG_M``), which
-        must only stay above ground.
+    terminal : True for the takeoff and landing legs (``VERTICAL_LEG_M``), which must only
+        stay above ground.
     """
 
     min_clearance_m: FloatArray
@@ -149,16 +150,21 @@ class PathClearance:
         return tuple(self.leg(i) for i in range(self.n_legs))
 
 
+def _check_legs(a: FloatArray, b: FloatArray) -> None:
+    for ends in (a, b):
+        if not np.all(np.isfinite(ends)):
+            raise ValueError("points must be finite")
+        if np.any(np.abs(ends[:, 0]) > 90):
+            raise ValueError("latitudes must lie in -90..90 degrees")
+    if np.any(np.abs(b[:, 1] - a[:, 1]) > 180):
+        raise ValueError("legs must not cross the antimeridian (longitude jump > 180 degrees)")
+
+
 def _check_points(points: ArrayLike) -> FloatArray:
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 2:
         raise ValueError(f"points must have shape (N >= 2, 3) as (lat, lon, alt), got {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError("points must be finite")
-    if np.any(np.abs(p[:, 0]) > 90):
-        raise ValueError("latitudes must lie in -90..90 degrees")
-    if np.any(np.abs(np.diff(p[:, 1])) > 180):
-        raise ValueError("legs must not cross the antimeridian (longitude jump > 180 degrees)")
+    _check_legs(p[:-1], p[1:])
     return p
 
 
@@ -300,7 +306,8 @@ def _walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon
             if last:
                 stop = tb
             stop = max(stop, start)
-            count += 1
+            if stop > start:
+                count += 1
             tm = 0.5 * (start + stop)
             rm = min(max(ra + tm * rd, 0.0), rows - 1.0)
             cm = min(max(ca + tm * cd, 0.0), cols - 1.0)
@@ -337,7 +344,7 @@ def _walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon
             start = stop
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = low, low_t, low_g, high
         unknown[i] = void
-        pieces[i] = count
+        pieces[i] = max(count, 1)
 
 
 @dataclass(frozen=True, slots=True)
@@ -384,11 +391,17 @@ def _stretches(a: FloatArray, b: FloatArray, terrain: Terrain) -> _Stretches:
     return _Stretches(leg, low, out[:, 1], out[:, 2], high, unknown, pieces)
 
 
-def _terminal(horizontal: FloatArray) -> BoolArray:
-    """The leading and trailing runs of vertical legs (takeoff climb, final descent)."""
-    vertical = horizontal < VERTICAL_LEG_M
-    lead = np.logical_and.accumulate(vertical)
-    trail = np.logical_and.accumulate(vertical[::-1])[::-1]
+def terminal_legs(points: ArrayLike) -> BoolArray:
+    """(L,) the takeoff and landing legs of a path (N, 3): the leading (trailing) legs that
+    stay within ``VERTICAL_LEG_M`` horizontally of its first (last) point."""
+    p = _check_points(points)
+
+    def near(origin: FloatArray) -> BoolArray:
+        e, n, _ = pymap3d.geodetic2enu(p[:, 0], p[:, 1], 0.0, origin[0], origin[1], 0.0)
+        return np.hypot(e, n) < VERTICAL_LEG_M
+
+    lead = np.logical_and.accumulate(near(p[0])[1:])
+    trail = np.logical_and.accumulate(near(p[-1])[:-1][::-1])[::-1]
     return lead | trail
 
 
@@ -408,7 +421,7 @@ def leg_clearance(points: ArrayLike, terrain: Terrain) -> PathClearance:
     PathClearance
         Per leg: the exact minimum and where it lies, the highest AGL, lengths, whether any
         part of the leg lies on a void or off the DEM (``unknown``), and which legs are the
-        vertical takeoff/landing legs at either end (``terminal``).
+        takeoff and landing legs over the path's first and last point (``terminal``).
 
     Raises
     ------
@@ -418,7 +431,18 @@ def leg_clearance(points: ArrayLike, terrain: Terrain) -> PathClearance:
         If ``terrain`` is neither a ``Dem`` nor a ``TileSet``.
     """
     p = _check_points(points)
-    a, b = p[:-1], p[1:]
+    return segment_clearance(p[:-1], p[1:], terrain, terminal=terminal_legs(p))
+
+
+def segment_clearance(a: ArrayLike, b: ArrayLike, terrain: Terrain, *,
+                      terminal: ArrayLike | None = None) -> PathClearance:
+    """``leg_clearance`` of separate legs ``a[i] -> b[i]``, (L, 3) each (e.g. a DO_JUMP's
+    leg back, or chords that share no ends); ``terminal`` marks takeoff/landing legs
+    (default none)."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 3 or a.shape != b.shape or a.shape[0] < 1:
+        raise ValueError(f"leg ends must be two (L >= 1, 3) arrays, got {a.shape}, {b.shape}")
+    _check_legs(a, b)
     n = a.shape[0]
     e, nn, _ = pymap3d.geodetic2enu(b[:, 0], b[:, 1], 0.0, a[:, 0], a[:, 1], 0.0)
     horizontal = np.hypot(e, nn)
@@ -435,6 +459,7 @@ def leg_clearance(points: ArrayLike, terrain: Terrain) -> PathClearance:
         return _frozen(np.where(found, values, np.nan), np.float64)
 
     high = np.fmax.reduceat(np.where(np.isnan(pieces.high), -np.inf, pieces.high), starts)
+    flags = np.zeros(n, bool) if terminal is None else np.asarray(terminal, dtype=bool)
     return PathClearance(
         min_clearance_m=pick(pieces.low[first]), min_lat=pick(a[:, 0] + t * d[:, 0]),
         min_lon=pick(a[:, 1] + t * d[:, 1]), min_fraction=pick(t),
@@ -442,5 +467,5 @@ def leg_clearance(points: ArrayLike, terrain: Terrain) -> PathClearance:
         length_m=_frozen(np.hypot(horizontal, d[:, 2]), np.float64),
         n_pieces=_frozen(np.add.reduceat(pieces.pieces, starts), np.intp),
         unknown=_frozen(np.logical_or.reduceat(pieces.unknown, starts), bool),
-        max_agl_m=_frozen(high, np.float64), terminal=_frozen(_terminal(horizontal), bool),
+        max_agl_m=_frozen(high, np.float64), terminal=_frozen(flags, bool),
     )
