@@ -15,7 +15,7 @@ A request has six optional tables; unknown tables or keys are rejected by name::
                    units = "deg"|"rad" (paper only)
     [mission]      frame = "amsl"|"relative"|"terrain", takeoff_alt_m = 30, speed_m_s = 10,
                    acceptance_radius_m = 2, finish = "land"|"rtl"|"loiter",
-                   firmware = "ardupilot"|"px4"
+                   firmware = "ardupilot"|"px4"|"generic"
     [output]       waypoints, plan, geojson: files relative to the request
                    (default out/<request name>.waypoints, .plan, .geojson)
 
@@ -46,7 +46,7 @@ _CHOICES = {
     "alt_ref": ("agl", "amsl"), "algorithm": ("cgsa", "gsa", "mfo"),
     "seeding": ("terrain", "uniform"), "check": ("segments", "waypoints"),
     "units": ("deg", "rad"), "frame": ("amsl", "relative", "terrain"),
-    "finish": ("land", "rtl", "loiter"), "firmware": ("ardupilot", "px4"),
+    "finish": ("land", "rtl", "loiter"), "firmware": ("ardupilot", "px4", "generic"),
     "paper": PAPER_MAPS,
 }
 
@@ -312,7 +312,7 @@ def _check_semantics(request: MissionRequest, where: str | None) -> None:
             allowed = f"in ({low:g}, {high:g}]" if high is not None else (
                 f"> {low:g}" if low_open else f">= {low:g}")
             raise InputError(f"must be {allowed}, got {value:g}", path=where, field=name)
-    if m.frame == "terrain" and m.firmware == "px4":
+    if m.frame == "terrain" and m.firmware != "ardupilot":
         raise InputError("the terrain frame (10) is ArduPilot only", path=where,
                          field="mission.frame")
 

@@ -191,17 +191,46 @@ def test_no_heartbeat_is_an_operation_error():
         link.wait_vehicle(0.2)
 
 
-def test_wrong_kind_of_vehicle_is_an_input_error():
+def _heartbeat_until_heard(fake, link, autopilot: int, status: int = 3) -> None:
+    for _ in range(100):
+        if link.heartbeats:
+            return
+        fake.send(mavlink.MAVLink_heartbeat_message(2, autopilot, 0, 0, status, 3))
+        threading.Event().wait(0.02)
+
+
+def test_a_generic_mavlink_vehicle_gets_the_spec_profile():
+    # MAVSDK's mission server says MAV_AUTOPILOT_GENERIC (0): it used to be refused.
     port = free_udp_port()
     with VehicleLink.open(f"udpin:127.0.0.1:{port}", me=Peer(1, 1)) as fake, \
             VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
-        for _ in range(100):
-            if link.heartbeats:
-                break
-            fake.send(mavlink.MAVLink_heartbeat_message(2, 0, 0, 0, 3, 3))  # GENERIC
-            threading.Event().wait(0.02)
-        with pytest.raises(InputError, match="autopilot 0 .GENERIC.*only ArduPilot and PX4"):
-            link.wait_vehicle(1.0)
+        _heartbeat_until_heard(fake, link, 0)
+        vehicle = link.wait_vehicle(1.0)
+        assert vehicle.firmware is Firmware.GENERIC and vehicle.note is None
+        forced = link.wait_vehicle(1.0, firmware=Firmware.PX4)
+        assert forced.firmware is Firmware.PX4 and "using the px4 profile" in forced.note
+
+
+def test_an_unknown_autopilot_is_generic_with_a_note():
+    port = free_udp_port()
+    with VehicleLink.open(f"udpin:127.0.0.1:{port}", me=Peer(1, 1)) as fake, \
+            VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
+        _heartbeat_until_heard(fake, link, 4)  # MAV_AUTOPILOT_OPENPILOT
+        vehicle = link.wait_vehicle(1.0)
+        assert vehicle.firmware is Firmware.GENERIC
+        assert "autopilot 4 (OPENPILOT); using the generic" in vehicle.note
+
+
+def test_a_vehicle_still_booting_is_not_ready():
+    # ArduPilot in MAV_STATE_BOOT answers an upload with NO_SPACE (seen on SITL).
+    port = free_udp_port()
+    with VehicleLink.open(f"udpin:127.0.0.1:{port}", me=Peer(1, 1)) as fake, \
+            VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
+        _heartbeat_until_heard(fake, link, 3, status=mavlink.MAV_STATE_BOOT)
+        with pytest.raises(OperationError, match="vehicle still booting"):
+            link.wait_vehicle(0.3)
+        fake.send(mavlink.MAVLink_heartbeat_message(2, 3, 0, 0, 3, 3))
+        assert link.wait_vehicle(1.0).firmware is Firmware.ARDUPILOT
 
 
 @pytest.mark.parametrize("conn", ["udpin:127.0.0.1:99999", "udpout:127.0.0.1:99999",

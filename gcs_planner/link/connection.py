@@ -11,7 +11,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from gcs_planner.errors import InputError, OperationError
+from gcs_planner.errors import OperationError
 from gcs_planner.link.mav import GCS, Message, Peer, addressed_to, is_from, mavlink
 from gcs_planner.link.ports import open_connection
 from gcs_planner.link.transfer import Transfer
@@ -27,15 +27,39 @@ _NOT_VEHICLES = frozenset({6, 18, 26, 27})  # GCS, ONBOARD_CONTROLLER, GIMBAL, A
 
 @dataclass(frozen=True, slots=True)
 class Vehicle:
-    """A vehicle found from its HEARTBEAT; ``firmware`` picks the mission profile."""
+    """A vehicle found from its HEARTBEAT; ``firmware`` picks the mission profile.
+
+    ArduPilot and PX4 get their own profiles, any other autopilot the spec's generic one;
+    ``override`` (the operator's ``--firmware``) wins over what the HEARTBEAT says.
+    """
 
     peer: Peer
     autopilot: int
     mav_type: int
+    override: Firmware | None = None
 
     @property
     def firmware(self) -> Firmware:
-        return Firmware(self.autopilot)
+        return self.override if self.override is not None else Firmware.of_autopilot(
+            self.autopilot)
+
+    @property
+    def autopilot_name(self) -> str:
+        entry = mavlink.enums["MAV_AUTOPILOT"].get(self.autopilot)
+        return entry.name.removeprefix("MAV_AUTOPILOT_") if entry else str(self.autopilot)
+
+    @property
+    def note(self) -> str | None:
+        """One line for the operator when the profile is not the HEARTBEAT's own autopilot."""
+        heard = Firmware.of_autopilot(self.autopilot)
+        if self.override is not None and self.override is not heard:
+            return (f"vehicle {self.peer} says autopilot {self.autopilot} "
+                    f"({self.autopilot_name}); using the {self.override.name.lower()} "
+                    "profile as asked")
+        if heard is Firmware.GENERIC and self.autopilot != Firmware.GENERIC:
+            return (f"vehicle {self.peer} runs autopilot {self.autopilot} "
+                    f"({self.autopilot_name}); using the generic MAVLink mission profile")
+        return None
 
 
 class VehicleLink:
@@ -159,11 +183,14 @@ class VehicleLink:
             if self._transfer is not None and self._transfer.done:
                 self._transfer_done.set()
 
-    def wait_vehicle(self, timeout_s: float = 5.0) -> Vehicle:
-        """Wait for a vehicle's HEARTBEAT and target it (system and component explicitly).
+    def wait_vehicle(self, timeout_s: float = 5.0, *, firmware: Firmware | None = None
+                     ) -> Vehicle:
+        """Wait for a vehicle's HEARTBEAT, and until it has booted, and target it (system and
+        component explicitly); ``firmware`` overrides the profile its HEARTBEAT implies.
 
-        Raises OperationError when none is heard in time, InputError for an autopilot that
-        is neither ArduPilot nor PX4.
+        A vehicle still in MAV_STATE_BOOT is not ready: ArduPilot answers a mission upload
+        then with NO_SPACE ("Only 0 items are supported") until its storage is up. Raises
+        OperationError when no vehicle is heard, or none has booted, in time.
         """
         end = self.clock() + timeout_s
         with self._lock:
@@ -171,22 +198,17 @@ class VehicleLink:
                 self.check_alive()
                 found = [(p, m) for p, m in self.heartbeats.items()
                          if m.type not in _NOT_VEHICLES and m.autopilot != 8]
-                if found:
-                    return self._target(*found[0])
+                ready = [(p, m) for p, m in found if m.system_status != mavlink.MAV_STATE_BOOT]
+                if ready:
+                    peer, msg = ready[0]
+                    self.vehicle = Vehicle(peer, msg.autopilot, msg.type, firmware)
+                    return self.vehicle
                 left = end - self.clock()
                 if left <= 0:
-                    raise OperationError(f"no vehicle heartbeat within {timeout_s:g} s",
-                                         stage="connect")
+                    what = ("vehicle still booting (MAV_STATE_BOOT)" if found
+                            else "no vehicle heartbeat")
+                    raise OperationError(f"{what} within {timeout_s:g} s", stage="connect")
                 self._heard.wait(min(left, 0.1))
-
-    def _target(self, peer: Peer, msg: Message) -> Vehicle:
-        if msg.autopilot not in (Firmware.ARDUPILOT, Firmware.PX4):
-            name = mavlink.enums["MAV_AUTOPILOT"].get(msg.autopilot)
-            label = name.name.removeprefix("MAV_AUTOPILOT_") if name else str(msg.autopilot)
-            raise InputError(f"vehicle {peer} runs autopilot {msg.autopilot} ({label}); "
-                             "only ArduPilot and PX4 are supported", field="connect")
-        self.vehicle = Vehicle(peer, msg.autopilot, msg.type)
-        return self.vehicle
 
     def run(self, transfer: Transfer, *, wait_s: float) -> Transfer:
         """Run ``transfer`` to its end (at most ``wait_s`` plus a second) and return it."""

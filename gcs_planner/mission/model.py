@@ -13,18 +13,30 @@ __all__ = ["Firmware", "Home", "Mission"]
 
 
 class Firmware(IntEnum):
-    """Target autopilot; the values are MAV_AUTOPILOT numbers (HEARTBEAT, .plan firmwareType)."""
+    """Target autopilot; the values are MAV_AUTOPILOT numbers (HEARTBEAT, .plan firmwareType).
 
+    ``GENERIC`` (MAV_AUTOPILOT_GENERIC, 0) is any other MAVLink vehicle, e.g. one built on
+    MAVSDK's mission server: the mission protocol as the MAVLink spec defines it.
+    """
+
+    GENERIC = 0
     ARDUPILOT = 3
     PX4 = 12
 
     @classmethod
     def parse(cls, text: str) -> Firmware:
-        """``"ardupilot"`` or ``"px4"`` (any case) to a Firmware; ValueError names the choices."""
+        """``"ardupilot"``, ``"px4"`` or ``"generic"`` (any case) to a Firmware; ValueError
+        names the choices."""
         try:
             return cls[text.strip().upper()]
         except KeyError:
-            raise ValueError(f"unknown firmware {text!r}; expected ardupilot or px4") from None
+            raise ValueError(f"unknown firmware {text!r}; expected ardupilot, px4 or "
+                             "generic") from None
+
+    @classmethod
+    def of_autopilot(cls, autopilot: int) -> Firmware:
+        """The profile for a HEARTBEAT's MAV_AUTOPILOT: ArduPilot, PX4, else generic."""
+        return cls(autopilot) if autopilot in (cls.ARDUPILOT, cls.PX4) else cls.GENERIC
 
 
 @dataclass(frozen=True, slots=True)

@@ -25,7 +25,7 @@ __all__ = ["plan_to_dict", "dict_to_plan", "format_plan", "parse_plan", "save_pl
 
 # MAV_FRAME -> QGC AltitudeMode (QGroundControlQmlGlobal.h): 1 Relative, 2 Absolute, 4 Terrain.
 _ALT_MODE = {3: 1, 0: 2, 10: 4}
-_FIRMWARE_TYPES = {3: Firmware.ARDUPILOT, 12: Firmware.PX4, 0: Firmware.PX4}  # 0 generic: no home
+_FIRMWARE_TYPES = {3: Firmware.ARDUPILOT, 12: Firmware.PX4, 0: Firmware.GENERIC}
 
 
 def _json_num(value: float) -> float | None:

@@ -62,7 +62,7 @@ def wire_altitude(z: float) -> float:
 
 def stored_altitude(z: float, firmware: Firmware) -> float:
     """The altitude a vehicle holds, and reads back, after ``z`` was sent (``wire_altitude``):
-    ArduPilot whole centimetres, PX4 the float32 itself."""
+    ArduPilot whole centimetres, PX4 and generic vehicles the float32 itself."""
     f = np.float32(wire_altitude(z))
     if Firmware(firmware) is Firmware.ARDUPILOT:
         return float(np.float32(ardupilot_centimetres(f) / 100.0))
@@ -104,6 +104,13 @@ PROFILES: dict[Firmware, FirmwareProfile] = {
         positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE, FRAME_TERRAIN}),
         command_frame=None, z_tol_m=0.006, param_tol=1.0,
         compare_autocontinue=False, compare_command_frame=False),
+    # The MAVLink spec as written (mission protocol, MAV_FRAME_MISSION for commands), which
+    # MAVSDK's mission server and most non-ArduPilot/PX4 vehicles follow.
+    Firmware.GENERIC: FirmwareProfile(
+        Firmware.GENERIC, home_item=False,
+        positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE}),
+        command_frame=FRAME_MISSION, z_tol_m=1e-3, param_tol=1e-4,
+        compare_autocontinue=True, compare_command_frame=True),
     Firmware.PX4: FirmwareProfile(
         Firmware.PX4, home_item=False,
         positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE}),
