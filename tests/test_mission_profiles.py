@@ -49,8 +49,8 @@ def test_px4_has_no_home_item_and_commands_in_mission_frame():
 @pytest.mark.parametrize("firmware", list(Firmware))
 def test_vehicle_items_invert_exactly(firmware):
     mission = _with_jump(firmware)
-    # PX4 does not store home: the link takes it from HOME_POSITION.
-    home = mission.home if firmware is Firmware.PX4 else None
+    # PX4 and generic vehicles do not store home: the link takes it from HOME_POSITION.
+    home = mission.home if not PROFILES[firmware].home_item else None
     back = from_vehicle_items(to_vehicle_items(mission), firmware=firmware, home=home,
                               cruise_speed_m_s=mission.cruise_speed_m_s,
                               hover_speed_m_s=mission.hover_speed_m_s)
