@@ -13,7 +13,9 @@ class ProgressEvent:
     """One step of a long operation.
 
     ``stage`` names the operation ("optimize", "upload", ...); ``done`` of ``total`` steps are
-    finished. ``best_cost`` (optimizers) and ``seq`` (mission transfers) are set where they apply.
+    finished. ``best_cost`` (optimizers), ``seq`` (mission transfers) and ``info`` (a short
+    note: what the vehicle says while it refuses to arm, the AGL in flight) are set where
+    they apply.
     """
 
     stage: str
@@ -21,6 +23,7 @@ class ProgressEvent:
     total: int
     best_cost: float | None = None
     seq: int | None = None
+    info: str | None = None
 
 
 ProgressFn = Callable[[ProgressEvent], "bool | None"]

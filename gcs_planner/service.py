@@ -157,35 +157,45 @@ class PlannerService:
             save_mission(result.mission, path, terrain=result.terrain)
         return dataclasses.replace(result, files=result.files + files)
 
-    def upload(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0
-               ) -> PlanResult:
-        """Upload and verify the mission; raises OperationError unless verified."""
-        with self._uploaded(result, connection, timeout_s, "upload") as (_, _, report):
+    def upload(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
+               firmware: Firmware | None = None) -> PlanResult:
+        """Upload and verify the mission; raises OperationError unless verified.
+
+        ``firmware`` is the vehicle's profile whatever its HEARTBEAT says (a warning says so).
+        """
+        with self._uploaded(result, connection, timeout_s, "upload", firmware) as (
+                _, _, report, result):
             return dataclasses.replace(result, upload=report)
 
     def fly(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
-            flight_timeout_s: float | None = None) -> PlanResult:
-        """Upload, verify, arm, AUTO, and follow the flight until the last item is reached."""
+            flight_timeout_s: float | None = None, firmware: Firmware | None = None
+            ) -> PlanResult:
+        """Upload, verify, start the mission as the vehicle's firmware needs and follow it
+        until the last item is reached (and, for a LAND, the vehicle has disarmed)."""
         from gcs_planner.link import fly_mission, for_vehicle
 
-        with self._uploaded(result, connection, timeout_s, "fly") as (link, vehicle, report):
-            last = for_vehicle(result.mission, vehicle)[-1].seq
+        with self._uploaded(result, connection, timeout_s, "fly", firmware) as (
+                link, vehicle, report, result):
             limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
-            log = fly_mission(link, last, timeout_s=limit, progress=self.progress)
+            log = fly_mission(link, for_vehicle(result.mission, vehicle), timeout_s=limit,
+                              progress=self.progress, terrain=result.terrain)
         return dataclasses.replace(result, upload=report, flight=log)
 
     @contextmanager
     def _uploaded(self, result: PlanResult, connection: str, timeout_s: float,
-                  action: str) -> Iterator[tuple]:
-        """An open link to the vehicle that now holds the verified mission (safe plans only)."""
+                  action: str, firmware: Firmware | None) -> Iterator[tuple]:
+        """An open link to the vehicle that now holds the verified mission (safe plans only);
+        yields the link, vehicle, upload report and the result with the vehicle's note."""
         from gcs_planner.link import Timeouts, VehicleLink, upload_mission
 
         _require_safe(result, action)
         with VehicleLink.open(connection) as link:
-            vehicle = link.wait_vehicle(timeout_s)
+            vehicle = link.wait_vehicle(timeout_s, firmware=firmware)
+            if vehicle.note:
+                result = dataclasses.replace(result, warnings=(*result.warnings, vehicle.note))
             report = upload_mission(link, result.mission, verify=True,
                                     timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
-            yield link, vehicle, report
+            yield link, vehicle, report, result
 
 def load_terrain(request: MissionRequest) -> tuple[Terrain, str]:
     """The request's DEM (file or folder), paper map, or the embedded default tile."""

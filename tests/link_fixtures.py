@@ -8,14 +8,19 @@ from contextlib import ExitStack
 import pytest
 
 from gcs_planner.link import FaultConfig, Timeouts, VehicleLink, free_udp_port
-from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimServer, SimVehicle
+from gcs_planner.link.sim import ARDUPILOT, GENERIC, PX4, SimConfig, SimServer, SimVehicle
 from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
 
 FAST = {Firmware.ARDUPILOT: ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0),
-        Firmware.PX4: PX4.with_timing(rerequest_s=0.02, abort_s=1.0)}
+        Firmware.PX4: PX4.with_timing(rerequest_s=0.02, abort_s=1.0),
+        Firmware.GENERIC: GENERIC.with_timing(rerequest_s=0.02, abort_s=1.0)}
 """Profiles with loopback-speed re-requests so lossy tests finish in seconds."""
+
+BOOTED = {"boot_s": 0.0, "prearm_s": 0.0}
+"""SimConfig options of a vehicle that has booted and passed its arming checks at t = 0, for
+protocol tests that drive it directly from the first tick (a real one takes seconds)."""
 
 QUICK = Timeouts(ack_s=0.1, retries=5, idle_s=0.8, item_retry_s=0.02, error_grace_s=0.3,
                  base_s=5.0, per_item_s=0.05)

@@ -73,7 +73,8 @@ def test_demo_plans_uploads_verifies_and_flies_to_the_end(tmp_path, capsys):
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     assert result["upload"]["verified"] is True
-    assert result["flight"]["reached"] == list(range(1, result["mission_items"] + 1))
+    assert result["flight"]["reached"] == list(range(1, result["mission_items"]))  # LAND: none
+    assert result["flight"]["landed"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["demo.geojson", "demo.plan",
                                                           "demo.waypoints"]
 
@@ -103,7 +104,8 @@ def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, cap
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     assert result["upload"]["verified"]
-    assert result["flight"]["reached"][-1] == result["mission_items"]
+    assert result["flight"]["reached"][-1] == result["mission_items"] - 1  # then it landed
+    assert result["flight"]["landed"]
 
 
 @pytest.mark.parametrize("text, field", [

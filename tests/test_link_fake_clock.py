@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import queue
+
 import numpy as np
 import pytest
-from link_fixtures import QUICK, waypoints
+from link_fixtures import BOOTED, QUICK, waypoints
 
 from gcs_planner.errors import OperationError
 from gcs_planner.link import (
@@ -17,7 +19,7 @@ from gcs_planner.link import (
     Timeouts,
     TransferError,
     UploadMachine,
-    arm,
+    arm_when_ready,
 )
 from gcs_planner.link.loopback import Loopback
 from gcs_planner.link.mav import Codec, mavlink, result_name
@@ -35,7 +37,7 @@ def _upload(lb: Loopback, items, **kw) -> UploadMachine:
 
 @pytest.mark.parametrize("profile", [ARDUPILOT, PX4], ids=["ardupilot", "px4"])
 def test_lossy_upload_and_download_agree_with_real_vehicle_timers(profile):
-    lb = Loopback(SimVehicle(SimConfig(profile=profile)), faults=LOSSY, seed=3)
+    lb = Loopback(SimVehicle(SimConfig(profile=profile, **BOOTED)), faults=LOSSY, seed=3)
     items = to_vehicle_items(waypoints(25, profile.firmware))
     assert _upload(lb, items).result().count == len(items)
     got = lb.run(DownloadMachine(VEHICLE)).result().items
@@ -45,7 +47,7 @@ def test_lossy_upload_and_download_agree_with_real_vehicle_timers(profile):
 def test_same_seed_gives_identical_fake_clock_run():
     runs = []
     for _ in range(2):
-        lb = Loopback(SimVehicle(SimConfig(profile=PX4)), faults=LOSSY, seed=11)
+        lb = Loopback(SimVehicle(SimConfig(profile=PX4, **BOOTED)), faults=LOSSY, seed=11)
         _upload(lb, to_vehicle_items(waypoints(10, Firmware.PX4)))
         runs.append((lb.now, lb.up.dropped, lb.down.dropped, lb.down.duplicated))
     assert runs[0] == runs[1]
@@ -54,7 +56,8 @@ def test_same_seed_gives_identical_fake_clock_run():
 def test_count_is_resent_only_until_the_first_request():
     # 30 ms each way: the 3 items take longer than QUICK.ack_s, so a machine that kept its
     # MISSION_COUNT timer running after the first request would send another count
-    lb = Loopback(SimVehicle(SimConfig(profile=ARDUPILOT)), faults=FaultConfig(delay_s=0.03))
+    lb = Loopback(SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED)),
+                  faults=FaultConfig(delay_s=0.03))
     machine = UploadMachine(to_vehicle_items(waypoints(3)), VEHICLE, timeouts=QUICK)
     log: list[tuple[str, str]] = []
     send, on_message = lb.send, machine.on_message
@@ -100,7 +103,7 @@ def test_messages_from_others_or_for_others_or_of_another_type_are_ignored():
 
 
 def test_lost_final_ack_is_recovered_by_resending_the_last_item_on_px4():
-    vehicle = SimVehicle(SimConfig(profile=PX4))
+    vehicle = SimVehicle(SimConfig(profile=PX4, **BOOTED))
     lb = Loopback(vehicle)
     items = to_vehicle_items(waypoints(3, Firmware.PX4))
     machine = UploadMachine(items, VEHICLE, timeouts=QUICK, mixed_on_failure=False)
@@ -120,7 +123,7 @@ def test_lost_final_ack_is_recovered_by_resending_the_last_item_on_px4():
 
 
 def test_lost_final_ack_on_ardupilot_ends_unconfirmed_for_a_read_back():
-    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED))
     lb = Loopback(vehicle)
     items = to_vehicle_items(waypoints(3))
     original = vehicle.server._ack
@@ -142,7 +145,7 @@ def test_silent_vehicle_fails_within_the_overall_deadline():
 
 
 def test_clear_is_resent_while_px4_is_busy_and_set_current_confirms_by_broadcast():
-    vehicle = SimVehicle(SimConfig(profile=PX4))
+    vehicle = SimVehicle(SimConfig(profile=PX4, **BOOTED))
     lb = Loopback(vehicle)
     _upload(lb, to_vehicle_items(waypoints(4, Firmware.PX4)))
     machine = lb.run(SetCurrentMachine(VEHICLE, 2, timeouts=QUICK))
@@ -192,9 +195,23 @@ def test_fault_config_rejects_bad_probabilities():
 
 def test_refused_arm_with_an_unknown_result_code_is_named_not_a_key_error():
     class Refusing:  # a link whose vehicle answers every command with a code we don't know
+        def __init__(self) -> None:
+            self.t = 0.0
+
         def command(self, command: int, *params: float) -> int:
+            self.t += 0.4
             return 42
 
-    with pytest.raises(OperationError, match="refused to arm") as err:
-        arm(Refusing())  # type: ignore[arg-type]
+        def clock(self) -> float:
+            self.t += 0.05
+            return self.t
+
+        def check_alive(self) -> None:
+            pass
+
+    texts: queue.Queue = queue.Queue()
+    texts.put(mavlink.MAVLink_statustext_message(2, b"PreArm: Need Position Estimate"))
+    with pytest.raises(OperationError, match="refused to arm for 3 s") as err:
+        arm_when_ready(Refusing(), texts, timeout_s=3.0)  # type: ignore[arg-type]
     assert err.value.result == "RESULT_42"
+    assert "PreArm: Need Position Estimate" in str(err.value)

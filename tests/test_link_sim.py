@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from link_fixtures import waypoints
+from link_fixtures import BOOTED, waypoints
 
 from gcs_planner.link import Peer, UploadMachine
 from gcs_planner.link.loopback import Loopback
@@ -25,7 +25,7 @@ def _feed(vehicle: SimVehicle, msg, now: float = 0.0):
 
 def test_ardupilot_nacks_out_of_order_items_and_px4_ignores_them():
     for profile, expected in ((ARDUPILOT, [13]), (PX4, [])):
-        vehicle = SimVehicle(SimConfig(profile=profile))
+        vehicle = SimVehicle(SimConfig(profile=profile, **BOOTED))
         _feed(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0))
         item = MissionItem(seq=2, frame=0, command=16, x=1, y=1, z=10.0)
         out = _feed(vehicle, item_to_msg(item, VEHICLE))
@@ -34,7 +34,7 @@ def test_ardupilot_nacks_out_of_order_items_and_px4_ignores_them():
 
 def test_profiles_request_with_their_own_message_and_re_request_on_their_timer():
     for profile, kind in ((ARDUPILOT, "MISSION_REQUEST"), (PX4, "MISSION_REQUEST_INT")):
-        vehicle = SimVehicle(SimConfig(profile=profile))
+        vehicle = SimVehicle(SimConfig(profile=profile, **BOOTED))
         out = _feed(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0))
         assert [m.get_type() for m in out] == [kind]
         again = [m for m in vehicle.on_tick(profile.rerequest_s + 0.001)
@@ -43,7 +43,7 @@ def test_profiles_request_with_their_own_message_and_re_request_on_their_timer()
 
 
 def test_nan_where_not_allowed_is_invalid_param():
-    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED))
     _feed(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 1, 0))
     bad = mavlink.MAVLink_mission_item_int_message(1, 1, 0, 0, 16, 0, 1, math.nan, 0, 0, 0,
                                                    1, 1, 10.0, 0)
@@ -52,7 +52,7 @@ def test_nan_where_not_allowed_is_invalid_param():
 
 
 def test_ardupilot_refuses_auto_without_takeoff_and_clear_while_flying():
-    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED))
     lb = Loopback(vehicle)
     lb.run(UploadMachine(to_vehicle_items(waypoints(3)), VEHICLE))
     _feed(vehicle, mavlink.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0))
@@ -62,7 +62,7 @@ def test_ardupilot_refuses_auto_without_takeoff_and_clear_while_flying():
 
 
 def test_home_position_is_sent_on_request():
-    vehicle = SimVehicle(SimConfig(profile=PX4))
+    vehicle = SimVehicle(SimConfig(profile=PX4, **BOOTED))
     out = _feed(vehicle, mavlink.MAVLink_command_long_message(1, 1, 512, 0, 242, 0, 0, 0, 0,
                                                               0, 0))
     home = [m for m in out if m.get_type() == "HOME_POSITION"]
@@ -70,11 +70,11 @@ def test_home_position_is_sent_on_request():
 
 
 def test_mission_current_reports_total_without_the_home_item():
-    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED))
     Loopback(vehicle).run(UploadMachine(to_vehicle_items(waypoints(4)), VEHICLE))
     status = [m for m in vehicle.on_tick(5.0) if m.get_type() == "MISSION_CURRENT"]
     assert status and status[0].total == 4 and status[0].seq == 1
-    px4 = SimVehicle(SimConfig(profile=PX4))
+    px4 = SimVehicle(SimConfig(profile=PX4, **BOOTED))
     empty = [m for m in px4.on_tick(5.0) if m.get_type() == "MISSION_CURRENT"]
     assert empty[0].total == 65535 and empty[0].mission_state == 1
     assert Firmware.PX4 is px4.profile.firmware
@@ -111,7 +111,7 @@ def test_positional_altitudes_go_out_rounded_up_other_param7_as_is():
 def test_ardupilot_sim_stores_truncated_centimetres_as_the_real_firmware_does():
     # SITL (ArduCopter) stored 1079.5895157572866 sent as the nearest float32 as 1079.58: the
     # sim must too, so a GCS that sends plain float32 fails its verify here as on a vehicle.
-    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED))
     raw = mavlink.MAVLink_mission_item_int_message(
         1, 1, 1, 0, 16, 0, 1, 0, 2.0, 0, 0, 461000000, -299000000, 1079.5895157572866, 0)
     stored = vehicle.server._as_stored(msg_to_item(raw))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from link_fixtures import FAST, QUICK
 
-from gcs_planner.link import fly_mission, upload_mission
+from gcs_planner.link import fly_mission, for_vehicle, upload_mission
 from gcs_planner.mission import BuildOptions, Finish, Firmware, Home, build_mission
 from gcs_planner.mission.track import mission_clearance
 from gcs_planner.terrain.default_tile import default_dem
@@ -44,8 +44,13 @@ def test_planned_mission_flies_in_order_above_terrain_plus_clearance(sim_udp, gc
     assert upload_mission(link, mission, timeouts=QUICK).verified
     first = 1 if firmware is Firmware.ARDUPILOT else 0
     last = first + len(mission.items) - 1
-    log = fly_mission(link, last, timeout_s=30.0)
-    assert log.reached == tuple(range(first, last + 1))
+    log = fly_mission(link, for_vehicle(mission, link.require_vehicle()), timeout_s=30.0,
+                      terrain=dem)
+    # ArduPilot ends the final LAND by disarming, without reporting it reached; PX4 reports it
+    final = last if firmware is Firmware.PX4 else last - 1
+    assert log.reached == tuple(range(first, final + 1))
+    assert log.landed  # fly waits for the LAND to end in a disarm
+    assert log.min_agl_m >= CLEARANCE_M  # what the GCS heard en route, over our DEM
     with server.lock:
         track = list(vehicle.flight.track)
     assert vehicle.armed is False  # landed and disarmed

@@ -97,7 +97,10 @@ def test_fly_uploads_verifies_and_reaches_every_item_on_the_simulator(demo_plan)
     with simulated_vehicle(demo_plan, speedup=400.0) as connection:
         result = PlannerService().fly(demo_plan, connection, timeout_s=5.0)
     assert result.upload.verified and result.upload.count == len(demo_plan.mission.items) + 1
-    assert result.flight.reached == tuple(range(1, len(demo_plan.mission.items) + 1))
+    # every item up to the final LAND, which ArduPilot ends by disarming without reporting
+    # it reached (as the real firmware does)
+    assert result.flight.reached == tuple(range(1, len(demo_plan.mission.items)))
+    assert result.flight.landed
 
 
 def test_an_rtl_return_through_the_mountains_is_refused_naming_the_leg(tmp_path):

@@ -17,12 +17,13 @@ from gcs_planner.link import (
     upload_mission,
 )
 from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
-from gcs_planner.mission import mission_warnings
+from gcs_planner.mission import Firmware, mission_warnings
 from gcs_planner.mission.files import load_mission, save_mission
 
 __all__ = ["register"]
 
 OUT_SUFFIXES = (".waypoints", ".txt", ".mission", ".plan")
+FIRMWARE_CHOICES = tuple(f.name.lower() for f in Firmware)
 
 
 def _connect_args(parser: argparse.ArgumentParser) -> None:
@@ -33,6 +34,8 @@ def _connect_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle's heartbeat and the base of "
                              "each transfer's deadline (default 10)")
+    parser.add_argument("--firmware", choices=FIRMWARE_CHOICES,
+                        help="mission profile to use whatever the HEARTBEAT says (warned)")
     parser.add_argument("--json", action="store_true",
                         help="print the result as one JSON object instead of a line")
 
@@ -59,7 +62,7 @@ def _register_sim(subparsers: Any) -> None:
     sim = subparsers.add_parser("sim", help="run a simulated vehicle until Ctrl-C")
     sim.add_argument("--listen", required=True, metavar="CONNECTION",
                      help="e.g. udpin:127.0.0.1:14550 (GCS then uses udpout:...)")
-    sim.add_argument("--profile", choices=("ardupilot", "px4"), default="ardupilot")
+    sim.add_argument("--profile", choices=FIRMWARE_CHOICES, default="ardupilot")
     for name in ("loss", "duplicate", "reorder"):
         sim.add_argument(f"--{name}", type=PROBABILITY, default=0.0, metavar="P",
                          help=f"{name} probability per packet, each direction")
@@ -75,11 +78,14 @@ def _register_sim(subparsers: Any) -> None:
 
 def _open(args: argparse.Namespace, ui: Ui) -> VehicleLink:
     link = VehicleLink.open(args.connect, baud=args.baud)
+    override = None if args.firmware is None else Firmware.parse(args.firmware)
     try:
-        vehicle = link.wait_vehicle(args.timeout)
+        vehicle = link.wait_vehicle(args.timeout, firmware=override)
     except BaseException:
         link.close()
         raise
+    if vehicle.note:
+        ui.warn(vehicle.note)
     if not ui.quiet:
         ui.err.print(f"vehicle {vehicle.peer}: {vehicle.firmware.name}")
     return link

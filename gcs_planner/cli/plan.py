@@ -19,6 +19,7 @@ from gcs_planner.cli.ui import (
     stage_progress,
 )
 from gcs_planner.errors import InputError
+from gcs_planner.mission import Firmware
 from gcs_planner.request import MissionRequest, load_request
 from gcs_planner.service import PlannerService, PlanResult, simulated_vehicle
 
@@ -46,7 +47,9 @@ def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--clearance", type=METRES, metavar="M", help="minimum clearance, m")
     parser.add_argument("--vertical-error", type=METRES, metavar="M",
                         help="the DEM's vertical error, added to the clearance, m")
-    parser.add_argument("--firmware", choices=("ardupilot", "px4"))
+    parser.add_argument("--firmware", choices=tuple(f.name.lower() for f in Firmware),
+                        help="the mission's firmware; with a vehicle also the profile used "
+                             "whatever its HEARTBEAT says")
     parser.add_argument("--frame", choices=("amsl", "relative", "terrain"))
     parser.add_argument("--finish", choices=("land", "rtl", "loiter"))
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -104,7 +107,10 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json, outputs=outputs)
         if args.upload:
-            result = service.upload(result, args.upload, timeout_s=args.timeout)
+            said = len(result.warnings)
+            result = service.upload(result, args.upload, timeout_s=args.timeout,
+                                    firmware=_vehicle_firmware(args))
+            _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json)
     return 0
 
@@ -114,13 +120,26 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json)
+        said = len(result.warnings)
         try:
-            result = service.fly(result, args.connect, timeout_s=args.timeout)
+            result = service.fly(result, args.connect, timeout_s=args.timeout,
+                                 firmware=_vehicle_firmware(args))
+            _warn_new(ui, result, said)
         except KeyboardInterrupt:
             ui.warn("stopped following the flight: the vehicle may still be armed in AUTO")
             raise
     _show(ui, result, as_json=args.json)
     return 0
+
+
+def _warn_new(ui: Ui, result: PlanResult, said: int) -> None:
+    for warning in result.warnings[said:]:
+        ui.warn(warning)
+
+
+def _vehicle_firmware(args: argparse.Namespace) -> Firmware | None:
+    """``--firmware`` also names the vehicle's profile (the request's own firmware does not)."""
+    return None if args.firmware is None else Firmware.parse(args.firmware)
 
 
 def demo_request_path() -> Path:
@@ -161,9 +180,13 @@ def _show(ui: Ui, result: PlanResult, *, as_json: bool) -> None:
         ui.out.print(f"uploaded {up.count} items to {up.firmware.name}: "
                      f"{'verified' if up.verified else 'NOT verified'}")
     if result.flight is not None:
-        reached = result.flight.reached
+        flight = result.flight
+        reached = flight.reached
+        end = "; landed and disarmed" if flight.landed else ""
+        low = ("" if flight.min_agl_m != flight.min_agl_m else
+               f"; lowest AGL seen en route {flight.min_agl_m:.1f} m over our DEM")
         ui.out.print(f"flown to the end: {len(reached)} items reached, seq {reached[0]}.."
-                     f"{reached[-1]}")
+                     f"{reached[-1]}{end}{low}")
 
 
 def summary_table(result: PlanResult) -> Table:
@@ -247,5 +270,7 @@ def result_json(result: PlanResult) -> dict[str, Any]:
                          "firmware": result.upload.firmware.name}
     if result.flight is not None:
         out["flight"] = {"reached": list(result.flight.reached),
-                         "positions": len(result.flight.positions)}
+                         "positions": len(result.flight.positions),
+                         "landed": result.flight.landed,
+                         "min_agl_m": result.flight.min_agl_m}
     return out

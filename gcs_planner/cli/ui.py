@@ -75,7 +75,7 @@ def _columns(description: str) -> tuple[Any, ...]:
 
 STAGE_LABELS = {"optimize": "Planning", "refine": "Polishing", "report": "Checking terrain",
                 "upload": "Uploading", "verify": "Verifying", "download": "Downloading",
-                "fly": "Flying"}
+                "fly": "Flying", "arm": "Arming"}
 
 
 @contextmanager
@@ -96,6 +96,8 @@ def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
                 info = f"best {event.best_cost:.1f}"
             elif event.seq is not None:
                 info = f"item {event.seq}"
+            if event.info:
+                info = f"{info}, {event.info}" if info else event.info
             bar.update(tasks[event.stage], completed=event.done, total=event.total or None,
                        info=info)
 

@@ -7,7 +7,7 @@ from gcs_planner.link.connection import Vehicle, VehicleLink
 from gcs_planner.link.control import ClearMachine, SetCurrentMachine
 from gcs_planner.link.download import DownloadMachine, DownloadResult
 from gcs_planner.link.faults import FaultConfig, FaultShim
-from gcs_planner.link.fly import FlightLog, Position, arm, fly_mission, set_auto
+from gcs_planner.link.fly import FlightLog, Position, arm_when_ready, fly_mission, request_telemetry
 from gcs_planner.link.mav import GCS, Peer
 from gcs_planner.link.ops import (
     UploadReport,
@@ -26,7 +26,8 @@ from gcs_planner.link.upload import UploadMachine, UploadResult
 __all__ = [
     "GCS", "ClearMachine", "DownloadMachine", "DownloadResult", "FaultConfig", "FaultShim",
     "FlightLog", "Peer", "Position", "SetCurrentMachine", "Timeouts", "TransferError",
-    "UploadMachine", "UploadReport", "UploadResult", "Vehicle", "VehicleLink", "arm",
+    "UploadMachine", "UploadReport", "UploadResult", "Vehicle", "VehicleLink", "arm_when_ready",
     "check_connection", "clear_mission", "download_items", "download_mission", "fly_mission",
-    "for_vehicle", "free_udp_port", "set_auto", "set_current", "upload_items", "upload_mission",
+    "for_vehicle", "free_udp_port", "request_telemetry", "set_current", "upload_items",
+    "upload_mission",
 ]

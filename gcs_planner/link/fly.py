@@ -1,40 +1,106 @@
-"""Fly an uploaded mission: arm, AUTO, and follow MISSION_ITEM_REACHED and positions."""
+"""Fly an uploaded mission as a ground station does, and watch it to the end.
+
+Real autopilots need more than "arm, AUTO": ArduPilot sends no position on a link that has
+not asked for it, refuses to arm until its checks pass (saying why in STATUSTEXT), and in
+AUTO on the ground with zero throttle does not take off and disarms again unless the ground
+station sends MAV_CMD_MISSION_START. So ``fly_mission`` asks for telemetry, retries ARM
+until the vehicle accepts, starts the mission the way its firmware needs (``START``), and
+then watches HEARTBEAT (armed, mode), the items reached and the position: a disarm, a mode
+change or a lost link ends the flight with what was last observed, never with a guess.
+"""
 
 from __future__ import annotations
 
+import math
 import queue
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from gcs_planner.errors import OperationError
-from gcs_planner.link.connection import VehicleLink
-from gcs_planner.link.mav import is_from, mavlink, result_name
+from gcs_planner.link.connection import Vehicle, VehicleLink
+from gcs_planner.link.mav import Message, is_from, mavlink, result_name
+from gcs_planner.mission.commands import NAV_LAND, NAV_VTOL_LAND, NAV_WAYPOINT
+from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
+from gcs_planner.terrain.dem import Terrain
 
-__all__ = ["Position", "FlightLog", "arm", "set_auto", "fly_mission"]
+__all__ = ["Position", "FlightLog", "FlightStart", "START", "fly_mission", "request_telemetry",
+           "arm_when_ready", "mode_name"]
 
-CMD_ARM, CMD_SET_MODE = 400, 176
-# DO_SET_MODE (param1 = custom mode enabled): ArduPilot Copter AUTO = 3; PX4 main mode
-# AUTO (4) with sub mode MISSION (4).
-_AUTO = {Firmware.ARDUPILOT: (1.0, 3.0, 0.0), Firmware.PX4: (1.0, 4.0, 4.0)}
+CMD_ARM, CMD_SET_MODE, CMD_MISSION_START, CMD_SET_MESSAGE_INTERVAL = 400, 176, 300, 511
+MSG_GLOBAL_POSITION_INT, MSG_MISSION_CURRENT, MSG_EXTENDED_SYS_STATE = 33, 42, 245
+ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+LANDED_ON_GROUND = 1
+_ARDUCOPTER_MODES = {0: "STABILIZE", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 5: "LOITER",
+                     6: "RTL", 9: "LAND", 16: "POSHOLD", 17: "BRAKE", 21: "SMART_RTL"}
+_PX4_MAIN = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 6: "OFFBOARD"}
+_PX4_AUTO = {1: "READY", 2: "TAKEOFF", 3: "LOITER", 4: "MISSION", 5: "RTL", 6: "LAND"}
+
+
+@dataclass(frozen=True, slots=True)
+class FlightStart:
+    """How a firmware's mission is started: an optional mode to arm in, the DO_SET_MODE
+    params of its mission mode (None: none), and whether MISSION_START must follow."""
+
+    arm_mode: tuple[float, float, float] | None
+    auto_mode: tuple[float, float, float] | None
+    mission_start: bool
+
+    def in_auto(self, heartbeat: Message) -> bool:
+        """True when ``heartbeat`` reports the mission mode."""
+        if self.auto_mode is None:  # generic: the spec's AUTO flag
+            return bool(heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED)
+        main, sub = int(self.auto_mode[1]), int(self.auto_mode[2])
+        custom = int(heartbeat.custom_mode)
+        if sub:  # PX4: main mode in bits 16-23, sub mode in bits 24-31
+            return (custom >> 16) & 0xFF == main and (custom >> 24) & 0xFF == sub
+        return custom == main
+
+
+START = {
+    # GUIDED -> arm -> AUTO -> MISSION_START, as Mission Planner and QGC do on a Copter.
+    Firmware.ARDUPILOT: FlightStart((1.0, 4.0, 0.0), (1.0, 3.0, 0.0), True),
+    # Mission mode (AUTO main 4, MISSION sub 4), then arm: PX4 takes off by itself.
+    Firmware.PX4: FlightStart(None, (1.0, 4.0, 4.0), False),
+    Firmware.GENERIC: FlightStart(None, None, True),
+}
+
+
+def mode_name(vehicle: Vehicle, heartbeat: Message) -> str:
+    """The vehicle's flight mode as its firmware names it (a number when unknown)."""
+    custom = int(heartbeat.custom_mode)
+    if vehicle.firmware is Firmware.ARDUPILOT:
+        return _ARDUCOPTER_MODES.get(custom, f"mode {custom}")
+    if vehicle.firmware is Firmware.PX4:
+        main, sub = (custom >> 16) & 0xFF, (custom >> 24) & 0xFF
+        name = _PX4_MAIN.get(main, f"main {main}")
+        return f"{name}.{_PX4_AUTO.get(sub, sub)}" if main == 4 else name
+    return "AUTO" if heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED else "not AUTO"
 
 
 @dataclass(frozen=True, slots=True)
 class Position:
-    """A GLOBAL_POSITION_INT: time since boot (s), degrees and metres AMSL."""
+    """A GLOBAL_POSITION_INT: time since boot (s), degrees, metres AMSL, and metres above
+    our DEM there (NaN without a DEM or off it)."""
 
     t_s: float
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
+    agl_m: float = math.nan
 
 
 @dataclass(frozen=True, slots=True)
 class FlightLog:
-    """What a flight reported: reached seqs in order (duplicates removed) and positions."""
+    """What a flight reported: reached seqs in order (duplicates removed), positions, whether
+    it ended landed and disarmed, the lowest AGL seen en route (between the first waypoint
+    and the last, over our DEM; NaN if unknown) and the vehicle's STATUSTEXTs."""
 
     reached: tuple[int, ...]
     positions: tuple[Position, ...]
+    landed: bool = False
+    min_agl_m: float = math.nan
+    texts: tuple[str, ...] = ()
 
 
 def _check(result: int, what: str) -> None:
@@ -43,50 +109,259 @@ def _check(result: int, what: str) -> None:
                              result=result_name(result, "MAV_RESULT"))
 
 
-def arm(link: VehicleLink) -> None:
-    """Arm the vehicle (COMMAND_LONG ARM_DISARM); raises OperationError if refused."""
-    _check(link.command(CMD_ARM, 1.0), "arm")
-
-
-def set_auto(link: VehicleLink) -> None:
-    """Switch to AUTO/mission mode with DO_SET_MODE for the vehicle's firmware."""
+def request_telemetry(link: VehicleLink, *, position_hz: float = 5.0) -> None:
+    """Ask for GLOBAL_POSITION_INT, MISSION_CURRENT and EXTENDED_SYS_STATE:
+    SET_MESSAGE_INTERVAL, else (not accepted or not answered) the older REQUEST_DATA_STREAM,
+    as MAVProxy does."""
+    interval_us = 1e6 / position_hz
+    try:
+        results = [link.command(CMD_SET_MESSAGE_INTERVAL, float(message), interval_us,
+                                retries=1)
+                   for message in (MSG_GLOBAL_POSITION_INT, MSG_MISSION_CURRENT,
+                                   MSG_EXTENDED_SYS_STATE)]
+    except OperationError:  # no COMMAND_ACK
+        results = []
+    if results and all(r == mavlink.MAV_RESULT_ACCEPTED for r in results):
+        return
     vehicle = link.require_vehicle()
-    _check(link.command(CMD_SET_MODE, *_AUTO[vehicle.firmware]), "switch to AUTO")
+    for stream in (mavlink.MAV_DATA_STREAM_POSITION, mavlink.MAV_DATA_STREAM_EXTENDED_STATUS):
+        link.send(mavlink.MAVLink_request_data_stream_message(
+            vehicle.peer.system, vehicle.peer.component, stream, round(position_hz), 1))
 
 
-def fly_mission(link: VehicleLink, last_seq: int, *, timeout_s: float,
-                progress: ProgressFn | None = None) -> FlightLog:
-    """Arm, AUTO, and wait until item ``last_seq`` is reached; returns the flight log.
+def arm_when_ready(link: VehicleLink, texts: queue.Queue[Message], *, timeout_s: float,
+                   progress: ProgressFn | None = None, retry_s: float = 1.0) -> None:
+    """ARM, retried every ``retry_s`` until accepted; meanwhile the vehicle's reason (its
+    latest STATUSTEXT, e.g. "Arm: Need Position Estimate") goes to ``progress``. Raises
+    OperationError with that reason when ``timeout_s`` passes."""
+    _until_accepted(link, texts, "arm", (CMD_ARM, 1.0), timeout_s=timeout_s,
+                    progress=progress, retry_s=retry_s)
 
-    Raises OperationError when the vehicle refuses, or ``last_seq`` is not reached within
-    ``timeout_s`` (the log so far is in the message).
-    """
-    vehicle = link.require_vehicle()
-    first = 1 if vehicle.firmware is Firmware.ARDUPILOT else 0  # ArduPilot's seq 0 is home
-    reached: list[int] = []
-    positions: list[Position] = []
+
+def _until_accepted(link: VehicleLink, texts: queue.Queue[Message], what: str,
+                    command: tuple[float, ...], *, timeout_s: float,
+                    progress: ProgressFn | None, retry_s: float = 1.0) -> None:
+    """COMMAND_LONG ``command`` re-sent every ``retry_s`` until ACCEPTED or ``timeout_s``
+    (a vehicle refuses to arm, or PX4 to enter mission mode, until its checks pass)."""
     end = link.clock() + timeout_s
-    with link.subscribe("MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT") as inbox:
-        arm(link)
-        set_auto(link)
-        while not reached or reached[-1] != last_seq:
-            left = end - link.clock()
-            if left <= 0:
-                raise OperationError(f"item {last_seq} not reached within {timeout_s:g} s "
-                                     f"(reached {reached}); the vehicle is still armed in "
-                                     "AUTO: take control", stage="fly", result="TIMEOUT")
+    reason, tries = "", 0
+    while True:
+        tries += 1
+        result = link.command(int(command[0]), *command[1:])
+        if result == mavlink.MAV_RESULT_ACCEPTED:
+            report(progress, ProgressEvent("arm", 1, 1, info=f"{what}: accepted"))
+            return
+        wait_until = min(end, link.clock() + retry_s)
+        while (left := wait_until - link.clock()) > 0:
             try:
-                msg = inbox.get(timeout=min(left, 0.2))
+                msg = texts.get(timeout=min(left, 0.1))
             except queue.Empty:
                 link.check_alive()
                 continue
-            if not is_from(msg, vehicle.peer):
+            reason = msg.text
+        report(progress, ProgressEvent("arm", 0, 1, info=reason or f"waiting to {what}"))
+        if link.clock() >= end:
+            said = f": the vehicle says {reason!r}" if reason else ""
+            raise OperationError(f"vehicle refused to {what} for {timeout_s:g} s ({tries} "
+                                 f"tries){said}", stage="fly",
+                                 result=result_name(result, "MAV_RESULT"))
+
+
+@dataclass
+class _Watch:
+    """What the flight loop has observed so far (only what the vehicle said), in order."""
+
+    vehicle: Vehicle
+    terrain: Terrain | None
+    reached: list[int] = field(default_factory=list)
+    positions: list[Position] = field(default_factory=list)
+    texts: list[str] = field(default_factory=list)
+    timeline: list[int | Position] = field(default_factory=list)  # seqs reached, positions
+    heartbeat: Message | None = None
+    heard_at: float = -math.inf
+    finished_at: float | None = None
+    landed: bool = False
+    current: int | None = None  # MISSION_CURRENT
+
+    @property
+    def armed(self) -> bool:
+        return self.heartbeat is not None and bool(self.heartbeat.base_mode & ARMED)
+
+    def position(self, msg: Message) -> Position:
+        lat, lon, alt = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000
+        agl = math.nan if self.terrain is None else alt - self.terrain.height_at(lat, lon)
+        pos = Position(msg.time_boot_ms / 1000, lat, lon, alt, agl)
+        self.positions.append(pos)
+        self.timeline.append(pos)
+        return pos
+
+    def reach(self, seq: int) -> bool:
+        """Record MISSION_ITEM_REACHED; False for PX4's repeats of the same item."""
+        if self.reached and seq == self.reached[-1]:
+            return False
+        self.reached.append(seq)
+        self.timeline.append(seq)
+        return True
+
+    def lowest_agl(self, first_wp: int, last_wp: int) -> float:
+        """Lowest AGL heard after reaching ``first_wp`` and before reaching ``last_wp``."""
+        low, flying = math.inf, False
+        for event in self.timeline:
+            if isinstance(event, int):
+                if event == last_wp:
+                    break
+                flying = flying or event == first_wp
+            elif flying and not math.isnan(event.agl_m):
+                low = min(low, event.agl_m)
+        return low if math.isfinite(low) else math.nan
+
+    def state(self) -> str:
+        """The last observed state, for messages: armed, mode, last item, position, AGL."""
+        hb = self.heartbeat
+        parts = []
+        if hb is not None:
+            armed = "armed" if self.armed else "disarmed"
+            parts.append(f"last heard {armed} in {mode_name(self.vehicle, hb)}")
+        parts.append(f"last item reached {self.reached[-1]}" if self.reached
+                     else "no item reached")
+        if self.positions:
+            p = self.positions[-1]
+            agl = "" if math.isnan(p.agl_m) else f", {p.agl_m:.0f} m above our DEM"
+            parts.append(f"at {p.lat_deg:.6f}, {p.lon_deg:.6f}, {p.alt_amsl_m:.0f} m AMSL{agl}")
+        if self.texts:
+            parts.append(f"it last said {self.texts[-1]!r}")
+        return "; ".join(parts)
+
+
+def _start(link: VehicleLink, start: FlightStart, texts: queue.Queue[Message],
+           ready_s: float, progress: ProgressFn | None) -> None:
+    """Telemetry, then each firmware's way in: ArduPilot GUIDED, arm, AUTO, MISSION_START;
+    PX4 mission mode (refused until its position is good, so retried), arm; generic arm,
+    MISSION_START."""
+    request_telemetry(link)
+    if start.arm_mode is not None:
+        _check(link.command(CMD_SET_MODE, *start.arm_mode), "switch to GUIDED")
+    mode = (CMD_SET_MODE, *start.auto_mode) if start.auto_mode is not None else None
+    if mode is not None and not start.mission_start:  # PX4: mission mode first, then arm
+        _until_accepted(link, texts, "enter mission mode", mode, timeout_s=ready_s,
+                        progress=progress)
+    arm_when_ready(link, texts, timeout_s=ready_s, progress=progress)
+    if mode is not None and start.mission_start:
+        _check(link.command(*mode), "switch to AUTO")
+    if start.mission_start:
+        _check(link.command(CMD_MISSION_START, 0.0, 0.0), "start the mission")
+
+
+def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s: float,
+                progress: ProgressFn | None = None, terrain: Terrain | None = None,
+                arm_timeout_s: float = 60.0, link_loss_s: float = 5.0,
+                land_timeout_s: float = 120.0) -> FlightLog:
+    """Start the uploaded mission ``items`` (the wire list, as uploaded) and follow it.
+
+    Asks for telemetry, arms when the vehicle is ready, starts the mission as its firmware
+    needs (``START``) and returns when the last item is reached, and, when it is a LAND,
+    once the vehicle has landed and disarmed. ``terrain`` gives the AGL of every position.
+
+    Raises
+    ------
+    OperationError
+        The vehicle refused to arm or start, disarmed or left the mission mode before the
+        end, the link was silent for ``link_loss_s``, or the end was not reached within
+        ``timeout_s``; the message says what was last observed.
+    """
+    vehicle = link.require_vehicle()
+    start = START[vehicle.firmware]
+    last = items[-1].seq
+    lands = items[-1].command in (NAV_LAND, NAV_VTOL_LAND)
+    watch = _Watch(vehicle, terrain)
+    kinds = ("HEARTBEAT", "MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "STATUSTEXT",
+             "EXTENDED_SYS_STATE", "MISSION_CURRENT")
+    with link.subscribe(*kinds) as inbox, link.subscribe("STATUSTEXT") as texts:
+        _start(link, start, texts, arm_timeout_s, progress)
+        _drain(inbox, watch)  # what was heard before the start says nothing of the flight
+        end = link.clock() + timeout_s
+        watch.heard_at = link.clock()
+        while not (watch.finished_at is not None and (watch.landed or not lands)):
+            _check_deadlines(link.clock(), watch, end, timeout_s, link_loss_s,
+                             land_timeout_s, last)
+            try:
+                msg = inbox.get(timeout=0.2)
+            except queue.Empty:
+                link.check_alive()
                 continue
-            if msg.get_type() == "GLOBAL_POSITION_INT":
-                positions.append(Position(msg.time_boot_ms / 1000, msg.lat / 1e7,
-                                          msg.lon / 1e7, msg.alt / 1000))
-            elif not reached or msg.seq != reached[-1]:  # PX4 repeats the last one
-                reached.append(msg.seq)
-                report(progress, ProgressEvent("fly", len(reached), last_seq + 1 - first,
-                                               seq=msg.seq))
-    return FlightLog(tuple(reached), tuple(positions))
+            if is_from(msg, vehicle.peer):
+                _observe(msg, link.clock(), watch, start, items, progress)
+    waypoints = [i.seq for i in items if i.command == NAV_WAYPOINT and i.seq > 0]
+    low = watch.lowest_agl(waypoints[0], waypoints[-1]) if waypoints else math.nan
+    return FlightLog(tuple(watch.reached), tuple(watch.positions), watch.landed, low,
+                     tuple(watch.texts))
+
+
+def _drain(inbox: queue.Queue[Message], watch: _Watch) -> None:
+    """Drop the messages heard while starting, keeping what the vehicle said."""
+    while True:
+        try:
+            msg = inbox.get_nowait()
+        except queue.Empty:
+            return
+        if msg.get_type() == "STATUSTEXT":
+            watch.texts.append(msg.text)
+
+
+def _check_deadlines(now: float, watch: _Watch, end: float, timeout_s: float,
+                     link_loss_s: float, land_timeout_s: float, last: int) -> None:
+    if watch.finished_at is not None and now - watch.finished_at > land_timeout_s:
+        raise OperationError(f"item {last} (LAND) reached but the vehicle has not disarmed "
+                             f"within {land_timeout_s:g} s; {watch.state()}", stage="fly",
+                             result="TIMEOUT")
+    if watch.finished_at is None and now > end:
+        raise OperationError(f"item {last} not reached within {timeout_s:g} s; "
+                             f"{watch.state()}", stage="fly", result="TIMEOUT")
+    if now - watch.heard_at > link_loss_s:
+        raise OperationError(f"lost the link: no HEARTBEAT for {link_loss_s:g} s; "
+                             f"{watch.state()}", stage="fly", result="LINK_LOST")
+
+
+def _observe(msg: Message, now: float, watch: _Watch, start: FlightStart,
+             items: tuple[MissionItem, ...], progress: ProgressFn | None) -> None:
+    kind = msg.get_type()
+    last = items[-1]
+    if kind == "HEARTBEAT":
+        watch.heartbeat, watch.heard_at = msg, now
+        before_last = [i.seq for i in items][-2] if len(items) > 1 else None
+        landing = last.command in (NAV_LAND, NAV_VTOL_LAND) and (
+            watch.current == last.seq or (watch.reached and watch.reached[-1] == before_last))
+        if not watch.armed and watch.finished_at is None and landing:
+            # ArduPilot ends a LAND by disarming, without MISSION_ITEM_REACHED for it
+            watch.finished_at = now
+        if watch.finished_at is not None:
+            watch.landed = watch.landed or not watch.armed
+        elif not watch.armed:
+            raise OperationError(f"the vehicle disarmed before the end; {watch.state()}",
+                                 stage="fly", result="DISARMED")
+        elif not start.in_auto(msg):
+            raise OperationError(f"the vehicle left its mission mode; {watch.state()}: "
+                                 "take control", stage="fly", result="MODE")
+    elif kind == "GLOBAL_POSITION_INT":
+        watch.position(msg)
+    elif kind == "STATUSTEXT":
+        watch.texts.append(msg.text)
+    elif kind == "EXTENDED_SYS_STATE" and watch.finished_at is not None:
+        watch.landed = watch.landed or (msg.landed_state == LANDED_ON_GROUND
+                                        and not watch.armed)
+    elif kind == "MISSION_CURRENT":
+        watch.current = msg.seq
+    elif kind == "MISSION_ITEM_REACHED" and watch.reach(msg.seq):
+        if msg.seq == items[-1].seq:
+            watch.finished_at = now
+        _report_flight(progress, watch, items)
+
+
+def _report_flight(progress: ProgressFn | None, watch: _Watch,
+                   items: tuple[MissionItem, ...]) -> None:
+    first = items[0].seq
+    info = None
+    if watch.positions and not math.isnan(watch.positions[-1].agl_m):
+        info = f"{watch.positions[-1].agl_m:.0f} m AGL"
+    report(progress, ProgressEvent("fly", len(watch.reached), items[-1].seq + 1 - first,
+                                   seq=watch.reached[-1], info=info))

@@ -11,11 +11,12 @@ from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home
 from gcs_planner.mission.track import item_alt_amsl
 
-__all__ = ["Phase", "TrackSample", "Flight"]
+__all__ = ["Phase", "TrackSample", "Flight", "ON_GROUND", "IN_AIR", "TAKEOFF", "LANDING"]
 
 _M_PER_DEG = 111_319.49  # WGS84 equatorial metres per degree; legs are short (NOTES 2.6)
 _FLY_TO = frozenset({16, 17, 18, 19, 31, 82})
 NAV_TAKEOFF, NAV_LAND, NAV_RTL, NAV_LOITER_UNLIM, DO_CHANGE_SPEED = 22, 21, 20, 17, 178
+ON_GROUND, IN_AIR, TAKEOFF, LANDING = 1, 2, 3, 4  # MAV_LANDED_STATE (EXTENDED_SYS_STATE)
 
 
 class Phase(Enum):
@@ -56,11 +57,36 @@ class Flight:
         self.t_s = 0.0
         self.track: list[TrackSample] = []
         self._landing = False
+        self._from_ground = False
+
+    @property
+    def on_ground(self) -> bool:
+        return self.phase in (Phase.GROUND, Phase.LANDED)
+
+    @property
+    def landed_state(self) -> int:
+        """MAV_LANDED_STATE as a copter reports it: TAKEOFF until the takeoff item's altitude
+        is reached from the ground, LANDING while descending onto the ground, ON_GROUND."""
+        if self.on_ground:
+            return ON_GROUND
+        if self.phase is Phase.MISSION and self.seq < len(self.items):
+            command = self.items[self.seq].command
+            if command == NAV_TAKEOFF and self._from_ground:
+                return TAKEOFF
+            if command in (NAV_LAND, NAV_RTL) and self._landing:
+                return LANDING
+        return IN_AIR
 
     def start(self, items: tuple[MissionItem, ...], seq: int) -> None:
-        """Begin flying ``items`` at ``seq``."""
+        """Begin flying ``items`` at ``seq`` (from the ground or from where it is)."""
+        self._from_ground = self.on_ground
         self.items, self.seq, self.phase = items, seq, Phase.MISSION
         self._landing = False
+
+    def hold(self) -> None:
+        """Stop where it is: in the air it hovers (HOLD), on the ground it stays."""
+        if self.phase is Phase.MISSION:
+            self.phase = Phase.HOLD
 
     def step(self, dt_s: float) -> list[int]:
         """Advance ``dt_s`` simulated seconds; the seqs reached meanwhile, in order."""
@@ -75,6 +101,8 @@ class Flight:
             if not done:
                 break
             reached.append(self.seq)
+            if self.items[self.seq].positional:  # took off (DO_ items do not lift it)
+                self._from_ground = False
             if self.phase is Phase.MISSION:
                 self.seq += 1
         if self.phase is not Phase.GROUND:

@@ -1,4 +1,23 @@
-"""``SimVehicle``: heartbeat, mission protocol, commands and a kinematic flight, no sockets."""
+"""``SimVehicle``: heartbeat, mission protocol, commands and a kinematic flight, no sockets.
+
+Beyond the mission protocol the vehicle behaves as its firmware does on a real link (measured
+on ArduCopter SITL, read in the PX4 source, or the MAVLink spec for the generic profile):
+
+- Boot: for ``SimConfig.boot_s`` after it first sees the clock the HEARTBEAT says
+  MAV_STATE_BOOT, and ArduPilot answers MISSION_COUNT with NO_SPACE ("Only 0 items are
+  supported"); then STANDBY.
+- Arming: refused for ``prearm_s`` (no position estimate yet) with the firmware's STATUSTEXT;
+  ArduPilot will not arm in AUTO, RTL or LAND. Armed on the ground without taking off it
+  disarms itself after ``disarm_delay_s`` of simulated time (DISARM_DELAY, COM_DISARM_PRFLT),
+  and after landing (PX4 COM_DISARM_LAND).
+- Modes: HEARTBEAT ``custom_mode`` is always the current mode. ArduPilot in AUTO on the ground
+  does not take off by itself (zero throttle) until MAV_CMD_MISSION_START; PX4 takes off when
+  armed in mission mode; the generic vehicle flies on MISSION_START.
+- Telemetry: ArduPilot streams no GLOBAL_POSITION_INT or EXTENDED_SYS_STATE until asked
+  (SET_MESSAGE_INTERVAL, or REQUEST_DATA_STREAM for positions); PX4 and generic vehicles
+  stream them by default. HEARTBEAT, MISSION_CURRENT, MISSION_ITEM_REACHED and STATUSTEXT are
+  always sent. Stream periods are in the caller's (real) time, like the protocol timers.
+"""
 
 from __future__ import annotations
 
@@ -6,28 +25,73 @@ import math
 from dataclasses import dataclass
 
 from gcs_planner.link.mav import Message, Peer, addressed_to, mavlink
-from gcs_planner.link.sim.flight import Flight, Phase
-from gcs_planner.link.sim.mission_server import MissionServer
-from gcs_planner.link.sim.profiles import ARDUPILOT, VehicleProfile
+from gcs_planner.link.sim.flight import NAV_LAND, NAV_RTL, NAV_TAKEOFF, Flight, Phase
+from gcs_planner.link.sim.mission_server import NO_SPACE, MissionServer
+from gcs_planner.link.sim.profiles import (
+    ARDUCOPTER_MODES,
+    ARDUPILOT,
+    PX4_MODES,
+    VehicleProfile,
+    px4_custom_mode,
+)
 from gcs_planner.mission.builder import HeightSource
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.model import Home
+from gcs_planner.mission.model import Firmware, Home
 
 __all__ = ["SimConfig", "SimVehicle"]
 
 CMD_ARM, CMD_SET_MODE, CMD_MISSION_START = 400, 176, 300
 CMD_SET_CURRENT, CMD_REQUEST_MESSAGE, CMD_GET_HOME = 224, 512, 410
-MAV_RESULT = {"ACCEPTED": 0, "DENIED": 2, "UNSUPPORTED": 3, "FAILED": 4}
+CMD_SET_MESSAGE_INTERVAL = 511
+MAV_RESULT = {"ACCEPTED": 0, "TEMPORARILY_REJECTED": 1, "DENIED": 2, "UNSUPPORTED": 3,
+              "FAILED": 4}
+FORCE_ARM = 21196  # COMPONENT_ARM_DISARM param2: skip the pre-arm checks
 _DEFAULT_HOME = Home.from_deg(46.125, -29.875, 0.0)
+
+# Messages a GCS can ask for (SET_MESSAGE_INTERVAL param1 / REQUEST_MESSAGE param1).
+_MESSAGE_NAMES = {0: "HEARTBEAT", 33: "GLOBAL_POSITION_INT", 42: "MISSION_CURRENT",
+                  245: "EXTENDED_SYS_STATE"}
+_STREAM_ALL, _STREAM_POSITION = 0, 6  # MAV_DATA_STREAM
+_EXT_SYS_STATE_S = 1.0  # PX4 streams EXTENDED_SYS_STATE at 1 Hz
+
+# ArduCopter modes
+STABILIZE, AUTO, GUIDED, LOITER, RTL, LAND = 0, 3, 4, 5, 6, 9
+_AP_NOT_ARMABLE = frozenset({AUTO, RTL, LAND})
+_AP_NEEDS_POSITION = frozenset({AUTO, GUIDED, LOITER, RTL})
+_AP_POSITION_CONTROL = frozenset({AUTO, GUIDED, LOITER, RTL, LAND})  # GUIDED_ENABLED flag
+_NAV_LAST, _NAV_DELAY, _TAKEOFFS = 95, 93, frozenset({NAV_TAKEOFF, 24, 84})
+_AP_BASE = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+            | mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
+# PX4 modes
+PX4_MISSION, PX4_LOITER = px4_custom_mode(4, 4), px4_custom_mode(4, 3)
+PX4_RTL, PX4_LAND = px4_custom_mode(4, 5), px4_custom_mode(4, 6)
+_PX4_NO_POSITION_NEEDED = frozenset({px4_custom_mode(1), px4_custom_mode(2)})
+
+
+def _whole(value: float) -> int:
+    """A command param as an integer; -1 for NaN or infinity (never a valid choice here)."""
+    return int(value) if math.isfinite(value) else -1
 
 
 @dataclass(frozen=True, slots=True)
 class SimConfig:
     """Options of a simulated vehicle.
 
-    ``speedup`` scales simulated flight time against the caller's clock (protocol timers
-    keep real time, as on a real radio). ``legacy_set_current`` makes the vehicle answer
-    DO_SET_MISSION_CURRENT with UNSUPPORTED, to exercise the GCS fallback.
+    ``speedup`` scales simulated flight time against the caller's clock (protocol timers,
+    ``boot_s``, ``prearm_s`` and stream periods keep real time, as on a real radio; the
+    firmware's own timers, ``disarm_delay_s`` and landing, run in simulated time).
+    ``legacy_set_current`` makes the vehicle answer DO_SET_MISSION_CURRENT with UNSUPPORTED,
+    to exercise the GCS fallback.
+
+    ``boot_s``: time after the vehicle first sees the clock during which it is booting
+    (HEARTBEAT MAV_STATE_BOOT; ArduPilot answers a MISSION_COUNT with NO_SPACE).
+    ``prearm_s``: time after that first clock reading until ARM is accepted (the estimator
+    has no position before; ArduPilot "Arm: Need Position Estimate").
+    ``disarm_delay_s``: simulated seconds armed on the ground, not taking off, before the
+    vehicle disarms itself (ArduPilot DISARM_DELAY, PX4 COM_DISARM_PRFLT; 0 never).
+    ``stream_position``: send GLOBAL_POSITION_INT (every ``position_s``) and
+    EXTENDED_SYS_STATE without being asked; None as the firmware does (ArduPilot no, PX4
+    and generic yes).
     """
 
     profile: VehicleProfile = ARDUPILOT
@@ -42,10 +106,18 @@ class SimConfig:
     legacy_set_current: bool = False
     mav_type: int = 2  # quadrotor
     terrain: HeightSource | None = None
+    boot_s: float = 0.3
+    prearm_s: float = 2.0
+    disarm_delay_s: float = 10.0
+    stream_position: bool | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speedup) and self.speedup > 0):
             raise ValueError(f"speedup must be > 0, got {self.speedup}")
+        for name in ("boot_s", "prearm_s", "disarm_delay_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be >= 0, got {value}")
 
 
 class SimVehicle:
@@ -53,6 +125,7 @@ class SimVehicle:
 
     Both return the messages the vehicle sends; ``now`` is the caller's clock in seconds,
     so the same object runs on a fake clock in tests or behind ``SimServer`` on a socket.
+    The vehicle powers on at the first ``now`` it is given.
     """
 
     def __init__(self, config: SimConfig | None = None) -> None:
@@ -62,16 +135,30 @@ class SimVehicle:
         self.server.busy_check = lambda: self.flying
         self.flight = Flight(c.home, terrain=c.terrain)
         self.armed = False
+        self.mode = c.profile.initial_mode
+        self.auto_armed = False  # ArduPilot: AUTO flies only after MISSION_START (throttle)
+        self.mission_started = False  # generic: MISSION_START given (AUTO_ENABLED flag)
         self.current = self._first_seq()
-        self.reached: list[int] = []
+        self.reached: list[int] = []  # as reported with MISSION_ITEM_REACHED
         self.gcs_seen: set[Peer] = set()
+        self.intervals: dict[str, float | None] = {}  # requested period (s), None = off
         self._version = self.server.version
         self._last: dict[str, float] = {}
         self._tick_at: float | None = None
+        self._epoch: float | None = None
+        self._booted = False
+        self._flying_mission = False  # the flight follows the stored mission (not RTL/LAND)
+        self._ground_s = 0.0  # simulated seconds armed on the ground
+        self._landed_s: float | None = None  # simulated seconds since touchdown, armed
 
+    # --- state ---------------------------------------------------------------------------
     @property
     def profile(self) -> VehicleProfile:
         return self.config.profile
+
+    @property
+    def firmware(self) -> Firmware:
+        return self.profile.firmware
 
     @property
     def mission(self) -> tuple[MissionItem, ...]:
@@ -82,23 +169,59 @@ class SimVehicle:
     def flying(self) -> bool:
         return self.flight.phase in (Phase.MISSION, Phase.HOLD)
 
+    @property
+    def in_mission_mode(self) -> bool:
+        """AUTO (ArduPilot), AUTO.MISSION (PX4), or started by MISSION_START (generic)."""
+        if self.firmware is Firmware.GENERIC:
+            return self.mission_started
+        return self.mode == self.profile.mission_mode
+
     def _first_seq(self) -> int:
         return 1 if self.profile.home_item else 0
 
+    def _mission_items(self) -> int:
+        """Items of the mission proper (without ArduPilot's home row)."""
+        n = len(self.server.mission)
+        return n - 1 if self.profile.home_item and n else n
+
+    def _clock(self, now: float) -> None:
+        if self._epoch is None:
+            self._epoch = now
+
+    def booting(self, now: float) -> bool:
+        """True while the vehicle is still starting up (MAV_STATE_BOOT)."""
+        return self._epoch is None or now - self._epoch < self.config.boot_s
+
+    def position_ok(self, now: float) -> bool:
+        """True once the estimator has a position (the pre-arm checks can pass)."""
+        return self._epoch is not None and now - self._epoch >= max(self.config.prearm_s,
+                                                                    self.config.boot_s)
+
+    # --- messages in ---------------------------------------------------------------------
     def on_message(self, msg: Message, now: float) -> list[Message]:
+        self._clock(now)
         kind = msg.get_type()
         if kind == "HEARTBEAT":
             return self._on_heartbeat(msg, now)
         if self.server.handles(msg):
+            if (kind == "MISSION_COUNT" and self.firmware is Firmware.ARDUPILOT
+                    and self.booting(now)):  # AP_Mission not initialised yet
+                return [self._text("Only 0 items are supported", 6),
+                        self.server._ack(Peer(msg.get_srcSystem(), msg.get_srcComponent()),
+                                         NO_SPACE)]
             out = self.server.on_message(msg, now)
             self._mission_changed()
             return out
         if not addressed_to(msg, self.me):
             return []
         if kind == "COMMAND_LONG":
-            return self._on_command(msg)
+            return self._on_command(msg, now)
         if kind == "MISSION_SET_CURRENT":
             return self._set_current(msg.seq)[1]
+        if kind == "SET_MODE":
+            return self._on_set_mode_message(msg, now)
+        if kind == "REQUEST_DATA_STREAM":
+            return self._on_request_data_stream(msg)
         return []
 
     def _on_heartbeat(self, msg: Message, now: float) -> list[Message]:
@@ -107,22 +230,13 @@ class SimVehicle:
             return []
         self.gcs_seen.add(peer)  # answer a new GCS at once instead of within 1 s
         self._last["HEARTBEAT"] = now
-        return [self._heartbeat()]
+        return [self._heartbeat(now)]
 
     def _mission_changed(self) -> None:
         if self.server.version != self._version:
             self._version = self.server.version
             if not self.flying:
                 self.current = self._first_seq()
-
-    def _heartbeat(self) -> Message:
-        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        if self.armed:
-            base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-        custom = self.profile.auto_mode if self.flight.phase is Phase.MISSION else 0
-        status = mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
-        return mavlink.MAVLink_heartbeat_message(self.config.mav_type, int(self.profile.firmware),
-                                                 base, custom, status, 3)
 
     def _ack(self, msg: Message, result: str) -> Message:
         return mavlink.MAVLink_command_ack_message(
@@ -131,54 +245,337 @@ class SimVehicle:
     def _text(self, text: str, severity: int = 4) -> Message:
         return mavlink.MAVLink_statustext_message(severity, text.encode()[:50])
 
-    def _on_command(self, msg: Message) -> list[Message]:
+    def _on_command(self, msg: Message, now: float) -> list[Message]:
         cmd = msg.command
         if cmd == CMD_ARM:
-            return self._arm(msg)
-        if cmd in (CMD_SET_MODE, CMD_MISSION_START):
-            auto = cmd == CMD_MISSION_START or int(msg.param2) == self.profile.auto_mode
-            return self._auto(msg) if auto else [self._ack(msg, "UNSUPPORTED")]
+            return self._on_arm(msg, now)
+        if cmd == CMD_SET_MODE:
+            return self._on_do_set_mode(msg, now)
+        if cmd == CMD_MISSION_START:
+            return self._on_mission_start(msg, now)
+        if cmd == CMD_SET_MESSAGE_INTERVAL:
+            return self._on_set_message_interval(msg)
         if cmd == CMD_SET_CURRENT:
             if self.config.legacy_set_current:
                 return [self._ack(msg, "UNSUPPORTED")]
-            ok, out = self._set_current(int(msg.param1))
+            ok, out = self._set_current(_whole(msg.param1))
             return [self._ack(msg, "ACCEPTED" if ok else "DENIED"), *out]
-        if cmd == CMD_GET_HOME or (cmd == CMD_REQUEST_MESSAGE and int(msg.param1) == 242):
+        wanted = _whole(msg.param1)
+        if cmd == CMD_GET_HOME or (cmd == CMD_REQUEST_MESSAGE and wanted == 242):
             return [self._ack(msg, "ACCEPTED"), self._home_position()]
+        if cmd == CMD_REQUEST_MESSAGE and wanted in _MESSAGE_NAMES:
+            return [self._ack(msg, "ACCEPTED"), self._message(_MESSAGE_NAMES[wanted], now)]
         return [self._ack(msg, "UNSUPPORTED")]
 
-    def _arm(self, msg: Message) -> list[Message]:
-        if msg.param1 < 0.5:
-            if self.flying:
+    # --- telemetry requests --------------------------------------------------------------
+    def _on_set_message_interval(self, msg: Message) -> list[Message]:
+        name = _MESSAGE_NAMES.get(_whole(msg.param1))
+        us = msg.param2
+        if name is None or not math.isfinite(us):
+            return [self._ack(msg, "DENIED")]
+        if us == 0:  # the default rate
+            self.intervals.pop(name, None)
+        else:
+            self.intervals[name] = us / 1e6 if us > 0 else None
+            self._last.pop(name, None)
+        return [self._ack(msg, "ACCEPTED")]
+
+    def _on_request_data_stream(self, msg: Message) -> list[Message]:
+        if self.firmware is not Firmware.ARDUPILOT:  # PX4 and the spec: SET_MESSAGE_INTERVAL
+            return []
+        if msg.req_stream_id in (_STREAM_ALL, _STREAM_POSITION):
+            on = msg.start_stop and msg.req_message_rate > 0
+            self.intervals["GLOBAL_POSITION_INT"] = 1.0 / msg.req_message_rate if on else None
+            self._last.pop("GLOBAL_POSITION_INT", None)
+        return []  # a message, not a command: no ACK
+
+    def _period(self, name: str) -> float | None:
+        if name in self.intervals:
+            return self.intervals[name]
+        if name == "HEARTBEAT":
+            return self.config.heartbeat_s
+        if name == "MISSION_CURRENT":
+            return self.config.status_s
+        stream = self.config.stream_position
+        if not (self.profile.streams_position if stream is None else stream):
+            return None
+        return self.config.position_s if name == "GLOBAL_POSITION_INT" else _EXT_SYS_STATE_S
+
+    # --- modes ---------------------------------------------------------------------------
+    def _on_do_set_mode(self, msg: Message, now: float) -> list[Message]:
+        if self.firmware is Firmware.GENERIC:
+            return [self._ack(msg, "UNSUPPORTED")]
+        base = max(_whole(msg.param1), 0)
+        if not base & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            if self.firmware is Firmware.PX4 and base & mavlink.MAV_MODE_FLAG_AUTO_ENABLED:
+                result, out = self._set_mode(PX4_MISSION, now)
+                return [self._ack(msg, result), *out]
+            return [self._ack(msg, "DENIED")]
+        if self.firmware is Firmware.PX4:
+            main, sub = _whole(msg.param2), _whole(msg.param3)
+            if main < 0 or sub < 0:
                 return [self._ack(msg, "DENIED")]
-            self.armed = False
+            mode = px4_custom_mode(main, sub if main == 4 and sub else (4 if main == 4 else 0))
+        else:
+            mode = _whole(msg.param2)
+        result, out = self._set_mode(mode, now)
+        return [self._ack(msg, result), *out]
+
+    def _on_set_mode_message(self, msg: Message, now: float) -> list[Message]:
+        """SET_MODE (11): the mode changes, no COMMAND_ACK comes back (measured on SITL)."""
+        if (self.firmware is Firmware.GENERIC
+                or not msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
+            return []
+        return self._set_mode(int(msg.custom_mode), now)[1]
+
+    def _set_mode(self, mode: int, now: float) -> tuple[str, list[Message]]:
+        """Switch to ``mode`` as the firmware would: (MAV_RESULT name, messages)."""
+        if self.firmware is Firmware.ARDUPILOT:
+            refusal = self._ardupilot_mode_refusal(mode, now)
+            if refusal is not None:
+                return "FAILED", refusal
+        else:
+            refusal = self._px4_mode_refusal(mode, now)
+            if refusal is not None:
+                return "TEMPORARILY_REJECTED", refusal
+        if mode == self.mode:
+            return "ACCEPTED", []
+        self.mode = mode
+        self._follow_mode()
+        self._last["HEARTBEAT"] = now  # the firmware sends its HEARTBEAT on a mode change
+        return "ACCEPTED", [self._heartbeat(now)]
+
+    def _ardupilot_mode_refusal(self, mode: int, now: float) -> list[Message] | None:
+        if mode not in ARDUCOPTER_MODES:
+            return [self._text(f"No such mode {mode}")]
+        if mode == self.mode or not self.armed:  # disarmed: any mode (the arming checks gate)
+            return None
+        name = ARDUCOPTER_MODES[mode]
+
+        def failed(reason: str, *before: Message) -> list[Message]:
+            return [*before, self._text(f"Mode change to {name} failed: {reason}")]
+
+        if mode in _AP_NEEDS_POSITION and not self.position_ok(now):
+            return failed("requires position")
+        if mode == AUTO:
+            if len(self.server.mission) <= 1:
+                return failed("init failed")
+            if self.flight.on_ground and not self._starts_with_takeoff():
+                return failed("init failed", self._text("Auto: Missing Takeoff Cmd", 2))
+        return None
+
+    def _starts_with_takeoff(self) -> bool:
+        """ArduPilot's ``starts_with_takeoff_cmd``: the next NAV command (from the current
+        item, NAV_DELAY skipped) is a takeoff."""
+        for item in self.server.mission[max(self.current, self._first_seq()):]:
+            if item.command > _NAV_LAST or item.command == _NAV_DELAY:
+                continue
+            return item.command in _TAKEOFFS
+        return False
+
+    def _px4_mode_refusal(self, mode: int, now: float) -> list[Message] | None:
+        name = PX4_MODES.get(mode)
+        if name is None:
+            return [self._text("Unsupported auto mode", 2)] if mode >> 16 & 0xFF == 4 else []
+        if mode == self.mode:
+            return None
+        if ((mode not in _PX4_NO_POSITION_NEEDED and not self.position_ok(now))
+                or (mode == PX4_MISSION and not self._mission_items())):
+            return [self._text(f"Switching to {name} is currently not available", 2)]
+        return None
+
+    def _follow_mode(self) -> None:
+        """What the flight does after a mode change (or arming in the mission mode)."""
+        if self.in_mission_mode:
+            if self.armed and (not self.flight.on_ground or self._takes_off_in_auto()):
+                self._fly_mission()
+            return
+        if self.flight.on_ground:
+            return
+        if self.mode in (RTL, PX4_RTL) and self.firmware is not Firmware.GENERIC:
+            self._fly_synthetic(MissionItem(seq=0, frame=0, command=NAV_RTL))
+        elif self.mode in (LAND, PX4_LAND) and self.firmware is not Firmware.GENERIC:
+            self._fly_synthetic(self._land_here())
+        else:
+            self.flight.hold()  # GUIDED, LOITER, Hold, Position...: stop and hover
+
+    def _takes_off_in_auto(self) -> bool:
+        """On the ground in the mission mode: PX4 takes off by itself, ArduPilot only after
+        MISSION_START (its throttle is at zero)."""
+        return self.firmware is not Firmware.ARDUPILOT or self.auto_armed
+
+    def _fly_mission(self) -> None:
+        self._flying_mission = True
+        self.flight.start(self.mission, self.current)
+
+    def _fly_synthetic(self, item: MissionItem) -> None:
+        self._flying_mission = False
+        self.flight.start((item,), 0)
+
+    def _land_here(self) -> MissionItem:
+        f = self.flight
+        ground = self.config.home.alt_amsl_m
+        if self.config.terrain is not None:
+            height = self.config.terrain.height_at(f.lat, f.lon)
+            ground = height if math.isfinite(height) else ground
+        return MissionItem(seq=0, frame=0, command=NAV_LAND, x=round(f.lat * 1e7),
+                           y=round(f.lon * 1e7), z=ground)
+
+    # --- arming and starting -------------------------------------------------------------
+    def _on_arm(self, msg: Message, now: float) -> list[Message]:
+        if not math.isfinite(msg.param1):
+            return [self._ack(msg, "DENIED")]
+        if msg.param1 < 0.5:
+            return self._on_disarm(msg, now)
+        if self.armed:
             return [self._ack(msg, "ACCEPTED")]
-        self.armed = True
+        forced = _whole(msg.param2) == FORCE_ARM
+        refusal = self._arm_refusal(now, forced)
+        if refusal is not None:
+            result = "FAILED" if self.firmware is Firmware.ARDUPILOT else "TEMPORARILY_REJECTED"
+            return [self._ack(msg, result), *refusal]
+        return [self._ack(msg, "ACCEPTED"), *self._arm(now)]
+
+    def _arm_refusal(self, now: float, forced: bool) -> list[Message] | None:
+        if self.firmware is Firmware.ARDUPILOT:
+            if not forced and not self.position_ok(now):
+                return [self._text("Arm: Need Position Estimate", 2)]
+            if self.mode == AUTO and len(self.server.mission) <= 1:
+                return [self._text("Arm: Mode requires mission", 2)]
+            if self.mode in _AP_NOT_ARMABLE:  # AUTO_OPTIONS "allow arming" is off
+                return [self._text(f"Arm: {ARDUCOPTER_MODES[self.mode]} mode not armable", 2)]
+            return None
+        if not forced and not self.position_ok(now):
+            text = ("Preflight Fail: ekf2 missing data" if self.firmware is Firmware.PX4
+                    else "Arming denied: not ready")
+            return [self._text(text, 2)]
+        return None
+
+    def _arm(self, now: float) -> list[Message]:
+        self.armed, self.auto_armed = True, False
+        self._ground_s, self._landed_s = 0.0, None
         if self.profile.home_item and self.server.mission:  # home is set on arming
             home = self.config.home
             self.server.mission[0] = MissionItem(
                 seq=0, frame=0, command=16, x=home.lat_e7, y=home.lon_e7, z=home.alt_amsl_m)
-        return [self._ack(msg, "ACCEPTED")]
+        out = [self._text("Arming motors", 6)] if self.firmware is Firmware.ARDUPILOT else []
+        self._follow_mode()  # PX4 in mission mode takes off
+        self._last["HEARTBEAT"] = now
+        return [*out, self._heartbeat(now)]
 
-    def _auto(self, msg: Message) -> list[Message]:
+    def _on_disarm(self, msg: Message, now: float) -> list[Message]:
+        if not self.armed:
+            return [self._ack(msg, "ACCEPTED")]
+        if not self.flight.on_ground and _whole(msg.param2) != FORCE_ARM:
+            result = {Firmware.ARDUPILOT: "FAILED", Firmware.PX4: "TEMPORARILY_REJECTED"}
+            return [self._ack(msg, result.get(self.firmware, "DENIED"))]
+        return [self._ack(msg, "ACCEPTED"), *self._disarm(now, "command")]
+
+    def _disarm(self, now: float, why: str) -> list[Message]:
+        """Disarm; ArduPilot resets its mission to the first item (SITL: "Mission: 1")."""
+        self.armed = self.auto_armed = self.mission_started = False
+        self._ground_s, self._landed_s = 0.0, None
+        if self.flying:  # forced in the air: it falls; the simulator puts it down
+            self.flight.phase = Phase.LANDED
+        if self.firmware is Firmware.ARDUPILOT:
+            self.current = self._first_seq()
+            out = [self._text("Disarming motors", 6)]
+        elif self.firmware is Firmware.PX4 and why != "command":
+            out = [self._text(f"Disarmed by {why}", 6)]
+        else:
+            out = []
+        self._last["HEARTBEAT"] = now
+        return [*out, self._heartbeat(now)]
+
+    def _on_mission_start(self, msg: Message, now: float) -> list[Message]:
+        if self.firmware is Firmware.ARDUPILOT:
+            return self._ardupilot_mission_start(msg, now)
+        if self.firmware is Firmware.PX4:
+            return self._px4_mission_start(msg, now)
         items = self.mission
         if not self.armed:
             return [self._ack(msg, "FAILED"), self._text("Arm first")]
-        if len(items) <= self._first_seq():
-            return [self._ack(msg, "FAILED"), self._text("Auto: no mission")]
-        first = items[self.current] if self.current < len(items) else items[-1]
-        if self.profile.home_item and self.flight.phase is Phase.GROUND and first.command != 22:
-            return [self._ack(msg, "FAILED"), self._text("Auto: Missing Takeoff Cmd")]
-        self.flight.start(items, self.current)
-        return [self._ack(msg, "ACCEPTED")]
+        if not items:
+            return [self._ack(msg, "FAILED"), self._text("No mission")]
+        self.mission_started = True
+        self._fly_mission()
+        self._last["HEARTBEAT"] = now
+        return [self._ack(msg, "ACCEPTED"), self._heartbeat(now)]
+
+    def _ardupilot_mission_start(self, msg: Message, now: float) -> list[Message]:
+        """GCS_MAVLINK_Copter::handle_MAV_CMD_MISSION_START: AUTO, then auto-armed."""
+        if msg.param1 != 0 or msg.param2 != 0:  # first/last item: not supported
+            return [self._ack(msg, "DENIED")]
+        result, out = self._set_mode(AUTO, now)
+        if result != "ACCEPTED":
+            return [self._ack(msg, result), *out]
+        self.auto_armed = self.armed  # disarmed: nothing flies (and AUTO is not armable)
+        if self.armed and not (self.flight.phase is Phase.MISSION and self._flying_mission):
+            self._fly_mission()
+        return [self._ack(msg, "ACCEPTED"), *out]
+
+    def _px4_mission_start(self, msg: Message, now: float) -> list[Message]:
+        """Commander VEHICLE_CMD_MISSION_START: mission mode and arm, or refuse."""
+        n = self._mission_items()
+        if not n:
+            return [self._ack(msg, "DENIED"), self._text("Mission start denied! No valid "
+                                                         "mission", 2)]
+        if not (math.isfinite(msg.param1) and -1 <= msg.param1 < n):
+            return [self._ack(msg, "DENIED")]
+        result, out = self._set_mode(PX4_MISSION, now)
+        if result == "ACCEPTED" and not self.armed:
+            if self._arm_refusal(now, forced=False) is None:
+                out += self._arm(now)
+            else:
+                result = "TEMPORARILY_REJECTED"
+        if result != "ACCEPTED":
+            return [self._ack(msg, "TEMPORARILY_REJECTED"), *out,
+                    self._text("Mission start denied", 2)]
+        if not (self.flight.phase is Phase.MISSION and self._flying_mission):
+            self._fly_mission()
+        return [self._ack(msg, "ACCEPTED"), *out]
 
     def _set_current(self, seq: int) -> tuple[bool, list[Message]]:
         if not 0 <= seq < len(self.server.mission):
             return False, [self._text("WP CURR CMD: Not in list")]
         self.current = seq
-        if self.flight.phase is Phase.MISSION:
+        if self.flight.phase is Phase.MISSION and self._flying_mission:
             self.flight.seq = seq
         return True, [self._mission_current()]
+
+    # --- messages out --------------------------------------------------------------------
+    def _heartbeat(self, now: float) -> Message:
+        armed = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0
+        if self.firmware is Firmware.ARDUPILOT:
+            base = _AP_BASE | (mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+                               if self.mode in _AP_POSITION_CONTROL else 0)
+            airborne = not self.flight.on_ground  # armed on the ground: STANDBY (SITL)
+        elif self.firmware is Firmware.PX4:
+            base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | self._px4_flags()
+            airborne = True
+        else:
+            base = mavlink.MAV_MODE_FLAG_AUTO_ENABLED if self.mission_started else 0
+            airborne = True
+        if self.booting(now):
+            status = mavlink.MAV_STATE_BOOT
+        elif self.armed and airborne:
+            status = mavlink.MAV_STATE_ACTIVE
+        else:
+            status = mavlink.MAV_STATE_STANDBY
+        return mavlink.MAVLink_heartbeat_message(self.config.mav_type, int(self.firmware),
+                                                 base | armed, self.mode, status, 3)
+
+    def _px4_flags(self) -> int:
+        main = self.mode >> 16 & 0xFF
+        f = mavlink
+        if main == 4:
+            return (f.MAV_MODE_FLAG_AUTO_ENABLED | f.MAV_MODE_FLAG_GUIDED_ENABLED
+                    | f.MAV_MODE_FLAG_STABILIZE_ENABLED)
+        flags = {1: f.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+                 2: f.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | f.MAV_MODE_FLAG_STABILIZE_ENABLED,
+                 3: (f.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | f.MAV_MODE_FLAG_STABILIZE_ENABLED
+                     | f.MAV_MODE_FLAG_GUIDED_ENABLED)}
+        return flags.get(main, 0)
 
     def _home_position(self) -> Message:
         h = self.config.home
@@ -186,12 +583,24 @@ class SimVehicle:
             h.lat_e7, h.lon_e7, round(h.alt_amsl_m * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
 
     def _mission_current(self) -> Message:
-        n = len(self.server.mission) - (1 if self.profile.home_item and self.server.mission
-                                        else 0)
-        state = 1 if n <= 0 else {Phase.GROUND: 2, Phase.MISSION: 3, Phase.HOLD: 5,
-                                  Phase.LANDED: 5}[self.flight.phase]
+        n = self._mission_items()
+        phase = self.flight.phase
+        if n <= 0:
+            state = 1  # MISSION_STATE_NO_MISSION
+        elif self.firmware is Firmware.ARDUPILOT:
+            done = (phase is Phase.HOLD and self._flying_mission
+                    and self.flight.seq >= len(self.flight.items))
+            if self.mode == AUTO:
+                state = 5 if done else 3  # COMPLETE, ACTIVE (AUTO runs it, even on the ground)
+            else:
+                state = 4 if self.flying and not done else 2  # PAUSED, NOT_STARTED
+        else:
+            state = {Phase.GROUND: 2, Phase.MISSION: 3, Phase.HOLD: 5,
+                     Phase.LANDED: 5}[phase]
+            if phase is Phase.MISSION and not self._flying_mission:
+                state = 4  # Return/Land instead of the mission: paused
         total = 65535 if n <= 0 and not self.profile.home_item else max(n, 0)
-        mode = 1 if self.flight.phase is Phase.MISSION else 0
+        mode = 1 if self.in_mission_mode else 0
         return mavlink.MAVLink_mission_current_message(self.current, total, state, mode)
 
     def _position(self) -> Message:
@@ -200,36 +609,93 @@ class SimVehicle:
             int(f.t_s * 1000) & 0xFFFFFFFF, round(f.lat * 1e7), round(f.lon * 1e7),
             round(f.alt * 1000), round((f.alt - h.alt_amsl_m) * 1000), 0, 0, 0, 65535)
 
-    def _due(self, name: str, period_s: float, now: float) -> bool:
+    def _extended_sys_state(self) -> Message:
+        vtol = (mavlink.MAV_VTOL_STATE_MC if self.firmware is Firmware.ARDUPILOT
+                else mavlink.MAV_VTOL_STATE_UNDEFINED)  # as ArduCopter SITL reports it
+        return mavlink.MAVLink_extended_sys_state_message(vtol, self.flight.landed_state)
+
+    def _message(self, name: str, now: float) -> Message:
+        if name == "HEARTBEAT":
+            return self._heartbeat(now)
+        if name == "MISSION_CURRENT":
+            return self._mission_current()
+        if name == "GLOBAL_POSITION_INT":
+            return self._position()
+        return self._extended_sys_state()
+
+    def _due(self, name: str, period_s: float | None, now: float) -> bool:
+        if period_s is None:
+            return False
         if now - self._last.get(name, -math.inf) >= period_s:
             self._last[name] = now
             return True
         return False
 
     def on_tick(self, now: float) -> list[Message]:
+        self._clock(now)
         out = self.server.on_tick(now)
         self._mission_changed()
+        if not self._booted and not self.booting(now):
+            self._booted = True
+            if self.firmware is Firmware.ARDUPILOT:
+                out.append(self._text("ArduPilot Ready", 6))
+            self._last.pop("HEARTBEAT", None)  # say STANDBY at once
         out += self._fly(now)
-        if self._due("HEARTBEAT", self.config.heartbeat_s, now):
-            out.append(self._heartbeat())
-        if self._due("MISSION_CURRENT", self.config.status_s, now):
-            out.append(self._mission_current())
-        if self.flying and self._due("POSITION", self.config.position_s, now):
-            out.append(self._position())
+        for name in ("HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT",
+                     "EXTENDED_SYS_STATE"):
+            if self._due(name, self._period(name), now):
+                out.append(self._message(name, now))
         return out
 
+    # --- flight --------------------------------------------------------------------------
     def _fly(self, now: float) -> list[Message]:
         dt = 0.0 if self._tick_at is None else max(0.0, now - self._tick_at)
         self._tick_at = now
-        if self.flight.phase is not Phase.MISSION:
-            return []
+        sim_dt = dt * self.config.speedup
+        out: list[Message] = []
+        if self.flight.phase is Phase.MISSION:
+            out += self._step(sim_dt)
+        if self.armed:
+            out += self._auto_disarm(now, sim_dt)
+        return out
+
+    def _step(self, sim_dt: float) -> list[Message]:
         out = []
-        for seq in self.flight.step(dt * self.config.speedup):
+        reached = self.flight.step(sim_dt)
+        landed = self.flight.phase is Phase.LANDED
+        if landed:
+            self._landed_s = 0.0
+        if not self._flying_mission:
+            return []
+        for seq in reached:
+            item = self.flight.items[seq]
+            if (landed and seq == reached[-1] and not self.profile.reports_land_reached
+                    and item.command in (NAV_LAND, NAV_RTL)):
+                continue  # ArduCopter lands and disarms without MISSION_ITEM_REACHED
             self.reached.append(seq)
             out.append(mavlink.MAVLink_mission_item_reached_message(seq))
+            if self.firmware is Firmware.ARDUPILOT and item.command == 16:
+                out.append(self._text(f"Reached command #{seq}", 6))
         self.current = min(self.flight.seq, max(len(self.server.mission) - 1, 0))
-        if self.flight.phase is Phase.LANDED:
-            self.armed = False
-        if out:
-            out += [self._mission_current(), self._position()]
+        if reached:
+            out.append(self._mission_current())
         return out
+
+    def _auto_disarm(self, now: float, sim_dt: float) -> list[Message]:
+        if self._landed_s is not None and self.flight.phase is Phase.LANDED:
+            self._landed_s += sim_dt
+            if self._landed_s >= self.profile.land_disarm_s:
+                return self._disarm(now, "landing")
+            return []
+        delay = self.config.disarm_delay_s
+        if not (self.flight.on_ground and self.profile.ground_disarm and delay > 0):
+            return []
+        self._ground_s += sim_dt
+        if self._ground_s >= delay:
+            return self._disarm(now, "auto preflight disarming")
+        return []
+
+    @property
+    def landed_state(self) -> int:
+        """MAV_LANDED_STATE, as EXTENDED_SYS_STATE reports it."""
+        return self.flight.landed_state

@@ -1,0 +1,350 @@
+"""The simulator behaves as the real firmware does (issue 11 item 4), on a fake clock.
+
+ArduPilot facts were measured on ArduCopter SITL (../shared/sitl, May 2025 build): boot
+NO_SPACE, "Arm: Need Position Estimate" (FAILED), no arming in AUTO, AUTO on the ground
+waits for MISSION_START, DISARM_DELAY 10 s, no GLOBAL_POSITION_INT until asked, landed states
+TAKEOFF -> IN_AIR -> LANDING -> ON_GROUND, no MISSION_ITEM_REACHED for the final LAND, and a
+mission reset to item 1 on the disarm. PX4 facts are from its Commander source.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from gcs_planner.link import DownloadMachine, Peer, UploadMachine
+from gcs_planner.link.loopback import Loopback
+from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink
+from gcs_planner.link.sim import ARDUPILOT, GENERIC, PX4, SimConfig, SimVehicle, vehicle_profile
+from gcs_planner.link.sim.profiles import px4_custom_mode
+from gcs_planner.mission import Firmware, Mission, to_vehicle_items
+from gcs_planner.mission.items import MissionItem
+
+VEHICLE = Peer(1, 1)
+HOME = SimConfig().home
+ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+ACCEPTED, TEMPORARILY_REJECTED, DENIED, FAILED = 0, 1, 2, 4
+ON_GROUND, IN_AIR, TAKEOFF, LANDING = 1, 2, 3, 4
+AUTO, GUIDED, LOITER = 3, 4, 5
+PX4_MISSION = px4_custom_mode(4, 4)
+
+
+def _send(vehicle: SimVehicle, msg, now: float) -> list:
+    codec = Codec(GCS)
+    return [out for m in codec.parse(codec.pack(msg)) for out in vehicle.on_message(m, now)]
+
+
+def _command(vehicle: SimVehicle, now: float, command: int, *params: float):
+    """COMMAND_LONG ``command``; (its COMMAND_ACK result, STATUSTEXTs, everything sent)."""
+    p = [*params, *[0.0] * (7 - len(params))]
+    out = _send(vehicle, mavlink.MAVLink_command_long_message(1, 1, command, 0, *p), now)
+    acks = [m.result for m in out if m.get_type() == "COMMAND_ACK" and m.command == command]
+    assert len(acks) == 1, out
+    return acks[0], _texts(out), out
+
+
+def _texts(msgs) -> list[str]:
+    return [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
+
+
+def _of(msgs, kind: str) -> list:
+    return [m for m in msgs if m.get_type() == kind]
+
+
+def _run(vehicle: SimVehicle, start: float, end: float, step: float = 0.02, *,
+         until=None) -> tuple[list, float]:
+    """Tick from ``start`` to ``end`` (or until ``until(vehicle)``); (all sent, last time)."""
+    out, now = [], start
+    while now < end:
+        out += vehicle.on_tick(now)
+        if until is not None and until(vehicle):
+            break
+        now = round(now + step, 9)
+    return out, now
+
+
+def _mission(firmware: Firmware = Firmware.ARDUPILOT) -> tuple[MissionItem, ...]:
+    """Takeoff to 20 m, a waypoint 100 m north, land there (the wire list)."""
+    north = HOME.lat_e7 + 9_000
+    items = (MissionItem(seq=0, frame=3, command=22, z=20.0),
+             MissionItem(seq=1, frame=3, command=16, x=north, y=HOME.lon_e7, z=20.0),
+             MissionItem(seq=2, frame=3, command=21, x=north, y=HOME.lon_e7, z=0.0))
+    return to_vehicle_items(Mission(items, HOME, firmware))
+
+
+def _stored(items: tuple[MissionItem, ...]) -> tuple[MissionItem, ...]:
+    return tuple(dataclasses.replace(item, current=0) for item in items)
+
+
+def _ready(profile=ARDUPILOT, *, items=None, **config) -> tuple[SimVehicle, float]:
+    """A vehicle powered on at 0 with ``items`` uploaded after its boot; (vehicle, now)."""
+    config.setdefault("prearm_s", 0.5)
+    vehicle = SimVehicle(SimConfig(profile=profile, **config))
+    vehicle.on_tick(0.0)
+    lb = Loopback(vehicle)
+    lb.advance(max(vehicle.config.boot_s, vehicle.config.prearm_s) + 0.01)
+    if items is None:
+        items = _mission(profile.firmware)
+    if items:
+        assert lb.run(UploadMachine(items, VEHICLE)).result().acked
+    return vehicle, lb.now
+
+
+# --- ArduPilot ---------------------------------------------------------------------------
+def test_ardupilot_boot_answers_no_space_then_accepts_the_upload():
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
+    assert vehicle.config.boot_s == 0.3
+    beat = _of(vehicle.on_tick(0.0), "HEARTBEAT")
+    assert beat[0].system_status == mavlink.MAV_STATE_BOOT
+    out = _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), 0.1)
+    assert [m.type for m in _of(out, "MISSION_ACK")] == [4]  # MAV_MISSION_NO_SPACE
+    assert _texts(out) == ["Only 0 items are supported"]
+    booted = vehicle.on_tick(0.31)  # booted: STANDBY at once, not a heartbeat later
+    assert [m.system_status for m in _of(booted, "HEARTBEAT")] == [mavlink.MAV_STATE_STANDBY]
+    assert "ArduPilot Ready" in _texts(booted)
+    out = _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), 0.4)
+    assert [(m.get_type(), m.seq) for m in out] == [("MISSION_REQUEST", 0)]
+
+
+def test_ardupilot_refuses_to_arm_until_it_has_a_position_saying_why():
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, prearm_s=1.0))
+    vehicle.on_tick(0.0)
+    result, texts, out = _command(vehicle, 0.5, 400, 1.0)
+    assert result == FAILED and texts == ["Arm: Need Position Estimate"]
+    assert _of(out, "STATUSTEXT")[0].severity == mavlink.MAV_SEVERITY_CRITICAL
+    assert not vehicle.armed
+    result, texts, out = _command(vehicle, 1.0, 400, 1.0)
+    assert result == ACCEPTED and texts == ["Arming motors"] and vehicle.armed
+    assert _of(out, "HEARTBEAT")[0].base_mode & ARMED
+
+
+def test_ardupilot_will_not_arm_in_auto():
+    vehicle, now = _ready(items=())
+    assert _command(vehicle, now, 176, 1, AUTO)[0] == ACCEPTED  # disarmed: any mode
+    assert _command(vehicle, now, 400, 1)[:2] == (FAILED, ["Arm: Mode requires mission"])
+    vehicle, now = _ready()
+    assert _command(vehicle, now, 176, 1, AUTO)[0] == ACCEPTED
+    assert _command(vehicle, now, 400, 1)[:2] == (FAILED, ["Arm: AUTO mode not armable"])
+
+
+def test_ardupilot_armed_in_auto_on_the_ground_waits_for_mission_start_then_disarms():
+    vehicle, now = _ready(speedup=10.0)
+    assert _command(vehicle, now, 176, 1, GUIDED)[0] == ACCEPTED
+    assert _command(vehicle, now, 400, 1)[0] == ACCEPTED
+    result, _, out = _command(vehicle, now, 176, 1, AUTO)
+    assert result == ACCEPTED and _of(out, "HEARTBEAT")[0].custom_mode == AUTO
+    # 10 s of DISARM_DELAY at 10x: 0.95 s of the caller's clock and it still sits there
+    out, later = _run(vehicle, now, now + 0.95)
+    assert vehicle.armed and vehicle.flight.alt == HOME.alt_amsl_m
+    assert _of(out, "MISSION_ITEM_REACHED") == [] and vehicle.landed_state == ON_GROUND
+    out, _ = _run(vehicle, later, later + 0.2, until=lambda v: not v.armed)
+    assert not vehicle.armed and "Disarming motors" in _texts(out)
+    assert not _of(out, "HEARTBEAT")[-1].base_mode & ARMED
+    assert _command(vehicle, later + 0.3, 300)[0] == ACCEPTED  # accepted, but disarmed
+    _run(vehicle, later + 0.3, later + 1.0)
+    assert vehicle.flight.alt == HOME.alt_amsl_m
+
+
+def test_guided_arm_auto_mission_start_flies_lands_and_disarms_without_reaching_land():
+    vehicle, now = _ready(speedup=40.0)
+    for command, params in ((176, (1, GUIDED)), (400, (1,)), (176, (1, AUTO)), (300, ())):
+        assert _command(vehicle, now, command, *params)[0] == ACCEPTED, command
+    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [1, 2]  # no REACHED for LAND
+    assert "Reached command #2" in _texts(out) and "Disarming motors" in _texts(out)
+    assert not vehicle.armed and vehicle.landed_state == ON_GROUND
+    beat = _of(out, "HEARTBEAT")[-1]
+    assert beat.custom_mode == AUTO and beat.system_status == mavlink.MAV_STATE_STANDBY
+    assert not beat.base_mode & ARMED
+    assert vehicle.current == 1  # the disarm resets the mission
+    assert abs(vehicle.flight.lat - (HOME.lat_e7 + 9_000) / 1e7) < 1e-7
+
+
+def test_ardupilot_heartbeat_reports_mode_armed_and_airborne():
+    vehicle, now = _ready(speedup=40.0)
+    beat = vehicle._heartbeat(now)
+    assert beat.custom_mode == 0 and beat.autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+    assert beat.base_mode == 81 and beat.system_status == mavlink.MAV_STATE_STANDBY  # SITL
+    _command(vehicle, now, 176, 1, GUIDED)
+    assert vehicle._heartbeat(now).base_mode == 89
+    _command(vehicle, now, 400, 1)
+    beat = vehicle._heartbeat(now)
+    assert beat.base_mode == 217 and beat.system_status == mavlink.MAV_STATE_STANDBY
+    _send(vehicle, mavlink.MAVLink_set_mode_message(1, 1, LOITER), now)  # SET_MODE: no ACK
+    assert vehicle._heartbeat(now).custom_mode == LOITER
+    result, texts, _ = _command(vehicle, now, 176, 1, 99)
+    assert result == FAILED and texts == ["No such mode 99"]
+    assert _command(vehicle, now, 176, 0, GUIDED)[0] == DENIED  # not a custom mode
+    _command(vehicle, now, 176, 1, GUIDED)
+    _command(vehicle, now, 300)
+    _run(vehicle, now, now + 0.3)
+    assert vehicle._heartbeat(now + 0.3).system_status == mavlink.MAV_STATE_ACTIVE
+
+
+def test_ardupilot_sends_no_position_until_asked_then_at_the_rate():
+    vehicle, now = _ready()
+    out, now = _run(vehicle, now, now + 2.0, step=0.01)
+    assert _of(out, "GLOBAL_POSITION_INT") == [] and _of(out, "EXTENDED_SYS_STATE") == []
+    assert _of(out, "HEARTBEAT") and _of(out, "MISSION_CURRENT")  # always sent
+    assert _command(vehicle, now, 511, 33, 100_000)[0] == ACCEPTED  # 10 Hz
+    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    assert 9 <= len(_of(out, "GLOBAL_POSITION_INT")) <= 11
+    assert _command(vehicle, now, 511, 33, -1)[0] == ACCEPTED  # off again
+    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    assert _of(out, "GLOBAL_POSITION_INT") == []
+    assert _command(vehicle, now, 511, 999, 100_000)[0] == DENIED
+
+
+def test_request_data_stream_starts_and_stops_positions_on_ardupilot():
+    vehicle, now = _ready()
+    stream = mavlink.MAVLink_request_data_stream_message
+    assert _send(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 1), now) == []
+    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    assert 3 <= len(_of(out, "GLOBAL_POSITION_INT")) <= 5
+    _send(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 0), now)
+    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    assert _of(out, "GLOBAL_POSITION_INT") == []
+    _send(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_ALL, 2, 1), now)
+    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    assert 1 <= len(_of(out, "GLOBAL_POSITION_INT")) <= 3
+
+
+def test_extended_sys_state_reports_takeoff_in_air_landing_and_on_ground():
+    vehicle, now = _ready(speedup=40.0)
+    assert _command(vehicle, now, 511, 245, 20_000)[0] == ACCEPTED
+    for command, params in ((176, (1, GUIDED)), (400, (1,)), (300, ())):
+        assert _command(vehicle, now, command, *params)[0] == ACCEPTED
+    out, _ = _run(vehicle, now, now + 5.0, step=0.01, until=lambda v: not v.armed)
+    out += vehicle.on_tick(now + 6.0)
+    states = [m.landed_state for m in _of(out, "EXTENDED_SYS_STATE")]
+    distinct = [s for i, s in enumerate(states) if i == 0 or s != states[i - 1]]
+    assert distinct == [TAKEOFF, IN_AIR, LANDING, ON_GROUND]  # as ArduCopter SITL said
+
+
+def test_ardupilot_holds_in_loiter_and_resumes_in_auto():
+    vehicle, now = _ready(speedup=40.0)
+    for command, params in ((176, (1, GUIDED)), (400, (1,)), (300, ())):
+        _command(vehicle, now, command, *params)
+    _, now = _run(vehicle, now, now + 5.0, until=lambda v: v.current == 2)
+    _, now = _run(vehicle, now, now + 0.05)
+    assert _command(vehicle, now, 176, 1, LOITER)[0] == ACCEPTED
+    where = (vehicle.flight.lat, vehicle.flight.alt)
+    out, now = _run(vehicle, now, now + 0.5)
+    assert (vehicle.flight.lat, vehicle.flight.alt) == where
+    assert _of(out, "MISSION_CURRENT")[-1].mission_state == 4  # PAUSED
+    assert _command(vehicle, now, 176, 1, AUTO)[0] == ACCEPTED
+    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [2]
+
+
+def test_ardupilot_rtl_flies_home_lands_and_disarms_reporting_no_item():
+    vehicle, now = _ready(speedup=40.0)
+    for command, params in ((176, (1, GUIDED)), (400, (1,)), (300, ())):
+        _command(vehicle, now, command, *params)
+    _, now = _run(vehicle, now, now + 5.0, until=lambda v: v.current == 2)
+    _, now = _run(vehicle, now, now + 0.1)
+    assert vehicle.flight.lat > HOME.lat_deg
+    assert _command(vehicle, now, 176, 1, 6)[0] == ACCEPTED  # RTL
+    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    assert not vehicle.armed and _of(out, "MISSION_ITEM_REACHED") == []
+    assert abs(vehicle.flight.lat - HOME.lat_deg) < 1e-9
+    assert vehicle.flight.alt == pytest.approx(HOME.alt_amsl_m)
+    assert _command(vehicle, now, 300, 1, 0)[0] == DENIED  # first/last item: unsupported
+
+
+def test_ardupilot_reads_back_non_positional_items_in_frame_0_and_whole_centimetres():
+    speed = MissionItem(seq=1, frame=2, command=178, param1=1.0, param2=8.0)
+    wp = MissionItem(seq=2, frame=3, command=16, x=HOME.lat_e7, y=HOME.lon_e7, z=20.004)
+    home = MissionItem(seq=0, frame=0, command=16, x=HOME.lat_e7, y=HOME.lon_e7)
+    vehicle, now = _ready(items=(home, speed, wp))
+    lb = Loopback(vehicle)
+    lb.now = now
+    got = lb.run(DownloadMachine(VEHICLE)).result().items
+    assert got[1].frame == 0 and got[2].frame == 3
+    assert got[2].z == pytest.approx(20.01)  # sent rounded up to the cm, kept in cm
+
+
+# --- PX4 ---------------------------------------------------------------------------------
+def test_px4_mission_mode_then_arm_takes_off_and_disarms_after_landing():
+    vehicle, now = _ready(PX4, speedup=40.0)
+    beat = vehicle._heartbeat(now)
+    assert beat.custom_mode == px4_custom_mode(3) and beat.autopilot == mavlink.MAV_AUTOPILOT_PX4
+    result, _, out = _command(vehicle, now, 176, 1, 4, 4)
+    assert result == ACCEPTED
+    beat = _of(out, "HEARTBEAT")[0]
+    assert beat.custom_mode == PX4_MISSION == 0x04040000
+    assert (beat.custom_mode >> 16) & 0xFF == 4 and (beat.custom_mode >> 24) & 0xFF == 4
+    assert beat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    assert _command(vehicle, now, 400, 1)[0] == ACCEPTED  # no MISSION_START needed
+    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
+    assert "Disarmed by landing" in _texts(out) and not vehicle.armed
+    assert _of(out, "GLOBAL_POSITION_INT")  # streamed without a request
+
+
+def test_px4_refuses_to_arm_or_enter_mission_mode_until_ready():
+    vehicle = SimVehicle(SimConfig(profile=PX4, prearm_s=1.0))
+    vehicle.on_tick(0.0)
+    result, texts, _ = _command(vehicle, 0.5, 400, 1)
+    assert result == TEMPORARILY_REJECTED and texts[0].startswith("Preflight Fail: ")
+    result, texts, _ = _command(vehicle, 1.5, 176, 1, 4, 4)  # no mission yet
+    assert result == TEMPORARILY_REJECTED and "Mission" in texts[0]
+    result, texts, _ = _command(vehicle, 1.5, 300, 0, 0)
+    assert result == DENIED and texts == ["Mission start denied! No valid mission"]
+
+
+def test_px4_mission_start_arms_and_flies():
+    vehicle, now = _ready(PX4, speedup=40.0)
+    result, _, out = _command(vehicle, now, 300, 0, 2)
+    assert result == ACCEPTED and vehicle.armed and vehicle.mode == PX4_MISSION
+    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
+
+
+def test_px4_disarms_when_armed_on_the_ground_without_taking_off():
+    vehicle, now = _ready(PX4, speedup=10.0)
+    assert _command(vehicle, now, 400, 1)[0] == ACCEPTED  # Position mode: it waits
+    out, _ = _run(vehicle, now, now + 0.95)
+    assert vehicle.armed
+    out, _ = _run(vehicle, now + 0.95, now + 1.2, until=lambda v: not v.armed)
+    assert not vehicle.armed and "Disarmed by auto preflight disarming" in _texts(out)
+
+
+# --- generic (MAVLink spec) --------------------------------------------------------------
+def test_generic_profile_heartbeat_autopilot_0_spec_mission_and_mission_start():
+    assert vehicle_profile("generic") is GENERIC and vehicle_profile(Firmware.PX4) is PX4
+    vehicle, now = _ready(GENERIC, items=(), speedup=40.0)
+    beat = vehicle._heartbeat(now)
+    assert beat.autopilot == mavlink.MAV_AUTOPILOT_GENERIC == 0
+    assert beat.custom_mode == 0 and beat.base_mode == 0
+    out = _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), now)
+    assert [m.get_type() for m in out] == ["MISSION_REQUEST_INT"]  # no home row asked for
+    items = _mission(Firmware.GENERIC)
+    assert len(items) == 3 and items[0].command == 22
+    vehicle, now = _ready(GENERIC, items=items, speedup=40.0)
+    assert vehicle.mission == _stored(items)
+    assert _command(vehicle, now, 176, 1, 3)[0] == 3  # no flight modes: UNSUPPORTED
+    assert _command(vehicle, now, 400, 1)[0] == ACCEPTED
+    result, _, out = _command(vehicle, now, 300, 0, 0)
+    assert result == ACCEPTED
+    assert _of(out, "HEARTBEAT")[0].base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
+    assert _of(out, "GLOBAL_POSITION_INT")  # streamed by default
+
+
+def test_generic_profile_stores_atomically_and_wants_mav_frame_mission_for_commands():
+    items = _mission(Firmware.GENERIC)
+    vehicle, now = _ready(GENERIC, items=items)
+    _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 2, 0), now)  # a new upload
+    assert vehicle.mission == _stored(items)  # the old mission until the new one is complete
+    bad = MissionItem(seq=0, frame=0, command=178, param1=1.0, param2=5.0)
+    out = _send(vehicle, item_to_msg(bad, VEHICLE), now)
+    assert [m.type for m in _of(out, "MISSION_ACK")] == [3]  # UNSUPPORTED outside frame 2
+    assert vehicle.mission == _stored(items)
+
+
+def test_sim_config_rejects_negative_firmware_timers():
+    with pytest.raises(ValueError, match="prearm_s"):
+        SimConfig(prearm_s=-1.0)
