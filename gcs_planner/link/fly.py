@@ -22,7 +22,7 @@ from gcs_planner.mission.commands import NAV_LAND, NAV_VTOL_LAND, NAV_WAYPOINT
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
-from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.dem import Terrain, local_radii_m
 
 __all__ = ["Position", "FlightLog", "FlightStart", "START", "fly_mission", "request_telemetry",
            "arm_when_ready", "mode_name"]
@@ -344,6 +344,7 @@ def _observe(msg: Message, now: float, watch: _Watch, start: FlightStart,
                                  "take control", stage="fly", result="MODE")
     elif kind == "GLOBAL_POSITION_INT":
         watch.position(msg)
+        _report_flight(progress, watch, items)
     elif kind == "STATUSTEXT":
         watch.texts.append(msg.text)
     elif kind == "EXTENDED_SYS_STATE" and watch.finished_at is not None:
@@ -359,9 +360,21 @@ def _observe(msg: Message, now: float, watch: _Watch, start: FlightStart,
 
 def _report_flight(progress: ProgressFn | None, watch: _Watch,
                    items: tuple[MissionItem, ...]) -> None:
-    first = items[0].seq
-    info = None
-    if watch.positions and not math.isnan(watch.positions[-1].agl_m):
-        info = f"{watch.positions[-1].agl_m:.0f} m AGL"
-    report(progress, ProgressEvent("fly", len(watch.reached), items[-1].seq + 1 - first,
-                                   seq=watch.reached[-1], info=info))
+    """Items reached, and from the last position the distance to the next item and AGL."""
+    if progress is None:
+        return
+    notes = []
+    if watch.positions:
+        p = watch.positions[-1]
+        after = watch.reached[-1] if watch.reached else -1
+        ahead = [i for i in items if i.seq > after and i.positional and (i.x or i.y)]
+        if ahead:
+            north, east = local_radii_m(p.lat_deg)
+            dn = math.radians(ahead[0].lat_deg - p.lat_deg) * north
+            de = math.radians(ahead[0].lon_deg - p.lon_deg) * east
+            notes.append(f"{math.hypot(dn, de):.0f} m to item {ahead[0].seq}")
+        if not math.isnan(p.agl_m):
+            notes.append(f"{p.agl_m:.0f} m AGL")
+    report(progress, ProgressEvent("fly", len(watch.reached), items[-1].seq + 1 - items[0].seq,
+                                   seq=watch.reached[-1] if watch.reached else None,
+                                   info=", ".join(notes) or None))
