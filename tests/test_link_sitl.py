@@ -66,3 +66,26 @@ def test_planned_mission_flies_in_order_above_terrain_plus_clearance(sim_udp, gc
     assert heard, "GLOBAL_POSITION_INT reached the GCS"
     ground = dem.height(np.array([p.lat_deg for p in heard]), np.array([p.lon_deg for p in heard]))
     assert np.all(np.array([p.alt_amsl_m for p in heard]) - ground > 0)
+
+
+@pytest.mark.parametrize("finish", [Finish.RTL, Finish.LOITER])
+def test_rtl_and_loiter_finishes_end_as_ardupilot_reports_them(sim_udp, gcs, finish):
+    # Measured on ArduCopter SITL: an RTL is reported reached, then the copter lands and
+    # disarms; a LOITER_UNLIM is never reported reached (it never completes): the flight
+    # ends once the vehicle loiters over it.
+    dem = default_dem()
+    start, goal = (46.10, -29.95), (46.14, -29.90)
+    home = Home.from_deg(*start, float(dem.height(np.array([start[0]]),
+                                                  np.array([start[1]]))[0]))
+    options = BuildOptions(finish=finish, cruise_speed_m_s=12.0, takeoff_alt_m=80.0)
+    mission = build_mission(_planned_nodes(dem, start, goal), home, options, terrain=dem)
+    vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], home=home, speedup=200.0,
+                               position_s=0.02, terrain=dem)
+    link = gcs(conn)
+    assert upload_mission(link, mission, timeouts=QUICK).verified
+    items = for_vehicle(mission, link.require_vehicle())
+    log = fly_mission(link, items, timeout_s=30.0, terrain=dem)
+    if finish is Finish.RTL:
+        assert log.reached[-1] == items[-1].seq and log.landed and not vehicle.armed
+    else:
+        assert log.reached[-1] == items[-1].seq - 1 and not log.landed and vehicle.armed

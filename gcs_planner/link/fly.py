@@ -18,7 +18,13 @@ from dataclasses import dataclass, field
 from gcs_planner.errors import OperationError
 from gcs_planner.link.connection import Vehicle, VehicleLink
 from gcs_planner.link.mav import Message, is_from, mavlink, result_name
-from gcs_planner.mission.commands import NAV_LAND, NAV_VTOL_LAND, NAV_WAYPOINT
+from gcs_planner.mission.commands import (
+    NAV_LAND,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_VTOL_LAND,
+    NAV_WAYPOINT,
+)
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
@@ -93,8 +99,9 @@ class Position:
 @dataclass(frozen=True, slots=True)
 class FlightLog:
     """What a flight reported: reached seqs in order (duplicates removed), positions, whether
-    it ended landed and disarmed, the lowest AGL seen en route (between the first waypoint
-    and the last, over our DEM; NaN if unknown) and the vehicle's STATUSTEXTs."""
+    it ended on the ground and disarmed (a LAND or RTL), the lowest AGL seen en route
+    (between the first waypoint and the last, over our DEM; NaN if unknown) and the
+    vehicle's STATUSTEXTs."""
 
     reached: tuple[int, ...]
     positions: tuple[Position, ...]
@@ -181,7 +188,11 @@ class _Watch:
     heard_at: float = -math.inf
     finished_at: float | None = None
     landed: bool = False
-    current: int | None = None  # MISSION_CURRENT
+    started: bool = False  # a HEARTBEAT has shown the vehicle armed in its mission mode
+    begun_at: float = math.inf  # when the start commands were all accepted
+    on_last: bool = False  # MISSION_CURRENT (or the items reached) got to the last item
+    ground: bool | None = None  # EXTENDED_SYS_STATE: on the ground (None: never sent)
+    disarmed_at: float | None = None  # disarmed on the last item, not yet seen on the ground
 
     @property
     def armed(self) -> bool:
@@ -259,8 +270,12 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
     """Start the uploaded mission ``items`` (the wire list, as uploaded) and follow it.
 
     Asks for telemetry, arms when the vehicle is ready, starts the mission as its firmware
-    needs (``START``) and returns when the last item is reached, and, when it is a LAND,
-    once the vehicle has landed and disarmed. ``terrain`` gives the AGL of every position.
+    needs (``START``) and returns when the last item is reached; for a LAND or RTL once the
+    vehicle is on the ground and disarmed (ArduPilot reports no MISSION_ITEM_REACHED for a
+    final LAND), for a LOITER_UNLIM once it is loitering there (it never completes).
+    Disarms and mode changes are judged from the first HEARTBEAT that shows the vehicle
+    armed in its mission mode, so one sent before the start cannot end the flight.
+    ``terrain`` gives the AGL of every position.
 
     Raises
     ------
@@ -272,13 +287,15 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
     vehicle = link.require_vehicle()
     start = START[vehicle.firmware]
     last = items[-1].seq
-    lands = items[-1].command in (NAV_LAND, NAV_VTOL_LAND)
+    lands = items[-1].command in _LANDS
     watch = _Watch(vehicle, terrain)
     kinds = ("HEARTBEAT", "MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "STATUSTEXT",
              "EXTENDED_SYS_STATE", "MISSION_CURRENT")
-    with link.subscribe(*kinds) as inbox, link.subscribe("STATUSTEXT") as texts:
-        _start(link, start, texts, arm_timeout_s, progress)
+    with link.subscribe(*kinds) as inbox:
+        with link.subscribe("STATUSTEXT") as texts:
+            _start(link, start, texts, arm_timeout_s, progress)
         _drain(inbox, watch)  # what was heard before the start says nothing of the flight
+        watch.begun_at = link.clock()
         end = link.clock() + timeout_s
         watch.heard_at = link.clock()
         while not (watch.finished_at is not None and (watch.landed or not lands)):
@@ -310,8 +327,11 @@ def _drain(inbox: queue.Queue[Message], watch: _Watch) -> None:
 
 def _check_deadlines(now: float, watch: _Watch, end: float, timeout_s: float,
                      link_loss_s: float, land_timeout_s: float, last: int) -> None:
+    if watch.disarmed_at is not None and now - watch.disarmed_at > _STALE_S:
+        raise OperationError(f"the vehicle disarmed in the air (EXTENDED_SYS_STATE) before "
+                             f"the end; {watch.state()}", stage="fly", result="DISARMED")
     if watch.finished_at is not None and now - watch.finished_at > land_timeout_s:
-        raise OperationError(f"item {last} (LAND) reached but the vehicle has not disarmed "
+        raise OperationError(f"item {last} reached but the vehicle has not landed and disarmed "
                              f"within {land_timeout_s:g} s; {watch.state()}", stage="fly",
                              result="TIMEOUT")
     if watch.finished_at is None and now > end:
@@ -322,40 +342,77 @@ def _check_deadlines(now: float, watch: _Watch, end: float, timeout_s: float,
                              f"{watch.state()}", stage="fly", result="LINK_LOST")
 
 
+_LANDS = frozenset({NAV_LAND, NAV_VTOL_LAND, NAV_RETURN_TO_LAUNCH})
+_LOITER_RADIUS_M = 10.0  # "loitering at the last item": this close, horizontally
+_STALE_S = 2.0  # a HEARTBEAT from before the start can still arrive this late
+
+
 def _observe(msg: Message, now: float, watch: _Watch, start: FlightStart,
              items: tuple[MissionItem, ...], progress: ProgressFn | None) -> None:
     kind = msg.get_type()
     last = items[-1]
     if kind == "HEARTBEAT":
         watch.heartbeat, watch.heard_at = msg, now
-        before_last = [i.seq for i in items][-2] if len(items) > 1 else None
-        landing = last.command in (NAV_LAND, NAV_VTOL_LAND) and (
-            watch.current == last.seq or (watch.reached and watch.reached[-1] == before_last))
-        if not watch.armed and watch.finished_at is None and landing:
-            # ArduPilot ends a LAND by disarming, without MISSION_ITEM_REACHED for it
-            watch.finished_at = now
-        if watch.finished_at is not None:
-            watch.landed = watch.landed or not watch.armed
-        elif not watch.armed:
-            raise OperationError(f"the vehicle disarmed before the end; {watch.state()}",
-                                 stage="fly", result="DISARMED")
-        elif not start.in_auto(msg):
-            raise OperationError(f"the vehicle left its mission mode; {watch.state()}: "
-                                 "take control", stage="fly", result="MODE")
+        _judge_heartbeat(msg, now, watch, start, last)
     elif kind == "GLOBAL_POSITION_INT":
         watch.position(msg)
+        if last.command == NAV_LOITER_UNLIM and watch.on_last and _over(watch, last):
+            watch.finished_at = watch.finished_at or now  # it loiters there for good
         _report_flight(progress, watch, items)
     elif kind == "STATUSTEXT":
         watch.texts.append(msg.text)
-    elif kind == "EXTENDED_SYS_STATE" and watch.finished_at is not None:
-        watch.landed = watch.landed or (msg.landed_state == LANDED_ON_GROUND
-                                        and not watch.armed)
+    elif kind == "EXTENDED_SYS_STATE":
+        watch.ground = msg.landed_state == LANDED_ON_GROUND
+        if watch.ground and watch.disarmed_at is not None:
+            _landed(watch, now)
     elif kind == "MISSION_CURRENT":
-        watch.current = msg.seq
+        watch.on_last = watch.on_last or (watch.started and msg.seq == last.seq)
     elif kind == "MISSION_ITEM_REACHED" and watch.reach(msg.seq):
-        if msg.seq == items[-1].seq:
-            watch.finished_at = now
+        if len(items) > 1 and msg.seq == items[-2].seq:
+            watch.on_last = True  # on to the last item (MISSION_CURRENT may not be streamed)
+        if msg.seq == last.seq:
+            watch.on_last = True
+            watch.finished_at = watch.finished_at or now
         _report_flight(progress, watch, items)
+
+
+def _judge_heartbeat(msg: Message, now: float, watch: _Watch, start: FlightStart,
+                     last: MissionItem) -> None:
+    if not watch.started:
+        watch.started = watch.armed and start.in_auto(msg)
+        if not watch.started and not watch.armed and now - watch.begun_at > _STALE_S:
+            raise OperationError(f"the vehicle disarmed as the mission started; "
+                                 f"{watch.state()}", stage="fly", result="DISARMED")
+        return
+    if watch.armed:
+        if watch.finished_at is None and not start.in_auto(msg):
+            raise OperationError(f"the vehicle left its mission mode; {watch.state()}: "
+                                 "take control", stage="fly", result="MODE")
+        return
+    if last.command in _LANDS and watch.on_last:
+        if watch.ground is not False:
+            _landed(watch, now)
+        else:  # its last EXTENDED_SYS_STATE said in the air: wait for the next one
+            watch.disarmed_at = watch.disarmed_at or now
+        return
+    raise OperationError(f"the vehicle disarmed before the end; {watch.state()}",
+                         stage="fly", result="DISARMED")
+
+
+def _landed(watch: _Watch, now: float) -> None:
+    """The LAND (or RTL) ended in a disarm on the ground: EXTENDED_SYS_STATE says so, or the
+    vehicle never sends it (then the disarm during the last item must do)."""
+    watch.finished_at = watch.finished_at or now
+    watch.landed = True
+    watch.disarmed_at = None
+
+
+def _over(watch: _Watch, item: MissionItem) -> bool:
+    p = watch.positions[-1]
+    north, east = local_radii_m(p.lat_deg)
+    dn = math.radians(item.lat_deg - p.lat_deg) * north
+    de = math.radians(item.lon_deg - p.lon_deg) * east
+    return math.hypot(dn, de) <= max(_LOITER_RADIUS_M, item.param2)
 
 
 def _report_flight(progress: ProgressFn | None, watch: _Watch,

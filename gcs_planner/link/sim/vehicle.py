@@ -25,7 +25,14 @@ import math
 from dataclasses import dataclass
 
 from gcs_planner.link.mav import Message, Peer, addressed_to, mavlink
-from gcs_planner.link.sim.flight import NAV_LAND, NAV_RTL, NAV_TAKEOFF, Flight, Phase
+from gcs_planner.link.sim.flight import (
+    NAV_LAND,
+    NAV_LOITER_UNLIM,
+    NAV_RTL,
+    NAV_TAKEOFF,
+    Flight,
+    Phase,
+)
 from gcs_planner.link.sim.mission_server import NO_SPACE, MissionServer
 from gcs_planner.link.sim.profiles import (
     ARDUCOPTER_MODES,
@@ -477,9 +484,9 @@ class SimVehicle:
         self._ground_s, self._landed_s = 0.0, None
         if self.flying:  # forced in the air: it falls; the simulator puts it down
             self.flight.phase = Phase.LANDED
-        if self.firmware is Firmware.ARDUPILOT:
+        if self.firmware is Firmware.ARDUPILOT:  # SITL: MISSION_CURRENT 1 before HEARTBEAT
             self.current = self._first_seq()
-            out = [self._text("Disarming motors", 6)]
+            out = [self._text("Disarming motors", 6), self._mission_current()]
         elif self.firmware is Firmware.PX4 and why != "command":
             out = [self._text(f"Disarmed by {why}", 6)]
         else:
@@ -670,8 +677,11 @@ class SimVehicle:
         for seq in reached:
             item = self.flight.items[seq]
             if (landed and seq == reached[-1] and not self.profile.reports_land_reached
-                    and item.command in (NAV_LAND, NAV_RTL)):
-                continue  # ArduCopter lands and disarms without MISSION_ITEM_REACHED
+                    and item.command == NAV_LAND):
+                continue  # ArduCopter ends a LAND by disarming, without ITEM_REACHED (an
+                # RTL it reports reached, then lands: measured on SITL)
+            if (item.command == NAV_LOITER_UNLIM and not self.profile.reports_land_reached):
+                continue  # nor does it ever complete a LOITER_UNLIM
             self.reached.append(seq)
             out.append(mavlink.MAVLink_mission_item_reached_message(seq))
             if self.firmware is Firmware.ARDUPILOT and item.command == 16:
