@@ -209,6 +209,13 @@ def test_refused_arm_with_an_unknown_result_code_is_named_not_a_key_error():
         def check_alive(self) -> None:
             pass
 
+        def next_message(self, inbox: queue.Queue, timeout_s: float):
+            try:
+                return inbox.get_nowait()
+            except queue.Empty:
+                self.t += timeout_s
+                return None
+
     texts: queue.Queue = queue.Queue()
     texts.put(mavlink.MAVLink_statustext_message(2, b"PreArm: Need Position Estimate"))
     with pytest.raises(OperationError, match="refused to arm for 3 s") as err:

@@ -17,6 +17,7 @@ from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.profiles import PROFILES, mission_warnings
 from gcs_planner.mission.track import TrackLeg, item_alt_amsl, mission_clearance
+from gcs_planner.planning.report import clearance_text
 from gcs_planner.terrain.clearance import PathClearance
 from gcs_planner.terrain.dem import datum_warning
 
@@ -84,11 +85,6 @@ def _frame_label(frame: int) -> str:
 
 def _fmt(value: float, digits: int = 1) -> str:
     return "-" if math.isnan(value) else f"{value:.{digits}f}"
-
-
-def _floor_cm(value: float) -> str:
-    """A clearance for a message, rounded down: a value below the limit never reads as it."""
-    return "-" if math.isnan(value) else f"{math.floor(value * 100.0) / 100.0:.2f}"
 
 
 def _num(value: float) -> float | None:
@@ -201,7 +197,8 @@ def legs_table(legs: tuple[TrackLeg, ...], clearance: PathClearance,
         style = "red" if bad[i] else None
         jump = " jump" if legs[i].jump else ""
         table.add_row(str(i), str(legs[i].start.wire_seq), f"{legs[i].end.wire_seq}{jump}",
-                      _floor_cm(leg.min_clearance_m), _fmt(leg.min_lat, 6), _fmt(leg.min_lon, 6),
+                      clearance_text(leg.min_clearance_m), _fmt(leg.min_lat, 6),
+                      _fmt(leg.min_lon, 6),
                       _fmt(leg.max_agl_m), _fmt(leg.length_m, 0),
                       _leg_status(leg.unknown, bool(bad[i]), leg.terminal), style=style)
     return table
@@ -275,7 +272,7 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
     if bad:
         named = ", ".join(f"{i} (seq {legs[i].start.wire_seq}->{legs[i].end.wire_seq}"
                           f"{', DO_JUMP' if legs[i].jump else ''}, "
-                          f"{_floor_cm(float(clearance.min_clearance_m[i]))} m)" for i in bad)
+                          f"{clearance_text(float(clearance.min_clearance_m[i]))} m)" for i in bad)
         ui.error(f"{args.file}: unsafe: {len(bad)} of {clearance.n_legs} legs below "
                  f"{required_text(args.clearance, args.vertical_error)} clearance (takeoff and "
                  f"landing verticals: below ground) or without DEM data: legs {named}")
@@ -287,7 +284,7 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
             return 0
         ui.out.print(f"OK: every en-route leg clears the terrain by >= "
                      f"{required_text(args.clearance, args.vertical_error)} (exact; lowest "
-                     f"{_floor_cm(clearance.min_clearance)} m on leg {low} (seq "
+                     f"{clearance_text(clearance.min_clearance)} m on leg {low} (seq "
                      f"{legs[low].start.wire_seq}->{legs[low].end.wire_seq}) near "
                      f"{clearance.min_lat[low]:.6f}, {clearance.min_lon[low]:.6f})")
     return 0

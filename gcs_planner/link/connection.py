@@ -243,6 +243,15 @@ class VehicleLink:
             with self._lock:
                 self._subscribers.remove(entry)
 
+    def next_message(self, inbox: queue.Queue[Message], timeout_s: float) -> Message | None:
+        """The next message of a ``subscribe`` queue within ``timeout_s``, else None; raises
+        OperationError if the receive loop died meanwhile (``check_alive``)."""
+        try:
+            return inbox.get(timeout=timeout_s)
+        except queue.Empty:
+            self.check_alive()
+            return None
+
     def command(self, command: int, *params: float, timeout_s: float = 1.5,
                 retries: int = 3) -> int:
         """COMMAND_LONG to the vehicle, re-sent until its COMMAND_ACK; returns MAV_RESULT."""
@@ -255,10 +264,8 @@ class VehicleLink:
                     vehicle.peer.system, vehicle.peer.component, command, confirmation, *p))
                 end = self.clock() + timeout_s
                 while (left := end - self.clock()) > 0:
-                    try:
-                        ack = acks.get(timeout=min(left, 0.1))
-                    except queue.Empty:
-                        self.check_alive()
+                    ack = self.next_message(acks, min(left, 0.1))
+                    if ack is None:
                         continue
                     if (is_from(ack, vehicle.peer) and ack.command == command
                             and addressed_to(ack, self.me)):

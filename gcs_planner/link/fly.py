@@ -57,10 +57,9 @@ class FlightStart:
         if self.auto_mode is None:  # generic: the spec's AUTO flag
             return bool(heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED)
         main, sub = int(self.auto_mode[1]), int(self.auto_mode[2])
-        custom = int(heartbeat.custom_mode)
-        if sub:  # PX4: main mode in bits 16-23, sub mode in bits 24-31
-            return (custom >> 16) & 0xFF == main and (custom >> 24) & 0xFF == sub
-        return custom == main
+        if sub:  # PX4
+            return _px4_mode(heartbeat) == (main, sub)
+        return int(heartbeat.custom_mode) == main
 
 
 START = {
@@ -72,13 +71,19 @@ START = {
 }
 
 
+def _px4_mode(heartbeat: Message) -> tuple[int, int]:
+    """PX4's (main, sub) mode: bits 16-23 and 24-31 of the HEARTBEAT's custom_mode."""
+    custom = int(heartbeat.custom_mode)
+    return (custom >> 16) & 0xFF, (custom >> 24) & 0xFF
+
+
 def mode_name(vehicle: Vehicle, heartbeat: Message) -> str:
     """The vehicle's flight mode as its firmware names it (a number when unknown)."""
     custom = int(heartbeat.custom_mode)
     if vehicle.firmware is Firmware.ARDUPILOT:
         return _ARDUCOPTER_MODES.get(custom, f"mode {custom}")
     if vehicle.firmware is Firmware.PX4:
-        main, sub = (custom >> 16) & 0xFF, (custom >> 24) & 0xFF
+        main, sub = _px4_mode(heartbeat)
         name = _PX4_MAIN.get(main, f"main {main}")
         return f"{name}.{_PX4_AUTO.get(sub, sub)}" if main == 4 else name
     return "AUTO" if heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED else "not AUTO"
@@ -160,12 +165,9 @@ def _until_accepted(link: VehicleLink, texts: queue.Queue[Message], what: str,
             return
         wait_until = min(end, link.clock() + retry_s)
         while (left := wait_until - link.clock()) > 0:
-            try:
-                msg = texts.get(timeout=min(left, 0.1))
-            except queue.Empty:
-                link.check_alive()
-                continue
-            reason = msg.text
+            msg = link.next_message(texts, min(left, 0.1))
+            if msg is not None:
+                reason = msg.text
         report(progress, ProgressEvent("arm", 0, 1, info=reason or f"waiting to {what}"))
         if link.clock() >= end:
             said = f": the vehicle says {reason!r}" if reason else ""
@@ -301,12 +303,8 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
         while not (watch.finished_at is not None and (watch.landed or not lands)):
             _check_deadlines(link.clock(), watch, end, timeout_s, link_loss_s,
                              land_timeout_s, last)
-            try:
-                msg = inbox.get(timeout=0.2)
-            except queue.Empty:
-                link.check_alive()
-                continue
-            if is_from(msg, vehicle.peer):
+            msg = link.next_message(inbox, 0.2)
+            if msg is not None and is_from(msg, vehicle.peer):
                 _observe(msg, link.clock(), watch, start, items, progress)
     waypoints = [i.seq for i in items if i.command == NAV_WAYPOINT and i.seq > 0]
     low = watch.lowest_agl(waypoints[0], waypoints[-1]) if waypoints else math.nan
@@ -408,11 +406,14 @@ def _landed(watch: _Watch, now: float) -> None:
 
 
 def _over(watch: _Watch, item: MissionItem) -> bool:
-    p = watch.positions[-1]
+    return _horizontal_m(watch.positions[-1], item) <= max(_LOITER_RADIUS_M, item.param2)
+
+
+def _horizontal_m(p: Position, item: MissionItem) -> float:
+    """Ground distance from position ``p`` to a positional item (local flat frame)."""
     north, east = local_radii_m(p.lat_deg)
-    dn = math.radians(item.lat_deg - p.lat_deg) * north
-    de = math.radians(item.lon_deg - p.lon_deg) * east
-    return math.hypot(dn, de) <= max(_LOITER_RADIUS_M, item.param2)
+    return math.hypot(math.radians(item.lat_deg - p.lat_deg) * north,
+                      math.radians(item.lon_deg - p.lon_deg) * east)
 
 
 def _report_flight(progress: ProgressFn | None, watch: _Watch,
@@ -426,10 +427,7 @@ def _report_flight(progress: ProgressFn | None, watch: _Watch,
         after = watch.reached[-1] if watch.reached else -1
         ahead = [i for i in items if i.seq > after and i.positional and (i.x or i.y)]
         if ahead:
-            north, east = local_radii_m(p.lat_deg)
-            dn = math.radians(ahead[0].lat_deg - p.lat_deg) * north
-            de = math.radians(ahead[0].lon_deg - p.lon_deg) * east
-            notes.append(f"{math.hypot(dn, de):.0f} m to item {ahead[0].seq}")
+            notes.append(f"{_horizontal_m(p, ahead[0]):.0f} m to item {ahead[0].seq}")
         if not math.isnan(p.agl_m):
             notes.append(f"{p.agl_m:.0f} m AGL")
     report(progress, ProgressEvent("fly", len(watch.reached), items[-1].seq + 1 - items[0].seq,

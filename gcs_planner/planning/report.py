@@ -24,7 +24,7 @@ from gcs_planner.terrain.clearance import PathClearance, leg_clearance
 from gcs_planner.terrain.dem import Terrain
 
 __all__ = ["SegmentReport", "Limits", "segment_reports", "leg_reports", "verdict",
-           "turn_angles_deg", "climb_angles_deg", "LEG_KINDS"]
+           "turn_angles_deg", "climb_angles_deg", "clearance_text", "LEG_KINDS"]
 
 FloatArray = NDArray[np.float64]
 _ANGLE_TOLERANCE_DEG = 1e-6
@@ -96,9 +96,10 @@ def turn_angles_deg(xy: FloatArray) -> FloatArray:
     return out
 
 
-def climb_angles_deg(altitudes: FloatArray, horizontal_m: FloatArray) -> FloatArray:
-    """(L,) flight-path angle of each leg, degrees (90 for a vertical leg)."""
-    return np.degrees(np.arctan2(np.abs(np.diff(altitudes)), horizontal_m))
+def climb_angles_deg(rise_m: FloatArray, horizontal_m: FloatArray) -> FloatArray:
+    """(L,) flight-path angle of legs rising (or sinking) ``rise_m`` over ``horizontal_m``,
+    degrees (90 for a vertical leg)."""
+    return np.degrees(np.arctan2(np.abs(rise_m), horizontal_m))
 
 
 def _kinds(clear: PathClearance, route: NDArray[np.bool_]) -> list[str]:
@@ -116,20 +117,20 @@ def _kinds(clear: PathClearance, route: NDArray[np.bool_]) -> list[str]:
 
 
 def leg_reports(clear: PathClearance, seqs: NDArray[np.intp], alts: FloatArray,
-                route: NDArray[np.bool_], turn_deg: FloatArray, climb_deg: FloatArray,
-                kinds: list[str] | None = None) -> tuple[SegmentReport, ...]:
+                route: NDArray[np.bool_], turn_deg: FloatArray, climb_deg: FloatArray
+                ) -> tuple[SegmentReport, ...]:
     """Reports for L legs whose exact clearance is ``clear``.
 
     ``seqs`` and ``alts`` (L, 2) give each leg's end vertices (numbers, AMSL metres);
     ``route`` (L,) marks the planned legs, whose turn and climb (``turn_deg``, ``climb_deg``)
     come from the planner's own geometry; other legs report no turn and the climb of their
-    ends. ``kinds`` overrides the leg kinds (default: route, takeoff, landing, transit).
+    ends. Kinds: route, takeoff, landing, transit.
     """
     ends = np.asarray(alts, dtype=np.float64)
-    own = np.degrees(np.arctan2(np.abs(ends[:, 1] - ends[:, 0]), clear.horizontal_m))
-    climb = np.where(route, climb_deg, own)
+    climb = np.where(route, climb_deg,
+                     climb_angles_deg(ends[:, 1] - ends[:, 0], clear.horizontal_m))
     top = ends.max(axis=1)
-    kinds = kinds if kinds is not None else _kinds(clear, route)
+    kinds = _kinds(clear, route)
     return tuple(
         SegmentReport(i, float(clear.length_m[i]), float(clear.horizontal_m[i]),
                       float(clear.min_clearance_m[i]), float(clear.min_lat[i]),
@@ -152,7 +153,8 @@ def segment_reports(route_xyz: FloatArray, geodetic: FloatArray,
     clear = leg_clearance(geodetic, terrain)
     turns = turn_angles_deg(route_xyz[:, :2])
     leg_turn = np.maximum(turns[:-1], turns[1:])
-    climb = climb_angles_deg(route_xyz[:, 2], np.hypot(*np.diff(route_xyz[:, :2], axis=0).T))
+    step = np.diff(route_xyz, axis=0)
+    climb = climb_angles_deg(step[:, 2], np.hypot(step[:, 0], step[:, 1]))
     route = np.ones(clear.n_legs, dtype=bool)
     nodes = np.arange(clear.n_legs + 1)
     seqs = np.column_stack([nodes[:-1], nodes[1:]])
@@ -160,9 +162,10 @@ def segment_reports(route_xyz: FloatArray, geodetic: FloatArray,
     return leg_reports(clear, seqs, alts, route, leg_turn, climb), clear
 
 
-def _floor_cm(value: float) -> str:
-    """A clearance for a message, rounded down: a value below a limit never reads as it."""
-    return f"{math.floor(value * 100.0) / 100.0:.2f}"
+def clearance_text(value_m: float) -> str:
+    """A clearance for a message, rounded down to the centimetre so that a value below a
+    limit never reads as it ("-" when unknown)."""
+    return "-" if math.isnan(value_m) else f"{math.floor(value_m * 100.0) / 100.0:.2f}"
 
 
 def _leg(s: SegmentReport) -> str:
@@ -189,8 +192,8 @@ def _clearance_fault(s: SegmentReport, limits: Limits) -> str | None:
         error = (f" ({limits.clearance_m:g} m + {limits.vertical_error_m:g} m DEM error)"
                  if limits.vertical_error_m else "")
         note = _RETURN_NOTE if s.kind == "return" else ""
-        return (f"{_where(s)}: clearance {_floor_cm(s.min_clearance_m)} m is below the required "
-                f"{limits.required_m:g} m{error}{note}")
+        return (f"{_where(s)}: clearance {clearance_text(s.min_clearance_m)} m is below the "
+                f"required {limits.required_m:g} m{error}{note}")
     return None
 
 
