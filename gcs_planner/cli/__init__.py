@@ -14,14 +14,14 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from gcs_planner import __version__
-from gcs_planner.cli import bench, link, mission, plan, plot, terrain
+from gcs_planner.cli import bench, link, mission, plan, plot, sim, terrain
 from gcs_planner.cli.ui import Ui
 from gcs_planner.errors import GcsPlannerError, InputError, OperationError
 
 __all__ = ["main", "build_parser"]
 
 # One line per command group; each module registers its own subcommands.
-COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, plot)
+COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, sim, plot)
 
 DESCRIPTION = ("Plan safe 3D UAV paths over terrain with the chaotic gravitational search "
                "algorithm, and turn them into MAVLink missions.")

@@ -1,4 +1,4 @@
-"""``upload``, ``download``, ``clear`` and ``sim``: talk to a vehicle, or be one."""
+"""``upload``, ``download`` and ``clear``: talk to a vehicle."""
 
 from __future__ import annotations
 
@@ -6,17 +6,15 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from gcs_planner.cli.ui import PROBABILITY, SECONDS, SPEEDUP, Ui, int_at_least
+from gcs_planner.cli.ui import SECONDS, Ui, int_at_least
 from gcs_planner.errors import InputError
 from gcs_planner.link import (
-    FaultConfig,
     Timeouts,
     VehicleLink,
     clear_mission,
     download_mission,
     upload_mission,
 )
-from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
 from gcs_planner.mission import Firmware, mission_warnings
 from gcs_planner.mission.files import load_mission, save_mission
 
@@ -41,7 +39,7 @@ def _connect_args(parser: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: Any) -> None:
-    """Install ``upload``, ``download``, ``clear`` and ``sim``."""
+    """Install ``upload``, ``download`` and ``clear``."""
     up = subparsers.add_parser("upload", help="upload a mission file and verify it")
     up.add_argument("file", type=Path)
     _connect_args(up)
@@ -55,25 +53,6 @@ def register(subparsers: Any) -> None:
     clear = subparsers.add_parser("clear", help="delete the vehicle's mission")
     _connect_args(clear)
     clear.set_defaults(func=run_clear)
-    _register_sim(subparsers)
-
-
-def _register_sim(subparsers: Any) -> None:
-    sim = subparsers.add_parser("sim", help="run a simulated vehicle until Ctrl-C")
-    sim.add_argument("--listen", required=True, metavar="CONNECTION",
-                     help="e.g. udpin:127.0.0.1:14550 (GCS then uses udpout:...)")
-    sim.add_argument("--profile", choices=FIRMWARE_CHOICES, default="ardupilot")
-    for name in ("loss", "duplicate", "reorder"):
-        sim.add_argument(f"--{name}", type=PROBABILITY, default=0.0, metavar="P",
-                         help=f"{name} probability per packet, each direction")
-    sim.add_argument("--delay", type=int_at_least(0), default=0, metavar="MS",
-                     help="delay of every packet in milliseconds")
-    sim.add_argument("--seed", type=int_at_least(0), default=0, help="seed of the fault shim")
-    sim.add_argument("--capacity", type=int_at_least(1), default=None, metavar="N",
-                     help="most items the vehicle stores (more: NO_SPACE)")
-    sim.add_argument("--speedup", type=SPEEDUP, default=1.0, metavar="K",
-                     help="simulated flight time runs K times faster")
-    sim.set_defaults(func=run_sim)
 
 
 def _open(args: argparse.Namespace, ui: Ui) -> VehicleLink:
@@ -139,15 +118,4 @@ def run_clear(args: argparse.Namespace, ui: Ui) -> int:
         clear_mission(link, timeouts=Timeouts(base_s=args.timeout))
         firmware = link.require_vehicle().firmware
     _result(ui, args, "vehicle mission cleared", {"cleared": True, "firmware": firmware.name})
-    return 0
-
-
-def run_sim(args: argparse.Namespace, ui: Ui) -> int:
-    faults = FaultConfig(loss=args.loss, duplicate=args.duplicate, reorder=args.reorder,
-                         delay_s=args.delay / 1000.0)
-    config = SimConfig(profile=vehicle_profile(args.profile), capacity=args.capacity,
-                       speedup=args.speedup)
-    with SimServer(SimVehicle(config), args.listen, faults=faults, seed=args.seed) as server:
-        ui.err.print(f"simulated {args.profile} vehicle on {args.listen} (Ctrl-C stops)")
-        server.serve_forever()  # OperationError (exit 1, one line) if the sim thread dies
     return 0
