@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["GcsPlannerError", "InputError", "OperationError"]
+__all__ = ["GcsPlannerError", "InputError", "OperationError", "Interrupted"]
 
 
 class GcsPlannerError(Exception):
@@ -68,3 +68,11 @@ class OperationError(GcsPlannerError):
             parts.append(self.result)
         prefix = " ".join(parts)
         return f"{prefix}: {self.message}" if prefix else self.message
+
+
+class Interrupted(GcsPlannerError):
+    """Ctrl-C stopped an operation; the message says what state things were left in (exit 130).
+
+    Raised in place of ``KeyboardInterrupt`` by code that knows the state, e.g.
+    ``interrupted during upload: the vehicle keeps its previous mission (restored, verified)``.
+    """

@@ -16,7 +16,7 @@ from typing import NoReturn
 from gcs_planner import __version__
 from gcs_planner.cli import bench, link, mission, plan, plot, sim, terrain
 from gcs_planner.cli.ui import Ui
-from gcs_planner.errors import GcsPlannerError, InputError, OperationError
+from gcs_planner.errors import GcsPlannerError, InputError, Interrupted, OperationError
 
 __all__ = ["main", "build_parser"]
 
@@ -73,6 +73,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ui = Ui(quiet=args.quiet)
     try:
         return int(args.func(args, ui))
+    except Interrupted as err:
+        return _fail(ui, err, EXIT_INTERRUPTED, args.debug)
     except InputError as err:
         return _fail(ui, err, EXIT_BAD_INPUT, args.debug)
     except OperationError as err:
