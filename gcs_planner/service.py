@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,7 +63,7 @@ from gcs_planner.terrain.synthetic import (
 )
 
 if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is involved
-    from gcs_planner.link import FlightLog, UploadReport
+    from gcs_planner.link import FlightLog, UploadReport, VehicleLink
 
 __all__ = ["PlanResult", "PlannerService", "simulated_vehicle"]
 
@@ -168,13 +168,20 @@ class PlannerService:
             return dataclasses.replace(result, upload=report)
 
     def fly(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
-            flight_timeout_s: float | None = None, firmware: Firmware | None = None
-            ) -> PlanResult:
+            flight_timeout_s: float | None = None, firmware: Firmware | None = None,
+            force: bool = False) -> PlanResult:
         """Upload, verify, start the mission as the vehicle's firmware needs and follow it
-        until the last item is reached (and, for a LAND, the vehicle has disarmed)."""
-        from gcs_planner.link import fly_mission, for_vehicle
+        until the last item is reached (and, for a LAND, the vehicle has disarmed).
 
-        with self._uploaded(result, connection, timeout_s, "fly", firmware) as (
+        A vehicle farther than ``START_TOLERANCE_M`` from the mission's start is refused
+        before anything is sent (its way to the route is not a leg we checked), unless
+        ``force``; then it is a warning.
+        """
+        from gcs_planner.link import for_vehicle
+        from gcs_planner.link.fly import fly_mission
+
+        with self._uploaded(result, connection, timeout_s, "fly", firmware,
+                            before_upload=lambda link, r: _at_start(link, r, force)) as (
                 link, vehicle, report, result):
             limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
             log = fly_mission(link, for_vehicle(result.mission, vehicle), timeout_s=limit,
@@ -183,19 +190,41 @@ class PlannerService:
 
     @contextmanager
     def _uploaded(self, result: PlanResult, connection: str, timeout_s: float,
-                  action: str, firmware: Firmware | None) -> Iterator[tuple]:
+                  action: str, firmware: Firmware | None, *,
+                  before_upload: Callable[[VehicleLink, PlanResult], PlanResult] | None = None
+                  ) -> Iterator[tuple]:
         """An open link to the vehicle that now holds the verified mission (safe plans only);
-        yields the link, vehicle, upload report and the result with the vehicle's note."""
+        yields the link, vehicle, upload report and the result with the vehicle's note.
+        ``before_upload`` may refuse the vehicle (raise) or add warnings before anything is
+        sent."""
         from gcs_planner.link import Timeouts, VehicleLink, upload_mission
 
         _require_safe(result, action)
         with VehicleLink.open(connection) as link:
             vehicle = link.wait_vehicle(timeout_s, firmware=firmware)
             if vehicle.note:
-                result = dataclasses.replace(result, warnings=(*result.warnings, vehicle.note))
+                result = _warned(result, vehicle.note)
+            if before_upload is not None:
+                result = before_upload(link, result)
             report = upload_mission(link, result.mission, verify=True,
                                     timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
             yield link, vehicle, report, result
+
+
+def _warned(result: PlanResult, warning: str) -> PlanResult:
+    return dataclasses.replace(result, warnings=(*result.warnings, warning))
+
+
+def _at_start(link: VehicleLink, result: PlanResult, force: bool) -> PlanResult:
+    """The vehicle must stand at the mission's start (``check_start_distance``)."""
+    from gcs_planner.link import for_vehicle
+    from gcs_planner.link.fly import check_start_distance, vehicle_position
+
+    position = vehicle_position(link, terrain=result.terrain)
+    items = for_vehicle(result.mission, link.require_vehicle())
+    warning = check_start_distance(position, items, force=force)
+    return result if warning is None else _warned(result, warning)
+
 
 def load_terrain(request: MissionRequest) -> tuple[Terrain, str]:
     """The request's DEM (file or folder), paper map, or the embedded default tile."""

@@ -95,17 +95,44 @@ def test_goal_below_ground_is_bad_input_naming_the_goal(tmp_path, capsys):
     assert "goal" in err and "below" in err and len(err.splitlines()) == 1
 
 
-def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, capsys, sim_udp):
+def _fast_sim(sim_udp, lat=46.06, lon=-29.94):
+    """An ArduPilot-profile simulator standing at (lat, lon) on the default tile."""
     from gcs_planner.link.sim import ARDUPILOT
+    from gcs_planner.mission import Home
+    from gcs_planner.terrain.default_tile import default_dem
 
     fast = ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0)
-    _, _, connection = sim_udp(fast, speedup=400.0, position_s=0.05)
+    home = Home.from_deg(lat, lon, round(default_dem().height_at(lat, lon), 2))
+    return sim_udp(fast, speedup=400.0, position_s=0.05, home=home)
+
+
+def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, capsys, sim_udp):
+    _, _, connection = _fast_sim(sim_udp)
     code = main(["--quiet", "fly", str(request(tmp_path)), "--connect", connection, "--json"])
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     assert result["upload"]["verified"]
     assert result["flight"]["reached"][-1] == result["mission_items"] - 1  # then it landed
     assert result["flight"]["landed"]
+
+
+def test_fly_refuses_a_vehicle_away_from_the_start_before_sending_anything(
+        tmp_path, capsys, sim_udp):
+    vehicle, _, connection = _fast_sim(sim_udp, lat=46.07, lon=-29.94)  # 1.1 km north
+    code = main(["--quiet", "fly", str(request(tmp_path)), "--connect", connection])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert "the vehicle is 1,112 m from the mission's start" in err and "--force" in err
+    assert vehicle.mission == () and not vehicle.armed
+
+
+def test_fly_force_flies_from_away_with_a_warning(tmp_path, capsys, sim_udp):
+    _, _, connection = _fast_sim(sim_udp, lat=46.0605, lon=-29.94)  # 56 m north
+    code = main(["--quiet", "fly", str(request(tmp_path)), "--connect", connection, "--force",
+                 "--json"])
+    captured = capsys.readouterr()
+    assert code == 0 and json.loads(captured.out)["flight"]["landed"]
+    assert "--force: the vehicle is 56 m from the mission's start" in captured.err
 
 
 @pytest.mark.parametrize("text, field", [

@@ -82,8 +82,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GcsPlannerError as err:
         return _fail(ui, err, EXIT_FAILED, args.debug)
     except KeyboardInterrupt:
-        ui.err.print("interrupted")
-        return EXIT_INTERRUPTED
+        return _interrupted(ui)
+    except SystemError as err:  # Ctrl-C inside a compiled kernel surfaces as SystemError
+        if not _caused_by_interrupt(err):
+            raise
+        return _interrupted(ui)
+
+
+def _interrupted(ui: Ui) -> int:
+    """Ctrl-C before any vehicle or file was touched (those raise ``Interrupted`` saying
+    what they left): every write is atomic, so files are as they were."""
+    ui.error("interrupted: no file was changed and nothing was sent")
+    return EXIT_INTERRUPTED
+
+
+def _caused_by_interrupt(err: BaseException) -> bool:
+    seen: BaseException | None = err
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
 
 
 def _fail(ui: Ui, err: GcsPlannerError, code: int, debug: bool) -> int:

@@ -70,6 +70,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                 "flight until the mission ends")
     fly.add_argument("request", type=Path, help="mission request (.toml)")
     fly.add_argument("--connect", required=True, metavar="CONN")
+    fly.add_argument("--force", action="store_true",
+                     help="fly even when the vehicle is not at the mission's start (warned)")
     _request_options(fly)
     fly.set_defaults(func=run_fly)
     demo = subparsers.add_parser("demo", help="plan missions/demo.toml, fly it on an "
@@ -121,13 +123,9 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json)
         said = len(result.warnings)
-        try:
-            result = service.fly(result, args.connect, timeout_s=args.timeout,
-                                 firmware=_vehicle_firmware(args))
-            _warn_new(ui, result, said)
-        except KeyboardInterrupt:
-            ui.warn("stopped following the flight: the vehicle may still be armed in AUTO")
-            raise
+        result = service.fly(result, args.connect, timeout_s=args.timeout,
+                             firmware=_vehicle_firmware(args), force=args.force)
+        _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json)
     return 0
 

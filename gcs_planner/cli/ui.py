@@ -47,8 +47,8 @@ class Ui:
         self.out.print_json(json.dumps(_finite(data), allow_nan=False))
 
     def warn(self, message: str) -> None:
-        if not self.quiet:
-            self.err.print(f"[yellow]warning:[/] {message}", soft_wrap=True)
+        """Warnings are shown even with ``--quiet`` (it silences progress, not safety)."""
+        self.err.print(f"[yellow]warning:[/] {message}", soft_wrap=True)
 
     @contextmanager
     def progress(self, description: str, total: int) -> Iterator[ProgressFn]:

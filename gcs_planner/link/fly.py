@@ -15,7 +15,7 @@ import math
 import queue
 from dataclasses import dataclass, field
 
-from gcs_planner.errors import OperationError
+from gcs_planner.errors import InputError, Interrupted, OperationError
 from gcs_planner.link.connection import Vehicle, VehicleLink
 from gcs_planner.link.mav import Message, is_from, mavlink, result_name
 from gcs_planner.mission.commands import (
@@ -31,12 +31,14 @@ from gcs_planner.progress import ProgressEvent, ProgressFn, report
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 
 __all__ = ["Position", "FlightLog", "FlightStart", "START", "fly_mission", "request_telemetry",
-           "arm_when_ready", "mode_name"]
+           "arm_when_ready", "mode_name", "vehicle_position", "check_start_distance",
+           "START_TOLERANCE_M"]
 
 CMD_ARM, CMD_SET_MODE, CMD_MISSION_START, CMD_SET_MESSAGE_INTERVAL = 400, 176, 300, 511
 MSG_GLOBAL_POSITION_INT, MSG_MISSION_CURRENT, MSG_EXTENDED_SYS_STATE = 33, 42, 245
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 LANDED_ON_GROUND = 1
+START_TOLERANCE_M = 50.0  # farther from the mission's start, the first leg is not the checked one
 _ARDUCOPTER_MODES = {0: "STABILIZE", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 5: "LOITER",
                      6: "RTL", 9: "LAND", 16: "POSHOLD", 17: "BRAKE", 21: "SMART_RTL"}
 _PX4_MAIN = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 6: "OFFBOARD"}
@@ -294,22 +296,99 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
     kinds = ("HEARTBEAT", "MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "STATUSTEXT",
              "EXTENDED_SYS_STATE", "MISSION_CURRENT")
     with link.subscribe(*kinds) as inbox:
-        with link.subscribe("STATUSTEXT") as texts:
-            _start(link, start, texts, arm_timeout_s, progress)
-        _drain(inbox, watch)  # what was heard before the start says nothing of the flight
-        watch.begun_at = link.clock()
-        end = link.clock() + timeout_s
-        watch.heard_at = link.clock()
-        while not (watch.finished_at is not None and (watch.landed or not lands)):
-            _check_deadlines(link.clock(), watch, end, timeout_s, link_loss_s,
-                             land_timeout_s, last)
-            msg = link.next_message(inbox, 0.2)
-            if msg is not None and is_from(msg, vehicle.peer):
-                _observe(msg, link.clock(), watch, start, items, progress)
+        try:
+            with link.subscribe("STATUSTEXT") as texts:
+                _start(link, start, texts, arm_timeout_s, progress)
+            _drain(inbox, watch)  # what was heard before the start says nothing of the flight
+            watch.begun_at = link.clock()
+            end = link.clock() + timeout_s
+            watch.heard_at = link.clock()
+            while not (watch.finished_at is not None and (watch.landed or not lands)):
+                _check_deadlines(link.clock(), watch, end, timeout_s, link_loss_s,
+                                 land_timeout_s, last)
+                msg = link.next_message(inbox, 0.2)
+                if msg is not None and is_from(msg, vehicle.peer):
+                    _observe(msg, link.clock(), watch, start, items, progress)
+        except KeyboardInterrupt:
+            raise _interrupted(link, inbox, watch) from None
     waypoints = [i.seq for i in items if i.command == NAV_WAYPOINT and i.seq > 0]
     low = watch.lowest_agl(waypoints[0], waypoints[-1]) if waypoints else math.nan
     return FlightLog(tuple(watch.reached), tuple(watch.positions), watch.landed, low,
                      tuple(watch.texts))
+
+
+def _interrupted(link: VehicleLink, inbox: queue.Queue[Message], watch: _Watch
+                 ) -> Interrupted:
+    """Ctrl-C: what the vehicle last said about itself, heard for up to a second more, so
+    the operator knows whether it is still armed and flying without us."""
+    end = link.clock() + 1.0
+    try:
+        while link.clock() < end:
+            msg = link.next_message(inbox, end - link.clock())
+            if msg is not None and is_from(msg, watch.vehicle.peer):
+                _note(msg, watch)
+    except (KeyboardInterrupt, OperationError):
+        pass  # a second Ctrl-C, or the link died: say what we have
+    if watch.heartbeat is None:
+        now = "nothing heard from the vehicle yet: it may be armed"
+    elif watch.armed:
+        now = f"the vehicle is ARMED and flying its mission without us ({watch.state()})"
+    else:
+        now = f"the vehicle is disarmed ({watch.state()})"
+    return Interrupted(f"interrupted while flying: {now}; its mission stays uploaded")
+
+
+def _note(msg: Message, watch: _Watch) -> None:
+    """Record a message's facts (state, position, text) without judging the flight."""
+    kind = msg.get_type()
+    if kind == "HEARTBEAT":
+        watch.heartbeat = msg
+    elif kind == "GLOBAL_POSITION_INT":
+        watch.position(msg)
+    elif kind == "STATUSTEXT":
+        watch.texts.append(msg.text)
+    elif kind == "MISSION_ITEM_REACHED":
+        watch.reach(msg.seq)
+
+
+def vehicle_position(link: VehicleLink, *, timeout_s: float = 5.0,
+                     terrain: Terrain | None = None) -> Position | None:
+    """The vehicle's GLOBAL_POSITION_INT (telemetry asked for first), or None when it sends
+    none within ``timeout_s`` or reports 0, 0 (no position estimate yet)."""
+    vehicle = link.require_vehicle()
+    with link.subscribe("GLOBAL_POSITION_INT") as inbox:
+        request_telemetry(link)
+        end = link.clock() + timeout_s
+        while (left := end - link.clock()) > 0:
+            msg = link.next_message(inbox, left)
+            if msg is not None and is_from(msg, vehicle.peer) and (msg.lat or msg.lon):
+                return _Watch(vehicle, terrain).position(msg)
+    return None
+
+
+def check_start_distance(position: Position | None, items: tuple[MissionItem, ...], *,
+                         tolerance_m: float = START_TOLERANCE_M, force: bool = False
+                         ) -> str | None:
+    """Refuse (InputError) a vehicle farther than ``tolerance_m`` from the mission's start:
+    it would fly an unchecked leg to the route. With ``force`` that is a warning instead.
+    Returns the warning (also when its position is unknown), else None."""
+    first = next((i for i in items if i.positional and (i.x or i.y)), None)
+    if first is None:
+        return None
+    if position is None:
+        return ("the vehicle sent no position: cannot tell whether it stands at the "
+                "mission's start")
+    away = _horizontal_m(position, first)
+    if away <= tolerance_m:
+        return None
+    problem = (f"the vehicle is {away:,.0f} m from the mission's start ({first.lat_deg:.6f}, "
+               f"{first.lon_deg:.6f}; it is at {position.lat_deg:.6f}, "
+               f"{position.lon_deg:.6f}), more than {tolerance_m:g} m: its way to the route "
+               "is not a leg we checked")
+    if force:
+        return f"--force: {problem}"
+    raise InputError(f"{problem} (move it, plan from where it is, or --force)",
+                     field="connect")
 
 
 def _drain(inbox: queue.Queue[Message], watch: _Watch) -> None:

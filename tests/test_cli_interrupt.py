@@ -1,0 +1,105 @@
+"""Ctrl-C (SIGINT to a real ``gcs-planner`` process) exits 130 with one line saying what state
+things are in; never a traceback, never a changed file."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "missions" / "demo.toml"
+
+
+def _start(*args: str) -> subprocess.Popen[str]:
+    # TTY_COMPATIBLE: rich draws its progress live, so the test sees when a stage has begun
+    env = {**os.environ, "TTY_COMPATIBLE": "1", "COLUMNS": "120"}
+    return subprocess.Popen([sys.executable, "-c", "from gcs_planner.console import run; run()",
+                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, cwd=ROOT)
+
+
+def _interrupt_when(proc: subprocess.Popen[str], marker: str, *, timeout_s: float = 60.0,
+                    after_s: float = 0.3) -> tuple[int, str]:
+    """SIGINT once ``marker`` appeared on stderr (plus ``after_s``); the exit code and
+    stderr without its terminal escapes."""
+    seen = threading.Event()
+    lines: list[str] = []
+
+    def read() -> None:
+        assert proc.stderr is not None
+        buffer = ""
+        while chunk := proc.stderr.read(1):
+            buffer += chunk
+            if marker in buffer:
+                seen.set()
+            if chunk == "\n":
+                lines.append(buffer)
+                buffer = ""
+        lines.append(buffer)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        assert seen.wait(timeout_s), f"{marker!r} never appeared: {''.join(lines)[-500:]}"
+        time.sleep(after_s)
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    reader.join(5)
+    return code, re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", "".join(lines))
+
+
+def _said(stderr: str) -> list[str]:
+    """The lines a user reads after the progress bars: errors and warnings, no traceback."""
+    assert "Traceback" not in stderr, stderr[-2000:]
+    lines = [line.strip() for line in stderr.replace("\r", "\n").splitlines()]
+    return [line for line in lines if line.startswith(("error:", "warning:"))]
+
+
+@pytest.mark.parametrize("marker, args", [
+    ("Planning", ["plan", str(DEMO), "--iterations", "100000"]),
+    ("Table 1", ["bench", "table1", "--runs", "50"]),
+])
+def test_ctrl_c_while_computing_exits_130_with_one_line(tmp_path, marker, args):
+    out = tmp_path / "x.waypoints"
+    out.write_text("old\n")
+    extra = ["--out", str(out)] if args[0] == "plan" else ["--json", str(tmp_path / "t.json")]
+    code, stderr = _interrupt_when(_start(*args, *extra), marker)
+    assert code == 130
+    assert _said(stderr) == ["error: interrupted: no file was changed and nothing was sent"]
+    assert out.read_text() == "old\n"
+    assert not (tmp_path / "t.json").exists()
+
+
+def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path, sim_udp):
+    from gcs_planner.link.sim import ARDUPILOT
+    from gcs_planner.mission import Home
+    from gcs_planner.terrain.default_tile import default_dem
+
+    fast = ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0)
+    lat, lon = 46.06, -29.94
+    home = Home.from_deg(lat, lon, round(default_dem().height_at(lat, lon), 2))
+    vehicle, server, connection = sim_udp(fast, speedup=4.0, position_s=0.05, home=home,
+                                          prearm_s=0.0)
+    proc = _start("fly", str(DEMO), "--iterations", "150", "--connect", connection)
+    code, stderr = _interrupt_when(proc, "Flying", after_s=1.0)
+    errors = [line for line in _said(stderr) if line.startswith("error:")]
+    with server.lock:
+        armed, flying = vehicle.armed, vehicle.flying
+    assert code == 130 and armed and flying
+    assert len(errors) == 1, stderr[-2000:]
+    message = errors[0]
+    assert message.startswith("error: interrupted while flying: the vehicle is ARMED and "
+                              "flying its mission without us (last heard armed in AUTO")
+    assert " m above our DEM" in message and "its mission stays uploaded" in message
