@@ -132,10 +132,11 @@ class PlannerService:
     def plan(self, request: MissionRequest) -> PlanResult:
         """Plan ``request`` and build its mission. Infeasible plans are returned, not raised."""
         started = time.perf_counter()
+        options = build_options(request)  # a bad mission option fails before planning
         terrain, name = load_terrain(request)
         planned = (_plan_paper if request.paper else _plan_dem)(request, terrain, self.progress)
         path, route_legs, feasible, reason, cost, history = planned
-        mission = _mission(request, path, terrain)
+        mission = _mission(path, terrain, options)
         legs = mission_legs(mission, terrain, route_legs)
         written_ok, written_reason = verdict(legs, _limits(request))
         if feasible and not written_ok:
@@ -260,6 +261,8 @@ _REQUEST_KEYS = {
     "max_turn_deg": "constraints.max_turn_deg", "max_climb_deg": "constraints.max_climb_deg",
     "corridor_m": "planner.corridor_m", "n_planes": "planner.planes",
     "iterations": "planner.iterations", "algorithm": "planner.algorithm",
+    "takeoff_alt_m": "mission.takeoff_alt_m", "cruise_speed_m_s": "mission.speed_m_s",
+    "acceptance_radius_m": "mission.acceptance_radius_m", "frame": "mission.frame",
 }
 
 
@@ -382,17 +385,24 @@ def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
     return (point.x, point.y, point.z)
 
 
-def _mission(request: MissionRequest, path: FloatArray, terrain: Terrain) -> Mission:
+def build_options(request: MissionRequest) -> BuildOptions:
+    """The request's ``[mission]`` as builder options; InputError names the request key."""
     m = request.mission
+    try:
+        return BuildOptions(frame=AltitudeFrame[m.frame.upper()],
+                            takeoff_alt_m=m.takeoff_alt_m, cruise_speed_m_s=m.speed_m_s,
+                            acceptance_radius_m=m.acceptance_radius_m,
+                            finish=Finish(m.finish), firmware=Firmware.parse(m.firmware))
+    except InputError as err:
+        raise _in_request_terms(err, request) from None
+
+
+def _mission(path: FloatArray, terrain: Terrain, options: BuildOptions) -> Mission:
     ground = terrain.height_at(float(path[0, 0]), float(path[0, 1]))
     if not np.isfinite(ground):  # the planner checked the start; this would be a bug
         raise InputError("no ground height at the start (DEM void or outside)",
                          field="route.start")
     home = Home.from_deg(float(path[0, 0]), float(path[0, 1]), ceil_cm(ground))
-    options = BuildOptions(frame=AltitudeFrame[m.frame.upper()],
-                           takeoff_alt_m=m.takeoff_alt_m, cruise_speed_m_s=m.speed_m_s,
-                           acceptance_radius_m=m.acceptance_radius_m,
-                           finish=Finish(m.finish), firmware=Firmware.parse(m.firmware))
     return build_mission(path, home, options, terrain=terrain)
 
 

@@ -143,6 +143,9 @@ def test_fly_force_flies_from_away_with_a_warning(tmp_path, capsys, sim_udp):
      "route.start"),
     (DEMO_ROUTE + "seed = -3\n", "planner.seed"),
     (DEMO_ROUTE + "agents = 100000000\n", "planner.agents"),
+    (DEMO_ROUTE + "[mission]\ntakeoff_alt_m = 1e9\n", "mission.takeoff_alt_m"),
+    (DEMO_ROUTE + "[mission]\nspeed_m_s = 1e-9\n", "mission.speed_m_s"),
+    (DEMO_ROUTE + "[mission]\nacceptance_radius_m = 5000\n", "mission.acceptance_radius_m"),
 ])
 def test_bad_points_and_options_name_the_request_key(tmp_path, capsys, text, field):
     path = request(tmp_path, text=text)

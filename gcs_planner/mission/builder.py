@@ -28,7 +28,8 @@ from gcs_planner.mission.commands import (
 from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
 from gcs_planner.mission.model import Firmware, Home, Mission
 
-__all__ = ["AltitudeFrame", "Finish", "BuildOptions", "HeightSource", "build_mission"]
+__all__ = ["AltitudeFrame", "Finish", "BuildOptions", "HeightSource", "build_mission",
+           "OPTION_RANGES"]
 
 logger = logging.getLogger(__name__)
 
@@ -61,6 +62,12 @@ class Finish(Enum):
     LOITER = "loiter"
 
 
+# What a small UAV and its autopilot accept, metres and m/s: a takeoff beyond 10 km above
+# home or a speed outside 0.1..100 m/s is a typo, not a plan (DO_CHANGE_SPEED, WPNAV limits).
+OPTION_RANGES = {"takeoff_alt_m": (0.0, 10_000.0), "cruise_speed_m_s": (0.1, 100.0),
+                 "acceptance_radius_m": (0.0, 1_000.0)}
+
+
 @dataclass(frozen=True, slots=True)
 class BuildOptions:
     """Builder options; every field has a default.
@@ -78,11 +85,13 @@ class BuildOptions:
     vehicle_type: int = 2
 
     def __post_init__(self) -> None:
-        for name in ("takeoff_alt_m", "cruise_speed_m_s", "acceptance_radius_m"):
+        for name, (low, high) in OPTION_RANGES.items():
             value = getattr(self, name)
-            zero_ok = name == "acceptance_radius_m"
-            if not (math.isfinite(value) and (value > 0 or (zero_ok and value == 0))):
-                raise InputError(f"must be {'>=' if zero_ok else '>'} 0, got {value}",
+            zero_ok = low == 0 and name == "acceptance_radius_m"
+            if not (math.isfinite(value) and (value > low or (zero_ok and value == low))
+                    and value <= high):
+                low_text = f">= {low:g}" if zero_ok else f"> {low:g}"
+                raise InputError(f"must be {low_text} and <= {high:g}, got {value:g}",
                                  field=name)
         object.__setattr__(self, "frame", AltitudeFrame(self.frame))
         object.__setattr__(self, "finish", Finish(self.finish))
