@@ -242,6 +242,33 @@ def test_every_connection_that_cannot_open_is_one_input_error_naming_it(conn):
     assert err.value.field == "connect" and "\n" not in str(err.value)
 
 
+@pytest.mark.parametrize("conn", ["udpout:no-such-host.invalid:14550",
+                                  "tcp:nosuch.invalid:5760", "udpin:nosuch.invalid:14550"])
+def test_an_unresolvable_host_is_refused_up_front_naming_it_and_the_resolver(conn):
+    t0 = time.monotonic()
+    with pytest.raises(InputError, match=re.escape(repr(conn)) + ": cannot resolve host "
+                       "'[a-z-]+.invalid': .+") as err:
+        VehicleLink.open(conn)  # before: udpout opened, and wait_vehicle timed out 10 s later
+    assert time.monotonic() - t0 < 2.0 and err.value.field == "connect"
+
+
+@pytest.mark.parametrize("scheme", ["udpin", "udp", "tcpin"])
+def test_a_port_already_listened_on_is_refused_as_in_use(scheme):
+    conn = f"{scheme}:127.0.0.1:{free_udp_port()}"
+    with SimServer(SimVehicle(), conn):
+        second = SimServer(SimVehicle(), conn)
+        try:
+            with pytest.raises(InputError, match=re.escape(f"field 'listen': {conn}: port "
+                                                           f"{conn.rsplit(':', 1)[1]} already "
+                                                           "in use")):
+                second.start()  # before: pymavlink's SO_REUSEADDR let it share the port
+        finally:
+            second.stop()
+        with pytest.raises(InputError, match="already in use") as err:
+            VehicleLink.open(conn)  # a ground station listening there too
+        assert err.value.field == "connect"
+
+
 def test_unknown_connection_form_lists_the_accepted_forms_not_pyserial():
     with pytest.raises(InputError, match="'bogus': expected udpin:HOST:PORT.*tcpin:HOST:PORT "
                                          "or an existing serial device path"):

@@ -348,3 +348,119 @@ def test_generic_profile_stores_atomically_and_wants_mav_frame_mission_for_comma
 def test_sim_config_rejects_negative_firmware_timers():
     with pytest.raises(ValueError, match="prearm_s"):
         SimConfig(prearm_s=-1.0)
+
+
+# --- home (issue 14 item 5) --------------------------------------------------------------
+# ArduPilot: AP_Mission::read_cmd_from_storage serves index 0 as AP::ahrs().get_home(), and
+# AP_Arming_Copter::arm moves an unlocked home to where the copter arms; SITL (May 2025) read
+# seq 0 back as 0/0/0 before its home was set, sent no HOME_POSITION until then, and sent one
+# unasked when the home was set and again on arming. PX4: Commander::arm calls
+# HomePosition::setHomePosition. Relative altitudes are above that home (Location::get_alt_cm,
+# PX4 MissionBlock: altitude + home alt).
+def _home_row_elsewhere() -> MissionItem:
+    return MissionItem(seq=0, frame=0, command=16, x=HOME.lat_e7 + 50_000, y=HOME.lon_e7,
+                       z=321.0)
+
+
+def test_ardupilot_reads_seq_0_back_as_its_own_home_never_the_uploaded_row():
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, prearm_s=2.0))
+    lb = Loopback(vehicle)
+    lb.advance(0.5)  # booted, no position yet
+    assert vehicle.home is None
+    items = (_home_row_elsewhere(), *_mission()[1:])
+    assert lb.run(UploadMachine(items, VEHICLE)).result().acked
+    got = lb.run(DownloadMachine(VEHICLE)).result().items
+    assert (got[0].x, got[0].y, got[0].z, got[0].frame) == (0, 0, 0.0, 0)  # as SITL
+    assert got[1:] == _stored(items[1:])
+    result, _, out = _command(vehicle, lb.now, 512, 242)
+    assert result == ACCEPTED and _of(out, "HOME_POSITION") == []  # no home yet
+    lb.advance(2.0)  # the estimator has a position: home is where the vehicle stands
+    announced = _of(lb.sent_by_vehicle, "HOME_POSITION")
+    assert [(m.latitude, m.longitude, m.altitude) for m in announced] == [
+        (HOME.lat_e7, HOME.lon_e7, round(HOME.alt_amsl_m * 1000))]
+    got = lb.run(DownloadMachine(VEHICLE)).result().items
+    assert (got[0].x, got[0].y, got[0].z) == (HOME.lat_e7, HOME.lon_e7, HOME.alt_amsl_m)
+
+
+def _land_on_a_hill(firmware: Firmware) -> tuple[MissionItem, ...]:
+    """Take off 20 m, fly 100 m north at 60 m AMSL, land there on ground 30 m AMSL."""
+    north = HOME.lat_e7 + 9_000
+    items = (MissionItem(seq=0, frame=3, command=22, z=20.0),
+             MissionItem(seq=1, frame=0, command=16, x=north, y=HOME.lon_e7, z=60.0),
+             MissionItem(seq=2, frame=0, command=21, x=north, y=HOME.lon_e7, z=30.0))
+    return to_vehicle_items(Mission(items, HOME, firmware))
+
+
+def _take_off(firmware: Firmware) -> tuple[MissionItem, ...]:
+    """Take off to 20 m above home, then hold there (LOITER_UNLIM at "here")."""
+    items = (MissionItem(seq=0, frame=3, command=22, z=20.0),
+             MissionItem(seq=1, frame=3, command=17, z=20.0))
+    return to_vehicle_items(Mission(items, HOME, firmware))
+
+
+def _start_mission(vehicle: SimVehicle, now: float) -> None:
+    if vehicle.firmware is Firmware.ARDUPILOT:
+        steps = ((176, (1, GUIDED)), (400, (1,)), (176, (1, AUTO)), (300, ()))
+    else:
+        steps = ((176, (1, 4, 4)), (400, (1,)))
+    for command, params in steps:
+        assert _command(vehicle, now, command, *params)[0] == ACCEPTED, command
+
+
+@pytest.mark.parametrize("profile", [ARDUPILOT, PX4], ids=["ardupilot", "px4"])
+def test_arming_moves_home_to_where_the_vehicle_arms_and_relative_items_follow(profile):
+    vehicle, now = _ready(profile, items=_land_on_a_hill(profile.firmware), speedup=40.0)
+    _start_mission(vehicle, now)
+    _, now = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    assert not vehicle.armed and vehicle.flight.alt == pytest.approx(30.0)
+    assert vehicle.home == HOME  # disarming leaves it; the next arming moves it
+    lb = Loopback(vehicle)
+    lb.now = now
+    assert lb.run(UploadMachine(_take_off(profile.firmware), VEHICLE)).result().acked
+    _, _, out = _command(vehicle, lb.now, 176, *((1, GUIDED) if profile is ARDUPILOT
+                                                 else (1, 4, 4)))
+    result, _, out = _command(vehicle, lb.now, 400, 1)
+    assert result == ACCEPTED
+    hill = (HOME.lat_e7 + 9_000, HOME.lon_e7, 30_000)
+    assert [(m.latitude, m.longitude, m.altitude) for m in _of(out, "HOME_POSITION")] == [hill]
+    if profile is ARDUPILOT:
+        assert vehicle.mission[0].x == hill[0] and vehicle.mission[0].z == 30.0
+        for command, params in ((176, (1, AUTO)), (300, ())):
+            assert _command(vehicle, lb.now, command, *params)[0] == ACCEPTED
+    _run(vehicle, lb.now, lb.now + 3.0)
+    assert vehicle.flight.alt == pytest.approx(50.0)  # 20 m above the new home, not 20 AMSL
+    assert _command(vehicle, lb.now + 3.0, 176, *((1, 6) if profile is ARDUPILOT
+                                                  else (1, 4, 5)))[0] == ACCEPTED  # RTL
+    _run(vehicle, lb.now + 3.0, lb.now + 8.0, until=lambda v: not v.armed)
+    assert (round(vehicle.flight.lat * 1e7), vehicle.flight.alt) == (hill[0], 30.0)
+
+
+def test_generic_vehicle_keeps_its_first_home_when_armed_elsewhere():
+    vehicle, now = _ready(GENERIC, items=_land_on_a_hill(Firmware.GENERIC), speedup=40.0)
+    assert _command(vehicle, now, 400, 1)[0] == ACCEPTED
+    assert _command(vehicle, now, 300, 0, 0)[0] == ACCEPTED
+    _, now = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    result, _, out = _command(vehicle, now, 400, 1)
+    assert result == ACCEPTED and _of(out, "HOME_POSITION") == [] and vehicle.home == HOME
+
+
+def test_home_on_terrain_boots_on_the_ground_of_the_dem():
+    class Slope:
+        def height(self, lat, lon):
+            return 1000.0 + 100.0 * (lat - 46.0)
+
+        def height_at(self, lat, lon):
+            return float(self.height(lat, lon))
+
+    config = SimConfig(home=HOME, terrain=Slope(), home_on_terrain=True)
+    assert config.home.alt_amsl_m == pytest.approx(1000.0 + 100.0 * (HOME.lat_deg - 46.0))
+    assert (config.home.lat_e7, config.home.lon_e7) == (HOME.lat_e7, HOME.lon_e7)
+    vehicle = SimVehicle(config)
+    assert vehicle.flight.alt == config.home.alt_amsl_m  # it stands on that ground
+    with pytest.raises(ValueError, match="home_on_terrain needs terrain"):
+        SimConfig(home_on_terrain=True)
+    with pytest.raises(ValueError, match="no ground height at home"):
+        class Void(Slope):
+            def height_at(self, lat, lon):
+                return float("nan")
+        SimConfig(terrain=Void(), home_on_terrain=True)

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import math
+from pathlib import Path
 from typing import Any
 
 from gcs_planner.cli.link import FIRMWARE_CHOICES
 from gcs_planner.cli.ui import PROBABILITY, SPEEDUP, Ui, int_at_least
+from gcs_planner.errors import InputError
 from gcs_planner.link import FaultConfig
 from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
+from gcs_planner.mission import Home
 
 __all__ = ["register"]
 
@@ -29,15 +33,75 @@ def register(subparsers: Any) -> None:
                      help="most items the vehicle stores (more: NO_SPACE)")
     sim.add_argument("--speedup", type=SPEEDUP, default=1.0, metavar="K",
                      help="simulated flight time runs K times faster")
+    sim.add_argument("--home", metavar="LAT,LON[,ALT]",
+                     help="where the vehicle boots, degrees and metres AMSL (default "
+                          f"{_DEFAULT.lat_deg:g},{_DEFAULT.lon_deg:g}); without ALT: the "
+                          "ground height of --dem there, else 0 m")
+    sim.add_argument("--dem", type=Path, metavar="PATH",
+                     help="DEM file or folder: ground for --home without ALT, for landing "
+                          "and for terrain-relative items")
     sim.set_defaults(func=run_sim)
+
+
+_DEFAULT = SimConfig().home
+
+
+def parse_home(text: str) -> tuple[float, float, float | None]:
+    """``"LAT,LON[,ALT]"`` to degrees and metres (None: no ALT); InputError naming --home."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) not in (2, 3):
+        raise InputError(f"expected LAT,LON or LAT,LON,ALT, got {text!r}", field="home")
+    values: list[float] = []
+    for name, part in zip(("latitude", "longitude", "altitude"), parts, strict=False):
+        try:
+            value = float(part)
+        except ValueError:
+            raise InputError(f"{name} is not a number: {part!r}", field="home") from None
+        if not math.isfinite(value):
+            raise InputError(f"{name} must be finite, got {part!r}", field="home")
+        values.append(value)
+    lat, lon = values[0], values[1]
+    if not -90.0 <= lat <= 90.0:
+        raise InputError(f"latitude {lat:g} is outside -90..90", field="home")
+    if not -180.0 <= lon <= 180.0:
+        raise InputError(f"longitude {lon:g} is outside -180..180", field="home")
+    alt = values[2] if len(values) == 3 else None
+    if alt is not None and not -1000.0 <= alt <= 10_000.0:
+        raise InputError(f"altitude {alt:g} m is outside -1000..10000", field="home")
+    return lat, lon, alt
+
+
+def sim_config(args: argparse.Namespace) -> SimConfig:
+    """The SimConfig of ``sim``'s options; InputError names --home or --dem when bad."""
+    terrain = None
+    if args.dem is not None:
+        from gcs_planner.terrain.io import load_dem
+
+        try:
+            terrain = load_dem(args.dem)
+        except InputError as err:  # names the file; say which option gave it
+            raise InputError(err.message, path=err.path, line=err.line, field="dem") from None
+    lat, lon, alt = ((_DEFAULT.lat_deg, _DEFAULT.lon_deg, None) if args.home is None
+                     else parse_home(args.home))
+    on_ground = alt is None and terrain is not None
+    home = Home.from_deg(lat, lon, _DEFAULT.alt_amsl_m if alt is None else alt)
+    try:
+        return SimConfig(profile=vehicle_profile(args.profile), capacity=args.capacity,
+                         speedup=args.speedup, home=home, terrain=terrain,
+                         home_on_terrain=on_ground)
+    except ValueError as err:  # no ground height there
+        hint = "; give --home LAT,LON[,ALT]" if args.home is None else ""
+        raise InputError(f"{err} in {args.dem}{hint}", field="home") from None
 
 
 def run_sim(args: argparse.Namespace, ui: Ui) -> int:
     faults = FaultConfig(loss=args.loss, duplicate=args.duplicate, reorder=args.reorder,
                          delay_s=args.delay / 1000.0)
-    config = SimConfig(profile=vehicle_profile(args.profile), capacity=args.capacity,
-                       speedup=args.speedup)
+    config = sim_config(args)
+    h = config.home
     with SimServer(SimVehicle(config), args.listen, faults=faults, seed=args.seed) as server:
-        ui.err.print(f"simulated {args.profile} vehicle on {args.listen} (Ctrl-C stops)")
+        ui.err.print(f"simulated {args.profile} vehicle on {args.listen} at "
+                     f"{h.lat_deg:.7f},{h.lon_deg:.7f}, {h.alt_amsl_m:.2f} m AMSL "
+                     "(Ctrl-C stops)", soft_wrap=True)
         server.serve_forever()  # OperationError (exit 1, one line) if the sim thread dies
     return 0

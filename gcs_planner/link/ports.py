@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import socket
 import stat
@@ -13,6 +14,8 @@ from gcs_planner.link.mav import mavutil
 __all__ = ["ACCEPTED_FORMS", "check_connection", "free_udp_port", "open_connection"]
 
 _NETWORK = ("udpin:", "udpout:", "udp:", "tcpin:", "tcp:")
+_LISTEN = {"udpin:": socket.SOCK_DGRAM, "udp:": socket.SOCK_DGRAM, "tcpin:": socket.SOCK_STREAM}
+_SOCK_TYPE = {"udpout:": socket.SOCK_DGRAM, "tcp:": socket.SOCK_STREAM, **_LISTEN}
 ACCEPTED_FORMS = ("udpin:HOST:PORT, udpout:HOST:PORT, udp:HOST:PORT, tcp:HOST:PORT, "
                   "tcpin:HOST:PORT or an existing serial device path")
 
@@ -60,6 +63,7 @@ def open_connection(connection: str, *, field: str = "connect", **options: Any) 
     a bad form, an unknown host, a port in use, a missing pyserial.
     """
     check_connection(connection, field=field)
+    _check_network(connection, field)
     try:
         return mavutil.mavlink_connection(connection, **options)
     except ImportError:
@@ -68,3 +72,58 @@ def open_connection(connection: str, *, field: str = "connect", **options: Any) 
     except (OSError, OverflowError, ValueError) as err:  # gaierror and serial errors are OSErrors
         raise InputError(f"cannot open connection {connection!r}: {err}",
                          field=field) from None
+
+
+def _split(connection: str) -> tuple[str, str, int] | None:
+    """(scheme, host, port) of a network connection string already checked; None for serial."""
+    scheme = next((s for s in _NETWORK if connection.startswith(s)), None)
+    if scheme is None:
+        return None
+    host, _, port = connection.removeprefix(scheme).rpartition(":")
+    return scheme, host, int(port)
+
+
+def _check_network(connection: str, field: str) -> None:
+    """Resolve the host, and for a listening form see that nobody listens on the port yet.
+
+    Done before mavutil opens it: mavutil resolves a sending host only when it first sends
+    (an unknown host then looks like a silent vehicle), and sets SO_REUSEADDR on the sockets
+    it binds, so a second listener on a UDP port in use starts without a word and the two
+    share (or steal) the vehicle's packets.
+    """
+    parts = _split(connection)
+    if parts is None:
+        return
+    scheme, host, port = parts
+    kind = _SOCK_TYPE[scheme]
+    try:
+        family, _, _, _, address = socket.getaddrinfo(host or None, port, socket.AF_INET, kind,
+                                                      flags=socket.AI_PASSIVE)[0]
+    except (socket.gaierror, UnicodeError) as err:
+        reason = err.strerror if isinstance(err, socket.gaierror) and err.strerror else err
+        raise InputError(f"cannot open connection {connection!r}: cannot resolve host "
+                         f"{host!r}: {reason}", field=field) from None
+    if scheme in _LISTEN:
+        _check_port_free(connection, family, kind, address, port, field)
+
+
+def _check_port_free(connection: str, family: int, kind: int, address: Any, port: int,
+                     field: str) -> None:
+    """Bind a probe socket where the listener will bind: EADDRINUSE means someone is there.
+
+    UDP is probed without SO_REUSEADDR (with it Linux lets the two share the port); TCP with
+    it, as mavutil binds, so connections still in TIME_WAIT do not count as in use.
+    """
+    with socket.socket(family, kind) as probe:
+        if kind == socket.SOCK_STREAM:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(address)
+            if kind == socket.SOCK_STREAM:
+                probe.listen(1)
+        except OSError as err:
+            if err.errno == errno.EADDRINUSE:
+                raise InputError(f"{connection}: port {port} already in use",
+                                 field=field) from None
+            raise InputError(f"cannot open connection {connection!r}: {err}",
+                             field=field) from None

@@ -13,6 +13,11 @@ on ArduCopter SITL, read in the PX4 source, or the MAVLink spec for the generic 
 - Modes: HEARTBEAT ``custom_mode`` is always the current mode. ArduPilot in AUTO on the ground
   does not take off by itself (zero throttle) until MAV_CMD_MISSION_START; PX4 takes off when
   armed in mission mode; the generic vehicle flies on MISSION_START.
+- Home: set where the vehicle is once it has a position (HOME_POSITION sent then, none
+  before), and moved to where it arms (ArduPilot unless locked, PX4 unless set manually;
+  the generic vehicle keeps its first home). Relative-altitude items (frame 3/6) and RTL are
+  flown against that home. ArduPilot reads seq 0 back as this home, never as what was
+  uploaded there (AP_Mission::read_cmd_from_storage; SITL: 0/0/0 before its home is set).
 - Telemetry: ArduPilot streams no GLOBAL_POSITION_INT or EXTENDED_SYS_STATE until asked
   (SET_MESSAGE_INTERVAL, or REQUEST_DATA_STREAM for positions); PX4 and generic vehicles
   stream them by default. HEARTBEAT, MISSION_CURRENT, MISSION_ITEM_REACHED and STATUSTEXT are
@@ -99,6 +104,8 @@ class SimConfig:
     ``stream_position``: send GLOBAL_POSITION_INT (every ``position_s``) and
     EXTENDED_SYS_STATE without being asked; None as the firmware does (ArduPilot no, PX4
     and generic yes).
+    ``home``: where the vehicle boots (on the ground); ``home_on_terrain`` replaces its
+    altitude by the ground height of ``terrain`` there (ValueError when there is none).
     """
 
     profile: VehicleProfile = ARDUPILOT
@@ -117,14 +124,30 @@ class SimConfig:
     prearm_s: float = 2.0
     disarm_delay_s: float = 10.0
     stream_position: bool | None = None
+    home_on_terrain: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.home, Home):
+            raise ValueError(f"home must be a Home, got {self.home!r}")
+        if self.home_on_terrain:
+            object.__setattr__(self, "home", _on_ground(self.home, self.terrain))
         if not (math.isfinite(self.speedup) and self.speedup > 0):
             raise ValueError(f"speedup must be > 0, got {self.speedup}")
         for name in ("boot_s", "prearm_s", "disarm_delay_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be >= 0, got {value}")
+
+
+def _on_ground(home: Home, terrain: HeightSource | None) -> Home:
+    """``home`` at the ground height of ``terrain`` there; ValueError without one."""
+    if terrain is None:
+        raise ValueError("home_on_terrain needs terrain (a DEM) to take the height from")
+    ground = terrain.height_at(home.lat_deg, home.lon_deg)
+    if not math.isfinite(ground):
+        raise ValueError(f"the terrain has no ground height at home {home.lat_deg:.7f},"
+                         f"{home.lon_deg:.7f} (outside it, or a void)")
+    return Home(home.lat_e7, home.lon_e7, float(ground))
 
 
 class SimVehicle:
@@ -157,6 +180,8 @@ class SimVehicle:
         self._flying_mission = False  # the flight follows the stored mission (not RTL/LAND)
         self._ground_s = 0.0  # simulated seconds armed on the ground
         self._landed_s: float | None = None  # simulated seconds since touchdown, armed
+        self._home: Home | None = None  # set once the vehicle has a position
+        self._home_news: list[Message] = []  # HOME_POSITION to send on the next tick
 
     # --- state ---------------------------------------------------------------------------
     @property
@@ -183,6 +208,12 @@ class SimVehicle:
             return self.mission_started
         return self.mode == self.profile.mission_mode
 
+    @property
+    def home(self) -> Home | None:
+        """The vehicle's home (HOME_POSITION, RTL, relative altitudes): where it was when it
+        first had a position, then where it last armed; None before it has a position."""
+        return self._home
+
     def _first_seq(self) -> int:
         return 1 if self.profile.home_item else 0
 
@@ -194,6 +225,33 @@ class SimVehicle:
     def _clock(self, now: float) -> None:
         if self._epoch is None:
             self._epoch = now
+        if self._home is None and self.position_ok(now):
+            # Copter::update_home_from_EKF, PX4 HomePosition::update: home where it stands
+            self._home_news = [self._set_home()]
+
+    def _here(self) -> Home:
+        f = self.flight
+        return Home.from_deg(f.lat, f.lon, f.alt)
+
+    def _set_home(self) -> Message:
+        """Home to where the vehicle is now; the HOME_POSITION the firmware then sends
+        (AP_AHRS::set_home sends MSG_HOME; PX4 streams HOME_POSITION on a change)."""
+        self._home = self.flight.home = self._here()
+        self._sync_home_row()
+        return self._home_position()
+
+    def _sync_home_row(self) -> None:
+        """ArduPilot's seq 0 reads as its current home, whatever was uploaded there
+        (AP_Mission::read_cmd_from_storage: index 0 is AP::ahrs().get_home(), all zeros
+        before home is set; MissionItemProtocol_Waypoints::get_item always serves it)."""
+        mission = self.server.mission
+        if not (self.profile.home_item and mission):
+            return
+        h = self._home
+        lat, lon, alt = (h.lat_e7, h.lon_e7, round(h.alt_amsl_m * 100) / 100) if h else (0, 0, 0.0)
+        row = MissionItem(seq=0, frame=0, command=16, x=lat, y=lon, z=alt)
+        if mission[0] != row:
+            mission[0] = row
 
     def booting(self, now: float) -> bool:
         """True while the vehicle is still starting up (MAV_STATE_BOOT)."""
@@ -244,6 +302,7 @@ class SimVehicle:
             self._version = self.server.version
             if not self.flying:
                 self.current = self._first_seq()
+        self._sync_home_row()
 
     def _ack(self, msg: Message, result: str) -> Message:
         return mavlink.MAVLink_command_ack_message(
@@ -269,7 +328,9 @@ class SimVehicle:
             return [self._ack(msg, "ACCEPTED" if ok else "DENIED"), *out]
         wanted = _whole(msg.param1)
         if cmd == CMD_GET_HOME or (cmd == CMD_REQUEST_MESSAGE and wanted == 242):
-            return [self._ack(msg, "ACCEPTED"), self._home_position()]
+            # SITL: ACCEPTED, but no HOME_POSITION until its home is set
+            home = [self._home_position()] if self._home is not None else []
+            return [self._ack(msg, "ACCEPTED"), *home]
         if cmd == CMD_REQUEST_MESSAGE and wanted in _MESSAGE_NAMES:
             return [self._ack(msg, "ACCEPTED"), self._message(_MESSAGE_NAMES[wanted], now)]
         return [self._ack(msg, "UNSUPPORTED")]
@@ -421,7 +482,7 @@ class SimVehicle:
 
     def _land_here(self) -> MissionItem:
         f = self.flight
-        ground = self.config.home.alt_amsl_m
+        ground = f.home.alt_amsl_m
         if self.config.terrain is not None:
             height = self.config.terrain.height_at(f.lat, f.lon)
             ground = height if math.isfinite(height) else ground
@@ -461,11 +522,14 @@ class SimVehicle:
     def _arm(self, now: float) -> list[Message]:
         self.armed, self.auto_armed = True, False
         self._ground_s, self._landed_s = 0.0, None
-        if self.profile.home_item and self.server.mission:  # home is set on arming
-            home = self.config.home
-            self.server.mission[0] = MissionItem(
-                seq=0, frame=0, command=16, x=home.lat_e7, y=home.lon_e7, z=home.alt_amsl_m)
-        out = [self._text("Arming motors", 6)] if self.firmware is Firmware.ARDUPILOT else []
+        out: list[Message] = []
+        if self.firmware is not Firmware.GENERIC or self._home is None:
+            # Home moves to where it arms: AP_Arming_Copter::arm (set_home_to_current_location
+            # unless home is locked), PX4 Commander::arm (setHomePosition unless set manually)
+            out.append(self._set_home())
+            self._home_news = []
+        if self.firmware is Firmware.ARDUPILOT:
+            out.append(self._text("Arming motors", 6))
         self._follow_mode()  # PX4 in mission mode takes off
         self._last["HEARTBEAT"] = now
         return [*out, self._heartbeat(now)]
@@ -585,7 +649,8 @@ class SimVehicle:
         return flags.get(main, 0)
 
     def _home_position(self) -> Message:
-        h = self.config.home
+        h = self._home
+        assert h is not None
         return mavlink.MAVLink_home_position_message(
             h.lat_e7, h.lon_e7, round(h.alt_amsl_m * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
 
@@ -611,7 +676,7 @@ class SimVehicle:
         return mavlink.MAVLink_mission_current_message(self.current, total, state, mode)
 
     def _position(self) -> Message:
-        f, h = self.flight, self.config.home
+        f, h = self.flight, self.flight.home
         return mavlink.MAVLink_global_position_int_message(
             int(f.t_s * 1000) & 0xFFFFFFFF, round(f.lat * 1e7), round(f.lon * 1e7),
             round(f.alt * 1000), round((f.alt - h.alt_amsl_m) * 1000), 0, 0, 0, 65535)
@@ -642,6 +707,8 @@ class SimVehicle:
         self._clock(now)
         out = self.server.on_tick(now)
         self._mission_changed()
+        out += self._home_news
+        self._home_news = []
         if not self._booted and not self.booting(now):
             self._booted = True
             if self.firmware is Firmware.ARDUPILOT:
