@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -14,17 +15,27 @@ __all__ = ["write_text_atomic", "write_bytes_atomic"]
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
     """Replace ``path`` with ``data`` so readers see the old file or the new one, never half.
 
-    Raises InputError naming the file when its folder is missing or not writable, and
-    OperationError when the write itself fails (e.g. disk full); the old file stays intact.
+    Raises InputError naming the file when the place cannot hold it (folder missing, a file
+    where a folder should be, a folder in place of the file, no permission, read-only file
+    system, name too long, symlink loop, a NUL in the name), and OperationError naming it when
+    the write itself fails (disk full, quota, I/O error); the old file stays intact.
     """
     target = Path(path)
     try:
         _write(target, data)
-    except (FileNotFoundError, NotADirectoryError, IsADirectoryError, PermissionError) as err:
-        raise InputError(f"cannot write here: {err.strerror}", path=str(target)) from None
+    except ValueError as err:  # os functions refuse a path holding a NUL byte
+        raise InputError(f"cannot write here: {err}", path=str(target)) from None
     except OSError as err:
-        raise OperationError(f"writing {target} failed: {err.strerror or err}",
-                             stage="write") from None
+        reason = err.strerror or str(err)
+        if err.errno in _BAD_PLACE:
+            raise InputError(f"cannot write here: {reason}", path=str(target)) from None
+        raise OperationError(f"writing {target} failed: {reason}", stage="write") from None
+
+
+# errno values that say the location is unusable (bad input), not that the write failed.
+_BAD_PLACE = frozenset({errno.ENOENT, errno.ENOTDIR, errno.EISDIR, errno.EACCES, errno.EPERM,
+                        errno.EROFS, errno.ENAMETOOLONG, errno.ELOOP, errno.EEXIST,
+                        errno.ENOTEMPTY, errno.EBUSY, errno.EXDEV, errno.EINVAL})
 
 
 def _write(target: Path, data: bytes) -> None:

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from gcs_planner.errors import InputError
+from gcs_planner.mission.items import ItemValueError, wire_float
 
 __all__ = ["MissionRequest", "Point", "Constraints", "PlannerOptions", "MissionOptions",
            "Outputs", "load_request", "parse_request", "PAPER_MAPS"]
@@ -150,6 +151,8 @@ def load_request(path: str | Path, overrides: Mapping[str, Any] | None = None) -
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise InputError(f"not valid TOML: {err}", path=str(source)) from None
+    except RecursionError:  # tomllib recurses per nested array or inline table
+        raise InputError("not valid TOML: nested too deeply", path=str(source)) from None
     return parse_request(data, source=source, overrides=overrides)
 
 
@@ -300,6 +303,7 @@ def _check_semantics(request: MissionRequest, where: str | None) -> None:
                         ("planner.corridor_m", p.corridor_m)):
         if value is not None and not value > 0:
             raise InputError(f"must be > 0, got {value}", path=where, field=name)
+    _check_wire_numbers(request, where)
     c = request.constraints
     limits = (("constraints.clearance_m", c.clearance_m, 0.0, None, False),
               ("constraints.ceiling_agl_m", c.ceiling_agl_m, 0.0, None, True),
@@ -315,6 +319,23 @@ def _check_semantics(request: MissionRequest, where: str | None) -> None:
     if m.frame == "terrain" and m.firmware != "ardupilot":
         raise InputError("the terrain frame (10) is ArduPilot only", path=where,
                          field="mission.frame")
+
+
+def _check_wire_numbers(request: MissionRequest, where: str | None) -> None:
+    """Numbers that become mission item params or altitudes must fit the wire's float32
+    (``mission.items.wire_float``, the readers' rule), checked here, before any planning."""
+    m = request.mission
+    numbers = [("mission.takeoff_alt_m", m.takeoff_alt_m), ("mission.speed_m_s", m.speed_m_s),
+               ("mission.acceptance_radius_m", m.acceptance_radius_m)]
+    for key, point in (("start", request.start), ("goal", request.goal)):
+        if point is not None:
+            numbers += [(f"route.{key}.{name}", getattr(point, name))
+                        for name in ("alt_m", "z") if getattr(point, name) is not None]
+    for name, value in numbers:
+        try:
+            wire_float(name.rpartition(".")[2], value)
+        except ItemValueError as err:
+            raise InputError(str(err), path=where, field=name) from None
 
 
 def _as_dict(obj: Any) -> dict[str, Any]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 from mission_samples import (
@@ -227,3 +228,73 @@ def test_show_and_check_warn_once_when_the_dem_datum_is_not_amsl(capsys, tmp_pat
 def test_a_geoid_dem_gives_no_datum_warning(capsys, ridge_hgt):
     assert main(["check", str(_examples()[0]), "--dem", str(ridge_hgt)]) == 0
     assert "geoid/MSL" not in capsys.readouterr().err
+
+
+def test_show_lists_params_1_to_4_of_every_item(capsys):
+    src = _examples()[0]  # DO_CHANGE_SPEED 1 6 -1 0, waypoints with acceptance radius 2
+    assert main(["show", str(src)]) == 0
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()
+            if line.strip()[:1].isdigit()}
+    assert rows["2"][1:7] == ["DO_CHANGE_SPEED", "2", "MISSION", "1", "6", "-1"]
+    assert rows["2"][7] == "0"
+    assert rows["3"][1:8] == ["NAV_WAYPOINT", "3", "REL", "HOME", "0", "2", "0"]
+
+
+def test_show_marks_nan_params_and_keeps_large_ones_exact(capsys, tmp_path):
+    mission = load_waypoints(_examples()[0])
+    path = tmp_path / "m.plan"
+    save_mission(mission, path)
+    data = json.loads(path.read_text())
+    data["mission"]["items"][2]["params"][3] = None  # yaw NaN: "keep heading"
+    data["mission"]["items"][2]["params"][0] = 123456.5
+    path.write_text(json.dumps(data))
+    assert main(["show", str(path)]) == 0
+    row = next(line.split() for line in capsys.readouterr().out.splitlines()
+               if line.split()[:1] == ["3"])
+    assert row[5:9] == ["123456.5", "2", "0", "-"]
+
+
+def test_convert_from_geojson_is_refused_up_front_as_export_only(capsys, tmp_path):
+    geojson, out = tmp_path / "x.geojson", tmp_path / "y.waypoints"
+    assert main(["convert", str(_examples()[0]), str(geojson)]) == 0
+    capsys.readouterr()
+    assert main(["convert", str(geojson), str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: {geojson}: GeoJSON is export-only: convert from .waypoints or .plan"
+    assert not out.exists()
+
+
+def test_a_short_planned_home_position_is_reported_whole(capsys, tmp_path):
+    data = json.loads(_examples()[1].read_text())
+    data["mission"]["plannedHomePosition"] = [46.5, 6.5]
+    bad = tmp_path / "bad.plan"
+    bad.write_text(json.dumps(data))
+    assert main(["show", str(bad)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"error: {bad}: field 'mission.plannedHomePosition': expected 3 values (latitude, "
+        "longitude, altitude AMSL), got 2")
+
+
+@pytest.mark.parametrize("command", ["show", "convert"])
+def test_an_altitude_the_wire_cannot_carry_is_refused_at_load(capsys, tmp_path, command):
+    text = _examples()[0].read_text().replace("470.500000", "1e39")
+    bad, out = tmp_path / "big.waypoints", tmp_path / "big.plan"
+    bad.write_text(text)
+    argv = ["show", str(bad)] if command == "show" else ["convert", str(bad), str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"error: {bad}:6: field 'altitude': altitude 1e+39 does not fit the "
+                   "wire's float32 (|value| <= 3.402823e+38)")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("target", ["README.md/x.waypoints", "/proc/x/y.waypoints"])
+def test_convert_to_an_impossible_place_is_one_line(capsys, tmp_path, target):
+    if target.startswith("/proc") and not Path("/proc/self").exists():
+        pytest.skip("no /proc here")
+    (tmp_path / "README.md").write_text("x")
+    out = target if target.startswith("/") else str(tmp_path / target)
+    assert main(["convert", str(_examples()[0]), out]) == 2
+    err = capsys.readouterr().err.strip()
+    reason = "No such file or directory" if target.startswith("/proc") else "Not a directory"
+    assert err == f"error: {out}: cannot write here: {reason}"

@@ -1,5 +1,6 @@
 """Atomic writes: all or nothing, and ordinary permissions."""
 
+import errno
 import os
 import stat
 
@@ -55,3 +56,57 @@ def test_a_folder_in_place_of_the_file_is_bad_input(tmp_path):
     with pytest.raises(InputError, match="cannot write here"):
         write_text_atomic(tmp_path / "x.plan", "x")
     assert [p.name for p in tmp_path.iterdir()] == ["x.plan"]
+
+
+def test_below_a_file_is_bad_input_naming_the_file(tmp_path):
+    from gcs_planner.errors import InputError
+
+    (tmp_path / "README.md").write_text("x")
+    target = tmp_path / "README.md" / "x.waypoints"
+    with pytest.raises(InputError) as info:
+        write_text_atomic(target, "x")
+    assert str(info.value) == f"{target}: cannot write here: Not a directory"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
+def test_an_unwritable_system_location_is_bad_input(tmp_path):
+    from gcs_planner.errors import InputError
+
+    with pytest.raises(InputError) as info:
+        write_text_atomic("/proc/x/y.waypoints", "x")
+    assert str(info.value) == "/proc/x/y.waypoints: cannot write here: No such file or directory"
+
+
+def test_a_nul_in_the_name_is_bad_input(tmp_path):
+    from gcs_planner.errors import InputError
+
+    with pytest.raises(InputError, match="cannot write here: embedded null byte"):
+        write_text_atomic(tmp_path / "a\0b.plan", "x")
+
+
+@pytest.mark.parametrize(("code", "kind", "text"), [
+    (errno.EROFS, "InputError", "cannot write here: Read-only file system"),
+    (errno.EACCES, "InputError", "cannot write here: Permission denied"),
+    (errno.ENOSPC, "OperationError", "write: writing {target} failed: No space left on device"),
+    (errno.EDQUOT, "OperationError", "write: writing {target} failed: Disk quota exceeded"),
+    (errno.EIO, "OperationError", "write: writing {target} failed: Input/output error"),
+])
+def test_each_errno_is_one_line_naming_the_file_and_keeps_the_old_file(tmp_path, monkeypatch,
+                                                                      code, kind, text):
+    # The kernel's answer at the last step is simulated: a real full disk or read-only mount
+    # cannot be made in a test without root mounts.
+    from gcs_planner import errors
+
+    target = tmp_path / "m.plan"
+    target.write_text("old")
+
+    def fail(*args, **kwargs):
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(os, "replace" if kind == "InputError" else "fsync", fail)
+    with pytest.raises(getattr(errors, kind)) as info:
+        write_text_atomic(target, "new")
+    message = text.format(target=target)
+    assert str(info.value) == (message if kind == "OperationError" else f"{target}: {message}")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["m.plan"]

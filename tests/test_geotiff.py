@@ -209,3 +209,73 @@ def test_real_copernicus_point_tile_has_its_peak_at_the_stated_place():
     assert (float(lat), float(lon)) == pytest.approx((45.16691, 5.98714), abs=6e-6)
     assert dem.height(lat, lon) == 2854.0
     assert (dem.bounds.south, dem.bounds.west) == pytest.approx((45.000861, 5.000861), abs=1e-6)
+
+
+def _small_tiff(compress: bool) -> bytes:
+    dem = Dem(np.arange(20.0).reshape(4, 5), lat0=1.0, lon0=1.0, dlat=0.5, dlon=0.5)
+    return geotiff.geotiff_bytes(dem, compress=compress)
+
+
+def test_an_8_byte_tif_is_not_a_geotiff_naming_the_file(tmp_path):
+    path = tmp_path / "tiny.tif"
+    path.write_bytes(b"II*\x00\x08\x00\x00\x00")
+    with pytest.raises(InputError) as info:
+        read_geotiff(path)
+    assert str(info.value) == f"{path}: not a GeoTIFF: file too short (8 bytes)"
+
+
+def test_a_header_pointing_past_the_end_has_no_image(tmp_path):
+    path = tmp_path / "empty.tif"
+    path.write_bytes(b"II*\x00" + (4096).to_bytes(4, "little") + b"\x00" * 40)
+    with pytest.raises(InputError, match=r"empty.tif: not a GeoTIFF: no image in the file"):
+        read_geotiff(path)
+
+
+@pytest.mark.parametrize("compress", [True, False])
+def test_truncated_at_every_offset_only_input_errors_escape(tmp_path, compress):
+    data = _small_tiff(compress)
+    path = tmp_path / "cut.tif"
+    assert read_geotiff(_write(path, data)).heights.shape == (4, 5)
+    for n in range(len(data)):
+        with pytest.raises(InputError) as info:
+            read_geotiff(_write(path, data[:n]))
+        assert str(info.value).startswith(f"{path}: ") and "\n" not in str(info.value), n
+
+
+def test_random_byte_damage_gives_a_dem_or_an_input_error(tmp_path):
+    rng = np.random.default_rng(14)
+    data = _small_tiff(True)
+    path = tmp_path / "damaged.tif"
+    outcomes = {"dem": 0, "input": 0}
+    for _ in range(300):
+        damaged = bytearray(data)
+        for i in rng.integers(0, len(data), size=rng.integers(1, 4)):
+            damaged[i] = int(rng.integers(0, 256))
+        try:
+            read_geotiff(_write(path, bytes(damaged)))
+            outcomes["dem"] += 1
+        except InputError as err:
+            assert "\n" not in str(err)
+            outcomes["input"] += 1
+    assert outcomes["input"] > 0
+
+
+def test_a_raster_larger_than_the_cap_is_refused_before_decoding(tmp_path, monkeypatch):
+    monkeypatch.setattr(geotiff, "MAX_POSTS", 19)
+    path = _write(tmp_path / "big.tif", _small_tiff(False))
+    with pytest.raises(InputError, match=r"raster is 4 x 5 posts, more than the 19 this "
+                       "reader loads; crop it"):
+        read_geotiff(path)
+
+
+def test_tifffile_warnings_about_a_damaged_file_stay_off_the_log(tmp_path, caplog):
+    data = _small_tiff(False)
+    with pytest.raises(InputError, match="truncated or corrupt raster") as info:
+        read_geotiff(_write(tmp_path / "cut.tif", data[:250]))
+    assert "\n" not in str(info.value)
+    assert not [r for r in caplog.records if r.name.startswith("tifffile")]
+
+
+def _write(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path

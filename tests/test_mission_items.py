@@ -92,3 +92,49 @@ def test_command_table_agrees_with_pymavlink_has_location():
         assert bool(entry.has_location) == located, name
     assert command_name(31337) == "CMD_31337"
     assert has_location(31337, 3) and not has_location(31337, 2)
+
+
+def test_wire_float_is_the_float32_range_and_names_the_field():
+    from gcs_planner.mission.items import FLOAT32_MAX, wire_float
+
+    assert FLOAT32_MAX == 3.4028234663852886e38
+    assert wire_float("z", FLOAT32_MAX) == FLOAT32_MAX and wire_float("z", -FLOAT32_MAX)
+    assert math.isnan(wire_float("param4", math.nan, nan_ok=True))
+    for value in (3.41e38, -1e39, 1e300):
+        with pytest.raises(ItemValueError, match=r"does not fit the wire's float32 "
+                           r"\(\|value\| <= 3.402823e\+38\)") as info:
+            wire_float("param2", value)
+        assert info.value.field == "param2" and str(info.value).startswith("param2 ")
+    for value in (math.inf, -math.inf, math.nan):
+        with pytest.raises(ItemValueError, match="param1 must be finite here"):
+            wire_float("param1", value)
+    with pytest.raises(ItemValueError, match="z must be a number, got True"):
+        wire_float("z", True)
+
+
+def test_items_refuse_what_mission_item_int_cannot_pack():
+    os.environ.setdefault("MAVLINK20", "1")
+    from pymavlink.dialects.v20 import common as mavlink
+
+    with pytest.raises(ItemValueError, match="z 1e\\+39 does not fit") as info:
+        MissionItem(seq=0, frame=0, command=16, x=1, y=1, z=1e39)
+    assert info.value.field == "z"
+    with pytest.raises(ItemValueError, match="param3 1e\\+300 does not fit"):
+        MissionItem(seq=0, frame=2, command=178, param3=1e300)
+    # The largest accepted values do pack.
+    item = MissionItem(seq=0, frame=2, command=178, param1=3.4028235e38, x=2**31 - 1,
+                       z=-3.4028235e38)
+    mavlink.MAVLink_mission_item_int_message(1, 1, **item.to_int_fields()).pack(
+        mavlink.MAVLink(None))
+
+
+def test_wire_int32_rounds_and_refuses_outside_int32():
+    from gcs_planner.mission.items import wire_int32
+
+    assert wire_int32("x", 2147483646.6) == 2**31 - 1 and wire_int32("y", -2.5) == -2
+    for value in (2147483647.5, -2147483649.0, 1e300):
+        with pytest.raises(ItemValueError, match="x .* outside int32") as info:
+            wire_int32("x", value)
+        assert info.value.field == "x"
+    with pytest.raises(ItemValueError, match="y must be finite"):
+        wire_int32("y", math.nan)

@@ -152,3 +152,60 @@ def test_random_structural_edits_raise_only_input_error(data):
         doc["mission"]["plannedHomePosition"][data.draw(st.integers(0, 2))] = value
     with contextlib.suppress(InputError):
         parse_plan(json.dumps(doc))
+
+
+@pytest.mark.parametrize(("where", "value", "field", "text"), [
+    ((3, 0), 1e39, "mission.items[3].params[0]", "param1 1e+39 does not fit the wire's float32"),
+    ((3, 3), -1e300, "mission.items[3].params[3]", "param4 -1e+300 does not fit"),
+    ((3, 6), 1e39, "mission.items[3].params[6]", "z 1e+39 does not fit the wire's float32"),
+    ((3, 4), 1e300, "mission.items[3].params[4]", "latitude 1e+300 outside [-90, 90]"),
+    ((3, 5), 180.5, "mission.items[3].params[5]", "longitude 180.5 outside [-180, 180]"),
+    ((1, 4), 3e9, "mission.items[1].params[4]", "x 3e+09 outside int32"),
+    ((1, 5), -1e300, "mission.items[1].params[5]", "y -1e+300 outside int32"),
+    ((1, 4), 10**400, "mission.items[1].params[4]", "number too large (401 digits)"),
+    ((3, 1), 10**400, "mission.items[3].params[1]", "number too large (401 digits)"),
+])
+def test_numbers_the_wire_cannot_carry_name_their_json_path(where, value, field, text):
+    data = _plan()
+    index, param = where
+    data["mission"]["items"][index]["params"][param] = value
+    err = _bad(data)
+    assert err.field == field and text in str(err)
+
+
+def test_command_and_frame_outside_their_wire_types_are_refused():
+    data = _plan()
+    data["mission"]["items"][3]["command"] = 65536
+    assert "command 65536 outside [0, 65535]" in str(_bad(data))
+    data = _plan()
+    data["mission"]["items"][3]["frame"] = 256
+    assert _bad(data).field == "mission.items[3].frame"
+
+
+@pytest.mark.parametrize(("k", "value", "text"), [
+    (0, 91.0, "latitude 91.0 outside [-90, 90]"),
+    (1, -1e300, "longitude -1e+300 outside [-180, 180]"),
+    (2, 1e39, "altitude 1e+39 does not fit the wire's float32"),
+])
+def test_a_home_the_wire_cannot_carry_names_the_element(k, value, text):
+    data = _plan()
+    data["mission"]["plannedHomePosition"][k] = value
+    err = _bad(data)
+    assert err.field == f"mission.plannedHomePosition[{k}]" and text in str(err)
+
+
+def test_a_short_planned_home_position_says_what_is_expected():
+    err = _bad(_plan(plannedHomePosition=[46.5, 6.5]))
+    assert str(err) == ("bad.plan: field 'mission.plannedHomePosition': expected 3 values "
+                        "(latitude, longitude, altitude AMSL), got 2")
+
+
+def test_geojson_and_deep_nesting_are_refused_in_one_line():
+    from gcs_planner.mission.geojson import format_geojson
+
+    with pytest.raises(InputError) as info:
+        parse_plan(format_geojson(sample_mission()), path="m.json")
+    assert str(info.value) == "m.json: GeoJSON is export-only: convert from .waypoints or .plan"
+    with pytest.raises(InputError) as info:
+        parse_plan("[" * 100_000 + "]" * 100_000, path="deep.plan")
+    assert str(info.value) == "deep.plan: not valid JSON: nested too deeply"

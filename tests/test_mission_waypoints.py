@@ -142,6 +142,14 @@ def test_do_jump_targets_count_the_home_row():
     assert parse_waypoints(text).items[1].param1 == 0.0
 
 
+WIRE_HOME = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t46.5\t6.5\t400\t1\n"
+
+
+def _row(*, current="0", frame="3", command="16", p1="0", p4="0", lat="46.5", lon="6.5",
+         z="30", auto="1") -> str:
+    return "\t".join(["1", current, frame, command, p1, "0", "0", p4, lat, lon, z, auto])
+
+
 BAD = {
     "header": ("QGC WPL 999\n", 1, "header"),
     "11 fields": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\n", 2, "row"),
@@ -155,6 +163,27 @@ BAD = {
     "comma": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t46,5\t2\t3\t1\n", 2, "latitude"),
     "jump": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"
              "1\t0\t2\t177\t7\t1\t0\t0\t0\t0\t0\t1\n", 3, "param1"),
+    # Numbers the wire (MISSION_ITEM_INT: float32 params/z, int32 x/y, uint16 command,
+    # uint8 frame/current/autocontinue) cannot carry.
+    **{name: (WIRE_HOME + row + "\n", 3, field) for name, (row, field) in {
+        "z 1e39": (_row(z="1e39"), "altitude"),
+        "z -1e300": (_row(z="-1e300"), "altitude"),
+        "z 1e400 (inf)": (_row(z="1e400"), "altitude"),
+        "z nan": (_row(z="nan"), "altitude"),
+        "param1 1e39": (_row(p1="1e39"), "param1"),
+        "param4 -1e300": (_row(p4="-1e300"), "param4"),
+        "lat 1e300": (_row(lat="1e300"), "latitude"),
+        "lon -181": (_row(lon="-181"), "longitude"),
+        "raw x 3e9": (_row(command="178", frame="2", lat="3e9"), "latitude"),
+        "raw y inf": (_row(command="178", frame="2", lon="1e999"), "longitude"),
+        "command 65536": (_row(command="65536"), "command"),
+        "frame 256": (_row(frame="256"), "frame"),
+        "current 2": (_row(current="2"), "current"),
+        "current -1": (_row(current="-1"), "current"),
+        "autocontinue 256": (_row(auto="256"), "autocontinue"),
+    }.items()},
+    "home alt 1e39": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t1e39\t1\n", 2,
+                      "altitude"),
 }
 
 
@@ -167,6 +196,28 @@ def test_bad_input_names_file_line_and_field(case):
     assert (err.path, err.line, err.field) == ("bad.waypoints", line, field)
     assert str(err).startswith(f"bad.waypoints:{line}: field '{field}': ")
     assert "\n" not in str(err)
+
+
+def test_out_of_range_numbers_say_what_the_wire_carries():
+    def message(text: str) -> str:
+        with pytest.raises(InputError) as info:
+            parse_waypoints(text, path="x.waypoints")
+        return str(info.value)
+
+    assert message(WIRE_HOME + _row(z="1e39")) == (
+        "x.waypoints:3: field 'altitude': altitude 1e+39 does not fit the wire's float32 "
+        "(|value| <= 3.402823e+38)")
+    assert message(WIRE_HOME + _row(p1="1e300")) == (
+        "x.waypoints:3: field 'param1': param1 1e+300 does not fit the wire's float32 "
+        "(|value| <= 3.402823e+38)")
+    assert message(WIRE_HOME + _row(command="178", frame="2", lat="3e9")) == (
+        "x.waypoints:3: field 'latitude': latitude 3e+09 outside int32 [-2147483648, "
+        "2147483647] (a raw param of a command without a position)")
+    assert message(WIRE_HOME + _row(command="70000")).endswith(
+        "field 'command': command 70000 outside [0, 65535]")
+    # The largest float32 itself is fine.
+    big = parse_waypoints(WIRE_HOME + _row(z="3.4028234e38"))
+    assert big.items[0].z == 3.4028234e38
 
 
 def _mission_strategy(nan: bool) -> st.SearchStrategy[Mission]:

@@ -86,3 +86,31 @@ def test_dem_vertical_error_adds_to_the_required_clearance(tmp_path):
                                  "[constraints]\nclearance_m = 30\n"))
     assert request.vertical_error_m == 16.0 and request.required_clearance_m == 46.0
     assert load_request(write(tmp_path, ROUTE)).required_clearance_m == 30.0
+
+
+@pytest.mark.parametrize("nested", ["[" * 100_000 + "]" * 100_000,
+                                    "{ b = " * 100_000 + "1" + " }" * 100_000])
+def test_deeply_nested_toml_is_bad_input_naming_the_file(tmp_path, nested):
+    path = write(tmp_path, ROUTE + "[planner]\n" + "a = " + nested + "\n")
+    with pytest.raises(InputError) as info:
+        load_request(path)
+    assert str(info.value) == f"{path}: not valid TOML: nested too deeply"
+
+
+@pytest.mark.parametrize("text, field, message", [
+    (ROUTE + "[mission]\ntakeoff_alt_m = 1e39\n", "mission.takeoff_alt_m",
+     "takeoff_alt_m 1e+39 does not fit the wire's float32"),
+    (ROUTE + "[mission]\nspeed_m_s = 1e300\n", "mission.speed_m_s",
+     "speed_m_s 1e+300 does not fit the wire's float32"),
+    (ROUTE + "[mission]\nacceptance_radius_m = 4e38\n", "mission.acceptance_radius_m",
+     "acceptance_radius_m 4e+38 does not fit"),
+    ("[route]\nstart = { lat = 46.05, lon = -29.95, alt_m = -1e39 }\n"
+     "goal = { lat = 46.10, lon = -29.90 }\n", "route.start.alt_m", "alt_m -1e+39 does not fit"),
+])
+def test_mission_numbers_the_wire_cannot_carry_are_refused_at_the_door(tmp_path, text, field,
+                                                                        message):
+    path = write(tmp_path, text)
+    with pytest.raises(InputError) as info:
+        load_request(path)
+    assert info.value.field == field and message in str(info.value)
+    assert str(info.value).startswith(f"{path}: field '{field}': ")

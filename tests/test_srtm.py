@@ -113,3 +113,29 @@ def test_real_n44w072_matches_srtm_py_expectations():
     assert 801.0 <= dem.height(44.1756325, -71.5965699) <= 814.0
     assert dem.height(44.1756325, -71.5965699) == pytest.approx(804.6, abs=0.05)
     assert np.nanmax(dem.heights) == 1908.0 and dem.void_count == 0
+
+
+def _zipped_tile(heights: np.ndarray) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("N44W072.hgt", hgt_bytes(heights))
+    return buffer.getvalue()
+
+
+def test_damaged_deflate_data_in_a_zip_is_an_input_error_naming_it(tmp_path):
+    data = bytearray(_zipped_tile(np.random.default_rng(3).integers(0, 3000, (1201, 1201))))
+    path = tmp_path / "N44W072.hgt.zip"
+    start = 30 + len("N44W072.hgt")  # the member's compressed data follows its local header
+    messages = set()
+    for offset in range(start, start + 4000, 97):  # bytes inside the Deflate stream
+        damaged = bytearray(data)
+        damaged[offset] ^= 0xFF
+        path.write_bytes(bytes(damaged))
+        with pytest.raises(InputError) as info:
+            read_hgt(path)
+        assert str(info.value).startswith(f"{path}: cannot read zip archive: ")
+        messages.add(str(info.value).split(": ")[2][:11])
+    assert "Error -3 wh" in messages  # zlib's own error, which used to escape
+

@@ -58,7 +58,7 @@ def test_missing_path_unknown_format_and_empty_folder_are_input_errors(tmp_path)
 def test_two_files_for_one_cell_are_refused_naming_them(tmp_path):
     hgt = write_hgt(level(10), tmp_path, 44, -72)
     write_npz(load_dem(hgt), tmp_path / "copy.npz")
-    with pytest.raises(InputError, match="both cover N44W072"):
+    with pytest.raises(InputError, match=f"covers cell N44W072, as does {hgt}"):
         load_dem(tmp_path)
 
 
@@ -67,3 +67,15 @@ def test_bad_tile_in_a_folder_names_that_tile(tmp_path):
     (tmp_path / "N44W071.hgt").write_bytes(b"\0" * 100)
     with pytest.raises(InputError, match="N44W071.hgt: not an SRTM tile"):
         load_dem(tmp_path)
+
+
+def test_an_hgt_and_a_tiff_for_one_cell_are_refused_naming_both_not_a_third(tmp_path):
+    hgt = write_hgt(level(10), tmp_path, 43, 6)
+    write_geotiff(load_dem(hgt), tmp_path / "N43E006.tiff")
+    write_hgt(level(20), tmp_path, 44, -72)  # sorts last: must not be the one named
+    with pytest.raises(InputError) as info:
+        load_dem(tmp_path)
+    assert str(info.value) == (
+        f"{tmp_path / 'N43E006.tiff'}: covers cell N43E006, as does {hgt}; keep one tile per "
+        "1-degree cell (move one of them out)")
+    assert info.value.path == str(tmp_path / "N43E006.tiff")

@@ -55,8 +55,9 @@ def register(subparsers: Any) -> None:
     check.add_argument("--json", action="store_true",
                        help="print the verdict and per-leg clearance as JSON")
     check.set_defaults(func=run_check)
-    convert = subparsers.add_parser("convert", help="convert between .waypoints, .plan and "
-                                    ".geojson (by suffix)")
+    convert = subparsers.add_parser("convert", help="convert a .waypoints/.plan file to "
+                                    ".waypoints, .plan or .geojson (by suffix; GeoJSON is "
+                                    "export-only)")
     convert.add_argument("input", type=Path)
     convert.add_argument("output", type=Path)
     convert.add_argument("--dem", type=Path, help="DEM for AGL in a GeoJSON export")
@@ -87,6 +88,11 @@ def _fmt(value: float, digits: int = 1) -> str:
     return "-" if math.isnan(value) else f"{value:.{digits}f}"
 
 
+def _param(value: float) -> str:
+    """param1..4 as the item holds them, shortest exact-enough form; NaN ("unchanged") as -."""
+    return "-" if math.isnan(value) else f"{value:.7g}"
+
+
 def _num(value: float) -> float | None:
     return None if math.isnan(value) else value
 
@@ -114,15 +120,17 @@ def _item_heights(item: Any, mission: Mission, terrain: Any) -> tuple[float, flo
 
 def mission_table(mission: Mission, *, terrain: Any = None, title: str = "") -> Table:
     """A rich table of the items as the vehicle numbers them (ArduPilot: home at seq 0),
-    with AMSL, and given ``terrain`` the AGL of each item and the minimum clearance of the
-    leg that ends there.
+    with param1..param4 (``p1..p4``, NaN as -), AMSL, and given ``terrain`` the AGL of each
+    item and the minimum clearance of the leg that ends there.
     """
     legs = _leg_by_seq(*mission_clearance(mission, terrain)) if terrain is not None else {}
     table = Table(title=title or None, box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1),
                   pad_edge=False)
-    for name in ("seq", "command", "frame", "lat", "lon", "alt", "AMSL"):
-        left = name in ("command", "frame")
-        table.add_column(name, justify="left" if left else "right", no_wrap=True)
+    for name in ("seq", "command", "frame", "p1..p4", "lat", "lon", "alt", "AMSL"):
+        left = name in ("command", "frame", "p1..p4")
+        # On a narrow terminal only the command name folds; numbers are never cut.
+        table.add_column(name, justify="left" if left else "right", no_wrap=name != "command",
+                         overflow="fold")
     if terrain is not None:
         table.add_column("AGL", justify="right")
         table.add_column("leg min clr", justify="right")
@@ -130,7 +138,8 @@ def mission_table(mission: Mission, *, terrain: Any = None, title: str = "") -> 
     home = mission.home
     if offset:
         lat, lon, alt = (home.lat_deg, home.lon_deg, home.alt_amsl_m) if home else (0, 0, 0)
-        row = ["0", "HOME", _frame_label(0), f"{lat:.7f}", f"{lon:.7f}", f"{alt:.2f}", f"{alt:.1f}"]
+        row = ["0", "HOME", _frame_label(0), "", f"{lat:.7f}", f"{lon:.7f}", f"{alt:.2f}",
+               f"{alt:.1f}"]
         table.add_row(*row, *(["", ""] if terrain is not None else []))
     for item in mission.items:
         table.add_row(*_item_row(item, mission, terrain, legs, offset))
@@ -143,7 +152,8 @@ def _item_row(item: Any, mission: Mission, terrain: Any, legs: dict[int, float],
     pos = ["", "", "", ""]
     if item.positional:
         pos = [f"{item.lat_deg:.7f}", f"{item.lon_deg:.7f}", f"{item.z:.2f}", _fmt(amsl)]
-    row = [str(item.seq + offset), command_name(item.command), _frame_label(item.frame), *pos]
+    row = [str(item.seq + offset), command_name(item.command), _frame_label(item.frame),
+           " ".join(_param(p) for p in item.params), *pos]
     if terrain is not None:
         leg = legs.get(item.seq)
         row += [_fmt(agl) if item.positional else "", "" if leg is None else _fmt(leg)]

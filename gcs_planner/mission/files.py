@@ -8,7 +8,7 @@ from pathlib import Path
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission.builder import HeightSource
-from gcs_planner.mission.geojson import save_geojson
+from gcs_planner.mission.geojson import EXPORT_ONLY, save_geojson
 from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.plan import load_plan, save_plan
 from gcs_planner.mission.waypoints import load_waypoints, save_waypoints
@@ -16,8 +16,9 @@ from gcs_planner.mission.waypoints import load_waypoints, save_waypoints
 __all__ = ["READ_SUFFIXES", "WRITE_SUFFIXES", "load_mission", "save_mission"]
 
 _WAYPOINTS = (".waypoints", ".txt", ".mission")
+_GEOJSON = (".geojson",)  # export only: see mission.geojson
 READ_SUFFIXES = (*_WAYPOINTS, ".plan")
-WRITE_SUFFIXES = (*READ_SUFFIXES, ".geojson")
+WRITE_SUFFIXES = (*READ_SUFFIXES, *_GEOJSON)
 
 
 def _is_plan(path: Path) -> bool:
@@ -35,12 +36,16 @@ def _is_plan(path: Path) -> bool:
 
 
 def load_mission(path: str | os.PathLike[str], *, firmware: Firmware | None = None) -> Mission:
-    """Read a .waypoints or .plan file.
+    """Read a .waypoints or .plan file (any other name is read as a .plan if it holds JSON).
+
+    GeoJSON, by suffix or by content, is refused: it is export-only (``geojson.EXPORT_ONLY``).
 
     ``firmware`` sets the profile: a .waypoints file does not record one (default
     ArduPilot, whose convention the format follows); for a .plan it overrides firmwareType.
     """
     p = Path(path)
+    if p.suffix.lower() in _GEOJSON:
+        raise InputError(EXPORT_ONLY, path=str(p))
     if _is_plan(p):
         mission = load_plan(p)
         if firmware is not None and firmware != mission.firmware:
@@ -60,7 +65,7 @@ def save_mission(mission: Mission, path: str | os.PathLike[str], *,
         save_plan(mission, p)
     elif suffix in _WAYPOINTS:
         save_waypoints(mission, p)
-    elif suffix == ".geojson":
+    elif suffix in _GEOJSON:
         save_geojson(mission, p, terrain)
     else:
         raise InputError(f"unknown mission format {suffix or '(none)'!r}; expected one of "

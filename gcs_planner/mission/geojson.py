@@ -5,6 +5,10 @@ ellipsoid, and ours are AMSL (tens of metres apart, the geoid offset), so height
 properties instead: the LineString has per-vertex ``alt_amsl_m`` and ``agl_m`` arrays, each
 Point its ``alt_amsl_m`` and ``agl_m`` (AGL null without a DEM or over a void). ``seq`` is the
 wire seq (ArduPilot: home is 0, items from 1).
+
+Export only: only positional items become Points, so items without a position (speed changes,
+RTL, jumps), the firmware, autocontinue and the .plan header are not in the file, and a
+mission read back from it would not be the mission written. Readers refuse it (``EXPORT_ONLY``).
 """
 
 from __future__ import annotations
@@ -24,7 +28,10 @@ from gcs_planner.mission.model import Mission
 from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.mission.track import flight_track, item_alt_amsl
 
-__all__ = ["mission_to_geojson", "format_geojson", "save_geojson"]
+__all__ = ["mission_to_geojson", "format_geojson", "save_geojson", "EXPORT_ONLY"]
+
+EXPORT_ONLY = "GeoJSON is export-only: convert from .waypoints or .plan"
+"""The error for a GeoJSON file given where a mission is read."""
 
 
 def _num(value: float) -> float | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -15,10 +16,13 @@ from gcs_planner.mission.commands import (
 
 __all__ = [
     "MissionItem", "ItemValueError", "NAN_ALLOWED", "INT_FIELDS",
-    "lat_to_e7", "lon_to_e7", "e7_to_deg", "sanitize_params",
+    "lat_to_e7", "lon_to_e7", "e7_to_deg", "sanitize_params", "wire_float", "wire_int32",
+    "FLOAT32_MAX",
 ]
 
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+FLOAT32_MAX = struct.unpack("<f", b"\xff\xff\x7f\x7f")[0]
+"""Largest finite float32, 3.4028234663852886e38: MISSION_ITEM_INT's params and z are float32."""
 # (command -> 1-based param numbers that may be NaN): ArduPilot's AP_Mission accepts NaN only
 # in these slots and answers INVALID_PARAMn elsewhere (NOTES 2.3); PX4 accepts at least these.
 NAN_ALLOWED: dict[int, frozenset[int]] = {
@@ -81,13 +85,38 @@ def _check_int(field: str, value: object, low: int, high: int) -> int:
     return value
 
 
-def _check_float(field: str, value: object, nan_ok: bool) -> float:
+def wire_float(field: str, value: object, *, nan_ok: bool = False) -> float:
+    """``value`` as a float the wire's float32 fields carry: finite (NaN only if ``nan_ok``)
+    and within float32 range (``FLOAT32_MAX``, about 3.4e38).
+
+    The one range rule for param1..param4 and z of every item, for the home altitude and for
+    any request number that ends up in an item; a double beyond it would overflow when packed.
+    Raises ItemValueError naming ``field``.
+    """
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ItemValueError(field, f"{field} must be a number, got {value!r}")
-    value = float(value)
+        raise ItemValueError(field, f"{field} must be a number, got {value!r:.40}")
+    try:
+        value = float(value)
+        struct.pack("<f", value)  # exactly what packing MISSION_ITEM_INT does
+    except OverflowError:
+        raise ItemValueError(field, f"{field} {value:.6g} does not fit the wire's float32 "
+                             f"(|value| <= {FLOAT32_MAX:.7g})") from None
     if math.isinf(value) or (math.isnan(value) and not nan_ok):
         raise ItemValueError(field, f"{field} must be finite here, got {value}")
     return value
+
+
+def wire_int32(field: str, value: float) -> int:
+    """A raw param5/param6 (x/y of an item without a position) rounded to the int32 that
+    MISSION_ITEM_INT carries; raises ItemValueError naming ``field`` if it is not finite or
+    outside int32."""
+    if not math.isfinite(value):
+        raise ItemValueError(field, f"{field} must be finite, got {value}")
+    rounded = round(value)
+    if not INT32_MIN <= rounded <= INT32_MAX:
+        raise ItemValueError(field, f"{field} {value:.6g} outside int32 [{INT32_MIN}, "
+                             f"{INT32_MAX}] (a raw param of a command without a position)")
+    return rounded
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,8 +155,9 @@ class MissionItem:
         allowed = NAN_ALLOWED.get(self.command, frozenset())
         for i in range(1, 5):
             name = f"param{i}"
-            object.__setattr__(self, name, _check_float(name, getattr(self, name), i in allowed))
-        object.__setattr__(self, "z", _check_float("z", self.z, False))
+            object.__setattr__(self, name, wire_float(name, getattr(self, name),
+                                                      nan_ok=i in allowed))
+        object.__setattr__(self, "z", wire_float("z", self.z))
         self._check_xy()
 
     def _check_xy(self) -> None:

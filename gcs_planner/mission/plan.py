@@ -11,12 +11,15 @@ from typing import Any
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.mission.commands import DO_JUMP, canonical_frame, has_location
+from gcs_planner.mission.geojson import EXPORT_ONLY as GEOJSON_EXPORT_ONLY
 from gcs_planner.mission.items import (
     ItemValueError,
     MissionItem,
     lat_to_e7,
     lon_to_e7,
     sanitize_params,
+    wire_float,
+    wire_int32,
 )
 from gcs_planner.mission.model import Firmware, Home, Mission
 
@@ -26,6 +29,7 @@ __all__ = ["plan_to_dict", "dict_to_plan", "format_plan", "parse_plan", "save_pl
 # MAV_FRAME -> QGC AltitudeMode (QGroundControlQmlGlobal.h): 1 Relative, 2 Absolute, 4 Terrain.
 _ALT_MODE = {3: 1, 0: 2, 10: 4}
 _FIRMWARE_TYPES = {3: Firmware.ARDUPILOT, 12: Firmware.PX4, 0: Firmware.GENERIC}
+_GEOJSON_TYPES = ("FeatureCollection", "Feature")
 
 
 def _json_num(value: float) -> float | None:
@@ -109,12 +113,17 @@ class _Doc:
             return math.nan
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(jpath, f"expected a number, got {value!r:.40}")
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # a JSON integer beyond any double, e.g. 1 followed by 400 zeros
+            raise self.fail(jpath, f"number too large ({len(str(abs(value)))} digits)") from None
 
 
 def _header(doc: _Doc, data: Any) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise doc.fail("$", "expected a JSON object")
+    if "fileType" not in data and data.get("type") in _GEOJSON_TYPES:
+        raise InputError(GEOJSON_EXPORT_ONLY, path=doc.where)
     if doc.get(data, "fileType", "", str) != "Plan":
         raise doc.fail("fileType", f"expected 'Plan', got {data['fileType']!r:.40}")
     if doc.get(data, "version", "", int) != 1:
@@ -129,12 +138,19 @@ def _home(doc: _Doc, mission: dict[str, Any]) -> Home:
     jpath = "mission.plannedHomePosition"
     raw = doc.get(mission, "plannedHomePosition", "mission", list)
     if len(raw) != 3:
-        raise doc.fail(jpath, f"expected [lat, lon, alt_amsl], got {len(raw)} values")
+        # No square brackets: rich, which prints the CLI's errors, reads "[lat, ...]" as markup.
+        raise doc.fail(jpath, f"expected 3 values (latitude, longitude, altitude AMSL), got "
+                       f"{len(raw)}")
     lat, lon, alt = (doc.number(v, f"{jpath}[{k}]", null_ok=k == 2) for k, v in enumerate(raw))
-    try:
-        return Home(lat_to_e7(lat), lon_to_e7(lon), 0.0 if math.isnan(alt) else alt)
-    except ItemValueError as err:
-        raise doc.fail(jpath, str(err)) from None
+    checks = (lambda: lat_to_e7(lat), lambda: lon_to_e7(lon),
+              lambda: wire_float("altitude", 0.0 if math.isnan(alt) else alt))
+    values = []
+    for k, check in enumerate(checks):
+        try:
+            values.append(check())
+        except ItemValueError as err:
+            raise doc.fail(f"{jpath}[{k}]", str(err)) from None
+    return Home(*values)
 
 
 _ITEM_FIELD = {"x": "params[4]", "y": "params[5]", "latitude": "params[4]",
@@ -166,13 +182,13 @@ def _item(doc: _Doc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionI
         if has_location(command, frame):
             x, y, z = lat_to_e7(p[4]), lon_to_e7(p[5]), p[6]
         else:  # raw param5..7; null (NaN) cannot travel in MISSION_ITEM_INT's int32 x/y
-            x, y = (0 if math.isnan(v) else round(v) for v in p[4:6])
+            x, y = (0 if math.isnan(v) else wire_int32(name, v)
+                    for name, v in (("x", p[4]), ("y", p[5])))
             z = 0.0 if math.isnan(p[6]) else p[6]
         return MissionItem(index, frame, command, 0, auto,
                            *sanitize_params(command, tuple(p[:4])), x, y, z)
-    except (ItemValueError, OverflowError) as err:
-        name = getattr(err, "field", "params")
-        field = _ITEM_FIELD.get(name, name)
+    except ItemValueError as err:
+        field = _ITEM_FIELD.get(err.field, err.field)
         raise doc.fail(f"{jpath}.{field}", str(err)) from None
 
 
@@ -224,7 +240,9 @@ def parse_plan(text: str, *, path: str = "<plan>") -> Mission:
         data = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as err:
         raise InputError(f"not valid JSON: {err.msg}", path=path, line=err.lineno) from None
-    except (ValueError, RecursionError) as err:
+    except RecursionError:
+        raise InputError("not valid JSON: nested too deeply", path=path) from None
+    except ValueError as err:
         raise InputError(f"not valid JSON: {err}", path=path) from None
     return dict_to_plan(data, path=path)
 

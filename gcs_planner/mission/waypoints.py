@@ -18,6 +18,8 @@ from gcs_planner.mission.items import (
     lat_to_e7,
     lon_to_e7,
     sanitize_params,
+    wire_float,
+    wire_int32,
 )
 from gcs_planner.mission.model import Firmware, Home, Mission
 
@@ -126,17 +128,16 @@ def _home(row: _Row, where: str) -> Home:
                          path=where, line=row.line, field="command")
     lat, lon, alt = row.floats[4:7]
     try:
-        return Home(lat_to_e7(lat), lon_to_e7(lon), alt)
+        return Home(lat_to_e7(lat), lon_to_e7(lon), wire_float("altitude", alt))
     except ItemValueError as err:
         raise InputError(str(err), path=where, line=row.line, field=err.field) from None
 
 
 def _raw_int(value: float, field: str) -> int:
-    if not math.isfinite(value):
-        raise ItemValueError(field, f"{field} must be finite, got {value}")
-    if not value.is_integer():
+    rounded = wire_int32(field, value)
+    if rounded != value:
         logger.debug("%s %r rounded: MISSION_ITEM_INT carries it as int32", field, value)
-    return round(value)
+    return rounded
 
 
 def _item(row: _Row, seq: int, jump_offset: int) -> MissionItem:
@@ -172,8 +173,11 @@ def parse_waypoints(text: str, *, path: str = "<text>",
         try:
             items.append(_item(row, seq, offset))
         except ItemValueError as err:
-            raise InputError(str(err), path=path, line=row.line,
-                             field=_FIELD_COLUMN.get(err.field, err.field)) from None
+            column = _FIELD_COLUMN.get(err.field, err.field)
+            message = str(err)
+            if message.startswith(f"{err.field} "):  # "z 1e+39 ..." -> "altitude 1e+39 ..."
+                message = column + message[len(err.field):]
+            raise InputError(message, path=path, line=row.line, field=column) from None
     try:
         return Mission(tuple(items), home, firmware)
     except ItemValueError as err:

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import importlib.util
 import io
+import logging
 import math
 import os
 import re
+import struct
 import zlib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,13 +23,17 @@ from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_bytes_atomic
 from gcs_planner.terrain.dem import Dem
 
-__all__ = ["read_geotiff", "write_geotiff", "geotiff_bytes"]
+__all__ = ["read_geotiff", "write_geotiff", "geotiff_bytes", "MAX_POSTS"]
 
 # Codecs tifffile decodes without imagecodecs: none, PackBits, Deflate (both tag values).
 _BUILTIN_CODECS = {1, 8, 32773, 32946}
 _EPSG_WGS84, _DEGREE, _GEOGRAPHIC, _PROJECTED, _PIXEL_IS_POINT = 4326, 9102, 2, 1, 2
 _VERTICAL_EPSG = {5773: "EGM96 geoid", 3855: "EGM2008 geoid", 5714: "MSL height"}
 _DTED_DATUM = {"E96": "EGM96 geoid", "E08": "EGM2008 geoid", "MSL": "MSL height"}
+_MIN_TIFF_BYTES = 8 + 2 + 12 + 4  # header, then an IFD of one tag: no image fits in less
+_TIFF_MAGIC = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")  # classic and BigTIFF
+MAX_POSTS = 200_000_000
+"""Largest raster ``read_geotiff`` loads (1.6 GB as float64; SRTM1 is 13 million posts)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,6 +43,22 @@ class _Georef:
     dlat: float
     dlon: float
     flip_rows: bool  # raster stored south-up (negative ScaleY)
+
+
+@contextmanager
+def _tifffile_warnings(sink: list[str]) -> Iterator[None]:
+    """Collect (and keep off the console) what tifffile logs while it reads a damaged file."""
+
+    def keep(record: logging.LogRecord) -> bool:
+        sink.append(record.getMessage()[:120])
+        return False
+
+    tiff_logger = logging.getLogger("tifffile")
+    tiff_logger.addFilter(keep)
+    try:
+        yield
+    finally:
+        tiff_logger.removeFilter(keep)
 
 
 def _have_imagecodecs() -> bool:
@@ -96,19 +120,36 @@ def _vertical_datum(geo: dict[str, Any], page: tifffile.TiffPage) -> str:
     return "unknown (assumed AMSL)"
 
 
-def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
+def _check_raster(page: tifffile.TiffPage, path: Path, file_size: int) -> None:
+    """Refuse, before decoding, rasters that are not one band of >= 2x2 posts, that would not
+    fit in memory, or whose strips or tiles reach past the end of the file."""
     if page.samplesperpixel != 1 or page.ndim != 2:
         raise InputError(f"expected one band of heights, got shape {page.shape}", path=path)
-    codec = int(page.compression)
-    if codec not in _BUILTIN_CODECS and not _have_imagecodecs():
-        name = getattr(page.compression, "name", str(codec))
+    rows, cols = page.shape
+    if rows < 2 or cols < 2:
+        raise InputError(f"raster is {rows} x {cols} posts; a DEM needs at least 2 x 2",
+                         path=path)
+    if rows * cols > MAX_POSTS:
+        raise InputError(f"raster is {rows} x {cols} posts, more than the {MAX_POSTS:,} this "
+                         "reader loads; crop it to the area flown (e.g. gdal_translate "
+                         "-projwin)", path=path)
+    ends = [o + n for o, n in zip(page.dataoffsets, page.databytecounts, strict=False)]
+    if not ends or max(ends) > file_size:
+        raise InputError("truncated or corrupt raster: its data would end past the file's "
+                         f"{file_size} bytes", path=path)
+
+
+def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
+    codec = page.compression
+    if int(codec) not in _BUILTIN_CODECS and not _have_imagecodecs():
+        name = getattr(codec, "name", str(codec))
         raise InputError(
             f"{name}-compressed GeoTIFF needs imagecodecs: "
             "pip install 'gcs-planner[compression]'",
             path=path,
         )
     try:
-        return page.asarray()
+        raw = page.asarray()
     except ImportError as err:
         raise InputError(f"cannot decode raster: {err}", path=path) from None
     except (zlib.error, ValueError, KeyError, EOFError, RuntimeError) as err:
@@ -116,6 +157,10 @@ def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
         # codec (zlib.error, imagecodecs' RuntimeError subclasses) or the reader fails.
         raise InputError(f"truncated or corrupt raster, cannot decode it: {err}",
                          path=path) from None
+    if raw.shape != page.shape:
+        raise InputError(f"corrupt raster: decoded {raw.shape}, the header says {page.shape}",
+                         path=path)
+    return raw
 
 
 def read_geotiff(path: str | os.PathLike[str]) -> Dem:
@@ -132,16 +177,35 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem:
         truncated or corrupt.
     """
     p = Path(path)
+    warnings: list[str] = []
     try:
-        with tifffile.TiffFile(p) as tif:
+        size = p.stat().st_size
+        with p.open("rb") as handle:
+            magic = handle.read(4)
+        if not any(magic.startswith(m[:len(magic)]) for m in _TIFF_MAGIC) or not magic:
+            raise InputError(f"not a TIFF file: starts with {magic!r}", path=p)
+        if size < _MIN_TIFF_BYTES:
+            raise InputError(f"not a GeoTIFF: file too short ({size} bytes)", path=p)
+        with _tifffile_warnings(warnings), tifffile.TiffFile(p) as tif:
+            if not tif.pages:
+                raise InputError("not a GeoTIFF: no image in the file (truncated?)", path=p)
             page = tif.pages.first
+            _check_raster(page, p, size)
             geo = tif.geotiff_metadata
             ref = _georeference(geo, p)
             raw = _read_pixels(page, p)
             nodata = page.nodata
             datum = _vertical_datum(geo, page)  # type: ignore[arg-type]
-    except tifffile.TiffFileError as err:
-        raise InputError(f"not a TIFF file: {err}", path=p) from None
+    except InputError as err:
+        if warnings and "truncated" not in err.message:
+            # tifffile skipped parts of a damaged file: say so, not just what is missing.
+            raise InputError(f"{err.message} (damaged or truncated TIFF: {warnings[0]})",
+                             path=p) from None
+        raise
+    except (tifffile.TiffFileError, struct.error, TypeError, ValueError) as err:
+        # A damaged header or IFD: tifffile's parser fails in its own terms (an unpack past
+        # the end, a tag value of the wrong shape).
+        raise InputError(f"not a TIFF file or damaged: {err}", path=p) from None
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror or err}", path=p) from None
     heights = raw.astype(np.float64)
@@ -152,8 +216,11 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem:
         heights = heights[::-1]
         lat0 = ref.lat0 + (heights.shape[0] - 1) * ref.dlat
     arcsec = f'{ref.dlat * 3600:.4g}" x {ref.dlon * 3600:.4g}"'
-    return Dem(heights, lat0=lat0, lon0=ref.lon0, dlat=ref.dlat, dlon=ref.dlon,
-               source=str(p), resolution=f"{arcsec} GeoTIFF", vertical_datum=datum)
+    try:
+        return Dem(heights, lat0=lat0, lon0=ref.lon0, dlat=ref.dlat, dlon=ref.dlon,
+                   source=str(p), resolution=f"{arcsec} GeoTIFF", vertical_datum=datum)
+    except ValueError as err:  # e.g. a tiepoint off the globe
+        raise InputError(f"not a usable DEM: {err}", path=p) from None
 
 
 def _geokeys(pixel_is_point: bool, vertical_epsg: int | None) -> list[int]:

@@ -7,7 +7,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from gcs_planner.errors import InputError
-from gcs_planner.terrain.dem import Dem, TileSet
+from gcs_planner.terrain.dem import Dem, TileSet, tile_name
 from gcs_planner.terrain.geotiff import read_geotiff
 from gcs_planner.terrain.npz import read_npz
 from gcs_planner.terrain.srtm import read_hgt
@@ -47,27 +47,42 @@ def _load_file(path: Path) -> Dem:
     return _READERS[suffix](path)
 
 
+def _cell(dem: Dem) -> tuple[int, int]:
+    return TileSet((dem,)).keys[0]  # the cell TileSet files the tile under
+
+
 def load_tiles(paths: Iterable[str | os.PathLike[str]]) -> TileSet:
     """Load several tile files as one :class:`TileSet`.
+
+    One tile per 1-degree cell: two files for one cell (``N43E006.hgt`` beside
+    ``N43E006.tiff``, or any two DEMs centred in the same cell) are refused naming both, as
+    nothing says which the user meant to fly on (they may differ in source, resolution or
+    datum); move one of them out.
 
     Raises
     ------
     InputError
         If a file cannot be read, none is given, or two tiles cover the same 1-degree cell.
     """
-    dems = [_load_file(Path(p)) for p in paths]
+    files = [Path(p) for p in paths]
+    dems = [_load_file(f) for f in files]
     if not dems:
         raise InputError("no DEM tiles given")
-    try:
-        return TileSet(tuple(dems))
-    except ValueError as err:
-        raise InputError(str(err), path=dems[-1].source) from None
+    seen: dict[tuple[int, int], Path] = {}
+    for file, dem in zip(files, dems, strict=True):  # name files: a .npz keeps its own source
+        cell = _cell(dem)
+        if cell in seen:
+            raise InputError(f"covers cell {tile_name(*cell)}, as does {seen[cell]}; keep one "
+                             "tile per 1-degree cell (move one of them out)", path=file)
+        seen[cell] = file
+    return TileSet(tuple(dems))
 
 
 def load_dem(path: str | os.PathLike[str]) -> Dem | TileSet:
     """Read a DEM file (``.hgt``, ``.hgt.zip``, ``.tif``/``.tiff``, ``.npz``) or a folder.
 
-    A folder becomes a :class:`TileSet` of every DEM file directly inside it (sorted by name).
+    A folder becomes a :class:`TileSet` of every DEM file directly inside it (sorted by name),
+    one tile per 1-degree cell (see :func:`load_tiles`).
 
     Raises
     ------

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import re
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -62,9 +63,13 @@ def _read_payload(path: Path) -> tuple[bytes, str]:
                     raise InputError(
                         f"zip must hold exactly one .hgt file, found {len(members)}", path=path
                     )
+                # Size from the directory first: a wrong one is refused before inflating it.
+                _side(archive.getinfo(members[0]).file_size, path)
                 return archive.read(members[0]), Path(members[0]).name
-        except (zipfile.BadZipFile, OSError) as err:
+        except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as err:
             raise InputError(f"cannot read zip archive: {err}", path=path) from None
+        except (NotImplementedError, RuntimeError) as err:  # unknown method, encrypted member
+            raise InputError(f"cannot unpack zip archive: {err}", path=path) from None
     try:
         return path.read_bytes(), path.name
     except OSError as err:
