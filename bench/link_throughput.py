@@ -14,13 +14,23 @@ its item each may be lost). Which timers a table used is in its title:
 Prints a rich table of medians over the runs that succeeded; a cell also says how many runs
 failed and at which stage with which result (e.g. ``upload TIMEOUT``).
 
+A second table (``--transactions N``, default 100; 0 skips it) runs N seeded transactional
+uploads (``upload_mission``: backup, upload, verify, retries, cancel and restore) of 300 new
+items over a 300-item mission to the ArduPilot profile at 30 % loss with ``--retries`` 3.
+Its timers are ArduPilot's (1 s re-request, 8 s abort after the last item received) scaled
+down 80 times, so the odds of the vehicle giving up are the real ones in a fraction of the
+time. Each run ends verified, with the backup restored and verified, or mixed: the last
+is judged from what the simulated vehicle really stores, not from what the GCS says.
+
     python bench/link_throughput.py [--runs 3] [--profile px4 ardupilot] [--sizes 10 100 700]
-                                    [--rerequest-ms 20 | --real-timers]
+                                    [--rerequest-ms 20 | --real-timers] [--transactions 100]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import logging
 import statistics
 import time
 
@@ -28,14 +38,22 @@ from rich.console import Console
 from rich.table import Table
 
 from gcs_planner.errors import OperationError
-from gcs_planner.link import FaultConfig, Timeouts, VehicleLink, free_udp_port, upload_mission
-from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
+from gcs_planner.link import (
+    FaultConfig,
+    Timeouts,
+    TransferError,
+    VehicleLink,
+    free_udp_port,
+    upload_mission,
+)
+from gcs_planner.link.sim import ARDUPILOT, SimConfig, SimServer, SimVehicle, vehicle_profile
 from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
 
 SIZES = (10, 100, 700)
 LOSSES = (0.0, 0.1, 0.3)
+logger = logging.getLogger(__name__)
 REAL_TIMEOUTS = Timeouts(per_item_s=3.0)
 """GCS defaults; only the overall deadline is wider (the slowest real-timer runs need it)."""
 
@@ -86,6 +104,67 @@ def cell(n: int, loss: float, *, runs: int, profile: str, rerequest_s: float | N
     return text + (f" ({len(failures)} failed: {why})" if failures else "")
 
 
+SCALE = 80.0
+SCALED_AP = ARDUPILOT.with_timing(rerequest_s=1.0 / SCALE, abort_s=8.0 / SCALE)
+SCALED_TIMEOUTS = Timeouts(ack_s=1.5 / SCALE, idle_s=8.5 / SCALE * 1.5, item_retry_s=0.25 / SCALE,
+                           item_retry_min_s=0.004, error_grace_s=1.2 / SCALE * 2, base_s=5.0,
+                           per_item_s=0.1)
+"""GCS timeouts scaled like the vehicle's (idle and grace with a margin for thread jitter)."""
+
+
+def _stored(vehicle: SimVehicle, server: SimServer, mission: Mission) -> bool:
+    with server.lock:
+        body = vehicle.mission[1:]
+    return [(i.x, i.y, round(i.z, 2)) for i in body] == [
+        (i.x, i.y, round(i.z, 2)) for i in mission.items]
+
+
+def transaction_run(seed: int, *, n: int = 300, loss: float = 0.3, retries: int = 3
+                    ) -> tuple[str, float, int]:
+    """One transactional upload over an ``n``-item mission: (outcome, seconds, retries)."""
+    old = _mission(n, Firmware.ARDUPILOT)
+    new = dataclasses.replace(old, items=tuple(dataclasses.replace(i, z=i.z + 400.0)
+                                               for i in old.items))
+    port = free_udp_port()
+    vehicle = SimVehicle(SimConfig(profile=SCALED_AP))
+    with SimServer(vehicle, f"udpin:127.0.0.1:{port}", seed=seed) as server, \
+            VehicleLink.open(f"udpout:127.0.0.1:{port}") as link:
+        link.wait_vehicle(5.0)
+        upload_mission(link, old, timeouts=SCALED_TIMEOUTS, backup=False, restore="clear")
+        server.ingress.config = server.egress.config = FaultConfig(loss=loss)
+        t0 = time.perf_counter()
+        used = retries
+        try:
+            used = upload_mission(link, new, timeouts=SCALED_TIMEOUTS, retries=retries).retries
+        except TransferError as err:
+            logger.info("seed %d: %s", seed, err)
+        elapsed = time.perf_counter() - t0
+        if _stored(vehicle, server, new):
+            return "verified", elapsed, used
+        return ("restored" if _stored(vehicle, server, old) else "mixed"), elapsed, used
+
+
+def transaction_table(runs: int, retries: int) -> Table:
+    """Outcomes and times of ``runs`` seeded transactional uploads (see the module doc)."""
+    outcomes: dict[str, list[float]] = {"verified": [], "restored": [], "mixed": []}
+    used = []
+    for seed in range(runs):
+        outcome, seconds, tries = transaction_run(seed, retries=retries)
+        outcomes[outcome].append(seconds)
+        used.append(tries)
+    every = sorted(t for times in outcomes.values() for t in times)
+    table = Table(title=f"{runs} transactional uploads: 300 items over 300, ArduPilot profile, "
+                        f"30 % loss, --retries {retries}, ArduPilot timers / {SCALE:g}")
+    for name in ("runs", "verified", "restored + verified", "mixed", "retries used (mean)",
+                 "median s", "p90 s"):
+        table.add_column(name, justify="right")
+    table.add_row(str(runs), str(len(outcomes["verified"])), str(len(outcomes["restored"])),
+                  str(len(outcomes["mixed"])), f"{statistics.fmean(used):.2f}",
+                  f"{statistics.median(every):.2f}",
+                  f"{every[min(len(every) - 1, int(0.9 * len(every)))]:.2f}")
+    return table
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
@@ -96,7 +175,16 @@ def main() -> None:
     group.add_argument("--rerequest-ms", type=float, default=20.0)
     group.add_argument("--real-timers", action="store_true",
                        help="the profiles' re-request timers and the GCS default Timeouts")
+    parser.add_argument("--transactions", type=int, default=100,
+                        help="seeded transactional uploads to run (0: skip that table)")
+    parser.add_argument("--retries", type=int, default=3)
+    parser.add_argument("--only-transactions", action="store_true")
     args = parser.parse_args()
+    console = Console(width=120)
+    if args.transactions:
+        console.print(transaction_table(args.transactions, args.retries))
+    if args.only_transactions:
+        return
     rerequest_s = None if args.real_timers else args.rerequest_ms / 1e3
     used = ("real timers: ArduPilot 1 s, PX4 0.25 s; GCS default Timeouts"
             if rerequest_s is None else f"re-request {args.rerequest_ms:g} ms, loopback timers")
@@ -111,7 +199,7 @@ def main() -> None:
             table.add_row(profile, str(n), *(cell(n, loss, runs=args.runs, profile=profile,
                                                   rerequest_s=rerequest_s)
                                              for loss in LOSSES))
-    Console(width=120).print(table)
+    console.print(table)
 
 
 if __name__ == "__main__":

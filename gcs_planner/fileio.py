@@ -1,15 +1,19 @@
-"""Atomic file writes: temporary file in the same folder, fsync, then rename."""
+"""Atomic file writes: temporary file in the same folder, fsync, then rename; and several
+files as one: all of them replaced, or none."""
 
 from __future__ import annotations
 
 import errno
 import os
+import secrets
 import tempfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 from gcs_planner.errors import InputError, OperationError
 
-__all__ = ["write_text_atomic", "write_bytes_atomic"]
+__all__ = ["write_text_atomic", "write_bytes_atomic", "all_or_nothing", "require_folder"]
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
@@ -65,3 +69,48 @@ def _mode_for(target: Path) -> int:
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
     """Atomic text write, UTF-8, LF line endings exactly as given (no newline translation)."""
     write_bytes_atomic(path, text.encode("utf-8"))
+
+
+@contextmanager
+def all_or_nothing(targets: Sequence[Path]) -> Iterator[list[Path]]:
+    """Write several files as one: yields a temporary path beside each target (same
+    suffix, so format dispatch still works); the caller writes them all, and only when the
+    block succeeds are they renamed over the targets. If any write or rename fails the
+    targets are left as they were (renamed ones are put back) and the temporaries removed.
+    """
+    token = secrets.token_hex(4)
+    temps = [t.with_name(f".{t.stem}.{token}.partial{t.suffix}") for t in targets]
+    keeps = [t.with_name(f".{t.stem}.{token}.previous{t.suffix}") for t in targets]
+    replaced: list[int] = []
+    try:
+        yield temps
+        for i, (temp, target, keep) in enumerate(zip(temps, targets, keeps, strict=True)):
+            if target.exists():
+                os.link(target, keep)  # the old file survives under a second name
+            os.replace(temp, target)
+            replaced.append(i)
+    except BaseException:
+        for i in reversed(replaced):  # put back what the failed batch had already replaced
+            if keeps[i].exists():
+                os.replace(keeps[i], targets[i])
+            else:
+                targets[i].unlink(missing_ok=True)
+        raise
+    finally:
+        for path in (*temps, *keeps):
+            path.unlink(missing_ok=True)
+
+
+def require_folder(path: Path, *, field: str | None = None, create: bool = False) -> None:
+    """Refuse (InputError naming ``path``) an output whose folder is missing or a file;
+    ``create`` makes it first (one level only: the tool's own ``out/`` folders)."""
+    folder = path.parent
+    if create and not folder.exists():
+        try:
+            folder.mkdir()
+        except OSError as err:
+            raise InputError(f"cannot create folder {str(folder)!r}: {err.strerror}",
+                             path=str(path), field=field) from None
+    if not folder.is_dir():
+        problem = "is not a folder" if folder.exists() else "does not exist"
+        raise InputError(f"folder {str(folder)!r} {problem}", path=str(path), field=field)

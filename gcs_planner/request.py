@@ -39,6 +39,8 @@ __all__ = ["MissionRequest", "Point", "Constraints", "PlannerOptions", "MissionO
            "Outputs", "load_request", "parse_request", "PAPER_MAPS"]
 
 PAPER_MAPS = ("simple", "complex")
+DEFAULT_CLEARANCE_M = 30.0  # every command's default: plan, check, plot
+PAPER_CLEARANCE_M = 5.0  # the paper's h_min on its own maps
 MAX_AGENTS = 500  # GSA's pair terms grow with agents squared
 MAX_ITERATIONS = 100_000
 MAX_PLANES = 201
@@ -127,7 +129,7 @@ class MissionRequest:
     @property
     def clearance_m(self) -> float:
         c = self.constraints.clearance_m
-        return c if c is not None else (5.0 if self.paper else 30.0)
+        return c if c is not None else (PAPER_CLEARANCE_M if self.paper else DEFAULT_CLEARANCE_M)
 
     @property
     def required_clearance_m(self) -> float:

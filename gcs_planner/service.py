@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.errors import InputError, OperationError
+from gcs_planner.fileio import all_or_nothing, require_folder
 from gcs_planner.geo import ceil_cm, quantize_geodetic
 from gcs_planner.mission import (
     AltitudeFrame,
@@ -36,6 +37,7 @@ from gcs_planner.mission import (
 )
 from gcs_planner.mission.commands import NAV_RETURN_TO_LAUNCH, NAV_WAYPOINT
 from gcs_planner.mission.track import TrackLeg, mission_clearance
+from gcs_planner.planning.budget import WorkEstimate, check_budget, plan_estimate
 from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.engine import minimize
 from gcs_planner.planning.experiment import ALGORITHMS
@@ -49,7 +51,7 @@ from gcs_planner.planning.report import (
     verdict,
 )
 from gcs_planner.planning.result import Budget
-from gcs_planner.planning.route import Endpoint, RouteRequest
+from gcs_planner.planning.route import MAX_DEFAULT_PLANES, Endpoint, RouteRequest
 from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest, Point
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
@@ -65,7 +67,7 @@ from gcs_planner.terrain.synthetic import (
 if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is involved
     from gcs_planner.link import FlightLog, UploadReport, VehicleLink
 
-__all__ = ["PlanResult", "PlannerService", "simulated_vehicle"]
+__all__ = ["PlanResult", "PlannerService", "simulated_vehicle", "estimate", "build_options"]
 
 FloatArray = NDArray[np.float64]
 PAPER_MARGIN_M = 2.0  # paper maps: aim this far above h_min so the exact DEM check holds
@@ -95,6 +97,7 @@ class PlanResult:
     warnings: tuple[str, ...] = ()
     files: tuple[Path, ...] = ()
     upload: UploadReport | None = None
+    backup: Path | None = None  # where the vehicle's previous mission was saved
     flight: FlightLog | None = None
     terrain: Terrain | None = field(default=None, repr=False, compare=False)
 
@@ -126,12 +129,17 @@ class PlanResult:
 class PlannerService:
     """The whole pipeline; ``progress`` receives every long step's events."""
 
-    def __init__(self, *, progress: ProgressFn | None = None) -> None:
+    def __init__(self, *, progress: ProgressFn | None = None,
+                 backup_path: Path | None = None) -> None:
+        """``backup_path``: where a vehicle's mission is saved before ours replaces it
+        (default a new ``out/backup-SYSID-UTCTIME.waypoints``)."""
         self.progress = progress
+        self.backup_path = backup_path
 
     def plan(self, request: MissionRequest) -> PlanResult:
         """Plan ``request`` and build its mission. Infeasible plans are returned, not raised."""
         started = time.perf_counter()
+        check_budget(estimate(request), fields=BUDGET_FIELDS, path=_source(request))
         options = build_options(request)  # a bad mission option fails before planning
         terrain, name = load_terrain(request)
         planned = (_plan_paper if request.paper else _plan_dem)(request, terrain, self.progress)
@@ -152,10 +160,12 @@ class PlannerService:
         """Write the mission files (atomically); refuses an unsafe plan."""
         _require_safe(result, "export")
         files = tuple(output_files(result.request, outputs))
+        default = default_out_folder(result.request)
         for path in files:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        for path in files:
-            save_mission(result.mission, path, terrain=result.terrain)
+            require_folder(path, create=path.parent == default)
+        with all_or_nothing(files) as temps:
+            for temp in temps:
+                save_mission(result.mission, temp, terrain=result.terrain)
         return dataclasses.replace(result, files=result.files + files)
 
     def upload(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
@@ -199,6 +209,7 @@ class PlannerService:
         ``before_upload`` may refuse the vehicle (raise) or add warnings before anything is
         sent."""
         from gcs_planner.link import Timeouts, VehicleLink, upload_mission
+        from gcs_planner.link.backup import backup_saver
 
         _require_safe(result, action)
         with VehicleLink.open(connection) as link:
@@ -207,9 +218,13 @@ class PlannerService:
                 result = _warned(result, vehicle.note)
             if before_upload is not None:
                 result = before_upload(link, result)
-            report = upload_mission(link, result.mission, verify=True,
-                                    timeouts=Timeouts(base_s=timeout_s), progress=self.progress)
-            yield link, vehicle, report, result
+            saved: list[Path] = []
+            report = upload_mission(
+                link, result.mission, verify=True, timeouts=Timeouts(base_s=timeout_s),
+                progress=self.progress, on_backup=backup_saver(
+                    self.backup_path, vehicle.peer.system, lambda path, _: saved.append(path)))
+            yield link, vehicle, report, dataclasses.replace(
+                result, backup=saved[0] if saved else None)
 
 
 def _warned(result: PlanResult, warning: str) -> PlanResult:
@@ -248,10 +263,15 @@ def output_files(request: MissionRequest, overrides: Mapping[str, Path | None] |
     if not chosen:
         chosen = {k: v for k, v in dataclasses.asdict(request.outputs).items() if v is not None}
     if not chosen:
-        base = (request.source.parent if request.source else Path(".")) / "out"
+        base = default_out_folder(request)
         chosen = {kind: base / f"{request.name}.{kind}" for kind in ("waypoints", "plan",
                                                                      "geojson")}
     return [Path(p) for p in chosen.values()]
+
+
+def default_out_folder(request: MissionRequest) -> Path:
+    """``out/`` beside the request file: the one output folder created when missing."""
+    return (request.source.parent if request.source else Path(".")) / "out"
 
 
 # Fields of the route planner's errors, as the keys of the request that set them.
@@ -269,7 +289,7 @@ _REQUEST_KEYS = {
 def _in_request_terms(err: InputError, request: MissionRequest, prefix: str = "") -> InputError:
     """The planner's error re-said against the request file and its dotted key."""
     field = f"{prefix}.{err.field}" if prefix else _REQUEST_KEYS.get(err.field or "", err.field)
-    source = None if request.source is None else str(request.source)
+    source = _source(request)
     where = f" (DEM {err.path})" if err.path and err.path != source else ""
     return InputError(err.message + where, path=source or err.path, field=field)
 
@@ -383,6 +403,22 @@ def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
                          path=None if request.source is None else str(request.source),
                          field=f"route.{key}")
     return (point.x, point.y, point.z)
+
+
+BUDGET_FIELDS = "planner.agents x planner.iterations x planner.planes"
+
+
+def estimate(request: MissionRequest) -> WorkEstimate:
+    """How long planning ``request`` should take (planes: the most a route gets by default)."""
+    p = request.planner
+    default_planes, default_iterations = (11, PAPER_ITERATIONS) if request.paper else (
+        MAX_DEFAULT_PLANES, DEM_ITERATIONS)
+    return plan_estimate(p.agents, p.iterations or default_iterations,
+                         p.planes or default_planes)
+
+
+def _source(request: MissionRequest) -> str | None:
+    return None if request.source is None else str(request.source)
 
 
 def build_options(request: MissionRequest) -> BuildOptions:

@@ -18,12 +18,12 @@ ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "missions" / "demo.toml"
 
 
-def _start(*args: str) -> subprocess.Popen[str]:
+def _start(*args: str, cwd: Path = ROOT) -> subprocess.Popen[str]:
     # TTY_COMPATIBLE: rich draws its progress live, so the test sees when a stage has begun
     env = {**os.environ, "TTY_COMPATIBLE": "1", "COLUMNS": "120"}
     return subprocess.Popen([sys.executable, "-c", "from gcs_planner.console import run; run()",
                              *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env, cwd=ROOT)
+                            env=env, cwd=cwd)
 
 
 def _interrupt_when(proc: subprocess.Popen[str], marker: str, *, timeout_s: float = 60.0,
@@ -77,7 +77,8 @@ def test_ctrl_c_while_computing_exits_130_with_one_line(tmp_path, marker, args):
     extra = ["--out", str(out)] if args[0] == "plan" else ["--json", str(tmp_path / "t.json")]
     code, stderr = _interrupt_when(_start(*args, *extra), marker)
     assert code == 130
-    assert _said(stderr) == ["error: interrupted: no file was changed and nothing was sent"]
+    errors = [line for line in _said(stderr) if line.startswith("error:")]
+    assert errors == ["error: interrupted: no file was changed and nothing was sent"]
     assert out.read_text() == "old\n"
     assert not (tmp_path / "t.json").exists()
 
@@ -92,7 +93,8 @@ def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path,
     home = Home.from_deg(lat, lon, round(default_dem().height_at(lat, lon), 2))
     vehicle, server, connection = sim_udp(fast, speedup=4.0, position_s=0.05, home=home,
                                           prearm_s=0.0)
-    proc = _start("fly", str(DEMO), "--iterations", "150", "--connect", connection)
+    proc = _start("fly", str(DEMO), "--iterations", "150", "--connect", connection,
+                  cwd=tmp_path)  # the vehicle's backup goes to tmp_path/out
     code, stderr = _interrupt_when(proc, "Flying", after_s=1.0)
     errors = [line for line in _said(stderr) if line.startswith("error:")]
     with server.lock:
@@ -103,3 +105,4 @@ def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path,
     assert message.startswith("error: interrupted while flying: the vehicle is ARMED and "
                               "flying its mission without us (last heard armed in AUTO")
     assert " m above our DEM" in message and "its mission stays uploaded" in message
+    assert len(list((tmp_path / "out").glob("backup-1-*.waypoints"))) == 1

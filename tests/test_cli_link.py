@@ -4,16 +4,24 @@ from __future__ import annotations
 
 import io
 import json
+from pathlib import Path
 
 import pytest
 from link_fixtures import FAST, waypoints
 from rich.console import Console
 
+import gcs_planner.link.backup as backup_module
 from gcs_planner.cli import main
 from gcs_planner.cli.link import run_upload
 from gcs_planner.link import free_udp_port
 from gcs_planner.link.sim import SimVehicle
 from gcs_planner.mission import Firmware, save_mission
+
+
+@pytest.fixture(autouse=True)
+def _in_tmp(tmp_path, monkeypatch):
+    """Uploads write their default backup under out/ of the working directory."""
+    monkeypatch.chdir(tmp_path)
 
 
 def _run(argv: list[str], capsys) -> tuple[int, str, str]:
@@ -27,10 +35,10 @@ def test_upload_download_clear_round_trip(sim_udp, tmp_path, capsys):
     path = tmp_path / "m.waypoints"
     save_mission(waypoints(5), path)
     code, out, err = _run(["upload", str(path), "--connect", conn, "--timeout", "3"], capsys)
-    assert code == 0 and "uploaded 6 items to ARDUPILOT: verified" in out, err
+    assert code == 0 and "uploaded 5 mission items (+ home row) to ARDUPILOT: verified" in out, err
     back = tmp_path / "back.plan"
     code, out, _ = _run(["download", "--connect", conn, "--out", str(back)], capsys)
-    assert code == 0 and "downloaded 5 items" in out and back.exists()
+    assert code == 0 and "downloaded 5 mission items (+ home row) to" in out and back.exists()
     code, out, _ = _run(["clear", "--connect", conn], capsys)
     assert code == 0 and vehicle.mission == ()
 
@@ -43,7 +51,7 @@ def test_upload_failure_is_one_line_exit_1_and_says_what_the_vehicle_holds(
     code, out, err = _run(["upload", str(path), "--connect", conn, "--timeout", "3"], capsys)
     assert code == 1 and out == ""
     assert "NO_SPACE" in err and "keeps its previous mission" in err
-    assert len(err.strip().splitlines()) == 1
+    assert len([line for line in err.splitlines() if line.startswith("error:")]) == 1
 
 
 def test_bad_inputs_give_one_line_and_a_nonzero_exit(tmp_path, capsys):
@@ -83,13 +91,22 @@ def test_json_results_say_what_the_result_line_says(sim_udp, tmp_path, capsys):
     link = ["--connect", conn, "--timeout", "3", "--json"]
     code, out, err = _run(["upload", str(path), *link], capsys)
     assert code == 0, err
-    assert json.loads(out) == {"command": "upload", "file": str(path), "count": 4,
-                               "firmware": "PX4", "acked": True, "verified": True}
+    got = json.loads(out)
+    times = {key: got.pop(key) for key in ("elapsed_s", "backup_s", "upload_s", "verify_s")}
+    backup = got.pop("backup")
+    assert got == {"command": "upload", "file": str(path), "count": 4, "home_row": False,
+                   "firmware": "PX4", "acked": True, "verified": True, "retries": 0,
+                   "backup_count": 0}
+    # the default folder (conftest points it into a temporary folder, never the checkout)
+    default = backup_module.BACKUP_FOLDER
+    assert Path(backup).parent == default and Path(backup).name.startswith("backup-1-")
+    assert Path(backup).exists()
+    assert all(t > 0 for t in times.values())
     back = tmp_path / "back.waypoints"
     code, out, err = _run(["download", *link, "--out", str(back)], capsys)
     assert code == 0 and back.exists(), err
     assert json.loads(out) == {"command": "download", "file": str(back), "count": 4,
-                               "firmware": "PX4"}
+                               "home_row": False, "firmware": "PX4"}
     code, out, err = _run(["clear", *link], capsys)
     assert code == 0, err
     assert json.loads(out) == {"command": "clear", "cleared": True, "firmware": "PX4"}

@@ -68,7 +68,7 @@ def test_check_fails_a_leg_through_a_ridge_with_high_end_points(capsys, tmp_path
     captured = capsys.readouterr()
     assert "LOW" in captured.out
     # Out across the ridge and RTL back across it; the takeoff climb (leg 0) is fine.
-    assert "unsafe: 2 of 3 legs below 10 m" in captured.err
+    assert "unsafe: 2 of 3 legs below 30 m" in captured.err  # the default, as plan
     assert "legs 1 (seq 3->4, -150.00 m), 2 (seq 4->5, -150.00 m)" in captured.err
     high = tmp_path / "high.waypoints"
     save_mission(ridge_mission(700.0), high)
@@ -191,7 +191,7 @@ def test_check_json_gives_verdict_legs_and_offenders_with_the_same_exit_codes(
     save_mission(ridge_mission(), path)
     assert main(["check", str(path), "--dem", str(ridge_hgt), "--json"]) == 1
     data = json.loads(capsys.readouterr().out)
-    assert data["verdict"] == "unsafe" and data["required_clearance_m"] == 10.0
+    assert data["verdict"] == "unsafe" and data["required_clearance_m"] == 30.0
     assert [(leg["from_seq"], leg["to_seq"]) for leg in data["legs"]] == [(1, 3), (3, 4),
                                                                         (4, 5)]
     assert [leg["leg"] for leg in data["offending_legs"]] == [1, 2]

@@ -192,3 +192,48 @@ def test_dem_vertical_error_is_planned_for_reported_and_checked(tmp_path, capsys
                  "--vertical-error", f"{low - 30 + 0.01:.2f}", "--json"]) == 1
     checked = json.loads(capsys.readouterr().out)
     assert checked["verdict"] == "unsafe" and checked["vertical_error_m"] > 8
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["--agents", "500", "--iterations", "100000", "--planes", "201"],
+     "planner.agents x planner.iterations x planner.planes"),
+])
+def test_a_plan_that_would_run_for_hours_is_refused_before_it_starts(tmp_path, capsys, argv,
+                                                                     field):
+    code = main(["--quiet", "plan", str(request(tmp_path)), *argv])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert f"field '{field}': planning (500 agents x 100000 iterations x 201 planes) should " \
+           "take about 5 h 35 min on 2 cores, more than the 2 h 00 min allowed" in err
+
+
+def test_timeouts_are_bounded(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["plan", str(request(tmp_path)), "--upload", "udpout:127.0.0.1:9",
+              "--timeout", "1e300"])
+    assert exit_.value.code == 2
+    assert "argument --timeout: must be a number of seconds in (0, 600], got 1e300" in \
+        capsys.readouterr().err
+
+
+def test_outputs_are_all_or_nothing(tmp_path, capsys):
+    kept = tmp_path / "k.waypoints"
+    kept.write_text("the operator's file\n")
+    code = main(["--quiet", "plan", str(request(tmp_path)), "--out", str(kept),
+                 "--plan-json", str(tmp_path / "missing" / "x.plan")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert f"{tmp_path / 'missing' / 'x.plan'}: folder " in err and "does not exist" in err
+    assert kept.read_text() == "the operator's file\n"
+    assert not (tmp_path / "missing").exists()
+
+
+def test_only_the_default_out_folder_is_created(tmp_path, capsys):
+    code = main(["--quiet", "plan", str(request(tmp_path)), "--json"])
+    assert code == 0
+    files = json.loads(capsys.readouterr().out)["files"]
+    assert {Path(f).parent for f in files} == {tmp_path / "out"}
+    code = main(["--quiet", "plan", str(request(tmp_path)), "--out",
+                 str(tmp_path / "a" / "b" / "x.waypoints")])
+    assert code == 2 and not (tmp_path / "a").exists()
+    assert "folder" in capsys.readouterr().err

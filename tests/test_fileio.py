@@ -110,3 +110,35 @@ def test_each_errno_is_one_line_naming_the_file_and_keeps_the_old_file(tmp_path,
     assert str(info.value) == (message if kind == "OperationError" else f"{target}: {message}")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["m.plan"]
+
+
+def test_all_or_nothing_replaces_every_file_or_none(tmp_path):
+    from gcs_planner.fileio import all_or_nothing
+
+    a, b = tmp_path / "a.waypoints", tmp_path / "b.plan"
+    a.write_text("old a")
+    with all_or_nothing([a, b]) as (ta, tb):
+        assert ta.suffix == ".waypoints" and tb.suffix == ".plan" and ta.parent == tmp_path
+        ta.write_text("new a")
+        tb.write_text("new b")
+    assert (a.read_text(), b.read_text()) == ("new a", "new b")
+    with pytest.raises(RuntimeError), all_or_nothing([a, b]) as (ta, tb):
+        ta.write_text("newer a")
+        raise RuntimeError("the second writer failed")
+    assert (a.read_text(), b.read_text()) == ("new a", "new b")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.waypoints", "b.plan"]
+
+
+def test_all_or_nothing_puts_back_what_a_failed_rename_had_replaced(tmp_path):
+    from gcs_planner.fileio import all_or_nothing
+
+    a = tmp_path / "a.waypoints"
+    a.write_text("old a")
+    blocked = tmp_path / "dir.plan"
+    blocked.mkdir()  # a folder where the second file should go: its rename fails
+    (blocked / "x").write_text("keeps the folder non-empty")
+    with pytest.raises(OSError), all_or_nothing([a, blocked]) as (ta, tb):
+        ta.write_text("new a")
+        tb.write_text("new b")
+    assert a.read_text() == "old a" and blocked.is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.waypoints", "dir.plan"]

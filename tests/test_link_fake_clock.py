@@ -273,3 +273,49 @@ def test_a_heartbeat_from_before_the_start_cannot_end_the_flight():
     assert watch.started
     with pytest.raises(OperationError, match="left its mission mode"):
         _observe(guided, 5.0, watch, start, items, None)
+
+
+def _requests(machine, seqs, now=0.1):
+    codec = Codec(VEHICLE)
+    return [len(machine.on_message(m, now)) for s in seqs
+            for m in codec.parse(codec.pack(mavlink.MAVLink_mission_request_message(
+                255, 190, s, 0)))]
+
+
+def test_a_repeated_request_is_answered_twice_except_for_the_last_item():
+    # A repeat shows the item or the vehicle's next request was lost; ArduPilot gives up 8 s
+    # after its last received item, so a second copy decides whether 300 items get through.
+    machine = UploadMachine(to_vehicle_items(waypoints(3)), VEHICLE)
+    machine.start(0.0)
+    assert _requests(machine, [0, 1, 1, 1, 2, 3, 3]) == [1, 1, 2, 2, 1, 1, 1]
+    once = UploadMachine(to_vehicle_items(waypoints(3)), VEHICLE,
+                         timeouts=Timeouts(repeat_copies=1))
+    once.start(0.0)
+    assert _requests(once, [0, 0]) == [1, 1]
+
+
+def _lossy_download(timeouts: Timeouts, *, delay_s: float, n: int = 100,
+                    loss: float = 0.3) -> tuple:
+    vehicle = SimVehicle(SimConfig(profile=PX4, **BOOTED))
+    lb = Loopback(vehicle, seed=4)
+    items = to_vehicle_items(waypoints(n, Firmware.PX4))
+    _upload(lb, items).result()
+    lb.up.config = lb.down.config = FaultConfig(loss=loss, delay_s=delay_s)
+    start = lb.now
+    machine = lb.run(DownloadMachine(VEHICLE, timeouts=timeouts))
+    assert diff_items(items, machine.result().items, Firmware.PX4) == []
+    return lb.now - start, machine
+
+
+def test_download_re_requests_follow_the_measured_round_trip_within_the_spec_bounds():
+    adaptive_s, machine = _lossy_download(Timeouts(), delay_s=0.01)
+    fixed_s, _ = _lossy_download(Timeouts(item_retry_min_s=0.25), delay_s=0.01)  # as before
+    result = machine.result()
+    assert result.rtt_s is not None and 0.019 <= result.rtt_s < 0.05  # 2 x 10 ms delay
+    interval = Timeouts().item_retry(machine.rtt)
+    assert Timeouts().item_retry_min_s <= interval < 0.25 and result.rerequests > 20
+    assert adaptive_s < 0.5 * fixed_s
+    _, slow = _lossy_download(Timeouts(), delay_s=0.6, n=5, loss=0.0)  # 1.2 s round trips
+    assert slow.rtt.srtt_s == pytest.approx(1.2, abs=0.02)
+    assert Timeouts().item_retry(slow.rtt) == Timeouts().ack_s  # capped at the spec's 1.5 s
+    assert Timeouts().item_retry(DownloadMachine(VEHICLE).rtt) == 0.25  # nothing measured yet

@@ -120,3 +120,49 @@ def test_ardupilot_sim_stores_truncated_centimetres_as_the_real_firmware_does():
                                                      y=-299000000, z=1079.5895157572866),
                                          VEHICLE))
     assert vehicle.server._as_stored(rounded_up).z == 1079.59
+
+
+def _count(n: int):
+    return mavlink.MAVLink_mission_count_message(1, 1, n, 0)
+
+
+def _acks(out, to: Peer | None = None):
+    return [(m.type, Peer(m.target_system, m.target_component)) for m in out
+            if m.get_type() == "MISSION_ACK" and (to is None or m.target_system == to.system)]
+
+
+def test_a_second_uploader_is_refused_with_each_firmwares_answer():
+    other = Peer(254, 190)
+    for profile in (ARDUPILOT, PX4):
+        vehicle = SimVehicle(SimConfig(profile=profile, **BOOTED))
+        _feed(vehicle, _count(3))
+        _feed(vehicle, item_to_msg(MissionItem(seq=0, frame=0, command=16, x=1, y=1, z=10.0),
+                                   VEHICLE))
+        codec = Codec(other)
+        out = [o for m in codec.parse(codec.pack(_count(5))) for o in vehicle.on_message(m, 0.0)]
+        if profile is ARDUPILOT:  # MissionItemProtocol::handle_mission_count: DENIED to it
+            assert _acks(out) == [(14, other)]
+        else:  # mavlink_mission.cpp: ERROR "busy", addressed to the transfer's partner
+            assert _acks(out) == [(1, GCS)]
+        assert vehicle.server.state.value == "receiving" and vehicle.server.partner == GCS
+        rest = [MissionItem(seq=s, frame=0, command=16, x=1, y=1, z=10.0) for s in (1, 2)]
+        for item in rest:
+            out = _feed(vehicle, item_to_msg(item, VEHICLE))
+        assert _acks(out) == [(0, GCS)] and len(vehicle.mission) == 3
+
+
+def test_the_gcs_cancel_ends_an_upload_ardupilot_keeping_what_it_stored():
+    old = [MissionItem(seq=s, frame=0, command=16, x=5, y=5, z=50.0) for s in range(5)]
+    for profile, kept in ((ARDUPILOT, 3), (PX4, 0)):
+        vehicle = SimVehicle(SimConfig(profile=profile, **BOOTED))
+        vehicle.server.mission = list(old)
+        _feed(vehicle, _count(5))
+        for s in range(3):
+            _feed(vehicle, item_to_msg(MissionItem(seq=s, frame=0, command=16, x=1, y=1,
+                                                   z=10.0), VEHICLE))
+        _feed(vehicle, mavlink.MAVLink_mission_ack_message(1, 1, 15, 0))  # CANCELLED
+        assert vehicle.server.state.value == "idle"
+        assert not [m for m in vehicle.on_tick(profile.rerequest_s + 1.0)
+                    if m.get_type().startswith("MISSION_REQUEST")]  # no more requests
+        stored = vehicle.mission[1:]  # ArduPilot writes its own home into seq 0
+        assert [i.x for i in stored] == ([1] * kept + [5] * (5 - kept))[1:]

@@ -83,8 +83,14 @@ def test_vehicle_that_never_answers_times_out_within_the_deadline():
         thread.start()
         try:
             link.wait_vehicle(2.0)
-            with pytest.raises(TransferError, match="did not request item 0") as err:
+            # the backup is read first: a vehicle that never answers is never sent anything
+            with pytest.raises(TransferError, match="nothing was sent") as err:
                 upload_mission(link, waypoints(3), timeouts=QUICK)
+            assert err.value.stage == "backup" and err.value.result == "TIMEOUT"
+            assert err.value.vehicle_mission == "unchanged"
+            with pytest.raises(TransferError, match="did not request item 0") as err:
+                upload_mission(link, waypoints(3), timeouts=QUICK, backup=False,
+                               restore="clear")
             assert err.value.result == "TIMEOUT"
             assert err.value.vehicle_mission == "unknown"
         finally:
@@ -337,3 +343,15 @@ def test_dead_simulator_thread_is_raised_from_serve_forever_and_stop(monkeypatch
     finally:
         with pytest.raises(OperationError, match="ZeroDivisionError"):
             server.stop()
+
+
+def test_a_serial_link_without_pyserial_names_the_extra_to_install():
+    import importlib.util
+
+    if importlib.util.find_spec("serial") is not None:
+        pytest.skip("pyserial is installed here, so the serial link would open")
+    from gcs_planner.errors import InputError
+
+    with pytest.raises(InputError, match=r"serial links need pyserial \(pip install "
+                                         r"'gcs-planner\[serial\]'\)"):
+        VehicleLink.open("/dev/null")

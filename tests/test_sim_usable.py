@@ -3,6 +3,7 @@ keeps ArduPilot's home semantics over a real link, and refuses a port already in
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -144,3 +145,32 @@ def test_the_port_is_free_again_once_the_first_sim_stops(capsys):
         pass
     with SimServer(SimVehicle(), listen) as server:  # no false "in use" after a clean stop
         assert server.vehicle is not None
+
+
+def test_fly_the_demo_against_a_sim_process_homed_at_its_start(tmp_path, capsys, monkeypatch):
+    """The issue's case: ``fly missions/demo.toml`` against ``gcs-planner sim`` ran 15 min and
+    timed out; homed at the start it lands at the goal, and away from it is refused."""
+    monkeypatch.chdir(tmp_path)
+    lat, lon = _demo_start()
+    port = free_udp_port()
+    proc = _start_sim("--listen", f"udpin:127.0.0.1:{port}", "--home", f"{lat},{lon}",
+                      "--dem", str(DEFAULT_TILE_PATH), "--speedup", "100")
+    try:
+        code = main(["--quiet", "fly", str(DEMO), "--iterations", "150", "--connect",
+                     f"udpout:127.0.0.1:{port}", "--json"])
+        out = capsys.readouterr().out
+    finally:
+        _stop(proc)
+    flight = json.loads(out)["flight"]
+    assert code == 0 and flight["landed"] and flight["min_agl_m"] >= 30.0
+    port = free_udp_port()
+    proc = _start_sim("--listen", f"udpin:127.0.0.1:{port}")  # the default home, 9 km away
+    try:
+        started = time.monotonic()
+        code = main(["--quiet", "fly", str(DEMO), "--iterations", "150", "--connect",
+                     f"udpout:127.0.0.1:{port}"])
+        err = capsys.readouterr().err
+    finally:
+        _stop(proc)
+    assert code == 2 and "from the mission's start" in err
+    assert time.monotonic() - started < 60

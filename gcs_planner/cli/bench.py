@@ -10,6 +10,7 @@ from rich.table import Table
 
 from gcs_planner.cli.ui import MAX_AGENTS, Ui, int_at_least, write_json_atomic
 from gcs_planner.errors import InputError
+from gcs_planner.planning.budget import bench_estimate, check_budget
 from gcs_planner.planning.experiment import (
     ALGORITHMS,
     PAPER_TABLE1,
@@ -17,6 +18,7 @@ from gcs_planner.planning.experiment import (
     Table1Settings,
     run_table1,
 )
+from gcs_planner.request import MAX_PLANES
 
 __all__ = ["register", "table1_tables", "table1_json"]
 
@@ -31,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     table1.add_argument("--runs", type=int_at_least(1), default=30)
     table1.add_argument("--iterations", type=int_at_least(1), default=3000)
     table1.add_argument("--agents", type=int_at_least(2, MAX_AGENTS), default=50)
-    table1.add_argument("--planes", type=int_at_least(3), default=11,
+    table1.add_argument("--planes", type=int_at_least(3, MAX_PLANES), default=11,
                         help="n, waypoint planes including start and goal (default 11)")
     table1.add_argument("--check", choices=("waypoints", "segments"), default="waypoints",
                         help="h_min at waypoints only (the paper) or along every segment")
@@ -60,6 +62,11 @@ def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
                               seed=args.seed, algorithms=args.algorithms)
     if args.json is not None and not args.json.parent.is_dir():
         raise InputError("folder does not exist", path=str(args.json))
+    cost = bench_estimate(settings.runs, len(settings.algorithms), settings.iterations,
+                          settings.agents, settings.planes)
+    warning = check_budget(cost, fields="--runs x --iterations x --agents x --planes")
+    if warning:
+        ui.warn(warning)
     total = len(settings.environments) * len(settings.algorithms) * settings.iterations
     with ui.progress("Table 1", total) as progress:
         stats = run_table1(settings, progress=progress)

@@ -18,12 +18,12 @@ from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.profiles import PROFILES, mission_warnings
 from gcs_planner.mission.track import TrackLeg, item_alt_amsl, mission_clearance
 from gcs_planner.planning.report import clearance_text
+from gcs_planner.request import DEFAULT_CLEARANCE_M
 from gcs_planner.terrain.clearance import PathClearance
 from gcs_planner.terrain.dem import datum_warning
 
 __all__ = ["register", "mission_table", "legs_table", "mission_json", "check_json"]
 
-DEFAULT_CLEARANCE_M = 10.0
 
 
 def _firmware(text: str) -> Firmware:

@@ -16,12 +16,20 @@ from gcs_planner.cli.ui import (
     SPEEDUP,
     Ui,
     int_at_least,
+    items_text,
     stage_progress,
 )
 from gcs_planner.errors import InputError
 from gcs_planner.mission import Firmware
+from gcs_planner.planning.budget import check_budget
 from gcs_planner.request import MissionRequest, load_request
-from gcs_planner.service import PlannerService, PlanResult, simulated_vehicle
+from gcs_planner.service import (
+    BUDGET_FIELDS,
+    PlannerService,
+    PlanResult,
+    estimate,
+    simulated_vehicle,
+)
 
 __all__ = ["register", "summary_table", "legs_table", "result_json"]
 
@@ -94,6 +102,9 @@ def _load(args: argparse.Namespace) -> MissionRequest:
 def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: bool,
           outputs: dict[str, Path | None] | None = None) -> PlanResult:
     """Plan and write the files; an unsafe plan is shown (why) before export refuses it."""
+    warning = check_budget(estimate(request), fields=BUDGET_FIELDS)
+    if warning:
+        ui.warn(warning)
     result = service.plan(request)
     for warning in result.warnings:
         ui.warn(warning)
@@ -173,10 +184,12 @@ def _show(ui: Ui, result: PlanResult, *, as_json: bool) -> None:
     ui.out.print(legs_table(result))
     for path in result.files:
         ui.out.print(f"wrote {path}")
+    if result.backup is not None:
+        ui.out.print(f"backup of the vehicle's previous mission saved to {result.backup}")
     if result.upload is not None:
         up = result.upload
-        ui.out.print(f"uploaded {up.count} items to {up.firmware.name}: "
-                     f"{'verified' if up.verified else 'NOT verified'}")
+        ui.out.print(f"uploaded {items_text(up.mission_items, up.home_row)} to "
+                     f"{up.firmware.name}: {'verified' if up.verified else 'NOT verified'}")
     if result.flight is not None:
         flight = result.flight
         reached = flight.reached
@@ -264,8 +277,12 @@ def result_json(result: PlanResult) -> dict[str, Any]:
         "upload": None, "flight": None,
     }
     if result.upload is not None:
-        out["upload"] = {"count": result.upload.count, "verified": result.upload.verified,
-                         "firmware": result.upload.firmware.name}
+        up = result.upload
+        out["upload"] = {"count": up.mission_items, "home_row": up.home_row,
+                         "verified": up.verified, "firmware": up.firmware.name,
+                         "retries": up.retries, "backup_s": up.backup_s,
+                         "upload_s": up.upload_s, "verify_s": up.verify_s,
+                         "backup": None if result.backup is None else str(result.backup)}
     if result.flight is not None:
         out["flight"] = {"reached": list(result.flight.reached),
                          "positions": len(result.flight.positions),

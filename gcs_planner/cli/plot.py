@@ -8,9 +8,11 @@ from pathlib import Path
 
 from gcs_planner.cli.ui import METRES, Ui
 from gcs_planner.errors import InputError
+from gcs_planner.fileio import all_or_nothing, require_folder
 from gcs_planner.mission.files import load_mission
 from gcs_planner.mission.track import flight_track, mission_clearance, track_array
 from gcs_planner.plot import save_convergence, save_paper_paths, save_profile, save_route_map
+from gcs_planner.request import DEFAULT_CLEARANCE_M
 from gcs_planner.terrain.io import load_dem
 
 __all__ = ["register"]
@@ -24,8 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                "and vertical profile of a .waypoints/.plan mission")
     mission.add_argument("file", type=Path)
     mission.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
-    mission.add_argument("--clearance", type=METRES, default=10.0,
-                         help="required clearance in metres, marked on both plots (default 10)")
+    mission.add_argument("--clearance", type=METRES, default=DEFAULT_CLEARANCE_M,
+                         help="required clearance in metres, marked on both plots "
+                              f"(default {DEFAULT_CLEARANCE_M:g}, as plan)")
     mission.add_argument("--map", type=Path, help="map PNG (default FILE-map.png)")
     mission.add_argument("--profile", type=Path, help="profile PNG (default FILE-profile.png)")
     mission.set_defaults(func=run_plot_mission)
@@ -46,11 +49,12 @@ def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
     stem = args.file.with_suffix("")
     outputs = (args.map or Path(f"{stem}-map.png"), args.profile or Path(f"{stem}-profile.png"))
     for out in outputs:
-        _check_folder(out)
+        require_folder(out)
     title = f"{args.file.name} over {args.dem.name}"
     try:
-        save_route_map(terrain, points, args.clearance, outputs[0], title=title)
-        save_profile(terrain, points, args.clearance, outputs[1], title=title)
+        with all_or_nothing(outputs) as temps:  # both plots, or neither
+            save_route_map(terrain, points, args.clearance, temps[0], title=title)
+            save_profile(terrain, points, args.clearance, temps[1], title=title)
     except ValueError as err:  # the leg check refuses the track (e.g. antimeridian)
         raise InputError(f"cannot plot the mission's legs: {err}", path=str(args.file)) from None
     for out in outputs:
@@ -70,7 +74,7 @@ def run_plot_table1(args: argparse.Namespace, ui: Ui) -> int:
         table1 = json.loads(args.table1.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise InputError(f"cannot read JSON: {err}", path=str(args.table1)) from None
-    _check_folder(args.out)
+    require_folder(args.out)
     save = save_convergence if args.plot_command == "convergence" else save_paper_paths
     try:
         save(table1, args.out)
@@ -79,8 +83,3 @@ def run_plot_table1(args: argparse.Namespace, ui: Ui) -> int:
                          path=str(args.table1)) from None
     ui.out.print(f"wrote {args.out}")
     return 0
-
-
-def _check_folder(out: Path) -> None:
-    if not out.parent.is_dir():
-        raise InputError("folder does not exist", path=str(out))

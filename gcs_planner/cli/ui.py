@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -21,11 +22,14 @@ from rich.progress import (
 )
 
 from gcs_planner.fileio import write_text_atomic
+from gcs_planner.mission.model import Mission
+from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.progress import ProgressEvent, ProgressFn
 from gcs_planner.request import MAX_AGENTS
 
 __all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
-           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "required_text"]
+           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "required_text",
+           "items_text", "mission_count_text"]
 
 
 class Ui:
@@ -38,7 +42,7 @@ class Ui:
         self.err = err if err is not None else Console(stderr=True, highlight=False)
 
     def error(self, message: str) -> None:
-        self.err.print(f"[bold red]error:[/] {message}", markup=True, highlight=False,
+        self.err.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False,
                        soft_wrap=True)
 
     def print_json(self, data: Any) -> None:
@@ -48,7 +52,7 @@ class Ui:
 
     def warn(self, message: str) -> None:
         """Warnings are shown even with ``--quiet`` (it silences progress, not safety)."""
-        self.err.print(f"[yellow]warning:[/] {message}", soft_wrap=True)
+        self.err.print(f"[yellow]warning:[/] {escape(message)}", soft_wrap=True)
 
     @contextmanager
     def progress(self, description: str, total: int) -> Iterator[ProgressFn]:
@@ -74,8 +78,9 @@ def _columns(description: str) -> tuple[Any, ...]:
 
 
 STAGE_LABELS = {"optimize": "Planning", "refine": "Polishing", "report": "Checking terrain",
-                "upload": "Uploading", "verify": "Verifying", "download": "Downloading",
-                "fly": "Flying", "arm": "Arming"}
+                "backup": "Backing up", "upload": "Uploading", "verify": "Verifying",
+                "restore": "Restoring", "restore check": "Checking restore",
+                "download": "Downloading", "fly": "Flying", "arm": "Arming"}
 
 
 @contextmanager
@@ -124,8 +129,11 @@ def float_in(low: float | None = None, high: float | None = None, *, what: str =
     return parse
 
 
-SECONDS = float_in(0.0, what="a number of seconds", low_open=True)
-SPEEDUP = float_in(0.0, what="a speed-up factor", low_open=True)
+# Every wait is bounded: 10 minutes for a heartbeat or a transfer's base deadline is
+# already far past any radio link that works.
+MAX_TIMEOUT_S = 600.0
+SECONDS = float_in(0.0, MAX_TIMEOUT_S, what="a number of seconds", low_open=True)
+SPEEDUP = float_in(0.0, 10_000.0, what="a speed-up factor", low_open=True)
 PROBABILITY = float_in(0.0, 1.0, what="a probability", high_open=True)
 METRES = float_in(0.0, what="a number of metres")
 
@@ -177,3 +185,15 @@ def required_text(clearance_m: float, vertical_error_m: float) -> str:
         return f"{clearance_m:g} m"
     total = clearance_m + vertical_error_m
     return f"{total:g} m ({clearance_m:g} m + {vertical_error_m:g} m DEM error)"
+
+
+def items_text(count: int, home_row: bool) -> str:
+    """``"26 mission items (+ home row)"``: counts never include ArduPilot's home row."""
+    noun = "mission item" if count == 1 else "mission items"
+    return f"{count} {noun}" + (" (+ home row)" if home_row else "")
+
+
+def mission_count_text(mission: Mission) -> str:
+    """``items_text`` of a mission as its firmware stores it."""
+    home_row = PROFILES[mission.firmware].home_item and bool(mission.items or mission.home)
+    return items_text(len(mission.items), home_row)

@@ -1,4 +1,4 @@
-"""Clear and set-current as state machines: one request, re-sent until answered."""
+"""Clear, set-current and cancel as state machines: one request, re-sent until answered."""
 
 from __future__ import annotations
 
@@ -7,9 +7,11 @@ from enum import Enum
 from gcs_planner.link.mav import GCS, Message, Peer, is_from, mavlink, result_name
 from gcs_planner.link.transfer import Timeouts, TransferError, mission_msg_for_us
 
-__all__ = ["ControlState", "ClearMachine", "SetCurrentMachine"]
+__all__ = ["ControlState", "ClearMachine", "SetCurrentMachine", "CancelMachine"]
 
-ACCEPTED = 0
+ACCEPTED, CANCELLED = 0, 15
+_CANCEL_RESENDS = 2  # 3 cancels reach the vehicle 97 % of the time at 30 % loss
+_REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
 CMD_DO_SET_MISSION_CURRENT = 224
 MAV_RESULT_UNSUPPORTED = 3
 
@@ -136,4 +138,55 @@ class SetCurrentMachine(_Retrying):
             if msg.result != ACCEPTED:
                 self._fail("vehicle refused the new current item", seq=self.seq,
                            result=result_name(msg.result, "MAV_RESULT"))
+        return []
+
+
+class CancelMachine:
+    """End an upload the vehicle may still be receiving: MISSION_ACK OPERATION_CANCELLED, sent
+    again in answer to each item request still arriving (a lost cancel shows as one, NOTES
+    1.7), until the vehicle has been quiet for ``ack_s`` or two re-sent cancels went unheeded.
+
+    Best effort, never fails: PX4 and our simulator go idle on the cancel, ArduPilot ignores it
+    and keeps receiving until its own 8 s timeout, but lets the same GCS restart with a new
+    MISSION_COUNT at once, which is how a restore or a retry proceeds there.
+    """
+
+    def __init__(self, vehicle: Peer, *, timeouts: Timeouts | None = None, me: Peer = GCS,
+                 mission_type: int = 0) -> None:
+        self.vehicle, self.me, self.mission_type = vehicle, me, mission_type
+        self.timeouts = timeouts if timeouts is not None else Timeouts()
+        self.state = ControlState.IDLE
+        self.sent = 0
+        self.quiet = False  # True when the vehicle stopped asking (or cancelled itself)
+        self._heard_at = 0.0
+
+    @property
+    def done(self) -> bool:
+        return self.state is ControlState.DONE
+
+    def _cancel(self, now: float) -> list[Message]:
+        self.sent += 1
+        self._heard_at = now
+        return [mavlink.MAVLink_mission_ack_message(
+            self.vehicle.system, self.vehicle.component, CANCELLED, self.mission_type)]
+
+    def start(self, now: float) -> list[Message]:
+        self.state = ControlState.WAITING
+        return self._cancel(now)
+
+    def on_message(self, msg: Message, now: float) -> list[Message]:
+        if self.done or not mission_msg_for_us(msg, self.vehicle, self.me, self.mission_type):
+            return []
+        if msg.get_type() == "MISSION_ACK":  # the vehicle ended the transfer itself
+            self.state, self.quiet = ControlState.DONE, True
+        elif msg.get_type() in _REQUESTS:
+            if self.sent > _CANCEL_RESENDS:
+                self.state = ControlState.DONE
+                return []
+            return self._cancel(now)
+        return []
+
+    def on_tick(self, now: float) -> list[Message]:
+        if not self.done and now - self._heard_at >= self.timeouts.ack_s:
+            self.state, self.quiet = ControlState.DONE, True
         return []

@@ -6,13 +6,13 @@ from dataclasses import dataclass
 from enum import Enum
 
 from gcs_planner.link.mav import GCS, Message, Peer, mavlink, msg_to_item, result_name
-from gcs_planner.link.transfer import Timeouts, TransferError, mission_msg_for_us
+from gcs_planner.link.transfer import RttEstimator, Timeouts, TransferError, mission_msg_for_us
 from gcs_planner.mission.items import ItemValueError, MissionItem
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 
-__all__ = ["DownloadState", "DownloadResult", "DownloadMachine"]
+__all__ = ["DownloadState", "DownloadResult", "DownloadMachine", "cancel_message"]
 
-ACCEPTED = 0
+ACCEPTED, CANCELLED = 0, 15
 _ERRORS_FATAL = 3
 _ITEMS = ("MISSION_ITEM_INT", "MISSION_ITEM")
 
@@ -29,19 +29,24 @@ class DownloadState(Enum):
 
 @dataclass(frozen=True, slots=True)
 class DownloadResult:
-    """The vehicle's items, wire numbering (ArduPilot: home at seq 0)."""
+    """The vehicle's items, wire numbering (ArduPilot: home at seq 0); ``rtt_s`` is the
+    smoothed round trip measured (None without a clean sample), ``rerequests`` how many item
+    requests were sent again."""
 
     items: tuple[MissionItem, ...]
     elapsed_s: float
+    rtt_s: float | None = None
+    rerequests: int = 0
 
 
 class DownloadMachine:
     """Read the vehicle's list of ``mission_type``.
 
     Requests strictly in order (PX4 aborts on anything but the next or previous seq),
-    re-requests the missing item every ``item_retry_s`` and fails after ``idle_s`` without a
-    new item; duplicates and out-of-order items are dropped. Ends with MISSION_ACK ACCEPTED,
-    which MAVProxy forgets and PX4 then waits 5 s for (NOTES 1.4).
+    re-requests the missing item after ``Timeouts.item_retry`` (the spec's 250 ms until the
+    round trip is measured, then the measured one, bounded) and fails after ``idle_s``
+    without a new item; duplicates and out-of-order items are dropped. Ends with MISSION_ACK
+    ACCEPTED, which MAVProxy forgets and PX4 then waits 5 s for (NOTES 1.4).
     """
 
     def __init__(self, vehicle: Peer, *, timeouts: Timeouts | None = None, me: Peer = GCS,
@@ -58,6 +63,9 @@ class DownloadMachine:
         self._t0 = self._sent_at = self._heard_at = 0.0
         self._tries = 0
         self._errors: list[int] = []  # error ACKs since the last progress
+        self.rtt = RttEstimator()
+        self.rerequests = 0
+        self._asked: tuple[int, float, bool] | None = None  # (seq, first sent, sent again)
 
     @property
     def done(self) -> bool:
@@ -84,6 +92,12 @@ class DownloadMachine:
 
     def _request(self, now: float) -> Message:
         self._sent_at = now
+        seq = len(self.items)
+        if self._asked is not None and self._asked[0] == seq:
+            self._asked = (seq, self._asked[1], True)
+            self.rerequests += 1
+        else:
+            self._asked = (seq, now, False)
         return mavlink.MAVLink_mission_request_int_message(
             self.vehicle.system, self.vehicle.component, len(self.items), self.mission_type)
 
@@ -115,6 +129,8 @@ class DownloadMachine:
         return len(self.items) if self.state is DownloadState.RECEIVING else None
 
     def _on_count(self, count: int, now: float) -> list[Message]:
+        if self._tries == 1:  # REQUEST_LIST sent once: an unambiguous round trip
+            self.rtt.sample(now - self._sent_at)
         self.count, self._heard_at, self._errors = count, now, []
         if count == 0:
             return self._finish(now)
@@ -131,6 +147,8 @@ class DownloadMachine:
             return []
         self.items.append(item)
         self._heard_at, self._errors = now, []
+        if self._asked is not None and self._asked[0] == msg.seq and not self._asked[2]:
+            self.rtt.sample(now - self._asked[1])  # Karn: only requests sent once
         assert self.count is not None
         report(self.progress, ProgressEvent(self.stage, len(self.items), self.count,
                                             seq=item.seq))
@@ -140,7 +158,8 @@ class DownloadMachine:
 
     def _finish(self, now: float) -> list[Message]:
         self.state = DownloadState.DONE
-        self._result = DownloadResult(tuple(self.items), now - self._t0)
+        self._result = DownloadResult(tuple(self.items), now - self._t0, self.rtt.srtt_s,
+                                      self.rerequests)
         return [mavlink.MAVLink_mission_ack_message(
             self.vehicle.system, self.vehicle.component, ACCEPTED, self.mission_type)]
 
@@ -164,10 +183,17 @@ class DownloadMachine:
             self._fail(f"no item for {self.timeouts.idle_s:g} s", seq=self._next_seq(),
                        result="TIMEOUT")
             return []
-        if now - self._sent_at >= self.timeouts.item_retry_s:
+        if now - self._sent_at >= self.timeouts.item_retry(self.rtt):
             return [self._request(now)]
         return []
 
     def _fail(self, message: str, *, seq: int | None = None, result: str | None = None) -> None:
         self.state = DownloadState.FAILED
         self.error = TransferError(message, stage=self.stage, seq=seq, result=result)
+
+
+def cancel_message(vehicle: Peer, mission_type: int = 0) -> Message:
+    """MISSION_ACK OPERATION_CANCELLED to ``vehicle``: the spec's way for either side to end
+    a transfer (NOTES 1.7); PX4 and our simulator go idle on it, ArduPilot ignores it."""
+    return mavlink.MAVLink_mission_ack_message(vehicle.system, vehicle.component, CANCELLED,
+                                               mission_type)

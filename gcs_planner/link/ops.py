@@ -1,68 +1,134 @@
-"""Mission operations on a ``VehicleLink``: upload (verified), download, clear, set current."""
+"""Mission operations on a ``VehicleLink``: upload (transactional, verified), download,
+clear, set current."""
 
 from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
+from gcs_planner.errors import Interrupted
 from gcs_planner.link.connection import Vehicle, VehicleLink
-from gcs_planner.link.control import ClearMachine, SetCurrentMachine
-from gcs_planner.link.download import DownloadMachine
-from gcs_planner.link.transfer import Timeouts, TransferError
+from gcs_planner.link.control import CancelMachine, ClearMachine, SetCurrentMachine
+from gcs_planner.link.download import DownloadMachine, cancel_message
+from gcs_planner.link.transfer import Timeouts, TransferError, VehicleMission, state_text
 from gcs_planner.link.upload import UploadMachine, UploadResult
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Mission
-from gcs_planner.mission.profiles import diff_items, from_vehicle_items, to_vehicle_items
+from gcs_planner.mission.profiles import (
+    PROFILES,
+    diff_items,
+    from_vehicle_items,
+    to_vehicle_items,
+)
 from gcs_planner.progress import ProgressFn
 
-__all__ = ["UploadReport", "upload_items", "download_items", "download_mission",
-           "upload_mission", "clear_mission", "set_current", "for_vehicle"]
+__all__ = ["UploadReport", "Restore", "upload_items", "download_items", "download_mission",
+           "upload_mission", "clear_mission", "set_current", "for_vehicle", "cancel_upload"]
+
+Restore = Literal["backup", "clear"]
 
 logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, slots=True)
 class UploadReport:
-    """What an upload achieved: ``verified`` only when a read-back matched item by item."""
+    """What an upload achieved: ``verified`` only when a read-back matched item by item.
+
+    ``count`` is the wire list sent (ArduPilot: with its home row at seq 0);
+    ``mission_items`` leaves that row out. ``elapsed_s`` is the whole operation, split into
+    ``backup_s`` (reading the vehicle's mission first), ``upload_s`` and ``verify_s`` (all
+    attempts); ``retries`` is how many failed attempts came before the one that succeeded;
+    ``backup`` is the mission the vehicle held before (None when no backup was taken).
+    """
 
     count: int
     acked: bool
     verified: bool
     firmware: Firmware
     elapsed_s: float
+    upload_s: float = 0.0
+    verify_s: float = 0.0
+    backup_s: float = 0.0
+    retries: int = 0
+    backup: Mission | None = None
+
+    @property
+    def home_row(self) -> bool:
+        """True when ``count`` includes ArduPilot's home row."""
+        return PROFILES[self.firmware].home_item and self.count > 0
+
+    @property
+    def mission_items(self) -> int:
+        """Items of the mission proper, without the home row."""
+        return self.count - 1 if self.home_row else self.count
+
+
+def _run(link: VehicleLink, machine: UploadMachine | DownloadMachine | CancelMachine,
+         wait_s: float) -> None:
+    """``link.run``; a download that failed or is interrupted (Ctrl-C) is cancelled at the
+    vehicle (MISSION_ACK OPERATION_CANCELLED, not waited for), so that PX4 does not sit in
+    its sending state, refusing uploads, until its 5 s timeout."""
+    try:
+        link.run(machine, wait_s=wait_s)
+    except KeyboardInterrupt:
+        if isinstance(machine, DownloadMachine) and not machine.done:
+            link.send(cancel_message(machine.vehicle, machine.mission_type))
+        raise
+    if isinstance(machine, DownloadMachine) and machine.error is not None:
+        link.send(cancel_message(machine.vehicle, machine.mission_type))
 
 
 def upload_items(link: VehicleLink, items: Sequence[MissionItem], *,
                  timeouts: Timeouts | None = None, progress: ProgressFn | None = None
                  ) -> UploadResult:
-    """Upload a wire list as is (no verification); raises TransferError on failure."""
+    """Upload a wire list as is (no verification, no backup); raises TransferError on failure."""
     vehicle = link.require_vehicle()
     t = timeouts if timeouts is not None else Timeouts()
     machine = UploadMachine(items, vehicle.peer, timeouts=t, me=link.me, progress=progress,
                             mixed_on_failure=vehicle.firmware is Firmware.ARDUPILOT)
-    link.run(machine, wait_s=t.deadline_s(len(machine.items)))
+    _run(link, machine, t.deadline_s(len(machine.items)))
     return machine.result()
+
+
+def cancel_upload(link: VehicleLink, *, timeouts: Timeouts | None = None) -> bool:
+    """Tell the vehicle to stop receiving (``CancelMachine``); True once it went quiet."""
+    machine = CancelMachine(link.require_vehicle().peer, timeouts=timeouts, me=link.me)
+    t = machine.timeouts
+    _run(link, machine, t.ack_s * (t.retries + 2))
+    return machine.quiet
 
 
 def download_items(link: VehicleLink, *, timeouts: Timeouts | None = None,
                    progress: ProgressFn | None = None, stage: str = "download"
                    ) -> tuple[MissionItem, ...]:
-    """The vehicle's mission as wire items (ArduPilot: home at seq 0)."""
+    """The vehicle's mission as wire items (ArduPilot: home at seq 0).
+
+    Ctrl-C cancels the download at the vehicle and raises KeyboardInterrupt.
+    """
     vehicle = link.require_vehicle()
     t = timeouts if timeouts is not None else Timeouts()
     machine = DownloadMachine(vehicle.peer, timeouts=t, me=link.me, progress=progress,
                               stage=stage)
     # the count is unknown until MISSION_COUNT; allow the largest mission a vehicle holds
-    link.run(machine, wait_s=t.deadline_s(1000))
+    _run(link, machine, t.deadline_s(1000))
     return machine.result().items
 
 
 def download_mission(link: VehicleLink, *, timeouts: Timeouts | None = None,
                      progress: ProgressFn | None = None) -> Mission:
-    """The vehicle's mission as a neutral Mission of its firmware."""
-    items = download_items(link, timeouts=timeouts, progress=progress)
+    """The vehicle's mission as a neutral Mission of its firmware.
+
+    Raises Interrupted on Ctrl-C (the download is cancelled; the vehicle's mission is
+    untouched by a download).
+    """
+    try:
+        items = download_items(link, timeouts=timeouts, progress=progress)
+    except KeyboardInterrupt:
+        raise Interrupted("interrupted during download: the download was cancelled; the "
+                          "vehicle's mission is unchanged") from None
     return from_vehicle_items(items, firmware=link.require_vehicle().firmware)
 
 
@@ -79,38 +145,242 @@ def for_vehicle(mission: Mission, vehicle: Vehicle) -> tuple[MissionItem, ...]:
 
 
 def upload_mission(link: VehicleLink, mission: Mission, *, verify: bool = True,
-                   timeouts: Timeouts | None = None, progress: ProgressFn | None = None
-                   ) -> UploadReport:
-    """Upload ``mission`` and (``verify``) read it back and compare item by item.
+                   timeouts: Timeouts | None = None, progress: ProgressFn | None = None,
+                   retries: int = 3, restore: Restore = "backup", backup: bool = True,
+                   on_backup: Callable[[Mission], None] | None = None) -> UploadReport:
+    """Replace the vehicle's mission with ``mission`` as one transaction.
 
-    A missing final ACK is always settled by a read-back (NOTES 5.4). Success is returned
-    only when the vehicle accepted, and with ``verify`` when ``diff_items`` finds nothing.
+    First the vehicle's mission is read (the backup, handed to ``on_backup`` before anything
+    is sent, e.g. to write it to a file). Then the upload runs and (``verify``) is read back
+    and compared item by item; a missing final ACK is always settled by a read-back (NOTES
+    5.4). A failed transfer is retried from the start up to ``retries`` times (the vehicle's
+    own timeout, ours, a failed read-back download); a refusal (NO_SPACE, an invalid item,
+    DENIED) or a read-back that differs is not retried. If it still fails, or Ctrl-C
+    interrupts it, the vehicle is told to cancel (MISSION_ACK OPERATION_CANCELLED), and
+    where its mission may have changed (ArduPilot writes items as they arrive; any firmware
+    once it accepted the new list) the backup is uploaded again, or the mission cleared with
+    ``restore="clear"``, and that is verified by read-back: the vehicle ends with the old
+    mission or the new one, never unknowingly with a mix.
+
+    The backup is taken on every firmware (``backup=False`` skips it): atomic storage (PX4,
+    generic) keeps the old mission through a failed transfer, but not through an accepted one
+    whose read-back differs, and the backup is the operator's record of what was replaced.
 
     Raises
     ------
     InputError
         The vehicle's firmware cannot take the mission (nothing was sent).
     TransferError
-        Upload or verification failed; its ``vehicle_mission`` and message say what the
-        vehicle now holds (e.g. possibly mixed on ArduPilot).
+        The backup could not be read (nothing was sent), or the upload or its verification
+        failed; ``vehicle_mission`` and the message say what the vehicle holds now
+        (``unchanged``, ``restored``, ``cleared``, or ``mixed``/``unknown`` if even the
+        restore failed).
+    Interrupted
+        Ctrl-C; the message says what the vehicle holds (a second Ctrl-C during the restore
+        aborts it: the mission may then be mixed).
     """
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+    if restore not in ("backup", "clear"):
+        raise ValueError(f"restore must be 'backup' or 'clear', got {restore!r}")
+    if restore == "backup" and not backup:
+        raise ValueError("restore='backup' needs backup=True")
     vehicle = link.require_vehicle()
-    items = for_vehicle(mission, vehicle)
-    result = upload_items(link, items, timeouts=timeouts, progress=progress)
-    if not (verify or not result.acked):
-        return UploadReport(len(items), True, False, vehicle.firmware, result.elapsed_s)
-    left = "mixed" if vehicle.firmware is Firmware.ARDUPILOT else "unknown"
+    job = _Transaction(link, vehicle, for_vehicle(mission, vehicle),
+                       timeouts if timeouts is not None else Timeouts(), progress,
+                       restore_tries=max(retries, 3) + 1)
     try:
-        got = download_items(link, timeouts=timeouts, progress=progress, stage="verify")
-    except TransferError as err:
-        raise TransferError(f"could not read the mission back: {err.detail}", stage="verify",
-                            seq=err.seq, result=err.result, vehicle_mission="unknown") from None
-    diffs = diff_items(items, got, vehicle.firmware)
-    if diffs:
-        more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
-        raise TransferError(f"read-back differs: {diffs[0]}{more}", stage="verify",
-                            result="MISMATCH", vehicle_mission=left)
-    return UploadReport(len(items), result.acked, True, vehicle.firmware, result.elapsed_s)
+        return job.run(verify=verify, retries=retries, restore=restore, backup=backup,
+                       on_backup=on_backup)
+    except KeyboardInterrupt:
+        raise job.interrupted(restore) from None
+
+
+# Failures worth a fresh attempt: the link lost too much (ours or the vehicle's timeout),
+# or the read-back download failed. Refusals and a differing read-back would repeat.
+_RETRYABLE = frozenset({"TIMEOUT", "OPERATION_CANCELLED"})
+
+
+def _retryable(err: TransferError) -> bool:
+    return err.result in _RETRYABLE or (err.stage == "verify" and err.result != "MISMATCH")
+
+
+class _Transaction:
+    """The steps of ``upload_mission`` and what the vehicle may hold after each."""
+
+    def __init__(self, link: VehicleLink, vehicle: Vehicle, items: tuple[MissionItem, ...],
+                 timeouts: Timeouts, progress: ProgressFn | None, *, restore_tries: int
+                 ) -> None:
+        self.link, self.vehicle, self.items = link, vehicle, items
+        self.t, self.progress = timeouts, progress
+        self.restore_tries = restore_tries  # the safety net gets at least 4 attempts
+        self.attempts = 0
+        self.machine: UploadMachine | None = None  # the upload running or last run
+        self.firmware = vehicle.firmware
+        self.mixes = self.firmware is Firmware.ARDUPILOT  # writes items as they arrive
+        self.backup: tuple[MissionItem, ...] | None = None
+        self.stage = "backup"
+        self.sending = False  # a MISSION_COUNT of ours may be in progress at the vehicle
+        self.changed = False  # the vehicle's mission may differ from the backup
+        self.worst: VehicleMission = "unknown"  # what a failed restore leaves: "mixed" once
+        # a failed transfer may have left items of two missions, else only "unknown"
+        self.seconds = {"backup": 0.0, "upload": 0.0, "verify": 0.0}
+        self._t0 = link.clock()
+
+    def _timed(self, stage: str, step: Callable[[], object]) -> object:
+        self.stage, t0 = stage, self.link.clock()
+        try:
+            return step()
+        finally:
+            self.seconds[stage] = self.seconds.get(stage, 0.0) + self.link.clock() - t0
+
+    def _progress(self, stage: str) -> ProgressFn | None:
+        outer = self.progress
+        if outer is None:
+            return None
+        return lambda event: outer(dataclasses.replace(event, stage=stage))
+
+    def run(self, *, verify: bool, retries: int, restore: Restore, backup: bool,
+            on_backup: Callable[[Mission], None] | None) -> UploadReport:
+        if backup:
+            self.backup = self._timed("backup", self._read_backup)  # type: ignore[assignment]
+            if on_backup is not None:
+                on_backup(from_vehicle_items(self.backup or (), firmware=self.firmware))
+        failures: list[TransferError] = []
+        for attempt in range(retries + 1):
+            self.attempts = attempt + 1
+            try:
+                return self._attempt(verify, attempt)
+            except TransferError as err:
+                failures.append(err)
+                self._note_failure(err)
+                logger.info("attempt %d of %d failed: %s", attempt + 1, retries + 1, err)
+                if not _retryable(err):
+                    break
+        raise self._give_up(failures, restore)
+
+    def _read_backup(self) -> tuple[MissionItem, ...]:
+        try:
+            return download_items(self.link, timeouts=self.t,
+                                  progress=self._progress("backup"), stage="backup")
+        except TransferError as err:
+            raise TransferError(
+                f"could not read the vehicle's mission before replacing it: {err.detail}; "
+                "nothing was sent (if its mission cannot be read, clear it first)",
+                stage="backup", seq=err.seq, result=err.result,
+                vehicle_mission="unchanged") from None
+
+    def _upload(self, items: tuple[MissionItem, ...], stage: str) -> UploadResult:
+        self.sending = True
+        self.machine = UploadMachine(items, self.vehicle.peer, timeouts=self.t, me=self.link.me,
+                                     progress=self._progress(stage), mixed_on_failure=self.mixes)
+        _run(self.link, self.machine, self.t.deadline_s(len(items)))
+        result = self.machine.result()
+        self.sending = False
+        return result
+
+    def _attempt(self, verify: bool, attempt: int) -> UploadReport:
+        result: UploadResult = self._timed(  # type: ignore[assignment]
+            "upload", lambda: self._upload(self.items, "upload"))
+        self.changed = True  # accepted (or, without the final ACK, settled by read-back)
+        if verify or not result.acked:
+            self._timed("verify", self._verify)
+        return UploadReport(len(self.items), result.acked, verify or not result.acked,
+                            self.firmware, self.link.clock() - self._t0,
+                            upload_s=self.seconds["upload"], verify_s=self.seconds["verify"],
+                            backup_s=self.seconds["backup"], retries=attempt,
+                            backup=None if self.backup is None else from_vehicle_items(
+                                self.backup, firmware=self.firmware))
+
+    def _verify(self) -> None:
+        try:
+            got = download_items(self.link, timeouts=self.t, progress=self._progress("verify"),
+                                 stage="verify")
+        except TransferError as err:
+            raise TransferError(f"could not read the mission back: {err.detail}",
+                                stage="verify", seq=err.seq, result=err.result,
+                                vehicle_mission="unknown") from None
+        diffs = diff_items(self.items, got, self.firmware)
+        if diffs:
+            more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
+            raise TransferError(f"read-back differs: {diffs[0]}{more}", stage="verify",
+                                result="MISMATCH", vehicle_mission="mixed" if self.mixes
+                                else "unknown")
+
+    def _note_failure(self, err: TransferError) -> None:
+        if err.vehicle_mission == "mixed":
+            self.worst = "mixed"
+        if err.stage == "upload":
+            if err.vehicle_mission != "unchanged":
+                self.changed = True
+            if self.sending:
+                self.sending = False
+                if err.result != "OPERATION_CANCELLED":  # else the vehicle already gave up
+                    self._cancel()
+
+    def _cancel(self) -> None:
+        if not cancel_upload(self.link, timeouts=self.t):
+            logger.info("the vehicle kept asking for items after the cancel")
+
+    def _give_up(self, failures: list[TransferError], restore: Restore) -> TransferError:
+        """The first failure, what the retries ended with, and what the vehicle holds."""
+        first, last = failures[0], failures[-1]
+        reason = first.reason
+        if len(failures) > 1:
+            name = " ".join(x for x in (last.stage, last.result) if x)
+            again = ("failed too" if last.reason == first.reason
+                     else f"failed, the last with {name}: {last.reason}")
+            reason += f"; {len(failures) - 1} retries {again}"
+        left: VehicleMission = "unchanged"
+        if self.changed:
+            left = self._restore(restore)
+        return TransferError(reason, stage=first.stage, seq=first.seq, result=first.result,
+                             field=first.field, vehicle_mission=left)
+
+    def _restore(self, restore: Restore) -> VehicleMission:
+        """Put the backup back (or clear) and verify it by read-back; what the vehicle holds."""
+        items = self.backup if restore == "backup" and self.backup is not None else ()
+        done: VehicleMission = "restored" if items or restore == "backup" else "cleared"
+        self.stage = "restore"
+        for _ in range(self.restore_tries):
+            try:
+                self._upload(items, "restore")
+                got = download_items(self.link, timeouts=self.t,
+                                     progress=self._progress("restore check"), stage="restore")
+            except TransferError as err:
+                logger.info("restore failed: %s", err)
+                self._note_failure(err)
+                if not _retryable(err):
+                    break
+                continue
+            if self._holds(items, got):
+                self.changed = False
+                return done
+        return self.worst
+
+    def _holds(self, items: tuple[MissionItem, ...], got: tuple[MissionItem, ...]) -> bool:
+        if items:
+            return not diff_items(items, got, self.firmware)
+        return not from_vehicle_items(got, firmware=self.firmware).items  # a home row may stay
+
+    def interrupted(self, restore: Restore) -> Interrupted:
+        """Ctrl-C: cancel, restore where needed, and say what the vehicle holds."""
+        stage = self.stage
+        try:
+            if self.sending:
+                self.sending = False
+                # atomic storage keeps the old mission unless the vehicle had every item
+                whole = self.machine is not None and len(self.machine.served) == len(
+                    self.machine.items)
+                self.changed = self.changed or self.mixes or whole
+                self._cancel()
+            left: VehicleMission = self._restore(restore) if self.changed else "unchanged"
+        except KeyboardInterrupt:
+            self.link.send(cancel_message(self.vehicle.peer))
+            return Interrupted(f"interrupted during {stage}, and again during the restore"
+                               f"{state_text('mixed' if self.mixes else 'unknown')}")
+        what = "nothing was sent" if stage == "backup" else "the upload was cancelled"
+        return Interrupted(f"interrupted during {stage}: {what}{state_text(left)}")
 
 
 def clear_mission(link: VehicleLink, *, timeouts: Timeouts | None = None) -> None:

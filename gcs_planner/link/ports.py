@@ -68,7 +68,7 @@ def open_connection(connection: str, *, field: str = "connect", **options: Any) 
         return mavutil.mavlink_connection(connection, **options)
     except ImportError:
         raise InputError(f"cannot open connection {connection!r}: serial links need pyserial "
-                         "(pip install pyserial)", field=field) from None
+                         "(pip install 'gcs-planner[serial]')", field=field) from None
     except (OSError, OverflowError, ValueError) as err:  # gaierror and serial errors are OSErrors
         raise InputError(f"cannot open connection {connection!r}: {err}",
                          field=field) from None

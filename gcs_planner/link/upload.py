@@ -53,8 +53,9 @@ class UploadMachine:
     """Upload ``items`` (the wire list, seq 0..n-1) to ``vehicle``.
 
     The vehicle drives: we re-send MISSION_COUNT only until item 0 is requested, then answer
-    MISSION_REQUEST and MISSION_REQUEST_INT alike with MISSION_ITEM_INT and never push items
-    on our own timer, except the last one when the final ACK went missing (NOTES 5.4).
+    MISSION_REQUEST and MISSION_REQUEST_INT alike with MISSION_ITEM_INT (a repeated request
+    with ``Timeouts.repeat_copies`` copies) and never push items on our own timer, except the
+    last one when the final ACK went missing (NOTES 5.4).
     ``mixed_on_failure`` says whether the vehicle overwrites its mission as items arrive
     (ArduPilot), so a failure after COUNT may leave old and new items mixed.
     """
@@ -117,12 +118,18 @@ class UploadMachine:
             return []
         self._heard_at = now
         self._pending = None  # the vehicle goes on: an error ACK before this was stale
-        if self.state is UploadState.SEND_COUNT or seq not in self.served:
+        again = seq in self.served
+        if self.state is UploadState.SEND_COUNT or not again:
             self.state = UploadState.SERVING
         self.served.add(seq)
         self.last_seq = seq
         report(self.progress, ProgressEvent("upload", len(self.served), len(self.items), seq=seq))
-        return [item_to_msg(self.items[seq], self.vehicle)]
+        # A repeated request means this item or the vehicle's next request was lost. ArduPilot
+        # gives up 8 s after its last received item, re-requesting only every 1 s (NOTES 1.8),
+        # so at 30 % loss one answer per request loses most 300-item uploads; a second copy
+        # gets ArduPilot's non-terminal INVALID_SEQUENCE or is ignored (PX4) if not needed.
+        copies = self.timeouts.repeat_copies if again and seq < len(self.items) - 1 else 1
+        return [item_to_msg(self.items[seq], self.vehicle)] * copies
 
     def _on_ack(self, code: int, now: float) -> None:
         if code == ACCEPTED:

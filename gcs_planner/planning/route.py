@@ -30,6 +30,7 @@ AltRef = Literal["agl", "amsl"]
 Algorithm = Literal["cgsa", "gsa", "mfo"]
 Seeding = Literal["terrain", "uniform"]
 PLANE_STEP_M = 250.0
+MAX_DEFAULT_PLANES = 41  # planes a route gets by default at most (one per PLANE_STEP_M)
 _MAX_SAMPLED_HEADING_DEG = 45.0  # segments up to this far off the axis are sampled finely enough
 
 
@@ -147,7 +148,8 @@ def resolve_settings(request: RouteRequest, frame: RouteFrame) -> RouteSettings:
     """Corridor, planes and sampling for ``request``, scaled to the route length."""
     length = frame.length_m
     width = request.corridor_m or float(np.clip(round(0.3 * length, -1), 300.0, 2000.0))
-    n = request.n_planes or int(np.clip(math.ceil(length / PLANE_STEP_M) + 1, 6, 41))
+    n = request.n_planes or int(np.clip(math.ceil(length / PLANE_STEP_M) + 1, 6,
+                                        MAX_DEFAULT_PLANES))
     dem_step = float(request.terrain.min_spacing_m)
     step = length / (n - 1)
     # Samples every <= half the DEM spacing along segments within 45 deg of the route axis.

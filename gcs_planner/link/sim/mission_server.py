@@ -10,6 +10,7 @@ from enum import Enum
 from gcs_planner.link.mav import Message, Peer, addressed_to, item_to_msg, mavlink, msg_to_item
 from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission.items import ItemValueError, MissionItem
+from gcs_planner.mission.model import Firmware
 from gcs_planner.mission.profiles import ardupilot_centimetres
 
 __all__ = ["ServerState", "MissionServer", "validate_item"]
@@ -89,12 +90,12 @@ class MissionServer:
 
     # --- upload (GCS -> vehicle) -------------------------------------------------------
     def _on_mission_count(self, msg: Message, sender: Peer, now: float) -> list[Message]:
-        if self.state is not ServerState.IDLE and sender != self.partner:
-            return [self._ack(sender, DENIED if not self.profile.atomic else ERROR)]
         if self.state is ServerState.RECEIVING and self.profile.atomic:
-            if self._expected == 0:  # PX4: a repeated COUNT before item 0 re-requests it
-                return self._request(now)
-            return [self._ack(sender, ERROR)]  # PX4: "busy"; the transfer continues
+            return self._count_while_receiving_atomic(sender, now)
+        if self.state is not ServerState.IDLE and sender != self.partner:
+            # ArduPilot (handle_mission_count): "someone is already uploading", DENIED to the
+            # newcomer; the partner itself may restart (below). Also during our downloads.
+            return [self._ack(sender, DENIED if not self.profile.atomic else ERROR)]
         if msg.count > self.capacity:
             return [self._ack(sender, NO_SPACE)]
         if msg.count == 0:
@@ -107,6 +108,19 @@ class MissionServer:
         if not self.profile.atomic:  # ArduPilot truncates at COUNT (ArduPilot/ardupilot#138)
             self._store(self.mission[:msg.count])
         return self._request(now)
+
+    def _count_while_receiving_atomic(self, sender: Peer, now: float) -> list[Message]:
+        """PX4 (mavlink_mission.cpp, GETLIST): a COUNT from anyone re-requests item 0 while none
+        has arrived, else is refused with ERROR "busy" sent to the transfer partner, not to the
+        sender; the transfer goes on. The generic profile answers the sender."""
+        if self._expected == 0 and (sender == self.partner or self._px4):
+            return self._request(now)
+        assert self.partner is not None
+        return [self._ack(self.partner if self._px4 else sender, ERROR)]
+
+    @property
+    def _px4(self) -> bool:
+        return self.profile.firmware is Firmware.PX4
 
     def _on_mission_item(self, msg: Message, sender: Peer, now: float) -> list[Message]:
         return self._on_mission_item_int(msg, sender, now)
@@ -194,8 +208,16 @@ class MissionServer:
         return [item_to_msg(item, sender, round_up=False)]
 
     def _on_mission_ack(self, msg: Message, sender: Peer, now: float) -> list[Message]:
-        if self.state is ServerState.SENDING and sender == self.partner:
+        if sender != self.partner:
+            return []
+        if self.state is ServerState.SENDING:
             self.state = ServerState.IDLE
+        elif self.state is ServerState.RECEIVING and msg.type == CANCELLED:
+            # The GCS cancels (NOTES 1.7): go idle. Non-atomic storage keeps the items written
+            # so far (a mix), atomic storage drops the incoming list. (Real ArduPilot ignores
+            # a GCS's MISSION_ACK and ends only on its 8 s timeout; the GCS must not rely on it.)
+            logger.info("mission upload cancelled by the GCS at item %d", self._expected)
+            self.state, self._incoming = ServerState.IDLE, []
         return []
 
     def _on_mission_clear_all(self, msg: Message, sender: Peer, now: float) -> list[Message]:
