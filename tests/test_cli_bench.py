@@ -51,6 +51,7 @@ def test_table_is_printed_beside_the_papers_figures(capsys):
     (["--planes", "2"], "--planes"), (["--agents", "1"], "--agents"),
     (["--iterations", "-3"], "--iterations"), (["--algorithms", "pso"], "--algorithms"),
     (["--units", "grad"], "--units"), (["--check", "all"], "--check"),
+    (["--planes", "100000"], "--planes"),  # grew past 2.7 GB before the cap
 ])
 def test_invalid_options_give_one_line_naming_the_option_and_exit_2(argv, option, capsys):
     with pytest.raises(SystemExit) as exit_info:
@@ -58,3 +59,11 @@ def test_invalid_options_give_one_line_naming_the_option_and_exit_2(argv, option
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and option in err
+
+
+def test_a_benchmark_that_would_run_for_days_is_refused_before_it_starts(capsys):
+    code = main(["bench", "table1", "--iterations", "100000", "--runs", "1000"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert "the benchmark (2 maps x 3 algorithms x 1000 runs x 100000 iterations" in err
+    assert "more than the 2 h 00 min allowed" in err

@@ -237,3 +237,22 @@ def test_only_the_default_out_folder_is_created(tmp_path, capsys):
                  str(tmp_path / "a" / "b" / "x.waypoints")])
     assert code == 2 and not (tmp_path / "a").exists()
     assert "folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("out", ["README.md/x.waypoints", "/proc/x/y.waypoints"])
+def test_an_output_below_a_file_or_in_an_unwritable_place_is_one_line(tmp_path, capsys, out):
+    (tmp_path / "README.md").write_text("a file, not a folder\n")
+    target = out if out.startswith("/") else str(tmp_path / out)
+    code = main(["--quiet", "plan", str(request(tmp_path)), "--out", target])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and err.startswith(f"error: {target}: ")
+    assert "is not a folder" in err or "does not exist" in err
+
+
+def test_a_takeoff_above_the_ceiling_is_unsafe_and_not_written(tmp_path, capsys):
+    out = tmp_path / "t.waypoints"
+    extra = "[constraints]\nceiling_agl_m = 400\n[mission]\ntakeoff_alt_m = 600\n"
+    code = main(["--quiet", "plan", str(request(tmp_path, extra)), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 1 and not out.exists()
+    assert "takeoff leg 0 (seq 1->3): height above ground 600.0 m exceeds 400 m" in err

@@ -58,3 +58,14 @@ def test_check_passes_on_what_plan_wrote(name, flags, tmp_path, capsys):
                      f"{request.clearance_m!r}", "--vertical-error", f"{error!r}"])
         assert code == 0, capsys.readouterr()
         assert "OK: every en-route leg clears the terrain" in capsys.readouterr().out
+
+
+def test_readme_sections_the_requests_point_to_exist():
+    import re
+
+    headings = {line.lstrip("#").strip() for line in
+                (MISSIONS.parent / "README.md").read_text().splitlines()
+                if line.startswith("#")}
+    for path in REQUESTS:
+        for section in re.findall(r'README(?:\.md)? "([^"]+)"', path.read_text()):
+            assert section in headings, f"{path.name} points to README section {section!r}"
