@@ -256,3 +256,15 @@ def test_a_takeoff_above_the_ceiling_is_unsafe_and_not_written(tmp_path, capsys)
     err = capsys.readouterr().err
     assert code == 1 and not out.exists()
     assert "takeoff leg 0 (seq 1->3): height above ground 600.0 m exceeds 400 m" in err
+
+
+def test_plan_and_check_number_the_legs_alike(tmp_path, capsys):
+    out = tmp_path / "d.waypoints"
+    assert main(["--quiet", "plan", str(request(tmp_path)), "--out", str(out), "--json"]) == 0
+    planned = [(leg["leg"], leg["from_seq"], leg["to_seq"])
+               for leg in json.loads(capsys.readouterr().out)["legs"]]
+    dem = Path(__file__).resolve().parents[1] / "terrain" / "default_N46W030.tif"
+    assert main(["check", str(out), "--dem", str(dem), "--json"]) == 0
+    checked = [(leg["leg"], leg["from_seq"], leg["to_seq"])
+               for leg in json.loads(capsys.readouterr().out)["legs"]]
+    assert planned == checked and planned[0] == (0, 1, 3)

@@ -268,7 +268,7 @@ def result_json(result: PlanResult) -> dict[str, Any]:
         "vertical_error_m": result.request.vertical_error_m, "cost": dict(result.cost),
         "planning_s": result.timing_s["plan"], "mission_items": len(result.mission.items),
         "path": result.path.tolist(),
-        "legs": [{"index": s.index, "from_seq": s.from_seq, "to_seq": s.to_seq,
+        "legs": [{"leg": s.index, "from_seq": s.from_seq, "to_seq": s.to_seq,
                   "kind": s.kind, "length_m": s.length_m, "min_clearance_m": s.min_clearance_m,
                   "min_lat": s.min_lat, "min_lon": s.min_lon, "max_agl_m": s.max_agl_m,
                   "climb_deg": s.climb_deg, "turn_deg": s.turn_deg, "unknown": s.unknown}
