@@ -17,8 +17,10 @@ import time
 from rich.console import Console
 from rich.table import Table
 
+from gcs_planner.planning.algorithms import ALGORITHMS
 from gcs_planner.planning.engine import minimize, minimize_batch, spawn_generators
-from gcs_planner.planning.experiment import ALGORITHMS, Table1Settings, paper_problem
+from gcs_planner.planning.experiment import Table1Settings, paper_problem
+from gcs_planner.planning.options import PAPER_ORDER, Optimizer
 from gcs_planner.planning.result import Budget
 from gcs_planner.terrain.synthetic import complex_environment
 
@@ -38,7 +40,8 @@ class TimedProblem:
         return out
 
 
-def measure(problem, algorithm: str, budget: Budget, batch: int, seed: int) -> tuple[float, float]:
+def measure(problem, algorithm: Optimizer, budget: Budget, batch: int,
+            seed: int) -> tuple[float, float]:
     """(seconds per run, share of time in the cost) of one single or batched call."""
     timed = TimedProblem(problem)
     rngs = spawn_generators(seed, batch)
@@ -58,7 +61,8 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=10)
     parser.add_argument("--planes", type=int, nargs="+", default=[11, 21, 41])
     parser.add_argument("--agents", type=int, nargs="+", default=[50, 100])
-    parser.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS))
+    parser.add_argument("--algorithms", nargs="+", type=lambda name: Optimizer[name.upper()],
+                        default=list(PAPER_ORDER), metavar="{MFO,GSA,CGSA}")
     args = parser.parse_args()
     env = complex_environment()
     console = Console()
@@ -81,7 +85,7 @@ def main() -> None:
                 single = [measure(problem, algorithm, budget, 1, r) for r in range(args.repeats)]
                 batched = [measure(problem, algorithm, budget, args.batch, r)
                            for r in range(args.repeats)]
-                table.add_row(algorithm, str(n), str(agents),
+                table.add_row(algorithm.name, str(n), str(agents),
                               *_cells(single), *_cells(batched))
     console.print(table)
 

@@ -37,6 +37,7 @@ from scipy.optimize import differential_evolution
 from gcs_planner.errors import InputError
 from gcs_planner.geo import RouteFrame
 from gcs_planner.mission.track import mission_clearance
+from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.planner import plan_route, route_sampler
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.planning.random_routes import random_routes
@@ -206,7 +207,7 @@ def de_reference(problem: PathProblem, seeds: np.ndarray, iterations: int, seed:
 
 def gap_row(terrain: Terrain, name: str, start: Endpoint, goal: Endpoint, repeats: int,
             de_iter: int, seed: int, clearance_m: float) -> GapRow:
-    request = RouteRequest(start, goal, terrain, clearance_m=clearance_m, terrain_name=name)
+    request = RouteRequest(start, goal, terrain, Limits(clearance_m), terrain_name=name)
     problem, _, settings = route_problem(request)
     costs, times, clear, ok = [], [], [], 0
     for k in range(repeats):

@@ -1,25 +1,74 @@
-"""The one way the project compiles its hot loops with numba (optimizer and clearance)."""
+"""The one way the project compiles its hot loops with numba (optimizer and clearance).
+
+numba takes about 0.6 s to import, more than the rest of the CLI, so it is imported when a
+kernel is first called, not when a module defining one is: ``--help``, ``upload`` and the
+other commands that never plan or check clearance start without it.
+"""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
-from typing import TypeVar
+from typing import Any, TypeVar, cast
 
-from numba import njit
+__all__ = ["compiled", "inlined"]
 
-__all__ = ["compiled"]
-
-F = TypeVar("F", bound=Callable[..., object])
+F = TypeVar("F", bound=Callable[..., Any])
 
 
-def compiled(func: F) -> F:
+class _Kernel:
+    """A function numba compiles on its first call (``inline``: into the kernels calling it).
+
+    On compiling, the kernel's own module name is rebound to the numba dispatcher, so that
+    other kernels calling it by that name compile against the dispatcher, and later calls
+    from its module skip this wrapper.
+    """
+
+    def __init__(self, func: Callable[..., Any], inline: bool) -> None:
+        functools.update_wrapper(self, func)
+        self.py_func, self.inline = func, inline
+        self._dispatcher: Callable[..., Any] | None = None
+
+    def dispatcher(self) -> Any:
+        """The numba dispatcher, compiling (or loading from the cache) on first use."""
+        if self._dispatcher is None:
+            for name in self.py_func.__code__.co_names:  # kernels this one calls, first
+                called = self.py_func.__globals__.get(name)
+                if isinstance(called, _Kernel):
+                    called.dispatcher()
+            self._dispatcher = _njit(self.py_func, self.inline)
+            if self.py_func.__globals__.get(self.__name__) is self:
+                self.py_func.__globals__[self.__name__] = self._dispatcher
+        return self._dispatcher
+
+    def __call__(self, *args: Any) -> Any:
+        return self.dispatcher()(*args)
+
+
+def _njit(func: Callable[..., Any], inline: bool) -> Any:
     """``numba.njit(func)``, cached on disk when numba finds a writable place for the cache.
 
     The cache (``__pycache__`` beside the module, else the user's cache directory) saves the
     compile, about 1.5 s, on every later start. Where neither is writable numba refuses to
-    decorate at all, which would break every import; there each process compiles instead.
+    decorate at all; there each process compiles instead. Inlined helpers are compiled into
+    their callers' cache.
     """
+    from numba import njit
+
+    if inline:
+        return njit(inline="always")(func)
     try:
         return njit(cache=True, nogil=True)(func)
     except RuntimeError:  # "cannot cache function ...: no locator available"
         return njit(nogil=True)(func)
+
+
+def compiled(func: F) -> F:
+    """``func`` compiled by numba (``nogil``, cached) when it is first called."""
+    return cast(F, _Kernel(func, inline=False))
+
+
+def inlined(func: F) -> F:
+    """A helper numba inlines into the compiled kernels that call it (never called from
+    Python); compiled with the first of them."""
+    return cast(F, _Kernel(func, inline=True))

@@ -11,8 +11,8 @@ A request has six optional tables; unknown tables or keys are rejected by name::
                    max_turn_deg = 60, max_climb_deg = 45
     [planner]      algorithm = "cgsa"|"gsa"|"mfo", agents = 50, iterations = 400 (paper: 3000),
                    planes (auto; paper: 11), corridor_m (auto), seed = 0,
-                   seeding = "terrain"|"uniform", check = "segments"|"waypoints" (paper only),
-                   units = "deg"|"rad" (paper only)
+                   seeding = "terrain"|"uniform", check = "segments"|"waypoints",
+                   units = "deg"|"rad" (texts of their enums: ``options.option_names``)
     [mission]      frame = "amsl"|"relative"|"terrain", takeoff_alt_m = 30, speed_m_s = 10,
                    acceptance_radius_m = 2, finish = "land"|"rtl"|"loiter",
                    firmware = "ardupilot"|"px4"|"generic"
@@ -29,78 +29,46 @@ import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
+from enum import Enum
 from pathlib import Path
-from typing import Any
+from types import UnionType
+from typing import Any, get_args, get_type_hints
 
 from gcs_planner.errors import InputError
+from gcs_planner.mission.builder import BuildOptions
 from gcs_planner.mission.items import ItemValueError, wire_float
+from gcs_planner.planning.limits import DEFAULT_CLEARANCE_M, LIMIT_RANGES, PAPER_LIMITS, Limits
+from gcs_planner.planning.options import Check, Optimizer, Seeding, Units, parse_option
+from gcs_planner.planning.route import PAPER_PLANES, Endpoint, MapPoint
 
-__all__ = ["MissionRequest", "Point", "Constraints", "PlannerOptions", "MissionOptions",
-           "Outputs", "load_request", "parse_request", "PAPER_MAPS"]
+__all__ = ["MissionRequest", "PlannerOptions", "Outputs", "load_request", "parse_request",
+           "PAPER_MAPS", "DEFAULT_CLEARANCE_M"]
 
 PAPER_MAPS = ("simple", "complex")
-DEFAULT_CLEARANCE_M = 30.0  # every command's default: plan, check, plot
-PAPER_CLEARANCE_M = 5.0  # the paper's h_min on its own maps
 MAX_AGENTS = 500  # GSA's pair terms grow with agents squared
 MAX_ITERATIONS = 100_000
 MAX_PLANES = 201
-MAX_VERTICAL_ERROR_M = 500.0  # SRTM's LE90 is ~16 m; beyond this a DEM says nothing
-_CHOICES = {
-    "alt_ref": ("agl", "amsl"), "algorithm": ("cgsa", "gsa", "mfo"),
-    "seeding": ("terrain", "uniform"), "check": ("segments", "waypoints"),
-    "units": ("deg", "rad"), "frame": ("amsl", "relative", "terrain"),
-    "finish": ("land", "rtl", "loiter"), "firmware": ("ardupilot", "px4", "generic"),
-    "paper": PAPER_MAPS,
-}
-
-
-@dataclass(frozen=True, slots=True)
-class Point:
-    """A start or goal: lat/lon degrees and altitude (AGL or AMSL), or paper-map metres."""
-
-    lat: float | None = None
-    lon: float | None = None
-    alt_m: float = 50.0
-    alt_ref: str = "agl"
-    x: float | None = None
-    y: float | None = None
-    z: float | None = None
-
-    @property
-    def is_local(self) -> bool:
-        return self.x is not None
-
-
-@dataclass(frozen=True, slots=True)
-class Constraints:
-    clearance_m: float | None = None  # None: 30 m on a DEM, 5 m on a paper map
-    ceiling_agl_m: float | None = None
-    ceiling_amsl_m: float | None = None  # None: no ceiling on a DEM, 200 m on a paper map
-    max_turn_deg: float = 60.0
-    max_climb_deg: float = 45.0
+DEM_ITERATIONS, PAPER_ITERATIONS = 400, 3000
+# [constraints] holds the limits whose request key is in that table
+_CONSTRAINT_KEYS = tuple(name for name, (key, *_) in LIMIT_RANGES.items()
+                         if key.startswith("constraints."))
+# [mission] key -> BuildOptions field (the wire calls the cruise speed what the file calls speed)
+_MISSION_KEYS = {"frame": "frame", "takeoff_alt_m": "takeoff_alt_m",
+                 "speed_m_s": "cruise_speed_m_s", "acceptance_radius_m": "acceptance_radius_m",
+                 "finish": "finish", "firmware": "firmware"}
 
 
 @dataclass(frozen=True, slots=True)
 class PlannerOptions:
-    algorithm: str = "cgsa"
+    algorithm: Optimizer = Optimizer.CGSA
     agents: int = 50
-    iterations: int | None = None  # None: 400 on a DEM, 3000 on a paper map
+    iterations: int = DEM_ITERATIONS  # a paper map's default: PAPER_ITERATIONS
     planes: int | None = None  # None: scaled to the route (paper map: 11)
     corridor_m: float | None = None
     seed: int = 0
-    seeding: str = "terrain"
-    check: str = "segments"
-    units: str = "deg"
-
-
-@dataclass(frozen=True, slots=True)
-class MissionOptions:
-    frame: str = "amsl"
-    takeoff_alt_m: float = 30.0
-    speed_m_s: float = 10.0
-    acceptance_radius_m: float = 2.0
-    finish: str = "land"
-    firmware: str = "ardupilot"
+    seeding: Seeding = Seeding.TERRAIN
+    check: Check = Check.SEGMENTS
+    units: Units = Units.DEG
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,34 +80,39 @@ class Outputs:
 
 @dataclass(frozen=True, slots=True)
 class MissionRequest:
-    """A whole request; ``source`` is the TOML file, relative paths are resolved against it."""
+    """A whole request; ``source`` is the TOML file, relative paths are resolved against it.
+
+    ``start``/``goal`` are ``Endpoint``s on a DEM, ``MapPoint``s (or None for the paper's S
+    and T) on a paper map; ``limits`` holds ``[constraints]`` and ``terrain.vertical_error_m``
+    with the terrain's defaults resolved; ``mission`` the builder's options.
+    """
 
     name: str
-    start: Point | None = None
-    goal: Point | None = None
+    start: Endpoint | MapPoint | None = None
+    goal: Endpoint | MapPoint | None = None
     dem: Path | None = None
     paper: str | None = None
-    constraints: Constraints = field(default_factory=Constraints)
+    limits: Limits = Limits()
     planner: PlannerOptions = field(default_factory=PlannerOptions)
-    mission: MissionOptions = field(default_factory=MissionOptions)
+    mission: BuildOptions = field(default_factory=BuildOptions)
     outputs: Outputs = field(default_factory=Outputs)
     source: Path | None = None
-    vertical_error_m: float = 0.0
 
     @property
     def clearance_m(self) -> float:
-        c = self.constraints.clearance_m
-        return c if c is not None else (PAPER_CLEARANCE_M if self.paper else DEFAULT_CLEARANCE_M)
+        return self.limits.clearance_m
+
+    @property
+    def vertical_error_m(self) -> float:
+        return self.limits.vertical_error_m
 
     @property
     def required_clearance_m(self) -> float:
         """``clearance_m`` plus the DEM's vertical error: what every en-route leg must prove."""
-        return self.clearance_m + self.vertical_error_m
+        return self.limits.required_m
 
 
-_TABLES: dict[str, type] = {"constraints": Constraints, "planner": PlannerOptions,
-                            "mission": MissionOptions, "output": Outputs}
-_TOP_LEVEL = ("route", "terrain", *_TABLES)
+_TOP_LEVEL = ("route", "terrain", "constraints", "planner", "mission", "output")
 
 
 def load_request(path: str | Path, overrides: Mapping[str, Any] | None = None) -> MissionRequest:
@@ -172,23 +145,38 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     if "dem" in terrain and "paper" in terrain:
         raise InputError("give either 'dem' or 'paper', not both", path=where, field="terrain")
     paper = _value(terrain, "paper", str, "terrain", where)
+    if paper is not None and paper not in PAPER_MAPS:
+        raise InputError(f"must be one of {', '.join(PAPER_MAPS)}, got {paper!r}", path=where,
+                         field="terrain.paper")
     dem = _value(terrain, "dem", str, "terrain", where)
-    vertical_error = _value(terrain, "vertical_error_m", float, "terrain", where)
-    if vertical_error is not None and not 0.0 <= vertical_error <= MAX_VERTICAL_ERROR_M:
-        raise InputError(f"must be in [0, {MAX_VERTICAL_ERROR_M:g}] m, got {vertical_error:g}",
-                         path=where, field="terrain.vertical_error_m")
-    sections = {name: _section(merged, name, cls, where) for name, cls in _TABLES.items()}
-    outputs = Outputs(**{k: None if v is None else base / v
-                         for k, v in _as_dict(sections["output"]).items()})
+    limits = _at(where, lambda: replace(
+        PAPER_LIMITS if paper else Limits(),
+        **_values(_table(merged, "constraints", where), Limits, "constraints", where,
+                  _CONSTRAINT_KEYS),
+        **_values(terrain, Limits, "terrain", where, ("vertical_error_m",))))
+    planner = replace(PlannerOptions(), **_values(_table(merged, "planner", where),
+                                                  PlannerOptions, "planner", where))
+    if paper:  # the paper's T and n unless given
+        given = _table(merged, "planner", where)
+        planner = replace(planner, iterations=given.get("iterations", PAPER_ITERATIONS),
+                          planes=given.get("planes", PAPER_PLANES))
+    output = _values(_table(merged, "output", where), Outputs, "output", where)
     request = MissionRequest(
         name=source.stem if source is not None else "request",
-        start=_point(route, "start", where), goal=_point(route, "goal", where),
-        dem=None if dem is None else base / dem, paper=paper,
-        constraints=sections["constraints"], planner=sections["planner"],
-        mission=sections["mission"], outputs=outputs, source=source,
-        vertical_error_m=vertical_error or 0.0)
+        start=_point(route, "start", paper, where), goal=_point(route, "goal", paper, where),
+        dem=None if dem is None else base / dem, paper=paper, limits=limits, planner=planner,
+        mission=_mission(_table(merged, "mission", where), where),
+        outputs=Outputs(**{k: base / v for k, v in output.items()}), source=source)
     _check_semantics(request, where)
     return request
+
+
+def _at(where: str | None, build: Any) -> Any:
+    """``build()``, its InputError (which names the request key) located in the file."""
+    try:
+        return build()
+    except InputError as err:
+        raise InputError(err.message, path=where, field=err.field) from None
 
 
 def _with_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any],
@@ -223,75 +211,103 @@ def _table(data: Mapping[str, Any], name: str, where: str | None) -> dict[str, A
     return value
 
 
-def _value(table: Mapping[str, Any], key: str, kind: type, prefix: str,
+def _value(table: Mapping[str, Any], key: str, kind: Any, prefix: str,
            where: str | None) -> Any:
-    """``table[key]`` checked against ``kind`` (ints are accepted as floats), or None."""
+    """``table[key]`` checked against ``kind`` (ints are accepted as floats; an option enum
+    takes its members' texts, ``options.option_names``), or None."""
     if key not in table:
         return None
     value = table[key]
     name = f"{prefix}.{key}"
+    if isinstance(kind, type) and issubclass(kind, Enum):
+        try:
+            return parse_option(kind, value)
+        except ValueError as err:
+            raise InputError(str(err), path=where, field=name) from None
     ok = (isinstance(value, kind) and not isinstance(value, bool)) or (
         kind is float and isinstance(value, int) and not isinstance(value, bool))
     if not ok:
         raise InputError(f"must be {_KIND_NAMES[kind]}, got {value!r}", path=where, field=name)
     if kind is float and not math.isfinite(value):
         raise InputError(f"must be finite, got {value!r}", path=where, field=name)
-    if key in _CHOICES and value not in _CHOICES[key]:
-        raise InputError(f"must be one of {', '.join(_CHOICES[key])}, got {value!r}",
-                         path=where, field=name)
     return float(value) if kind is float else value
 
 
 _KIND_NAMES = {float: "a number", int: "an integer", str: "a string"}
 
 
-def _field_kind(annotation: str) -> type:
-    for name, kind in (("int", int), ("float", float), ("Path", str), ("str", str)):
-        if annotation.startswith(name):
-            return kind
-    raise TypeError(annotation)  # pragma: no cover - a programming error in this module
+def _kind(annotation: Any) -> Any:
+    """The type a field's TOML value must have: ``X | None`` -> X, a path -> str."""
+    if isinstance(annotation, UnionType):
+        annotation = next(a for a in get_args(annotation) if a is not type(None))
+    return str if annotation is Path else annotation
 
 
-def _section(data: Mapping[str, Any], name: str, cls: type, where: str | None) -> Any:
-    table = _table(data, name, where)
-    names = tuple(f.name for f in fields(cls))
-    _only(table, names, name, where)
-    values = {f.name: _value(table, f.name, _field_kind(str(f.type)), name, where)
-              for f in fields(cls) if f.name in table}
-    return replace(cls(), **values)
+def _values(table: Mapping[str, Any], cls: type, prefix: str, where: str | None,
+            names: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """The checked values of ``table`` for fields ``names`` of ``cls`` (default all);
+    any other key is refused."""
+    hints = get_type_hints(cls)
+    names = tuple(f.name for f in fields(cls)) if names is None else names
+    if prefix != "terrain":  # [terrain] is checked as a whole by parse_request
+        _only(table, names, prefix, where)
+    return {name: _value(table, name, _kind(hints[name]), prefix, where)
+            for name in names if name in table}
 
 
-def _point(route: Mapping[str, Any], key: str, where: str | None) -> Point | None:
+def _mission(table: Mapping[str, Any], where: str | None) -> BuildOptions:
+    """``[mission]`` as builder options, checked by the builder's own rules."""
+    _only(table, tuple(_MISSION_KEYS), "mission", where)
+    hints = get_type_hints(BuildOptions)
+    values = {key: _value(table, key, _kind(hints[f]), "mission", where)
+              for key, f in _MISSION_KEYS.items() if key in table}
+    _check_wire_numbers({f"mission.{k}": v for k, v in values.items()
+                         if isinstance(v, float)}, where)
+    keys = {f: f"mission.{k}" for k, f in _MISSION_KEYS.items()}
+    try:
+        return BuildOptions(**{_MISSION_KEYS[k]: v for k, v in values.items()})
+    except InputError as err:
+        raise InputError(err.message, path=where, field=keys.get(err.field or "")) from None
+
+
+_GEODETIC_KEYS = ("lat", "lon", "alt_m", "alt_ref")
+
+
+def _point(route: Mapping[str, Any], key: str, paper: str | None,
+           where: str | None) -> Endpoint | MapPoint | None:
+    """``route.<key>``: lat/lon (and alt) on a DEM, x/y/z metres on a paper map."""
     if key not in route:
         return None
-    table = route[key]
+    table, name = route[key], f"route.{key}"
     if not isinstance(table, dict):
         raise InputError("must be a table such as {lat = 46.05, lon = -29.9}", path=where,
-                         field=f"route.{key}")
-    names = tuple(f.name for f in fields(Point))
-    _only(table, names, f"route.{key}", where)
-    values = {f.name: _value(table, f.name, _field_kind(str(f.type)), f"route.{key}", where)
-              for f in fields(Point) if f.name in table}
-    point = replace(Point(), **values)
-    geodetic = point.lat is not None or point.lon is not None
-    local = any(v is not None for v in (point.x, point.y, point.z))
-    if geodetic == local or (geodetic and None in (point.lat, point.lon)) or (
-            local and None in (point.x, point.y, point.z)):
+                         field=name)
+    _only(table, (*_GEODETIC_KEYS, *MapPoint._fields), name, where)
+    local = any(k in table for k in MapPoint._fields)
+    keys, other = (MapPoint._fields, _GEODETIC_KEYS) if local else (_GEODETIC_KEYS,
+                                                                    MapPoint._fields)
+    if any(k not in table for k in keys[:3 if local else 2]) or any(k in table for k in other):
         raise InputError("give lat and lon (and optionally alt_m, alt_ref), or x, y and z on a "
-                         "paper map", path=where, field=f"route.{key}")
-    return point
+                         "paper map", path=where, field=name)
+    if local != (paper is not None):
+        wanted = "x, y, z" if paper else "lat, lon"
+        raise InputError(f"on this terrain the point must be given as {wanted}", path=where,
+                         field=name)
+    hints = {k: float for k in keys} if local else get_type_hints(Endpoint)
+    values = {k: _value(table, k, _kind(hints[k]), name, where) for k in keys if k in table}
+    _check_wire_numbers({f"{name}.{k}": v for k, v in values.items() if k in ("alt_m", "z")},
+                        where)
+    try:
+        return MapPoint(**values) if local else Endpoint(**values)
+    except InputError as err:
+        raise InputError(err.message, path=where, field=f"{name}.{err.field}") from None
 
 
 def _check_semantics(request: MissionRequest, where: str | None) -> None:
     if request.paper is None and (request.start is None or request.goal is None):
         raise InputError("a route needs both start and goal (only paper maps have defaults)",
                          path=where, field="route")
-    for key, point in (("start", request.start), ("goal", request.goal)):
-        if point is not None and point.is_local != (request.paper is not None):
-            wanted = "x, y, z" if request.paper else "lat, lon"
-            raise InputError(f"on this terrain the point must be given as {wanted}",
-                             path=where, field=f"route.{key}")
-    p, m = request.planner, request.mission
+    p = request.planner
     ranges = (("planner.agents", p.agents, 2, MAX_AGENTS), ("planner.iterations", p.iterations, 1,
               MAX_ITERATIONS), ("planner.planes", p.planes, 3, MAX_PLANES),
               ("planner.seed", p.seed, 0, None))
@@ -300,45 +316,16 @@ def _check_semantics(request: MissionRequest, where: str | None) -> None:
             raise InputError(f"must be >= {least}, got {value}", path=where, field=name)
         if value is not None and most is not None and value > most:
             raise InputError(f"must be <= {most}, got {value}", path=where, field=name)
-    for name, value in (("mission.speed_m_s", m.speed_m_s),
-                        ("mission.takeoff_alt_m", m.takeoff_alt_m),
-                        ("planner.corridor_m", p.corridor_m)):
-        if value is not None and not value > 0:
-            raise InputError(f"must be > 0, got {value}", path=where, field=name)
-    _check_wire_numbers(request, where)
-    c = request.constraints
-    limits = (("constraints.clearance_m", c.clearance_m, 0.0, None, False),
-              ("constraints.ceiling_agl_m", c.ceiling_agl_m, 0.0, None, True),
-              ("constraints.max_turn_deg", c.max_turn_deg, 0.0, 180.0, True),
-              ("constraints.max_climb_deg", c.max_climb_deg, 0.0, 89.0, True))
-    for name, value, low, high, low_open in limits:
-        if value is None:
-            continue
-        if value < low or (low_open and value == low) or (high is not None and value > high):
-            allowed = f"in ({low:g}, {high:g}]" if high is not None else (
-                f"> {low:g}" if low_open else f">= {low:g}")
-            raise InputError(f"must be {allowed}, got {value:g}", path=where, field=name)
-    if m.frame == "terrain" and m.firmware != "ardupilot":
-        raise InputError("the terrain frame (10) is ArduPilot only", path=where,
-                         field="mission.frame")
+    if p.corridor_m is not None and not p.corridor_m > 0:
+        raise InputError(f"must be > 0, got {p.corridor_m}", path=where,
+                         field="planner.corridor_m")
 
 
-def _check_wire_numbers(request: MissionRequest, where: str | None) -> None:
-    """Numbers that become mission item params or altitudes must fit the wire's float32
-    (``mission.items.wire_float``, the readers' rule), checked here, before any planning."""
-    m = request.mission
-    numbers = [("mission.takeoff_alt_m", m.takeoff_alt_m), ("mission.speed_m_s", m.speed_m_s),
-               ("mission.acceptance_radius_m", m.acceptance_radius_m)]
-    for key, point in (("start", request.start), ("goal", request.goal)):
-        if point is not None:
-            numbers += [(f"route.{key}.{name}", getattr(point, name))
-                        for name in ("alt_m", "z") if getattr(point, name) is not None]
-    for name, value in numbers:
+def _check_wire_numbers(numbers: Mapping[str, float], where: str | None) -> None:
+    """Numbers (by request key) that become mission item params or altitudes must fit the
+    wire's float32 (``mission.items.wire_float``, the readers' rule), checked at the door."""
+    for key, value in numbers.items():
         try:
-            wire_float(name.rpartition(".")[2], value)
+            wire_float(key.rpartition(".")[2], value)
         except ItemValueError as err:
-            raise InputError(str(err), path=where, field=name) from None
-
-
-def _as_dict(obj: Any) -> dict[str, Any]:
-    return {f.name: getattr(obj, f.name) for f in fields(obj)}
+            raise InputError(str(err), path=where, field=key) from None

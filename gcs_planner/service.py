@@ -23,11 +23,9 @@ from numpy.typing import NDArray
 
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.fileio import all_or_nothing, require_folder
-from gcs_planner.geo import ceil_cm, quantize_geodetic
+from gcs_planner.geo import ceil_cm
 from gcs_planner.mission import (
-    AltitudeFrame,
     BuildOptions,
-    Finish,
     Firmware,
     Home,
     Mission,
@@ -38,41 +36,23 @@ from gcs_planner.mission import (
 from gcs_planner.mission.commands import NAV_RETURN_TO_LAUNCH, NAV_WAYPOINT
 from gcs_planner.mission.track import TrackLeg, mission_clearance
 from gcs_planner.planning.budget import WorkEstimate, check_budget, plan_estimate
-from gcs_planner.planning.cost import CostConfig
-from gcs_planner.planning.engine import minimize
-from gcs_planner.planning.experiment import ALGORITHMS
 from gcs_planner.planning.planner import plan_route
-from gcs_planner.planning.problem import PathProblem
-from gcs_planner.planning.report import (
-    Limits,
-    SegmentReport,
-    leg_reports,
-    segment_reports,
-    verdict,
-)
-from gcs_planner.planning.result import Budget
-from gcs_planner.planning.route import MAX_DEFAULT_PLANES, Endpoint, RouteRequest
+from gcs_planner.planning.report import SegmentReport, leg_reports, verdict
+from gcs_planner.planning.route import MAX_DEFAULT_PLANES, RouteRequest
 from gcs_planner.progress import ProgressFn
-from gcs_planner.request import MissionRequest, Point
+from gcs_planner.request import MissionRequest
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Terrain, datum_warning
 from gcs_planner.terrain.io import load_dem
-from gcs_planner.terrain.synthetic import (
-    PAPER_ENVIRONMENTS,
-    PaperEnvironment,
-    local_to_geodetic,
-    paper_dem,
-)
+from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
 
 if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is involved
     from gcs_planner.link import FlightLog, UploadReport, VehicleLink
 
-__all__ = ["PlanResult", "PlannerService", "simulated_vehicle", "estimate", "build_options"]
+__all__ = ["PlanResult", "PlannerService", "simulated_vehicle", "estimate", "route_request",
+           "load_terrain"]
 
 FloatArray = NDArray[np.float64]
-PAPER_MARGIN_M = 2.0  # paper maps: aim this far above h_min so the exact DEM check holds
-PAPER_CEILING_M = 200.0  # the paper's h_max
-DEM_ITERATIONS, PAPER_ITERATIONS = 400, 3000
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,20 +120,20 @@ class PlannerService:
         """Plan ``request`` and build its mission. Infeasible plans are returned, not raised."""
         started = time.perf_counter()
         check_budget(estimate(request), fields=BUDGET_FIELDS, path=_source(request))
-        options = build_options(request)  # a bad mission option fails before planning
         terrain, name = load_terrain(request)
-        planned = (_plan_paper if request.paper else _plan_dem)(request, terrain, self.progress)
-        path, route_legs, feasible, reason, cost, history = planned
-        mission = _mission(path, terrain, options)
-        legs = mission_legs(mission, terrain, route_legs)
-        written_ok, written_reason = verdict(legs, _limits(request))
+        plan = plan_route(route_request(request, terrain, name), rng=np.random.default_rng(
+            request.planner.seed), progress=self.progress)
+        path, feasible, reason = plan.geodetic, plan.feasible, plan.reason
+        mission = _mission(path, terrain, request.mission)
+        legs = mission_legs(mission, terrain, plan.segments)
+        written_ok, written_reason = verdict(legs, request.limits)
         if feasible and not written_ok:
             feasible, reason = False, f"as written: {written_reason}"
         timing = {"plan": time.perf_counter() - started}
         datum = datum_warning(terrain)  # type: ignore[arg-type]
         warnings = (*([datum] if datum else []), *mission_warnings(mission))
-        return PlanResult(request, name, path, legs, feasible, reason, cost, mission,
-                          history, MappingProxyType(timing), warnings, terrain=terrain)
+        return PlanResult(request, name, path, legs, feasible, reason, plan.cost, mission,
+                          plan.history, MappingProxyType(timing), warnings, terrain=terrain)
 
     def export(self, result: PlanResult, outputs: Mapping[str, Path | None] | None = None
                ) -> PlanResult:
@@ -274,86 +254,17 @@ def default_out_folder(request: MissionRequest) -> Path:
     return (request.source.parent if request.source else Path(".")) / "out"
 
 
-# Fields of the route planner's errors, as the keys of the request that set them.
-_REQUEST_KEYS = {
-    "start": "route.start", "goal": "route.goal", "clearance_m": "constraints.clearance_m",
-    "ceiling_agl_m": "constraints.ceiling_agl_m", "ceiling_amsl_m": "constraints.ceiling_amsl_m",
-    "max_turn_deg": "constraints.max_turn_deg", "max_climb_deg": "constraints.max_climb_deg",
-    "corridor_m": "planner.corridor_m", "n_planes": "planner.planes",
-    "iterations": "planner.iterations", "algorithm": "planner.algorithm",
-    "takeoff_alt_m": "mission.takeoff_alt_m", "cruise_speed_m_s": "mission.speed_m_s",
-    "acceptance_radius_m": "mission.acceptance_radius_m", "frame": "mission.frame",
-}
-
-
-def _in_request_terms(err: InputError, request: MissionRequest, prefix: str = "") -> InputError:
-    """The planner's error re-said against the request file and its dotted key."""
-    field = f"{prefix}.{err.field}" if prefix else _REQUEST_KEYS.get(err.field or "", err.field)
-    source = _source(request)
-    where = f" (DEM {err.path})" if err.path and err.path != source else ""
-    return InputError(err.message + where, path=source or err.path, field=field)
-
-
-def _endpoint(point: Point, key: str, request: MissionRequest) -> Endpoint:
-    try:
-        return Endpoint(point.lat, point.lon, point.alt_m, point.alt_ref)  # type: ignore[arg-type]
-    except InputError as err:
-        raise _in_request_terms(err, request, f"route.{key}") from None
-
-
-def _plan_dem(request: MissionRequest, terrain: Terrain, progress: ProgressFn | None):
-    c, p = request.constraints, request.planner
-    start = _endpoint(request.start, "start", request)  # type: ignore[arg-type]
-    goal = _endpoint(request.goal, "goal", request)  # type: ignore[arg-type]
-    try:
-        route = RouteRequest(
-            start, goal, terrain, clearance_m=request.clearance_m,
-            ceiling_amsl_m=c.ceiling_amsl_m, ceiling_agl_m=c.ceiling_agl_m,
-            max_turn_deg=c.max_turn_deg, max_climb_deg=c.max_climb_deg,
-            corridor_m=p.corridor_m, n_planes=p.planes,
-            algorithm=p.algorithm, seeding=p.seeding,  # type: ignore[arg-type]
-            iterations=p.iterations or DEM_ITERATIONS, agents=p.agents,
-            terrain_name=str(request.dem) if request.dem else DEFAULT_TILE_NAME,
-            vertical_error_m=request.vertical_error_m)
-        plan = plan_route(route, rng=np.random.default_rng(p.seed), progress=progress)
-    except InputError as err:
-        raise _in_request_terms(err, request) from None
-    return (plan.geodetic, plan.segments, plan.feasible, plan.reason, dict(plan.cost),
-            plan.history)
-
-
-def _plan_paper(request: MissionRequest, terrain: Terrain, progress: ProgressFn | None):
-    """The paper's plane decomposition on its own map, then flown at ``PAPER_ORIGIN``."""
-    env = PAPER_ENVIRONMENTS[request.paper]()  # type: ignore[index]
-    c, p = request.constraints, request.planner
-    limits = _limits(request)
-    config = CostConfig(max_turn_deg=c.max_turn_deg, max_climb_deg=c.max_climb_deg,
-                        clearance_m=limits.required_m + PAPER_MARGIN_M,
-                        ceiling_m=limits.ceiling_amsl_m,  # type: ignore[arg-type]
-                        units=p.units, check=p.check)  # type: ignore[arg-type]
-    start = _paper_point(request, "start", env)
-    goal = _paper_point(request, "goal", env)
-    problem = PathProblem(env.terrain, start, goal, p.planes or 11, env.y_bounds,  # type: ignore
-                          env.z_bounds, config)
-    algorithm = ALGORITHMS[p.algorithm.upper()]()
-    run = minimize(problem, algorithm, Budget(p.iterations or PAPER_ITERATIONS, p.agents),
-                   rng=np.random.default_rng(p.seed), progress=progress)
-    xyz = problem.waypoints(run.x)
-    geodetic = quantize_geodetic(np.column_stack(local_to_geodetic(xyz[:, 0], xyz[:, 1],
-                                                                   xyz[:, 2])))
-    legs, _ = segment_reports(xyz, geodetic, terrain)
-    feasible, reason = verdict(legs, limits)
-    return geodetic, legs, feasible, reason, dict(run.breakdown), run.history
-
-
-def _limits(request: MissionRequest) -> Limits:
-    """The request's limits; a paper map's ceiling defaults to its h_max, 200 m."""
-    c = request.constraints
-    ceiling = c.ceiling_amsl_m
-    if ceiling is None and request.paper:
-        ceiling = PAPER_CEILING_M
-    return Limits(request.clearance_m, c.max_turn_deg, c.max_climb_deg, ceiling,
-                  c.ceiling_agl_m, request.vertical_error_m)
+def route_request(request: MissionRequest, terrain: Terrain, name: str) -> RouteRequest:
+    """The planner's request for ``request`` on its loaded ``terrain`` (DEM or paper map)
+    called ``name`` (``load_terrain``)."""
+    p = request.planner
+    return RouteRequest(
+        request.start, request.goal, terrain, request.limits, corridor_m=p.corridor_m,
+        n_planes=p.planes, algorithm=p.algorithm, seeding=p.seeding, check=p.check,
+        units=p.units, iterations=p.iterations, agents=p.agents,
+        terrain_name=str(request.dem) if request.dem else name,
+        paper=None if request.paper is None else PAPER_ENVIRONMENTS[request.paper](),
+        source=_source(request))
 
 
 def mission_legs(mission: Mission, terrain: Terrain,
@@ -389,48 +300,17 @@ def _leg_kind(leg: TrackLeg, kind: str) -> str:
     return "return" if leg.end.command == NAV_RETURN_TO_LAUNCH else kind
 
 
-def _paper_point(request: MissionRequest, key: str, env: PaperEnvironment
-                 ) -> tuple[float, float, float]:
-    """The start or goal in the map's metres (the paper's S and T by default), checked."""
-    point = getattr(request, key)
-    if point is None:
-        return env.start if key == "start" else env.goal
-    grid = env.terrain
-    inside = grid.x0 <= point.x <= grid.x1 and grid.y0 <= point.y <= grid.y1
-    if not inside:
-        raise InputError(f"({point.x:g}, {point.y:g}) is outside the {env.name} map "
-                         f"(x {grid.x0:g}..{grid.x1:g}, y {grid.y0:g}..{grid.y1:g} m)",
-                         path=None if request.source is None else str(request.source),
-                         field=f"route.{key}")
-    return (point.x, point.y, point.z)
-
-
 BUDGET_FIELDS = "planner.agents x planner.iterations x planner.planes"
 
 
 def estimate(request: MissionRequest) -> WorkEstimate:
     """How long planning ``request`` should take (planes: the most a route gets by default)."""
     p = request.planner
-    default_planes, default_iterations = (11, PAPER_ITERATIONS) if request.paper else (
-        MAX_DEFAULT_PLANES, DEM_ITERATIONS)
-    return plan_estimate(p.agents, p.iterations or default_iterations,
-                         p.planes or default_planes)
+    return plan_estimate(p.agents, p.iterations, p.planes or MAX_DEFAULT_PLANES)
 
 
 def _source(request: MissionRequest) -> str | None:
     return None if request.source is None else str(request.source)
-
-
-def build_options(request: MissionRequest) -> BuildOptions:
-    """The request's ``[mission]`` as builder options; InputError names the request key."""
-    m = request.mission
-    try:
-        return BuildOptions(frame=AltitudeFrame[m.frame.upper()],
-                            takeoff_alt_m=m.takeoff_alt_m, cruise_speed_m_s=m.speed_m_s,
-                            acceptance_radius_m=m.acceptance_radius_m,
-                            finish=Finish(m.finish), firmware=Firmware.parse(m.firmware))
-    except InputError as err:
-        raise _in_request_terms(err, request) from None
 
 
 def _mission(path: FloatArray, terrain: Terrain, options: BuildOptions) -> Mission:
@@ -449,7 +329,7 @@ def _require_safe(result: PlanResult, action: str) -> None:
 
 
 def _flight_time_s(result: PlanResult) -> float:
-    return result.length_m / result.request.mission.speed_m_s
+    return result.length_m / result.request.mission.cruise_speed_m_s
 
 
 @contextmanager

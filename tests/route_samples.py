@@ -3,6 +3,7 @@
 
 import numpy as np
 
+from gcs_planner.planning.limits import LIMIT_RANGES, Limits
 from gcs_planner.planning.route import Endpoint, RouteRequest
 from gcs_planner.terrain.dem import Dem
 
@@ -25,6 +26,8 @@ def ridge_dem(height_m: float = 400.0, voids: tuple[tuple[slice, slice], ...] = 
 
 
 def ridge_request(dem: Dem | None = None, **options) -> RouteRequest:
-    """A ~3.3 km eastbound route over the ridge, 50 m above ground at both ends."""
+    """A ~3.3 km eastbound route over the ridge, 50 m above ground at both ends; ``options``
+    are RouteRequest's and Limits' fields."""
+    limits = Limits(**{k: options.pop(k) for k in list(options) if k in LIMIT_RANGES})
     return RouteRequest(Endpoint(10.0, 20.035), Endpoint(10.0, 20.065), dem or ridge_dem(),
-                        **options)
+                        limits, **options)

@@ -1,21 +1,39 @@
 """The paper's cost F1..F4 on hand-built paths with known geometry."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from gcs_planner.planning.cost import CostConfig, path_cost
+from gcs_planner.errors import InputError
+from gcs_planner.planning.cost import CostConfig, height_excess, sample_excess, segment_cost
+from gcs_planner.planning.limits import LIMIT_RANGES, PAPER_LIMITS
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.terrain.grid import HeightGrid
 
 FLAT = HeightGrid(np.zeros((3, 3)), -10.0, -10.0, 200.0, 200.0)
 
 
-def cost_of(nodes, ground=0.0, **config):
+def config_of(**options):
+    """A CostConfig from its own fields and the paper's limits changed by ``options``."""
+    limits = dataclasses.replace(PAPER_LIMITS, **{k: options.pop(k) for k in list(options)
+                                                  if k in LIMIT_RANGES})
+    return CostConfig(limits, **options)
+
+
+def cost_of(nodes, ground=0.0, samples=None, **options):
+    """F1..F4 of one path through ``nodes`` (x, y, z) over ``ground`` at the nodes;
+    ``samples`` (z, ground) pairs add checked segment samples."""
+    config = config_of(**options)
     nodes = np.asarray(nodes, dtype=float)
-    g = np.full(len(nodes), ground)
-    return path_cost(nodes[:, 0], nodes[:, 1], nodes[:, 2], g, CostConfig(**config))
+    g = np.broadcast_to(np.asarray(ground, dtype=float), len(nodes))
+    excess = height_excess(nodes[:, 2], g, config)
+    if samples is not None:
+        z, under = np.asarray(samples, dtype=float).T
+        excess = np.concatenate([excess, sample_excess(z, under, config)])
+    d = np.diff(nodes, axis=0)
+    return segment_cost(d[:, 0], d[:, 1:2], d[:, 2:3], excess[:, None], config).reshaped(())
 
 
 def test_straight_line_costs_exactly_its_length_with_zero_penalties():
@@ -67,11 +85,10 @@ def test_angles_exactly_at_their_limit_are_free():
 
 def test_nan_heights_make_the_path_infeasible_not_free():
     nodes = np.array([(0, 0, 10), (10, 0, 10), (20, 0, 10)], dtype=float)
-    ground = np.array([0.0, np.nan, 0.0])
-    parts = path_cost(nodes[:, 0], nodes[:, 1], nodes[:, 2], ground, CostConfig())
+    parts = cost_of(nodes, ground=[0.0, np.nan, 0.0])
     assert np.isnan(parts.total) and not parts.feasible
     nodes[1, 1] = np.nan
-    parts = path_cost(nodes[:, 0], nodes[:, 1], nodes[:, 2], np.zeros(3), CostConfig())
+    parts = cost_of(nodes)
     assert np.isnan(parts.total) and not parts.feasible
 
 
@@ -128,10 +145,18 @@ def test_batch_of_runs_matches_one_population_at_a_time():
 
 
 @pytest.mark.parametrize("bad", [{"units": "grad"}, {"check": "all"}, {"segment_samples": 0},
-                                 {"k_turn": -1.0}, {"max_turn_deg": 0.0}])
+                                 {"k_turn": -1.0}, {"margin_m": -1.0}])
 def test_invalid_cost_settings_are_refused(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         CostConfig(**bad)
+
+
+def test_thresholds_come_from_the_limits_plus_the_margin():
+    config = config_of(clearance_m=30.0, vertical_error_m=16.0, margin_m=2.0,
+                       max_climb_deg=30.0)
+    assert config.clearance_m == 48.0 and config.max_climb_deg == 30.0
+    assert config.ceiling_m == 200.0 and config_of(h_max_m=150.0).ceiling_m == 150.0
+    assert config_of(ceiling_amsl_m=None).ceiling_m == math.inf
 
 
 def test_agl_ceiling_penalizes_nodes_and_segment_samples_above_it():
@@ -139,15 +164,12 @@ def test_agl_ceiling_penalizes_nodes_and_segment_samples_above_it():
     assert cost_of(nodes, clearance_m=5).height == 0.0
     capped = cost_of(nodes, clearance_m=5, ceiling_agl_m=100.0)
     assert capped.height == pytest.approx(30.0 * 50.0)  # k_height * 50 m over, at node 2
-    x = np.array([0.0, 100.0, 200.0])
-    z = np.array([10.0, 150.0, 10.0])
-    sample_z = np.array([[80.0], [80.0]])
-    out = path_cost(x, np.zeros(3), z, np.zeros(3),
-                    CostConfig(clearance_m=5, ceiling_agl_m=60.0, check="segments",
-                               segment_samples=1), np.zeros((2, 1)), sample_z)
+    out = cost_of(nodes, samples=[(80.0, 0.0), (80.0, 0.0)], clearance_m=5,
+                  ceiling_agl_m=60.0, check="segments", segment_samples=1)
     assert out.height == pytest.approx(30.0 * (90.0 + 20.0 + 20.0))
 
 
-def test_agl_ceiling_must_exceed_the_clearance():
-    with pytest.raises(ValueError, match="ceiling_agl_m must be > clearance_m"):
-        CostConfig(clearance_m=30.0, ceiling_agl_m=20.0)
+def test_agl_ceiling_must_exceed_the_clearance_and_margin():
+    with pytest.raises(InputError, match=r"must exceed .* \(32 m\), got 31") as info:
+        config_of(clearance_m=30.0, ceiling_agl_m=31.0, margin_m=2.0)
+    assert info.value.field == "constraints.ceiling_agl_m"

@@ -9,8 +9,10 @@ import numba
 import numpy as np
 import pytest
 
+from gcs_planner.planning.algorithms import ALGORITHMS
 from gcs_planner.planning.engine import minimize
-from gcs_planner.planning.experiment import ALGORITHMS, Table1Settings, paper_problem
+from gcs_planner.planning.experiment import Table1Settings, paper_problem
+from gcs_planner.planning.options import Optimizer
 from gcs_planner.planning.result import Budget
 from gcs_planner.terrain.synthetic import simple_environment
 
@@ -18,14 +20,17 @@ RUN = """
 import numpy as np
 from gcs_planner.planning import cost, gsa_kernels, problem
 from gcs_planner.planning.engine import minimize
-from gcs_planner.planning.experiment import ALGORITHMS, Table1Settings, paper_problem
+from gcs_planner.planning.algorithms import ALGORITHMS
+from gcs_planner.planning.experiment import Table1Settings, paper_problem
+from gcs_planner.planning.options import Optimizer
 from gcs_planner.planning.result import Budget
 from gcs_planner.terrain.synthetic import simple_environment
 
+result = minimize(paper_problem(simple_environment(), Table1Settings()),
+                  ALGORITHMS[Optimizer.CGSA](), Budget(20, 10), rng=np.random.default_rng(1))
+# compiled on first use: the module names now hold numba's dispatchers
 caches = {type(k._cache).__name__ for k in (cost._segment_sums, problem._column_ground,
                                             gsa_kernels.gsa_move, gsa_kernels.redraw_outside)}
-result = minimize(paper_problem(simple_environment(), Table1Settings()), ALGORITHMS["CGSA"](),
-                  Budget(20, 10), rng=np.random.default_rng(1))
 print(sorted(caches), repr(result.cost))
 """
 
@@ -47,5 +52,5 @@ def test_kernels_compile_per_process_when_no_cache_location_is_writable(tmp_path
                           timeout=120)
     assert done.returncode == 0, done.stderr
     expected = minimize(paper_problem(simple_environment(), Table1Settings()),
-                        ALGORITHMS["CGSA"](), Budget(20, 10), rng=np.random.default_rng(1))
+                        ALGORITHMS[Optimizer.CGSA](), Budget(20, 10), rng=np.random.default_rng(1))
     assert done.stdout.split() == ["['NullCache']", repr(expected.cost)]

@@ -5,18 +5,14 @@ import dataclasses
 import numpy as np
 import pytest
 
+from gcs_planner.planning.algorithms import ALGORITHMS
 from gcs_planner.planning.chaos import kbest_schedule
 from gcs_planner.planning.engine import minimize, minimize_batch
 from gcs_planner.planning.gsa import Gsa, GsaConfig, masses
-from gcs_planner.planning.mfo import Mfo, MfoConfig, flame_count
+from gcs_planner.planning.mfo import flame_count
+from gcs_planner.planning.options import Optimizer
 from gcs_planner.planning.problem import BoxProblem
 from gcs_planner.planning.result import Budget
-
-ALGORITHMS = {
-    "GSA": lambda: Gsa(GsaConfig()),
-    "CGSA": lambda: Gsa(GsaConfig(chaos="sine")),
-    "MFO": lambda: Mfo(MfoConfig()),
-}
 
 
 def sphere(X):
@@ -68,7 +64,7 @@ def test_best_stays_inside_the_bounds_when_the_optimum_is_outside(name):
 
 
 def test_mfo_clips_to_the_corner_nearest_an_outside_optimum():
-    assert run("MFO", SHIFTED, Budget(100, 10), 0).cost == pytest.approx(4.0, abs=1e-9)
+    assert run(Optimizer.MFO, SHIFTED, Budget(100, 10), 0).cost == pytest.approx(4.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("name", ALGORITHMS)
@@ -114,7 +110,7 @@ def test_callback_returning_true_stops_the_run(name):
 
 
 def test_result_arrays_are_read_only():
-    result = run("GSA", RASTRIGIN, Budget(5, 4), 0)
+    result = run(Optimizer.GSA, RASTRIGIN, Budget(5, 4), 0)
     with pytest.raises(ValueError):
         result.x[0] = 1.0
 
@@ -128,7 +124,7 @@ def test_cgsa_with_chaos_fixed_at_one_is_gsa():
 
     cgsa = minimize(RASTRIGIN, UnitChaos(GsaConfig(chaos="sine")), Budget(50, 10),
                     rng=np.random.default_rng(3))
-    gsa = run("GSA", RASTRIGIN, Budget(50, 10), 3)
+    gsa = run(Optimizer.GSA, RASTRIGIN, Budget(50, 10), 3)
     np.testing.assert_array_equal(cgsa.x, gsa.x)
 
 

@@ -24,19 +24,19 @@ def test_plan_over_a_ridge_is_feasible_with_clearance_along_every_segment(ridge_
     plan, request = ridge_plan
     assert plan.feasible, plan.reason
     assert plan.reason == "ok"
-    assert plan.min_clearance_m >= request.clearance_m
+    assert plan.min_clearance_m >= request.limits.clearance_m
     # an independent brute-force check on the DEM itself, every 0.5 m
     s = sample_legs(plan.geodetic, step_m=0.5)
-    assert (s.alt_amsl_m - request.terrain.height(s.lat, s.lon)).min() >= request.clearance_m
-    assert all(s.min_clearance_m >= request.clearance_m for s in plan.segments)
-    assert max(s.climb_deg for s in plan.segments) <= request.max_climb_deg
-    assert max(s.turn_deg for s in plan.segments) <= request.max_turn_deg
+    assert (s.alt_amsl_m - request.terrain.height(s.lat, s.lon)).min() >= request.limits.clearance_m
+    assert all(s.min_clearance_m >= request.limits.clearance_m for s in plan.segments)
+    assert max(s.climb_deg for s in plan.segments) <= request.limits.max_climb_deg
+    assert max(s.turn_deg for s in plan.segments) <= request.limits.max_turn_deg
 
 
 def test_plan_climbs_over_the_ridge_top(ridge_plan):
     plan, request = ridge_plan
     top = float(request.terrain.height(10.0, 20.05))
-    assert plan.geodetic[:, 2].max() >= top + request.clearance_m
+    assert plan.geodetic[:, 2].max() >= top + request.limits.clearance_m
 
 
 def test_plan_holds_both_frames_cost_report_history_and_timing(ridge_plan):
@@ -80,7 +80,7 @@ def test_path_below_the_clearance_is_never_returned_as_success(monkeypatch):
     request = ridge_request(seeding="uniform", iterations=1, agents=2, ceiling_amsl_m=700.0,
                             max_turn_deg=180.0)
     plan = plan_route(request, rng=np.random.default_rng(2))
-    assert plan.min_clearance_m < request.clearance_m
+    assert plan.min_clearance_m < request.limits.clearance_m
     assert not plan.feasible
     assert "clearance" in plan.reason and "below the required 30 m" in plan.reason
 
@@ -93,7 +93,7 @@ def test_feasible_plans_always_prove_the_clearance_even_from_a_poor_start():
         assert plan.feasible == (plan.reason == "ok")
         if plan.feasible:
             feasible += 1
-            assert plan.min_clearance_m >= request.clearance_m
+            assert plan.min_clearance_m >= request.limits.clearance_m
     assert feasible > 0  # the lift repair turns even a one-generation path into a safe one
 
 

@@ -5,13 +5,8 @@ import pytest
 from route_samples import ridge_dem
 
 from gcs_planner.geo import RouteFrame, geodetic_to_route
-from gcs_planner.planning.report import (
-    Limits,
-    leg_reports,
-    segment_reports,
-    turn_angles_deg,
-    verdict,
-)
+from gcs_planner.planning.limits import Limits
+from gcs_planner.planning.report import leg_reports, segment_reports, turn_angles_deg, verdict
 from gcs_planner.terrain.clearance import leg_clearance
 
 DEM = ridge_dem()

@@ -5,6 +5,8 @@ from pathlib import Path
 import pytest
 
 from gcs_planner.errors import InputError
+from gcs_planner.mission import AltitudeFrame, Finish, Firmware
+from gcs_planner.planning.options import Optimizer
 from gcs_planner.request import load_request, parse_request
 
 ROUTE = """
@@ -26,8 +28,9 @@ def test_every_key_is_optional_with_documented_defaults(tmp_path):
     assert request.goal.alt_m == 120.0 and request.goal.alt_ref == "amsl"
     assert request.start.alt_m == 50.0 and request.start.alt_ref == "agl"
     assert request.clearance_m == 30.0
-    assert request.planner.algorithm == "cgsa" and request.planner.seed == 0
-    assert request.mission.frame == "amsl" and request.mission.firmware == "ardupilot"
+    assert request.planner.algorithm is Optimizer.CGSA and request.planner.seed == 0
+    assert request.mission.frame is AltitudeFrame.AMSL
+    assert request.mission.firmware is Firmware.ARDUPILOT
 
 
 def test_paths_are_relative_to_the_request_file(tmp_path):
@@ -41,7 +44,7 @@ def test_cli_overrides_win_over_the_file(tmp_path):
     request = load_request(write(tmp_path, text), {"planner.seed": 9, "mission.finish": "rtl",
                                                    "planner.agents": None})
     assert request.planner.seed == 9 and request.planner.iterations == 100
-    assert request.mission.finish == "rtl" and request.planner.agents == 50
+    assert request.mission.finish is Finish.RTL and request.planner.agents == 50
 
 
 def test_paper_map_needs_no_route_and_has_its_own_defaults():

@@ -56,7 +56,7 @@ def test_plane_bounds_follow_the_ground_and_the_ceiling():
 def test_bad_start_is_named(start, match):
     with pytest.raises(InputError, match=match) as err:
         route_problem(RouteRequest(start, Endpoint(10.0, 20.065), ridge_dem()))
-    assert err.value.field == "start" and err.value.path == "ridge.npz"
+    assert err.value.field == "route.start" and err.value.path == "ridge.npz"
 
 
 def test_start_on_a_void_is_named():
@@ -68,7 +68,7 @@ def test_start_on_a_void_is_named():
 def test_goal_outside_the_dem_is_named():
     with pytest.raises(InputError, match="goal .* outside the DEM") as err:
         route_problem(RouteRequest(Endpoint(10.0, 20.035), Endpoint(10.0, 20.2), ridge_dem()))
-    assert err.value.field == "goal"
+    assert err.value.field == "route.goal"
 
 
 def test_route_crossing_a_void_is_named_with_the_point():
@@ -89,7 +89,7 @@ def test_route_leaving_the_dem_is_named():
 def test_clearance_impossible_under_the_ceiling_is_named():
     with pytest.raises(InputError, match="impossible under the ceiling 400 m AMSL") as err:
         route_problem(ridge_request(ceiling_amsl_m=400.0))
-    assert err.value.field == "ceiling_amsl_m"
+    assert err.value.field == "constraints.ceiling_amsl_m"
 
 
 def test_endpoint_above_the_ceiling_is_rejected():
@@ -97,18 +97,34 @@ def test_endpoint_above_the_ceiling_is_rejected():
         route_problem(ridge_request(ceiling_amsl_m=120.0))
 
 
-@pytest.mark.parametrize(("option", "match"), [
-    ({"clearance_m": -1.0}, "clearance_m and margin_m must be >= 0"),
-    ({"ceiling_agl_m": 20.0}, "ceiling_agl_m must exceed"),
-    ({"max_climb_deg": 90.0}, r"max_climb_deg must be in \(0, 90\)"),
-    ({"n_planes": 2}, "n_planes must be >= 3"),
-    ({"algorithm": "pso"}, "algorithm must be"),
-    ({"seeding": "smart"}, "seeding must be"),
-    ({"corridor_m": 0.0}, "corridor_m must be > 0"),
+@pytest.mark.parametrize(("option", "field"), [
+    ({"clearance_m": -1.0}, "constraints.clearance_m"),
+    ({"max_climb_deg": 90.0}, "constraints.max_climb_deg"),
+    ({"n_planes": 2}, "planner.planes"),
+    ({"corridor_m": 0.0}, "planner.corridor_m"),
 ])
-def test_bad_options_name_their_field(option, match):
-    with pytest.raises(InputError, match=match):
+def test_bad_options_name_their_request_key(option, field):
+    with pytest.raises(InputError) as err:
         ridge_request(**option)
+    assert err.value.field == field
+
+
+def test_agl_ceiling_below_the_clearance_and_margin_is_named_before_planning():
+    with pytest.raises(InputError, match=r"must exceed .* \(32 m\), got 20") as err:
+        route_problem(ridge_request(ceiling_agl_m=20.0))
+    assert err.value.field == "constraints.ceiling_agl_m"
+
+
+@pytest.mark.parametrize("option", [{"algorithm": "pso"}, {"seeding": "smart"}])
+def test_unknown_option_texts_are_refused_listing_the_choices(option):
+    with pytest.raises(ValueError, match=f"{next(iter(option))} must be one of"):
+        ridge_request(**option)
+
+
+def test_errors_of_a_request_file_name_it_and_the_dem():
+    with pytest.raises(InputError) as err:
+        route_problem(ridge_request(source="missions/r.toml", ceiling_amsl_m=120.0))
+    assert err.value.path == "missions/r.toml" and "(DEM ridge.npz)" in err.value.message
 
 
 def test_bad_latitude_is_rejected():

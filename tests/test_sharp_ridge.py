@@ -14,6 +14,7 @@ import pytest
 from gcs_planner.cli import main
 from gcs_planner.mission.files import load_mission
 from gcs_planner.mission.track import flight_track, mission_clearance
+from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.planner import plan_route
 from gcs_planner.planning.route import Endpoint, RouteRequest
 from gcs_planner.terrain.clearance import leg_clearance, sample_legs
@@ -46,7 +47,7 @@ def _dense_min(points: np.ndarray, dem: Dem) -> float:
 
 def test_library_plan_clears_the_knife_edges_exactly():
     dem = knife_ridge()
-    plan = plan_route(RouteRequest(START, GOAL, dem, clearance_m=CLEARANCE_M),
+    plan = plan_route(RouteRequest(START, GOAL, dem, Limits(CLEARANCE_M)),
                       rng=np.random.default_rng(3))
     assert plan.feasible, plan.reason
     assert plan.min_clearance_m >= CLEARANCE_M

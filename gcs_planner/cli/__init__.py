@@ -16,7 +16,7 @@ from typing import NoReturn
 from gcs_planner import __version__
 from gcs_planner.cli import bench, link, mission, plan, plot, sim, terrain
 from gcs_planner.cli.ui import Ui
-from gcs_planner.errors import GcsPlannerError, InputError, Interrupted, OperationError
+from gcs_planner.errors import GcsPlannerError, InputError, Interrupted
 
 __all__ = ["main", "build_parser"]
 
@@ -77,9 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(ui, err, EXIT_INTERRUPTED, args.debug)
     except InputError as err:
         return _fail(ui, err, EXIT_BAD_INPUT, args.debug)
-    except OperationError as err:
-        return _fail(ui, err, EXIT_FAILED, args.debug)
-    except GcsPlannerError as err:
+    except GcsPlannerError as err:  # OperationError: a failed operation, an unsafe check
         return _fail(ui, err, EXIT_FAILED, args.debug)
     except KeyboardInterrupt:
         return _interrupted(ui)

@@ -4,21 +4,25 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.table import Table
 
 from gcs_planner.cli.ui import MAX_AGENTS, Ui, int_at_least, write_json_atomic
 from gcs_planner.errors import InputError
 from gcs_planner.planning.budget import bench_estimate, check_budget
-from gcs_planner.planning.experiment import (
-    ALGORITHMS,
-    PAPER_TABLE1,
-    AlgorithmStats,
-    Table1Settings,
-    run_table1,
+from gcs_planner.planning.options import (
+    PAPER_ORDER,
+    Check,
+    Optimizer,
+    Units,
+    option_names,
+    parse_option,
 )
 from gcs_planner.request import MAX_PLANES
+
+if TYPE_CHECKING:  # the experiment (and its optimizers) is imported when the command runs
+    from gcs_planner.planning.experiment import AlgorithmStats, Table1Settings
 
 __all__ = ["register", "table1_tables", "table1_json"]
 
@@ -35,31 +39,35 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     table1.add_argument("--agents", type=int_at_least(2, MAX_AGENTS), default=50)
     table1.add_argument("--planes", type=int_at_least(3, MAX_PLANES), default=11,
                         help="n, waypoint planes including start and goal (default 11)")
-    table1.add_argument("--check", choices=("waypoints", "segments"), default="waypoints",
+    table1.add_argument("--check", choices=option_names(Check), default="waypoints",
                         help="h_min at waypoints only (the paper) or along every segment")
-    table1.add_argument("--units", choices=("deg", "rad"), default="deg",
+    table1.add_argument("--units", choices=option_names(Units), default="deg",
                         help="unit of the turn and climb penalties (default deg)")
     table1.add_argument("--seed", type=int_at_least(0), default=0)
-    table1.add_argument("--algorithms", type=_algorithm_list, default=tuple(ALGORITHMS),
-                        help="comma-separated subset of " + ",".join(ALGORITHMS))
+    table1.add_argument("--algorithms", type=_algorithm_list, default=PAPER_ORDER,
+                        help="comma-separated subset of " + ",".join(a.name for a in PAPER_ORDER))
     table1.add_argument("--json", type=Path, metavar="FILE", help="also write the results here")
     table1.set_defaults(func=run_table1_command)
 
 
-def _algorithm_list(text: str) -> tuple[str, ...]:
-    names = tuple(name.strip().upper() for name in text.split(",") if name.strip())
-    unknown = [n for n in names if n not in ALGORITHMS]
+def _algorithm_list(text: str) -> tuple[Optimizer, ...]:
+    """``MFO,CGSA`` (any case) to optimizers."""
+    names = tuple(name.strip().lower() for name in text.split(",") if name.strip())
+    unknown = [n.upper() for n in names if n not in option_names(Optimizer)]
     if unknown or not names:
         raise argparse.ArgumentTypeError(
             f"unknown algorithm {unknown[0] if unknown else text!r}; "
-            f"choose from {','.join(ALGORITHMS)}")
-    return names
+            f"choose from {','.join(a.name for a in PAPER_ORDER)}")
+    return tuple(parse_option(Optimizer, n) for n in names)
 
 
 def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.planning.experiment import Table1Settings, run_table1
+
     settings = Table1Settings(runs=args.runs, iterations=args.iterations, agents=args.agents,
-                              planes=args.planes, check=args.check, units=args.units,
-                              seed=args.seed, algorithms=args.algorithms)
+                              planes=args.planes, check=parse_option(Check, args.check),
+                              units=parse_option(Units, args.units), seed=args.seed,
+                              algorithms=args.algorithms)
     if args.json is not None and not args.json.parent.is_dir():
         raise InputError("folder does not exist", path=str(args.json))
     cost = bench_estimate(settings.runs, len(settings.algorithms), settings.iterations,
@@ -80,14 +88,16 @@ def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
 
 def table1_tables(stats: list[AlgorithmStats], settings: Table1Settings) -> tuple[Table, Table]:
     """The paper's layout (mean, std per algorithm, ours beside the paper's) and the details."""
+    from gcs_planner.planning.experiment import PAPER_TABLE1
+
     caption = (f"{settings.runs} runs, N = {settings.agents}, T = {settings.iterations}, "
                f"n = {settings.planes}, checks: {settings.check}, penalties in {settings.units}")
     main = Table(title="Table 1: final cost over runs", caption=caption)
     main.add_column("Environment")
     main.add_column("")
     for alg in settings.algorithms:
-        main.add_column(f"{alg} mean", justify="right")
-        main.add_column(f"{alg} std", justify="right")
+        main.add_column(f"{alg.name} mean", justify="right")
+        main.add_column(f"{alg.name} std", justify="right")
     by_key = {(s.environment, s.algorithm): s for s in stats}
     for env in settings.environments:
         ours = [f"{v:.2f}" for a in settings.algorithms
@@ -99,7 +109,7 @@ def table1_tables(stats: list[AlgorithmStats], settings: Table1Settings) -> tupl
     for column in ("Environment", "Algorithm", "best", "worst", "feasible", "s / run"):
         details.add_column(column, justify="left" if column[0].isupper() else "right")
     for s in stats:
-        details.add_row(s.environment, s.algorithm, f"{s.costs.min():.2f}",
+        details.add_row(s.environment, s.algorithm.name, f"{s.costs.min():.2f}",
                         f"{s.costs.max():.2f}", f"{s.feasible_rate:.0%}",
                         f"{s.seconds_per_run:.3f}")
     return main, details
@@ -107,16 +117,18 @@ def table1_tables(stats: list[AlgorithmStats], settings: Table1Settings) -> tupl
 
 def table1_json(stats: list[AlgorithmStats], settings: Table1Settings) -> dict[str, Any]:
     """Settings and, per environment and algorithm, the figures of ``AlgorithmStats.to_json``."""
+    from gcs_planner.planning.experiment import PAPER_TABLE1
+
     environments: dict[str, dict[str, Any]] = {}
     for s in stats:
-        environments.setdefault(s.environment, {})[s.algorithm] = s.to_json()
+        environments.setdefault(s.environment, {})[s.algorithm.name] = s.to_json()
     return {
         "settings": {
             "runs": settings.runs, "iterations": settings.iterations, "agents": settings.agents,
             "planes": settings.planes, "check": settings.check, "units": settings.units,
             "seed": settings.seed,
         },
-        "paper": {env: {a: {"mean": m, "std": sd} for a, (m, sd) in algs.items()}
+        "paper": {env: {a.name: {"mean": m, "std": sd} for a, (m, sd) in algs.items()}
                   for env, algs in PAPER_TABLE1.items()},
         "environments": environments,
     }

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from gcs_planner import vehicle_ops
 from gcs_planner.cli.ui import (
     SECONDS,
     Ui,
@@ -15,24 +16,14 @@ from gcs_planner.cli.ui import (
     mission_count_text,
     stage_progress,
 )
-from gcs_planner.errors import InputError, Interrupted
-from gcs_planner.fileio import require_folder
-from gcs_planner.link import (
-    Timeouts,
-    UploadReport,
-    VehicleLink,
-    clear_mission,
-    download_mission,
-    upload_mission,
-)
-from gcs_planner.link.backup import backup_saver
-from gcs_planner.mission import Firmware, Mission, mission_warnings
-from gcs_planner.mission.files import load_mission, save_mission
-from gcs_planner.mission.profiles import PROFILES
+from gcs_planner.mission.model import Firmware, Mission
+from gcs_planner.vehicle_ops import Connection
+
+if TYPE_CHECKING:
+    from gcs_planner.link import UploadReport, Vehicle
 
 __all__ = ["register"]
 
-OUT_SUFFIXES = (".waypoints", ".txt", ".mission", ".plan")
 FIRMWARE_CHOICES = tuple(f.name.lower() for f in Firmware)
 
 
@@ -44,6 +35,8 @@ def _connect_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle's heartbeat and the base of "
                              "each transfer's deadline (default 10)")
+    parser.add_argument("--heartbeat-timeout", type=SECONDS, metavar="S",
+                        help="seconds to wait for the heartbeat (default --timeout)")
     parser.add_argument("--firmware", choices=FIRMWARE_CHOICES,
                         help="mission profile to use whatever the HEARTBEAT says (warned)")
     parser.add_argument("--json", action="store_true",
@@ -75,19 +68,24 @@ def register(subparsers: Any) -> None:
     clear.set_defaults(func=run_clear)
 
 
-def _open(args: argparse.Namespace, ui: Ui) -> VehicleLink:
-    link = VehicleLink.open(args.connect, baud=args.baud)
-    override = None if args.firmware is None else Firmware.parse(args.firmware)
-    try:
-        vehicle = link.wait_vehicle(args.timeout, firmware=override)
-    except BaseException:
-        link.close()
-        raise
-    if vehicle.note:
-        ui.warn(vehicle.note)
-    if not ui.quiet:
-        ui.err.print(f"vehicle {vehicle.peer}: {vehicle.firmware.name}")
-    return link
+def connection(args: argparse.Namespace) -> Connection:
+    """The ``Connection`` of ``--connect``, ``--baud``, the timeouts and ``--firmware``."""
+    heartbeat = args.timeout if args.heartbeat_timeout is None else args.heartbeat_timeout
+    return Connection(args.connect, baud=args.baud, heartbeat_s=heartbeat,
+                      transfer_s=args.timeout,
+                      firmware=None if args.firmware is None else Firmware.parse(args.firmware))
+
+
+def _connected(ui: Ui) -> Callable[[Vehicle], None]:
+    """Say which vehicle answered (and warn when its profile was overridden or guessed)."""
+
+    def note(vehicle: Vehicle) -> None:
+        if vehicle.note:
+            ui.warn(vehicle.note)
+        if not ui.quiet:
+            ui.err.print(f"vehicle {vehicle.peer}: {vehicle.firmware.name}")
+
+    return note
 
 
 def _result(ui: Ui, args: argparse.Namespace, line: str, data: dict[str, Any]) -> None:
@@ -97,19 +95,10 @@ def _result(ui: Ui, args: argparse.Namespace, line: str, data: dict[str, Any]) -
         ui.out.print(line)
 
 
-def _check_backup(path: Path | None) -> None:
-    if path is None:
-        return
-    if path.suffix.lower() not in (".waypoints", ".txt"):
-        raise InputError("a backup is written as .waypoints", path=str(path), field="backup")
-    require_folder(path, field="backup")
-
-
-def _backup_note(ui: Ui, written: list[Path]) -> Callable[[Path, Mission], None]:
-    """Say where the vehicle's mission was saved (and remember it for ``--json``)."""
+def _backup_note(ui: Ui) -> Callable[[Path, Mission], None]:
+    """Say where the vehicle's mission was saved."""
 
     def note(path: Path, backup: Mission) -> None:
-        written.append(path)
         if not ui.quiet:
             ui.err.print(f"backup of the vehicle's mission ({mission_count_text(backup)}) "
                          f"saved to {path}")
@@ -129,53 +118,33 @@ def _upload_line(report: UploadReport) -> str:
 
 
 def run_upload(args: argparse.Namespace, ui: Ui) -> int:
-    mission = load_mission(args.file)  # a bad file fails before any connection opens
-    _check_backup(args.backup)
-    for warning in mission_warnings(mission):
-        ui.warn(warning)
-    timeouts = Timeouts(base_s=args.timeout)
-    written: list[Path] = []
-    with _open(args, ui) as link, stage_progress(ui) as progress:
-        report = upload_mission(
-            link, mission, verify=args.verify, timeouts=timeouts, progress=progress,
-            retries=args.retries, restore=args.restore,
-            on_backup=backup_saver(args.backup, link.require_vehicle().peer.system,
-                                    _backup_note(ui, written)))
+    with stage_progress(ui) as progress:
+        done = vehicle_ops.upload_file(
+            args.file, connection(args), verify=args.verify, retries=args.retries,
+            restore=args.restore, backup_path=args.backup, progress=progress, warn=ui.warn,
+            on_vehicle=_connected(ui), on_backup=_backup_note(ui))
+    report = done.report
     _result(ui, args, _upload_line(report), {
         "file": str(args.file), "count": report.mission_items, "home_row": report.home_row,
         "firmware": report.firmware.name, "acked": report.acked, "verified": report.verified,
-        "retries": report.retries, "backup": str(written[0]) if written else None,
+        "retries": report.retries, "backup": None if done.backup is None else str(done.backup),
         "backup_count": None if report.backup is None else len(report.backup.items),
         "elapsed_s": report.elapsed_s, "backup_s": report.backup_s,
         "upload_s": report.upload_s, "verify_s": report.verify_s})
     return 0
 
 
-def _check_out(path: Path) -> None:
-    if path.suffix.lower() not in OUT_SUFFIXES:
-        raise InputError("expected a .waypoints or .plan file", path=str(path), field="out")
-    require_folder(path, field="out")
-
-
 def run_download(args: argparse.Namespace, ui: Ui) -> int:
-    _check_out(args.out)  # before connecting: never download what cannot be written
-    with _open(args, ui) as link, ui.progress("Download", 0) as progress:
-        try:
-            mission = download_mission(link, timeouts=Timeouts(base_s=args.timeout),
-                                       progress=progress)
-        except Interrupted as err:
-            raise Interrupted(f"{err}; no file written") from None
-    save_mission(mission, args.out)
-    home_row = PROFILES[mission.firmware].home_item and bool(mission.items or mission.home)
-    _result(ui, args, f"downloaded {mission_count_text(mission)} to {args.out}",
-            {"file": str(args.out), "count": len(mission.items), "home_row": home_row,
-             "firmware": mission.firmware.name})
+    with ui.progress("Download", 0) as progress:
+        done = vehicle_ops.download(connection(args), args.out, progress=progress,
+                                    on_vehicle=_connected(ui))
+    _result(ui, args, f"downloaded {mission_count_text(done.mission)} to {args.out}",
+            {"file": str(args.out), "count": len(done.mission.items),
+             "home_row": done.home_row, "firmware": done.mission.firmware.name})
     return 0
 
 
 def run_clear(args: argparse.Namespace, ui: Ui) -> int:
-    with _open(args, ui) as link:
-        clear_mission(link, timeouts=Timeouts(base_s=args.timeout))
-        firmware = link.require_vehicle().firmware
+    firmware = vehicle_ops.clear(connection(args), on_vehicle=_connected(ui))
     _result(ui, args, "vehicle mission cleared", {"cleared": True, "firmware": firmware.name})
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.table import Table
 
@@ -20,16 +20,13 @@ from gcs_planner.cli.ui import (
     stage_progress,
 )
 from gcs_planner.errors import InputError
-from gcs_planner.mission import Firmware
+from gcs_planner.mission import AltitudeFrame, Finish, Firmware
 from gcs_planner.planning.budget import check_budget
+from gcs_planner.planning.options import Optimizer, option_names, parse_option
 from gcs_planner.request import MissionRequest, load_request
-from gcs_planner.service import (
-    BUDGET_FIELDS,
-    PlannerService,
-    PlanResult,
-    estimate,
-    simulated_vehicle,
-)
+
+if TYPE_CHECKING:  # the service (terrain readers, planner) is imported when a command runs
+    from gcs_planner.service import PlannerService, PlanResult
 
 __all__ = ["register", "summary_table", "legs_table", "result_json"]
 
@@ -48,18 +45,18 @@ _OVERRIDES = {
 def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dem", help="DEM file or folder (overrides [terrain] dem)")
     parser.add_argument("--seed", type=int_at_least(0))
-    parser.add_argument("--algorithm", choices=("cgsa", "gsa", "mfo"))
+    parser.add_argument("--algorithm", choices=option_names(Optimizer))
     parser.add_argument("--iterations", type=int_at_least(1))
     parser.add_argument("--agents", type=int_at_least(2, MAX_AGENTS))
     parser.add_argument("--planes", type=int_at_least(3))
     parser.add_argument("--clearance", type=METRES, metavar="M", help="minimum clearance, m")
     parser.add_argument("--vertical-error", type=METRES, metavar="M",
                         help="the DEM's vertical error, added to the clearance, m")
-    parser.add_argument("--firmware", choices=tuple(f.name.lower() for f in Firmware),
+    parser.add_argument("--firmware", choices=option_names(Firmware),
                         help="the mission's firmware; with a vehicle also the profile used "
                              "whatever its HEARTBEAT says")
-    parser.add_argument("--frame", choices=("amsl", "relative", "terrain"))
-    parser.add_argument("--finish", choices=("land", "rtl", "loiter"))
+    parser.add_argument("--frame", choices=option_names(AltitudeFrame))
+    parser.add_argument("--finish", choices=option_names(Finish))
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle (default 10)")
@@ -102,6 +99,8 @@ def _load(args: argparse.Namespace) -> MissionRequest:
 def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: bool,
           outputs: dict[str, Path | None] | None = None) -> PlanResult:
     """Plan and write the files; an unsafe plan is shown (why) before export refuses it."""
+    from gcs_planner.service import BUDGET_FIELDS, estimate
+
     warning = check_budget(estimate(request), fields=BUDGET_FIELDS)
     if warning:
         ui.warn(warning)
@@ -114,6 +113,8 @@ def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: 
 
 
 def run_plan(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.service import PlannerService
+
     request = _load(args)
     outputs = {"waypoints": args.out, "plan": args.plan_json, "geojson": args.geojson}
     with stage_progress(ui) as progress:
@@ -129,6 +130,8 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def run_fly(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.service import PlannerService
+
     request = _load(args)
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
@@ -148,7 +151,7 @@ def _warn_new(ui: Ui, result: PlanResult, said: int) -> None:
 
 def _vehicle_firmware(args: argparse.Namespace) -> Firmware | None:
     """``--firmware`` also names the vehicle's profile (the request's own firmware does not)."""
-    return None if args.firmware is None else Firmware.parse(args.firmware)
+    return None if args.firmware is None else parse_option(Firmware, args.firmware)
 
 
 def demo_request_path() -> Path:
@@ -162,6 +165,8 @@ def demo_request_path() -> Path:
 
 
 def run_demo(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.service import PlannerService, simulated_vehicle
+
     request = load_request(demo_request_path())
     outputs = None
     if args.out_dir is not None:

@@ -9,11 +9,8 @@ from pathlib import Path
 from gcs_planner.cli.ui import METRES, Ui
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import all_or_nothing, require_folder
-from gcs_planner.mission.files import load_mission
-from gcs_planner.mission.track import flight_track, mission_clearance, track_array
-from gcs_planner.plot import save_convergence, save_paper_paths, save_profile, save_route_map
+from gcs_planner.mission_ops import plot_track
 from gcs_planner.request import DEFAULT_CLEARANCE_M
-from gcs_planner.terrain.io import load_dem
 
 __all__ = ["register"]
 
@@ -41,11 +38,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
-    mission = load_mission(args.file)
-    terrain = load_dem(args.dem)
-    points = track_array(flight_track(mission, terrain))
-    if len(points) < 2:
-        raise InputError("fewer than two flight positions: nothing to plot", path=str(args.file))
+    from gcs_planner.plot import save_profile, save_route_map
+
+    track = plot_track(args.file, args.dem)
     stem = args.file.with_suffix("")
     outputs = (args.map or Path(f"{stem}-map.png"), args.profile or Path(f"{stem}-profile.png"))
     for out in outputs:
@@ -53,13 +48,13 @@ def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
     title = f"{args.file.name} over {args.dem.name}"
     try:
         with all_or_nothing(outputs) as temps:  # both plots, or neither
-            save_route_map(terrain, points, args.clearance, temps[0], title=title)
-            save_profile(terrain, points, args.clearance, temps[1], title=title)
+            save_route_map(track.terrain, track.points, args.clearance, temps[0], title=title)
+            save_profile(track.terrain, track.points, args.clearance, temps[1], title=title)
     except ValueError as err:  # the leg check refuses the track (e.g. antimeridian)
         raise InputError(f"cannot plot the mission's legs: {err}", path=str(args.file)) from None
     for out in outputs:
         ui.out.print(f"wrote {out}")
-    _, clear = mission_clearance(mission, terrain)
+    clear = track.clearance()
     if clear is not None:
         bad = int(clear.violations(args.clearance).sum())
         ui.out.print(f"lowest exact clearance {clear.min_clearance:.2f} m on the en-route legs; "
@@ -70,6 +65,8 @@ def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def run_plot_table1(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.plot import save_convergence, save_paper_paths
+
     try:
         table1 = json.loads(args.table1.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:

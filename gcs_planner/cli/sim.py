@@ -7,12 +7,12 @@ import math
 from pathlib import Path
 from typing import Any
 
+from gcs_planner import vehicle_ops
 from gcs_planner.cli.link import FIRMWARE_CHOICES
 from gcs_planner.cli.ui import PROBABILITY, SPEEDUP, Ui, int_at_least
 from gcs_planner.errors import InputError
 from gcs_planner.link import FaultConfig
-from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
-from gcs_planner.mission import Home
+from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle
 
 __all__ = ["register"]
 
@@ -73,25 +73,9 @@ def parse_home(text: str) -> tuple[float, float, float | None]:
 
 def sim_config(args: argparse.Namespace) -> SimConfig:
     """The SimConfig of ``sim``'s options; InputError names --home or --dem when bad."""
-    terrain = None
-    if args.dem is not None:
-        from gcs_planner.terrain.io import load_dem
-
-        try:
-            terrain = load_dem(args.dem)
-        except InputError as err:  # names the file; say which option gave it
-            raise InputError(err.message, path=err.path, line=err.line, field="dem") from None
-    lat, lon, alt = ((_DEFAULT.lat_deg, _DEFAULT.lon_deg, None) if args.home is None
-                     else parse_home(args.home))
-    on_ground = alt is None and terrain is not None
-    home = Home.from_deg(lat, lon, _DEFAULT.alt_amsl_m if alt is None else alt)
-    try:
-        return SimConfig(profile=vehicle_profile(args.profile), capacity=args.capacity,
-                         speedup=args.speedup, home=home, terrain=terrain,
-                         home_on_terrain=on_ground)
-    except ValueError as err:  # no ground height there
-        hint = "; give --home LAT,LON[,ALT]" if args.home is None else ""
-        raise InputError(f"{err} in {args.dem}{hint}", field="home") from None
+    return vehicle_ops.sim_config(args.profile, home=None if args.home is None
+                                  else parse_home(args.home), dem=args.dem,
+                                  capacity=args.capacity, speedup=args.speedup)
 
 
 def run_sim(args: argparse.Namespace, ui: Ui) -> int:

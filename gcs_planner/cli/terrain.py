@@ -3,49 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
-import numpy as np
 from rich.table import Table
 
+from gcs_planner import terrain_ops
 from gcs_planner.cli.ui import Ui, float_in
-from gcs_planner.terrain.dem import Dem, TileSet, tile_key, tile_name
-from gcs_planner.terrain.io import load_dem
+from gcs_planner.terrain_ops import dem_summary, height_answer
 
 __all__ = ["register", "dem_summary", "info_table", "tiles_table", "height_answer"]
 
 LATITUDE = float_in(-90.0, 90.0, what="a latitude in degrees")
 LONGITUDE = float_in(-180.0, 180.0, what="a longitude in degrees")
 EXIT_OK, EXIT_NO_HEIGHT = 0, 1  # no height at the point: a failed lookup, not bad input
-
-
-def _finite_or_none(value: float) -> float | None:
-    return value if math.isfinite(value) else None
-
-
-def dem_summary(dem: Dem) -> dict[str, Any]:
-    """JSON-ready facts about one tile (bounds are post centres, degrees; spacing metres)."""
-    b = dem.bounds
-    h = dem.heights
-    valid = h[~np.isnan(h)]
-    ns_m, ew_m = dem.spacing_m
-    key = tile_key((b.south + b.north) / 2, (b.west + b.east) / 2)
-    return {
-        "file": dem.source,
-        "cell": tile_name(int(key[0]), int(key[1])),
-        "rows": dem.shape[0],
-        "cols": dem.shape[1],
-        "bounds": {"south": b.south, "west": b.west, "north": b.north, "east": b.east},
-        "spacing_deg": {"lat": dem.dlat, "lon": dem.dlon},
-        "spacing_m": {"north_south": ns_m, "east_west": ew_m},
-        "resolution": dem.resolution,
-        "height_min_m": _finite_or_none(float(valid.min())) if valid.size else None,
-        "height_max_m": _finite_or_none(float(valid.max())) if valid.size else None,
-        "voids": dem.void_count,
-        "void_fraction": dem.void_count / h.size,
-        "vertical_datum": dem.vertical_datum,
-    }
 
 
 def _metres(value: float | None) -> str:
@@ -95,12 +65,8 @@ def tiles_table(summaries: list[dict[str, Any]]) -> Table:
     return table
 
 
-def _tiles(terrain: Dem | TileSet) -> list[Dem]:
-    return list(terrain.tiles) if isinstance(terrain, TileSet) else [terrain]
-
-
 def _info(args: argparse.Namespace, ui: Ui) -> int:
-    summaries = [dem_summary(d) for d in _tiles(load_dem(args.file))]
+    summaries = terrain_ops.info(args.file)
     if args.json:
         data: Any = summaries if len(summaries) > 1 else summaries[0]
         ui.print_json(data)
@@ -111,21 +77,8 @@ def _info(args: argparse.Namespace, ui: Ui) -> int:
     return EXIT_OK
 
 
-def height_answer(terrain: Dem | TileSet, lat: float, lon: float) -> dict[str, Any]:
-    """``{"lat", "lon", "height_m", "status"}`` with status ``ok``, ``void`` or ``outside``."""
-    height = terrain.height_at(lat, lon)
-    if not bool(terrain.contains(lat, lon)):
-        status = "outside"
-    elif math.isnan(height):
-        status = "void"
-    else:
-        status = "ok"
-    return {"lat": lat, "lon": lon, "height_m": height if status == "ok" else None,
-            "status": status}
-
-
 def _height(args: argparse.Namespace, ui: Ui) -> int:
-    answer = height_answer(load_dem(args.file), args.lat, args.lon)
+    answer = terrain_ops.height(args.file, args.lat, args.lon)
     if args.json:
         ui.print_json(answer)
     elif answer["status"] == "ok":

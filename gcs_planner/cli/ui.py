@@ -23,13 +23,13 @@ from rich.progress import (
 
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.mission.model import Mission
-from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.progress import ProgressEvent, ProgressFn
 from gcs_planner.request import MAX_AGENTS
+from gcs_planner.vehicle_ops import home_row
 
 __all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
-           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "required_text",
-           "items_text", "mission_count_text"]
+           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "items_text",
+           "mission_count_text"]
 
 
 class Ui:
@@ -179,14 +179,6 @@ def _finite(data: Any) -> Any:
     return data
 
 
-def required_text(clearance_m: float, vertical_error_m: float) -> str:
-    """"30 m" or "46 m (30 m + 16 m DEM error)"."""
-    if not vertical_error_m:
-        return f"{clearance_m:g} m"
-    total = clearance_m + vertical_error_m
-    return f"{total:g} m ({clearance_m:g} m + {vertical_error_m:g} m DEM error)"
-
-
 def items_text(count: int, home_row: bool) -> str:
     """``"26 mission items (+ home row)"``: counts never include ArduPilot's home row."""
     noun = "mission item" if count == 1 else "mission items"
@@ -195,5 +187,4 @@ def items_text(count: int, home_row: bool) -> str:
 
 def mission_count_text(mission: Mission) -> str:
     """``items_text`` of a mission as its firmware stores it."""
-    home_row = PROFILES[mission.firmware].home_item and bool(mission.items or mission.home)
-    return items_text(len(mission.items), home_row)
+    return items_text(len(mission.items), home_row(mission))

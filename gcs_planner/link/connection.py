@@ -9,12 +9,13 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from gcs_planner.errors import OperationError
-from gcs_planner.link.mav import GCS, Message, Peer, addressed_to, is_from, mavlink
+from gcs_planner.link.control import CommandMachine
+from gcs_planner.link.mav import GCS, Message, Peer, mavlink
 from gcs_planner.link.ports import open_connection
-from gcs_planner.link.transfer import Transfer
+from gcs_planner.link.transfer import Timeouts, Transfer
 from gcs_planner.mission.model import Firmware
 
 __all__ = ["Vehicle", "VehicleLink"]
@@ -22,7 +23,9 @@ __all__ = ["Vehicle", "VehicleLink"]
 logger = logging.getLogger(__name__)
 
 # Heartbeats from these MAV_TYPEs are not vehicles (NOTES 4.3: first heartbeat may be a GCS).
-_NOT_VEHICLES = frozenset({6, 18, 26, 27})  # GCS, ONBOARD_CONTROLLER, GIMBAL, ADSB
+_NOT_VEHICLES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+                           mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB})
+T = TypeVar("T", bound=Transfer)
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,7 +200,8 @@ class VehicleLink:
             while True:
                 self.check_alive()
                 found = [(p, m) for p, m in self.heartbeats.items()
-                         if m.type not in _NOT_VEHICLES and m.autopilot != 8]
+                         if m.type not in _NOT_VEHICLES
+                         and m.autopilot != mavlink.MAV_AUTOPILOT_INVALID]
                 ready = [(p, m) for p, m in found if m.system_status != mavlink.MAV_STATE_BOOT]
                 if ready:
                     peer, msg = ready[0]
@@ -210,7 +214,7 @@ class VehicleLink:
                     raise OperationError(f"{what} within {timeout_s:g} s", stage="connect")
                 self._heard.wait(min(left, 0.1))
 
-    def run(self, transfer: Transfer, *, wait_s: float) -> Transfer:
+    def run(self, transfer: T, *, wait_s: float) -> T:
         """Run ``transfer`` to its end (at most ``wait_s`` plus a second) and return it."""
         with self._lock:
             if self._transfer is not None:
@@ -254,24 +258,15 @@ class VehicleLink:
 
     def command(self, command: int, *params: float, timeout_s: float = 1.5,
                 retries: int = 3) -> int:
-        """COMMAND_LONG to the vehicle, re-sent until its COMMAND_ACK; returns MAV_RESULT."""
-        vehicle = self.require_vehicle()
-        p = [float(x) for x in params] + [0.0] * (7 - len(params))
-        with self.subscribe("COMMAND_ACK") as acks:
-            for confirmation in range(retries + 1):
-                self.check_alive()
-                self.send(mavlink.MAVLink_command_long_message(
-                    vehicle.peer.system, vehicle.peer.component, command, confirmation, *p))
-                end = self.clock() + timeout_s
-                while (left := end - self.clock()) > 0:
-                    ack = self.next_message(acks, min(left, 0.1))
-                    if ack is None:
-                        continue
-                    if (is_from(ack, vehicle.peer) and ack.command == command
-                            and addressed_to(ack, self.me)):
-                        return int(ack.result)
-        raise OperationError(f"no COMMAND_ACK for command {command}", stage="command",
-                             result="TIMEOUT")
+        """COMMAND_LONG to the vehicle, re-sent until its COMMAND_ACK; returns MAV_RESULT.
+
+        A convenience for sequential callers (fly): runs a ``CommandMachine`` through
+        ``run``. Raises TransferError (stage ``command``, TIMEOUT) when no ACK comes.
+        """
+        t = Timeouts(ack_s=timeout_s, retries=retries)
+        machine = CommandMachine(self.require_vehicle().peer, command, params, timeouts=t,
+                                 me=self.me)
+        return self.run(machine, wait_s=t.ack_s * (t.retries + 2)).result()
 
     def require_vehicle(self) -> Vehicle:
         """The vehicle found by ``wait_vehicle()``; RuntimeError if it was not called."""

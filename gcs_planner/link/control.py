@@ -1,23 +1,25 @@
-"""Clear, set-current and cancel as state machines: one request, re-sent until answered."""
+"""Commands, clear, set-current and cancel as state machines: one request, re-sent until
+answered."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from enum import Enum
+from typing import TypeVar
 
-from gcs_planner.link.mav import GCS, Message, Peer, is_from, mavlink, result_name
-from gcs_planner.link.transfer import Timeouts, TransferError, mission_msg_for_us
+from gcs_planner.link.mav import GCS, Message, Peer, command_long, mavlink, result_name
+from gcs_planner.link.transfer import Machine, Timeouts
 
-__all__ = ["ControlState", "ClearMachine", "SetCurrentMachine", "CancelMachine"]
+__all__ = ["ControlState", "CommandMachine", "ClearMachine", "SetCurrentMachine",
+           "CancelMachine", "cancel_message"]
 
-ACCEPTED, CANCELLED = 0, 15
+R = TypeVar("R")
 _CANCEL_RESENDS = 2  # 3 cancels reach the vehicle 97 % of the time at 30 % loss
 _REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
-CMD_DO_SET_MISSION_CURRENT = 224
-MAV_RESULT_UNSUPPORTED = 3
 
 
 class ControlState(Enum):
-    """Where a clear or set-current stands."""
+    """Where a command, clear, set-current or cancel stands."""
 
     IDLE = "idle"
     WAITING = "waiting"
@@ -25,168 +27,132 @@ class ControlState(Enum):
     FAILED = "failed"
 
 
-class _Retrying:
-    """Re-send ``_request()`` every ``ack_s`` up to ``retries`` times, then fail."""
+class _Control(Machine[ControlState, R]):
+    """A machine that waits for one answer to one request (re-sent): the opening is all."""
 
-    stage = "request"
+    def __init__(self, vehicle: Peer, *, timeouts: Timeouts | None = None, me: Peer = GCS,
+                 mission_type: int = 0) -> None:
+        super().__init__(vehicle, ControlState.WAITING, timeouts=timeouts, me=me,
+                         mission_type=mission_type)
 
-    def __init__(self, vehicle: Peer, timeouts: Timeouts | None, me: Peer) -> None:
-        self.vehicle, self.me = vehicle, me
-        self.timeouts = timeouts if timeouts is not None else Timeouts()
-        self.state = ControlState.IDLE
-        self.error: TransferError | None = None
-        self._sent_at = 0.0
-        self._tries = 0
 
-    @property
-    def done(self) -> bool:
-        return self.state in (ControlState.DONE, ControlState.FAILED)
+class CommandMachine(_Control[int]):
+    """COMMAND_LONG ``command`` with ``params``, re-sent every ``ack_s`` (``confirmation``
+    counting the re-sends, as the command protocol asks) until the vehicle's COMMAND_ACK for
+    it; the outcome is that ACK's MAV_RESULT, whatever it is, for the caller to judge."""
+
+    stage = "command"
+
+    def __init__(self, vehicle: Peer, command: int, params: Sequence[float] = (), *,
+                 timeouts: Timeouts | None = None, me: Peer = GCS) -> None:
+        super().__init__(vehicle, timeouts=timeouts, me=me)
+        self.command, self.params = command, tuple(params)
 
     def _request(self) -> Message:
-        raise NotImplementedError
+        return command_long(self.vehicle, self.command, self.params,
+                            confirmation=self._tries - 1)
 
-    def _send(self, now: float) -> list[Message]:
-        self._sent_at = now
-        self._tries += 1
-        return [self._request()]
+    def _no_answer(self) -> str:
+        return f"no COMMAND_ACK for command {self.command}"
 
-    def start(self, now: float) -> list[Message]:
-        self.state = ControlState.WAITING
-        return self._send(now)
-
-    def on_tick(self, now: float) -> list[Message]:
-        if self.done or now - self._sent_at < self.timeouts.ack_s:
-            return []
-        if self._tries > self.timeouts.retries:
-            self._fail(f"no answer after {self._tries} tries", result="TIMEOUT")
-            return []
-        return self._send(now)
-
-    def _fail(self, message: str, *, result: str | None = None, seq: int | None = None,
-              ) -> None:
-        self.state = ControlState.FAILED
-        self.error = TransferError(message, stage=self.stage, seq=seq, result=result,
-                                   vehicle_mission="unchanged")
-
-    def result(self) -> None:
-        """Raises the TransferError if the operation failed."""
-        if self.error is not None:
-            raise self.error
-        if self.state is not ControlState.DONE:
-            raise RuntimeError(f"{self.stage} still running")
+    def _on_message(self, msg: Message, now: float) -> list[Message]:
+        if msg.get_type() == "COMMAND_ACK" and msg.command == self.command:
+            self._finish(int(msg.result))
+        return []
 
 
-class ClearMachine(_Retrying):
+class ClearMachine(_Control[None]):
     """MISSION_CLEAR_ALL until MISSION_ACK; PX4 ignores it silently while busy, hence the
     re-sends (NOTES 1.5)."""
 
     stage = "clear"
 
-    def __init__(self, vehicle: Peer, *, timeouts: Timeouts | None = None, me: Peer = GCS,
-                 mission_type: int = 0) -> None:
-        super().__init__(vehicle, timeouts, me)
-        self.mission_type = mission_type
-
     def _request(self) -> Message:
         return mavlink.MAVLink_mission_clear_all_message(
             self.vehicle.system, self.vehicle.component, self.mission_type)
 
-    def on_message(self, msg: Message, now: float) -> list[Message]:
-        if (self.done or msg.get_type() != "MISSION_ACK"
-                or not mission_msg_for_us(msg, self.vehicle, self.me, self.mission_type)):
+    def _on_message(self, msg: Message, now: float) -> list[Message]:
+        if msg.get_type() != "MISSION_ACK":
             return []
-        if msg.type == ACCEPTED:
-            self.state = ControlState.DONE
+        if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+            self._finish(None)
         else:
             self._fail("vehicle refused to clear its mission", result=result_name(msg.type))
         return []
 
 
-class SetCurrentMachine(_Retrying):
+class SetCurrentMachine(CommandMachine):
     """Make ``seq`` the current item: MAV_CMD_DO_SET_MISSION_CURRENT, falling back to the
     legacy MISSION_SET_CURRENT when the command is UNSUPPORTED (as MAVProxy does). Success is
-    the vehicle's MISSION_CURRENT broadcast with the new seq (NOTES 1.6).
+    the vehicle's MISSION_CURRENT broadcast with the new seq (NOTES 1.6); the outcome says
+    whether the fallback was used.
     """
 
     stage = "set current"
 
     def __init__(self, vehicle: Peer, seq: int, *, timeouts: Timeouts | None = None,
                  me: Peer = GCS, legacy: bool = False) -> None:
-        super().__init__(vehicle, timeouts, me)
-        self.seq = seq
-        self.legacy = legacy
+        super().__init__(vehicle, mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, (seq,),
+                         timeouts=timeouts, me=me)
+        self.seq, self.legacy = seq, legacy
 
     def _request(self) -> Message:
         if self.legacy:
             return mavlink.MAVLink_mission_set_current_message(
                 self.vehicle.system, self.vehicle.component, self.seq)
-        return mavlink.MAVLink_command_long_message(
-            self.vehicle.system, self.vehicle.component, CMD_DO_SET_MISSION_CURRENT, 0,
-            float(self.seq), 0, 0, 0, 0, 0, 0)
+        return super()._request()
 
-    def on_message(self, msg: Message, now: float) -> list[Message]:
-        if self.done or not is_from(msg, self.vehicle):
-            return []
+    def _no_answer(self) -> str:
+        return f"no answer after {self._tries} tries"
+
+    def _on_message(self, msg: Message, now: float) -> list[Message]:
         kind = msg.get_type()
         if kind == "MISSION_CURRENT" and msg.seq == self.seq:
-            self.state = ControlState.DONE
-        elif (kind == "COMMAND_ACK" and msg.command == CMD_DO_SET_MISSION_CURRENT
-              and not self.legacy and mission_msg_for_us(msg, self.vehicle, self.me, 0)):
-            if msg.result == MAV_RESULT_UNSUPPORTED:
+            self._finish(self.legacy)
+        elif kind == "COMMAND_ACK" and msg.command == self.command and not self.legacy:
+            if msg.result == mavlink.MAV_RESULT_UNSUPPORTED:
                 self.legacy, self._tries = True, 0
                 return self._send(now)
-            if msg.result != ACCEPTED:
+            if msg.result != mavlink.MAV_RESULT_ACCEPTED:
                 self._fail("vehicle refused the new current item", seq=self.seq,
                            result=result_name(msg.result, "MAV_RESULT"))
         return []
 
 
-class CancelMachine:
+def cancel_message(vehicle: Peer, mission_type: int = 0) -> Message:
+    """MISSION_ACK OPERATION_CANCELLED to ``vehicle``: the spec's way for either side to end
+    a transfer (NOTES 1.7); PX4 and our simulator go idle on it, ArduPilot ignores it."""
+    return mavlink.MAVLink_mission_ack_message(
+        vehicle.system, vehicle.component, mavlink.MAV_MISSION_OPERATION_CANCELLED, mission_type)
+
+
+class CancelMachine(_Control[bool]):
     """End an upload the vehicle may still be receiving: MISSION_ACK OPERATION_CANCELLED, sent
     again in answer to each item request still arriving (a lost cancel shows as one, NOTES
     1.7), until the vehicle has been quiet for ``ack_s`` or two re-sent cancels went unheeded.
+    The outcome is True when the vehicle went quiet (or cancelled itself).
 
     Best effort, never fails: PX4 and our simulator go idle on the cancel, ArduPilot ignores it
     and keeps receiving until its own 8 s timeout, but lets the same GCS restart with a new
     MISSION_COUNT at once, which is how a restore or a retry proceeds there.
     """
 
-    def __init__(self, vehicle: Peer, *, timeouts: Timeouts | None = None, me: Peer = GCS,
-                 mission_type: int = 0) -> None:
-        self.vehicle, self.me, self.mission_type = vehicle, me, mission_type
-        self.timeouts = timeouts if timeouts is not None else Timeouts()
-        self.state = ControlState.IDLE
-        self.sent = 0
-        self.quiet = False  # True when the vehicle stopped asking (or cancelled itself)
-        self._heard_at = 0.0
+    stage = "cancel"
 
-    @property
-    def done(self) -> bool:
-        return self.state is ControlState.DONE
+    def _request(self) -> Message:
+        return cancel_message(self.vehicle, self.mission_type)
 
-    def _cancel(self, now: float) -> list[Message]:
-        self.sent += 1
-        self._heard_at = now
-        return [mavlink.MAVLink_mission_ack_message(
-            self.vehicle.system, self.vehicle.component, CANCELLED, self.mission_type)]
-
-    def start(self, now: float) -> list[Message]:
-        self.state = ControlState.WAITING
-        return self._cancel(now)
-
-    def on_message(self, msg: Message, now: float) -> list[Message]:
-        if self.done or not mission_msg_for_us(msg, self.vehicle, self.me, self.mission_type):
-            return []
+    def _on_message(self, msg: Message, now: float) -> list[Message]:
         if msg.get_type() == "MISSION_ACK":  # the vehicle ended the transfer itself
-            self.state, self.quiet = ControlState.DONE, True
+            self._finish(True)
         elif msg.get_type() in _REQUESTS:
-            if self.sent > _CANCEL_RESENDS:
-                self.state = ControlState.DONE
+            if self._tries > _CANCEL_RESENDS:
+                self._finish(False)
                 return []
-            return self._cancel(now)
+            return self._send(now)
         return []
 
-    def on_tick(self, now: float) -> list[Message]:
-        if not self.done and now - self._heard_at >= self.timeouts.ack_s:
-            self.state, self.quiet = ControlState.DONE, True
+    def _on_tick(self, now: float) -> list[Message]:
+        if now - self._sent_at >= self.timeouts.ack_s:
+            self._finish(True)
         return []

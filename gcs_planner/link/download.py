@@ -6,13 +6,12 @@ from dataclasses import dataclass
 from enum import Enum
 
 from gcs_planner.link.mav import GCS, Message, Peer, mavlink, msg_to_item, result_name
-from gcs_planner.link.transfer import RttEstimator, Timeouts, TransferError, mission_msg_for_us
+from gcs_planner.link.transfer import Machine, RttEstimator, Timeouts
 from gcs_planner.mission.items import ItemValueError, MissionItem
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 
-__all__ = ["DownloadState", "DownloadResult", "DownloadMachine", "cancel_message"]
+__all__ = ["DownloadState", "DownloadResult", "DownloadMachine"]
 
-ACCEPTED, CANCELLED = 0, 15
 _ERRORS_FATAL = 3
 _ITEMS = ("MISSION_ITEM_INT", "MISSION_ITEM")
 
@@ -39,7 +38,7 @@ class DownloadResult:
     rerequests: int = 0
 
 
-class DownloadMachine:
+class DownloadMachine(Machine[DownloadState, DownloadResult]):
     """Read the vehicle's list of ``mission_type``.
 
     Requests strictly in order (PX4 aborts on anything but the next or previous seq),
@@ -52,45 +51,24 @@ class DownloadMachine:
     def __init__(self, vehicle: Peer, *, timeouts: Timeouts | None = None, me: Peer = GCS,
                  progress: ProgressFn | None = None, mission_type: int = 0,
                  stage: str = "download") -> None:
-        self.vehicle, self.me, self.mission_type, self.stage = vehicle, me, mission_type, stage
-        self.timeouts = timeouts if timeouts is not None else Timeouts()
-        self.progress = progress
-        self.state = DownloadState.IDLE
+        super().__init__(vehicle, DownloadState.WAIT_COUNT, timeouts=timeouts, me=me,
+                         mission_type=mission_type)
+        self.stage, self.progress = stage, progress
         self.count: int | None = None
         self.items: list[MissionItem] = []
-        self.error: TransferError | None = None
-        self._result: DownloadResult | None = None
-        self._t0 = self._sent_at = self._heard_at = 0.0
-        self._tries = 0
         self._errors: list[int] = []  # error ACKs since the last progress
         self.rtt = RttEstimator()
         self.rerequests = 0
         self._asked: tuple[int, float, bool] | None = None  # (seq, first sent, sent again)
 
-    @property
-    def done(self) -> bool:
-        return self.state in (DownloadState.DONE, DownloadState.FAILED)
-
-    def result(self) -> DownloadResult:
-        """The items; raises the TransferError if the download failed."""
-        if self.error is not None:
-            raise self.error
-        if self._result is None:
-            raise RuntimeError("download still running")
-        return self._result
-
-    def start(self, now: float) -> list[Message]:
-        self._t0 = self._heard_at = now
-        self.state = DownloadState.WAIT_COUNT
-        return [self._request_list(now)]
-
-    def _request_list(self, now: float) -> Message:
-        self._sent_at = now
-        self._tries += 1
+    def _request(self) -> Message:
         return mavlink.MAVLink_mission_request_list_message(
             self.vehicle.system, self.vehicle.component, self.mission_type)
 
-    def _request(self, now: float) -> Message:
+    def _no_answer(self) -> str:
+        return f"no MISSION_COUNT after {self._tries} MISSION_REQUEST_LIST"
+
+    def _ask_item(self, now: float) -> Message:
         self._sent_at = now
         seq = len(self.items)
         if self._asked is not None and self._asked[0] == seq:
@@ -99,17 +77,15 @@ class DownloadMachine:
         else:
             self._asked = (seq, now, False)
         return mavlink.MAVLink_mission_request_int_message(
-            self.vehicle.system, self.vehicle.component, len(self.items), self.mission_type)
+            self.vehicle.system, self.vehicle.component, seq, self.mission_type)
 
-    def on_message(self, msg: Message, now: float) -> list[Message]:
-        if self.done or not mission_msg_for_us(msg, self.vehicle, self.me, self.mission_type):
-            return []
+    def _on_message(self, msg: Message, now: float) -> list[Message]:
         kind = msg.get_type()
         if kind == "MISSION_COUNT" and self.state is DownloadState.WAIT_COUNT:
             return self._on_count(msg.count, now)
         if kind in _ITEMS and self.state is DownloadState.RECEIVING:
             return self._on_item(msg, now)
-        if kind == "MISSION_ACK" and msg.type != ACCEPTED:
+        if kind == "MISSION_ACK" and msg.type != mavlink.MAV_MISSION_ACCEPTED:
             return self._on_error(msg.type, now)
         return []
 
@@ -122,8 +98,8 @@ class DownloadMachine:
                        result=result_name(code))
             return []
         if self.state is DownloadState.WAIT_COUNT:
-            return [self._request_list(now)]
-        return [self._request(now)]
+            return self._send(now)
+        return [self._ask_item(now)]
 
     def _next_seq(self) -> int | None:
         return len(self.items) if self.state is DownloadState.RECEIVING else None
@@ -133,9 +109,9 @@ class DownloadMachine:
             self.rtt.sample(now - self._sent_at)
         self.count, self._heard_at, self._errors = count, now, []
         if count == 0:
-            return self._finish(now)
+            return self._complete(now)
         self.state = DownloadState.RECEIVING
-        return [self._request(now)]
+        return [self._ask_item(now)]
 
     def _on_item(self, msg: Message, now: float) -> list[Message]:
         if msg.seq != len(self.items):
@@ -153,47 +129,26 @@ class DownloadMachine:
         report(self.progress, ProgressEvent(self.stage, len(self.items), self.count,
                                             seq=item.seq))
         if len(self.items) == self.count:
-            return self._finish(now)
-        return [self._request(now)]
+            return self._complete(now)
+        return [self._ask_item(now)]
 
-    def _finish(self, now: float) -> list[Message]:
-        self.state = DownloadState.DONE
-        self._result = DownloadResult(tuple(self.items), now - self._t0, self.rtt.srtt_s,
-                                      self.rerequests)
+    def _complete(self, now: float) -> list[Message]:
+        self._finish(DownloadResult(tuple(self.items), now - self._t0, self.rtt.srtt_s,
+                                    self.rerequests))
         return [mavlink.MAVLink_mission_ack_message(
-            self.vehicle.system, self.vehicle.component, ACCEPTED, self.mission_type)]
+            self.vehicle.system, self.vehicle.component, mavlink.MAV_MISSION_ACCEPTED,
+            self.mission_type)]
 
-    def on_tick(self, now: float) -> list[Message]:
-        if self.done:
-            return []
-        limit = self.timeouts.deadline_s(self.count or 0)
-        if now - self._t0 > limit:
-            self._fail(f"not complete within {limit:g} s", seq=self._next_seq(),
-                       result="TIMEOUT")
+    def _on_tick(self, now: float) -> list[Message]:
+        if self._overdue(now, self.count or 0, "not complete", seq=self._next_seq()):
             return []
         if self.state is DownloadState.WAIT_COUNT:
-            if now - self._sent_at < self.timeouts.ack_s:
-                return []
-            if self._tries > self.timeouts.retries:
-                self._fail(f"no MISSION_COUNT after {self._tries} MISSION_REQUEST_LIST",
-                           result="TIMEOUT")
-                return []
-            return [self._request_list(now)]
+            return self._retry(now)
         if now - self._heard_at > self.timeouts.idle_s:
             self._fail(f"no item for {self.timeouts.idle_s:g} s", seq=self._next_seq(),
                        result="TIMEOUT")
             return []
         if now - self._sent_at >= self.timeouts.item_retry(self.rtt):
-            return [self._request(now)]
+            return [self._ask_item(now)]
         return []
 
-    def _fail(self, message: str, *, seq: int | None = None, result: str | None = None) -> None:
-        self.state = DownloadState.FAILED
-        self.error = TransferError(message, stage=self.stage, seq=seq, result=result)
-
-
-def cancel_message(vehicle: Peer, mission_type: int = 0) -> Message:
-    """MISSION_ACK OPERATION_CANCELLED to ``vehicle``: the spec's way for either side to end
-    a transfer (NOTES 1.7); PX4 and our simulator go idle on it, ArduPilot ignores it."""
-    return mavlink.MAVLink_mission_ack_message(vehicle.system, vehicle.component, CANCELLED,
-                                               mission_type)

@@ -4,9 +4,10 @@ Real autopilots need more than "arm, AUTO": ArduPilot sends no position on a lin
 not asked for it, refuses to arm until its checks pass (saying why in STATUSTEXT), and in
 AUTO on the ground with zero throttle does not take off and disarms again unless the ground
 station sends MAV_CMD_MISSION_START. So ``fly_mission`` asks for telemetry, retries ARM
-until the vehicle accepts, starts the mission the way its firmware needs (``START``), and
-then watches HEARTBEAT (armed, mode), the items reached and the position: a disarm, a mode
-change or a lost link ends the flight with what was last observed, never with a guess.
+until the vehicle accepts, starts the mission the way its firmware needs (its profile's
+``FlightStart``), and then watches HEARTBEAT (armed, mode), the items reached and the
+position: a disarm, a mode change or a lost link ends the flight with what was last
+observed, never with a guess.
 """
 
 from __future__ import annotations
@@ -26,69 +27,41 @@ from gcs_planner.mission.commands import (
     NAV_WAYPOINT,
 )
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.model import Firmware
+from gcs_planner.mission.profiles import PROFILES, FirmwareProfile
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 
-__all__ = ["Position", "FlightLog", "FlightStart", "START", "fly_mission", "request_telemetry",
-           "arm_when_ready", "mode_name", "vehicle_position", "check_start_distance",
+__all__ = ["Position", "FlightLog", "fly_mission", "request_telemetry", "arm_when_ready",
+           "mode_name", "in_mission_mode", "vehicle_position", "check_start_distance",
            "START_TOLERANCE_M"]
 
-CMD_ARM, CMD_SET_MODE, CMD_MISSION_START, CMD_SET_MESSAGE_INTERVAL = 400, 176, 300, 511
-MSG_GLOBAL_POSITION_INT, MSG_MISSION_CURRENT, MSG_EXTENDED_SYS_STATE = 33, 42, 245
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-LANDED_ON_GROUND = 1
 START_TOLERANCE_M = 50.0  # farther from the mission's start, the first leg is not the checked one
-_ARDUCOPTER_MODES = {0: "STABILIZE", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 5: "LOITER",
-                     6: "RTL", 9: "LAND", 16: "POSHOLD", 17: "BRAKE", 21: "SMART_RTL"}
-_PX4_MAIN = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 6: "OFFBOARD"}
-_PX4_AUTO = {1: "READY", 2: "TAKEOFF", 3: "LOITER", 4: "MISSION", 5: "RTL", 6: "LAND"}
-
-
-@dataclass(frozen=True, slots=True)
-class FlightStart:
-    """How a firmware's mission is started: an optional mode to arm in, the DO_SET_MODE
-    params of its mission mode (None: none), and whether MISSION_START must follow."""
-
-    arm_mode: tuple[float, float, float] | None
-    auto_mode: tuple[float, float, float] | None
-    mission_start: bool
-
-    def in_auto(self, heartbeat: Message) -> bool:
-        """True when ``heartbeat`` reports the mission mode."""
-        if self.auto_mode is None:  # generic: the spec's AUTO flag
-            return bool(heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED)
-        main, sub = int(self.auto_mode[1]), int(self.auto_mode[2])
-        if sub:  # PX4
-            return _px4_mode(heartbeat) == (main, sub)
-        return int(heartbeat.custom_mode) == main
-
-
-START = {
-    # GUIDED -> arm -> AUTO -> MISSION_START, as Mission Planner and QGC do on a Copter.
-    Firmware.ARDUPILOT: FlightStart((1.0, 4.0, 0.0), (1.0, 3.0, 0.0), True),
-    # Mission mode (AUTO main 4, MISSION sub 4), then arm: PX4 takes off by itself.
-    Firmware.PX4: FlightStart(None, (1.0, 4.0, 4.0), False),
-    Firmware.GENERIC: FlightStart(None, None, True),
-}
-
-
-def _px4_mode(heartbeat: Message) -> tuple[int, int]:
-    """PX4's (main, sub) mode: bits 16-23 and 24-31 of the HEARTBEAT's custom_mode."""
-    custom = int(heartbeat.custom_mode)
-    return (custom >> 16) & 0xFF, (custom >> 24) & 0xFF
+_TELEMETRY = (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
+              mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE)
 
 
 def mode_name(vehicle: Vehicle, heartbeat: Message) -> str:
     """The vehicle's flight mode as its firmware names it (a number when unknown)."""
-    custom = int(heartbeat.custom_mode)
-    if vehicle.firmware is Firmware.ARDUPILOT:
-        return _ARDUCOPTER_MODES.get(custom, f"mode {custom}")
-    if vehicle.firmware is Firmware.PX4:
-        main, sub = _px4_mode(heartbeat)
-        name = _PX4_MAIN.get(main, f"main {main}")
-        return f"{name}.{_PX4_AUTO.get(sub, sub)}" if main == 4 else name
+    name = PROFILES[vehicle.firmware].mode_name(int(heartbeat.custom_mode))
+    if name is not None:
+        return name
     return "AUTO" if heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED else "not AUTO"
+
+
+def in_mission_mode(vehicle: Vehicle, heartbeat: Message) -> bool:
+    """True when ``heartbeat`` reports the firmware's mission mode (generic: the AUTO flag)."""
+    profile = PROFILES[vehicle.firmware]
+    auto = profile.start.auto_mode
+    if auto is None:
+        return bool(heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED)
+    return profile.mode_params(int(heartbeat.custom_mode)) == profile.mode_params(auto)
+
+
+def _set_mode(profile: FirmwareProfile, custom_mode: int) -> tuple[int, ...]:
+    """The DO_SET_MODE command (number and params) that selects ``custom_mode``."""
+    return (mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            *profile.mode_params(custom_mode))
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,10 +102,8 @@ def request_telemetry(link: VehicleLink, *, position_hz: float = 5.0) -> None:
     as MAVProxy does."""
     interval_us = 1e6 / position_hz
     try:
-        results = [link.command(CMD_SET_MESSAGE_INTERVAL, float(message), interval_us,
-                                retries=1)
-                   for message in (MSG_GLOBAL_POSITION_INT, MSG_MISSION_CURRENT,
-                                   MSG_EXTENDED_SYS_STATE)]
+        results = [link.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, float(message),
+                                interval_us, retries=1) for message in _TELEMETRY]
     except OperationError:  # no COMMAND_ACK
         results = []
     if results and all(r == mavlink.MAV_RESULT_ACCEPTED for r in results):
@@ -148,7 +119,8 @@ def arm_when_ready(link: VehicleLink, texts: queue.Queue[Message], *, timeout_s:
     """ARM, retried every ``retry_s`` until accepted; meanwhile the vehicle's reason (its
     latest STATUSTEXT, e.g. "Arm: Need Position Estimate") goes to ``progress``. Raises
     OperationError with that reason when ``timeout_s`` passes."""
-    _until_accepted(link, texts, "arm", (CMD_ARM, 1.0), timeout_s=timeout_s,
+    _until_accepted(link, texts, "arm", (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0),
+                    timeout_s=timeout_s,
                     progress=progress, retry_s=retry_s)
 
 
@@ -248,15 +220,17 @@ class _Watch:
         return "; ".join(parts)
 
 
-def _start(link: VehicleLink, start: FlightStart, texts: queue.Queue[Message],
+def _start(link: VehicleLink, profile: FirmwareProfile, texts: queue.Queue[Message],
            ready_s: float, progress: ProgressFn | None) -> None:
     """Telemetry, then each firmware's way in: ArduPilot GUIDED, arm, AUTO, MISSION_START;
     PX4 mission mode (refused until its position is good, so retried), arm; generic arm,
     MISSION_START."""
     request_telemetry(link)
+    start = profile.start
     if start.arm_mode is not None:
-        _check(link.command(CMD_SET_MODE, *start.arm_mode), "switch to GUIDED")
-    mode = (CMD_SET_MODE, *start.auto_mode) if start.auto_mode is not None else None
+        _check(link.command(*_set_mode(profile, start.arm_mode)),
+               f"switch to {profile.mode_name(start.arm_mode)}")
+    mode = _set_mode(profile, start.auto_mode) if start.auto_mode is not None else None
     if mode is not None and not start.mission_start:  # PX4: mission mode first, then arm
         _until_accepted(link, texts, "enter mission mode", mode, timeout_s=ready_s,
                         progress=progress)
@@ -264,7 +238,7 @@ def _start(link: VehicleLink, start: FlightStart, texts: queue.Queue[Message],
     if mode is not None and start.mission_start:
         _check(link.command(*mode), "switch to AUTO")
     if start.mission_start:
-        _check(link.command(CMD_MISSION_START, 0.0, 0.0), "start the mission")
+        _check(link.command(mavlink.MAV_CMD_MISSION_START, 0.0, 0.0), "start the mission")
 
 
 def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s: float,
@@ -274,9 +248,10 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
     """Start the uploaded mission ``items`` (the wire list, as uploaded) and follow it.
 
     Asks for telemetry, arms when the vehicle is ready, starts the mission as its firmware
-    needs (``START``) and returns when the last item is reached; for a LAND or RTL once the
-    vehicle is on the ground and disarmed (ArduPilot reports no MISSION_ITEM_REACHED for a
-    final LAND), for a LOITER_UNLIM once it is loitering there (it never completes).
+    needs (its profile's ``FlightStart``) and returns when the last item is reached; for a
+    LAND or RTL once the vehicle is on the ground and disarmed (ArduPilot reports no
+    MISSION_ITEM_REACHED for a final LAND), for a LOITER_UNLIM once it is loitering there
+    (it never completes).
     Disarms and mode changes are judged from the first HEARTBEAT that shows the vehicle
     armed in its mission mode, so one sent before the start cannot end the flight.
     ``terrain`` gives the AGL of every position.
@@ -289,7 +264,6 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
         ``timeout_s``; the message says what was last observed.
     """
     vehicle = link.require_vehicle()
-    start = START[vehicle.firmware]
     last = items[-1].seq
     lands = items[-1].command in _LANDS
     watch = _Watch(vehicle, terrain)
@@ -298,7 +272,7 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
     with link.subscribe(*kinds) as inbox:
         try:
             with link.subscribe("STATUSTEXT") as texts:
-                _start(link, start, texts, arm_timeout_s, progress)
+                _start(link, PROFILES[vehicle.firmware], texts, arm_timeout_s, progress)
             _drain(inbox, watch)  # what was heard before the start says nothing of the flight
             watch.begun_at = link.clock()
             end = link.clock() + timeout_s
@@ -308,7 +282,7 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
                                  land_timeout_s, last)
                 msg = link.next_message(inbox, 0.2)
                 if msg is not None and is_from(msg, vehicle.peer):
-                    _observe(msg, link.clock(), watch, start, items, progress)
+                    _observe(msg, link.clock(), watch, items, progress)
         except KeyboardInterrupt:
             raise _interrupted(link, inbox, watch) from None
     waypoints = [i.seq for i in items if i.command == NAV_WAYPOINT and i.seq > 0]
@@ -424,13 +398,13 @@ _LOITER_RADIUS_M = 10.0  # "loitering at the last item": this close, horizontall
 _STALE_S = 2.0  # a HEARTBEAT from before the start can still arrive this late
 
 
-def _observe(msg: Message, now: float, watch: _Watch, start: FlightStart,
-             items: tuple[MissionItem, ...], progress: ProgressFn | None) -> None:
+def _observe(msg: Message, now: float, watch: _Watch, items: tuple[MissionItem, ...],
+             progress: ProgressFn | None) -> None:
     kind = msg.get_type()
     last = items[-1]
     if kind == "HEARTBEAT":
         watch.heartbeat, watch.heard_at = msg, now
-        _judge_heartbeat(msg, now, watch, start, last)
+        _judge_heartbeat(msg, now, watch, last)
     elif kind == "GLOBAL_POSITION_INT":
         watch.position(msg)
         if last.command == NAV_LOITER_UNLIM and watch.on_last and _over(watch, last):
@@ -439,7 +413,7 @@ def _observe(msg: Message, now: float, watch: _Watch, start: FlightStart,
     elif kind == "STATUSTEXT":
         watch.texts.append(msg.text)
     elif kind == "EXTENDED_SYS_STATE":
-        watch.ground = msg.landed_state == LANDED_ON_GROUND
+        watch.ground = msg.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
         if watch.ground and watch.disarmed_at is not None:
             _landed(watch, now)
     elif kind == "MISSION_CURRENT":
@@ -453,16 +427,15 @@ def _observe(msg: Message, now: float, watch: _Watch, start: FlightStart,
         _report_flight(progress, watch, items)
 
 
-def _judge_heartbeat(msg: Message, now: float, watch: _Watch, start: FlightStart,
-                     last: MissionItem) -> None:
+def _judge_heartbeat(msg: Message, now: float, watch: _Watch, last: MissionItem) -> None:
     if not watch.started:
-        watch.started = watch.armed and start.in_auto(msg)
+        watch.started = watch.armed and in_mission_mode(watch.vehicle, msg)
         if not watch.started and not watch.armed and now - watch.begun_at > _STALE_S:
             raise OperationError(f"the vehicle disarmed as the mission started; "
                                  f"{watch.state()}", stage="fly", result="DISARMED")
         return
     if watch.armed:
-        if watch.finished_at is None and not start.in_auto(msg):
+        if watch.finished_at is None and not in_mission_mode(watch.vehicle, msg):
             raise OperationError(f"the vehicle left its mission mode; {watch.state()}: "
                                  "take control", stage="fly", result="MODE")
         return

@@ -1,4 +1,11 @@
-"""The one place pymavlink is imported: MAVLink 2 dialect, message builders, item conversion."""
+"""The one place pymavlink is imported: MAVLink 2 dialect, message builders, item conversion.
+
+MAVLink numbers are named from the generated dialect re-exported here
+(``mavlink.MAV_CMD_DO_SET_MODE``, ``mavlink.MAV_MISSION_ACCEPTED``,
+``mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT``), never typed in as digits; mission command and
+frame numbers come from ``gcs_planner.mission.commands``, which the mission package uses
+without pymavlink.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +15,7 @@ import os
 os.environ.setdefault("MAVLINK20", "1")
 
 import math  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -18,7 +26,7 @@ from gcs_planner.mission.profiles import wire_altitude  # noqa: E402
 
 __all__ = [
     "mavutil", "mavlink", "Message", "Peer", "GCS", "result_name", "item_to_msg",
-    "msg_to_item", "is_from", "addressed_to", "Codec",
+    "msg_to_item", "is_from", "addressed_to", "command_long", "Codec", "FIELD_RESULTS",
 ]
 
 mavlink: Any = mavutil.mavlink
@@ -43,6 +51,16 @@ class Peer:
 GCS = Peer(255, 190)
 """Our ids: GCS system 255, MAV_COMP_ID_MISSIONPLANNER 190 (as QGC; never 0 = broadcast)."""
 
+FIELD_RESULTS = {
+    "frame": mavlink.MAV_MISSION_UNSUPPORTED_FRAME, "command": mavlink.MAV_MISSION_UNSUPPORTED,
+    "param1": mavlink.MAV_MISSION_INVALID_PARAM1, "param2": mavlink.MAV_MISSION_INVALID_PARAM2,
+    "param3": mavlink.MAV_MISSION_INVALID_PARAM3, "param4": mavlink.MAV_MISSION_INVALID_PARAM4,
+    "x": mavlink.MAV_MISSION_INVALID_PARAM5_X, "y": mavlink.MAV_MISSION_INVALID_PARAM6_Y,
+    "z": mavlink.MAV_MISSION_INVALID_PARAM7,
+}
+"""Item field -> the MAV_MISSION_RESULT that blames it: what a vehicle answers for a bad
+value there, and how a GCS names the field in the error (NOTES 1.10)."""
+
 _PREFIXES = {"MAV_MISSION_RESULT": "MAV_MISSION_", "MAV_RESULT": "MAV_RESULT_"}
 
 
@@ -66,6 +84,14 @@ def addressed_to(msg: Message, me: Peer) -> bool:
     system = getattr(msg, "target_system", 0)
     component = getattr(msg, "target_component", 0)
     return system in (0, me.system) and component in (0, me.component)
+
+
+def command_long(target: Peer, command: int, params: Sequence[float], *,
+                 confirmation: int = 0) -> Message:
+    """COMMAND_LONG ``command`` to ``target`` with up to seven params (the rest 0)."""
+    p = [float(x) for x in params] + [0.0] * (7 - len(params))
+    return mavlink.MAVLink_command_long_message(target.system, target.component, command,
+                                                confirmation, *p)
 
 
 def item_to_msg(item: MissionItem, target: Peer, *, round_up: bool = True) -> Message:

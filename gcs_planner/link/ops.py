@@ -11,8 +11,13 @@ from typing import Literal
 
 from gcs_planner.errors import Interrupted
 from gcs_planner.link.connection import Vehicle, VehicleLink
-from gcs_planner.link.control import CancelMachine, ClearMachine, SetCurrentMachine
-from gcs_planner.link.download import DownloadMachine, cancel_message
+from gcs_planner.link.control import (
+    CancelMachine,
+    ClearMachine,
+    SetCurrentMachine,
+    cancel_message,
+)
+from gcs_planner.link.download import DownloadMachine
 from gcs_planner.link.transfer import Timeouts, TransferError, VehicleMission, state_text
 from gcs_planner.link.upload import UploadMachine, UploadResult
 from gcs_planner.mission.items import MissionItem
@@ -98,7 +103,7 @@ def cancel_upload(link: VehicleLink, *, timeouts: Timeouts | None = None) -> boo
     machine = CancelMachine(link.require_vehicle().peer, timeouts=timeouts, me=link.me)
     t = machine.timeouts
     _run(link, machine, t.ack_s * (t.retries + 2))
-    return machine.quiet
+    return machine.result()
 
 
 def download_items(link: VehicleLink, *, timeouts: Timeouts | None = None,
@@ -387,8 +392,7 @@ def clear_mission(link: VehicleLink, *, timeouts: Timeouts | None = None) -> Non
     """Delete the vehicle's mission; raises TransferError (mission unchanged) on refusal."""
     machine = ClearMachine(link.require_vehicle().peer, timeouts=timeouts, me=link.me)
     t = machine.timeouts
-    link.run(machine, wait_s=t.ack_s * (t.retries + 2))
-    machine.result()
+    link.run(machine, wait_s=t.ack_s * (t.retries + 2)).result()
 
 
 def set_current(link: VehicleLink, seq: int, *, timeouts: Timeouts | None = None) -> bool:
@@ -400,8 +404,7 @@ def set_current(link: VehicleLink, seq: int, *, timeouts: Timeouts | None = None
     machine = SetCurrentMachine(peer, seq, timeouts=timeouts, me=link.me,
                                 legacy=peer in link.legacy_set_current)
     t = machine.timeouts
-    link.run(machine, wait_s=2 * t.ack_s * (t.retries + 2))
-    machine.result()
-    if machine.legacy:
+    legacy = bool(link.run(machine, wait_s=2 * t.ack_s * (t.retries + 2)).result())
+    if legacy:
         link.legacy_set_current.add(peer)
-    return machine.legacy
+    return legacy

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Literal, Protocol
+from enum import Enum
+from typing import Generic, Literal, Protocol, TypeVar
 
 from gcs_planner.errors import OperationError
-from gcs_planner.link.mav import Message, Peer, addressed_to, is_from
+from gcs_planner.link.mav import FIELD_RESULTS, GCS, Message, Peer, addressed_to, is_from
 
-__all__ = ["Timeouts", "TransferError", "Transfer", "VehicleMission", "mission_msg_for_us",
-           "RESULT_FIELDS", "RttEstimator", "state_text"]
+__all__ = ["Timeouts", "TransferError", "Transfer", "Machine", "VehicleMission",
+           "mission_msg_for_us", "RESULT_FIELDS", "RttEstimator", "state_text"]
 
 VehicleMission = Literal["unchanged", "restored", "mixed", "unknown", "cleared"]
 """What the vehicle holds after a failed or interrupted change: its previous mission
@@ -18,9 +19,9 @@ VehicleMission = Literal["unchanged", "restored", "mixed", "unknown", "cleared"]
 by read-back (``restored``), nothing (``cleared``, verified), possibly old and new items
 (``mixed``, ArduPilot), or ``unknown``."""
 
-# MAV_MISSION_RESULT -> the item field it blames (NOTES 1.10).
-RESULT_FIELDS = {2: "frame", 3: "command", 6: "param1", 7: "param2", 8: "param3", 9: "param4",
-                 10: "x (latitude)", 11: "y (longitude)", 12: "z (altitude)"}
+_FIELD_LABELS = {"x": "x (latitude)", "y": "y (longitude)", "z": "z (altitude)"}
+RESULT_FIELDS = {code: _FIELD_LABELS.get(name, name) for name, code in FIELD_RESULTS.items()}
+"""MAV_MISSION_RESULT -> the item field it blames, as an error names it (NOTES 1.10)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -171,7 +172,112 @@ class Transfer(Protocol):
 
 
 def mission_msg_for_us(msg: Message, vehicle: Peer, me: Peer, mission_type: int) -> bool:
-    """Sender, target and mission_type filter for mission messages (NOTES 4.3, 5.9)."""
+    """Sender, target and mission_type filter for mission messages (NOTES 4.3, 5.9); a
+    message without target or mission_type fields (MISSION_CURRENT) passes on its sender."""
     if not is_from(msg, vehicle) or not addressed_to(msg, me):
         return False
     return getattr(msg, "mission_type", mission_type) == mission_type
+
+
+S = TypeVar("S", bound=Enum)
+R = TypeVar("R")
+
+
+class Machine(Generic[S, R]):
+    """The skeleton of every transfer: state, outcome, the opening request and its re-sends.
+
+    Subclasses give ``_request`` (the message re-sent until the vehicle answers: COUNT,
+    REQUEST_LIST, CLEAR_ALL, COMMAND_LONG...), ``_on_message`` (fed only messages from the
+    vehicle to us, while running) and, unless re-sending ``_request`` every ``ack_s`` is all
+    their timer does, ``_on_tick``. They end with ``_finish(result)`` or ``_fail(...)``.
+    Their state enums share the values ``idle``, ``done`` and ``failed``; ``waiting`` is
+    the state ``start`` enters.
+    """
+
+    stage = "transfer"
+    _result: R
+
+    def __init__(self, vehicle: Peer, waiting: S, *, timeouts: Timeouts | None = None,
+                 me: Peer = GCS, mission_type: int = 0) -> None:
+        self.vehicle, self.me, self.mission_type = vehicle, me, mission_type
+        self.timeouts = timeouts if timeouts is not None else Timeouts()
+        self.state: S = type(waiting)("idle")
+        self.error: TransferError | None = None
+        self._waiting = waiting
+        self._t0 = self._sent_at = self._heard_at = 0.0
+        self._tries = 0  # sends of ``_request`` (since the last reset)
+
+    @property
+    def done(self) -> bool:
+        return self.state.value in ("done", "failed")
+
+    def result(self) -> R:
+        """The outcome; raises the TransferError if the transfer failed."""
+        if self.error is not None:
+            raise self.error
+        if self.state.value != "done":
+            raise RuntimeError(f"{self.stage} still running")
+        return self._result
+
+    def start(self, now: float) -> list[Message]:
+        self._t0 = self._heard_at = now
+        self.state = self._waiting
+        return self._send(now)
+
+    def on_message(self, msg: Message, now: float) -> list[Message]:
+        if self.done or not mission_msg_for_us(msg, self.vehicle, self.me, self.mission_type):
+            return []
+        return self._on_message(msg, now)
+
+    def on_tick(self, now: float) -> list[Message]:
+        return [] if self.done else self._on_tick(now)
+
+    def _request(self) -> Message:
+        raise NotImplementedError
+
+    def _on_message(self, msg: Message, now: float) -> list[Message]:
+        raise NotImplementedError
+
+    def _on_tick(self, now: float) -> list[Message]:
+        return self._retry(now)
+
+    def _send(self, now: float) -> list[Message]:
+        self._sent_at = now
+        self._tries += 1
+        return [self._request()]
+
+    def _retry(self, now: float) -> list[Message]:
+        """Re-send ``_request`` every ``ack_s``; after ``retries`` re-sends, fail (TIMEOUT)."""
+        if now - self._sent_at < self.timeouts.ack_s:
+            return []
+        if self._tries > self.timeouts.retries:
+            self._fail(self._no_answer(), result="TIMEOUT")
+            return []
+        return self._send(now)
+
+    def _no_answer(self) -> str:
+        """The failure once every send of ``_request`` went unanswered."""
+        return f"no answer after {self._tries} tries"
+
+    def _overdue(self, now: float, count: int, what: str, *, seq: int | None) -> bool:
+        """Fail (TIMEOUT) once the whole transfer of ``count`` items took too long."""
+        limit = self.timeouts.deadline_s(count)
+        if now - self._t0 <= limit:
+            return False
+        self._fail(f"{what} within {limit:g} s", seq=seq, result="TIMEOUT")
+        return True
+
+    def _finish(self, result: R) -> None:
+        self._result = result
+        self.state = type(self.state)("done")
+
+    def _fail(self, message: str, *, seq: int | None = None, result: str | None = None,
+              field: str | None = None) -> None:
+        self.error = TransferError(message, stage=self.stage, seq=seq, result=result,
+                                   field=field, vehicle_mission=self._left_behind(result))
+        self.state = type(self.state)("failed")
+
+    def _left_behind(self, result: str | None) -> VehicleMission:
+        """What the vehicle holds after a failure with ``result`` (called before the state
+        changes); most operations never touch its mission."""
+        return "unchanged"

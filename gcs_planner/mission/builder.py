@@ -6,7 +6,6 @@ import logging
 import math
 from dataclasses import dataclass
 from enum import Enum, IntEnum
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -27,23 +26,12 @@ from gcs_planner.mission.commands import (
 )
 from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
 from gcs_planner.mission.model import Firmware, Home, Mission
+from gcs_planner.terrain.dem import HeightSource  # re-exported: its home is terrain
 
 __all__ = ["AltitudeFrame", "Finish", "BuildOptions", "HeightSource", "build_mission",
            "OPTION_RANGES"]
 
 logger = logging.getLogger(__name__)
-
-
-class HeightSource(Protocol):
-    """Ground heights, vectorized and for one point, e.g. ``gcs_planner.terrain.dem.Dem``."""
-
-    def height(self, lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
-        """Ground height in metres AMSL at degrees lat/lon; NaN for voids or outside."""
-        ...
-
-    def height_at(self, lat: float, lon: float) -> float:
-        """Ground height in metres AMSL at one point; NaN for a void or outside."""
-        ...
 
 
 class AltitudeFrame(IntEnum):

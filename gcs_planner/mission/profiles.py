@@ -1,4 +1,5 @@
-"""Firmware profiles: what ArduPilot and PX4 store, and the item lists they expect on the wire."""
+"""Firmware profiles: what ArduPilot and PX4 store, the item lists they expect on the wire,
+and how their flight modes are numbered and their missions started."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
 
@@ -25,7 +27,8 @@ from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Home, Mission
 
 __all__ = [
-    "FirmwareProfile", "PROFILES", "to_vehicle_items", "from_vehicle_items", "diff_items",
+    "FirmwareProfile", "PROFILES", "FlightStart", "CopterMode", "Px4Main", "Px4Auto",
+    "px4_custom_mode", "px4_mode", "to_vehicle_items", "from_vehicle_items", "diff_items",
     "mission_warnings", "wire_altitude", "stored_altitude", "ardupilot_centimetres",
 ]
 
@@ -69,6 +72,47 @@ def stored_altitude(z: float, firmware: Firmware) -> float:
     return float(f)
 
 
+CopterMode = IntEnum("CopterMode", {
+    "STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9,
+    "POSHOLD": 16, "BRAKE": 17, "SMART_RTL": 21})
+"""ArduCopter flight modes: HEARTBEAT custom_mode, DO_SET_MODE param2 (Copter Mode::Number)."""
+Px4Main = IntEnum("Px4Main", {"MANUAL": 1, "ALTCTL": 2, "POSCTL": 3, "AUTO": 4, "OFFBOARD": 6})
+"""PX4 main modes (px4_custom_mode.h PX4_CUSTOM_MAIN_MODE_*)."""
+Px4Auto = IntEnum("Px4Auto", {"READY": 1, "TAKEOFF": 2, "LOITER": 3, "MISSION": 4, "RTL": 5,
+                              "LAND": 6})
+"""PX4 sub modes of AUTO (PX4_CUSTOM_SUB_MODE_AUTO_*)."""
+
+
+def px4_custom_mode(main: int, sub: int = 0) -> int:
+    """PX4's HEARTBEAT custom_mode: main mode in bits 16-23, sub mode in bits 24-31
+    (px4_custom_mode.h: reserved uint16, main_mode uint8, sub_mode uint8)."""
+    return (main & 0xFF) << 16 | (sub & 0xFF) << 24
+
+
+def px4_mode(custom_mode: int) -> tuple[int, int]:
+    """PX4's (main, sub) mode from a HEARTBEAT custom_mode (the inverse of
+    ``px4_custom_mode``; the reserved low bits are ignored)."""
+    return (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+
+
+def _mode_label(modes: type[IntEnum], value: int, unknown: str) -> str:
+    try:
+        return modes(value).name
+    except ValueError:  # a mode newer than this table
+        return f"{unknown}{value}"
+
+
+@dataclass(frozen=True, slots=True)
+class FlightStart:
+    """How a firmware's mission is started: the flight mode to arm in (a HEARTBEAT
+    custom_mode; None: arm as it is), its mission mode (None: it has none, the spec's AUTO
+    flag tells), and whether MAV_CMD_MISSION_START must follow the arming."""
+
+    arm_mode: int | None
+    auto_mode: int | None
+    mission_start: bool
+
+
 @dataclass(frozen=True, slots=True)
 class FirmwareProfile:
     """Per-firmware rules for building the wire list and comparing a read-back.
@@ -87,6 +131,7 @@ class FirmwareProfile:
     param_tol: float
     compare_autocontinue: bool
     compare_command_frame: bool
+    start: FlightStart
 
     @property
     def seq_offset(self) -> int:
@@ -97,25 +142,47 @@ class FirmwareProfile:
         """
         return 1 if self.home_item else 0
 
+    def mode_name(self, custom_mode: int) -> str | None:
+        """A HEARTBEAT custom_mode as the firmware names it (a number when unknown); None
+        for a firmware without flight modes (generic)."""
+        if self.firmware is Firmware.ARDUPILOT:
+            return _mode_label(CopterMode, custom_mode, "mode ")
+        if self.firmware is not Firmware.PX4:
+            return None
+        main, sub = px4_mode(custom_mode)
+        name = _mode_label(Px4Main, main, "main ")
+        return f"{name}.{_mode_label(Px4Auto, sub, '')}" if main == Px4Main.AUTO else name
+
+    def mode_params(self, custom_mode: int) -> tuple[int, int]:
+        """DO_SET_MODE param2 and param3 for a custom_mode: PX4 (main, sub), else (mode, 0);
+        equal for two custom_modes exactly when they are the same flight mode."""
+        return px4_mode(custom_mode) if self.firmware is Firmware.PX4 else (custom_mode, 0)
+
 
 PROFILES: dict[Firmware, FirmwareProfile] = {
     Firmware.ARDUPILOT: FirmwareProfile(
         Firmware.ARDUPILOT, home_item=True,
         positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE, FRAME_TERRAIN}),
         command_frame=None, z_tol_m=0.006, param_tol=1.0,
-        compare_autocontinue=False, compare_command_frame=False),
+        compare_autocontinue=False, compare_command_frame=False,
+        # GUIDED -> arm -> AUTO -> MISSION_START, as Mission Planner and QGC do on a Copter.
+        start=FlightStart(CopterMode.GUIDED, CopterMode.AUTO, mission_start=True)),
     # The MAVLink spec as written (mission protocol, MAV_FRAME_MISSION for commands), which
     # MAVSDK's mission server and most non-ArduPilot/PX4 vehicles follow.
     Firmware.GENERIC: FirmwareProfile(
         Firmware.GENERIC, home_item=False,
         positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE}),
         command_frame=FRAME_MISSION, z_tol_m=1e-3, param_tol=1e-4,
-        compare_autocontinue=True, compare_command_frame=True),
+        compare_autocontinue=True, compare_command_frame=True,
+        start=FlightStart(None, None, mission_start=True)),
     Firmware.PX4: FirmwareProfile(
         Firmware.PX4, home_item=False,
         positional_frames=frozenset({FRAME_GLOBAL, FRAME_RELATIVE}),
         command_frame=FRAME_MISSION, z_tol_m=1e-3, param_tol=1e-4,
-        compare_autocontinue=True, compare_command_frame=True),
+        compare_autocontinue=True, compare_command_frame=True,
+        # Mission mode (AUTO.MISSION), then arm: PX4 takes off by itself.
+        start=FlightStart(None, px4_custom_mode(Px4Main.AUTO, Px4Auto.MISSION),
+                          mission_start=False)),
 }
 
 

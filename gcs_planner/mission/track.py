@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.errors import InputError
-from gcs_planner.mission.builder import HeightSource
 from gcs_planner.mission.commands import (
     DO_JUMP,
     FRAME_RELATIVE,
@@ -27,8 +27,10 @@ from gcs_planner.mission.commands import (
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home, Mission
 from gcs_planner.mission.profiles import PROFILES
-from gcs_planner.terrain.clearance import PathClearance, segment_clearance, terminal_legs
-from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.dem import HeightSource, Terrain
+
+if TYPE_CHECKING:  # the exact check is compiled (numba): loaded only when a leg is checked
+    from gcs_planner.terrain.clearance import PathClearance
 
 __all__ = ["TrackPoint", "TrackLeg", "item_alt_amsl", "flight_track", "flight_legs",
            "track_array", "mission_clearance"]
@@ -169,6 +171,8 @@ def mission_clearance(mission: Mission, terrain: Terrain
     fewer than two points. Raises InputError for a track the check refuses (e.g. across the
     antimeridian) or an unknown altitude.
     """
+    from gcs_planner.terrain.clearance import segment_clearance, terminal_legs
+
     track = flight_track(mission, terrain)
     if len(track) < 2:
         return (), None

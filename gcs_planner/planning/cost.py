@@ -1,9 +1,9 @@
 """The paper's cost F = F1 + F2 + F3 + F4 (eqs. 12-24), vectorized over any leading axes.
 
-Paths come in as node coordinates: ``x`` of shape ``(n,)`` (fixed planes) and ``y``, ``z`` of
-shape ``(..., n)``; ground heights at the nodes (and optionally at interior samples of every
-segment) are supplied by the caller, who knows the terrain. Angles are computed in radians and
-compared with the thresholds (given in degrees); the penalty ``k * angle`` uses ``units``.
+Paths come in as their segments' extents and the height excess of their checked points
+(``segment_cost``); ``problem.PathProblem`` supplies both from the terrain it knows. Angles
+are computed in radians and compared with the thresholds (given in degrees); the penalty
+``k * angle`` uses ``units``.
 """
 
 from __future__ import annotations
@@ -11,75 +11,92 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs_planner.errors import InputError
 from gcs_planner.jit import compiled
+from gcs_planner.planning.limits import LIMIT_RANGES, PAPER_LIMITS, Limits
+from gcs_planner.planning.options import Check, Units, parse_option
 
-__all__ = ["CostConfig", "CostBreakdown", "path_cost", "segment_cost", "height_excess",
-           "sample_excess"]
+__all__ = ["CostConfig", "CostBreakdown", "segment_cost", "height_excess", "sample_excess"]
 
 FloatArray = NDArray[np.float64]
-Units = Literal["deg", "rad"]
-Check = Literal["waypoints", "segments"]
 _DEGREES_PER_RADIAN = 180.0 / np.pi
 _SLACK = 1e-9  # of the kernel's quick angle tests: they may only err towards the exact test
 
 
 @dataclass(frozen=True, slots=True)
 class CostConfig:
-    """Weights and limits of eqs. (16), (20), (22); the paper's values are the defaults.
+    """Weights of eqs. (17), (21), (24) and the thresholds, derived from ``limits``.
 
-    ``clearance_m`` is h_min above ground (h_min = ground + 5); ``ceiling_m`` is h_max (AMSL).
-    ``ceiling_agl_m`` (None in the paper) also caps the height above ground, at the nodes and,
-    in segments mode, at the segment samples; it is penalized like h_max.
-    ``check="segments"`` also applies the h_min test of eq. (22) at ``segment_samples``
-    equally spaced interior points of every segment (ALGORITHMS.md section 5); the paper
-    checks the waypoints only.
+    h_min is ground + ``limits.required_m`` + ``margin_m`` (the margin keeps legs clear
+    between the checked samples); h_max is ``h_max_m``, else ``limits.ceiling_amsl_m`` (none
+    if both are None); ``limits.ceiling_agl_m`` (None in the paper) also caps the height
+    above ground at the nodes and samples, penalized like h_max. The defaults are the
+    paper's (h_min = ground + 5 m, h_max = 200 m). ``check="segments"`` also applies the h_min
+    test of eq. (22) at ``segment_samples`` equally spaced interior points of every segment
+    (ALGORITHMS.md section 5); the paper checks the waypoints only.
     """
 
+    limits: Limits = PAPER_LIMITS
+    margin_m: float = 0.0
+    h_max_m: float | None = None
     k_turn: float = 20.0
     k_climb: float = 20.0
     k_height: float = 30.0
-    max_turn_deg: float = 60.0
-    max_climb_deg: float = 45.0
-    clearance_m: float = 5.0
-    ceiling_m: float = 200.0
-    units: Units = "deg"
-    check: Check = "waypoints"
+    units: Units = Units.DEG
+    check: Check = Check.WAYPOINTS
     segment_samples: int = 9
-    ceiling_agl_m: float | None = None
 
     def __post_init__(self) -> None:
-        if self.units not in ("deg", "rad"):
-            raise ValueError(f"units must be 'deg' or 'rad', got {self.units!r}")
-        if self.check not in ("waypoints", "segments"):
-            raise ValueError(f"check must be 'waypoints' or 'segments', got {self.check!r}")
+        object.__setattr__(self, "units", parse_option(Units, self.units, "units"))
+        object.__setattr__(self, "check", parse_option(Check, self.check, "check"))
         if self.segment_samples < 1:
             raise ValueError(f"segment_samples must be >= 1, got {self.segment_samples}")
-        for name in ("k_turn", "k_climb", "k_height", "clearance_m"):
+        for name in ("k_turn", "k_climb", "k_height", "margin_m"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if self.ceiling_agl_m is not None and not self.ceiling_agl_m > self.clearance_m:
-            raise ValueError(f"ceiling_agl_m must be > clearance_m ({self.clearance_m}), "
-                             f"got {self.ceiling_agl_m}")
-        if not 0 < self.max_turn_deg <= 180 or not 0 < self.max_climb_deg <= 90:
-            raise ValueError("max_turn_deg must be in (0, 180] and max_climb_deg in (0, 90]")
+        agl = self.limits.ceiling_agl_m
+        if agl is not None and not agl > self.clearance_m:
+            raise InputError(f"must exceed the clearance plus DEM error and margin "
+                             f"({self.clearance_m:g} m), got {agl:g}",
+                             field=LIMIT_RANGES["ceiling_agl_m"][0])
+
+    @property
+    def clearance_m(self) -> float:
+        """h_min above ground, metres: the required clearance plus the margin."""
+        return self.limits.required_m + self.margin_m
+
+    @property
+    def ceiling_m(self) -> float:
+        """h_max, metres AMSL (infinite for none)."""
+        if self.h_max_m is not None:
+            return self.h_max_m
+        ceiling = self.limits.ceiling_amsl_m
+        return math.inf if ceiling is None else ceiling
+
+    @property
+    def ceiling_agl_m(self) -> float | None:
+        return self.limits.ceiling_agl_m
+
+    @property
+    def max_climb_deg(self) -> float:
+        return self.limits.max_climb_deg
 
     @property
     def penalty_scale(self) -> float:
         """Factor from radians to the penalty unit."""
-        return _DEGREES_PER_RADIAN if self.units == "deg" else 1.0
+        return _DEGREES_PER_RADIAN if self.units is Units.DEG else 1.0
 
     @property
     def max_turn_rad(self) -> float:
-        return self.max_turn_deg / _DEGREES_PER_RADIAN
+        return self.limits.max_turn_deg / _DEGREES_PER_RADIAN
 
     @property
     def max_climb_rad(self) -> float:
-        return self.max_climb_deg / _DEGREES_PER_RADIAN
+        return self.limits.max_climb_deg / _DEGREES_PER_RADIAN
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,37 +131,6 @@ class CostBreakdown:
             "F4": float(self.height[index]),
             "F": float(self.total[index]),
         }
-
-
-def path_cost(x: FloatArray, y: FloatArray, z: FloatArray, ground: FloatArray,
-              config: CostConfig, sample_ground: FloatArray | None = None,
-              sample_z: FloatArray | None = None) -> CostBreakdown:
-    """Cost of paths through nodes ``(x[i], y[..., i], z[..., i])``.
-
-    Parameters
-    ----------
-    x : (n,) node x in metres, strictly increasing (the paper's planes).
-    y, z : (..., n) node y and z (AMSL) in metres.
-    ground : (..., n) ground height under each node, metres.
-    config : weights, limits and units.
-    sample_ground, sample_z : (..., n-1, S) ground and path height at interior samples of every
-        segment; used only when ``config.check == "segments"``.
-
-    Returns
-    -------
-    CostBreakdown with arrays of shape ``(...)``.
-    """
-    lead = y.shape[:-1]
-    rows = [np.reshape(a, (-1, a.shape[-1])).T for a in (y, z, ground)]
-    yT, zT, groundT = rows
-    excess = height_excess(zT, groundT, config)
-    if config.check == "segments" and sample_ground is not None and sample_z is not None:
-        def flat(a: FloatArray) -> FloatArray:
-            return np.reshape(a, (-1, a.shape[-2] * a.shape[-1])).T
-        excess = np.concatenate([excess, sample_excess(flat(sample_z), flat(sample_ground),
-                                                       config)])
-    parts = segment_cost(x[1:] - x[:-1], yT[1:] - yT[:-1], zT[1:] - zT[:-1], excess, config)
-    return parts.reshaped(lead)
 
 
 def height_excess(z: FloatArray, ground: FloatArray, config: CostConfig) -> FloatArray:

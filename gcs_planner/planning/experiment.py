@@ -2,36 +2,30 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs_planner.planning.algorithms import ALGORITHMS
 from gcs_planner.planning.cost import CostConfig
-from gcs_planner.planning.engine import Algorithm, minimize_batch, spawn_generators
-from gcs_planner.planning.gsa import Gsa, GsaConfig
-from gcs_planner.planning.mfo import Mfo, MfoConfig
+from gcs_planner.planning.engine import minimize_batch, spawn_generators
+from gcs_planner.planning.options import PAPER_ORDER, Check, Optimizer, Units, parse_option
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.planning.result import Budget, RunResult
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, PaperEnvironment
 
-__all__ = ["ALGORITHMS", "PAPER_TABLE1", "Table1Settings", "AlgorithmStats", "run_table1",
-           "paper_problem"]
+__all__ = ["ALGORITHMS", "PAPER_ORDER", "PAPER_TABLE1", "Table1Settings", "AlgorithmStats",
+           "run_table1", "paper_problem"]
 
-ALGORITHMS: dict[str, Callable[[], Algorithm]] = {
-    "MFO": lambda: Mfo(MfoConfig()),
-    "GSA": lambda: Gsa(GsaConfig()),
-    "CGSA": lambda: Gsa(GsaConfig(chaos="sine")),
-}
+MFO, GSA, CGSA = PAPER_ORDER
 
 # Table 1 of the paper: (mean, std) of the final cost over 30 runs.
-PAPER_TABLE1: dict[str, dict[str, tuple[float, float]]] = {
-    "simple": {"MFO": (316.9510, 13.1586), "GSA": (313.6128, 1.8159), "CGSA": (287.8801, 1.3560)},
-    "complex": {"MFO": (325.2160, 10.4573), "GSA": (314.7781, 1.8197),
-                "CGSA": (304.2916, 1.1928)},
+PAPER_TABLE1: dict[str, dict[Optimizer, tuple[float, float]]] = {
+    "simple": {MFO: (316.9510, 13.1586), GSA: (313.6128, 1.8159), CGSA: (287.8801, 1.3560)},
+    "complex": {MFO: (325.2160, 10.4573), GSA: (314.7781, 1.8197), CGSA: (304.2916, 1.1928)},
 }
 CURVE_POINTS = 100
 
@@ -44,10 +38,10 @@ class Table1Settings:
     iterations: int = 3000
     agents: int = 50
     planes: int = 11
-    check: str = "waypoints"
-    units: str = "deg"
+    check: Check = Check.WAYPOINTS
+    units: Units = Units.DEG
     seed: int = 0
-    algorithms: tuple[str, ...] = ("MFO", "GSA", "CGSA")
+    algorithms: tuple[Optimizer, ...] = PAPER_ORDER
     environments: tuple[str, ...] = ("simple", "complex")
 
     def __post_init__(self) -> None:
@@ -55,14 +49,15 @@ class Table1Settings:
             raise ValueError(f"runs must be >= 1, got {self.runs}")
         if self.planes < 3:
             raise ValueError(f"planes must be >= 3, got {self.planes}")
-        unknown = [a for a in self.algorithms if a not in ALGORITHMS]
-        if unknown:
-            raise ValueError(f"unknown algorithm {unknown[0]!r}; choose from {list(ALGORITHMS)}")
+        object.__setattr__(self, "algorithms", tuple(
+            parse_option(Optimizer, a, "algorithms") for a in self.algorithms))
+        object.__setattr__(self, "check", parse_option(Check, self.check, "check"))
+        object.__setattr__(self, "units", parse_option(Units, self.units, "units"))
         unknown = [e for e in self.environments if e not in PAPER_ENVIRONMENTS]
         if unknown:
             raise ValueError(f"unknown environment {unknown[0]!r}")
         Budget(self.iterations, self.agents)
-        CostConfig(units=self.units, check=self.check)  # type: ignore[arg-type]
+        CostConfig(units=self.units, check=self.check)
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,7 +65,7 @@ class AlgorithmStats:
     """Summary of the runs of one algorithm on one environment."""
 
     environment: str
-    algorithm: str
+    algorithm: Optimizer
     costs: NDArray[np.float64]
     feasible_rate: float
     seconds_per_run: float
@@ -100,7 +95,7 @@ class AlgorithmStats:
 
 def paper_problem(env: PaperEnvironment, settings: Table1Settings) -> PathProblem:
     """The path problem of one paper environment under the experiment's settings."""
-    config = CostConfig(units=settings.units, check=settings.check)  # type: ignore[arg-type]
+    config = CostConfig(units=settings.units, check=settings.check)
     return PathProblem(env.terrain, env.start, env.goal, settings.planes, env.y_bounds,
                        env.z_bounds, config)
 
@@ -123,7 +118,7 @@ def run_table1(settings: Table1Settings, *,
         offset = index * budget.iterations
         results = minimize_batch(problems[env], ALGORITHMS[alg](), budget, rngs=rngs,
                                  progress=_shifted(progress, offset, len(pairs) * budget.iterations,
-                                                   f"{env} {alg}"))
+                                                   f"{env} {alg.name}"))
         stats.append(_summarize(problems[env], env, alg, results))
     return stats
 
@@ -140,7 +135,7 @@ def _shifted(progress: ProgressFn | None, offset: int, total: int,
     return forward
 
 
-def _summarize(problem: PathProblem, env: str, alg: str,
+def _summarize(problem: PathProblem, env: str, alg: Optimizer,
                results: tuple[RunResult, ...]) -> AlgorithmStats:
     costs = np.array([r.cost for r in results])
     best = results[int(np.argmin(costs))]

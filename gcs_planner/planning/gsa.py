@@ -17,13 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.planning.chaos import kbest_schedule, sine_map
-from gcs_planner.planning.engine import Draws, Sampler, minimize, uniform_sampler
+from gcs_planner.planning.engine import Draws
 from gcs_planner.planning.gsa_kernels import gsa_move, new_streams, redraw_outside
-from gcs_planner.planning.problem import Problem
-from gcs_planner.planning.result import Budget, RunResult
-from gcs_planner.progress import ProgressFn
 
-__all__ = ["GsaConfig", "GsaState", "Gsa", "masses", "run_gsa", "run_cgsa"]
+__all__ = ["GsaConfig", "GsaState", "Gsa", "masses"]
 
 FloatArray = NDArray[np.float64]
 
@@ -115,21 +112,3 @@ class Gsa:
         X_next, V_next = gsa_move(X, state.V, M, heaviest, G, state.streams,
                                   c.force_rand == "per_dim", c.velocity_rand == "per_dim")
         return GsaState(X_next, V_next, state.kbest, state.streams)
-
-
-def run_gsa(problem: Problem, budget: Budget, config: GsaConfig | None = None, *,
-            rng: np.random.Generator, progress: ProgressFn | None = None,
-            sampler: Sampler = uniform_sampler) -> RunResult:
-    """One GSA run (reference semantics) on ``problem``."""
-    return minimize(problem, Gsa(config or GsaConfig()), budget, rng=rng, progress=progress,
-                    sampler=sampler)
-
-
-def run_cgsa(problem: Problem, budget: Budget, config: GsaConfig | None = None, *,
-             rng: np.random.Generator, progress: ProgressFn | None = None,
-            sampler: Sampler = uniform_sampler) -> RunResult:
-    """One CGSA run: GSA with the sine-map Kbest of eqs. (25)-(26)."""
-    cfg = GsaConfig(chaos="sine") if config is None else config
-    return minimize(problem, Gsa(cfg), budget, rng=rng, progress=progress,
-                    sampler=sampler)
-

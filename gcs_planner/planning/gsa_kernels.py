@@ -20,10 +20,9 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
-from gcs_planner.jit import compiled
+from gcs_planner.jit import compiled, inlined
 
 __all__ = ["new_streams", "as_generator", "gsa_move", "redraw_outside"]
 
@@ -53,7 +52,7 @@ def as_generator(stream: StreamArray) -> np.random.Generator:
     return np.random.Generator(bit_generator)
 
 
-@njit(inline="always")
+@inlined
 def _sfc64_next(a: np.uint64, b: np.uint64, c: np.uint64,
                 w: np.uint64) -> tuple[float, np.uint64, np.uint64, np.uint64, np.uint64]:
     """One SFC64 step: a uniform number in [0, 1) and the next state (a, b, c, counter).
@@ -65,7 +64,7 @@ def _sfc64_next(a: np.uint64, b: np.uint64, c: np.uint64,
             ((c << _S24) | (c >> _S40)) + out, w + _ONE)
 
 
-@njit(inline="always")
+@inlined
 def _sfc64_fill(out: FloatArray, per_element: bool, a: np.uint64, b: np.uint64,
                 c: np.uint64, w: np.uint64) -> tuple[np.uint64, np.uint64, np.uint64, np.uint64]:
     """Fill ``out`` with fresh uniforms (``per_element``) or with one; the next state."""

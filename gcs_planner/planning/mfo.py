@@ -13,12 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs_planner.planning.engine import Draws, Sampler, minimize, uniform_sampler
-from gcs_planner.planning.problem import Problem
-from gcs_planner.planning.result import Budget, RunResult
-from gcs_planner.progress import ProgressFn
+from gcs_planner.planning.engine import Draws
 
-__all__ = ["MfoConfig", "MfoState", "Mfo", "flame_count", "mfo_spiral", "run_mfo"]
+__all__ = ["MfoConfig", "MfoState", "Mfo", "flame_count", "mfo_spiral"]
 
 FloatArray = NDArray[np.float64]
 
@@ -86,12 +83,3 @@ class Mfo:
         moths = mfo_spiral(X, flames, n_flames, t, state.iterations, self.config.b,
                            draws.random(X.shape[1:]))
         return MfoState(moths, flames, flame_cost, state.iterations)
-
-
-def run_mfo(problem: Problem, budget: Budget, config: MfoConfig | None = None, *,
-            rng: np.random.Generator, progress: ProgressFn | None = None,
-            sampler: Sampler = uniform_sampler) -> RunResult:
-    """One MFO run on ``problem``."""
-    return minimize(problem, Mfo(config or MfoConfig()), budget, rng=rng, progress=progress,
-                    sampler=sampler)
-

@@ -1,6 +1,6 @@
-"""The library entry point: plan a route between two lat/lon points over a DEM.
+"""The library's one planning entry: plan a route over a DEM or one of the paper's maps.
 
-``plan_route`` builds the route-frame problem (``route.py``), seeds the population around
+``plan_route`` builds the path problem (``route.py``), seeds the population around
 terrain-following paths (``seeding.py``), runs CGSA (or GSA/MFO), polishes the best path
 (``refine.py``), lifts legs the exact check finds too low, and judges the path as a mission
 will store it (degE7 lat/lon, altitudes rounded up to the centimetre) with the exact
@@ -19,12 +19,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.geo import RouteFrame, quantize_geodetic
-from gcs_planner.planning.engine import Algorithm, Sampler, minimize, uniform_sampler
-from gcs_planner.planning.gsa import Gsa, GsaConfig
-from gcs_planner.planning.mfo import Mfo, MfoConfig
+from gcs_planner.planning.algorithms import ALGORITHMS
+from gcs_planner.planning.engine import Sampler, minimize, uniform_sampler
+from gcs_planner.planning.options import Seeding
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.planning.refine import compass_search
-from gcs_planner.planning.report import Limits, SegmentReport, segment_reports, verdict
+from gcs_planner.planning.report import SegmentReport, segment_reports, verdict
 from gcs_planner.planning.result import Budget, StopReason
 from gcs_planner.planning.route import (
     RouteRequest,
@@ -36,7 +36,7 @@ from gcs_planner.planning.seeding import seed_paths, seeded_sampler
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 from gcs_planner.terrain.clearance import PathClearance
 
-__all__ = ["RoutePlan", "plan_route", "route_sampler", "algorithm_for"]
+__all__ = ["RoutePlan", "plan_route", "route_sampler"]
 
 FloatArray = NDArray[np.float64]
 _UNIFORM_SHARE = 0.2
@@ -58,6 +58,7 @@ class RoutePlan:
     Attributes
     ----------
     feasible, reason : the DEM verdict; ``reason`` is ``"ok"`` or the first broken limit.
+    frame : the route frame (None on a paper map, whose own metres are the frame).
     route_xyz : (n, 3) waypoints in the route frame, metres (z AMSL).
     geodetic : (n, 3) waypoints as (lat deg, lon deg, alt AMSL m), quantized as a mission
         stores them (``geo.quantize_geodetic``); the verdict is on exactly these.
@@ -72,7 +73,7 @@ class RoutePlan:
 
     feasible: bool
     reason: str
-    frame: RouteFrame
+    frame: RouteFrame | None
     settings: RouteSettings
     route_xyz: FloatArray
     geodetic: FloatArray
@@ -97,16 +98,9 @@ class RoutePlan:
         return self.timing_s["total"]
 
 
-def algorithm_for(name: str) -> Algorithm:
-    """The optimizer of a request's ``algorithm`` field."""
-    if name == "mfo":
-        return Mfo(MfoConfig())
-    return Gsa(GsaConfig(chaos="sine" if name == "cgsa" else "none"))
-
-
-def route_sampler(problem: PathProblem, seeding: str) -> tuple[Sampler, FloatArray]:
+def route_sampler(problem: PathProblem, seeding: Seeding) -> tuple[Sampler, FloatArray]:
     """The initial-population sampler and the seed paths (m, D) (none for uniform)."""
-    if seeding == "uniform":
+    if seeding is Seeding.UNIFORM:
         return uniform_sampler, np.empty((0, problem.dimension))
     seeds = seed_paths(problem)
     spread = 0.05 * (problem.upper - problem.lower)
@@ -154,27 +148,28 @@ def plan_route(request: RouteRequest, *, rng: np.random.Generator,
     lap("problem")
     sampler, _ = route_sampler(problem, request.seeding)
     lap("seed")
-    run = minimize(problem, algorithm_for(request.algorithm),
+    run = minimize(problem, ALGORITHMS[request.algorithm](),
                    Budget(request.iterations, request.agents), rng=rng, progress=progress,
                    sampler=sampler)
     lap("optimize")
     x, polish_evals = _polish(problem, run.x, run.cost)
     report(progress, ProgressEvent("refine", 1, 1, float(problem.cost(x[None])[0])))
     lap("refine")
-    x, route_xyz, geodetic, segments, clear = _lift(problem, x, corridor.frame, request)
-    feasible, reason = verdict(segments, _limits(request))
+    frame = None if corridor is None else corridor.frame
+    x, route_xyz, geodetic, segments, clear = _lift(problem, x, frame, request)
+    feasible, reason = verdict(segments, request.limits)
     if run.stop_reason == "callback":
         reason += " (optimizer stopped early by the progress callback)"
     report(progress, ProgressEvent("report", 1, 1))
     lap("report")
     timing["total"] = clock[-1] - clock[0]
-    return RoutePlan(feasible, reason, corridor.frame, settings, route_xyz, geodetic, x,
+    return RoutePlan(feasible, reason, frame, settings, route_xyz, geodetic, x,
                      problem.evaluate(x).as_dict(), segments, clear.min_clearance,
-                     request.required_clearance_m, run.history, run.n_evals + polish_evals,
+                     request.limits.required_m, run.history, run.n_evals + polish_evals,
                      run.stop_reason, timing)
 
 
-def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame, request: RouteRequest,
+def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame | None, request: RouteRequest,
           ) -> tuple[FloatArray, FloatArray, FloatArray, tuple[SegmentReport, ...],
                      PathClearance]:
     """Raise nodes of legs the exact check finds too low, until every leg clears.
@@ -190,7 +185,7 @@ def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame, request: Route
         route_xyz = problem.waypoints(x)
         geodetic = quantize_geodetic(geodetic_waypoints(problem, x, frame))
         segments, clear = segment_reports(route_xyz, geodetic, request.terrain)
-        deficit = request.required_clearance_m + _LIFT_STEP_M - clear.min_clearance_m
+        deficit = request.limits.required_m + _LIFT_STEP_M - clear.min_clearance_m
         low = np.nan_to_num(deficit, nan=0.0) > _LIFT_STEP_M
         if not low.any():
             break
@@ -204,7 +199,3 @@ def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame, request: Route
         x[1::2] = np.minimum(x[1::2] + up[1:-1], problem.upper[1::2])
     return x, route_xyz, geodetic, segments, clear
 
-
-def _limits(request: RouteRequest) -> Limits:
-    return Limits(request.clearance_m, request.max_turn_deg, request.max_climb_deg,
-                  request.ceiling_amsl_m, request.ceiling_agl_m, request.vertical_error_m)

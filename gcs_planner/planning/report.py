@@ -20,10 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs_planner.planning.limits import Limits
 from gcs_planner.terrain.clearance import PathClearance, leg_clearance
 from gcs_planner.terrain.dem import Terrain
 
-__all__ = ["SegmentReport", "Limits", "segment_reports", "leg_reports", "verdict",
+__all__ = ["SegmentReport", "segment_reports", "leg_reports", "verdict",
            "turn_angles_deg", "climb_angles_deg", "clearance_text", "LEG_KINDS"]
 
 FloatArray = NDArray[np.float64]
@@ -63,27 +64,6 @@ class SegmentReport:
     def terminal(self) -> bool:
         """A vertical takeoff or landing leg (judged only for staying above ground)."""
         return self.kind in ("takeoff", "landing")
-
-
-@dataclass(frozen=True, slots=True)
-class Limits:
-    """What a plan must satisfy (metres, degrees; None = no limit).
-
-    ``vertical_error_m`` is the DEM's vertical error, added to ``clearance_m`` wherever
-    clearance is judged (``required_m``).
-    """
-
-    clearance_m: float
-    max_turn_deg: float
-    max_climb_deg: float
-    ceiling_amsl_m: float | None = None
-    ceiling_agl_m: float | None = None
-    vertical_error_m: float = 0.0
-
-    @property
-    def required_m(self) -> float:
-        """The clearance every en-route leg must prove on the DEM, metres."""
-        return self.clearance_m + self.vertical_error_m
 
 
 def turn_angles_deg(xy: FloatArray) -> FloatArray:

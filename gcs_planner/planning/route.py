@@ -1,16 +1,17 @@
-"""A route request between two lat/lon points, its defaults, and the path problem it becomes.
+"""A route request (two lat/lon points on a DEM, or a paper map), and the path problem it becomes.
 
-Defaults scale with the route length L: about one plane per 250 m (6..41 planes) and a
-corridor 30 % of L wide (300..2000 m), so a 6 km route gets 25 planes over 1.8 km rather than
-the paper's 11 planes over 200 m. Every check on the request raises ``InputError`` naming the
-point or field, before any optimization runs.
+On a DEM, defaults scale with the route length L: about one plane per 250 m (6..41 planes)
+and a corridor 30 % of L wide (300..2000 m), so a 6 km route gets 25 planes over 1.8 km
+rather than the paper's 11 planes over 200 m. A paper map keeps the paper's problem (its
+planes along x, its box). Every check on the request raises ``InputError`` naming the
+request key, before any optimization runs.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, replace
+from typing import NamedTuple, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,18 +20,20 @@ from gcs_planner.errors import InputError
 from gcs_planner.geo import RouteFrame, route_to_geodetic
 from gcs_planner.planning.corridor import Corridor, build_corridor
 from gcs_planner.planning.cost import CostConfig
+from gcs_planner.planning.limits import Limits
+from gcs_planner.planning.options import AltRef, Check, Optimizer, Seeding, Units, parse_option
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.synthetic import PaperEnvironment, local_to_geodetic
 
-__all__ = ["Endpoint", "RouteRequest", "RouteSettings", "resolve_settings", "route_problem",
-           "endpoint_amsl_m", "geodetic_waypoints", "PLANE_STEP_M"]
+__all__ = ["Endpoint", "MapPoint", "RouteRequest", "RouteSettings", "resolve_settings",
+           "route_problem", "endpoint_amsl_m", "geodetic_waypoints", "PLANE_STEP_M",
+           "PAPER_PLANES"]
 
 FloatArray = NDArray[np.float64]
-AltRef = Literal["agl", "amsl"]
-Algorithm = Literal["cgsa", "gsa", "mfo"]
-Seeding = Literal["terrain", "uniform"]
 PLANE_STEP_M = 250.0
 MAX_DEFAULT_PLANES = 41  # planes a route gets by default at most (one per PLANE_STEP_M)
+PAPER_PLANES = 11  # the paper's n (ALGORITHMS.md 4.5)
 _MAX_SAMPLED_HEADING_DEG = 45.0  # segments up to this far off the axis are sampled finely enough
 
 
@@ -45,7 +48,7 @@ class Endpoint:
     lat: float
     lon: float
     alt_m: float = 50.0
-    alt_ref: AltRef = "agl"
+    alt_ref: AltRef = AltRef.AGL
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lat) and -90.0 <= self.lat <= 90.0):
@@ -53,81 +56,76 @@ class Endpoint:
         if not (math.isfinite(self.lon) and -180.0 <= self.lon <= 360.0):
             raise InputError(f"longitude must lie in -180..360 degrees, got {self.lon}",
                              field="lon")
-        if self.alt_ref not in ("agl", "amsl"):
-            raise InputError(f"alt_ref must be 'agl' or 'amsl', got {self.alt_ref!r}",
-                             field="alt_ref")
+        object.__setattr__(self, "alt_ref", parse_option(AltRef, self.alt_ref, "alt_ref"))
         object.__setattr__(self, "lat", round(float(self.lat) * 1e7) / 1e7)
         object.__setattr__(self, "lon", round(float(self.lon) * 1e7) / 1e7)
 
 
+class MapPoint(NamedTuple):
+    """A start or goal on a paper map: metres in the map's frame, ``z`` AMSL."""
+
+    x: float
+    y: float
+    z: float
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class RouteRequest:
-    """Everything a route plan needs; every field but the endpoints and terrain is optional.
+    """Everything a route plan needs, on a DEM or on one of the paper's maps.
 
-    Distances in metres, angles in degrees. ``None`` means "scaled to the route" (corridor,
-    planes) or "no limit" (ceilings). ``margin_m`` is extra clearance the optimizer aims for,
-    for legs to keep between the optimizer's segment samples; the plan is judged against
-    ``required_clearance_m`` (``clearance_m`` plus the DEM's ``vertical_error_m``) exactly on
-    the DEM itself.
+    On a DEM the endpoints are ``Endpoint``s; on a paper map (``paper``; ``terrain`` is then
+    the map placed as a DEM, ``synthetic.paper_dem``) they are ``MapPoint``s, None for the
+    paper's S and T. Distances in metres, angles in degrees. ``None`` means "scaled to the
+    route" (corridor, planes; a paper map has 11 planes). ``margin_m`` is extra clearance the
+    optimizer aims for, for legs to keep between the optimizer's segment samples; the plan is
+    judged against ``limits`` exactly on the DEM itself. Errors name the request key, with
+    ``source`` (the request file) as their path and the DEM in the message.
     """
 
-    start: Endpoint
-    goal: Endpoint
+    start: Endpoint | MapPoint | None
+    goal: Endpoint | MapPoint | None
     terrain: Terrain
-    clearance_m: float = 30.0
-    ceiling_amsl_m: float | None = None
-    ceiling_agl_m: float | None = None
-    max_turn_deg: float = 60.0
-    max_climb_deg: float = 45.0
+    limits: Limits = Limits()
     corridor_m: float | None = None
     n_planes: int | None = None
     margin_m: float = 2.0
-    algorithm: Algorithm = "cgsa"
-    seeding: Seeding = "terrain"
+    algorithm: Optimizer = Optimizer.CGSA
+    seeding: Seeding = Seeding.TERRAIN
+    check: Check = Check.SEGMENTS
+    units: Units = Units.DEG
     iterations: int = 400
     agents: int = 50
     terrain_name: str | None = None
-    vertical_error_m: float = 0.0
+    paper: PaperEnvironment | None = None
+    source: str | None = None
 
     def __post_init__(self) -> None:
-        _check(self.clearance_m >= 0 and self.margin_m >= 0, "clearance_m",
-               f"clearance_m and margin_m must be >= 0, got {self.clearance_m}, {self.margin_m}")
-        _check(self.vertical_error_m >= 0, "vertical_error_m",
-               f"vertical_error_m must be >= 0, got {self.vertical_error_m}")
-        if self.ceiling_agl_m is not None:
-            least = self.required_clearance_m + self.margin_m
-            _check(self.ceiling_agl_m > least, "ceiling_agl_m",
-                   f"ceiling_agl_m must exceed the clearance plus DEM error and margin "
-                   f"({least:g} m), got {self.ceiling_agl_m}")
-        _check(0 < self.max_turn_deg <= 180, "max_turn_deg",
-               f"max_turn_deg must be in (0, 180], got {self.max_turn_deg}")
-        _check(0 < self.max_climb_deg < 90, "max_climb_deg",
-               f"max_climb_deg must be in (0, 90), got {self.max_climb_deg}")
-        _check(self.corridor_m is None or self.corridor_m > 0, "corridor_m",
-               f"corridor_m must be > 0, got {self.corridor_m}")
-        _check(self.n_planes is None or self.n_planes >= 3, "n_planes",
-               f"n_planes must be >= 3, got {self.n_planes}")
-        _check(self.algorithm in ("cgsa", "gsa", "mfo"), "algorithm",
-               f"algorithm must be 'cgsa', 'gsa' or 'mfo', got {self.algorithm!r}")
-        _check(self.seeding in ("terrain", "uniform"), "seeding",
-               f"seeding must be 'terrain' or 'uniform', got {self.seeding!r}")
-        _check(self.iterations >= 1 and self.agents >= 2, "iterations",
-               f"need iterations >= 1 and agents >= 2, got {self.iterations}, {self.agents}")
-
-    @property
-    def required_clearance_m(self) -> float:
-        """The clearance every leg must prove on the DEM: ``clearance_m + vertical_error_m``."""
-        return self.clearance_m + self.vertical_error_m
+        for name, kind in (("algorithm", Optimizer), ("seeding", Seeding), ("check", Check),
+                           ("units", Units)):
+            object.__setattr__(self, name, parse_option(kind, getattr(self, name), name))
+        checks = ((self.margin_m >= 0, "margin_m", "must be >= 0", self.margin_m),
+                  (self.corridor_m is None or self.corridor_m > 0, "planner.corridor_m",
+                   "must be > 0", self.corridor_m),
+                  (self.n_planes is None or self.n_planes >= 3, "planner.planes",
+                   "must be >= 3", self.n_planes),
+                  (self.iterations >= 1, "planner.iterations", "must be >= 1",
+                   self.iterations),
+                  (self.agents >= 2, "planner.agents", "must be >= 2", self.agents))
+        for ok, field, rule, value in checks:
+            if not ok:
+                self.refuse(f"{rule}, got {value}", field)
 
     @property
     def where(self) -> str | None:
         """The terrain file or name for error messages."""
         return self.terrain_name or getattr(self.terrain, "source", None) or None
 
-
-def _check(ok: bool, field: str, message: str) -> None:
-    if not ok:
-        raise InputError(message, field=field)
+    def refuse(self, message: str, field: str) -> NoReturn:
+        """Raise ``InputError`` naming ``field``, the request file and the DEM."""
+        where, source = self.where, self.source
+        if self.paper is None and source is not None and where not in (None, source):
+            message += f" (DEM {where})"
+        raise InputError(message, path=source or where, field=field)
 
 
 @dataclass(frozen=True, slots=True)
@@ -162,23 +160,21 @@ def resolve_settings(request: RouteRequest, frame: RouteFrame) -> RouteSettings:
 def endpoint_amsl_m(point: Endpoint, name: str, request: RouteRequest) -> float:
     """The endpoint's AMSL height, checked against the DEM and the clearance.
 
-    Raises ``InputError`` naming the point if it is off the DEM, on a void, below ground or
-    below the requested clearance.
+    Raises ``InputError`` naming the point (``route.<name>``) if it is off the DEM, on a
+    void, below ground or below the required clearance.
     """
     ground = float(request.terrain.height(point.lat, point.lon))
-    at = f"{name} ({point.lat:.7f}, {point.lon:.7f})"
+    at, field = f"{name} ({point.lat:.7f}, {point.lon:.7f})", f"route.{name}"
     if math.isnan(ground):
         inside = bool(request.terrain.contains(point.lat, point.lon))
-        raise InputError(f"{at} is {'on a DEM void' if inside else 'outside the DEM'}",
-                         path=request.where, field=name)
-    alt = ground + point.alt_m if point.alt_ref == "agl" else point.alt_m
+        request.refuse(f"{at} is {'on a DEM void' if inside else 'outside the DEM'}", field)
+    alt = ground + point.alt_m if point.alt_ref is AltRef.AGL else point.alt_m
     if alt < ground:
-        raise InputError(f"{at} is {ground - alt:.1f} m below ground ({ground:.1f} m AMSL)",
-                         path=request.where, field=name)
-    if alt - ground < request.required_clearance_m:
-        raise InputError(f"{at} is {alt - ground:.1f} m above ground, below the required "
-                         f"clearance of {request.required_clearance_m:g} m", path=request.where,
-                         field=name)
+        request.refuse(f"{at} is {ground - alt:.1f} m below ground ({ground:.1f} m AMSL)", field)
+    required = request.limits.required_m
+    if alt - ground < required:
+        request.refuse(f"{at} is {alt - ground:.1f} m above ground, below the required "
+                       f"clearance of {required:g} m", field)
     return alt
 
 
@@ -191,8 +187,8 @@ def _check_line(request: RouteRequest, frame: RouteFrame, step_m: float) -> None
         i = int(np.argmax(bad))
         what = "crosses a DEM void" if request.terrain.contains(lat[i], lon[i]) else \
             "leaves the DEM"
-        raise InputError(f"route {what} at ({lat[i]:.7f}, {lon[i]:.7f}), {x[i]:.0f} m from "
-                         f"the start", path=request.where, field="route")
+        request.refuse(f"route {what} at ({lat[i]:.7f}, {lon[i]:.7f}), {x[i]:.0f} m from "
+                       f"the start", "route")
 
 
 def _plane_z_bounds(request: RouteRequest, corridor: Corridor, x: FloatArray,
@@ -206,9 +202,10 @@ def _plane_z_bounds(request: RouteRequest, corridor: Corridor, x: FloatArray,
     low = np.nanmin(np.where(np.isnan(known), np.inf, known), axis=1) + clearance
     high_ground = np.nanmax(np.where(np.isnan(known), -np.inf, known), axis=1)
     headroom = max(300.0, 0.1 * corridor.frame.length_m)
-    high = high_ground + (request.ceiling_agl_m or clearance + headroom)
-    if request.ceiling_amsl_m is not None:  # whole cm below it: altitudes are rounded up
-        high = np.minimum(high, math.floor(request.ceiling_amsl_m * 100.0) / 100.0)
+    high = high_ground + (request.limits.ceiling_agl_m or clearance + headroom)
+    ceiling = request.limits.ceiling_amsl_m
+    if ceiling is not None:  # whole cm below it: altitudes are rounded up
+        high = np.minimum(high, math.floor(ceiling * 100.0) / 100.0)
     return low, high
 
 
@@ -219,47 +216,60 @@ def _impossible(request: RouteRequest, corridor: Corridor, x: FloatArray,
     if blocked.any():
         i = int(np.argmax(blocked))
         lat, lon, _ = route_to_geodetic(x[i + 1], 0.0, 0.0, corridor.frame)
-        ceiling = request.ceiling_amsl_m
-        raise InputError(
-            f"clearance {request.required_clearance_m:g} m is impossible under the ceiling "
+        ceiling = request.limits.ceiling_amsl_m
+        request.refuse(
+            f"clearance {request.limits.required_m:g} m is impossible under the ceiling "
             f"{ceiling if ceiling is not None else float('nan'):g} m AMSL: the lowest ground "
             f"across the corridor near ({float(lat):.7f}, {float(lon):.7f}) needs "
-            f"{low[i]:.1f} m", path=request.where, field="ceiling_amsl_m")
+            f"{low[i]:.1f} m", _CEILING_KEY)
 
 
-def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor, RouteSettings]:
-    """The path problem of ``request`` in its route frame, with corridor and settings.
+_CEILING_KEY = "constraints.ceiling_amsl_m"
+
+
+def _cost_config(request: RouteRequest, segment_samples: int = 9) -> CostConfig:
+    """The cost's thresholds from the request's limits, margin and checks (one derivation)."""
+    try:
+        return CostConfig(request.limits, request.margin_m, units=request.units,
+                          check=request.check, segment_samples=segment_samples)
+    except InputError as err:
+        request.refuse(err.message, err.field or "constraints")
+
+
+def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor | None, RouteSettings]:
+    """The path problem of ``request`` with its corridor (None on a paper map) and settings.
 
     Raises
     ------
     InputError
-        For endpoints off the DEM, on voids, below ground or below the clearance; a route
-        leaving the DEM or crossing a void; a clearance impossible under the ceiling.
+        For endpoints off the DEM (or the paper map), on voids, below ground or below the
+        clearance; a route leaving the DEM or crossing a void; a clearance impossible under
+        the ceiling.
     """
+    if request.paper is not None:
+        return _paper_problem(request, request.paper)
     s, t = request.start, request.goal
+    if not (isinstance(s, Endpoint) and isinstance(t, Endpoint)):
+        request.refuse("on a DEM the route needs a lat/lon start and goal", "route")
     try:
         frame = RouteFrame.from_endpoints(s.lat, s.lon, t.lat, t.lon)
     except ValueError as err:
-        raise InputError(str(err), field="goal") from None
+        request.refuse(str(err), "route.goal")
     z_s = endpoint_amsl_m(s, "start", request)
     z_t = endpoint_amsl_m(t, "goal", request)
     settings = resolve_settings(request, frame)
     _check_line(request, frame, 0.5 * settings.dem_spacing_m)
-    if request.ceiling_amsl_m is not None and max(z_s, z_t) > request.ceiling_amsl_m:
-        raise InputError(f"start/goal height {max(z_s, z_t):.1f} m is above the ceiling "
-                         f"{request.ceiling_amsl_m:g} m AMSL", path=request.where,
-                         field="ceiling_amsl_m")
+    ceiling = request.limits.ceiling_amsl_m
+    if ceiling is not None and max(z_s, z_t) > ceiling:
+        request.refuse(f"start/goal height {max(z_s, z_t):.1f} m is above the ceiling "
+                       f"{ceiling:g} m AMSL", _CEILING_KEY)
+    config = _cost_config(request, settings.segment_samples)
     corridor = build_corridor(request.terrain, frame, width_m=settings.corridor_m,
                               spacing_m=settings.grid_spacing_m)
-    clearance = request.required_clearance_m + request.margin_m
     x = np.linspace(0.0, frame.length_m, settings.n_planes)
-    low, high = _plane_z_bounds(request, corridor, x, clearance)
+    low, high = _plane_z_bounds(request, corridor, x, config.clearance_m)
     _impossible(request, corridor, x, low, high)
-    config = CostConfig(max_turn_deg=request.max_turn_deg, max_climb_deg=request.max_climb_deg,
-                        clearance_m=clearance, ceiling_m=float(request.ceiling_amsl_m or
-                                                               high.max() + 1.0),
-                        check="segments", segment_samples=settings.segment_samples,
-                        ceiling_agl_m=request.ceiling_agl_m)
+    config = replace(config, h_max_m=float(ceiling or high.max() + 1.0))
     half = 0.5 * settings.corridor_m
     problem = PathProblem(corridor.grid, (0.0, 0.0, z_s), (frame.length_m, 0.0, z_t),
                           settings.n_planes, (-half, half), (float(low.min()),
@@ -268,9 +278,42 @@ def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor, RouteSe
     return problem, corridor, settings
 
 
-def geodetic_waypoints(problem: PathProblem, x: FloatArray, frame: RouteFrame) -> FloatArray:
-    """(n, 3) (lat deg, lon deg, alt AMSL m) of decision vector ``x``."""
+def _paper_problem(request: RouteRequest, env: PaperEnvironment
+                   ) -> tuple[PathProblem, None, RouteSettings]:
+    """The paper's plane decomposition (section 2.1) on its own map, in the map's metres."""
+    start = _map_point(request, request.start, env, "start")
+    goal = _map_point(request, request.goal, env, "goal")
+    config = _cost_config(request)
+    n = request.n_planes or PAPER_PLANES
+    problem = PathProblem(env.terrain, start, goal, n, env.y_bounds, env.z_bounds, config)
+    length, step = goal[0] - start[0], env.terrain.dx
+    settings = RouteSettings(length, env.y_bounds[1] - env.y_bounds[0], n, length / (n - 1),
+                             step, step, config.segment_samples,
+                             length / (n - 1) / (config.segment_samples + 1))
+    return problem, None, settings
+
+
+def _map_point(request: RouteRequest, point: object, env: PaperEnvironment,
+               name: str) -> tuple[float, float, float]:
+    """The start or goal on the paper map (its S or T by default), checked to lie on it."""
+    if point is None:
+        return env.start if name == "start" else env.goal
+    if not isinstance(point, MapPoint):
+        request.refuse("on a paper map the point must be given as x, y, z", f"route.{name}")
+    grid = env.terrain
+    if not (grid.x0 <= point.x <= grid.x1 and grid.y0 <= point.y <= grid.y1):
+        request.refuse(f"({point.x:g}, {point.y:g}) is outside the {env.name} map "
+                       f"(x {grid.x0:g}..{grid.x1:g}, y {grid.y0:g}..{grid.y1:g} m)",
+                       f"route.{name}")
+    return (float(point.x), float(point.y), float(point.z))
+
+
+def geodetic_waypoints(problem: PathProblem, x: FloatArray,
+                       frame: RouteFrame | None) -> FloatArray:
+    """(n, 3) (lat deg, lon deg, alt AMSL m) of decision vector ``x``: in the route
+    ``frame``, or on a paper map (None) where the map is placed (``synthetic.PAPER_ORIGIN``)."""
     w = problem.waypoints(x)
+    if frame is None:
+        return np.column_stack(local_to_geodetic(w[:, 0], w[:, 1], w[:, 2]))
     lat, lon, alt = route_to_geodetic(w[:, 0], w[:, 1], w[:, 2], frame)
     return np.column_stack([lat, lon, alt])
-

@@ -12,13 +12,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import FunctionType
 
 import numpy as np
 import pymap3d
 from numpy.typing import ArrayLike, NDArray
 
-from gcs_planner.jit import compiled
+from gcs_planner.jit import compiled, inlined
 from gcs_planner.terrain.dem import EDGE_TOLERANCE, Dem, Terrain, TileSet
+from gcs_planner.terrain.interp import cell_bilinear
 
 __all__ = ["LegClearance", "LegSamples", "PathClearance", "VERTICAL_LEG_M", "leg_clearance",
            "segment_clearance", "terminal_legs", "sample_legs"]
@@ -255,6 +257,11 @@ def _hand_overs(a: FloatArray, b: FloatArray, tiles: tuple[Dem, ...]
     return leg[order], t[order]
 
 
+# ``cell_bilinear`` itself, inlined into the walk under a name of this module (numba calls
+# only compiled functions, and ``inlined`` binds the compiled one to the module's name).
+_cell = inlined(FunctionType(cell_bilinear.__code__, globals(), "_cell"))
+
+
 @compiled
 def _walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon: float,
                 a: FloatArray, d: FloatArray, t0: FloatArray, t1: FloatArray,
@@ -268,7 +275,8 @@ def _walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon
     whose extremes lie at s = 0, s = 1 or the vertex ``-q1 / (2 q2)``. Writes, per stretch,
     ``out[i] = (lowest, its t, ground there, highest)`` over cells with four known posts,
     ``unknown[i]`` if some cell had a void post, and ``pieces[i]``. Queries are clamped to
-    the posts (the tolerance band at the tile's edge), as ``Dem.height`` clamps them.
+    the posts (the tolerance band at the tile's edge), as ``Dem.height`` clamps them, and the
+    ground in a cell is ``Dem.height``'s own formula (``terrain.interp``).
     """
     rows, cols = heights.shape
     for i in range(a.shape[0]):
@@ -330,9 +338,7 @@ def _walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon
                     vertex = min(max(-q1 / (2.0 * q2), 0.0), 1.0)
                 for j in range(3):
                     sj = 0.0 if j == 0 else (1.0 if j == 1 else vertex)
-                    fr, fc = fra + sj * dfr, fca + sj * dfc  # Dem.height's formula
-                    top = (1.0 - fc) * h00 + fc * h01
-                    ground = (1.0 - fr) * top + fr * ((1.0 - fc) * h10 + fc * h11)
+                    ground = _cell(h00, h01, h10, h11, fra + sj * dfr, fca + sj * dfc)
                     t = start + sj * (stop - start)
                     value = a[i, 2] + t * d[i, 2] - ground
                     if value < low:

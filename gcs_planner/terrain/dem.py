@@ -10,7 +10,9 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Bounds", "Dem", "Terrain", "TileSet", "datum_is_amsl", "datum_warning",
+from gcs_planner.terrain.interp import bilinear
+
+__all__ = ["Bounds", "Dem", "HeightSource", "Terrain", "TileSet", "datum_is_amsl", "datum_warning",
            "local_radii_m", "tile_key", "tile_name"]
 
 FloatArray = NDArray[np.float64]
@@ -47,7 +49,20 @@ class Bounds:
         )
 
 
-class Terrain(Protocol):
+class HeightSource(Protocol):
+    """Ground heights, vectorized and for one point: what a mission's altitudes need (``Dem``,
+    ``TileSet``, or a test's flat ground)."""
+
+    def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray:
+        """Ground height in metres AMSL at degrees lat/lon; NaN for voids or outside."""
+        ...
+
+    def height_at(self, lat: float, lon: float) -> float:
+        """Ground height in metres AMSL at one point; NaN for a void or outside."""
+        ...
+
+
+class Terrain(HeightSource, Protocol):
     """What clearance checks and the planner need from one tile or a set of tiles."""
 
     @property
@@ -55,10 +70,6 @@ class Terrain(Protocol):
 
     @property
     def min_spacing_m(self) -> float: ...
-
-    def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray: ...
-
-    def height_at(self, lat: float, lon: float) -> float: ...
 
     def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray: ...
 
@@ -175,24 +186,14 @@ class Dem:
         """Bilinear height (metres) at (lat, lon) degrees, any broadcastable shapes.
 
         NaN where the query is outside the posts or where any of the four posts around it is
-        void: an unknown height must never become a number (NOTES 1.3).
+        void: an unknown height must never become a number (NOTES 1.3). Inside the
+        ``EDGE_TOLERANCE`` band the query is clamped onto the posts (``terrain.interp``).
         """
         r, c = self._fractional_index(lat, lon)
-        rows, cols = self.shape
-        inside = self.contains(lat, lon)
         # Snap round-off (a post's own lat/lon recomputed in floats) onto the post.
         r = np.where(np.abs(r - np.rint(r)) < _SNAP, np.rint(r), r)
         c = np.where(np.abs(c - np.rint(c)) < _SNAP, np.rint(c), c)
-        r = np.clip(np.where(inside, r, 0.0), 0.0, rows - 1.0)
-        c = np.clip(np.where(inside, c, 0.0), 0.0, cols - 1.0)
-        r0 = np.minimum(r.astype(np.intp), rows - 2)
-        c0 = np.minimum(c.astype(np.intp), cols - 2)
-        fr, fc = r - r0, c - c0
-        h = self.heights
-        top = (1.0 - fc) * h[r0, c0] + fc * h[r0, c0 + 1]
-        bottom = (1.0 - fc) * h[r0 + 1, c0] + fc * h[r0 + 1, c0 + 1]
-        out = (1.0 - fr) * top + fr * bottom
-        return np.where(inside, out, np.nan)
+        return np.where(self.contains(lat, lon), bilinear(self.heights, r, c), np.nan)
 
     def height_at(self, lat: float, lon: float) -> float:
         """Bilinear height (metres) at one point, degrees; NaN where void or outside."""

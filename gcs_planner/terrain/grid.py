@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from gcs_planner.terrain.interp import bilinear
+
 __all__ = ["HeightGrid"]
 
 FloatArray = NDArray[np.float64]
@@ -18,7 +20,8 @@ class HeightGrid:
 
     Rows run along +y, columns along +x. ``ground`` interpolates bilinearly between posts and
     clamps queries outside the grid to its edge (the planner's bounds keep queries inside; the
-    clamp only guards round-off at the border). NaN posts (voids) propagate as NaN.
+    clamp only guards round-off at the border). NaN posts (voids) propagate as NaN. The edge
+    rule and formula are ``terrain.interp``'s, shared with ``Dem.height``.
     """
 
     z: FloatArray
@@ -51,19 +54,9 @@ class HeightGrid:
 
     def ground(self, x: ArrayLike, y: ArrayLike) -> FloatArray:
         """Bilinear height at (x, y) metres; any broadcastable shapes, result in metres."""
-        ny, nx = self.z.shape
-        fx = np.clip((np.asarray(x, dtype=np.float64) - self.x0) / self.dx, 0.0, nx - 1.0)
-        fy = np.clip((np.asarray(y, dtype=np.float64) - self.y0) / self.dy, 0.0, ny - 1.0)
-        i = np.minimum(fx.astype(np.intp), nx - 2)
-        j = np.minimum(fy.astype(np.intp), ny - 2)
-        tx = fx - i
-        ty = fy - j
-        z = self.z
-        z00 = z[j, i]
-        z01 = z[j, i + 1]
-        z10 = z[j + 1, i]
-        z11 = z[j + 1, i + 1]
-        return (z00 + (z01 - z00) * tx) * (1.0 - ty) + (z10 + (z11 - z10) * tx) * ty
+        fx = (np.asarray(x, dtype=np.float64) - self.x0) / self.dx
+        fy = (np.asarray(y, dtype=np.float64) - self.y0) / self.dy
+        return bilinear(self.z, fy, fx)
 
     @classmethod
     def from_function(cls, func, x0: float, x1: float, y0: float, y1: float,

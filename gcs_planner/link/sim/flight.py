@@ -6,17 +6,27 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from gcs_planner.mission.builder import HeightSource
+from gcs_planner.link.mav import mavlink
+from gcs_planner.mission.commands import (
+    DO_CHANGE_SPEED,
+    NAV_LAND,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+)
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home
 from gcs_planner.mission.track import item_alt_amsl
+from gcs_planner.terrain.dem import HeightSource
 
-__all__ = ["Phase", "TrackSample", "Flight", "ON_GROUND", "IN_AIR", "TAKEOFF", "LANDING"]
+__all__ = ["Phase", "TrackSample", "Flight"]
 
 _M_PER_DEG = 111_319.49  # WGS84 equatorial metres per degree; legs are short (NOTES 2.6)
-_FLY_TO = frozenset({16, 17, 18, 19, 31, 82})
-NAV_TAKEOFF, NAV_LAND, NAV_RTL, NAV_LOITER_UNLIM, DO_CHANGE_SPEED = 22, 21, 20, 17, 178
-ON_GROUND, IN_AIR, TAKEOFF, LANDING = 1, 2, 3, 4  # MAV_LANDED_STATE (EXTENDED_SYS_STATE)
+_FLY_TO = frozenset({NAV_WAYPOINT, NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS,
+                     mavlink.MAV_CMD_NAV_LOITER_TIME, mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
+                     mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT})
+_LANDS = frozenset({NAV_LAND, NAV_RETURN_TO_LAUNCH})
 
 
 class Phase(Enum):
@@ -68,14 +78,14 @@ class Flight:
         """MAV_LANDED_STATE as a copter reports it: TAKEOFF until the takeoff item's altitude
         is reached from the ground, LANDING while descending onto the ground, ON_GROUND."""
         if self.on_ground:
-            return ON_GROUND
+            return mavlink.MAV_LANDED_STATE_ON_GROUND
         if self.phase is Phase.MISSION and self.seq < len(self.items):
             command = self.items[self.seq].command
             if command == NAV_TAKEOFF and self._from_ground:
-                return TAKEOFF
-            if command in (NAV_LAND, NAV_RTL) and self._landing:
-                return LANDING
-        return IN_AIR
+                return mavlink.MAV_LANDED_STATE_TAKEOFF
+            if command in _LANDS and self._landing:
+                return mavlink.MAV_LANDED_STATE_LANDING
+        return mavlink.MAV_LANDED_STATE_IN_AIR
 
     def start(self, items: tuple[MissionItem, ...], seq: int) -> None:
         """Begin flying ``items`` at ``seq`` (from the ground or from where it is)."""
@@ -120,14 +130,14 @@ class Flight:
             if done and cmd == NAV_LOITER_UNLIM:
                 self.phase = Phase.HOLD
             return left, done
-        if cmd in (NAV_LAND, NAV_RTL):
+        if cmd in _LANDS:
             return self._land(item, budget)
         if cmd == DO_CHANGE_SPEED and item.param2 > 0:
             self.speed_m_s = item.param2
         return budget, True
 
     def _land(self, item: MissionItem, budget: float) -> tuple[float, bool]:
-        if item.command == NAV_RTL:
+        if item.command == NAV_RETURN_TO_LAUNCH:
             lat, lon, ground = self.home.lat_deg, self.home.lon_deg, self.home.alt_amsl_m
         else:
             (lat, lon), ground = self._where(item), self._alt_of(item)

@@ -7,8 +7,17 @@ import logging
 import math
 from enum import Enum
 
-from gcs_planner.link.mav import Message, Peer, addressed_to, item_to_msg, mavlink, msg_to_item
+from gcs_planner.link.mav import (
+    FIELD_RESULTS,
+    Message,
+    Peer,
+    addressed_to,
+    item_to_msg,
+    mavlink,
+    msg_to_item,
+)
 from gcs_planner.link.sim.profiles import VehicleProfile
+from gcs_planner.mission.commands import DO_JUMP, FRAME_GLOBAL, FRAME_MISSION, NAV_WAYPOINT
 from gcs_planner.mission.items import ItemValueError, MissionItem
 from gcs_planner.mission.model import Firmware
 from gcs_planner.mission.profiles import ardupilot_centimetres
@@ -17,10 +26,6 @@ __all__ = ["ServerState", "MissionServer", "validate_item"]
 
 logger = logging.getLogger(__name__)
 
-ACCEPTED, ERROR, UNSUPPORTED_FRAME, UNSUPPORTED, NO_SPACE, INVALID = 0, 1, 2, 3, 4, 5
-INVALID_SEQUENCE, DENIED, CANCELLED = 13, 14, 15
-_FIELD_CODES = {"param1": 6, "param2": 7, "param3": 8, "param4": 9, "x": 10, "y": 11, "z": 12,
-                "frame": UNSUPPORTED_FRAME, "command": UNSUPPORTED}
 _MISSION_MSGS = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM",
                            "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
                            "MISSION_ACK", "MISSION_CLEAR_ALL"})
@@ -37,15 +42,15 @@ class ServerState(Enum):
 def validate_item(item: MissionItem, profile: VehicleProfile, count: int) -> int | None:
     """The MAV_MISSION_RESULT the autopilot would answer ``item`` with, or None if fine."""
     if item.command not in profile.commands:
-        return UNSUPPORTED
+        return mavlink.MAV_MISSION_UNSUPPORTED
     if item.positional and item.frame not in profile.positional_frames:
-        return UNSUPPORTED_FRAME
+        return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
     if (not item.positional and profile.command_frames is not None
             and item.frame not in profile.command_frames):
-        return UNSUPPORTED  # PX4 rejects DO_ items outside MAV_FRAME_MISSION
+        return mavlink.MAV_MISSION_UNSUPPORTED  # PX4: DO_ items only in MAV_FRAME_MISSION
     low = 1 if profile.home_item else 0  # ArduPilot refuses a jump to home (seq 0)
-    if item.command == 177 and not (low <= item.param1 < count and item.param1.is_integer()):
-        return ERROR
+    if item.command == DO_JUMP and not (low <= item.param1 < count and item.param1.is_integer()):
+        return mavlink.MAV_MISSION_ERROR
     return None
 
 
@@ -74,12 +79,17 @@ class MissionServer:
             return []
         sender = Peer(msg.get_srcSystem(), msg.get_srcComponent())
         if getattr(msg, "mission_type", 0) not in (0, 255):
-            return [self._ack(sender, UNSUPPORTED, msg.mission_type)]
+            return [self._ack(sender, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)]
         handler = getattr(self, "_on_" + msg.get_type().lower())
         return handler(msg, sender, now)
 
     def _ack(self, to: Peer, code: int, mission_type: int = 0) -> Message:
         return mavlink.MAVLink_mission_ack_message(to.system, to.component, code, mission_type)
+
+    def _deny(self, sender: Peer) -> list[Message]:
+        """Someone else than the transfer partner, or out of turn: ArduPilot says DENIED,
+        PX4 stays silent."""
+        return [] if self.profile.atomic else [self._ack(sender, mavlink.MAV_MISSION_DENIED)]
 
     def _request(self, now: float) -> list[Message]:
         assert self.partner is not None
@@ -95,13 +105,14 @@ class MissionServer:
         if self.state is not ServerState.IDLE and sender != self.partner:
             # ArduPilot (handle_mission_count): "someone is already uploading", DENIED to the
             # newcomer; the partner itself may restart (below). Also during our downloads.
-            return [self._ack(sender, DENIED if not self.profile.atomic else ERROR)]
+            return [self._ack(sender, mavlink.MAV_MISSION_ERROR if self.profile.atomic
+                              else mavlink.MAV_MISSION_DENIED)]
         if msg.count > self.capacity:
-            return [self._ack(sender, NO_SPACE)]
+            return [self._ack(sender, mavlink.MAV_MISSION_NO_SPACE)]
         if msg.count == 0:
             self._store([])
             self.state = ServerState.IDLE
-            return [self._ack(sender, ACCEPTED)]
+            return [self._ack(sender, mavlink.MAV_MISSION_ACCEPTED)]
         self.state, self.partner = ServerState.RECEIVING, sender
         self._count, self._expected, self._heard_at = msg.count, 0, now
         self._incoming = []
@@ -116,7 +127,7 @@ class MissionServer:
         if self._expected == 0 and (sender == self.partner or self._px4):
             return self._request(now)
         assert self.partner is not None
-        return [self._ack(self.partner if self._px4 else sender, ERROR)]
+        return [self._ack(self.partner if self._px4 else sender, mavlink.MAV_MISSION_ERROR)]
 
     @property
     def _px4(self) -> bool:
@@ -129,10 +140,11 @@ class MissionServer:
         if self.state is not ServerState.RECEIVING:
             return self._item_when_idle(msg, sender)
         if sender != self.partner:
-            return [self._ack(sender, DENIED)] if not self.profile.atomic else []
+            return self._deny(sender)
         self._heard_at = now
         if msg.seq != self._expected:
-            return [self._ack(sender, INVALID_SEQUENCE)] if self.profile.nack_out_of_order else []
+            return ([self._ack(sender, mavlink.MAV_MISSION_INVALID_SEQUENCE)]
+                    if self.profile.nack_out_of_order else [])
         code, item = self._decode(msg)
         if code is not None:
             self.state = ServerState.IDLE  # both autopilots end the upload here
@@ -144,18 +156,20 @@ class MissionServer:
             self._store(self._incoming)
         self.state = ServerState.IDLE
         self._last_upload = (sender, self._count - 1)
-        return [self._ack(sender, ACCEPTED)]
+        return [self._ack(sender, mavlink.MAV_MISSION_ACCEPTED)]
 
     def _item_when_idle(self, msg: Message, sender: Peer) -> list[Message]:
         if self.profile.reack_last and self._last_upload == (sender, msg.seq):
-            return [self._ack(sender, ACCEPTED)]  # PX4 re-ACKs a lost final ACK (#9547)
-        return [self._ack(sender, ERROR)]
+            # PX4 re-ACKs a lost final ACK (#9547)
+            return [self._ack(sender, mavlink.MAV_MISSION_ACCEPTED)]
+        return [self._ack(sender, mavlink.MAV_MISSION_ERROR)]
 
     def _decode(self, msg: Message) -> tuple[int | None, MissionItem]:
         try:
             item = msg_to_item(msg)
         except ItemValueError as err:
-            return _FIELD_CODES.get(err.field, INVALID), MissionItem(seq=0, frame=2, command=16)
+            code = FIELD_RESULTS.get(err.field, mavlink.MAV_MISSION_INVALID)
+            return code, MissionItem(seq=0, frame=FRAME_MISSION, command=NAV_WAYPOINT)
         return validate_item(item, self.profile, self._count), item
 
     def _accept(self, item: MissionItem) -> None:
@@ -186,7 +200,7 @@ class MissionServer:
     def _on_mission_request_list(self, msg: Message, sender: Peer, now: float
                                  ) -> list[Message]:
         if self.state is ServerState.RECEIVING:
-            return [self._ack(sender, DENIED)] if not self.profile.atomic else []
+            return self._deny(sender)
         self.state, self.partner = ServerState.SENDING, sender
         self._heard_at = now
         return [mavlink.MAVLink_mission_count_message(sender.system, sender.component,
@@ -198,13 +212,14 @@ class MissionServer:
     def _on_mission_request_int(self, msg: Message, sender: Peer, now: float
                                 ) -> list[Message]:
         if self.state is ServerState.RECEIVING:
-            return [self._ack(sender, DENIED)] if not self.profile.atomic else []
+            return self._deny(sender)
         if msg.seq >= len(self.mission):
-            return [self._ack(sender, INVALID_SEQUENCE if not self.profile.atomic else ERROR)]
+            return [self._ack(sender, mavlink.MAV_MISSION_ERROR if self.profile.atomic
+                              else mavlink.MAV_MISSION_INVALID_SEQUENCE)]
         self._heard_at = now
         item = self.mission[msg.seq]
         if not self.profile.atomic and not item.positional:
-            item = dataclasses.replace(item, frame=0)  # ArduPilot returns DO_ items in frame 0
+            item = dataclasses.replace(item, frame=FRAME_GLOBAL)  # ArduPilot: DO_ items in frame 0
         return [item_to_msg(item, sender, round_up=False)]
 
     def _on_mission_ack(self, msg: Message, sender: Peer, now: float) -> list[Message]:
@@ -212,7 +227,8 @@ class MissionServer:
             return []
         if self.state is ServerState.SENDING:
             self.state = ServerState.IDLE
-        elif self.state is ServerState.RECEIVING and msg.type == CANCELLED:
+        elif (self.state is ServerState.RECEIVING
+              and msg.type == mavlink.MAV_MISSION_OPERATION_CANCELLED):
             # The GCS cancels (NOTES 1.7): go idle. Non-atomic storage keeps the items written
             # so far (a mix), atomic storage drops the incoming list. (Real ArduPilot ignores
             # a GCS's MISSION_ACK and ends only on its 8 s timeout; the GCS must not rely on it.)
@@ -224,10 +240,11 @@ class MissionServer:
         if self.profile.atomic and self.state is not ServerState.IDLE:
             return []  # PX4: "IGN CLEAR CMD: Busy" and no ack (NOTES 1.5)
         if self.busy_check():
-            return [self._ack(sender, ERROR, msg.mission_type)]  # ArduPilot: not in AUTO
+            # ArduPilot: not while flying AUTO
+            return [self._ack(sender, mavlink.MAV_MISSION_ERROR, msg.mission_type)]
         self.state = ServerState.IDLE
         self._store([])
-        return [self._ack(sender, ACCEPTED, msg.mission_type)]
+        return [self._ack(sender, mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)]
 
     def on_tick(self, now: float) -> list[Message]:
         if self.state is ServerState.SENDING and now - self._heard_at > self.profile.abort_s:
@@ -239,7 +256,7 @@ class MissionServer:
             logger.info("mission upload timeout at item %d", self._expected)
             if self.profile.abort_ack:
                 assert self.partner is not None
-                return [self._ack(self.partner, CANCELLED)]
+                return [self._ack(self.partner, mavlink.MAV_MISSION_OPERATION_CANCELLED)]
             return []
         if now - self._asked_at >= self.profile.rerequest_s:
             return self._request(now)

@@ -10,32 +10,48 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from gcs_planner.link.mav import mavlink
+from gcs_planner.mission.commands import (
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_INT,
+    FRAME_MISSION,
+    FRAME_RELATIVE,
+    FRAME_RELATIVE_INT,
+    FRAME_TERRAIN,
+    FRAME_TERRAIN_INT,
+)
 from gcs_planner.mission.model import Firmware
+from gcs_planner.mission.profiles import PROFILES, CopterMode, Px4Auto, Px4Main, px4_custom_mode
 
 __all__ = ["VehicleProfile", "ARDUPILOT", "PX4", "GENERIC", "vehicle_profile",
            "px4_custom_mode", "ARDUCOPTER_MODES", "PX4_MODES"]
 
+# What follows models the vehicles on purpose (what each validates, accepts and says); the
+# firmware facts a ground station relies on too (home row, mission mode, mode numbers) come
+# from ``gcs_planner.mission.profiles``.
+
 # Commands each profile's validation table knows (a subset of what the firmware supports).
-_COMMON = frozenset({16, 17, 18, 19, 20, 21, 22, 31, 84, 85, 93, 112, 113, 114, 115, 177,
-                     178, 183, 189, 201, 203, 206, 211})
+_COMMON = frozenset(getattr(mavlink, "MAV_CMD_" + name) for name in (
+    "NAV_WAYPOINT", "NAV_LOITER_UNLIM", "NAV_LOITER_TURNS", "NAV_LOITER_TIME",
+    "NAV_RETURN_TO_LAUNCH", "NAV_LAND", "NAV_TAKEOFF", "NAV_LOITER_TO_ALT", "NAV_VTOL_TAKEOFF",
+    "NAV_VTOL_LAND", "NAV_DELAY", "CONDITION_DELAY", "CONDITION_CHANGE_ALT",
+    "CONDITION_DISTANCE", "CONDITION_YAW", "DO_JUMP", "DO_CHANGE_SPEED", "DO_SET_SERVO",
+    "DO_LAND_START", "DO_SET_ROI", "DO_DIGICAM_CONTROL", "DO_SET_CAM_TRIGG_DIST", "DO_GRIPPER"))
 
+# The ArduCopter modes the simulator flies; others it refuses ("No such mode").
+ARDUCOPTER_MODES = frozenset({CopterMode.STABILIZE, CopterMode.AUTO, CopterMode.GUIDED,
+                              CopterMode.LOITER, CopterMode.RTL, CopterMode.LAND})
 
-# ArduCopter custom_mode numbers (Copter Mode::Number) the simulator flies.
-ARDUCOPTER_MODES = {0: "STABILIZE", 3: "AUTO", 4: "GUIDED", 5: "LOITER", 6: "RTL", 9: "LAND"}
-
-
-def px4_custom_mode(main: int, sub: int = 0) -> int:
-    """PX4's HEARTBEAT custom_mode: main mode in bits 16-23, sub mode in bits 24-31
-    (px4_custom_mode.h: reserved uint16, main_mode uint8, sub_mode uint8)."""
-    return (main & 0xFF) << 16 | (sub & 0xFF) << 24
-
-
-# PX4 main modes MANUAL 1, ALTCTL 2, POSCTL 3, AUTO 4 with sub modes TAKEOFF 2, LOITER 3,
-# MISSION 4, RTL 5, LAND 6; named as PX4 names them in its messages.
-PX4_MODES = {px4_custom_mode(1): "Manual", px4_custom_mode(2): "Altitude",
-             px4_custom_mode(3): "Position", px4_custom_mode(4, 2): "Takeoff",
-             px4_custom_mode(4, 3): "Hold", px4_custom_mode(4, 4): "Mission",
-             px4_custom_mode(4, 5): "Return", px4_custom_mode(4, 6): "Land"}
+# The PX4 modes the simulator flies, named as PX4 names them in its messages.
+PX4_MODES = {px4_custom_mode(Px4Main.MANUAL): "Manual",
+             px4_custom_mode(Px4Main.ALTCTL): "Altitude",
+             px4_custom_mode(Px4Main.POSCTL): "Position",
+             px4_custom_mode(Px4Main.AUTO, Px4Auto.TAKEOFF): "Takeoff",
+             px4_custom_mode(Px4Main.AUTO, Px4Auto.LOITER): "Hold",
+             px4_custom_mode(Px4Main.AUTO, Px4Auto.MISSION): "Mission",
+             px4_custom_mode(Px4Main.AUTO, Px4Auto.RTL): "Return",
+             px4_custom_mode(Px4Main.AUTO, Px4Auto.LAND): "Land"}
+_NO_TERRAIN_FRAMES = frozenset({FRAME_GLOBAL, FRAME_RELATIVE, FRAME_GLOBAL_INT, FRAME_RELATIVE_INT})
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,8 +60,8 @@ class VehicleProfile:
 
     Attributes
     ----------
-    firmware : MAV_AUTOPILOT of the HEARTBEAT.
-    home_item : seq 0 holds home, execution starts at 1 (ArduPilot).
+    firmware : MAV_AUTOPILOT of the HEARTBEAT; its ``FirmwareProfile`` says whether seq 0
+        holds home (``home_item``) and which mode is the mission mode (``mission_mode``).
     request_int : request items with MISSION_REQUEST_INT (PX4) or MISSION_REQUEST (ArduPilot).
     rerequest_s, abort_s : re-request the expected item / give up after this silence.
     abort_ack : send OPERATION_CANCELLED on abort (ArduPilot) or go idle silently (PX4).
@@ -55,7 +71,6 @@ class VehicleProfile:
     positional_frames : frames accepted on positional items.
     command_frames : frames accepted on other items (None = any, ArduPilot).
     commands : accepted MAV_CMD ids (others: UNSUPPORTED).
-    mission_mode : HEARTBEAT custom_mode of AUTO/mission mode (0: none, generic).
     initial_mode : custom_mode after boot.
     streams_position : GLOBAL_POSITION_INT (and EXTENDED_SYS_STATE) without a request (PX4,
         generic); ArduPilot sends neither on a link that has not asked for it.
@@ -68,7 +83,6 @@ class VehicleProfile:
     """
 
     firmware: Firmware
-    home_item: bool
     request_int: bool
     rerequest_s: float
     abort_s: float
@@ -79,7 +93,6 @@ class VehicleProfile:
     positional_frames: frozenset[int]
     command_frames: frozenset[int] | None
     commands: frozenset[int]
-    mission_mode: int
     initial_mode: int = 0
     streams_position: bool = True
     ground_disarm: bool = True
@@ -91,6 +104,16 @@ class VehicleProfile:
     def name(self) -> str:
         return self.firmware.name.lower()
 
+    @property
+    def home_item(self) -> bool:
+        """Seq 0 holds home and execution starts at 1 (ArduPilot)."""
+        return PROFILES[self.firmware].home_item
+
+    @property
+    def mission_mode(self) -> int:
+        """HEARTBEAT custom_mode of the AUTO/mission mode (0: none, generic)."""
+        return PROFILES[self.firmware].start.auto_mode or 0
+
     def with_timing(self, *, rerequest_s: float | None = None,
                     abort_s: float | None = None) -> VehicleProfile:
         """The same profile with faster timers (tests, loopback benchmarks)."""
@@ -100,25 +123,25 @@ class VehicleProfile:
 
 
 ARDUPILOT = VehicleProfile(
-    Firmware.ARDUPILOT, home_item=True, request_int=False, rerequest_s=1.0, abort_s=8.0,
+    Firmware.ARDUPILOT, request_int=False, rerequest_s=1.0, abort_s=8.0,
     abort_ack=True, atomic=False, nack_out_of_order=True, reack_last=False,
-    positional_frames=frozenset({0, 2, 3, 5, 6, 10, 11}), command_frames=None,
-    commands=_COMMON | {82}, mission_mode=3, initial_mode=0, streams_position=False,
-    land_disarm_s=0.5, reports_land_reached=False)
+    positional_frames=_NO_TERRAIN_FRAMES | {FRAME_MISSION, FRAME_TERRAIN, FRAME_TERRAIN_INT},
+    command_frames=None, commands=_COMMON | {mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT},
+    initial_mode=CopterMode.STABILIZE, streams_position=False, land_disarm_s=0.5,
+    reports_land_reached=False)
 PX4 = VehicleProfile(
-    Firmware.PX4, home_item=False, request_int=True, rerequest_s=0.25, abort_s=5.0,
+    Firmware.PX4, request_int=True, rerequest_s=0.25, abort_s=5.0,
     abort_ack=False, atomic=True, nack_out_of_order=False, reack_last=True,
-    positional_frames=frozenset({0, 3, 5, 6}), command_frames=frozenset({2}),
-    commands=_COMMON, mission_mode=px4_custom_mode(4, 4), initial_mode=px4_custom_mode(3),
-    land_disarm_s=2.0)
+    positional_frames=_NO_TERRAIN_FRAMES, command_frames=frozenset({FRAME_MISSION}),
+    commands=_COMMON, initial_mode=px4_custom_mode(Px4Main.POSCTL), land_disarm_s=2.0)
 # The MAVLink spec as written (e.g. a vehicle on MAVSDK's mission server): no home row,
 # MISSION_REQUEST_INT, the old mission kept until the new one is complete, MAV_FRAME_MISSION
-# for non-positional items; ARM (400) and MISSION_START (300), no flight modes.
+# for non-positional items; ARM and MISSION_START, no flight modes.
 GENERIC = VehicleProfile(
-    Firmware.GENERIC, home_item=False, request_int=True, rerequest_s=1.5, abort_s=5.0,
+    Firmware.GENERIC, request_int=True, rerequest_s=1.5, abort_s=5.0,
     abort_ack=True, atomic=True, nack_out_of_order=False, reack_last=True,
-    positional_frames=frozenset({0, 3, 5, 6}), command_frames=frozenset({2}),
-    commands=_COMMON, mission_mode=0, ground_disarm=False)
+    positional_frames=_NO_TERRAIN_FRAMES, command_frames=frozenset({FRAME_MISSION}),
+    commands=_COMMON, ground_disarm=False)
 
 _BY_FIRMWARE = {Firmware.ARDUPILOT: ARDUPILOT, Firmware.PX4: PX4, Firmware.GENERIC: GENERIC}
 

@@ -30,54 +30,58 @@ import math
 from dataclasses import dataclass
 
 from gcs_planner.link.mav import Message, Peer, addressed_to, mavlink
-from gcs_planner.link.sim.flight import (
+from gcs_planner.link.sim.flight import Flight, Phase
+from gcs_planner.link.sim.mission_server import MissionServer
+from gcs_planner.link.sim.profiles import ARDUCOPTER_MODES, ARDUPILOT, PX4_MODES, VehicleProfile
+from gcs_planner.mission.commands import (
+    FRAME_GLOBAL,
     NAV_LAND,
     NAV_LOITER_UNLIM,
-    NAV_RTL,
+    NAV_RETURN_TO_LAUNCH,
     NAV_TAKEOFF,
-    Flight,
-    Phase,
+    NAV_VTOL_TAKEOFF,
+    NAV_WAYPOINT,
 )
-from gcs_planner.link.sim.mission_server import NO_SPACE, MissionServer
-from gcs_planner.link.sim.profiles import (
-    ARDUCOPTER_MODES,
-    ARDUPILOT,
-    PX4_MODES,
-    VehicleProfile,
-    px4_custom_mode,
-)
-from gcs_planner.mission.builder import HeightSource
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Home
+from gcs_planner.mission.profiles import CopterMode, Px4Auto, Px4Main, px4_custom_mode, px4_mode
+from gcs_planner.terrain.dem import HeightSource
 
 __all__ = ["SimConfig", "SimVehicle"]
 
-CMD_ARM, CMD_SET_MODE, CMD_MISSION_START = 400, 176, 300
-CMD_SET_CURRENT, CMD_REQUEST_MESSAGE, CMD_GET_HOME = 224, 512, 410
-CMD_SET_MESSAGE_INTERVAL = 511
-MAV_RESULT = {"ACCEPTED": 0, "TEMPORARILY_REJECTED": 1, "DENIED": 2, "UNSUPPORTED": 3,
-              "FAILED": 4}
 FORCE_ARM = 21196  # COMPONENT_ARM_DISARM param2: skip the pre-arm checks
 _DEFAULT_HOME = Home.from_deg(46.125, -29.875, 0.0)
 
 # Messages a GCS can ask for (SET_MESSAGE_INTERVAL param1 / REQUEST_MESSAGE param1).
-_MESSAGE_NAMES = {0: "HEARTBEAT", 33: "GLOBAL_POSITION_INT", 42: "MISSION_CURRENT",
-                  245: "EXTENDED_SYS_STATE"}
-_STREAM_ALL, _STREAM_POSITION = 0, 6  # MAV_DATA_STREAM
+_MESSAGE_NAMES = {getattr(mavlink, "MAVLINK_MSG_ID_" + name): name for name in (
+    "HEARTBEAT", "GLOBAL_POSITION_INT", "MISSION_CURRENT", "EXTENDED_SYS_STATE")}
 _EXT_SYS_STATE_S = 1.0  # PX4 streams EXTENDED_SYS_STATE at 1 Hz
 
 # ArduCopter modes
-STABILIZE, AUTO, GUIDED, LOITER, RTL, LAND = 0, 3, 4, 5, 6, 9
+STABILIZE, AUTO, GUIDED, LOITER, RTL, LAND = (
+    CopterMode.STABILIZE, CopterMode.AUTO, CopterMode.GUIDED, CopterMode.LOITER,
+    CopterMode.RTL, CopterMode.LAND)
 _AP_NOT_ARMABLE = frozenset({AUTO, RTL, LAND})
 _AP_NEEDS_POSITION = frozenset({AUTO, GUIDED, LOITER, RTL})
 _AP_POSITION_CONTROL = frozenset({AUTO, GUIDED, LOITER, RTL, LAND})  # GUIDED_ENABLED flag
-_NAV_LAST, _NAV_DELAY, _TAKEOFFS = 95, 93, frozenset({NAV_TAKEOFF, 24, 84})
+_TAKEOFFS = frozenset({NAV_TAKEOFF, mavlink.MAV_CMD_NAV_TAKEOFF_LOCAL, NAV_VTOL_TAKEOFF})
 _AP_BASE = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
             | mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
 # PX4 modes
-PX4_MISSION, PX4_LOITER = px4_custom_mode(4, 4), px4_custom_mode(4, 3)
-PX4_RTL, PX4_LAND = px4_custom_mode(4, 5), px4_custom_mode(4, 6)
-_PX4_NO_POSITION_NEEDED = frozenset({px4_custom_mode(1), px4_custom_mode(2)})
+PX4_MISSION = px4_custom_mode(Px4Main.AUTO, Px4Auto.MISSION)
+PX4_RTL, PX4_LAND = px4_custom_mode(Px4Main.AUTO, Px4Auto.RTL), px4_custom_mode(Px4Main.AUTO,
+                                                                              Px4Auto.LAND)
+_PX4_NO_POSITION_NEEDED = frozenset({px4_custom_mode(Px4Main.MANUAL),
+                                     px4_custom_mode(Px4Main.ALTCTL)})
+_PX4_FLAGS = {  # HEARTBEAT base_mode flags per main mode, as PX4 sets them
+    Px4Main.MANUAL: mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+    Px4Main.ALTCTL: (mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+                     | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED),
+    Px4Main.POSCTL: (mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+                     | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+                     | mavlink.MAV_MODE_FLAG_GUIDED_ENABLED),
+    Px4Main.AUTO: (mavlink.MAV_MODE_FLAG_AUTO_ENABLED | mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+                   | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED)}
 
 
 def _whole(value: float) -> int:
@@ -118,7 +122,7 @@ class SimConfig:
     status_s: float = 1.0
     position_s: float = 0.2
     legacy_set_current: bool = False
-    mav_type: int = 2  # quadrotor
+    mav_type: int = mavlink.MAV_TYPE_QUADROTOR
     terrain: HeightSource | None = None
     boot_s: float = 0.3
     prearm_s: float = 2.0
@@ -249,7 +253,7 @@ class SimVehicle:
             return
         h = self._home
         lat, lon, alt = (h.lat_e7, h.lon_e7, round(h.alt_amsl_m * 100) / 100) if h else (0, 0, 0.0)
-        row = MissionItem(seq=0, frame=0, command=16, x=lat, y=lon, z=alt)
+        row = MissionItem(seq=0, frame=FRAME_GLOBAL, command=NAV_WAYPOINT, x=lat, y=lon, z=alt)
         if mission[0] != row:
             mission[0] = row
 
@@ -273,7 +277,7 @@ class SimVehicle:
                     and self.booting(now)):  # AP_Mission not initialised yet
                 return [self._text("Only 0 items are supported", 6),
                         self.server._ack(Peer(msg.get_srcSystem(), msg.get_srcComponent()),
-                                         NO_SPACE)]
+                                         mavlink.MAV_MISSION_NO_SPACE)]
             out = self.server.on_message(msg, now)
             self._mission_changed()
             return out
@@ -306,32 +310,35 @@ class SimVehicle:
 
     def _ack(self, msg: Message, result: str) -> Message:
         return mavlink.MAVLink_command_ack_message(
-            msg.command, MAV_RESULT[result], 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+            msg.command, getattr(mavlink, "MAV_RESULT_" + result), 0, 0, msg.get_srcSystem(),
+            msg.get_srcComponent())
 
     def _text(self, text: str, severity: int = 4) -> Message:
         return mavlink.MAVLink_statustext_message(severity, text.encode()[:50])
 
     def _on_command(self, msg: Message, now: float) -> list[Message]:
         cmd = msg.command
-        if cmd == CMD_ARM:
+        if cmd == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             return self._on_arm(msg, now)
-        if cmd == CMD_SET_MODE:
+        if cmd == mavlink.MAV_CMD_DO_SET_MODE:
             return self._on_do_set_mode(msg, now)
-        if cmd == CMD_MISSION_START:
+        if cmd == mavlink.MAV_CMD_MISSION_START:
             return self._on_mission_start(msg, now)
-        if cmd == CMD_SET_MESSAGE_INTERVAL:
+        if cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             return self._on_set_message_interval(msg)
-        if cmd == CMD_SET_CURRENT:
+        if cmd == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
             if self.config.legacy_set_current:
                 return [self._ack(msg, "UNSUPPORTED")]
             ok, out = self._set_current(_whole(msg.param1))
             return [self._ack(msg, "ACCEPTED" if ok else "DENIED"), *out]
         wanted = _whole(msg.param1)
-        if cmd == CMD_GET_HOME or (cmd == CMD_REQUEST_MESSAGE and wanted == 242):
+        if cmd == mavlink.MAV_CMD_GET_HOME_POSITION or (
+                cmd == mavlink.MAV_CMD_REQUEST_MESSAGE
+                and wanted == mavlink.MAVLINK_MSG_ID_HOME_POSITION):
             # SITL: ACCEPTED, but no HOME_POSITION until its home is set
             home = [self._home_position()] if self._home is not None else []
             return [self._ack(msg, "ACCEPTED"), *home]
-        if cmd == CMD_REQUEST_MESSAGE and wanted in _MESSAGE_NAMES:
+        if cmd == mavlink.MAV_CMD_REQUEST_MESSAGE and wanted in _MESSAGE_NAMES:
             return [self._ack(msg, "ACCEPTED"), self._message(_MESSAGE_NAMES[wanted], now)]
         return [self._ack(msg, "UNSUPPORTED")]
 
@@ -351,7 +358,7 @@ class SimVehicle:
     def _on_request_data_stream(self, msg: Message) -> list[Message]:
         if self.firmware is not Firmware.ARDUPILOT:  # PX4 and the spec: SET_MESSAGE_INTERVAL
             return []
-        if msg.req_stream_id in (_STREAM_ALL, _STREAM_POSITION):
+        if msg.req_stream_id in (mavlink.MAV_DATA_STREAM_ALL, mavlink.MAV_DATA_STREAM_POSITION):
             on = msg.start_stop and msg.req_message_rate > 0
             self.intervals["GLOBAL_POSITION_INT"] = 1.0 / msg.req_message_rate if on else None
             self._last.pop("GLOBAL_POSITION_INT", None)
@@ -383,7 +390,8 @@ class SimVehicle:
             main, sub = _whole(msg.param2), _whole(msg.param3)
             if main < 0 or sub < 0:
                 return [self._ack(msg, "DENIED")]
-            mode = px4_custom_mode(main, sub if main == 4 and sub else (4 if main == 4 else 0))
+            auto = main == Px4Main.AUTO  # AUTO without a sub mode: MISSION
+            mode = px4_custom_mode(main, (sub or Px4Auto.MISSION) if auto else 0)
         else:
             mode = _whole(msg.param2)
         result, out = self._set_mode(mode, now)
@@ -418,7 +426,7 @@ class SimVehicle:
             return [self._text(f"No such mode {mode}")]
         if mode == self.mode or not self.armed:  # disarmed: any mode (the arming checks gate)
             return None
-        name = ARDUCOPTER_MODES[mode]
+        name = CopterMode(mode).name
 
         def failed(reason: str, *before: Message) -> list[Message]:
             return [*before, self._text(f"Mode change to {name} failed: {reason}")]
@@ -436,7 +444,8 @@ class SimVehicle:
         """ArduPilot's ``starts_with_takeoff_cmd``: the next NAV command (from the current
         item, NAV_DELAY skipped) is a takeoff."""
         for item in self.server.mission[max(self.current, self._first_seq()):]:
-            if item.command > _NAV_LAST or item.command == _NAV_DELAY:
+            if (item.command > mavlink.MAV_CMD_NAV_LAST
+                    or item.command == mavlink.MAV_CMD_NAV_DELAY):
                 continue
             return item.command in _TAKEOFFS
         return False
@@ -444,7 +453,8 @@ class SimVehicle:
     def _px4_mode_refusal(self, mode: int, now: float) -> list[Message] | None:
         name = PX4_MODES.get(mode)
         if name is None:
-            return [self._text("Unsupported auto mode", 2)] if mode >> 16 & 0xFF == 4 else []
+            auto = px4_mode(mode)[0] == Px4Main.AUTO
+            return [self._text("Unsupported auto mode", 2)] if auto else []
         if mode == self.mode:
             return None
         if ((mode not in _PX4_NO_POSITION_NEEDED and not self.position_ok(now))
@@ -461,7 +471,8 @@ class SimVehicle:
         if self.flight.on_ground:
             return
         if self.mode in (RTL, PX4_RTL) and self.firmware is not Firmware.GENERIC:
-            self._fly_synthetic(MissionItem(seq=0, frame=0, command=NAV_RTL))
+            self._fly_synthetic(MissionItem(seq=0, frame=FRAME_GLOBAL,
+                                            command=NAV_RETURN_TO_LAUNCH))
         elif self.mode in (LAND, PX4_LAND) and self.firmware is not Firmware.GENERIC:
             self._fly_synthetic(self._land_here())
         else:
@@ -486,7 +497,7 @@ class SimVehicle:
         if self.config.terrain is not None:
             height = self.config.terrain.height_at(f.lat, f.lon)
             ground = height if math.isfinite(height) else ground
-        return MissionItem(seq=0, frame=0, command=NAV_LAND, x=round(f.lat * 1e7),
+        return MissionItem(seq=0, frame=FRAME_GLOBAL, command=NAV_LAND, x=round(f.lat * 1e7),
                            y=round(f.lon * 1e7), z=ground)
 
     # --- arming and starting -------------------------------------------------------------
@@ -511,7 +522,7 @@ class SimVehicle:
             if self.mode == AUTO and len(self.server.mission) <= 1:
                 return [self._text("Arm: Mode requires mission", 2)]
             if self.mode in _AP_NOT_ARMABLE:  # AUTO_OPTIONS "allow arming" is off
-                return [self._text(f"Arm: {ARDUCOPTER_MODES[self.mode]} mode not armable", 2)]
+                return [self._text(f"Arm: {CopterMode(self.mode).name} mode not armable", 2)]
             return None
         if not forced and not self.position_ok(now):
             text = ("Preflight Fail: ekf2 missing data" if self.firmware is Firmware.PX4
@@ -637,16 +648,7 @@ class SimVehicle:
                                                  base | armed, self.mode, status, 3)
 
     def _px4_flags(self) -> int:
-        main = self.mode >> 16 & 0xFF
-        f = mavlink
-        if main == 4:
-            return (f.MAV_MODE_FLAG_AUTO_ENABLED | f.MAV_MODE_FLAG_GUIDED_ENABLED
-                    | f.MAV_MODE_FLAG_STABILIZE_ENABLED)
-        flags = {1: f.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
-                 2: f.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | f.MAV_MODE_FLAG_STABILIZE_ENABLED,
-                 3: (f.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | f.MAV_MODE_FLAG_STABILIZE_ENABLED
-                     | f.MAV_MODE_FLAG_GUIDED_ENABLED)}
-        return flags.get(main, 0)
+        return _PX4_FLAGS.get(px4_mode(self.mode)[0], 0)
 
     def _home_position(self) -> Message:
         h = self._home
@@ -658,19 +660,21 @@ class SimVehicle:
         n = self._mission_items()
         phase = self.flight.phase
         if n <= 0:
-            state = 1  # MISSION_STATE_NO_MISSION
+            state = mavlink.MISSION_STATE_NO_MISSION
         elif self.firmware is Firmware.ARDUPILOT:
             done = (phase is Phase.HOLD and self._flying_mission
                     and self.flight.seq >= len(self.flight.items))
-            if self.mode == AUTO:
-                state = 5 if done else 3  # COMPLETE, ACTIVE (AUTO runs it, even on the ground)
+            if self.mode == AUTO:  # AUTO runs it, even on the ground
+                state = mavlink.MISSION_STATE_COMPLETE if done else mavlink.MISSION_STATE_ACTIVE
             else:
-                state = 4 if self.flying and not done else 2  # PAUSED, NOT_STARTED
+                state = (mavlink.MISSION_STATE_PAUSED if self.flying and not done
+                         else mavlink.MISSION_STATE_NOT_STARTED)
+        elif phase is Phase.MISSION:  # Return/Land instead of the mission: paused
+            state = (mavlink.MISSION_STATE_ACTIVE if self._flying_mission
+                     else mavlink.MISSION_STATE_PAUSED)
         else:
-            state = {Phase.GROUND: 2, Phase.MISSION: 3, Phase.HOLD: 5,
-                     Phase.LANDED: 5}[phase]
-            if phase is Phase.MISSION and not self._flying_mission:
-                state = 4  # Return/Land instead of the mission: paused
+            state = (mavlink.MISSION_STATE_NOT_STARTED if phase is Phase.GROUND
+                     else mavlink.MISSION_STATE_COMPLETE)
         total = 65535 if n <= 0 and not self.profile.home_item else max(n, 0)
         mode = 1 if self.in_mission_mode else 0
         return mavlink.MAVLink_mission_current_message(self.current, total, state, mode)
@@ -751,7 +755,7 @@ class SimVehicle:
                 continue  # nor does it ever complete a LOITER_UNLIM
             self.reached.append(seq)
             out.append(mavlink.MAVLink_mission_item_reached_message(seq))
-            if self.firmware is Firmware.ARDUPILOT and item.command == 16:
+            if self.firmware is Firmware.ARDUPILOT and item.command == NAV_WAYPOINT:
                 out.append(self._text(f"Reached command #{seq}", 6))
         self.current = min(self.flight.seq, max(len(self.server.mission) - 1, 0))
         if reached:

@@ -1,0 +1,207 @@
+"""Talking to a vehicle, as the CLI and the service do it: one connection path, then upload a
+mission file, download to a file, or clear.
+
+Every operation opens the link through ``open_vehicle`` with one ``Connection`` (where, baud,
+heartbeat wait, transfer deadline, firmware override), so ``upload``, ``download``, ``clear``,
+``plan --upload`` and ``fly`` reach a vehicle the same way. Files are checked before the link
+opens: nothing is sent for a mission that cannot be read, or fetched that cannot be written.
+pymavlink is imported only when a link opens.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from gcs_planner.errors import InputError, Interrupted
+from gcs_planner.fileio import require_folder
+from gcs_planner.mission.files import load_mission, save_mission
+from gcs_planner.mission.model import Firmware, Mission
+from gcs_planner.mission.profiles import PROFILES, mission_warnings
+from gcs_planner.progress import ProgressFn
+
+if TYPE_CHECKING:
+    from gcs_planner.link import Restore, Timeouts, UploadReport, Vehicle, VehicleLink
+    from gcs_planner.link.sim import SimConfig
+
+__all__ = ["Connection", "Uploaded", "Downloaded", "open_vehicle", "upload", "upload_file",
+           "download", "clear", "home_row", "sim_config"]
+
+OUT_SUFFIXES = (".waypoints", ".txt", ".mission", ".plan")
+BACKUP_SUFFIXES = (".waypoints", ".txt")
+
+VehicleFn = Callable[["Vehicle"], None]
+
+
+@dataclass(frozen=True, slots=True)
+class Connection:
+    """How to reach a vehicle.
+
+    ``url`` is a mavutil connection (``udpin:HOST:PORT``, ``udpout:``, ``tcp:``, ``tcpin:`` or
+    a serial device at ``baud``); ``heartbeat_s`` the wait for the vehicle's HEARTBEAT;
+    ``transfer_s`` the base of each transfer's deadline (``Timeouts.base_s``: a radio link
+    slow to answer needs more than one slow to appear); ``firmware`` the mission profile used
+    whatever the HEARTBEAT says (the vehicle's ``note`` then says so).
+    """
+
+    url: str
+    baud: int = 57600
+    heartbeat_s: float = 10.0
+    transfer_s: float = 10.0
+    firmware: Firmware | None = None
+
+    def timeouts(self) -> Timeouts:
+        """The transfers' deadlines and retries for this connection."""
+        from gcs_planner.link import Timeouts
+
+        return Timeouts(base_s=self.transfer_s)
+
+
+@dataclass(frozen=True, slots=True)
+class Uploaded:
+    """An upload's report and where the vehicle's previous mission was saved (None: nowhere)."""
+
+    report: UploadReport
+    backup: Path | None
+
+
+@dataclass(frozen=True, slots=True)
+class Downloaded:
+    """The vehicle's mission, the file it went to, and whether that holds a home row."""
+
+    mission: Mission
+    path: Path
+
+    @property
+    def home_row(self) -> bool:
+        return home_row(self.mission)
+
+
+def home_row(mission: Mission) -> bool:
+    """True when the firmware stores the mission with a home row (ArduPilot, not empty)."""
+    return PROFILES[mission.firmware].home_item and bool(mission.items or mission.home)
+
+
+@contextmanager
+def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None
+                 ) -> Iterator[VehicleLink]:
+    """An open link whose vehicle has answered (``link.require_vehicle()``); closed on exit.
+
+    ``on_vehicle`` sees the vehicle (its firmware, and a ``note`` to warn with) before
+    anything is sent. Raises InputError for a connection that cannot open, OperationError
+    when no vehicle answers within ``heartbeat_s``.
+    """
+    from gcs_planner.link import VehicleLink
+
+    with VehicleLink.open(connection.url, baud=connection.baud) as link:
+        vehicle = link.wait_vehicle(connection.heartbeat_s, firmware=connection.firmware)
+        if on_vehicle is not None:
+            on_vehicle(vehicle)
+        yield link
+
+
+def upload(link: VehicleLink, mission: Mission, timeouts: Timeouts, *, verify: bool = True,
+           retries: int = 3, restore: Restore = "backup", backup_path: Path | None = None,
+           progress: ProgressFn | None = None,
+           on_backup: Callable[[Path, Mission], None] | None = None) -> Uploaded:
+    """``upload_mission`` with the vehicle's mission saved first to ``backup_path`` (default
+    a new ``out/backup-SYSID-UTCTIME.waypoints``); ``on_backup`` hears where, and what."""
+    from gcs_planner.link import upload_mission
+    from gcs_planner.link.backup import backup_saver
+
+    saved: list[Path] = []
+
+    def note(path: Path, backup: Mission) -> None:
+        saved.append(path)
+        if on_backup is not None:
+            on_backup(path, backup)
+
+    report = upload_mission(
+        link, mission, verify=verify, timeouts=timeouts, progress=progress, retries=retries,
+        restore=restore, on_backup=backup_saver(backup_path, link.require_vehicle().peer.system,
+                                                note))
+    return Uploaded(report, saved[0] if saved else None)
+
+
+def upload_file(path: Path, connection: Connection, *, verify: bool = True, retries: int = 3,
+                restore: Restore = "backup", backup_path: Path | None = None,
+                progress: ProgressFn | None = None, warn: Callable[[str], None] | None = None,
+                on_vehicle: VehicleFn | None = None,
+                on_backup: Callable[[Path, Mission], None] | None = None) -> Uploaded:
+    """Upload the mission file ``path`` as one transaction (``upload_mission``).
+
+    The file and ``backup_path`` are checked, and the mission's warnings handed to ``warn``,
+    before the link opens. Raises InputError (nothing was sent), TransferError or Interrupted
+    (saying what the vehicle holds).
+    """
+    mission = load_mission(path)
+    if backup_path is not None:
+        if backup_path.suffix.lower() not in BACKUP_SUFFIXES:
+            raise InputError("a backup is written as .waypoints", path=str(backup_path),
+                             field="backup")
+        require_folder(backup_path, field="backup")
+    for warning in mission_warnings(mission):
+        if warn is not None:
+            warn(warning)
+    with open_vehicle(connection, on_vehicle=on_vehicle) as link:
+        return upload(link, mission, connection.timeouts(), verify=verify, retries=retries,
+                      restore=restore, backup_path=backup_path, progress=progress,
+                      on_backup=on_backup)
+
+
+def download(connection: Connection, out: Path, *, progress: ProgressFn | None = None,
+             on_vehicle: VehicleFn | None = None) -> Downloaded:
+    """Download the vehicle's mission to ``out`` (.waypoints or .plan, checked first: never
+    download what cannot be written). Interrupted (Ctrl-C) writes no file."""
+    from gcs_planner.link import download_mission
+
+    if out.suffix.lower() not in OUT_SUFFIXES:
+        raise InputError("expected a .waypoints or .plan file", path=str(out), field="out")
+    require_folder(out, field="out")
+    with open_vehicle(connection, on_vehicle=on_vehicle) as link:
+        try:
+            mission = download_mission(link, timeouts=connection.timeouts(), progress=progress)
+        except Interrupted as err:
+            raise Interrupted(f"{err}; no file written") from None
+    save_mission(mission, out)
+    return Downloaded(mission, out)
+
+
+def clear(connection: Connection, *, on_vehicle: VehicleFn | None = None) -> Firmware:
+    """Delete the vehicle's mission; the firmware it was cleared on. TransferError (mission
+    unchanged) on refusal."""
+    from gcs_planner.link import clear_mission
+
+    with open_vehicle(connection, on_vehicle=on_vehicle) as link:
+        clear_mission(link, timeouts=connection.timeouts())
+        return link.require_vehicle().firmware
+
+
+def sim_config(profile: str, *, home: tuple[float, float, float | None] | None = None,
+               dem: Path | None = None, capacity: int | None = None, speedup: float = 1.0
+               ) -> SimConfig:
+    """A simulated vehicle of ``profile`` booting at ``home`` (lat, lon degrees, AMSL metres
+    or None: the ground of ``dem`` there, else the default's), with ``dem`` as its ground.
+
+    InputError names ``dem`` (a file that cannot be read) or ``home`` (no ground there).
+    """
+    from gcs_planner.link.sim import SimConfig, vehicle_profile
+    from gcs_planner.mission.model import Home
+    from gcs_planner.mission_ops import load_terrain
+
+    try:
+        terrain = load_terrain(dem)
+    except InputError as err:  # names the file; say which option gave it
+        raise InputError(err.message, path=err.path, line=err.line, field="dem") from None
+    default = SimConfig().home
+    lat, lon, alt = (default.lat_deg, default.lon_deg, None) if home is None else home
+    try:
+        return SimConfig(profile=vehicle_profile(profile), capacity=capacity, speedup=speedup,
+                         home=Home.from_deg(lat, lon, default.alt_amsl_m if alt is None else alt),
+                         terrain=terrain, home_on_terrain=alt is None and terrain is not None)
+    except ValueError as err:  # no ground height there
+        hint = "; give --home LAT,LON[,ALT]" if home is None else ""
+        raise InputError(f"{err} in {dem}{hint}", field="home") from None
