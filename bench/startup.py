@@ -13,6 +13,7 @@ import argparse
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -26,11 +27,18 @@ COMMANDS = (
     ("gcs-planner plan --help", [SCRIPT, "plan", "--help"]),
     ("gcs-planner sim --help", [SCRIPT, "sim", "--help"]),
 )
+# A real upload up to the link: the file is read, the link opened, and no vehicle answers
+# within 0.1 s (start-up plus 0.1 s; the transfer itself is bench/link_throughput.py's).
+SILENT_UPLOAD = ("gcs-planner upload F --connect (silent) --timeout 0.1",
+                 ["upload", "{file}", "--connect", "udpout:127.0.0.1:9", "--timeout", "0.1"])
 PROBES = (
     ("import gcs_planner.cli", "import gcs_planner.cli"),
     ("import gcs_planner.service", "import gcs_planner.service"),
     ("python -m gcs_planner --help", "import sys; sys.argv = ['gcs-planner', '--help']\n"
                                      "import runpy; runpy.run_module('gcs_planner')"),
+    ("upload, download, clear (their modules)",
+     "import gcs_planner.cli.link, gcs_planner.vehicle_ops, gcs_planner.link, "
+     "gcs_planner.mission.files"),
 )
 
 
@@ -60,6 +68,13 @@ def main() -> None:
     table.add_column("seconds", justify="right")
     for name, argv in COMMANDS:
         table.add_row(name, f"{median_s(argv, args.runs):.3f}")
+    with tempfile.TemporaryDirectory() as folder:
+        mission = Path(folder) / "one.waypoints"
+        mission.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t46.06\t-29.94\t100\t1\n"
+                           "1\t0\t3\t16\t0\t0\t0\t0\t46.07\t-29.94\t50\t1\n")
+        name, argv = SILENT_UPLOAD
+        upload = [SCRIPT, *(a.format(file=mission) for a in argv)]
+        table.add_row(name, f"{median_s(upload, args.runs):.3f}")
     probes = Table(title="numba imported?")
     probes.add_column("probe")
     probes.add_column("numba")

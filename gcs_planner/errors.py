@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 __all__ = ["GcsPlannerError", "InputError", "OperationError", "Interrupted"]
 
 
@@ -20,7 +22,7 @@ class InputError(GcsPlannerError):
         self,
         message: str,
         *,
-        path: str | None = None,
+        path: str | os.PathLike[str] | None = None,
         line: int | None = None,
         field: str | None = None,
     ) -> None:

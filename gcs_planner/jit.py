@@ -37,8 +37,9 @@ class _Kernel:
                 if isinstance(called, _Kernel):
                     called.dispatcher()
             self._dispatcher = _njit(self.py_func, self.inline)
-            if self.py_func.__globals__.get(self.__name__) is self:
-                self.py_func.__globals__[self.__name__] = self._dispatcher
+            module = self.py_func.__globals__
+            for name in [n for n, value in module.items() if value is self]:
+                module[name] = self._dispatcher  # whatever name the module keeps it under
         return self._dispatcher
 
     def __call__(self, *args: Any) -> Any:

@@ -45,9 +45,10 @@ from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Terrain, datum_warning
 from gcs_planner.terrain.io import load_dem
 from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
+from gcs_planner.vehicle_ops import Connection, open_vehicle, upload
 
 if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is involved
-    from gcs_planner.link import FlightLog, UploadReport, VehicleLink
+    from gcs_planner.link import FlightLog, UploadReport, Vehicle, VehicleLink
 
 __all__ = ["PlanResult", "PlannerService", "simulated_vehicle", "estimate", "route_request",
            "load_terrain"]
@@ -148,17 +149,18 @@ class PlannerService:
                 save_mission(result.mission, temp, terrain=result.terrain)
         return dataclasses.replace(result, files=result.files + files)
 
-    def upload(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
-               firmware: Firmware | None = None) -> PlanResult:
+    def upload(self, result: PlanResult, connection: Connection | str, *,
+               timeout_s: float = 10.0, firmware: Firmware | None = None) -> PlanResult:
         """Upload and verify the mission; raises OperationError unless verified.
 
-        ``firmware`` is the vehicle's profile whatever its HEARTBEAT says (a warning says so).
+        ``connection`` is a ``Connection`` (baud, heartbeat and transfer timeouts, firmware
+        override) or a mavutil string with ``timeout_s`` and ``firmware`` for the rest.
         """
-        with self._uploaded(result, connection, timeout_s, "upload", firmware) as (
-                _, _, report, result):
-            return dataclasses.replace(result, upload=report)
+        with self._uploaded(result, _connection(connection, timeout_s, firmware),
+                            "upload") as (_, _, result):
+            return result
 
-    def fly(self, result: PlanResult, connection: str, *, timeout_s: float = 10.0,
+    def fly(self, result: PlanResult, connection: Connection | str, *, timeout_s: float = 10.0,
             flight_timeout_s: float | None = None, firmware: Firmware | None = None,
             force: bool = False) -> PlanResult:
         """Upload, verify, start the mission as the vehicle's firmware needs and follow it
@@ -171,40 +173,41 @@ class PlannerService:
         from gcs_planner.link import for_vehicle
         from gcs_planner.link.fly import fly_mission
 
-        with self._uploaded(result, connection, timeout_s, "fly", firmware,
+        with self._uploaded(result, _connection(connection, timeout_s, firmware), "fly",
                             before_upload=lambda link, r: _at_start(link, r, force)) as (
-                link, vehicle, report, result):
+                link, vehicle, result):
             limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
             log = fly_mission(link, for_vehicle(result.mission, vehicle), timeout_s=limit,
                               progress=self.progress, terrain=result.terrain)
-        return dataclasses.replace(result, upload=report, flight=log)
+        return dataclasses.replace(result, flight=log)
 
     @contextmanager
-    def _uploaded(self, result: PlanResult, connection: str, timeout_s: float,
-                  action: str, firmware: Firmware | None, *,
+    def _uploaded(self, result: PlanResult, connection: Connection, action: str, *,
                   before_upload: Callable[[VehicleLink, PlanResult], PlanResult] | None = None
-                  ) -> Iterator[tuple]:
-        """An open link to the vehicle that now holds the verified mission (safe plans only);
-        yields the link, vehicle, upload report and the result with the vehicle's note.
-        ``before_upload`` may refuse the vehicle (raise) or add warnings before anything is
-        sent."""
-        from gcs_planner.link import Timeouts, VehicleLink, upload_mission
-        from gcs_planner.link.backup import backup_saver
-
+                  ) -> Iterator[tuple[VehicleLink, Vehicle, PlanResult]]:
+        """An open link to the vehicle that now holds the verified mission (safe plans only),
+        through the one connection path (``vehicle_ops``); yields the link, the vehicle and
+        the result with the upload, the backup and the vehicle's note. ``before_upload`` may
+        refuse the vehicle (raise) or add warnings before anything is sent."""
         _require_safe(result, action)
-        with VehicleLink.open(connection) as link:
-            vehicle = link.wait_vehicle(timeout_s, firmware=firmware)
+        with open_vehicle(connection) as link:
+            vehicle = link.require_vehicle()
             if vehicle.note:
                 result = _warned(result, vehicle.note)
             if before_upload is not None:
                 result = before_upload(link, result)
-            saved: list[Path] = []
-            report = upload_mission(
-                link, result.mission, verify=True, timeouts=Timeouts(base_s=timeout_s),
-                progress=self.progress, on_backup=backup_saver(
-                    self.backup_path, vehicle.peer.system, lambda path, _: saved.append(path)))
-            yield link, vehicle, report, dataclasses.replace(
-                result, backup=saved[0] if saved else None)
+            done = upload(link, result.mission, connection.timeouts(), verify=True,
+                          backup_path=self.backup_path, progress=self.progress)
+            yield link, vehicle, dataclasses.replace(result, upload=done.report,
+                                                     backup=done.backup)
+
+
+def _connection(connection: Connection | str, timeout_s: float,
+                firmware: Firmware | None) -> Connection:
+    if isinstance(connection, Connection):
+        return connection
+    return Connection(connection, heartbeat_s=timeout_s, transfer_s=timeout_s,
+                      firmware=firmware)
 
 
 def _warned(result: PlanResult, warning: str) -> PlanResult:

@@ -31,12 +31,10 @@ def _connect_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--connect", required=True, metavar="CONN",
                         help="mavutil connection: udpin:HOST:PORT, udpout:HOST:PORT, "
                              "tcp:HOST:PORT, tcpin:HOST:PORT or a serial device")
-    parser.add_argument("--baud", type=int_at_least(1), default=57600, help="serial baud")
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle's heartbeat and the base of "
                              "each transfer's deadline (default 10)")
-    parser.add_argument("--heartbeat-timeout", type=SECONDS, metavar="S",
-                        help="seconds to wait for the heartbeat (default --timeout)")
+    connection_args(parser)
     parser.add_argument("--firmware", choices=FIRMWARE_CHOICES,
                         help="mission profile to use whatever the HEARTBEAT says (warned)")
     parser.add_argument("--json", action="store_true",
@@ -68,10 +66,18 @@ def register(subparsers: Any) -> None:
     clear.set_defaults(func=run_clear)
 
 
-def connection(args: argparse.Namespace) -> Connection:
-    """The ``Connection`` of ``--connect``, ``--baud``, the timeouts and ``--firmware``."""
+def connection_args(parser: argparse.ArgumentParser) -> None:
+    """``--baud`` and ``--heartbeat-timeout``, for every command that reaches a vehicle."""
+    parser.add_argument("--baud", type=int_at_least(1), default=57600, help="serial baud")
+    parser.add_argument("--heartbeat-timeout", type=SECONDS, metavar="S",
+                        help="seconds to wait for the heartbeat (default --timeout)")
+
+
+def connection(args: argparse.Namespace, url: str | None = None) -> Connection:
+    """The ``Connection`` of ``url`` (default ``--connect``), ``--baud``, the timeouts and
+    ``--firmware``: the one way every command reaches a vehicle."""
     heartbeat = args.timeout if args.heartbeat_timeout is None else args.heartbeat_timeout
-    return Connection(args.connect, baud=args.baud, heartbeat_s=heartbeat,
+    return Connection(url or args.connect, baud=args.baud, heartbeat_s=heartbeat,
                       transfer_s=args.timeout,
                       firmware=None if args.firmware is None else Firmware.parse(args.firmware))
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 from rich.table import Table
 
 import gcs_planner
+from gcs_planner.cli.link import connection, connection_args
 from gcs_planner.cli.ui import (
     MAX_AGENTS,
     METRES,
@@ -22,7 +23,7 @@ from gcs_planner.cli.ui import (
 from gcs_planner.errors import InputError
 from gcs_planner.mission import AltitudeFrame, Finish, Firmware
 from gcs_planner.planning.budget import check_budget
-from gcs_planner.planning.options import Optimizer, option_names, parse_option
+from gcs_planner.planning.options import Optimizer, option_names
 from gcs_planner.request import MissionRequest, load_request
 
 if TYPE_CHECKING:  # the service (terrain readers, planner) is imported when a command runs
@@ -59,7 +60,9 @@ def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--finish", choices=option_names(Finish))
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
-                        help="seconds to wait for the vehicle (default 10)")
+                        help="seconds to wait for the vehicle's heartbeat and the base of "
+                             "each transfer's deadline (default 10)")
+    connection_args(parser)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -122,8 +125,7 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
         result = _plan(service, request, ui, as_json=args.json, outputs=outputs)
         if args.upload:
             said = len(result.warnings)
-            result = service.upload(result, args.upload, timeout_s=args.timeout,
-                                    firmware=_vehicle_firmware(args))
+            result = service.upload(result, connection(args, args.upload))
             _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json)
     return 0
@@ -137,8 +139,7 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json)
         said = len(result.warnings)
-        result = service.fly(result, args.connect, timeout_s=args.timeout,
-                             firmware=_vehicle_firmware(args), force=args.force)
+        result = service.fly(result, connection(args), force=args.force)
         _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json)
     return 0
@@ -147,11 +148,6 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
 def _warn_new(ui: Ui, result: PlanResult, said: int) -> None:
     for warning in result.warnings[said:]:
         ui.warn(warning)
-
-
-def _vehicle_firmware(args: argparse.Namespace) -> Firmware | None:
-    """``--firmware`` also names the vehicle's profile (the request's own firmware does not)."""
-    return None if args.firmware is None else parse_option(Firmware, args.firmware)
 
 
 def demo_request_path() -> Path:

@@ -339,8 +339,8 @@ class _Transaction:
         left: VehicleMission = "unchanged"
         if self.changed:
             left = self._restore(restore)
-        return TransferError(reason, stage=first.stage, seq=first.seq, result=first.result,
-                             field=first.field, vehicle_mission=left)
+        return TransferError(reason, stage=first.stage or "upload", seq=first.seq,
+                             result=first.result, field=first.field, vehicle_mission=left)
 
     def _restore(self, restore: Restore) -> VehicleMission:
         """Put the backup back (or clear) and verify it by read-back; what the vehicle holds."""

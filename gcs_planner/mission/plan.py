@@ -150,7 +150,8 @@ def _home(doc: _Doc, mission: dict[str, Any]) -> Home:
             values.append(check())
         except ItemValueError as err:
             raise doc.fail(f"{jpath}[{k}]", str(err)) from None
-    return Home(*values)
+    lat_e7, lon_e7, alt = values
+    return Home(int(lat_e7), int(lon_e7), alt)
 
 
 _ITEM_FIELD = {"x": "params[4]", "y": "params[5]", "latitude": "params[4]",
@@ -177,7 +178,7 @@ def _item(doc: _Doc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionI
     if command == DO_JUMP:
         if p[0] not in jump_ids:
             raise doc.fail(f"{jpath}.params[0]", f"DO_JUMP target doJumpId {p[0]:g} not found")
-        p[0] = float(jump_ids[p[0]])
+        p[0] = float(jump_ids[int(p[0])])
     try:
         if has_location(command, frame):
             x, y, z = lat_to_e7(p[4]), lon_to_e7(p[5]), p[6]
@@ -186,7 +187,7 @@ def _item(doc: _Doc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionI
                     for name, v in (("x", p[4]), ("y", p[5])))
             z = 0.0 if math.isnan(p[6]) else p[6]
         return MissionItem(index, frame, command, 0, auto,
-                           *sanitize_params(command, tuple(p[:4])), x, y, z)
+                           *sanitize_params(command, (p[0], p[1], p[2], p[3])), x, y, z)
     except ItemValueError as err:
         field = _ITEM_FIELD.get(err.field, err.field)
         raise doc.fail(f"{jpath}.{field}", str(err)) from None

@@ -8,6 +8,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import Any
 
 import numpy as np
 
@@ -56,9 +57,10 @@ def wire_altitude(z: float) -> float:
     cm = math.ceil(z * 100.0)
     if (cm - 1) / 100.0 >= z - abs(float(np.spacing(f))):
         cm -= 1
-    if ardupilot_centimetres(f) < cm:  # up to the centimetre itself at once, then a step or two
+    # up to the centimetre itself at once, then a step or two
+    if ardupilot_centimetres(float(f)) < cm:
         f = max(f, np.float32(cm / 100.0))
-    while ardupilot_centimetres(f) < cm:
+    while ardupilot_centimetres(float(f)) < cm:
         f = np.nextafter(f, np.float32(np.inf))
     return float(f)
 
@@ -68,7 +70,7 @@ def stored_altitude(z: float, firmware: Firmware) -> float:
     ArduPilot whole centimetres, PX4 and generic vehicles the float32 itself."""
     f = np.float32(wire_altitude(z))
     if Firmware(firmware) is Firmware.ARDUPILOT:
-        return float(np.float32(ardupilot_centimetres(f) / 100.0))
+        return float(np.float32(ardupilot_centimetres(float(f)) / 100.0))
     return float(f)
 
 
@@ -187,7 +189,7 @@ PROFILES: dict[Firmware, FirmwareProfile] = {
 
 
 def _shift_jump(item: MissionItem, seq: int, offset: int) -> MissionItem:
-    changes: dict[str, float | int] = {"seq": seq}
+    changes: dict[str, Any] = {"seq": seq}
     if item.command == DO_JUMP:
         changes["param1"] = item.param1 + offset
     return dataclasses.replace(item, **changes)

@@ -124,8 +124,8 @@ def build_corridor(terrain: Terrain, frame: RouteFrame, *, width_m: float,
     nx = int(math.ceil((frame.length_m + 2 * step) / step)) + 1
     ny = max(2, int(math.ceil(width_m / step)) + 1)
     dy = width_m / (ny - 1)
-    xs = -step + step * np.arange(nx)
-    ys = -0.5 * width_m + dy * np.arange(ny)
+    xs: FloatArray = -step + step * np.arange(nx, dtype=np.float64)
+    ys: FloatArray = -0.5 * width_m + dy * np.arange(ny, dtype=np.float64)
     z = _heights(terrain, frame, xs, ys)
     void = np.isnan(z)
     if void.all():

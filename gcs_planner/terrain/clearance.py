@@ -37,7 +37,7 @@ being below the clearance there is the point of taking off and landing."""
 
 
 def _frozen(a: ArrayLike, dtype: type) -> NDArray:
-    out = np.array(a, dtype=dtype)
+    out: NDArray = np.array(a, dtype=dtype)
     out.setflags(write=False)
     return out
 

@@ -139,7 +139,7 @@ class Dem:
     @property
     def shape(self) -> tuple[int, int]:
         """(rows north to south, columns west to east)."""
-        return self.heights.shape  # type: ignore[return-value]
+        return self.heights.shape
 
     @property
     def bounds(self) -> Bounds:

@@ -42,7 +42,7 @@ class HeightGrid:
     @property
     def shape(self) -> tuple[int, int]:
         """(rows along y, columns along x)."""
-        return self.z.shape  # type: ignore[return-value]
+        return self.z.shape
 
     @property
     def x1(self) -> float:

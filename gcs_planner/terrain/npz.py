@@ -42,11 +42,8 @@ def read_npz(path: str | os.PathLike[str]) -> Dem:
         raise InputError(f"not a readable .npz file: {err}", path=p) from None
     labels.setdefault("source", str(p))
     try:
-        return Dem(
-            arrays["heights"].astype(np.float64),
-            **{k: float(arrays[k]) for k in NPZ_KEYS[1:]},
-            **labels,
-        )
+        lat0, lon0, dlat, dlon = (float(arrays[k]) for k in NPZ_KEYS[1:])
+        return Dem(arrays["heights"].astype(np.float64), lat0, lon0, dlat, dlon, **labels)
     except (TypeError, ValueError) as err:
         raise InputError(f"invalid .npz DEM: {err}", path=p) from None
 

@@ -137,7 +137,8 @@ def paper_dem(env: PaperEnvironment) -> Dem:
     """The environment's grid as a DEM at ``PAPER_ORIGIN`` (rows flipped to north first)."""
     grid = env.terrain
     per_north, per_east = _degrees_per_metre()
-    lat_top, lon_left, _ = local_to_geodetic(grid.x0, grid.y1, 0.0)
+    lat_top, lon_left, _ = local_to_geodetic(np.array(grid.x0), np.array(grid.y1),
+                                             np.array(0.0))
     return Dem(grid.z[::-1], float(lat_top), float(lon_left), grid.dy * per_north,
                grid.dx * per_east, source=f"paper {env.name} environment (synthetic)",
                resolution=f"{grid.dx:g} m", vertical_datum="synthetic (metres AMSL)")

@@ -6,6 +6,7 @@ import dataclasses
 import logging
 import math
 from enum import Enum
+from typing import Any
 
 from gcs_planner.link.mav import (
     FIELD_RESULTS,
@@ -186,7 +187,7 @@ class MissionServer:
         if self.profile.atomic:
             return dataclasses.replace(item, current=0)
         # ArduPilot: altitude as int32 cm (truncated), autocontinue not kept, NaN yaw as 0.
-        params = {f"param{i}": 0.0 if math.isnan(p) else p
+        params: dict[str, Any] = {f"param{i}": 0.0 if math.isnan(p) else p
                   for i, p in enumerate(item.params, start=1)}
         z = ardupilot_centimetres(item.z) / 100 if item.positional else item.z
         return dataclasses.replace(item, current=0, autocontinue=1, z=z,

@@ -73,7 +73,7 @@ PX4_RTL, PX4_LAND = px4_custom_mode(Px4Main.AUTO, Px4Auto.RTL), px4_custom_mode(
                                                                               Px4Auto.LAND)
 _PX4_NO_POSITION_NEEDED = frozenset({px4_custom_mode(Px4Main.MANUAL),
                                      px4_custom_mode(Px4Main.ALTCTL)})
-_PX4_FLAGS = {  # HEARTBEAT base_mode flags per main mode, as PX4 sets them
+_PX4_FLAGS: dict[int, int] = {  # HEARTBEAT base_mode flags per main mode, as PX4 sets them
     Px4Main.MANUAL: mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
     Px4Main.ALTCTL: (mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
                      | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED),
