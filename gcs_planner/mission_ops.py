@@ -26,6 +26,7 @@ from gcs_planner.mission.track import (
     flight_track,
     item_alt_amsl,
     mission_clearance,
+    terrain_frame_note,
     track_array,
 )
 from gcs_planner.terrain.dem import Terrain, datum_warning
@@ -144,8 +145,11 @@ def load_terrain(path: Path | None) -> Terrain | None:
 
 
 def _warnings(mission: Mission, terrain: Terrain | None = None) -> tuple[str, ...]:
+    """The firmware's and the DEM's warnings; with a DEM, what a terrain-frame check assumes
+    of the vehicle's terrain (a file's check never served it)."""
     datum = datum_warning(terrain)  # type: ignore[arg-type]
-    return (*mission_warnings(mission), *([datum] if datum else []))
+    note = terrain_frame_note(mission, served=False) if terrain is not None else None
+    return (*mission_warnings(mission), *([datum] if datum else []), *([note] if note else []))
 
 
 def _item_view(item: MissionItem, mission: Mission, terrain: Terrain | None,

@@ -156,9 +156,11 @@ class PlannerService:
         ``connection`` is a ``Connection`` (baud, heartbeat and transfer timeouts, firmware
         override) or a mavutil string with ``timeout_s`` and ``firmware`` for the rest.
         """
+        notes: list[str] = []
         with self._uploaded(result, _connection(connection, timeout_s, firmware),
-                            "upload") as (_, _, result):
-            return result
+                            "upload", notes=notes) as (_, _, result):
+            pass
+        return _warned(result, *notes)
 
     def fly(self, result: PlanResult, connection: Connection | str, *, timeout_s: float = 10.0,
             flight_timeout_s: float | None = None, firmware: Firmware | None = None,
@@ -173,24 +175,31 @@ class PlannerService:
         from gcs_planner.link import for_vehicle
         from gcs_planner.link.fly import fly_mission
 
+        notes: list[str] = []
         with self._uploaded(result, _connection(connection, timeout_s, firmware), "fly",
-                            before_upload=lambda link, r: _at_start(link, r, force)) as (
-                link, vehicle, result):
+                            before_upload=lambda link, r: _at_start(link, r, force),
+                            notes=notes) as (link, vehicle, result):
             limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
             log = fly_mission(link, for_vehicle(result.mission, vehicle), timeout_s=limit,
                               progress=self.progress, terrain=result.terrain)
-        return dataclasses.replace(result, flight=log)
+        return _warned(dataclasses.replace(result, flight=log), *notes)
 
     @contextmanager
     def _uploaded(self, result: PlanResult, connection: Connection, action: str, *,
-                  before_upload: Callable[[VehicleLink, PlanResult], PlanResult] | None = None
+                  before_upload: Callable[[VehicleLink, PlanResult], PlanResult] | None = None,
+                  notes: list[str] | None = None
                   ) -> Iterator[tuple[VehicleLink, Vehicle, PlanResult]]:
         """An open link to the vehicle that now holds the verified mission (safe plans only),
         through the one connection path (``vehicle_ops``); yields the link, the vehicle and
         the result with the upload, the backup and the vehicle's note. ``before_upload`` may
-        refuse the vehicle (raise) or add warnings before anything is sent."""
+        refuse the vehicle (raise) or add warnings before anything is sent.
+
+        The plan's DEM is served to the vehicle's terrain requests while the link is open
+        (the terrain the mission was checked on is then the vehicle's); what could not be
+        served is appended to ``notes`` (from the server's thread, so read it after)."""
         _require_safe(result, action)
-        with open_vehicle(connection) as link:
+        with open_vehicle(connection, terrain=result.terrain,
+                          warn=None if notes is None else notes.append) as link:
             vehicle = link.require_vehicle()
             if vehicle.note:
                 result = _warned(result, vehicle.note)
@@ -210,8 +219,10 @@ def _connection(connection: Connection | str, timeout_s: float,
                       firmware=firmware)
 
 
-def _warned(result: PlanResult, warning: str) -> PlanResult:
-    return dataclasses.replace(result, warnings=(*result.warnings, warning))
+def _warned(result: PlanResult, *warnings: str) -> PlanResult:
+    if not warnings:
+        return result
+    return dataclasses.replace(result, warnings=(*result.warnings, *warnings))
 
 
 def _at_start(link: VehicleLink, result: PlanResult, force: bool) -> PlanResult:

@@ -3,9 +3,10 @@ mission file, download to a file, or clear.
 
 Every operation opens the link through ``open_vehicle`` with one ``Connection`` (where, baud,
 heartbeat wait, transfer deadline, firmware override), so ``upload``, ``download``, ``clear``,
-``plan --upload`` and ``fly`` reach a vehicle the same way. Files are checked before the link
-opens: nothing is sent for a mission that cannot be read, or fetched that cannot be written.
-pymavlink is imported only when a link opens.
+``plan --upload`` and ``fly`` reach a vehicle the same way; given a DEM (``terrain=``) it
+serves the vehicle's TERRAIN_REQUESTs from it for as long as the link is open. Files are
+checked before the link opens: nothing is sent for a mission that cannot be read, or fetched
+that cannot be written. pymavlink is imported only when a link opens.
 """
 
 from __future__ import annotations
@@ -26,9 +27,11 @@ from gcs_planner.progress import ProgressFn
 if TYPE_CHECKING:
     from gcs_planner.link import Restore, Timeouts, UploadReport, Vehicle, VehicleLink
     from gcs_planner.link.sim import SimConfig
+    from gcs_planner.link.terrain_server import TerrainServing, TerrainStats
+    from gcs_planner.terrain.dem import HeightSource
 
 __all__ = ["Connection", "Uploaded", "Downloaded", "open_vehicle", "upload", "upload_file",
-           "download", "clear", "home_row", "sim_config"]
+           "download", "clear", "home_row", "sim_config", "serve_terrain"]
 
 OUT_SUFFIXES = (".waypoints", ".txt", ".mission", ".plan")
 BACKUP_SUFFIXES = (".waypoints", ".txt")
@@ -86,21 +89,35 @@ def home_row(mission: Mission) -> bool:
 
 
 @contextmanager
-def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None
+def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None,
+                 terrain: HeightSource | None = None, warn: Callable[[str], None] | None = None,
+                 on_terrain: Callable[[TerrainServing], None] | None = None
                  ) -> Iterator[VehicleLink]:
     """An open link whose vehicle has answered (``link.require_vehicle()``); closed on exit.
 
     ``on_vehicle`` sees the vehicle (its firmware, and a ``note`` to warn with) before
-    anything is sent. Raises InputError for a connection that cannot open, OperationError
-    when no vehicle answers within ``heartbeat_s``.
+    anything is sent. With ``terrain``, a terrain server (``serve_terrain``) answers the
+    vehicle's TERRAIN_REQUESTs from it in the background until the link closes: ArduPilot
+    asks as soon as it has a position, and flies terrain-frame items (and, in SITL, its
+    ground) over what it was given. ``warn`` hears once of blocks it asked for that the DEM
+    cannot give; ``on_terrain`` gets the running server (its ``stats()``). Raises InputError
+    for a connection that cannot open, OperationError when no vehicle answers within
+    ``heartbeat_s``.
     """
     from gcs_planner.link import VehicleLink
+    from gcs_planner.link.terrain_server import serve_terrain
 
     with VehicleLink.open(connection.url, baud=connection.baud) as link:
         vehicle = link.wait_vehicle(connection.heartbeat_s, firmware=connection.firmware)
         if on_vehicle is not None:
             on_vehicle(vehicle)
-        yield link
+        if terrain is None:
+            yield link
+            return
+        with serve_terrain(link, terrain, warn=warn) as serving:
+            if on_terrain is not None:
+                on_terrain(serving)
+            yield link
 
 
 def upload(link: VehicleLink, mission: Mission, timeouts: Timeouts, *, verify: bool = True,
@@ -130,12 +147,14 @@ def upload_file(path: Path, connection: Connection, *, verify: bool = True, retr
                 restore: Restore = "backup", backup_path: Path | None = None,
                 progress: ProgressFn | None = None, warn: Callable[[str], None] | None = None,
                 on_vehicle: VehicleFn | None = None,
-                on_backup: Callable[[Path, Mission], None] | None = None) -> Uploaded:
+                on_backup: Callable[[Path, Mission], None] | None = None,
+                terrain: HeightSource | None = None) -> Uploaded:
     """Upload the mission file ``path`` as one transaction (``upload_mission``).
 
     The file and ``backup_path`` are checked, and the mission's warnings handed to ``warn``,
-    before the link opens. Raises InputError (nothing was sent), TransferError or Interrupted
-    (saying what the vehicle holds).
+    before the link opens. With ``terrain`` the vehicle's terrain requests are served from it
+    meanwhile (``open_vehicle``). Raises InputError (nothing was sent), TransferError or
+    Interrupted (saying what the vehicle holds).
     """
     mission = load_mission(path)
     if backup_path is not None:
@@ -146,7 +165,7 @@ def upload_file(path: Path, connection: Connection, *, verify: bool = True, retr
     for warning in mission_warnings(mission):
         if warn is not None:
             warn(warning)
-    with open_vehicle(connection, on_vehicle=on_vehicle) as link:
+    with open_vehicle(connection, on_vehicle=on_vehicle, terrain=terrain, warn=warn) as link:
         return upload(link, mission, connection.timeouts(), verify=verify, retries=retries,
                       restore=restore, backup_path=backup_path, progress=progress,
                       on_backup=on_backup)
@@ -178,6 +197,47 @@ def clear(connection: Connection, *, on_vehicle: VehicleFn | None = None) -> Fir
     with open_vehicle(connection, on_vehicle=on_vehicle) as link:
         clear_mission(link, timeouts=connection.timeouts())
         return link.require_vehicle().firmware
+
+
+def serve_terrain(connection: Connection, dem: Path | None = None, *,
+                  duration_s: float | None = None, on_vehicle: VehicleFn | None = None,
+                  warn: Callable[[str], None] | None = None,
+                  progress: ProgressFn | None = None) -> TerrainStats:
+    """Serve ``dem`` (default: the embedded default tile) to the vehicle's terrain requests
+    until ``duration_s`` passes or Ctrl-C, which is this command's normal end; returns what
+    was served. For a vehicle flown from another ground station (QGroundControl serves no
+    terrain): connect to a second port of the vehicle or of a router beside it.
+
+    ``progress`` hears the counts every half second (stage ``terrain``: blocks sent of the
+    blocks asked for, the vehicle's last TERRAIN_REPORT in ``info``).
+    """
+    import threading
+
+    from gcs_planner.mission_ops import load_terrain
+    from gcs_planner.progress import ProgressEvent, report
+    from gcs_planner.terrain.default_tile import default_dem
+
+    try:
+        terrain = load_terrain(dem)
+    except InputError as err:  # names the file; say which option gave it
+        raise InputError(err.message, path=err.path, line=err.line, field="dem") from None
+    running: list[TerrainServing] = []
+    with open_vehicle(connection, on_vehicle=on_vehicle, warn=warn, on_terrain=running.append,
+                      terrain=default_dem() if terrain is None else terrain) as link:
+        end = None if duration_s is None else link.clock() + duration_s
+        pause = threading.Event()
+        try:
+            while end is None or link.clock() < end:
+                link.check_alive()
+                s = running[0].stats()
+                vehicle = ("no TERRAIN_REPORT yet" if s.pending is None
+                           else f"vehicle: {s.pending} pending, {s.loaded} loaded")
+                report(progress, ProgressEvent("terrain", s.sent, s.sent + s.queued,
+                                               info=vehicle))
+                pause.wait(0.5)
+        except KeyboardInterrupt:
+            pass
+        return running[0].stats()
 
 
 def sim_config(profile: str, *, home: tuple[float, float, float | None] | None = None,

@@ -27,6 +27,7 @@ import random
 import socket
 import subprocess
 import tempfile
+import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -40,10 +41,10 @@ try:
 except ImportError:  # pragma: no cover - not POSIX: no lock files, the port check remains
     fcntl = None  # type: ignore[assignment]
 
-from gcs_planner.link.mav import mavlink
+from gcs_planner.link.mav import mavlink, mavutil
 
 __all__ = ["SITL_DIR", "SITL_BINARY", "SITL_DEFAULTS", "DEFAULT_HOME", "Sitl", "arducopter",
-           "sitl"]
+           "sitl", "Recorder", "recording", "TRACKING_TOLERANCE_M"]
 
 SITL_DIR = SHARED / "sitl"
 SITL_BINARY = SITL_DIR / "arducopter"
@@ -51,6 +52,10 @@ SITL_DEFAULTS = SITL_DIR / "copter.parm"
 
 DEFAULT_HOME = (46.06, -29.94, 1417.0, 0.0)
 """lat, lon, ground altitude AMSL (m), heading (deg): as in ``../shared/sitl/README.md``."""
+
+TRACKING_TOLERANCE_M = 5.0
+"""How far below a commanded altitude ArduCopter SITL flies while climbing and turning: a
+flown track must keep the requested clearance less this above our DEM."""
 
 MAX_INSTANCE = 90  # TCP 5760..6663: clear of the ephemeral range and of common services
 PORT_TIMEOUT_S = 10.0
@@ -257,3 +262,58 @@ def sitl() -> Iterator[Sitl]:
     """A fresh, initialised ArduCopter SITL at ``DEFAULT_HOME``, speedup 10."""
     with arducopter() as running:
         yield running
+
+
+class Recorder(threading.Thread):
+    """GLOBAL_POSITION_INT and MISSION_ITEM_REACHED from a second connection to the vehicle
+    (its SERIAL1, ``Sitl.monitor``): an account of the flight independent of the link under
+    test. ``events`` holds ("pos", (lat, lon, alt AMSL)) and ("reached", seq) in order."""
+
+    def __init__(self, connection: str) -> None:
+        super().__init__(daemon=True)
+        self.conn = mavutil.mavlink_connection(connection, source_system=245)
+        self.stop = threading.Event()
+        self.events: list[tuple[str, object]] = []
+
+    def run(self) -> None:
+        asked = False
+        while not self.stop.is_set():
+            msg = self.conn.recv_match(blocking=True, timeout=0.2)
+            if msg is None:
+                continue
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and not asked:
+                self.conn.mav.request_data_stream_send(msg.get_srcSystem(),
+                                                       msg.get_srcComponent(),
+                                                       mavlink.MAV_DATA_STREAM_POSITION, 5, 1)
+                asked = True
+            elif kind == "GLOBAL_POSITION_INT":
+                self.events.append(("pos", (msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000)))
+            elif kind == "MISSION_ITEM_REACHED":
+                self.events.append(("reached", msg.seq))
+        self.conn.close()
+
+    def between(self, first_seq: int, last_seq: int) -> list[tuple[float, float, float]]:
+        """Positions after ``first_seq`` was reached and before ``last_seq`` was."""
+        track: list[tuple[float, float, float]] = []
+        flying = False
+        for kind, value in self.events:
+            if kind == "reached":
+                if value == last_seq:
+                    break
+                flying = flying or value == first_seq
+            elif flying:
+                track.append(value)  # type: ignore[arg-type]
+        return track
+
+
+@contextlib.contextmanager
+def recording(connection: str) -> Iterator[Recorder]:
+    """A started ``Recorder`` on ``connection``, stopped and closed on exit."""
+    recorder = Recorder(connection)
+    recorder.start()
+    try:
+        yield recorder
+    finally:
+        recorder.stop.set()
+        recorder.join(5.0)

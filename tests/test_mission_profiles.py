@@ -120,13 +120,14 @@ def test_identical_warnings_collapse_into_one_line_of_wire_seqs():
     warnings = mission_warnings(_with_frame(sample_mission(), 10))
     terrain = [w for w in warnings if "terrain frame" in w]
     assert len(terrain) == 1
-    assert terrain[0].startswith("items 1, 3-7: terrain frame; the vehicle follows")
+    assert terrain[0].startswith("items 1, 3-7: terrain frame: the vehicle flies above its own")
 
 
 def test_a_single_warning_names_the_item_by_wire_seq():
     one = mission_warnings(_with_frame(sample_mission(), 10, {2}))
-    assert one == ("item 3 NAV_WAYPOINT: terrain frame; the vehicle follows its own terrain "
-                   "data, which must be loaded and may differ from ours",)
+    assert one == ("item 3 NAV_WAYPOINT: terrain frame: the vehicle flies above its own terrain "
+                   "database, not our DEM; upload and fly serve it our DEM, and fly starts only "
+                   "once it is loaded",)
     px4 = mission_warnings(_with_frame(sample_mission(Firmware.PX4), 10, {2}))
     assert px4 == ("item 2 NAV_WAYPOINT: frame 10 is not accepted by PX4 for a position",)
 

@@ -1,17 +1,25 @@
-"""``gcs-planner terrain``: look inside DEM files (``info``) and query a height (``height``)."""
+"""``gcs-planner terrain``: look inside DEM files (``info``), query a height (``height``) and
+serve a DEM to a vehicle over MAVLink (``serve``)."""
 
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from rich.table import Table
 
-from gcs_planner import terrain_ops
-from gcs_planner.cli.ui import Ui, float_in
+from gcs_planner import terrain_ops, vehicle_ops
+from gcs_planner.cli.link import connection, connection_args
+from gcs_planner.cli.ui import SECONDS, Ui, float_in, stage_progress
 from gcs_planner.terrain_ops import dem_summary, height_answer
 
-__all__ = ["register", "dem_summary", "info_table", "tiles_table", "height_answer"]
+if TYPE_CHECKING:
+    from gcs_planner.link import Vehicle
+    from gcs_planner.link.terrain_server import TerrainStats
+
+__all__ = ["register", "dem_summary", "info_table", "tiles_table", "height_answer",
+           "served_line"]
 
 LATITUDE = float_in(-90.0, 90.0, what="a latitude in degrees")
 LONGITUDE = float_in(-180.0, 180.0, what="a longitude in degrees")
@@ -90,9 +98,37 @@ def _height(args: argparse.Namespace, ui: Ui) -> int:
     return EXIT_OK if answer["status"] == "ok" else EXIT_NO_HEIGHT
 
 
+def served_line(stats: TerrainStats) -> str:
+    """What ``terrain serve`` did, in one line."""
+    vehicle = ("the vehicle sent no TERRAIN_REPORT" if stats.pending is None
+               else f"the vehicle last reported {stats.pending} pending, {stats.loaded} loaded")
+    missing = f", {stats.unavailable} not available in the DEM" if stats.unavailable else ""
+    return (f"served {stats.blocks} terrain blocks ({stats.sent} TERRAIN_DATA for "
+            f"{stats.requests} TERRAIN_REQUEST{missing}); {vehicle}")
+
+
+def _serve(args: argparse.Namespace, ui: Ui) -> int:
+    def connected(vehicle: Vehicle) -> None:
+        if not ui.quiet:
+            ui.err.print(f"vehicle {vehicle.peer}: serving terrain until Ctrl-C")
+
+    with stage_progress(ui) as progress:
+        stats = vehicle_ops.serve_terrain(connection(args), args.dem, duration_s=args.duration,
+                                          on_vehicle=connected, warn=ui.warn,
+                                          progress=progress)
+    if args.json:
+        ui.print_json({"command": "terrain serve", "requests": stats.requests,
+                       "sent": stats.sent, "blocks": stats.blocks,
+                       "unavailable": stats.unavailable, "pending": stats.pending,
+                       "loaded": stats.loaded})
+    else:
+        ui.out.print(served_line(stats))
+    return EXIT_OK
+
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Install ``terrain info`` and ``terrain height``."""
+    """Install ``terrain info``, ``terrain height`` and ``terrain serve``."""
     group = subparsers.add_parser("terrain", help="inspect DEM tiles and query heights")
     commands = group.add_subparsers(dest="terrain_command", metavar="COMMAND", required=True)
     info = commands.add_parser("info", help="bounds, size, spacing, heights, voids, datum")
@@ -106,3 +142,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     height.add_argument("lon", type=LONGITUDE, help="longitude, degrees (west negative)")
     height.add_argument("--json", action="store_true", help="print JSON")
     height.set_defaults(func=_height)
+    serve = commands.add_parser(
+        "serve", help="answer a vehicle's TERRAIN_REQUESTs from a DEM until Ctrl-C")
+    serve.add_argument("--connect", required=True, metavar="CONN",
+                       help="mavutil connection to the vehicle (a second port beside the "
+                            "ground station that flies it, e.g. tcp:HOST:5762)")
+    serve.add_argument("--dem", type=Path, metavar="DEM",
+                       help="DEM file or folder of tiles (default: the embedded default tile)")
+    serve.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
+                       help="seconds to wait for the vehicle's heartbeat (default 10)")
+    serve.add_argument("--duration", type=SECONDS, metavar="S",
+                       help="stop after S seconds instead of at Ctrl-C")
+    connection_args(serve)
+    serve.add_argument("--json", action="store_true", help="print the counts as JSON")
+    serve.set_defaults(func=_serve, firmware=None)  # terrain is the same for every profile

@@ -303,8 +303,8 @@ def _seq_ranges(seqs: Sequence[int]) -> str:
 
 def _frame_problem(item: MissionItem, profile: FirmwareProfile) -> str | None:
     if item.frame == FRAME_TERRAIN and profile.firmware is Firmware.ARDUPILOT:
-        return ("terrain frame; the vehicle follows its own terrain data, which must be "
-                "loaded and may differ from ours")
+        return ("terrain frame: the vehicle flies above its own terrain database, not our "
+                "DEM; upload and fly serve it our DEM, and fly starts only once it is loaded")
     if item.frame == FRAME_MISSION:
         return ("frame 2 (MISSION) on a position: ArduPilot reads the altitude as AMSL, "
                 "PX4 rejects it; use frame 0 or 3")

@@ -1,12 +1,16 @@
-"""Where a mission flies: AMSL positions of its flight items and the straight legs between them.
+"""Where a mission flies: AMSL positions of its flight items and the legs between them.
 
 The legs are the track's consecutive pairs plus, for every DO_JUMP, the leg it flies from the
-last position before it back to its target, so ``mission_clearance`` judges every straight
-line the vehicle can fly.
+last position before it back to its target, so ``mission_clearance`` judges every line the
+vehicle can fly. A leg to an item in frame 10 (MAV_FRAME_GLOBAL_TERRAIN_ALT) is not a
+straight line in AMSL: ArduPilot flies it at a height above its own terrain database that
+changes linearly along the leg (``terrain.terrain_follow``), and that flown profile is what
+``mission_clearance`` judges.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -31,9 +35,10 @@ from gcs_planner.terrain.dem import HeightSource, Terrain
 
 if TYPE_CHECKING:  # the exact check is compiled (numba): loaded only when a leg is checked
     from gcs_planner.terrain.clearance import PathClearance
+    from gcs_planner.terrain.terrain_follow import VehicleTerrain
 
 __all__ = ["TrackPoint", "TrackLeg", "item_alt_amsl", "flight_track", "flight_legs",
-           "track_array", "mission_clearance"]
+           "track_array", "mission_clearance", "follows_terrain", "terrain_frame_note"]
 
 # NAV_ROI (80) and NAV_PATHPLANNING (81) carry a location the vehicle does not fly to.
 _NOT_FLOWN = frozenset({80, 81})
@@ -44,7 +49,9 @@ class TrackPoint:
     """One vertex of the flight track: the item that put the vehicle there and where it is.
 
     ``seq`` is the neutral item index (``mission.items[seq]``); ``wire_seq`` is the number
-    the vehicle, files and every message use (ArduPilot: ``seq + 1``).
+    the vehicle, files and every message use (ArduPilot: ``seq + 1``). ``agl_m`` is the
+    height above the vehicle's terrain the item asks for (frame 10; NaN otherwise): the leg
+    to it follows terrain.
     """
 
     seq: int
@@ -53,6 +60,7 @@ class TrackPoint:
     lon_deg: float
     alt_amsl_m: float
     wire_seq: int
+    agl_m: float = math.nan
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,18 +113,20 @@ def flight_track(mission: Mission, terrain: HeightSource | None = None
     Starts at the first flight item (the climb above home is vertical). An item with lat/lon
     0/0 means "here" (ArduPilot), so takeoff climbs over home. LAND is approached at the
     previous altitude and its descent is not a leg; RTL flies home at the current altitude
-    (the vehicle's RTL_ALT may differ).
+    (the vehicle's RTL_ALT may differ). Frame-10 altitudes here are over ``terrain``;
+    ``mission_clearance`` puts them over the vehicle's terrain.
     """
     home = mission.home
     offset = PROFILES[mission.firmware].seq_offset
     here = (home.lat_deg, home.lon_deg) if home else None
-    alt = math.nan
+    alt = agl = math.nan
     points: list[TrackPoint] = []
     for item in mission.items:
         wire = item.seq + offset
         if item.command == NAV_RETURN_TO_LAUNCH and home is not None and points:
             points.append(TrackPoint(item.seq, item.command, home.lat_deg, home.lon_deg, alt,
                                      wire))
+            agl = math.nan
             continue
         if not _flown(item):
             continue
@@ -127,7 +137,8 @@ def flight_track(mission: Mission, terrain: HeightSource | None = None
         if item.command not in (NAV_LAND, NAV_VTOL_LAND) or not points:
             alt = item_alt_amsl(item, home, terrain, lat_deg=lat, lon_deg=lon,
                                 seq_offset=offset)
-        points.append(TrackPoint(item.seq, item.command, lat, lon, alt, wire))
+            agl = item.z if item.frame == FRAME_TERRAIN else math.nan
+        points.append(TrackPoint(item.seq, item.command, lat, lon, alt, wire, agl))
         here = (lat, lon)
     return tuple(points)
 
@@ -161,28 +172,98 @@ def flight_legs(mission: Mission, track: tuple[TrackPoint, ...]) -> tuple[TrackL
     return tuple(legs)
 
 
-def mission_clearance(mission: Mission, terrain: Terrain
+def follows_terrain(mission: Mission) -> bool:
+    """True if some flown item is in frame 10, so that the vehicle follows its own terrain."""
+    return any(_flown(item) and item.frame == FRAME_TERRAIN for item in mission.items)
+
+
+def terrain_frame_note(mission: Mission, *, served: bool) -> str | None:
+    """What the check of a frame-10 mission assumes about the vehicle's terrain (None: no
+    frame-10 item, or the vehicle's terrain is ours because we ``served`` it)."""
+    if served or not follows_terrain(mission):
+        return None
+    from gcs_planner.terrain.terrain_follow import DEFAULT_SPACING_M
+
+    return (f"terrain frame: checked as ArduPilot flies it over this DEM served at "
+            f"{DEFAULT_SPACING_M:g} m posts (TERRAIN_SPACING default, whole metres); if the "
+            "vehicle's terrain comes from elsewhere (another ground station, its SD card) or "
+            "another spacing, the check does not hold for it")
+
+
+def _vehicle_heights(track: tuple[TrackPoint, ...], home: Home | None,
+                     vehicle: VehicleTerrain) -> tuple[tuple[TrackPoint, ...], float]:
+    """The track at the heights the vehicle flies, and its home offset (metres).
+
+    A frame-10 point is at the vehicle's terrain there plus its ``agl_m``, plus the offset:
+    home AMSL minus the vehicle's terrain at home, since the vehicle holds its terrain
+    relative to home (``AP_Terrain::height_terrain_difference_home``); 0 without a home.
+    """
+    from gcs_planner.terrain.terrain_follow import vehicle_height
+
+    offset = 0.0
+    if home is not None:
+        offset = home.alt_amsl_m - float(vehicle_height(vehicle, home.lat_deg, home.lon_deg))
+        if not math.isfinite(offset):
+            raise InputError("terrain frame: the vehicle's terrain has no height at home, so "
+                             "it cannot follow terrain", field="terrain")
+    lat = np.array([p.lat_deg for p in track])
+    own = vehicle_height(vehicle, lat, np.array([p.lon_deg for p in track]))
+    flown: list[TrackPoint] = []
+    for i, p in enumerate(track):
+        if not math.isnan(p.agl_m):
+            p = dataclasses.replace(p, alt_amsl_m=float(own[i]) + offset + p.agl_m)
+        elif p.command == NAV_RETURN_TO_LAUNCH and flown:  # home at the height it starts
+            p = dataclasses.replace(p, alt_amsl_m=flown[-1].alt_amsl_m)
+        flown.append(p)
+    return tuple(flown), offset
+
+
+def mission_clearance(mission: Mission, terrain: Terrain, *,
+                      vehicle: VehicleTerrain | None = None
                       ) -> tuple[tuple[TrackLeg, ...], PathClearance | None]:
     """Every leg the mission flies (``flight_legs``) and its exact clearance above ``terrain``.
 
     Leg i of the clearance is ``legs[i]``; legs name their ends by item (``seq``) and wire seq
     (``wire_seq``). The takeoff and landing legs (``PathClearance.terminal``) are those at the
     ends of the track; a DO_JUMP leg never is one. The clearance is None when the track has
-    fewer than two points. Raises InputError for a track the check refuses (e.g. across the
+    fewer than two points.
+
+    A leg to a frame-10 item is flown as ArduPilot flies it (``terrain.terrain_follow``):
+    at the vehicle's terrain, ``vehicle`` (default: ``terrain`` served at
+    ``TERRAIN_SPACING`` 100 m), plus a height above it linear along the leg, from the
+    start's height above that terrain (its own ``agl_m``, or its AMSL altitude converted as
+    ``AC_WPNav::set_wp_destination`` converts the origin) to the end's; the clearance is
+    that profile's, exact, over ``terrain``. Frame-10 points in ``legs`` carry the flown
+    altitude. Raises InputError for a track the check refuses (e.g. across the
     antimeridian) or an unknown altitude.
     """
     from gcs_planner.terrain.clearance import segment_clearance, terminal_legs
+    from gcs_planner.terrain.terrain_follow import FollowedLegs, served_terrain, vehicle_height
 
     track = flight_track(mission, terrain)
     if len(track) < 2:
         return (), None
+    follow, offset = follows_terrain(mission), 0.0
+    if follow:
+        vehicle = vehicle if vehicle is not None else served_terrain(terrain)
+        track, offset = _vehicle_heights(track, mission.home, vehicle)
     points = track_array(track)
     legs = flight_legs(mission, track)
     index = {id(p): i for i, p in enumerate(track)}
     ends = np.array([(index[id(leg.start)], index[id(leg.end)]) for leg in legs])
+    followed = None
+    if follow and vehicle is not None:
+        own = vehicle_height(vehicle, points[:, 0], points[:, 1]) + offset
+        # the start of a leg to a frame-10 item, as high above the vehicle's terrain as it is
+        start = np.array([p.agl_m for p in track])
+        start = np.where(np.isnan(start), points[:, 2] - own, start)
+        end = np.array([p.agl_m for p in track])
+        agl = np.column_stack([start[ends[:, 0]], end[ends[:, 1]]])
+        agl[np.isnan(agl[:, 1])] = np.nan
+        followed = FollowedLegs(vehicle, agl, offset)
     try:
         terminal = np.append(terminal_legs(points), np.zeros(len(legs) - len(track) + 1, bool))
         return legs, segment_clearance(points[ends[:, 0]], points[ends[:, 1]], terrain,
-                                       terminal=terminal)
+                                       terminal=terminal, follow=followed)
     except ValueError as err:
         raise InputError(f"cannot check the mission's legs: {err}", field="track") from None

@@ -4,8 +4,10 @@ A leg runs linearly in (lat, lon, alt) with its fraction t. Cut at every post ro
 it crosses (and at tile edges and seams), each piece lies inside one DEM cell, where the
 bilinear ground is a quadratic of t; the clearance ``alt - ground`` then has its extremes at
 a piece's ends or its vertex, in closed form. So the lowest clearance of a leg is exact, not
-sampled: no crest can hide between samples. ``sample_legs`` remains for drawing and for
-independent (brute-force) checks; no sampler decides safety.
+sampled: no crest can hide between samples. A leg flown above the vehicle's own terrain
+(frame 10, ``terrain.terrain_follow``) is cut at the post lines of the vehicle's grid too,
+where its altitude is piecewise quadratic as well, and is as exact. ``sample_legs`` remains
+for drawing and for independent (brute-force) checks; no sampler decides safety.
 """
 
 from __future__ import annotations
@@ -21,6 +23,12 @@ from numpy.typing import ArrayLike, NDArray
 from gcs_planner.jit import compiled, inlined
 from gcs_planner.terrain.dem import EDGE_TOLERANCE, Dem, Terrain, TileSet
 from gcs_planner.terrain.interp import cell_bilinear
+from gcs_planner.terrain.terrain_follow import (
+    MAX_PIECE_M,
+    FollowedLegs,
+    VehicleTerrain,
+    grid_cell,
+)
 
 __all__ = ["LegClearance", "LegSamples", "PathClearance", "VERTICAL_LEG_M", "leg_clearance",
            "segment_clearance", "terminal_legs", "sample_legs"]
@@ -262,85 +270,98 @@ def _hand_overs(a: FloatArray, b: FloatArray, tiles: tuple[Dem, ...]
 _cell = inlined(FunctionType(cell_bilinear.__code__, globals(), "_cell"))
 
 
+@inlined
+def _axis_cell(u0: float, du: float, start: float, stop: float, size: int
+               ) -> tuple[int, float, float]:  # pragma: no cover - compiled
+    """Along one grid axis (index ``u0 + t du`` of ``size`` posts): the cell of the piece
+    ``[start, stop]`` (taken at its middle, so a piece ending on a post line stays in its
+    cell) and the piece's fractions in that cell at its two ends, clamped onto the posts."""
+    um = min(max(u0 + 0.5 * (start + stop) * du, 0.0), size - 1.0)
+    k = min(int(um), size - 2)
+    fa = min(max(min(max(u0 + start * du, 0.0), size - 1.0) - k, 0.0), 1.0)
+    fb = min(max(min(max(u0 + stop * du, 0.0), size - 1.0) - k, 0.0), 1.0)
+    return k, fa, fb
+
+
 @compiled
 def _walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon: float,
-                a: FloatArray, d: FloatArray, t0: FloatArray, t1: FloatArray,
-                out: FloatArray, unknown: BoolArray, pieces: IntArray
-                ) -> None:  # pragma: no cover - compiled
+                own: FloatArray, a: FloatArray, d: FloatArray, oa: FloatArray, od: FloatArray,
+                t0: FloatArray, t1: FloatArray, out: FloatArray, unknown: BoolArray,
+                pieces: IntArray) -> None:  # pragma: no cover - compiled
     """Exact extremes of ``alt - ground`` on stretches ``[t0, t1]`` of legs ``a + t d``.
 
-    Each stretch is cut at every post row and column it crosses (two merged, ordered runs of
-    crossings); inside one cell the bilinear ground is ``A + B fr + C fc + D fr fc`` with fr,
-    fc linear in the piece's own fraction s, so ``alt - ground`` is ``q2 s^2 + q1 s + q0``,
-    whose extremes lie at s = 0, s = 1 or the vertex ``-q1 / (2 q2)``. Writes, per stretch,
-    ``out[i] = (lowest, its t, ground there, highest)`` over cells with four known posts,
-    ``unknown[i]`` if some cell had a void post, and ``pieces[i]``. Queries are clamped to
-    the posts (the tolerance band at the tile's edge), as ``Dem.height`` clamps them, and the
-    ground in a cell is ``Dem.height``'s own formula (``terrain.interp``).
+    ``alt`` is ``a[i, 2] + t d[i, 2]`` plus the bilinear surface of the grid ``own`` at
+    fractional indices ``oa[i] + t od[i]``: the vehicle's own terrain for a leg flown above
+    it (``terrain.terrain_follow``), a 2x2 grid of zeros with ``od = 0`` for a straight leg.
+    Each stretch is cut at every post row and column of both grids it crosses (four merged,
+    ordered runs of crossings); inside one cell of each, both bilinear surfaces are
+    ``A + B fr + C fc + D fr fc`` with fr, fc linear in the piece's own fraction s, so
+    ``alt - ground`` is ``q2 s^2 + q1 s + q0``, whose extremes lie at s = 0, s = 1 or the
+    vertex ``-q1 / (2 q2)``. Writes, per stretch, ``out[i] = (lowest, its t, ground there,
+    highest)`` over pieces with eight known posts, ``unknown[i]`` if some piece had a void
+    post, and ``pieces[i]``. Queries are clamped to the posts (the tolerance band at the
+    tile's edge), as ``Dem.height`` clamps them, and the ground in a cell is ``Dem.height``'s
+    own formula (``terrain.interp``).
     """
-    rows, cols = heights.shape
+    size = np.array([heights.shape[0], heights.shape[1], own.shape[0], own.shape[1]])
+    base, slope = np.empty(4), np.empty(4)
+    first, count_k, done = np.empty(4, np.int64), np.empty(4, np.int64), np.empty(4, np.int64)
     for i in range(a.shape[0]):
-        ra, rd = (lat0 - a[i, 0]) / dlat, -d[i, 0] / dlat
-        ca, cd = (a[i, 1] - lon0) / dlon, d[i, 1] / dlon
+        base[0], slope[0] = (lat0 - a[i, 0]) / dlat, -d[i, 0] / dlat
+        base[1], slope[1] = (a[i, 1] - lon0) / dlon, d[i, 1] / dlon
+        base[2], slope[2], base[3], slope[3] = oa[i, 0], od[i, 0], oa[i, 1], od[i, 1]
         ta, tb = t0[i], t1[i]
-        # crossings of post rows (k_r) and columns (k_c), walked in increasing t
-        r_lo, r_hi = min(ra + ta * rd, ra + tb * rd), max(ra + ta * rd, ra + tb * rd)
-        c_lo, c_hi = min(ca + ta * cd, ca + tb * cd), max(ca + ta * cd, ca + tb * cd)
-        kr0, kr1 = max(math.ceil(r_lo), 0), min(math.floor(r_hi), rows - 1)
-        kc0, kc1 = max(math.ceil(c_lo), 0), min(math.floor(c_hi), cols - 1)
-        nr = max(kr1 - kr0 + 1, 0) if rd != 0.0 else 0
-        nc = max(kc1 - kc0 + 1, 0) if cd != 0.0 else 0
-        jr, jc = 0, 0
+        for k in range(4):  # the post lines each axis crosses, walked in increasing t
+            ua, ub = base[k] + ta * slope[k], base[k] + tb * slope[k]
+            lo, hi = max(math.ceil(min(ua, ub)), 0), min(math.floor(max(ua, ub)), size[k] - 1)
+            first[k] = lo if slope[k] > 0 else hi
+            count_k[k] = max(hi - lo + 1, 0) if slope[k] != 0.0 else 0
+            done[k] = 0
         low, low_t, low_g, high = math.inf, ta, math.nan, -math.inf
         void = False
         count = 0
         start = ta
         while True:
-            tr = math.inf
-            if jr < nr:
-                k = kr0 + jr if rd > 0 else kr1 - jr
-                tr = (k - ra) / rd
-            tc = math.inf
-            if jc < nc:
-                k = kc0 + jc if cd > 0 else kc1 - jc
-                tc = (k - ca) / cd
-            if tr <= tc:
-                stop = tr
-                jr += 1
-            else:
-                stop = tc
-                jc += 1
+            stop, axis = math.inf, -1
+            for k in range(4):
+                if done[k] < count_k[k]:
+                    line = first[k] + done[k] if slope[k] > 0 else first[k] - done[k]
+                    tk = (line - base[k]) / slope[k]
+                    if tk < stop:
+                        stop, axis = tk, k
+            if axis >= 0:
+                done[axis] += 1
             last = not stop < tb
             if last:
                 stop = tb
             stop = max(stop, start)
             if stop > start:
                 count += 1
-            tm = 0.5 * (start + stop)
-            rm = min(max(ra + tm * rd, 0.0), rows - 1.0)
-            cm = min(max(ca + tm * cd, 0.0), cols - 1.0)
-            r0, c0 = min(int(rm), rows - 2), min(int(cm), cols - 2)
+            r0, fra, frb = _axis_cell(base[0], slope[0], start, stop, size[0])
+            c0, fca, fcb = _axis_cell(base[1], slope[1], start, stop, size[1])
+            x0, fxa, fxb = _axis_cell(base[2], slope[2], start, stop, size[2])
+            y0, fya, fyb = _axis_cell(base[3], slope[3], start, stop, size[3])
             h00, h01 = heights[r0, c0], heights[r0, c0 + 1]
             h10, h11 = heights[r0 + 1, c0], heights[r0 + 1, c0 + 1]
-            if math.isnan(h00) or math.isnan(h01) or math.isnan(h10) or math.isnan(h11):
+            v00, v01, v10, v11 = own[x0, y0], own[x0, y0 + 1], own[x0 + 1, y0], own[x0 + 1, y0 + 1]
+            if math.isnan(h00 + h01 + h10 + h11 + v00 + v01 + v10 + v11):
                 void = True
             else:
-                fra = min(max(min(max(ra + start * rd, 0.0), rows - 1.0) - r0, 0.0), 1.0)
-                frb = min(max(min(max(ra + stop * rd, 0.0), rows - 1.0) - r0, 0.0), 1.0)
-                fca = min(max(min(max(ca + start * cd, 0.0), cols - 1.0) - c0, 0.0), 1.0)
-                fcb = min(max(min(max(ca + stop * cd, 0.0), cols - 1.0) - c0, 0.0), 1.0)
-                dfr, dfc = frb - fra, fcb - fca
-                cb, cc, cdd = h10 - h00, h01 - h00, h00 - h01 - h10 + h11
-                q2 = -cdd * dfr * dfc
-                q1 = (stop - start) * d[i, 2] - cb * dfr - cc * dfc - cdd * (fra * dfc + fca * dfr)
+                dfr, dfc, dfx, dfy = frb - fra, fcb - fca, fxb - fxa, fyb - fya
+                gd, vd = h00 - h01 - h10 + h11, v00 - v01 - v10 + v11
+                q2 = vd * dfx * dfy - gd * dfr * dfc
+                q1 = ((stop - start) * d[i, 2]
+                      + (v10 - v00) * dfx + (v01 - v00) * dfy + vd * (fxa * dfy + fya * dfx)
+                      - (h10 - h00) * dfr - (h01 - h00) * dfc - gd * (fra * dfc + fca * dfr))
                 vertex = 0.0
                 if q2 != 0.0:
                     vertex = min(max(-q1 / (2.0 * q2), 0.0), 1.0)
                 for j in range(3):
                     sj = 0.0 if j == 0 else (1.0 if j == 1 else vertex)
                     ground = _cell(h00, h01, h10, h11, fra + sj * dfr, fca + sj * dfc)
+                    lift = _cell(v00, v01, v10, v11, fxa + sj * dfx, fya + sj * dfy)
                     t = start + sj * (stop - start)
-                    value = a[i, 2] + t * d[i, 2] - ground
+                    value = a[i, 2] + t * d[i, 2] + lift - ground
                     if value < low:
                         low, low_t, low_g = value, t, ground
                     if value > high:
@@ -367,12 +388,104 @@ class _Stretches:
     pieces: IntArray
 
 
-def _stretches(a: FloatArray, b: FloatArray, terrain: Terrain) -> _Stretches:
+def _piece_cuts(leg: IntArray, t: FloatArray, follow: BoolArray, horizontal: FloatArray
+                ) -> tuple[IntArray, FloatArray]:
+    """``leg, t`` (sorted) with terrain-following legs also cut every ``MAX_PIECE_M``."""
+    parts = np.where(follow, np.ceil(horizontal / MAX_PIECE_M), 1.0).astype(np.intp)
+    extra = np.maximum(parts - 1, 0)
+    cut_leg = np.repeat(np.arange(parts.size), extra)
+    k = np.arange(cut_leg.size) - np.repeat(np.cumsum(extra) - extra, extra) + 1
+    leg, t = np.concatenate([leg, cut_leg]), np.concatenate([t, k / parts[cut_leg]])
+    order = np.lexsort((t, leg))
+    return leg[order], t[order]
+
+
+_FLAT = np.zeros((2, 2))  # the vehicle's own terrain under a straight leg: none
+
+
+def _split(leg: IntArray, t: FloatArray) -> tuple[IntArray, FloatArray, FloatArray]:
+    """Stretches ``[t0, t1]`` between consecutive cuts (sorted by leg then t) of one leg."""
+    same = leg[1:] == leg[:-1]
+    return leg[:-1][same], t[:-1][same], t[1:][same]
+
+
+@dataclass(frozen=True, slots=True)
+class _Own:
+    """Stretches of terrain-following legs in the vehicle's grid: the degree cell (``cell``,
+    (K, 2)) of each, and its fractional post indices (north, east) at both ends (``xa``,
+    ``xb``, (K, 2))."""
+
+    cell: NDArray[np.int64]
+    xa: FloatArray
+    xb: FloatArray
+
+
+def _own_ends(vehicle: VehicleTerrain, a: FloatArray, d: FloatArray, leg: IntArray,
+              t0: FloatArray, t1: FloatArray) -> _Own:
+    mid = 0.5 * (t0 + t1)
+    lat_deg, lon_deg = grid_cell(a[leg, 0] + mid * d[leg, 0], a[leg, 1] + mid * d[leg, 1])
+    ends = [np.column_stack(vehicle.post_index(a[leg, 0] + t * d[leg, 0],
+                                               a[leg, 1] + t * d[leg, 1], lat_deg, lon_deg))
+            for t in (t0, t1)]
+    return _Own(np.column_stack([lat_deg, lon_deg]), ends[0], ends[1])
+
+
+def _block_cuts(vehicle: VehicleTerrain, own: _Own, leg: IntArray, t0: FloatArray,
+                t1: FloatArray) -> tuple[IntArray, FloatArray]:
+    """Leg fractions where stretches pass from one of the vehicle's grid blocks to the next
+    (its posts there may differ: ``VehicleTerrain``)."""
+    legs, ts = [], []
+    for axis, period in enumerate(vehicle.block_posts):
+        at, frac = _crossings(own.xa[:, axis] / period, own.xb[:, axis] / period,
+                              -math.inf, math.inf)
+        legs.append(leg[at])
+        ts.append(t0[at] + frac * (t1 - t0)[at])
+    return np.concatenate(legs), np.concatenate(ts)
+
+
+def _own_terrain(vehicle: VehicleTerrain, own: _Own, t0: FloatArray, t1: FloatArray,
+                 block: tuple[int, int]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The vehicle's posts under stretches in one degree cell and grid block, and each
+    stretch's post indices into them as ``oa + t od`` (leg fraction t), linear between the
+    stretch's ends (``MAX_PIECE_M``)."""
+    # the block's own cells only: an end a hair outside it (the vehicle's 1e-7 degree
+    # positions) is clamped onto its edge, as the walk clamps onto the posts
+    first = np.array(block) * np.array(vehicle.block_posts)
+    last = first + np.array(vehicle.block_posts) - 1
+    x0 = np.clip(np.floor(np.minimum(own.xa, own.xb).min(axis=0)), first, last).astype(np.int64)
+    top = np.clip(np.floor(np.maximum(own.xa, own.xb).max(axis=0)), first, last).astype(np.int64)
+    grid = vehicle.post_heights(int(own.cell[0, 0]), int(own.cell[0, 1]), block, int(x0[0]),
+                                int(x0[1]), int(top[0] - x0[0]) + 2, int(top[1] - x0[1]) + 2)
+    width = (t1 - t0)[:, None]
+    od = np.where(width > 0, (own.xb - own.xa) / np.where(width > 0, width, 1.0), 0.0)
+    oa = own.xa - x0 - t0[:, None] * od
+    return np.ascontiguousarray(grid, dtype=np.float64), oa, od
+
+
+def _stretches(a: FloatArray, b: FloatArray, terrain: Terrain,
+               follow: FollowedLegs | None = None, horizontal: FloatArray | None = None
+               ) -> _Stretches:
     tiles = _tiles(terrain)
     leg, t = _hand_overs(a, b, tiles)
-    same = leg[1:] == leg[:-1]
-    leg, t0, t1 = leg[:-1][same], t[:-1][same], t[1:][same]
     d = b - a
+    base, step = a.copy(), d.copy()
+    own: _Own | None = None
+    flw = np.zeros(0, bool)
+    if follow is not None:
+        following = follow.legs
+        horizontal = np.zeros(a.shape[0]) if horizontal is None else horizontal
+        leg, t = _piece_cuts(leg, t, following, horizontal)
+        s_leg, s_t0, s_t1 = _split(leg, t)
+        on = following[s_leg]
+        leg_f, t0_f, t1_f = s_leg[on], s_t0[on], s_t1[on]
+        cut_leg, cut_t = _block_cuts(follow.vehicle, _own_ends(follow.vehicle, a, d, leg_f,
+                                                               t0_f, t1_f), leg_f, t0_f, t1_f)
+        order = np.lexsort((np.concatenate([t, cut_t]), np.concatenate([leg, cut_leg])))
+        leg, t = np.concatenate([leg, cut_leg])[order], np.concatenate([t, cut_t])[order]
+        agl = np.where(following[:, None], follow.agl_m, 0.0)
+        base[:, 2] = np.where(following, agl[:, 0] + follow.offset_m, a[:, 2])
+        step[:, 2] = np.where(following, agl[:, 1] - agl[:, 0], d[:, 2])
+    leg, t0, t1 = _split(leg, t)
     mid = 0.5 * (t0 + t1)
     lat_m, lon_m = a[leg, 0] + mid * d[leg, 0], a[leg, 1] + mid * d[leg, 1]
     if isinstance(terrain, TileSet):
@@ -383,14 +496,30 @@ def _stretches(a: FloatArray, b: FloatArray, terrain: Terrain) -> _Stretches:
     out = np.full((k, 4), np.nan)
     out[:, 1] = mid
     unknown, pieces = owner < 0, np.ones(k, dtype=np.intp)
-    for i in np.unique(owner[owner >= 0]):
-        sel = np.flatnonzero(owner == i)
-        dem = tiles[i]
+    # one kernel call per tile and, for terrain-following stretches, per cell and grid block
+    keys = np.zeros((k, 6), np.int64)
+    keys[:, 0] = owner
+    if follow is not None:
+        flw = follow.legs[leg]
+        own = _own_ends(follow.vehicle, a, d, leg[flw], t0[flw], t1[flw])
+        block = np.floor(0.5 * (own.xa + own.xb) / np.array(follow.vehicle.block_posts))
+        keys[flw, 1:3], keys[flw, 3:5], keys[flw, 5] = own.cell, block, 1
+    rank: IntArray = np.cumsum(flw).astype(np.intp) - 1
+    for key in np.unique(keys[owner >= 0], axis=0):
+        sel = np.flatnonzero((keys == key).all(axis=1))
+        dem = tiles[key[0]]
+        if key[5] and follow is not None and own is not None:
+            j = rank[sel]
+            grid, oa, od = _own_terrain(
+                follow.vehicle, _Own(own.cell[j], own.xa[j], own.xb[j]), t0[sel], t1[sel],
+                (int(key[3]), int(key[4])))
+        else:
+            grid, oa, od = _FLAT, np.zeros((sel.size, 2)), np.zeros((sel.size, 2))
         part, void, count = np.empty((sel.size, 4)), np.empty(sel.size, bool), np.empty(
             sel.size, np.intp)
-        _walk_cells(dem.heights, dem.lat0, dem.lon0, dem.dlat, dem.dlon,
-                    np.ascontiguousarray(a[leg[sel]]), np.ascontiguousarray(d[leg[sel]]),
-                    t0[sel], t1[sel], part, void, count)
+        _walk_cells(dem.heights, dem.lat0, dem.lon0, dem.dlat, dem.dlon, grid,
+                    np.ascontiguousarray(base[leg[sel]]), np.ascontiguousarray(step[leg[sel]]),
+                    oa, od, t0[sel], t1[sel], part, void, count)
         out[sel], unknown[sel], pieces[sel] = part, void, count
     low = np.where(np.isfinite(out[:, 0]), out[:, 0], np.nan)
     high = np.where(np.isfinite(out[:, 3]), out[:, 3], np.nan)
@@ -441,10 +570,17 @@ def leg_clearance(points: ArrayLike, terrain: Terrain) -> PathClearance:
 
 
 def segment_clearance(a: ArrayLike, b: ArrayLike, terrain: Terrain, *,
-                      terminal: ArrayLike | None = None) -> PathClearance:
+                      terminal: ArrayLike | None = None, follow: FollowedLegs | None = None
+                      ) -> PathClearance:
     """``leg_clearance`` of separate legs ``a[i] -> b[i]``, (L, 3) each (e.g. a DO_JUMP's
     leg back, or chords that share no ends); ``terminal`` marks takeoff/landing legs
-    (default none)."""
+    (default none).
+
+    ``follow`` marks legs flown above the vehicle's own terrain (frame 10,
+    ``terrain.terrain_follow``): their altitude is the vehicle's bilinear terrain plus a
+    height linear along the leg, not the line between ``a`` and ``b`` (whose altitudes then
+    only give the leg's 3-D length), and the minimum is as exact as for a straight leg: the
+    leg is cut at the post lines of both grids."""
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 3 or a.shape != b.shape or a.shape[0] < 1:
         raise ValueError(f"leg ends must be two (L >= 1, 3) arrays, got {a.shape}, {b.shape}")
@@ -452,7 +588,9 @@ def segment_clearance(a: ArrayLike, b: ArrayLike, terrain: Terrain, *,
     n = a.shape[0]
     e, nn, _ = pymap3d.geodetic2enu(b[:, 0], b[:, 1], 0.0, a[:, 0], a[:, 1], 0.0)
     horizontal = np.hypot(e, nn)
-    pieces = _stretches(a, b, terrain)
+    if follow is not None and follow.agl_m.shape != (n, 2):
+        raise ValueError(f"follow.agl_m must have shape ({n}, 2), got {follow.agl_m.shape}")
+    pieces = _stretches(a, b, terrain, follow, horizontal)
     starts = np.searchsorted(pieces.leg, np.arange(n))
     known = np.where(np.isnan(pieces.low), np.inf, pieces.low)
     order = np.lexsort((known, pieces.leg))  # per leg, the lowest stretch first

@@ -11,8 +11,9 @@ from gcs_planner.link.sim.profiles import (
     vehicle_profile,
 )
 from gcs_planner.link.sim.server import SimServer
+from gcs_planner.link.sim.terrain import TerrainDatabase
 from gcs_planner.link.sim.vehicle import SimConfig, SimVehicle
 
 __all__ = ["ARDUPILOT", "GENERIC", "PX4", "Flight", "MissionServer", "Phase", "SimConfig",
-           "SimServer", "SimVehicle", "TrackSample", "VehicleProfile", "validate_item",
-           "vehicle_profile"]
+           "SimServer", "SimVehicle", "TerrainDatabase", "TrackSample", "VehicleProfile",
+           "validate_item", "vehicle_profile"]

@@ -1,14 +1,26 @@
-"""A simple kinematic flight through a mission: straight legs at the mission's speed."""
+"""A simple kinematic flight through a mission: straight legs at the mission's speed.
+
+Terrain-frame items (MAV_FRAME_GLOBAL_TERRAIN_ALT) follow the vehicle's own terrain when it
+has a database (``Flight.follow``), as ArduCopter does: the target moves along the straight
+line from where the leg starts to the waypoint in a frame whose height is above terrain
+(``AC_WPNav::set_wp_destination`` converts the origin to height above terrain), and the
+terrain under the vehicle is added (``AC_WPNav::get_terrain_offset``). Without a height
+there the leg cannot start (``ModeAuto::wp_start``: ``set_wp_destination_loc`` fails) and
+``terrain_missing`` is set for the vehicle's failsafe.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
 from gcs_planner.link.mav import mavlink
 from gcs_planner.mission.commands import (
     DO_CHANGE_SPEED,
+    FRAME_TERRAIN,
+    FRAME_TERRAIN_INT,
     NAV_LAND,
     NAV_LOITER_UNLIM,
     NAV_RETURN_TO_LAUNCH,
@@ -20,13 +32,18 @@ from gcs_planner.mission.model import Home
 from gcs_planner.mission.track import item_alt_amsl
 from gcs_planner.terrain.dem import HeightSource
 
-__all__ = ["Phase", "TrackSample", "Flight"]
+__all__ = ["Phase", "TrackSample", "Flight", "TerrainDatum"]
+
+TerrainDatum = Callable[[float, float], "float | None"]
+"""(lat_deg, lon_deg) -> the AMSL altitude a terrain-frame altitude of 0 means there, from
+the vehicle's own terrain database; None when it has no height there."""
 
 _M_PER_DEG = 111_319.49  # WGS84 equatorial metres per degree; legs are short (NOTES 2.6)
 _FLY_TO = frozenset({NAV_WAYPOINT, NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS,
                      mavlink.MAV_CMD_NAV_LOITER_TIME, mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
                      mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT})
 _LANDS = frozenset({NAV_LAND, NAV_RETURN_TO_LAUNCH})
+_TERRAIN_FRAMES = frozenset({FRAME_TERRAIN, FRAME_TERRAIN_INT})
 
 
 class Phase(Enum):
@@ -53,7 +70,9 @@ class Flight:
     """Flies ``items`` (vehicle numbering) from ``home``; ``step`` returns reached seqs.
 
     Horizontal and vertical motion share one straight 3-D line per leg (what the planner's
-    clearance check assumes); takeoff and landing are vertical at ``climb_m_s``.
+    clearance check assumes); takeoff and landing are vertical at ``climb_m_s``. With
+    ``follow`` set, terrain-frame items fly above the vehicle's terrain instead of ``terrain``
+    (which stays the ground it lands on).
     """
 
     def __init__(self, home: Home, *, speed_m_s: float = 10.0, climb_m_s: float = 3.0,
@@ -68,6 +87,8 @@ class Flight:
         self.track: list[TrackSample] = []
         self._landing = False
         self._from_ground = False
+        self.follow: TerrainDatum | None = None
+        self.terrain_missing = False  # a terrain-frame item found no terrain height
 
     @property
     def on_ground(self) -> bool:
@@ -122,11 +143,17 @@ class Flight:
     def _advance(self, item: MissionItem, budget: float) -> tuple[float, bool]:
         """Spend up to ``budget`` s on ``item``; (time left, item reached)."""
         cmd = item.command
+        follow = self.follow is not None and item.frame in _TERRAIN_FRAMES
         if cmd == NAV_TAKEOFF:
+            if follow:
+                return self._follow_to(self.lat, self.lon, item.z, budget, self.climb_m_s)
             return self._move(self.lat, self.lon, self._alt_of(item), budget, self.climb_m_s)
         if cmd in _FLY_TO:
             lat, lon = self._where(item)
-            left, done = self._move(lat, lon, self._alt_of(item), budget, self.speed_m_s)
+            if follow:
+                left, done = self._follow_to(lat, lon, item.z, budget, self.speed_m_s)
+            else:
+                left, done = self._move(lat, lon, self._alt_of(item), budget, self.speed_m_s)
             if done and cmd == NAV_LOITER_UNLIM:
                 self.phase = Phase.HOLD
             return left, done
@@ -163,15 +190,45 @@ class Flight:
 
     def _move(self, lat: float, lon: float, alt: float, budget: float,
               speed: float) -> tuple[float, bool]:
-        north = (lat - self.lat) * _M_PER_DEG
-        east = (lon - self.lon) * _M_PER_DEG * math.cos(math.radians(self.lat))
-        dist = math.sqrt(north * north + east * east + (alt - self.alt) ** 2)
-        reach = speed * budget
-        if dist <= reach:
+        f, left = self._progress(lat, lon, alt - self.alt, budget, speed)
+        if f == 1.0:
             self.lat, self.lon, self.alt = lat, lon, alt
-            return budget - dist / speed, True
-        f = reach / dist
+            return left, True
         self.lat += f * (lat - self.lat)
         self.lon += f * (lon - self.lon)
         self.alt += f * (alt - self.alt)
         return 0.0, False
+
+    def _progress(self, lat: float, lon: float, climb: float, budget: float,
+                  speed: float) -> tuple[float, float]:
+        """Fraction of the straight line to (lat, lon, +climb) flown in ``budget`` s at
+        ``speed``, and the time left over when it is all flown."""
+        north = (lat - self.lat) * _M_PER_DEG
+        east = (lon - self.lon) * _M_PER_DEG * math.cos(math.radians(self.lat))
+        dist = math.sqrt(north * north + east * east + climb * climb)
+        reach = speed * budget
+        if dist <= reach:
+            return 1.0, budget - dist / speed
+        return reach / dist, 0.0
+
+    def _follow_to(self, lat: float, lon: float, agl_m: float, budget: float,
+                   speed: float) -> tuple[float, bool]:
+        """Fly towards (lat, lon) at ``agl_m`` above the vehicle's terrain: the height above
+        terrain changes linearly along the line (``AC_WPNav::update_wpnav``); the terrain
+        under the new position is then added. Sets ``terrain_missing`` (and holds) when the
+        vehicle has no terrain height here."""
+        assert self.follow is not None
+        datum = self.follow(self.lat, self.lon)
+        if datum is None:  # on the ground it stays there (the vehicle then disarms)
+            self.terrain_missing = True
+            self.phase = Phase.GROUND if self._from_ground else Phase.HOLD
+            return 0.0, False
+        agl = self.alt - datum
+        f, left = self._progress(lat, lon, agl_m - agl, budget, speed)
+        if f == 1.0:
+            self.lat, self.lon = lat, lon
+        else:
+            self.lat, self.lon = self.lat + f * (lat - self.lat), self.lon + f * (lon - self.lon)
+        here = self.follow(self.lat, self.lon)
+        self.alt = (datum if here is None else here) + agl + f * (agl_m - agl)
+        return left, f == 1.0

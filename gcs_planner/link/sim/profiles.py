@@ -80,6 +80,8 @@ class VehicleProfile:
         COM_DISARM_LAND 2 s; ArduCopter about 0.5 s, measured on SITL).
     reports_land_reached : MISSION_ITEM_REACHED for the LAND/RTL that ends the mission
         (ArduCopter sends none: it lands, disarms and resets the mission to item 1).
+    terrain_database : the vehicle keeps a terrain database filled by the ground station
+        (ArduPilot's AP_Terrain, TERRAIN_ENABLE 1 by default on Copter); PX4 has none.
     """
 
     firmware: Firmware
@@ -99,6 +101,7 @@ class VehicleProfile:
     land_disarm_s: float = 0.0
     reports_land_reached: bool = True
     capacity: int = 724
+    terrain_database: bool = False
 
     @property
     def name(self) -> str:
@@ -128,7 +131,7 @@ ARDUPILOT = VehicleProfile(
     positional_frames=_NO_TERRAIN_FRAMES | {FRAME_MISSION, FRAME_TERRAIN, FRAME_TERRAIN_INT},
     command_frames=None, commands=_COMMON | {mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT},
     initial_mode=CopterMode.STABILIZE, streams_position=False, land_disarm_s=0.5,
-    reports_land_reached=False)
+    reports_land_reached=False, terrain_database=True)
 PX4 = VehicleProfile(
     Firmware.PX4, request_int=True, rerequest_s=0.25, abort_s=5.0,
     abort_ack=False, atomic=True, nack_out_of_order=False, reack_last=True,

@@ -22,6 +22,17 @@ on ArduCopter SITL, read in the PX4 source, or the MAVLink spec for the generic 
   (SET_MESSAGE_INTERVAL, or REQUEST_DATA_STREAM for positions); PX4 and generic vehicles
   stream them by default. HEARTBEAT, MISSION_CURRENT, MISSION_ITEM_REACHED and STATUSTEXT are
   always sent. Stream periods are in the caller's (real) time, like the protocol timers.
+- Terrain (ArduPilot, ``SimConfig.terrain_following``): TERRAIN_REQUEST and TERRAIN_REPORT
+  are in the EXTRA3 stream, so they go out only once a GCS asks for it (REQUEST_DATA_STREAM
+  ALL or EXTRA3, or SET_MESSAGE_INTERVAL for either message). Measured on ArduCopter SITL
+  (May 2025 build): nothing after SET_MESSAGE_INTERVAL(GLOBAL_POSITION_INT) or the POSITION
+  stream; after REQUEST_DATA_STREAM ALL at 4 Hz, TERRAIN_REPORT at 4 Hz (pending 504 = 9
+  grids of 56 blocks, loaded 0) and TERRAIN_REQUEST for the current grid, all 56 blocks,
+  every 2 s until answered. TERRAIN_CHECK is answered with a TERRAIN_REPORT for the point.
+  Arming with terrain-frame items waits for the data ("Arm: waiting for terrain data",
+  ``AP_Arming::terrain_checks``); a terrain-frame item that finds no terrain height in the
+  air triggers "Failsafe: Terrain data missing" and RTL (``Copter::failsafe_terrain_on_event``;
+  on the ground it disarms). Terrain-frame items fly over that database, never ``terrain``.
 """
 
 from __future__ import annotations
@@ -33,8 +44,11 @@ from gcs_planner.link.mav import Message, Peer, addressed_to, mavlink
 from gcs_planner.link.sim.flight import Flight, Phase
 from gcs_planner.link.sim.mission_server import MissionServer
 from gcs_planner.link.sim.profiles import ARDUCOPTER_MODES, ARDUPILOT, PX4_MODES, VehicleProfile
+from gcs_planner.link.sim.terrain import TerrainDatabase, VehiclePosition
 from gcs_planner.mission.commands import (
     FRAME_GLOBAL,
+    FRAME_TERRAIN,
+    FRAME_TERRAIN_INT,
     NAV_LAND,
     NAV_LOITER_UNLIM,
     NAV_RETURN_TO_LAUNCH,
@@ -53,9 +67,13 @@ FORCE_ARM = 21196  # COMPONENT_ARM_DISARM param2: skip the pre-arm checks
 _DEFAULT_HOME = Home.from_deg(46.125, -29.875, 0.0)
 
 # Messages a GCS can ask for (SET_MESSAGE_INTERVAL param1 / REQUEST_MESSAGE param1).
-_MESSAGE_NAMES = {getattr(mavlink, "MAVLINK_MSG_ID_" + name): name for name in (
-    "HEARTBEAT", "GLOBAL_POSITION_INT", "MISSION_CURRENT", "EXTENDED_SYS_STATE")}
+_TERRAIN_STREAMS = ("TERRAIN_REPORT", "TERRAIN_REQUEST")  # ArduPilot's EXTRA3 stream
+_STREAMS = ("HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE",
+            *_TERRAIN_STREAMS)
+_MESSAGE_NAMES = {getattr(mavlink, "MAVLINK_MSG_ID_" + name): name for name in _STREAMS}
 _EXT_SYS_STATE_S = 1.0  # PX4 streams EXTENDED_SYS_STATE at 1 Hz
+_TERRAIN_UPDATE_S = 1.0  # AP_Terrain::update runs at 1 Hz
+_TERRAIN_FRAMES = frozenset({FRAME_TERRAIN, FRAME_TERRAIN_INT})
 
 # ArduCopter modes
 STABILIZE, AUTO, GUIDED, LOITER, RTL, LAND = (
@@ -110,6 +128,9 @@ class SimConfig:
     and generic yes).
     ``home``: where the vehicle boots (on the ground); ``home_on_terrain`` replaces its
     altitude by the ground height of ``terrain`` there (ValueError when there is none).
+    ``terrain_following``: the vehicle keeps its own terrain database, filled over MAVLink
+    (TERRAIN_ENABLE); None as the profile does (ArduPilot on, as on Copter; others have
+    none). ``terrain_spacing_m``: its grid spacing (TERRAIN_SPACING, 100 m by default).
     """
 
     profile: VehicleProfile = ARDUPILOT
@@ -129,6 +150,8 @@ class SimConfig:
     disarm_delay_s: float = 10.0
     stream_position: bool | None = None
     home_on_terrain: bool = False
+    terrain_following: bool | None = None
+    terrain_spacing_m: int = 100
 
     def __post_init__(self) -> None:
         if not isinstance(self.home, Home):
@@ -141,6 +164,19 @@ class SimConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be >= 0, got {value}")
+        if self.terrain_following and not self.profile.terrain_database:
+            raise ValueError(f"terrain_following needs the ArduPilot profile, got "
+                             f"{self.profile.name}")
+        if not (isinstance(self.terrain_spacing_m, int) and 1 <= self.terrain_spacing_m <= 65535):
+            raise ValueError(f"terrain_spacing_m must be an int in 1..65535, got "
+                             f"{self.terrain_spacing_m!r}")
+
+    @property
+    def has_terrain_database(self) -> bool:
+        """True when the vehicle keeps its own terrain database (``terrain_following``)."""
+        if self.terrain_following is None:
+            return self.profile.terrain_database
+        return self.terrain_following
 
 
 def _on_ground(home: Home, terrain: HeightSource | None) -> Home:
@@ -186,6 +222,10 @@ class SimVehicle:
         self._landed_s: float | None = None  # simulated seconds since touchdown, armed
         self._home: Home | None = None  # set once the vehicle has a position
         self._home_news: list[Message] = []  # HOME_POSITION to send on the next tick
+        self.terrain_db = (TerrainDatabase(c.terrain_spacing_m) if c.has_terrain_database
+                           else None)
+        if self.terrain_db is not None:
+            self.flight.follow = self._terrain_datum
 
     # --- state ---------------------------------------------------------------------------
     @property
@@ -281,6 +321,8 @@ class SimVehicle:
             out = self.server.on_message(msg, now)
             self._mission_changed()
             return out
+        if kind in ("TERRAIN_DATA", "TERRAIN_CHECK"):  # no target fields
+            return self._on_terrain(msg)
         if not addressed_to(msg, self.me):
             return []
         if kind == "COMMAND_LONG":
@@ -339,7 +381,8 @@ class SimVehicle:
             home = [self._home_position()] if self._home is not None else []
             return [self._ack(msg, "ACCEPTED"), *home]
         if cmd == mavlink.MAV_CMD_REQUEST_MESSAGE and wanted in _MESSAGE_NAMES:
-            return [self._ack(msg, "ACCEPTED"), self._message(_MESSAGE_NAMES[wanted], now)]
+            answer = self._message(_MESSAGE_NAMES[wanted], now)
+            return [self._ack(msg, "ACCEPTED"), *([answer] if answer is not None else [])]
         return [self._ack(msg, "UNSUPPORTED")]
 
     # --- telemetry requests --------------------------------------------------------------
@@ -358,10 +401,16 @@ class SimVehicle:
     def _on_request_data_stream(self, msg: Message) -> list[Message]:
         if self.firmware is not Firmware.ARDUPILOT:  # PX4 and the spec: SET_MESSAGE_INTERVAL
             return []
+        on = msg.start_stop and msg.req_message_rate > 0
+        period = 1.0 / msg.req_message_rate if on else None
+        names: tuple[str, ...] = ()
         if msg.req_stream_id in (mavlink.MAV_DATA_STREAM_ALL, mavlink.MAV_DATA_STREAM_POSITION):
-            on = msg.start_stop and msg.req_message_rate > 0
-            self.intervals["GLOBAL_POSITION_INT"] = 1.0 / msg.req_message_rate if on else None
-            self._last.pop("GLOBAL_POSITION_INT", None)
+            names += ("GLOBAL_POSITION_INT",)
+        if msg.req_stream_id in (mavlink.MAV_DATA_STREAM_ALL, mavlink.MAV_DATA_STREAM_EXTRA3):
+            names += _TERRAIN_STREAMS
+        for name in names:
+            self.intervals[name] = period
+            self._last.pop(name, None)
         return []  # a message, not a command: no ACK
 
     def _period(self, name: str) -> float | None:
@@ -371,6 +420,8 @@ class SimVehicle:
             return self.config.heartbeat_s
         if name == "MISSION_CURRENT":
             return self.config.status_s
+        if name in _TERRAIN_STREAMS:  # SR*_EXTRA3 is 0 until a GCS asks
+            return None
         stream = self.config.stream_position
         if not (self.profile.streams_position if stream is None else stream):
             return None
@@ -523,6 +574,8 @@ class SimVehicle:
                 return [self._text("Arm: Mode requires mission", 2)]
             if self.mode in _AP_NOT_ARMABLE:  # AUTO_OPTIONS "allow arming" is off
                 return [self._text(f"Arm: {CopterMode(self.mode).name} mode not armable", 2)]
+            if not forced and (refusal := self._terrain_refusal()) is not None:
+                return [self._text(f"Arm: {refusal}", 2)]
             return None
         if not forced and not self.position_ok(now):
             text = ("Preflight Fail: ekf2 missing data" if self.firmware is Firmware.PX4
@@ -690,13 +743,15 @@ class SimVehicle:
                 else mavlink.MAV_VTOL_STATE_UNDEFINED)  # as ArduCopter SITL reports it
         return mavlink.MAVLink_extended_sys_state_message(vtol, self.flight.landed_state)
 
-    def _message(self, name: str, now: float) -> Message:
+    def _message(self, name: str, now: float) -> Message | None:
         if name == "HEARTBEAT":
             return self._heartbeat(now)
         if name == "MISSION_CURRENT":
             return self._mission_current()
         if name == "GLOBAL_POSITION_INT":
             return self._position()
+        if name in _TERRAIN_STREAMS:
+            return self._terrain_message(name, now)
         return self._extended_sys_state()
 
     def _due(self, name: str, period_s: float | None, now: float) -> bool:
@@ -719,10 +774,12 @@ class SimVehicle:
                 out.append(self._text("ArduPilot Ready", 6))
             self._last.pop("HEARTBEAT", None)  # say STANDBY at once
         out += self._fly(now)
-        for name in ("HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT",
-                     "EXTENDED_SYS_STATE"):
+        if self.terrain_db is not None and self._due("TERRAIN_UPDATE", _TERRAIN_UPDATE_S, now):
+            self._terrain_update(now)
+        for name in _STREAMS:
             if self._due(name, self._period(name), now):
-                out.append(self._message(name, now))
+                msg = self._message(name, now)
+                out += [msg] if msg is not None else []
         return out
 
     # --- flight --------------------------------------------------------------------------
@@ -732,12 +789,12 @@ class SimVehicle:
         sim_dt = dt * self.config.speedup
         out: list[Message] = []
         if self.flight.phase is Phase.MISSION:
-            out += self._step(sim_dt)
+            out += self._step(sim_dt, now)
         if self.armed:
             out += self._auto_disarm(now, sim_dt)
         return out
 
-    def _step(self, sim_dt: float) -> list[Message]:
+    def _step(self, sim_dt: float, now: float) -> list[Message]:
         out = []
         reached = self.flight.step(sim_dt)
         landed = self.flight.phase is Phase.LANDED
@@ -760,6 +817,8 @@ class SimVehicle:
         self.current = min(self.flight.seq, max(len(self.server.mission) - 1, 0))
         if reached:
             out.append(self._mission_current())
+        if self.flight.terrain_missing:
+            out += self._terrain_failsafe(now)
         return out
 
     def _auto_disarm(self, now: float, sim_dt: float) -> list[Message]:
@@ -780,3 +839,60 @@ class SimVehicle:
     def landed_state(self) -> int:
         """MAV_LANDED_STATE, as EXTENDED_SYS_STATE reports it."""
         return self.flight.landed_state
+
+    # --- terrain (ArduPilot AP_Terrain) --------------------------------------------------
+    def _terrain_position(self) -> VehiclePosition | None:
+        """Where the vehicle is, for the terrain database; None without a position yet
+        (``send_request`` and ``update`` wait for ``ahrs.get_location``)."""
+        f, home = self.flight, self._home
+        if home is None:
+            return None
+        return VehiclePosition(round(f.lat * 1e7), round(f.lon * 1e7), f.alt, home)
+
+    def _terrain_datum(self, lat_deg: float, lon_deg: float) -> float | None:
+        assert self.terrain_db is not None
+        return self.terrain_db.follow_datum(round(lat_deg * 1e7), round(lon_deg * 1e7),
+                                            self.flight.home)
+
+    def _terrain_update(self, now: float) -> None:
+        here = self._terrain_position()
+        if here is not None and self.terrain_db is not None:
+            self.terrain_db.update(here, self.server.mission, self.server.version)
+
+    def _terrain_message(self, name: str, now: float) -> Message | None:
+        """One pass of the EXTRA3 stream's MSG_TERRAIN_REPORT / MSG_TERRAIN_REQUEST."""
+        here = self._terrain_position()
+        if self.terrain_db is None or here is None:
+            return None
+        if name == "TERRAIN_REPORT":
+            return self.terrain_db.report(here.lat_e7, here.lon_e7, here, extrapolate=True)
+        return self.terrain_db.request(now, here.lat_e7, here.lon_e7)
+
+    def _on_terrain(self, msg: Message) -> list[Message]:
+        """TERRAIN_DATA is stored; TERRAIN_CHECK gets a TERRAIN_REPORT for its point
+        (``AP_Terrain::handle_terrain_check``, no extrapolation)."""
+        if self.terrain_db is None:
+            return []
+        if msg.get_type() == "TERRAIN_DATA":
+            self.terrain_db.on_data(msg)
+            return []
+        here = self._terrain_position()
+        return [self.terrain_db.report(msg.lat, msg.lon, here, extrapolate=False)]
+
+    def _terrain_refusal(self) -> str | None:
+        """``AP_Arming::terrain_checks``: only a mission with terrain-frame items needs the
+        database (``AP_Mission::contains_terrain_alt_items``)."""
+        if not any(item.positional and item.frame in _TERRAIN_FRAMES
+                   for item in self.server.mission):
+            return None
+        if self.terrain_db is None:
+            return "terrain disabled"
+        return None if self.terrain_db.ready() else "waiting for terrain data"
+
+    def _terrain_failsafe(self, now: float) -> list[Message]:
+        """``Copter::failsafe_terrain_on_event``: disarm on the ground, else RTL."""
+        self.flight.terrain_missing = False
+        out = [self._text("Failsafe: Terrain data missing", 2)]
+        if self.flight.on_ground:
+            return [*out, *self._disarm(now, "terrain failsafe")]
+        return [*out, *self._set_mode(RTL, now)[1]]

@@ -1,0 +1,86 @@
+"""Our DEM served to the real ArduPilot (ArduCopter SITL from ``../shared/sitl``).
+
+ArduCopter asks the ground station for terrain (TERRAIN_ENABLE 1, TERRAIN_SPACING 100 by
+default) once it has a position and its terrain folder lacks the area, and SITL's simulated
+ground follows that database (``SIM_Aircraft::ground_height_difference``, SIM_TERRAIN 1 by
+default): without it the ground is flat at the home altitude and ``missions/demo.toml``,
+which ends 780 m below its start, stalls mid-route. Served, SITL lands at the goal.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner.geo import ceil_cm
+from gcs_planner.link.fly import require_vehicle_terrain
+from gcs_planner.mission.commands import FRAME_TERRAIN, NAV_WAYPOINT
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.request import load_request
+from gcs_planner.service import PlannerService
+from gcs_planner.terrain.default_tile import default_dem
+from gcs_planner.terrain.dem import local_radii_m
+from gcs_planner.vehicle_ops import Connection, open_vehicle
+
+pytest_plugins = ("sitl",)
+pytestmark = pytest.mark.sitl
+
+DEMO = Path(__file__).resolve().parents[1] / "missions" / "demo.toml"
+
+
+def test_served_default_tile_leaves_nothing_pending(sitl):
+    dem = default_dem()
+    # terrain-frame points over the tile, 3 km apart (no upload needed for TERRAIN_CHECK)
+    items = tuple(MissionItem(seq=k, frame=FRAME_TERRAIN, command=NAV_WAYPOINT,
+                              x=460_600_000 + 130_000 * k, y=-299_400_000 + 100_000 * k,
+                              z=40.0) for k in range(1, 4))
+    serving: list = []
+    with open_vehicle(Connection(sitl.connection), terrain=dem,
+                      on_terrain=serving.append) as link:
+        check = require_vehicle_terrain(link, items, timeout_s=60.0)
+        stats = serving[0].stats()
+    assert check.points >= 3 and check.pending == 0 and check.loaded >= 56
+    # (the vehicle goes on asking for the grids around it, so its later reports may show
+    # new blocks pending: the gate above is what was asked)
+    assert stats.requests >= 1 and stats.blocks >= 56 and stats.unavailable == 0
+
+
+def test_fly_demo_lands_at_the_goal_above_the_clearance(sitl_demo):
+    result, flown, track = sitl_demo
+    flight = flown.flight
+    assert flown.upload.verified
+    assert flight.landed
+    assert flight.reached[-1] >= len(result.mission.items) - 1
+    goal = result.request.goal
+    end = flight.positions[-1]
+    north, east = local_radii_m(goal.lat)
+    away = math.hypot(math.radians(end.lat_deg - goal.lat) * north,
+                      math.radians(end.lon_deg - goal.lon) * east)
+    assert away < 10.0
+    assert end.alt_amsl_m < 700.0  # on the ground at the goal, 780 m below the start
+    from sitl import TRACKING_TOLERANCE_M
+
+    clearance = result.request.limits.clearance_m
+    assert flight.min_agl_m >= clearance - TRACKING_TOLERANCE_M
+    p = np.array(track)
+    assert len(p) > 20
+    agl = p[:, 2] - default_dem().height(p[:, 0], p[:, 1])
+    assert agl.min() >= clearance - TRACKING_TOLERANCE_M, agl.min()
+
+
+@pytest.fixture
+def sitl_demo():
+    from sitl import arducopter, recording
+
+    service = PlannerService()
+    result = service.plan(load_request(DEMO))
+    assert result.feasible, result.reason
+    home = result.mission.home
+    with arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0)) as s, \
+            recording(s.monitor) as recorder:
+        flown = service.fly(result, s.connection, timeout_s=15.0)
+    waypoints = [i.seq + 1 for i in result.mission.items if i.command == NAV_WAYPOINT]
+    yield result, flown, recorder.between(waypoints[0], waypoints[-1])
