@@ -148,3 +148,13 @@ def test_sim_exits_1_with_one_line_when_its_thread_dies(monkeypatch, capsys):
     lines = err.strip().splitlines()
     assert lines[-1] == "error: sim: the simulated vehicle stopped: ZeroDivisionError: boom"
     assert len([line for line in lines if line.startswith("error:")]) == 1
+
+
+def test_upload_dem_that_does_not_exist_is_refused_before_connecting(tmp_path, capsys):
+    path = tmp_path / "m.waypoints"
+    save_mission(waypoints(2), path)
+    port = free_udp_port()  # nothing listens: a connection attempt would wait for a heartbeat
+    code = main(["upload", str(path), "--connect", f"udpout:127.0.0.1:{port}",
+                 "--dem", str(tmp_path / "missing.tif")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "missing.tif" in err

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gcs_planner import vehicle_ops
+from gcs_planner import mission_ops, vehicle_ops
 from gcs_planner.cli.ui import (
     SECONDS,
     Ui,
@@ -56,6 +56,9 @@ def register(subparsers: Any) -> None:
     up.add_argument("--restore", choices=("backup", "clear"), default="backup",
                     help="if the upload fails or is interrupted: upload the backup again "
                          "(default) or clear the vehicle's mission; either is verified")
+    up.add_argument("--dem", type=Path, metavar="DEM",
+                    help="serve this DEM to the vehicle's terrain requests while connected "
+                         "(ArduPilot terrain-frame missions)")
     up.set_defaults(func=run_upload)
     down = subparsers.add_parser("download", help="download the vehicle's mission to a file")
     _connect_args(down)
@@ -128,7 +131,8 @@ def run_upload(args: argparse.Namespace, ui: Ui) -> int:
         done = vehicle_ops.upload_file(
             args.file, connection(args), verify=args.verify, retries=args.retries,
             restore=args.restore, backup_path=args.backup, progress=progress, warn=ui.warn,
-            on_vehicle=_connected(ui), on_backup=_backup_note(ui))
+            on_vehicle=_connected(ui), on_backup=_backup_note(ui),
+            terrain=mission_ops.load_terrain(args.dem))
     report = done.report
     _result(ui, args, _upload_line(report), {
         "file": str(args.file), "count": report.mission_items, "home_row": report.home_row,

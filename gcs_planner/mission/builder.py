@@ -155,8 +155,6 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
     arr = _nodes_array(nodes)
     lat, lon, alt = arr[:, 0], arr[:, 1], arr[:, 2]
     z = _frame_z(alt, lat, lon, home, options, terrain)
-    if options.frame is AltitudeFrame.TERRAIN:
-        logger.warning("terrain frame: the vehicle follows its own terrain data")
     try:
         specs = [_takeoff(home, options), _speed(options)]
         specs += [_waypoint(la, lo, zz, options) for la, lo, zz in zip(lat, lon, z, strict=True)]
