@@ -40,9 +40,8 @@ def backup_saver(chosen: Path | None, system: int,
         require_folder(path, field="backup", create=chosen is None)
         try:
             save_mission(backup, path)
-        except (OSError, InputError) as err:
-            why = err.message if isinstance(err, InputError) else (err.strerror or str(err))
-            raise InputError(f"cannot write the backup: {why}; nothing was sent",
+        except InputError as err:  # fileio names every unusable place this way
+            raise InputError(f"cannot write the backup: {err.message}; nothing was sent",
                              path=str(path), field="backup") from None
         if on_saved is not None:
             on_saved(path, backup)

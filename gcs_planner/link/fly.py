@@ -151,6 +151,13 @@ def _until_accepted(link: VehicleLink, texts: queue.Queue[Message], what: str,
                                  result=result_name(result, "MAV_RESULT"))
 
 
+def _position(msg: Message, terrain: Terrain | None) -> Position:
+    """A GLOBAL_POSITION_INT as a Position, with its AGL over ``terrain``."""
+    lat, lon, alt = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000
+    agl = math.nan if terrain is None else alt - terrain.height_at(lat, lon)
+    return Position(msg.time_boot_ms / 1000, lat, lon, alt, agl)
+
+
 @dataclass
 class _Watch:
     """What the flight loop has observed so far (only what the vehicle said), in order."""
@@ -176,9 +183,7 @@ class _Watch:
         return self.heartbeat is not None and bool(self.heartbeat.base_mode & ARMED)
 
     def position(self, msg: Message) -> Position:
-        lat, lon, alt = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000
-        agl = math.nan if self.terrain is None else alt - self.terrain.height_at(lat, lon)
-        pos = Position(msg.time_boot_ms / 1000, lat, lon, alt, agl)
+        pos = _position(msg, self.terrain)
         self.positions.append(pos)
         self.timeline.append(pos)
         return pos
@@ -318,8 +323,9 @@ def _interrupted(link: VehicleLink, inbox: queue.Queue[Message], watch: _Watch
     return Interrupted(f"interrupted while flying: {now}; its mission stays uploaded")
 
 
-def _note(msg: Message, watch: _Watch) -> None:
-    """Record a message's facts (state, position, text) without judging the flight."""
+def _note(msg: Message, watch: _Watch) -> bool:
+    """Record a message's facts (state, position, text, item reached) without judging the
+    flight; False for what is not new (PX4's repeats of the same item reached)."""
     kind = msg.get_type()
     if kind == "HEARTBEAT":
         watch.heartbeat = msg
@@ -328,7 +334,8 @@ def _note(msg: Message, watch: _Watch) -> None:
     elif kind == "STATUSTEXT":
         watch.texts.append(msg.text)
     elif kind == "MISSION_ITEM_REACHED":
-        watch.reach(msg.seq)
+        return watch.reach(msg.seq)
+    return True
 
 
 def vehicle_position(link: VehicleLink, *, timeout_s: float = 5.0,
@@ -342,7 +349,7 @@ def vehicle_position(link: VehicleLink, *, timeout_s: float = 5.0,
         while (left := end - link.clock()) > 0:
             msg = link.next_message(inbox, left)
             if msg is not None and is_from(msg, vehicle.peer) and (msg.lat or msg.lon):
-                return _Watch(vehicle, terrain).position(msg)
+                return _position(msg, terrain)
     return None
 
 
@@ -406,25 +413,23 @@ _STALE_S = 2.0  # a HEARTBEAT from before the start can still arrive this late
 
 def _observe(msg: Message, now: float, watch: _Watch, items: tuple[MissionItem, ...],
              progress: ProgressFn | None) -> None:
+    fresh = _note(msg, watch)
     kind = msg.get_type()
     last = items[-1]
     if kind == "HEARTBEAT":
-        watch.heartbeat, watch.heard_at = msg, now
+        watch.heard_at = now
         _judge_heartbeat(msg, now, watch, last)
     elif kind == "GLOBAL_POSITION_INT":
-        watch.position(msg)
         if last.command == NAV_LOITER_UNLIM and watch.on_last and _over(watch, last):
             watch.finished_at = watch.finished_at or now  # it loiters there for good
         _report_flight(progress, watch, items)
-    elif kind == "STATUSTEXT":
-        watch.texts.append(msg.text)
     elif kind == "EXTENDED_SYS_STATE":
         watch.ground = msg.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
         if watch.ground and watch.disarmed_at is not None:
             _landed(watch, now)
     elif kind == "MISSION_CURRENT":
         watch.on_last = watch.on_last or (watch.started and msg.seq == last.seq)
-    elif kind == "MISSION_ITEM_REACHED" and watch.reach(msg.seq):
+    elif kind == "MISSION_ITEM_REACHED" and fresh:
         if len(items) > 1 and msg.seq == items[-2].seq:
             watch.on_last = True  # on to the last item (MISSION_CURRENT may not be streamed)
         if msg.seq == last.seq:
