@@ -8,12 +8,14 @@ other commands that never plan or check clearance start without it.
 from __future__ import annotations
 
 import functools
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
 __all__ = ["compiled", "inlined"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+_FIRST_USE = threading.RLock()  # re-entrant: a kernel's first use makes its callees' first
 
 
 class _Kernel:
@@ -30,17 +32,27 @@ class _Kernel:
         self._dispatcher: Callable[..., Any] | None = None
 
     def dispatcher(self) -> Any:
-        """The numba dispatcher, compiling (or loading from the cache) on first use."""
+        """The numba dispatcher, compiling (or loading from the cache) on first use.
+
+        Safe from threads (a threaded Dask worker): two first calls at once make one
+        dispatcher, and no kernel compiles against a callee whose name is not yet rebound.
+        """
         if self._dispatcher is None:
-            for name in self.py_func.__code__.co_names:  # kernels this one calls, first
-                called = self.py_func.__globals__.get(name)
-                if isinstance(called, _Kernel):
-                    called.dispatcher()
-            self._dispatcher = _njit(self.py_func, self.inline)
-            module = self.py_func.__globals__
-            for name in [n for n, value in module.items() if value is self]:
-                module[name] = self._dispatcher  # whatever name the module keeps it under
+            with _FIRST_USE:
+                if self._dispatcher is None:
+                    self._dispatcher = self._make_dispatcher()
         return self._dispatcher
+
+    def _make_dispatcher(self) -> Any:
+        for name in self.py_func.__code__.co_names:  # kernels this one calls, first
+            called = self.py_func.__globals__.get(name)
+            if isinstance(called, _Kernel):
+                called.dispatcher()
+        dispatcher = _njit(self.py_func, self.inline)
+        module = self.py_func.__globals__
+        for name in [n for n, value in module.items() if value is self]:
+            module[name] = dispatcher  # whatever name the module keeps it under
+        return dispatcher
 
     def __call__(self, *args: Any) -> Any:
         return self.dispatcher()(*args)

@@ -42,7 +42,7 @@ from gcs_planner.planning.options import Check, Optimizer, Seeding, Units, parse
 from gcs_planner.planning.route import PAPER_PLANES, Endpoint, MapPoint
 
 __all__ = ["MissionRequest", "PlannerOptions", "Outputs", "load_request", "parse_request",
-           "PAPER_MAPS", "DEFAULT_CLEARANCE_M"]
+           "read_toml", "PAPER_MAPS", "DEFAULT_CLEARANCE_M"]
 
 PAPER_MAPS = ("simple", "complex")
 MAX_AGENTS = 500  # GSA's pair terms grow with agents squared
@@ -118,6 +118,11 @@ _TOP_LEVEL = ("route", "terrain", "constraints", "planner", "mission", "output")
 def load_request(path: str | Path, overrides: Mapping[str, Any] | None = None) -> MissionRequest:
     """Read and check a TOML request; ``overrides`` (dotted keys) win over the file."""
     source = Path(path)
+    return parse_request(read_toml(source), source=source, overrides=overrides)
+
+
+def read_toml(source: Path) -> dict[str, Any]:
+    """The decoded TOML file ``source``; InputError naming it when unreadable or invalid."""
     try:
         text = source.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
@@ -128,7 +133,7 @@ def load_request(path: str | Path, overrides: Mapping[str, Any] | None = None) -
         raise InputError(f"not valid TOML: {err}", path=str(source)) from None
     except RecursionError:  # tomllib recurses per nested array or inline table
         raise InputError("not valid TOML: nested too deeply", path=str(source)) from None
-    return parse_request(data, source=source, overrides=overrides)
+    return data
 
 
 def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
@@ -136,19 +141,19 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     """Check a decoded request table and build the request (see the module docstring)."""
     where = None if source is None else str(source)
     merged = _with_overrides(data, overrides or {}, where)
-    _only(merged, _TOP_LEVEL, "", where)
+    only_keys(merged, _TOP_LEVEL, "", where)
     base = source.parent if source is not None else Path(".")
     route = _table(merged, "route", where)
-    _only(route, ("start", "goal"), "route", where)
+    only_keys(route, ("start", "goal"), "route", where)
     terrain = _table(merged, "terrain", where)
-    _only(terrain, ("dem", "paper", "vertical_error_m"), "terrain", where)
+    only_keys(terrain, ("dem", "paper", "vertical_error_m"), "terrain", where)
     if "dem" in terrain and "paper" in terrain:
         raise InputError("give either 'dem' or 'paper', not both", path=where, field="terrain")
-    paper = _value(terrain, "paper", str, "terrain", where)
+    paper = typed_value(terrain, "paper", str, "terrain", where)
     if paper is not None and paper not in PAPER_MAPS:
         raise InputError(f"must be one of {', '.join(PAPER_MAPS)}, got {paper!r}", path=where,
                          field="terrain.paper")
-    dem = _value(terrain, "dem", str, "terrain", where)
+    dem = typed_value(terrain, "dem", str, "terrain", where)
     limits = _at(where, lambda: replace(
         PAPER_LIMITS if paper else Limits(),
         **_values(_table(merged, "constraints", where), Limits, "constraints", where,
@@ -195,7 +200,7 @@ def _with_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any],
     return merged
 
 
-def _only(table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str,
+def only_keys(table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str,
           where: str | None) -> None:
     for key in table:
         if key not in allowed:
@@ -211,7 +216,7 @@ def _table(data: Mapping[str, Any], name: str, where: str | None) -> dict[str, A
     return value
 
 
-def _value(table: Mapping[str, Any], key: str, kind: Any, prefix: str,
+def typed_value(table: Mapping[str, Any], key: str, kind: Any, prefix: str,
            where: str | None) -> Any:
     """``table[key]`` checked against ``kind`` (ints are accepted as floats; an option enum
     takes its members' texts, ``options.option_names``), or None."""
@@ -250,16 +255,16 @@ def _values(table: Mapping[str, Any], cls: type, prefix: str, where: str | None,
     hints = get_type_hints(cls)
     names = tuple(f.name for f in fields(cls)) if names is None else names
     if prefix != "terrain":  # [terrain] is checked as a whole by parse_request
-        _only(table, names, prefix, where)
-    return {name: _value(table, name, _kind(hints[name]), prefix, where)
+        only_keys(table, names, prefix, where)
+    return {name: typed_value(table, name, _kind(hints[name]), prefix, where)
             for name in names if name in table}
 
 
 def _mission(table: Mapping[str, Any], where: str | None) -> BuildOptions:
     """``[mission]`` as builder options, checked by the builder's own rules."""
-    _only(table, tuple(_MISSION_KEYS), "mission", where)
+    only_keys(table, tuple(_MISSION_KEYS), "mission", where)
     hints = get_type_hints(BuildOptions)
-    values = {key: _value(table, key, _kind(hints[f]), "mission", where)
+    values = {key: typed_value(table, key, _kind(hints[f]), "mission", where)
               for key, f in _MISSION_KEYS.items() if key in table}
     _check_wire_numbers({f"mission.{k}": v for k, v in values.items()
                          if isinstance(v, float)}, where)
@@ -282,7 +287,7 @@ def _point(route: Mapping[str, Any], key: str, paper: str | None,
     if not isinstance(table, dict):
         raise InputError("must be a table such as {lat = 46.05, lon = -29.9}", path=where,
                          field=name)
-    _only(table, (*_GEODETIC_KEYS, *MapPoint._fields), name, where)
+    only_keys(table, (*_GEODETIC_KEYS, *MapPoint._fields), name, where)
     local = any(k in table for k in MapPoint._fields)
     keys, other = (MapPoint._fields, _GEODETIC_KEYS) if local else (_GEODETIC_KEYS,
                                                                     MapPoint._fields)
@@ -294,7 +299,7 @@ def _point(route: Mapping[str, Any], key: str, paper: str | None,
         raise InputError(f"on this terrain the point must be given as {wanted}", path=where,
                          field=name)
     hints = {k: float for k in keys} if local else get_type_hints(Endpoint)
-    values = {k: _value(table, k, _kind(hints[k]), name, where) for k in keys if k in table}
+    values = {k: typed_value(table, k, _kind(hints[k]), name, where) for k in keys if k in table}
     _check_wire_numbers({f"{name}.{k}": v for k, v in values.items() if k in ("alt_m", "z")},
                         where)
     try:

@@ -82,6 +82,18 @@ class PlanResult:
     flight: FlightLog | None = None
     terrain: Terrain | None = field(default=None, repr=False, compare=False)
 
+    def __getstate__(self) -> list[object]:
+        """Pickled with ``cost`` and ``timing_s`` as dicts (a ``MappingProxyType`` does not
+        pickle), so results come back from worker processes (``gcs_planner.batch``)."""
+        return [dict(value) if isinstance(value, MappingProxyType) else value
+                for value in (getattr(self, f.name) for f in dataclasses.fields(self))]
+
+    def __setstate__(self, state: list[object]) -> None:
+        for f, value in zip(dataclasses.fields(self), state, strict=True):
+            if f.name in ("cost", "timing_s") and isinstance(value, dict):
+                value = MappingProxyType(value)
+            object.__setattr__(self, f.name, value)
+
     @property
     def min_clearance_m(self) -> float:
         """Lowest exact clearance over the en-route legs (not takeoff and landing; NaN if
@@ -164,13 +176,17 @@ class PlannerService:
 
     def fly(self, result: PlanResult, connection: Connection | str, *, timeout_s: float = 10.0,
             flight_timeout_s: float | None = None, firmware: Firmware | None = None,
-            force: bool = False) -> PlanResult:
+            force: bool = False,
+            before_flight: Callable[[VehicleLink, PlanResult], None] | None = None
+            ) -> PlanResult:
         """Upload, verify, start the mission as the vehicle's firmware needs and follow it
         until the last item is reached (and, for a LAND, the vehicle has disarmed).
 
         A vehicle farther than ``START_TOLERANCE_M`` from the mission's start is refused
         before anything is sent (its way to the route is not a leg we checked), unless
-        ``force``; then it is a warning.
+        ``force``; then it is a warning. ``before_flight`` gets the open link and the result
+        with the verified upload, and may hold the start (a fleet waits for every
+        vehicle's upload, then for its departure time) or refuse it (raise).
         """
         from gcs_planner.link import for_vehicle
         from gcs_planner.link.fly import fly_mission
@@ -179,6 +195,8 @@ class PlannerService:
         with self._uploaded(result, _connection(connection, timeout_s, firmware), "fly",
                             before_upload=lambda link, r: _at_start(link, r, force),
                             notes=notes) as (link, vehicle, result):
+            if before_flight is not None:
+                before_flight(link, result)
             limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
             log = fly_mission(link, for_vehicle(result.mission, vehicle), timeout_s=limit,
                               progress=self.progress, terrain=result.terrain)
@@ -343,7 +361,16 @@ def _require_safe(result: PlanResult, action: str) -> None:
 
 
 def _flight_time_s(result: PlanResult) -> float:
-    return result.length_m / result.request.mission.cruise_speed_m_s
+    """The modelled flight time (``fleet.timing``): climbs at the vertical rates take longer
+    than the length over the cruise speed says."""
+    from gcs_planner.fleet.timing import flight_profile, home_frame
+
+    flat = result.length_m / result.request.mission.cruise_speed_m_s
+    if result.terrain is None or result.mission.home is None:
+        return flat
+    profile = flight_profile(result.request.name, result.mission, result.terrain,
+                             home_frame(result.mission))
+    return max(flat, profile.duration_s)
 
 
 @contextmanager

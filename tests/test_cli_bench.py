@@ -1,6 +1,7 @@
 """``gcs-planner bench table1`` as a user runs it: table, JSON and one-line errors."""
 
 import json
+import socket
 
 import numpy as np
 import pytest
@@ -40,6 +41,28 @@ def test_json_best_equals_the_cost_of_its_best_path_recomputed(table1_json):
             assert parts == pytest.approx(entry["breakdown"], rel=1e-12)
 
 
+def test_one_worker_gives_the_figures_of_the_default_pool(table1_json, tmp_path):
+    out = tmp_path / "one.json"
+    assert main(["--quiet", "bench", "table1", "--runs", "3", "--iterations", "80",
+                 "--check", "segments", "--json", str(out), "--workers", "1"]) == 0
+    one = json.loads(out.read_text())
+    for env, algorithms in table1_json["environments"].items():
+        for alg, entry in algorithms.items():
+            timing = {"seconds_per_run"}
+            assert {k: v for k, v in one["environments"][env][alg].items() if k not in timing} \
+                == {k: v for k, v in entry.items() if k not in timing}
+
+
+def test_an_unreachable_scheduler_is_one_line_naming_the_option(capsys):
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    code = main(["bench", "table1", "--runs", "1", "--scheduler", f"127.0.0.1:{port}"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert "'--scheduler'" in err and "no Dask scheduler answered" in err
+
+
 def test_table_is_printed_beside_the_papers_figures(capsys):
     assert main(["--quiet", "bench", "table1", "--runs", "2", "--iterations", "5",
                  "--algorithms", "cgsa"]) == 0
@@ -52,6 +75,8 @@ def test_table_is_printed_beside_the_papers_figures(capsys):
     (["--iterations", "-3"], "--iterations"), (["--algorithms", "pso"], "--algorithms"),
     (["--units", "grad"], "--units"), (["--check", "all"], "--check"),
     (["--planes", "100000"], "--planes"),  # grew past 2.7 GB before the cap
+    (["--workers", "0"], "--workers"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"], "--scheduler"),
 ])
 def test_invalid_options_give_one_line_naming_the_option_and_exit_2(argv, option, capsys):
     with pytest.raises(SystemExit) as exit_info:

@@ -19,7 +19,8 @@ from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH
 from gcs_planner.terrain.npz import write_npz
 
 MISSIONS = Path(__file__).resolve().parents[1] / "missions"
-REQUESTS = sorted(MISSIONS.glob("*.toml"))
+FLEETS = (MISSIONS / "fleet.toml",)
+REQUESTS = sorted(p for p in MISSIONS.glob("*.toml") if p not in FLEETS)
 VARIANTS = [(path.name, ()) for path in REQUESTS] + [
     ("demo.toml", ("--frame", "relative")),
     ("demo.toml", ("--firmware", "px4", "--finish", "loiter")),
@@ -60,12 +61,26 @@ def test_check_passes_on_what_plan_wrote(name, flags, tmp_path, capsys):
         assert "OK: every en-route leg clears the terrain" in capsys.readouterr().out
 
 
+def test_check_passes_on_every_mission_a_fleet_wrote(tmp_path, capsys):
+    source = tmp_path / "fleet.toml"
+    source.write_text(FLEETS[0].read_text())
+    assert main(["--quiet", "plan", str(source), "--workers", "1"]) == 0, capsys.readouterr()
+    written = sorted((tmp_path / "out").glob("fleet-*.waypoints")) + sorted(
+        (tmp_path / "out").glob("fleet-*.plan"))
+    assert len(written) == 6
+    assert (tmp_path / "out" / "fleet-separation.json").is_file()
+    for path in written:
+        capsys.readouterr()
+        assert main(["--quiet", "check", str(path), "--dem", str(DEFAULT_TILE_PATH)]) == 0
+        assert "OK: every en-route leg clears the terrain" in capsys.readouterr().out
+
+
 def test_readme_sections_the_requests_point_to_exist():
     import re
 
     headings = {line.lstrip("#").strip() for line in
                 (MISSIONS.parent / "README.md").read_text().splitlines()
                 if line.startswith("#")}
-    for path in REQUESTS:
+    for path in (*REQUESTS, *FLEETS):
         for section in re.findall(r'README(?:\.md)? "([^"]+)"', path.read_text()):
             assert section in headings, f"{path.name} points to README section {section!r}"

@@ -8,7 +8,13 @@ from typing import TYPE_CHECKING, Any
 
 from rich.table import Table
 
-from gcs_planner.cli.ui import MAX_AGENTS, Ui, int_at_least, write_json_atomic
+from gcs_planner.cli.ui import (
+    MAX_AGENTS,
+    Ui,
+    add_executor_options,
+    int_at_least,
+    write_json_atomic,
+)
 from gcs_planner.errors import InputError
 from gcs_planner.planning.budget import bench_estimate, check_budget
 from gcs_planner.planning.options import (
@@ -47,6 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     table1.add_argument("--algorithms", type=_algorithm_list, default=PAPER_ORDER,
                         help="comma-separated subset of " + ",".join(a.name for a in PAPER_ORDER))
     table1.add_argument("--json", type=Path, metavar="FILE", help="also write the results here")
+    add_executor_options(table1)
     table1.set_defaults(func=run_table1_command)
 
 
@@ -62,6 +69,7 @@ def _algorithm_list(text: str) -> tuple[Optimizer, ...]:
 
 
 def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.executors import open_executor
     from gcs_planner.planning.experiment import Table1Settings, run_table1
 
     settings = Table1Settings(runs=args.runs, iterations=args.iterations, agents=args.agents,
@@ -76,8 +84,9 @@ def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
     if warning:
         ui.warn(warning)
     total = len(settings.environments) * len(settings.algorithms) * settings.iterations
-    with ui.progress("Table 1", total) as progress:
-        stats = run_table1(settings, progress=progress)
+    with open_executor(args.workers, args.scheduler) as executor, \
+            ui.progress("Table 1", total) as progress:
+        stats = run_table1(settings, progress=progress, executor=executor)
     for table in table1_tables(stats, settings):
         ui.out.print(table)
     if args.json is not None:

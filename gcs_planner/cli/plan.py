@@ -16,11 +16,13 @@ from gcs_planner.cli.ui import (
     SECONDS,
     SPEEDUP,
     Ui,
+    add_executor_options,
     int_at_least,
     items_text,
     stage_progress,
 )
 from gcs_planner.errors import InputError
+from gcs_planner.fleet.request import FleetRequest, load_any
 from gcs_planner.mission import AltitudeFrame, Finish, Firmware
 from gcs_planner.planning.budget import check_budget
 from gcs_planner.planning.options import Optimizer, option_names
@@ -59,6 +61,7 @@ def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--frame", choices=option_names(AltitudeFrame))
     parser.add_argument("--finish", choices=option_names(Finish))
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_executor_options(parser)  # where a fleet's vehicles are planned
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                         help="seconds to wait for the vehicle's heartbeat and the base of "
                              "each transfer's deadline (default 10)")
@@ -71,15 +74,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plan.add_argument("--out", type=Path, metavar="FILE.waypoints")
     plan.add_argument("--plan-json", type=Path, metavar="FILE.plan")
     plan.add_argument("--geojson", type=Path, metavar="FILE.geojson")
-    plan.add_argument("--upload", metavar="CONN", help="also upload and verify over MAVLink")
+    plan.add_argument("--upload", metavar="CONN", nargs="?", const="",
+                      help="also upload and verify over MAVLink (a fleet: --upload alone, "
+                           "each vehicle to its own connection)")
+    plan.add_argument("--connect", action="append", metavar="NAME=CONN",
+                      help="a fleet vehicle's connection, over the request's (repeatable)")
     _request_options(plan)
     plan.set_defaults(func=run_plan)
     fly = subparsers.add_parser("fly", help="plan, upload, verify, arm, AUTO and follow the "
                                 "flight until the mission ends")
     fly.add_argument("request", type=Path, help="mission request (.toml)")
-    fly.add_argument("--connect", required=True, metavar="CONN")
+    fly.add_argument("--connect", action="append", metavar="CONN",
+                     help="the vehicle's connection; a fleet: NAME=CONN per vehicle "
+                          "(repeatable) over the request's")
     fly.add_argument("--force", action="store_true",
                      help="fly even when the vehicle is not at the mission's start (warned)")
+    fly.add_argument("--time-scale", type=SPEEDUP, default=1.0, metavar="F",
+                     help="a fleet's vehicles run F times faster than real time (a "
+                          "simulator's --speedup): departure holds are F times shorter")
     _request_options(fly)
     fly.set_defaults(func=run_fly)
     demo = subparsers.add_parser("demo", help="plan missions/demo.toml, fly it on an "
@@ -92,11 +104,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     demo.set_defaults(func=run_demo, timeout=10.0)
 
 
-def _load(args: argparse.Namespace) -> MissionRequest:
+def _load(args: argparse.Namespace) -> MissionRequest | FleetRequest:
     overrides = {key: getattr(args, flag) for flag, key in _OVERRIDES.items()}
     if overrides["terrain.dem"] is not None:
         overrides["terrain.dem"] = str(Path(overrides["terrain.dem"]).resolve())
-    return load_request(args.request, overrides)
+    return load_any(args.request, overrides)
 
 
 def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: bool,
@@ -119,6 +131,15 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.service import PlannerService
 
     request = _load(args)
+    if isinstance(request, FleetRequest):
+        from gcs_planner.cli.fleet import run_fleet_plan
+
+        return run_fleet_plan(args, ui, request)
+    if args.upload == "":
+        raise InputError("--upload needs the vehicle's connection (CONN)", field="--upload")
+    if args.connect:
+        raise InputError("--connect NAME=CONN is for fleet requests; give --upload CONN",
+                         field="--connect")
     outputs = {"waypoints": args.out, "plan": args.plan_json, "geojson": args.geojson}
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
@@ -135,11 +156,18 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.service import PlannerService
 
     request = _load(args)
+    if isinstance(request, FleetRequest):
+        from gcs_planner.cli.fleet import run_fleet_fly
+
+        return run_fleet_fly(args, ui, request)
+    if not args.connect or len(args.connect) != 1:
+        raise InputError("give the vehicle's connection once: --connect CONN",
+                         field="--connect")
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json)
         said = len(result.warnings)
-        result = service.fly(result, connection(args), force=args.force)
+        result = service.fly(result, connection(args, args.connect[0]), force=args.force)
         _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json)
     return 0

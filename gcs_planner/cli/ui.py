@@ -29,7 +29,7 @@ from gcs_planner.vehicle_ops import home_row
 
 __all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
            "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "items_text",
-           "mission_count_text"]
+           "mission_count_text", "add_executor_options"]
 
 
 class Ui:
@@ -188,3 +188,14 @@ def items_text(count: int, home_row: bool) -> str:
 def mission_count_text(mission: Mission) -> str:
     """``items_text`` of a mission as its firmware stores it."""
     return items_text(len(mission.items), home_row(mission))
+
+
+def add_executor_options(parser: argparse.ArgumentParser) -> None:
+    """``--workers N`` or ``--scheduler ADDRESS``: where a batch runs (``open_executor``)."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int_at_least(1), metavar="N",
+                       help="processes on this machine (default: one per core; 1 runs "
+                            "everything in this process)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on a Dask cluster instead: its scheduler, e.g. "
+                            "tcp://10.0.0.5:8786 (extra 'dask')")

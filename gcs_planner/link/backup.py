@@ -16,8 +16,9 @@ __all__ = ["BACKUP_FOLDER", "default_backup_path", "backup_saver"]
 BACKUP_FOLDER = Path("out")  # the one folder the tool creates (in the working directory)
 
 
-def default_backup_path(system: int, folder: Path | None = None) -> Path:
-    """``out/backup-SYSID-UTCTIME.waypoints``, a new name each time (never overwritten)."""
+def default_backup_path(system: int | str, folder: Path | None = None) -> Path:
+    """``out/backup-SYSID-UTCTIME.waypoints``, a new name each time (never overwritten);
+    a fleet names each vehicle's by the vehicle instead of the system id they may share."""
     folder = BACKUP_FOLDER if folder is None else folder
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     path = folder / f"backup-{system}-{stamp}.waypoints"

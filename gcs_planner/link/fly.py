@@ -12,8 +12,10 @@ observed, never with a guess.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import queue
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from gcs_planner.errors import InputError, Interrupted, OperationError
@@ -34,6 +36,7 @@ from gcs_planner.terrain.dem import Terrain, local_radii_m
 
 __all__ = ["Position", "FlightLog", "fly_mission", "request_telemetry", "arm_when_ready",
            "mode_name", "in_mission_mode", "vehicle_position", "check_start_distance",
+           "wait_ready_to_fly",
            "START_TOLERANCE_M", "TerrainCheck", "terrain_check_points", "require_vehicle_terrain"]
 
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
@@ -67,14 +70,16 @@ def _set_mode(profile: FirmwareProfile, custom_mode: int) -> tuple[int, ...]:
 
 @dataclass(frozen=True, slots=True)
 class Position:
-    """A GLOBAL_POSITION_INT: time since boot (s), degrees, metres AMSL, and metres above
-    our DEM there (NaN without a DEM or off it)."""
+    """A GLOBAL_POSITION_INT: time since boot (s), degrees, metres AMSL, metres above our
+    DEM there (NaN without a DEM or off it), and when we received it on the link's clock
+    (``received_s``; NaN unknown): one clock for several vehicles, whose boot times differ."""
 
     t_s: float
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
     agl_m: float = math.nan
+    received_s: float = math.nan
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,6 +120,46 @@ def request_telemetry(link: VehicleLink, *, position_hz: float = 5.0) -> None:
             vehicle.peer.system, vehicle.peer.component, stream, round(position_hz), 1))
 
 
+_EKF_REPORT = mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT
+_HAS_POSITION = mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_PRED_POS_HORIZ_ABS
+
+
+def wait_ready_to_fly(link: VehicleLink, *, timeout_s: float = 120.0,
+                      progress: ProgressFn | None = None, ekf_wait_s: float = 3.0) -> None:
+    """Return once the vehicle has the position estimate arming needs, without arming it.
+
+    ArduPilot refuses to arm ("Need Position Estimate") until its EKF has an absolute
+    horizontal position outside constant-position mode; its EKF_STATUS_REPORT says when
+    (asked for here, since a fresh link gets none). A vehicle that sends no such report within
+    ``ekf_wait_s`` (PX4, the simulator) is ready once it reports a position other than 0, 0.
+    A fleet waits for this before its departure clock starts: on ArduCopter SITL the holds
+    otherwise ran out while the vehicles waited for GPS, and they all armed together.
+    Raises OperationError when not ready within ``timeout_s``.
+    """
+    vehicle = link.require_vehicle()
+    with link.subscribe("EKF_STATUS_REPORT", "GLOBAL_POSITION_INT") as inbox:
+        with contextlib.suppress(OperationError):  # no COMMAND_ACK: the fallback decides
+            link.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, float(_EKF_REPORT), 1e6,
+                         retries=1)
+        start = link.clock()
+        ekf_seen = False
+        note = "waiting for a position estimate"
+        while (now := link.clock()) - start < timeout_s:
+            report(progress, ProgressEvent("ready", 0, 1, info=note))
+            msg = link.next_message(inbox, 0.5)
+            if msg is None or not is_from(msg, vehicle.peer):
+                continue
+            if msg.get_type() == "EKF_STATUS_REPORT":
+                ekf_seen = True
+                if msg.flags & _HAS_POSITION and not msg.flags & mavlink.EKF_CONST_POS_MODE:
+                    return
+                note = f"EKF flags 0x{msg.flags:x}: no absolute position yet"
+            elif not ekf_seen and now - start >= ekf_wait_s and (msg.lat or msg.lon):
+                return
+    raise OperationError(f"the vehicle had no position estimate within {timeout_s:g} s "
+                         f"({note})", stage="fly", result="NOT_READY")
+
+
 def arm_when_ready(link: VehicleLink, texts: queue.Queue[Message], *, timeout_s: float,
                    progress: ProgressFn | None = None, retry_s: float = 1.0) -> None:
     """ARM, retried every ``retry_s`` until accepted; meanwhile the vehicle's reason (its
@@ -151,11 +196,12 @@ def _until_accepted(link: VehicleLink, texts: queue.Queue[Message], what: str,
                                  result=result_name(result, "MAV_RESULT"))
 
 
-def _position(msg: Message, terrain: Terrain | None) -> Position:
+def _position(msg: Message, terrain: Terrain | None, received_s: float = math.nan
+              ) -> Position:
     """A GLOBAL_POSITION_INT as a Position, with its AGL over ``terrain``."""
     lat, lon, alt = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000
     agl = math.nan if terrain is None else alt - terrain.height_at(lat, lon)
-    return Position(msg.time_boot_ms / 1000, lat, lon, alt, agl)
+    return Position(msg.time_boot_ms / 1000, lat, lon, alt, agl, received_s)
 
 
 @dataclass
@@ -164,6 +210,7 @@ class _Watch:
 
     vehicle: Vehicle
     terrain: Terrain | None
+    clock: Callable[[], float] | None = None  # stamps each position as received
     reached: list[int] = field(default_factory=list)
     positions: list[Position] = field(default_factory=list)
     texts: list[str] = field(default_factory=list)
@@ -183,7 +230,8 @@ class _Watch:
         return self.heartbeat is not None and bool(self.heartbeat.base_mode & ARMED)
 
     def position(self, msg: Message) -> Position:
-        pos = _position(msg, self.terrain)
+        pos = _position(msg, self.terrain,
+                        math.nan if self.clock is None else self.clock())
         self.positions.append(pos)
         self.timeline.append(pos)
         return pos
@@ -275,7 +323,7 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
     vehicle = link.require_vehicle()
     last = items[-1].seq
     lands = items[-1].command in _LANDS
-    watch = _Watch(vehicle, terrain)
+    watch = _Watch(vehicle, terrain, clock=link.clock)
     if any(i.positional and i.frame == FRAME_TERRAIN for i in items):
         require_vehicle_terrain(link, items, timeout_s=terrain_check_s, progress=progress)
     kinds = ("HEARTBEAT", "MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "STATUSTEXT",

@@ -28,9 +28,10 @@ from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Home, Mission
 
 __all__ = [
-    "FirmwareProfile", "PROFILES", "FlightStart", "CopterMode", "Px4Main", "Px4Auto",
-    "px4_custom_mode", "px4_mode", "to_vehicle_items", "from_vehicle_items", "diff_items",
-    "mission_warnings", "wire_altitude", "stored_altitude", "ardupilot_centimetres",
+    "FirmwareProfile", "PROFILES", "FlightStart", "FlightRates", "CopterMode", "Px4Main",
+    "Px4Auto", "px4_custom_mode", "px4_mode", "to_vehicle_items", "from_vehicle_items",
+    "diff_items", "mission_warnings", "wire_altitude", "stored_altitude",
+    "ardupilot_centimetres",
 ]
 
 _F32_100 = np.float32(100.0)
@@ -116,6 +117,40 @@ class FlightStart:
 
 
 @dataclass(frozen=True, slots=True)
+class FlightRates:
+    """How a firmware's multicopter flies a mission by default: vertical rates (m/s) and the
+    acceleration and jerk its waypoint navigation ramps speed with.
+
+    ``takeoff_m_s`` for the takeoff climb, ``climb_m_s``/``descent_m_s`` on a leg (the
+    horizontal speed gives way where the height change needs longer), ``land_m_s`` for the
+    last ``land_slow_m`` of a landing (above that it descends at ``descent_m_s``);
+    ``accel_m_s2``/``jerk_m_s3`` horizontal and ``accel_z_m_s2``/``jerk_z_m_s3`` vertical
+    (None: not modelled). These are the parameter defaults; a vehicle configured otherwise
+    flies other times, which the fleet schedule's timing margin has to cover.
+    """
+
+    takeoff_m_s: float
+    climb_m_s: float
+    descent_m_s: float
+    land_m_s: float
+    land_slow_m: float
+    accel_m_s2: float | None = None
+    accel_z_m_s2: float | None = None
+    jerk_m_s3: float | None = None
+    jerk_z_m_s3: float | None = None
+
+
+# ArduCopter (read from SITL, the defaults of AC_WPNav/AC_PosControl): WPNAV_SPEED_UP 250 cm/s
+# (also the auto takeoff's), WPNAV_SPEED_DN 150 cm/s, LAND_SPEED 50 cm/s below LAND_ALT_LOW
+# 1000 cm (LAND_SPEED_HIGH 0: WPNAV_SPEED_DN above), WPNAV_ACCEL 250 cm/s/s, WPNAV_ACCEL_Z
+# 100 cm/s/s, WPNAV_JERK 1 m/s/s/s, PSC_JERK_Z 5 m/s/s/s.
+ARDUCOPTER_RATES = FlightRates(2.5, 2.5, 1.5, 0.5, 10.0, 2.5, 1.0, 1.0, 5.0)
+# PX4 multicopter: MPC_TKO_SPEED 1.5, MPC_Z_V_AUTO_UP 3, MPC_Z_V_AUTO_DN 1.5, MPC_LAND_SPEED
+# 0.7 below MPC_LAND_ALT2 5 m; its acceleration is not modelled.
+PX4_RATES = FlightRates(1.5, 3.0, 1.5, 0.7, 5.0)
+
+
+@dataclass(frozen=True, slots=True)
 class FirmwareProfile:
     """Per-firmware rules for building the wire list and comparing a read-back.
 
@@ -134,6 +169,7 @@ class FirmwareProfile:
     compare_autocontinue: bool
     compare_command_frame: bool
     start: FlightStart
+    rates: FlightRates = ARDUCOPTER_RATES
 
     @property
     def seq_offset(self) -> int:
@@ -184,7 +220,7 @@ PROFILES: dict[Firmware, FirmwareProfile] = {
         compare_autocontinue=True, compare_command_frame=True,
         # Mission mode (AUTO.MISSION), then arm: PX4 takes off by itself.
         start=FlightStart(None, px4_custom_mode(Px4Main.AUTO, Px4Auto.MISSION),
-                          mission_start=False)),
+                          mission_start=False), rates=PX4_RATES),
 }
 
 

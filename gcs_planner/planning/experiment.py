@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import copy
+from collections.abc import Mapping
+from concurrent.futures import Executor
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs_planner.executors import InlineExecutor, run_ordered
 from gcs_planner.planning.algorithms import ALGORITHMS
 from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.engine import minimize_batch, spawn_generators
@@ -28,6 +32,10 @@ PAPER_TABLE1: dict[str, dict[Optimizer, tuple[float, float]]] = {
     "complex": {MFO: (325.2160, 10.4573), GSA: (314.7781, 1.8197), CGSA: (304.2916, 1.1928)},
 }
 CURVE_POINTS = 100
+CHUNKS_PER_PAIR = 3  # tasks per pair on an executor: 18 balance well over a few workers
+# Seconds per run relative to CGSA at the paper's settings (bench table1, 2 cores): only the
+# order the tasks are submitted in, slowest first, so the last ones to finish are short.
+_RELATIVE_COST = {Optimizer.GSA: 1.65, Optimizer.MFO: 1.15, Optimizer.CGSA: 1.0}
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,27 +108,89 @@ def paper_problem(env: PaperEnvironment, settings: Table1Settings) -> PathProble
                        env.z_bounds, config)
 
 
-def run_table1(settings: Table1Settings, *,
-               progress: ProgressFn | None = None) -> list[AlgorithmStats]:
-    """Run every (environment, algorithm) pair as one batch of ``settings.runs`` runs.
+def run_table1(settings: Table1Settings, *, progress: ProgressFn | None = None,
+               executor: Executor | None = None) -> list[AlgorithmStats]:
+    """Run every (environment, algorithm) pair as ``settings.runs`` seeded runs.
 
     Seeds: ``SeedSequence(seed)`` spawns one child per pair (in the order of
     ``environments`` x ``algorithms``), each of which spawns one child per run.
+
+    ``executor`` (``gcs_planner.executors``): each pair's runs go to it as up to
+    ``CHUNKS_PER_PAIR`` tasks, the slowest algorithm's first, and ``progress`` hears of each
+    finished task. None or an ``InlineExecutor``: the pairs run here, each one batch, with
+    progress per iteration. The results are the same bit for bit either way (run b of a
+    batch equals that run alone with generator b); only ``seconds_per_run`` differs.
     """
     pairs = [(e, a) for e in settings.environments for a in settings.algorithms]
     seeds = np.random.SeedSequence(settings.seed).spawn(len(pairs))
-    budget = Budget(settings.iterations, settings.agents)
     problems = {name: paper_problem(PAPER_ENVIRONMENTS[name](), settings)
                 for name in settings.environments}
-    stats = []
+    if executor is None or isinstance(executor, InlineExecutor):
+        batches = _run_here(settings, pairs, seeds, problems, progress)
+    else:
+        batches = _run_chunks(settings, pairs, seeds, executor, progress)
+    return [_summarize(problems[env], env, alg, results)
+            for (env, alg), results in zip(pairs, batches, strict=True)]
+
+
+def _run_here(settings: Table1Settings, pairs: list[tuple[str, Optimizer]],
+              seeds: list[np.random.SeedSequence], problems: Mapping[str, PathProblem],
+              progress: ProgressFn | None) -> list[tuple[RunResult, ...]]:
+    budget = _budget(settings)
+    batches = []
     for index, ((env, alg), seed) in enumerate(zip(pairs, seeds, strict=True)):
         rngs = spawn_generators(seed, settings.runs)
         offset = index * budget.iterations
-        results = minimize_batch(problems[env], ALGORITHMS[alg](), budget, rngs=rngs,
-                                 progress=_shifted(progress, offset, len(pairs) * budget.iterations,
-                                                   f"{env} {alg.name}"))
-        stats.append(_summarize(problems[env], env, alg, results))
-    return stats
+        batches.append(minimize_batch(
+            problems[env], ALGORITHMS[alg](), budget, rngs=rngs,
+            progress=_shifted(progress, offset, len(pairs) * budget.iterations,
+                              f"{env} {alg.name}")))
+    return batches
+
+
+@dataclass(frozen=True, slots=True)
+class _Chunk:
+    """Runs ``start``..``stop - 1`` of one pair, whose seed is ``seed``: one task."""
+
+    settings: Table1Settings
+    environment: str
+    algorithm: Optimizer
+    seed: np.random.SeedSequence
+    start: int
+    stop: int
+
+
+def _run_chunks(settings: Table1Settings, pairs: list[tuple[str, Optimizer]],
+                seeds: list[np.random.SeedSequence], executor: Executor,
+                progress: ProgressFn | None) -> list[tuple[RunResult, ...]]:
+    bounds = np.linspace(0, settings.runs, min(settings.runs, CHUNKS_PER_PAIR) + 1).round()
+    chunks = [_Chunk(settings, env, alg, seed, int(lo), int(hi))
+              for (env, alg), seed in zip(pairs, seeds, strict=True)
+              for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
+    chunks.sort(key=lambda c: -_RELATIVE_COST.get(c.algorithm, 1.0) * (c.stop - c.start))
+    done = run_ordered(executor, _run_chunk, chunks, progress=progress, stage="table1")
+    runs: dict[tuple[str, Optimizer], list[tuple[int, tuple[Any, ...]]]] = {p: [] for p in pairs}
+    for chunk, plain in zip(chunks, done, strict=True):
+        runs[chunk.environment, chunk.algorithm] += enumerate(plain, start=chunk.start)
+    return [tuple(RunResult(*values) for _, values in sorted(runs[pair], key=lambda iv: iv[0]))
+            for pair in pairs]
+
+
+def _run_chunk(chunk: _Chunk) -> tuple[tuple[Any, ...], ...]:
+    """One task on a worker: the chunk's runs, each as ``RunResult``'s field values with its
+    breakdown as a dict (a ``MappingProxyType`` does not pickle)."""
+    settings = chunk.settings
+    problem = paper_problem(PAPER_ENVIRONMENTS[chunk.environment](), settings)
+    # a copy: spawning advances a SeedSequence, which threads (Dask's) would share
+    rngs = spawn_generators(copy.deepcopy(chunk.seed), settings.runs)[chunk.start:chunk.stop]
+    results = minimize_batch(problem, ALGORITHMS[chunk.algorithm](), _budget(settings),
+                             rngs=rngs)
+    return tuple(tuple(dict(v) if isinstance(v, Mapping) else v
+                       for v in (getattr(r, f.name) for f in fields(r))) for r in results)
+
+
+def _budget(settings: Table1Settings) -> Budget:
+    return Budget(settings.iterations, settings.agents)
 
 
 def _shifted(progress: ProgressFn | None, offset: int, total: int,

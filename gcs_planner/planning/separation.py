@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "Trajectory", "Encounter", "Approach", "Conflict",
     "trajectory_from_path", "closest_approach", "first_conflict", "separation_ok",
+    "vertical_within",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -71,8 +72,8 @@ class Trajectory:
 
 
 def trajectory_from_path(enu: ArrayLike, speeds_m_s: ArrayLike, start_s: float = 0.0,
-                         max_climb_m_s: float | None = None,
-                         max_descent_m_s: float | None = None) -> Trajectory:
+                         max_climb_m_s: ArrayLike | None = None,
+                         max_descent_m_s: ArrayLike | None = None) -> Trajectory:
     """Time a path so that every leg is flyable: horizontal speed, climb and descent limited.
 
     A leg takes its horizontal length over its speed, or longer when its height change at the
@@ -84,7 +85,8 @@ def trajectory_from_path(enu: ArrayLike, speeds_m_s: ArrayLike, start_s: float =
     enu : (n, 3) metres, east/north/up waypoints, n >= 1
     speeds_m_s : scalar or (n-1,), horizontal ground speed per leg, > 0
     start_s : time at the first waypoint, seconds
-    max_climb_m_s, max_descent_m_s : vertical rate limits (> 0), None for unlimited
+    max_climb_m_s, max_descent_m_s : vertical rate limits (> 0), scalar or (n-1,) per leg
+        (a takeoff climbs and a landing descends at rates of their own); None for unlimited
 
     Returns
     -------
@@ -109,9 +111,10 @@ def trajectory_from_path(enu: ArrayLike, speeds_m_s: ArrayLike, start_s: float =
                              (max_descent_m_s, -1.0, "max_descent_m_s")):
         if rate is None:
             continue
-        if not (np.isfinite(rate) and rate > 0):
-            raise ValueError(f"{name} must be finite and > 0 or None, got {rate}")
-        duration = np.maximum(duration, np.maximum(sign * dz, 0.0) / rate)
+        rates = np.broadcast_to(np.asarray(rate, dtype=np.float64), (legs.shape[0],))
+        if not np.all(np.isfinite(rates) & (rates > 0)):
+            raise ValueError(f"{name} must be finite and > 0 or None, got {rate!r}")
+        duration = np.maximum(duration, np.maximum(sign * dz, 0.0) / rates)
     if np.any(duration <= 0):
         leg = int(np.argmax(duration <= 0))
         raise ValueError(f"leg {leg} (waypoint {leg} to {leg + 1}) has zero duration: a repeated "
@@ -314,3 +317,36 @@ def separation_ok(a: Trajectory, b: Trajectory, separation_m: float,
     Takes the trajectories, not an ``Approach``: the two minima alone cannot decide it.
     """
     return first_conflict(a, b, separation_m, vertical_separation_m) is None
+
+
+def vertical_within(a: Trajectory, b: Trajectory, separation_m: float) -> Encounter | None:
+    """Exact least height difference of a pair while horizontally closer than
+    ``separation_m``: how the pair is kept apart where the horizontal minimum is not met.
+
+    Returns None when the pair is never horizontally that close over the common span.
+    Inside each interval's horizontal window the height difference is linear, so its least
+    absolute value lies at a window end or where it crosses zero. The window is open, so the
+    value is an infimum: at a window end the pair is exactly ``separation_m`` apart.
+    """
+    iv = _common_intervals(a, b)
+    if iv is None:
+        return None
+    d0, delta = iv.d0, iv.delta
+    lo, hi = _horizontal_window(d0[:, :2], delta[:, :2], separation_m)
+    lo, hi = np.maximum(lo, 0.0), np.minimum(hi, 1.0)
+    inside = np.flatnonzero(lo < hi)
+    if inside.size == 0:
+        return None
+    dz0, dzd = d0[inside, 2], delta[inside, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = np.where(dzd != 0, -dz0 / dzd, lo[inside])
+    candidates = np.stack((lo[inside], hi[inside],
+                           np.clip(cross, lo[inside], hi[inside])), axis=1)
+    heights = np.abs(dz0[:, None] + candidates * dzd[:, None])
+    flat = int(np.argmin(heights))
+    row, k = divmod(flat, 3)
+    i, u = int(inside[row]), float(candidates[row, k])
+    pa = iv.a0[i] + u * (iv.a1[i] - iv.a0[i])
+    pb = iv.b0[i] + u * (iv.b1[i] - iv.b0[i])
+    return Encounter(float(heights[row, k]), float(iv.t0[i] + u * (iv.t1[i] - iv.t0[i])),
+                     _frozen(pa), _frozen(pb))

@@ -29,6 +29,7 @@ from gcs_planner.mission.commands import (
 )
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home
+from gcs_planner.mission.profiles import ARDUCOPTER_RATES, FlightRates
 from gcs_planner.mission.track import item_alt_amsl
 from gcs_planner.terrain.dem import HeightSource
 
@@ -70,16 +71,21 @@ class Flight:
     """Flies ``items`` (vehicle numbering) from ``home``; ``step`` returns reached seqs.
 
     Horizontal and vertical motion share one straight 3-D line per leg (what the planner's
-    clearance check assumes); takeoff and landing are vertical at ``climb_m_s``. With
+    clearance check assumes), flown as ArduCopter's waypoint navigation flies it: at the
+    horizontal speed unless the climb or descent at the firmware's vertical rates
+    (``rates``) needs longer (measured on SITL: descents at WPNAV_SPEED_DN to the tenth of a
+    second, climbs at WPNAV_SPEED_UP). Takeoff climbs vertically at the takeoff rate; a
+    landing descends at the descent rate, the last ``land_slow_m`` at the landing rate. With
     ``follow`` set, terrain-frame items fly above the vehicle's terrain instead of ``terrain``
     (which stays the ground it lands on).
     """
 
-    def __init__(self, home: Home, *, speed_m_s: float = 10.0, climb_m_s: float = 3.0,
+    def __init__(self, home: Home, *, speed_m_s: float = 10.0,
+                 rates: FlightRates = ARDUCOPTER_RATES,
                  terrain: HeightSource | None = None) -> None:
         self.home, self.terrain = home, terrain
         self.lat, self.lon, self.alt = home.lat_deg, home.lon_deg, home.alt_amsl_m
-        self.speed_m_s, self.climb_m_s = speed_m_s, climb_m_s
+        self.speed_m_s, self.rates = speed_m_s, rates
         self.phase = Phase.GROUND
         self.items: tuple[MissionItem, ...] = ()
         self.seq = 0
@@ -145,9 +151,10 @@ class Flight:
         cmd = item.command
         follow = self.follow is not None and item.frame in _TERRAIN_FRAMES
         if cmd == NAV_TAKEOFF:
+            up = self.rates.takeoff_m_s
             if follow:
-                return self._follow_to(self.lat, self.lon, item.z, budget, self.climb_m_s)
-            return self._move(self.lat, self.lon, self._alt_of(item), budget, self.climb_m_s)
+                return self._follow_to(self.lat, self.lon, item.z, budget, self.speed_m_s, up)
+            return self._move(self.lat, self.lon, self._alt_of(item), budget, self.speed_m_s, up)
         if cmd in _FLY_TO:
             lat, lon = self._where(item)
             if follow:
@@ -173,7 +180,13 @@ class Flight:
             if not arrived:
                 return budget, False
             self._landing = True
-        budget, down = self._move(lat, lon, ground, budget, self.climb_m_s)
+        slow = ground + self.rates.land_slow_m
+        if self.alt > slow:
+            budget, above = self._move(lat, lon, slow, budget, self.speed_m_s)
+            if not above:
+                return budget, False
+        budget, down = self._move(lat, lon, ground, budget, self.speed_m_s,
+                                  descent=self.rates.land_m_s)
         if down:
             self.phase = Phase.LANDED
         return budget, down
@@ -188,9 +201,9 @@ class Flight:
         alt = item_alt_amsl(item, self.home, self.terrain, lat_deg=lat, lon_deg=lon)
         return self.alt if math.isnan(alt) else alt
 
-    def _move(self, lat: float, lon: float, alt: float, budget: float,
-              speed: float) -> tuple[float, bool]:
-        f, left = self._progress(lat, lon, alt - self.alt, budget, speed)
+    def _move(self, lat: float, lon: float, alt: float, budget: float, speed: float,
+              climb: float | None = None, descent: float | None = None) -> tuple[float, bool]:
+        f, left = self._progress(lat, lon, alt - self.alt, budget, speed, climb, descent)
         if f == 1.0:
             self.lat, self.lon, self.alt = lat, lon, alt
             return left, True
@@ -199,20 +212,23 @@ class Flight:
         self.alt += f * (alt - self.alt)
         return 0.0, False
 
-    def _progress(self, lat: float, lon: float, climb: float, budget: float,
-                  speed: float) -> tuple[float, float]:
-        """Fraction of the straight line to (lat, lon, +climb) flown in ``budget`` s at
-        ``speed``, and the time left over when it is all flown."""
+    def _progress(self, lat: float, lon: float, climb: float, budget: float, speed: float,
+                  up: float | None = None, down: float | None = None) -> tuple[float, float]:
+        """Fraction of the straight line to (lat, lon, +climb) flown in ``budget`` s, and the
+        time left over when it is all flown: the line takes its horizontal length at
+        ``speed`` or its climb at ``up`` (descent at ``down``; default the leg rates),
+        whichever is longer."""
         north = (lat - self.lat) * _M_PER_DEG
         east = (lon - self.lon) * _M_PER_DEG * math.cos(math.radians(self.lat))
-        dist = math.sqrt(north * north + east * east + climb * climb)
-        reach = speed * budget
-        if dist <= reach:
-            return 1.0, budget - dist / speed
-        return reach / dist, 0.0
+        up = self.rates.climb_m_s if up is None else up
+        down = self.rates.descent_m_s if down is None else down
+        duration = max(math.hypot(north, east) / speed, climb / up, -climb / down)
+        if duration <= budget:
+            return 1.0, budget - duration
+        return budget / duration, 0.0
 
     def _follow_to(self, lat: float, lon: float, agl_m: float, budget: float,
-                   speed: float) -> tuple[float, bool]:
+                   speed: float, up: float | None = None) -> tuple[float, bool]:
         """Fly towards (lat, lon) at ``agl_m`` above the vehicle's terrain: the height above
         terrain changes linearly along the line (``AC_WPNav::update_wpnav``); the terrain
         under the new position is then added. Sets ``terrain_missing`` (and holds) when the
@@ -224,7 +240,7 @@ class Flight:
             self.phase = Phase.GROUND if self._from_ground else Phase.HOLD
             return 0.0, False
         agl = self.alt - datum
-        f, left = self._progress(lat, lon, agl_m - agl, budget, speed)
+        f, left = self._progress(lat, lon, agl_m - agl, budget, speed, up)
         if f == 1.0:
             self.lat, self.lon = lat, lon
         else:

@@ -58,7 +58,14 @@ from gcs_planner.mission.commands import (
 )
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Home
-from gcs_planner.mission.profiles import CopterMode, Px4Auto, Px4Main, px4_custom_mode, px4_mode
+from gcs_planner.mission.profiles import (
+    PROFILES,
+    CopterMode,
+    Px4Auto,
+    Px4Main,
+    px4_custom_mode,
+    px4_mode,
+)
 from gcs_planner.terrain.dem import HeightSource
 
 __all__ = ["SimConfig", "SimVehicle"]
@@ -68,8 +75,16 @@ _DEFAULT_HOME = Home.from_deg(46.125, -29.875, 0.0)
 
 # Messages a GCS can ask for (SET_MESSAGE_INTERVAL param1 / REQUEST_MESSAGE param1).
 _TERRAIN_STREAMS = ("TERRAIN_REPORT", "TERRAIN_REQUEST")  # ArduPilot's EXTRA3 stream
+_EKF = "EKF_STATUS_REPORT"  # ArduPilot's own (EXTRA3); PX4 and the spec have none
 _STREAMS = ("HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE",
-            *_TERRAIN_STREAMS)
+            *_TERRAIN_STREAMS, _EKF)
+# EKF_STATUS_REPORT flags before and after the estimator has a position (as ArduCopter:
+# attitude and velocities first, the absolute position once GPS is used)
+_EKF_ATTITUDE = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ | mavlink.EKF_VELOCITY_VERT
+                 | mavlink.EKF_POS_VERT_ABS)
+_EKF_NO_POSITION = _EKF_ATTITUDE | mavlink.EKF_CONST_POS_MODE
+_EKF_POSITION = (_EKF_ATTITUDE | mavlink.EKF_POS_HORIZ_REL | mavlink.EKF_POS_HORIZ_ABS
+                 | mavlink.EKF_PRED_POS_HORIZ_REL | mavlink.EKF_PRED_POS_HORIZ_ABS)
 _MESSAGE_NAMES = {getattr(mavlink, "MAVLINK_MSG_ID_" + name): name for name in _STREAMS}
 _EXT_SYS_STATE_S = 1.0  # PX4 streams EXTENDED_SYS_STATE at 1 Hz
 _TERRAIN_UPDATE_S = 1.0  # AP_Terrain::update runs at 1 Hz
@@ -203,7 +218,7 @@ class SimVehicle:
         self.me = Peer(c.system, c.component)
         self.server = MissionServer(c.profile, self.me, capacity=c.capacity)
         self.server.busy_check = lambda: self.flying
-        self.flight = Flight(c.home, terrain=c.terrain)
+        self.flight = Flight(c.home, terrain=c.terrain, rates=PROFILES[c.profile.firmware].rates)
         self.armed = False
         self.mode = c.profile.initial_mode
         self.auto_armed = False  # ArduPilot: AUTO flies only after MISSION_START (throttle)
@@ -389,7 +404,8 @@ class SimVehicle:
     def _on_set_message_interval(self, msg: Message) -> list[Message]:
         name = _MESSAGE_NAMES.get(_whole(msg.param1))
         us = msg.param2
-        if name is None or not math.isfinite(us):
+        if name is None or not math.isfinite(us) or (
+                name == _EKF and self.firmware is not Firmware.ARDUPILOT):
             return [self._ack(msg, "DENIED")]
         if us == 0:  # the default rate
             self.intervals.pop(name, None)
@@ -420,7 +436,7 @@ class SimVehicle:
             return self.config.heartbeat_s
         if name == "MISSION_CURRENT":
             return self.config.status_s
-        if name in _TERRAIN_STREAMS:  # SR*_EXTRA3 is 0 until a GCS asks
+        if name in (*_TERRAIN_STREAMS, _EKF):  # SR*_EXTRA3 is 0 until a GCS asks
             return None
         stream = self.config.stream_position
         if not (self.profile.streams_position if stream is None else stream):
@@ -752,6 +768,9 @@ class SimVehicle:
             return self._position()
         if name in _TERRAIN_STREAMS:
             return self._terrain_message(name, now)
+        if name == _EKF:
+            flags = _EKF_POSITION if self.position_ok(now) else _EKF_NO_POSITION
+            return mavlink.MAVLink_ekf_status_report_message(flags, 0.1, 0.1, 0.1, 0.1, 0.0)
         return self._extended_sys_state()
 
     def _due(self, name: str, period_s: float | None, now: float) -> bool:
