@@ -106,3 +106,32 @@ def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path,
                               "flying its mission without us (last heard armed in AUTO")
     assert " m above our DEM" in message and "its mission stays uploaded" in message
     assert len(list((tmp_path / "out").glob("backup-1-*.waypoints"))) == 1
+
+
+def test_ctrl_c_while_a_fleet_flies_says_each_vehicles_state(tmp_path, sim_udp):
+    from gcs_planner.fleet.request import load_fleet
+    from gcs_planner.link.sim import ARDUPILOT
+    from gcs_planner.mission import Home
+    from gcs_planner.terrain.default_tile import default_dem
+
+    fast = ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0)
+    text = (ROOT / "missions" / "fleet.toml").read_text()
+    for vehicle in load_fleet(ROOT / "missions" / "fleet.toml").vehicles:
+        start = vehicle.request.start
+        home = Home.from_deg(start.lat, start.lon,
+                             round(default_dem().height_at(start.lat, start.lon), 2))
+        _, _, url = sim_udp(fast, speedup=4.0, position_s=0.05, home=home, prearm_s=0.0)
+        text = text.replace(vehicle.connection, url)
+    request = tmp_path / "fleet.toml"
+    request.write_text(text)
+    proc = _start("fly", str(request), "--agents", "16", "--iterations", "60", "--workers",
+                  "1", "--time-scale", "4", cwd=tmp_path)
+    code, stderr = _interrupt_when(proc, "Flying", after_s=0.5)
+    errors = [line for line in _said(stderr) if line.startswith("error:")]
+    assert code == 130
+    assert len(errors) == 1, stderr[-2000:]
+    message = errors[0]
+    assert message.startswith("error: interrupted while flying the fleet: ")
+    assert "is flying its mission without us" in message
+    for name in ("alpha", "bravo", "charlie"):
+        assert name in message
