@@ -230,9 +230,9 @@ def _recording_gate():
             self.hold_s: dict[str, float] = {}
             RecordingGate.instances.append(self)
 
-        def depart(self, name: str, hold_s: float, uploaded: Any) -> None:
+        def depart(self, name: str, hold_s: float) -> None:
             self.hold_s[name] = hold_s
-            super().depart(name, hold_s, uploaded)
+            super().depart(name, hold_s)
             self.left_at[name] = time.monotonic()
 
     return RecordingGate
@@ -427,7 +427,7 @@ def main() -> int:
     sys.path.insert(0, str(ROOT / "tests"))
     sys.path.insert(0, str(ROOT / "bench"))
 
-    from sitl import arducopter
+    from sitl import arducopter, recording
 
     from gcs_planner.fleet import service as fleet_service
     from gcs_planner.fleet.request import load_fleet
@@ -498,7 +498,7 @@ def main() -> int:
                 boot_info[n] = (f"instance {s.instance} (tcp {s.port}), pid {s.pid}, ready "
                                 f"in {s.boot_s:.1f} s")
                 console.print(f"{n}: SITL {boot_info[n]}")
-            recorders = {n: stack.enter_context(_started(recorder_class(s.monitor)))
+            recorders = {n: stack.enter_context(recording(s.monitor, recorder_class))
                          for n, s in sitls.items()}
             connections = {n: Connection(s.connection, heartbeat_s=30, transfer_s=30)
                            for n, s in sitls.items()}
@@ -759,16 +759,6 @@ def _wait_ready(recorders: dict[str, Any], timeout_s: float) -> None:
     console.print("[yellow]not all SITLs reported pre-arm OK within "
                   f"{timeout_s:.0f} s: {[n for n, r in recorders.items() if r.track.gps is None]}"
                   "[/yellow]")
-
-
-@contextlib.contextmanager
-def _started(recorder: Any):
-    recorder.start()
-    try:
-        yield recorder
-    finally:
-        recorder.stop.set()
-        recorder.join(5.0)
 
 
 if __name__ == "__main__":

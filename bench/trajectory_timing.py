@@ -148,21 +148,15 @@ def _timed_recorder_class():
 def fly_sitl(result, speedup: float) -> Flown:
     """The plan flown on ArduCopter SITL as ``tests/test_sitl_terrain.py`` flies it."""
     sys.path.insert(0, str(ROOT / "tests"))
-    from sitl import arducopter  # noqa: PLC0415
+    from sitl import arducopter, recording  # noqa: PLC0415
 
     recorder_class = _timed_recorder_class()
     home = result.mission.home
     started = time.monotonic()
     with arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0),
-                    speedup=speedup) as s:
-        recorder = recorder_class(s.monitor)
-        recorder.start()
-        try:
-            flown = PlannerService().fly(result, s.connection, timeout_s=15.0)
-            time.sleep(0.5)  # the last positions after the disarm
-        finally:
-            recorder.stop.set()
-            recorder.join(5.0)
+                    speedup=speedup) as s, recording(s.monitor, recorder_class) as recorder:
+        flown = PlannerService().fly(result, s.connection, timeout_s=15.0)
+        time.sleep(0.5)  # the last positions after the disarm
     out = recorder.flown
     out.wall_s = time.monotonic() - started
     out.landed = flown.flight.landed

@@ -308,9 +308,10 @@ class Recorder(threading.Thread):
 
 
 @contextlib.contextmanager
-def recording(connection: str) -> Iterator[Recorder]:
-    """A started ``Recorder`` on ``connection``, stopped and closed on exit."""
-    recorder = Recorder(connection)
+def recording(connection: str, kind: type[Recorder] = Recorder) -> Iterator[Recorder]:
+    """A started ``kind`` (a ``Recorder`` or a subclass, e.g. a benchmark's) on
+    ``connection``, stopped and closed on exit."""
+    recorder = kind(connection)
     recorder.start()
     try:
         yield recorder

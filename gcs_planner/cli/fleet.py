@@ -14,7 +14,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from gcs_planner.cli.link import connection
-from gcs_planner.cli.ui import STAGE_LABELS, Ui, _columns
+from gcs_planner.cli.ui import STAGE_LABELS, Ui, event_info, progress_columns
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.fleet.request import FleetRequest
 from gcs_planner.progress import ProgressEvent, ProgressFn
@@ -113,7 +113,7 @@ def fleet_progress(ui: Ui, names: list[str]
         yield (lambda event: None), (lambda name: None)
         return
     width = max(len(n) for n in names) + 1
-    with Progress(*_columns("{task.description}"), console=ui.err) as bar:
+    with Progress(*progress_columns("{task.description}"), console=ui.err) as bar:
         planning = bar.add_task("Planning the fleet", total=None, info="")
         rows: dict[str, Any] = {}
 
@@ -126,11 +126,10 @@ def fleet_progress(ui: Ui, names: list[str]
             def update(event: ProgressEvent) -> None:
                 if name not in rows:
                     rows[name] = bar.add_task(name, total=None, info="")
-                stage = {"ready": "Locating", "gate": "Ready", "hold": "Holding"}.get(
-                    event.stage, STAGE_LABELS.get(event.stage, event.stage))
-                info = event.info or ("" if event.seq is None else f"item {event.seq}")
+                stage = STAGE_LABELS.get(event.stage, event.stage)
                 bar.update(rows[name], description=f"{name:<{width}} {stage:<10}",
-                           completed=event.done, total=event.total or None, info=info)
+                           completed=event.done, total=event.total or None,
+                           info=event_info(event))
             return update
 
         yield plan_update, vehicle

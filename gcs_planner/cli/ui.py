@@ -29,7 +29,7 @@ from gcs_planner.vehicle_ops import home_row
 
 __all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
            "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "items_text",
-           "mission_count_text", "add_executor_options"]
+           "mission_count_text", "add_executor_options", "progress_columns", "event_info"]
 
 
 class Ui:
@@ -60,8 +60,8 @@ class Ui:
         if self.quiet:
             yield lambda event: None
             return
-        with Progress(*_columns("{task.description}"), TimeRemainingColumn(), console=self.err,
-                      transient=True) as bar:
+        with Progress(*progress_columns("{task.description}"), TimeRemainingColumn(),
+                      console=self.err, transient=True) as bar:
             task = bar.add_task(description, total=total, info="")
 
             def update(event: ProgressEvent) -> None:
@@ -71,7 +71,7 @@ class Ui:
             yield update
 
 
-def _columns(description: str) -> tuple[Any, ...]:
+def progress_columns(description: str) -> tuple[Any, ...]:
     """The columns every progress bar shows: what, bar, done/total, best cost or item, time."""
     return (TextColumn(description), BarColumn(), MofNCompleteColumn(),
             TextColumn("{task.fields[info]}"), TimeElapsedColumn())
@@ -80,7 +80,8 @@ def _columns(description: str) -> tuple[Any, ...]:
 STAGE_LABELS = {"optimize": "Planning", "refine": "Polishing", "report": "Checking terrain",
                 "backup": "Backing up", "upload": "Uploading", "verify": "Verifying",
                 "restore": "Restoring", "restore check": "Checking restore",
-                "download": "Downloading", "fly": "Flying", "arm": "Arming"}
+                "download": "Downloading", "fly": "Flying", "arm": "Arming",
+                "ready": "Locating", "gate": "Ready", "hold": "Holding"}
 
 
 @contextmanager
@@ -89,24 +90,29 @@ def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
     if ui.quiet:
         yield lambda event: None
         return
-    with Progress(*_columns("{task.description:<17}"), console=ui.err) as bar:
+    with Progress(*progress_columns("{task.description:<17}"), console=ui.err) as bar:
         tasks: dict[str, Any] = {}
 
         def update(event: ProgressEvent) -> None:
             if event.stage not in tasks:
                 label = STAGE_LABELS.get(event.stage, event.stage)
                 tasks[event.stage] = bar.add_task(label, total=event.total or None, info="")
-            info = ""
-            if event.best_cost is not None:
-                info = f"best {event.best_cost:.1f}"
-            elif event.seq is not None:
-                info = f"item {event.seq}"
-            if event.info:
-                info = f"{info}, {event.info}" if info else event.info
             bar.update(tasks[event.stage], completed=event.done, total=event.total or None,
-                       info=info)
+                       info=event_info(event))
 
         yield update
+
+
+def event_info(event: ProgressEvent) -> str:
+    """What a progress row says beside its bar: the best cost or the item, then the note."""
+    info = ""
+    if event.best_cost is not None:
+        info = f"best {event.best_cost:.1f}"
+    elif event.seq is not None:
+        info = f"item {event.seq}"
+    if event.info:
+        info = f"{info}, {event.info}" if info else event.info
+    return info
 
 
 def float_in(low: float | None = None, high: float | None = None, *, what: str = "a number",

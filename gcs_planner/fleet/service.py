@@ -146,40 +146,41 @@ class FleetService:
 
     def upload(self, plan: FleetPlan, connections: Mapping[str, Connection]) -> FleetPlan:
         """Upload and verify every vehicle's mission at once, one link each."""
-        return self._each(plan, connections, lambda service, result, connection, gate:
-                          service.upload(result, connection))
+        return self._each(plan, connections, lambda service, name, connection, gate:
+                          service.upload(plan.result(name), connection))
 
     def fly(self, plan: FleetPlan, connections: Mapping[str, Connection], *,
             time_scale: float = 1.0, force: bool = False) -> FleetPlan:
-        from gcs_planner.link.fly import wait_ready_to_fly
-
         """Upload and verify all, then (only if every one verified) fly each after its hold.
 
         ``time_scale``: the vehicles' time runs this much faster than ours (a simulator's
         speedup), so holds are that much shorter on our clock.
         """
+        from gcs_planner.link.fly import wait_ready_to_fly
+
         if not (math.isfinite(time_scale) and time_scale > 0):
             raise InputError(f"must be > 0, got {time_scale}", field="time_scale")
 
-        def fly_one(service: PlannerService, result: PlanResult, connection: Connection,
+        def fly_one(service: PlannerService, name: str, connection: Connection,
                     gate: _Gate) -> PlanResult:
-            name = _vehicle_of(plan, result)
             hold_s = plan.delay_s(name) / time_scale
 
             def depart(link: VehicleLink, uploaded: PlanResult) -> None:
-                gate.verified[name] = uploaded
+                gate.verified[name] = uploaded  # shown as verified even if it never departs
                 wait_ready_to_fly(link, progress=service.progress)
-                gate.depart(name, hold_s, uploaded)
+                gate.depart(name, hold_s)
 
-            return service.fly(result, connection, force=force, before_flight=depart)
+            return service.fly(plan.result(name), connection, force=force,
+                               before_flight=depart)
 
         flown = self._each(plan, connections, fly_one)
         return dataclasses.replace(flown, observed=observed_pairs(flown))
 
     def _each(self, plan: FleetPlan, connections: Mapping[str, Connection],
-              work: Callable[[PlannerService, PlanResult, Connection, _Gate], PlanResult]
+              work: Callable[[PlannerService, str, Connection, _Gate], PlanResult]
               ) -> FleetPlan:
-        """``work`` for every vehicle in its own thread; results and errors by vehicle."""
+        """``work`` for every vehicle (by name) in its own thread; results and errors by
+        vehicle."""
         if not plan.feasible:
             raise OperationError(f"the fleet is not separated ({plan.reason}); nothing was "
                                  "sent", stage="fleet")
@@ -187,19 +188,20 @@ class FleetService:
         if missing:
             raise InputError(f"no connection for {', '.join(missing)} (give the vehicle's "
                              "'connection' or --connect NAME=CONN)", field="connection")
-        from gcs_planner.link.backup import BACKUP_FOLDER, default_backup_path
+        from gcs_planner.link.backup import default_backup_path
 
-        require_folder(BACKUP_FOLDER / "x", create=True)
+        backups = {n: default_backup_path(f"{plan.request.name}-{n}") for n in plan.names}
+        require_folder(backups[plan.names[0]], field="backup", create=True)  # once, not racing
         gate = _Gate(plan.names, self.vehicle_progress)
         done: dict[str, PlanResult] = {}
         errors: dict[str, str] = {}
         bugs: list[BaseException] = []
 
         def run(name: str) -> None:
-            backup = default_backup_path(f"{plan.request.name}-{name}")
-            service = PlannerService(progress=self.vehicle_progress(name), backup_path=backup)
+            service = PlannerService(progress=self.vehicle_progress(name),
+                                     backup_path=backups[name])
             try:
-                done[name] = work(service, plan.result(name), connections[name], gate)
+                done[name] = work(service, name, connections[name], gate)
             except GcsPlannerError as err:
                 errors[name] = str(err)
                 if not isinstance(err, _NotStarted):  # kept on the ground: not a failure
@@ -228,10 +230,6 @@ class FleetService:
         return dataclasses.replace(plan, results=results, errors=MappingProxyType(errors))
 
 
-def _vehicle_of(plan: FleetPlan, result: PlanResult) -> str:
-    return plan.names[[r.request.name for r in plan.results].index(result.request.name)]
-
-
 class _NotStarted(OperationError):
     """A vehicle kept on the ground because another failed (or the fleet was stopped)."""
 
@@ -244,16 +242,15 @@ class _Gate:
         self.waiting = set(names)
         self.failed: list[str] = []
         self.departed: set[str] = set()
-        self.verified: dict[str, PlanResult] = {}
+        self.verified: dict[str, PlanResult] = {}  # the result of each verified upload
         self.opened_at: float | None = None
         self.progress = progress
         self._changed = threading.Condition()
 
-    def depart(self, name: str, hold_s: float, uploaded: PlanResult) -> None:
-        """Arrive verified (``uploaded``) and ready to arm, wait for all, hold ``hold_s``;
-        raise if the fleet will not fly."""
+    def depart(self, name: str, hold_s: float) -> None:
+        """Arrive verified and ready to arm, wait for all, hold ``hold_s``; raise if the
+        fleet will not fly."""
         with self._changed:
-            self.verified[name] = uploaded
             self.waiting.discard(name)
             if not self.waiting and self.opened_at is None and not self.failed:
                 self.opened_at = time.monotonic()

@@ -95,7 +95,8 @@ def flight_profile(name: str, mission: Mission, terrain: HeightSource,
     points = [np.array((home.lat_deg, home.lon_deg, home.alt_amsl_m))]
     points += list(track_array(track))
     last = mission.items[-1].command
-    stops = {0, 1, len(points) - 1}  # at rest: on the pad, atop the takeoff, at the end
+    # at rest: on the pad, atop the takeoff, at the last item (before any landing descent)
+    stops = {0, 1, len(points) - 1}
     climb = [rates.takeoff_m_s] + [rates.climb_m_s] * (len(points) - 2)
     descent = [rates.descent_m_s] * (len(points) - 1)
     if last in (NAV_LAND, NAV_RETURN_TO_LAUNCH):
@@ -132,7 +133,8 @@ def _ramped(air: Trajectory, stops: set[int], rates: FlightRates) -> Trajectory:
     ``(dv / a + a / j) * dv / (2 v)``: the ramp of an acceleration ``a`` reached at jerk
     ``j``, for the leg's direction (the horizontal and vertical limits, each divided by the
     leg's share along that axis, whichever binds). Measured against ArduCopter SITL over a
-    25 min flight at 10 m/s: the lag against the model fell from 16 s to under 6 s.
+    25 min flight at 10 m/s (``bench/trajectory_timing.py``): with the landing's LAND_SPEED,
+    the lag against the model fell from 16.2 s to 2.8 s.
     """
     if None in (rates.accel_m_s2, rates.accel_z_m_s2, rates.jerk_m_s3, rates.jerk_z_m_s3):
         return air

@@ -186,7 +186,7 @@ class Flight:
             if not above:
                 return budget, False
         budget, down = self._move(lat, lon, ground, budget, self.speed_m_s,
-                                  descent=self.rates.land_m_s)
+                                  down=self.rates.land_m_s)
         if down:
             self.phase = Phase.LANDED
         return budget, down
@@ -202,8 +202,8 @@ class Flight:
         return self.alt if math.isnan(alt) else alt
 
     def _move(self, lat: float, lon: float, alt: float, budget: float, speed: float,
-              climb: float | None = None, descent: float | None = None) -> tuple[float, bool]:
-        f, left = self._progress(lat, lon, alt - self.alt, budget, speed, climb, descent)
+              up: float | None = None, down: float | None = None) -> tuple[float, bool]:
+        f, left = self._progress(lat, lon, alt - self.alt, budget, speed, up, down)
         if f == 1.0:
             self.lat, self.lon, self.alt = lat, lon, alt
             return left, True
