@@ -20,11 +20,24 @@ from gcs_planner.terrain.clearance import PathClearance, leg_clearance, sample_l
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 
 __all__ = ["require_matplotlib", "hillshade", "save_route_map", "save_profile",
-           "save_convergence", "save_paper_paths"]
+           "save_convergence", "save_paper_paths", "IMAGE_SUFFIXES", "image_format"]
 
 FloatArray = NDArray[np.float64]
 MAP_POSTS = 400  # terrain resampled to at most this many posts per side for the map
 ALGORITHM_COLOURS = {"MFO": "tab:green", "GSA": "tab:blue", "CGSA": "tab:red"}  # as the paper
+# What a plot's suffix writes (matplotlib's names); JPEG goes through Pillow, a matplotlib
+# dependency since 3.3.
+_FORMATS = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".svg": "svg", ".pdf": "pdf"}
+IMAGE_SUFFIXES = tuple(_FORMATS)
+
+
+def image_format(out: Path) -> str:
+    """The format ``out``'s suffix names; InputError for any other suffix."""
+    try:
+        return _FORMATS[out.suffix.lower()]
+    except KeyError:
+        raise InputError(f"a plot is written as {', '.join(IMAGE_SUFFIXES)}, got "
+                         f"{out.suffix or 'no suffix'!r}", path=str(out)) from None
 
 
 def require_matplotlib() -> Any:
@@ -209,8 +222,15 @@ def _panels(plt: Any, table1: dict[str, Any], *, height_in: float
 
 
 def _save(fig: Any, out: Path, plt: Any) -> None:
+    """Rendered in memory in the suffix's format, then written atomically."""
     buffer = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buffer, format="png")
-    plt.close(fig)
+    kind = image_format(out)
+    try:
+        fig.tight_layout()
+        fig.savefig(buffer, format=kind)
+    except ImportError:  # Pillow, which matplotlib's JPEG writer needs
+        raise InputError(f"writing {kind.upper()} needs Pillow: pip install pillow",
+                         path=str(out)) from None
+    finally:
+        plt.close(fig)
     write_bytes_atomic(out, buffer.getvalue())

@@ -40,6 +40,7 @@ from gcs_planner.mission.items import ItemValueError, wire_float
 from gcs_planner.planning.limits import DEFAULT_CLEARANCE_M, LIMIT_RANGES, PAPER_LIMITS, Limits
 from gcs_planner.planning.options import Check, Optimizer, Seeding, Units, parse_option
 from gcs_planner.planning.route import PAPER_PLANES, Endpoint, MapPoint
+from gcs_planner.preflight import PreflightLimits
 
 __all__ = ["MissionRequest", "PlannerOptions", "Outputs", "load_request", "parse_request",
            "read_toml", "PAPER_MAPS", "DEFAULT_CLEARANCE_M"]
@@ -52,6 +53,8 @@ DEM_ITERATIONS, PAPER_ITERATIONS = 400, 3000
 # [constraints] holds the limits whose request key is in that table
 _CONSTRAINT_KEYS = tuple(name for name, (key, *_) in LIMIT_RANGES.items()
                          if key.startswith("constraints."))
+# [constraints] keys judged before acting on a vehicle, not on the path
+_PREFLIGHT_KEYS = tuple(f.name for f in fields(PreflightLimits))
 # [mission] key -> BuildOptions field (the wire calls the cruise speed what the file calls speed)
 _MISSION_KEYS = {"frame": "frame", "takeoff_alt_m": "takeoff_alt_m",
                  "speed_m_s": "cruise_speed_m_s", "acceptance_radius_m": "acceptance_radius_m",
@@ -97,6 +100,7 @@ class MissionRequest:
     mission: BuildOptions = field(default_factory=BuildOptions)
     outputs: Outputs = field(default_factory=Outputs)
     source: Path | None = None
+    preflight: PreflightLimits = PreflightLimits()
 
     @property
     def clearance_m(self) -> float:
@@ -124,7 +128,7 @@ def load_request(path: str | Path, overrides: Mapping[str, Any] | None = None) -
 def read_toml(source: Path) -> dict[str, Any]:
     """The decoded TOML file ``source``; InputError naming it when unreadable or invalid."""
     try:
-        text = source.read_text(encoding="utf-8")
+        text = source.read_text(encoding="utf-8-sig")  # a BOM (Windows editors) is dropped
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"cannot read the request: {err}", path=str(source)) from None
     try:
@@ -154,10 +158,15 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
         raise InputError(f"must be one of {', '.join(PAPER_MAPS)}, got {paper!r}", path=where,
                          field="terrain.paper")
     dem = typed_value(terrain, "dem", str, "terrain", where)
+    constraints = _table(merged, "constraints", where)
+    only_keys(constraints, (*_CONSTRAINT_KEYS, *_PREFLIGHT_KEYS), "constraints", where)
+    preflight = _at(where, lambda: PreflightLimits(**_values(
+        {k: v for k, v in constraints.items() if k in _PREFLIGHT_KEYS}, PreflightLimits,
+        "constraints", where)))
     limits = _at(where, lambda: replace(
         PAPER_LIMITS if paper else Limits(),
-        **_values(_table(merged, "constraints", where), Limits, "constraints", where,
-                  _CONSTRAINT_KEYS),
+        **_values({k: v for k, v in constraints.items() if k not in _PREFLIGHT_KEYS}, Limits,
+                  "constraints", where, _CONSTRAINT_KEYS),
         **_values(terrain, Limits, "terrain", where, ("vertical_error_m",))))
     planner = replace(PlannerOptions(), **_values(_table(merged, "planner", where),
                                                   PlannerOptions, "planner", where))
@@ -170,7 +179,7 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
         name=source.stem if source is not None else "request",
         start=_point(route, "start", paper, where), goal=_point(route, "goal", paper, where),
         dem=None if dem is None else base / dem, paper=paper, limits=limits, planner=planner,
-        mission=_mission(_table(merged, "mission", where), where),
+        mission=_mission(_table(merged, "mission", where), where), preflight=preflight,
         outputs=Outputs(**{k: base / v for k, v in output.items()}), source=source)
     _check_semantics(request, where)
     return request

@@ -39,16 +39,20 @@ from gcs_planner.planning.budget import WorkEstimate, check_budget, plan_estimat
 from gcs_planner.planning.planner import plan_route
 from gcs_planner.planning.report import SegmentReport, leg_reports, verdict
 from gcs_planner.planning.route import MAX_DEFAULT_PLANES, RouteRequest
+from gcs_planner.preflight import Action
 from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Terrain, datum_warning
 from gcs_planner.terrain.io import load_dem
 from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
-from gcs_planner.vehicle_ops import Connection, open_vehicle, upload
+from gcs_planner.vehicle_ops import Connection, gated, open_vehicle, upload
 
 if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is involved
     from gcs_planner.link import FlightLog, UploadReport, Vehicle, VehicleLink
+    from gcs_planner.link.flight_state import OnAlarm
+    from gcs_planner.link.gate import ExtraChecks
+    from gcs_planner.preflight import Check, Preflight, VehicleState
 
 __all__ = ["PlanResult", "PlannerService", "simulated_vehicle", "estimate", "route_request",
            "load_terrain"]
@@ -123,11 +127,14 @@ class PlannerService:
     """The whole pipeline; ``progress`` receives every long step's events."""
 
     def __init__(self, *, progress: ProgressFn | None = None,
-                 backup_path: Path | None = None) -> None:
+                 backup_path: Path | None = None,
+                 on_preflight: Callable[[Preflight], None] | None = None) -> None:
         """``backup_path``: where a vehicle's mission is saved before ours replaces it
-        (default a new ``out/backup-SYSID-UTCTIME.waypoints``)."""
+        (default a new file in the user's state folder); ``on_preflight`` sees every
+        pre-flight check's result before anything is sent (and before a refusal)."""
         self.progress = progress
         self.backup_path = backup_path
+        self.on_preflight = on_preflight
 
     def plan(self, request: MissionRequest) -> PlanResult:
         """Plan ``request`` and build its mission. Infeasible plans are returned, not raised."""
@@ -162,67 +169,98 @@ class PlannerService:
         return dataclasses.replace(result, files=result.files + files)
 
     def upload(self, result: PlanResult, connection: Connection | str, *,
-               timeout_s: float = 10.0, firmware: Firmware | None = None) -> PlanResult:
+               timeout_s: float = 10.0, firmware: Firmware | None = None,
+               takeover_item: int | None = None) -> PlanResult:
         """Upload and verify the mission; raises OperationError unless verified.
 
         ``connection`` is a ``Connection`` (baud, heartbeat and transfer timeouts, firmware
-        override) or a mavutil string with ``timeout_s`` and ``firmware`` for the rest.
+        override) or a mavutil string with ``timeout_s`` and ``firmware`` for the rest. A
+        vehicle that is armed or flying is refused (InputError, nothing sent) unless
+        ``takeover_item`` names the item it flies; so is one of another airframe.
         """
+
         notes: list[str] = []
         with self._uploaded(result, _connection(connection, timeout_s, firmware),
-                            "upload", notes=notes) as (_, _, result):
+                            Action.UPLOAD, notes=notes,
+                            takeover_item=takeover_item) as (_, _, result):
             pass
         return _warned(result, *notes)
 
     def fly(self, result: PlanResult, connection: Connection | str, *, timeout_s: float = 10.0,
             flight_timeout_s: float | None = None, firmware: Firmware | None = None,
             force: bool = False,
-            before_flight: Callable[[VehicleLink, PlanResult], None] | None = None
-            ) -> PlanResult:
+            before_flight: Callable[[VehicleLink, PlanResult], None] | None = None,
+            takeover_item: int | None = None, ready_s: float = 60.0,
+            start_item: int | None = None, on_alarm: OnAlarm = "loiter",
+            alarm_margin_m: float = 10.0, stall_s: float = 30.0) -> PlanResult:
         """Upload, verify, start the mission as the vehicle's firmware needs and follow it
         until the last item is reached (and, for a LAND, the vehicle has disarmed).
 
-        A vehicle farther than ``START_TOLERANCE_M`` from the mission's start is refused
-        before anything is sent (its way to the route is not a leg we checked), unless
-        ``force``; then it is a warning. ``before_flight`` gets the open link and the result
-        with the verified upload, and may hold the start (a fleet waits for every
-        vehicle's upload, then for its departure time) or refuse it (raise).
+        Before anything is sent the vehicle's state is judged (``preflight``: not armed or
+        flying unless ``takeover_item`` names its item, the request's airframe, its home
+        within ``home_tolerance_m`` of our DEM, a 3D fix, a healthy EKF, battery; GPS, EKF
+        and home are waited for up to ``ready_s``), and so is the transit from where it is
+        to the mission's first item (``mission.transit``), exactly like every other leg: an
+        unsafe one is refused (InputError naming its lowest clearance and where) unless
+        ``force``, which flies it after that warning. ``before_flight`` gets the open link
+        and the result with the verified upload, and may hold the start (a fleet waits for
+        every vehicle's upload, then for its departure time) or refuse it (raise).
+
+        The flight is watched (``link.fly.fly_mission``): ground contact, a disarm in the
+        air, no progress for ``stall_s`` or a height below the required clearance less
+        ``alarm_margin_m`` end it with one line and ``on_alarm`` commanded; ``start_item``
+        flies from that wire item on (``fly --from-item``).
         """
         from gcs_planner.link import for_vehicle
         from gcs_planner.link.fly import fly_mission
 
         notes: list[str] = []
-        with self._uploaded(result, _connection(connection, timeout_s, firmware), "fly",
-                            before_upload=lambda link, r: _at_start(link, r, force),
-                            notes=notes) as (link, vehicle, result):
+        with self._uploaded(result, _connection(connection, timeout_s, firmware), Action.FLY,
+                            notes=notes, takeover_item=takeover_item, ready_s=ready_s,
+                            extra=lambda state: _transit(result, state, force,
+                                                         start_item)) as (
+                link, vehicle, result):
             if before_flight is not None:
                 before_flight(link, result)
             limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
             log = fly_mission(link, for_vehicle(result.mission, vehicle), timeout_s=limit,
-                              progress=self.progress, terrain=result.terrain)
+                              progress=self.progress, terrain=result.terrain,
+                              start_item=start_item, on_alarm=on_alarm,
+                              required_clearance_m=None if result.request.paper else
+                              result.required_clearance_m, alarm_margin_m=alarm_margin_m,
+                              stall_s=stall_s)
         return _warned(dataclasses.replace(result, flight=log), *notes)
 
     @contextmanager
-    def _uploaded(self, result: PlanResult, connection: Connection, action: str, *,
-                  before_upload: Callable[[VehicleLink, PlanResult], PlanResult] | None = None,
-                  notes: list[str] | None = None
+    def _uploaded(self, result: PlanResult, connection: Connection, action: Action, *,
+                  notes: list[str] | None = None, takeover_item: int | None = None,
+                  ready_s: float = 0.0, extra: ExtraChecks | None = None
                   ) -> Iterator[tuple[VehicleLink, Vehicle, PlanResult]]:
         """An open link to the vehicle that now holds the verified mission (safe plans only),
         through the one connection path (``vehicle_ops``); yields the link, the vehicle and
-        the result with the upload, the backup and the vehicle's note. ``before_upload`` may
-        refuse the vehicle (raise) or add warnings before anything is sent.
+        the result with the upload, the backup and the vehicle's note. The pre-flight gate
+        (``vehicle_ops.gated``, with ``extra`` checks) may refuse the vehicle before anything
+        is sent; its warnings are the result's.
 
         The plan's DEM is served to the vehicle's terrain requests while the link is open
         (the terrain the mission was checked on is then the vehicle's); what could not be
         served is appended to ``notes`` (from the server's thread, so read it after)."""
-        _require_safe(result, action)
+        from gcs_planner.link.gate import GateOptions
+        from gcs_planner.preflight import airframe_class
+
+        _require_safe(result, action.value)
         with open_vehicle(connection, terrain=result.terrain,
                           warn=None if notes is None else notes.append) as link:
             vehicle = link.require_vehicle()
             if vehicle.note:
                 result = _warned(result, vehicle.note)
-            if before_upload is not None:
-                result = before_upload(link, result)
+            gate = GateOptions(result.request.preflight,
+                               airframe_class(result.request.mission.vehicle_type),
+                               result.terrain if result.request.paper is None else None,
+                               takeover_item, ready_s)
+            # its warnings reach the operator through on_preflight, before anything is sent
+            gated(link, action, gate, extra=extra, progress=self.progress,
+                  on_preflight=self.on_preflight)
             done = upload(link, result.mission, connection.timeouts(), verify=True,
                           backup_path=self.backup_path, progress=self.progress)
             yield link, vehicle, dataclasses.replace(result, upload=done.report,
@@ -243,15 +281,33 @@ def _warned(result: PlanResult, *warnings: str) -> PlanResult:
     return dataclasses.replace(result, warnings=(*result.warnings, *warnings))
 
 
-def _at_start(link: VehicleLink, result: PlanResult, force: bool) -> PlanResult:
-    """The vehicle must stand at the mission's start (``check_start_distance``)."""
-    from gcs_planner.link import for_vehicle
-    from gcs_planner.link.fly import check_start_distance, vehicle_position
+def _transit(result: PlanResult, state: VehicleState, force: bool,
+             takeover_item: int | None) -> tuple[Check, ...]:
+    """The transit check: the way from where the vehicle is to the first item it flies,
+    judged exactly (``mission.transit``); with ``force`` an unsafe one is a warning."""
+    from gcs_planner.mission.profiles import to_vehicle_items
+    from gcs_planner.mission.transit import judge_transit
+    from gcs_planner.preflight import Check, Verdict
 
-    position = vehicle_position(link, terrain=result.terrain)
-    items = for_vehicle(result.mission, link.require_vehicle())
-    warning = check_start_distance(position, items, force=force)
-    return result if warning is None else _warned(result, warning)
+    need = f"the way to the route keeps {result.required_clearance_m:g} m (--force: fly it)"
+    if result.terrain is None or result.request.paper is not None:
+        return ()
+    if state.lat_deg is None or state.lon_deg is None or state.alt_amsl_m is None:
+        return (Check("transit", Verdict.FAIL, "no position: cannot judge the way from the "
+                      "vehicle to the route", need),)
+    home = (Home.from_deg(*state.home) if state.home is not None
+            else Home.from_deg(state.lat_deg, state.lon_deg, state.alt_amsl_m))
+    transit = judge_transit(to_vehicle_items(result.mission),
+                            (state.lat_deg, state.lon_deg, state.alt_amsl_m), home,
+                            result.terrain, in_air=bool(state.in_air) or state.armed,
+                            required_m=result.required_clearance_m,
+                            start_item=takeover_item)
+    if transit.safe:
+        return (Check("transit", Verdict.OK, transit.text(), need),)
+    if force:
+        return (Check("transit", Verdict.WARN, f"--force: flying an unsafe {transit.text()}",
+                      need),)
+    return (Check("transit", Verdict.FAIL, transit.text(), need),)
 
 
 def load_terrain(request: MissionRequest) -> tuple[Terrain, str]:

@@ -26,17 +26,23 @@ from gcs_planner.progress import ProgressFn
 
 if TYPE_CHECKING:
     from gcs_planner.link import Restore, Timeouts, UploadReport, Vehicle, VehicleLink
+    from gcs_planner.link.gate import ExtraChecks, GateOptions
+    from gcs_planner.link.operator import Switched
     from gcs_planner.link.sim import SimConfig
     from gcs_planner.link.terrain_server import TerrainServing, TerrainStats
+    from gcs_planner.preflight import Action, Preflight
     from gcs_planner.terrain.dem import HeightSource
 
-__all__ = ["Connection", "Uploaded", "Downloaded", "open_vehicle", "upload", "upload_file",
-           "download", "clear", "home_row", "sim_config", "serve_terrain"]
+__all__ = ["Connection", "Uploaded", "Downloaded", "open_vehicle", "gated", "upload",
+           "upload_file",
+           "download", "clear", "home_row", "sim_config", "serve_terrain", "vehicle_state",
+           "command_vehicle"]
 
 OUT_SUFFIXES = (".waypoints", ".txt", ".mission", ".plan")
 BACKUP_SUFFIXES = (".waypoints", ".txt")
 
 VehicleFn = Callable[["Vehicle"], None]
+PreflightFn = Callable[["Preflight"], None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,7 +53,9 @@ class Connection:
     a serial device at ``baud``); ``heartbeat_s`` the wait for the vehicle's HEARTBEAT;
     ``transfer_s`` the base of each transfer's deadline (``Timeouts.base_s``: a radio link
     slow to answer needs more than one slow to appear); ``firmware`` the mission profile used
-    whatever the HEARTBEAT says (the vehicle's ``note`` then says so).
+    whatever the HEARTBEAT says (the vehicle's ``note`` then says so); ``target_system`` and
+    ``target_component`` pick one vehicle on a shared link (None: the first heard);
+    ``gcs_sysid`` is our own system id (255, as QGroundControl and Mission Planner).
     """
 
     url: str
@@ -55,6 +63,9 @@ class Connection:
     heartbeat_s: float = 10.0
     transfer_s: float = 10.0
     firmware: Firmware | None = None
+    target_system: int | None = None
+    target_component: int | None = None
+    gcs_sysid: int = 255
 
     def timeouts(self) -> Timeouts:
         """The transfers' deadlines and retries for this connection."""
@@ -104,11 +115,16 @@ def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None,
     for a connection that cannot open, OperationError when no vehicle answers within
     ``heartbeat_s``.
     """
-    from gcs_planner.link import VehicleLink
+    from gcs_planner.link import Peer, VehicleLink
+    from gcs_planner.link.connection import PROBE_S
     from gcs_planner.link.terrain_server import serve_terrain
 
-    with VehicleLink.open(connection.url, baud=connection.baud) as link:
-        vehicle = link.wait_vehicle(connection.heartbeat_s, firmware=connection.firmware)
+    me = Peer(connection.gcs_sysid, 190)
+    with VehicleLink.open(connection.url, baud=connection.baud, me=me,
+                          probe_s=PROBE_S) as link:
+        vehicle = link.wait_vehicle(connection.heartbeat_s, firmware=connection.firmware,
+                                    system=connection.target_system,
+                                    component=connection.target_component)
         if on_vehicle is not None:
             on_vehicle(vehicle)
         if terrain is None:
@@ -118,6 +134,24 @@ def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None,
             if on_terrain is not None:
                 on_terrain(serving)
             yield link
+
+
+def gated(link: VehicleLink, action: Action, gate: GateOptions | None = None, *,
+          terrain: HeightSource | None = None, extra: ExtraChecks | None = None,
+          progress: ProgressFn | None = None, on_preflight: PreflightFn | None = None
+          ) -> Preflight:
+    """The pre-flight gate (``link.gate.preflight_gate``) for ``action``: the vehicle's state
+    read and judged, InputError (exit 2, nothing sent) naming the first failed check.
+    ``terrain``, when ``gate`` names none, is the DEM its home is compared with."""
+    import dataclasses
+
+    from gcs_planner.link.gate import GateOptions, preflight_gate
+
+    options = gate if gate is not None else GateOptions()
+    if options.terrain is None and terrain is not None:
+        options = dataclasses.replace(options, terrain=terrain)
+    return preflight_gate(link, action, options, extra=extra, progress=progress,
+                          on_result=on_preflight)
 
 
 def upload(link: VehicleLink, mission: Mission, timeouts: Timeouts, *, verify: bool = True,
@@ -148,14 +182,18 @@ def upload_file(path: Path, connection: Connection, *, verify: bool = True, retr
                 progress: ProgressFn | None = None, warn: Callable[[str], None] | None = None,
                 on_vehicle: VehicleFn | None = None,
                 on_backup: Callable[[Path, Mission], None] | None = None,
-                terrain: HeightSource | None = None) -> Uploaded:
+                terrain: HeightSource | None = None, gate: GateOptions | None = None,
+                on_preflight: PreflightFn | None = None) -> Uploaded:
     """Upload the mission file ``path`` as one transaction (``upload_mission``).
 
     The file and ``backup_path`` are checked, and the mission's warnings handed to ``warn``,
-    before the link opens. With ``terrain`` the vehicle's terrain requests are served from it
-    meanwhile (``open_vehicle``). Raises InputError (nothing was sent), TransferError or
-    Interrupted (saying what the vehicle holds).
+    before the link opens; then the vehicle's state (``gated``: refused while it is armed or
+    flying, unless ``gate.takeover_item`` names its item). With ``terrain`` the vehicle's
+    terrain requests are served from it meanwhile (``open_vehicle``). Raises InputError
+    (nothing was sent), TransferError or Interrupted (saying what the vehicle holds).
     """
+    from gcs_planner.preflight import Action
+
     mission = load_mission(path)
     if backup_path is not None:
         if backup_path.suffix.lower() not in BACKUP_SUFFIXES:
@@ -166,6 +204,8 @@ def upload_file(path: Path, connection: Connection, *, verify: bool = True, retr
         if warn is not None:
             warn(warning)
     with open_vehicle(connection, on_vehicle=on_vehicle, terrain=terrain, warn=warn) as link:
+        gated(link, Action.UPLOAD, gate, progress=progress, on_preflight=on_preflight,
+              terrain=terrain)
         return upload(link, mission, connection.timeouts(), verify=verify, retries=retries,
                       restore=restore, backup_path=backup_path, progress=progress,
                       on_backup=on_backup)
@@ -189,12 +229,16 @@ def download(connection: Connection, out: Path, *, progress: ProgressFn | None =
     return Downloaded(mission, out)
 
 
-def clear(connection: Connection, *, on_vehicle: VehicleFn | None = None) -> Firmware:
-    """Delete the vehicle's mission; the firmware it was cleared on. TransferError (mission
-    unchanged) on refusal."""
+def clear(connection: Connection, *, on_vehicle: VehicleFn | None = None,
+          gate: GateOptions | None = None, on_preflight: PreflightFn | None = None
+          ) -> Firmware:
+    """Delete the vehicle's mission (after ``gated``: never while it flies it); the firmware
+    it was cleared on. TransferError (mission unchanged) on refusal."""
     from gcs_planner.link import clear_mission
+    from gcs_planner.preflight import Action
 
     with open_vehicle(connection, on_vehicle=on_vehicle) as link:
+        gated(link, Action.CLEAR, gate, on_preflight=on_preflight)
         clear_mission(link, timeouts=connection.timeouts())
         return link.require_vehicle().firmware
 
@@ -265,3 +309,62 @@ def sim_config(profile: str, *, home: tuple[float, float, float | None] | None =
     except ValueError as err:  # no ground height there
         hint = "; give --home LAT,LON[,ALT]" if home is None else ""
         raise InputError(f"{err} in {dem}{hint}", field="home") from None
+
+
+def vehicle_state(connection: Connection, *, on_vehicle: VehicleFn | None = None,
+                  terrain: HeightSource | None = None,
+                  on_state: Callable[[Preflight], bool | None] | None = None,
+                  watch_s: float | None = None) -> Preflight:
+    """The vehicle's state, judged as ``status`` shows it (nothing is sent but requests for
+    messages). With ``watch_s`` it is read again every ``watch_s`` seconds and handed to
+    ``on_state`` until that returns True or Ctrl-C (the normal end of ``--watch``)."""
+    from gcs_planner.link.gate import GateOptions, judge_state
+    from gcs_planner.link.telemetry import read_state, watch_states
+    from gcs_planner.preflight import Action
+
+    options = GateOptions(terrain=terrain)
+    with open_vehicle(connection, on_vehicle=on_vehicle) as link:
+        result = judge_state(read_state(link), Action.STATUS, options)
+        if watch_s is None or on_state is None:
+            return result
+        try:
+            if on_state(result):
+                return result
+            for state in watch_states(link, period_s=watch_s):
+                result = judge_state(state, Action.STATUS, options)
+                if on_state(result):
+                    break
+        except KeyboardInterrupt:
+            pass
+        return result
+
+
+def command_vehicle(connection: Connection, action: Action, *, mode: str | None = None,
+                    force: bool = False, gate: GateOptions | None = None,
+                    on_vehicle: VehicleFn | None = None,
+                    on_preflight: PreflightFn | None = None,
+                    progress: ProgressFn | None = None) -> tuple[Preflight, Switched]:
+    """``mode``, ``arm`` or ``disarm`` after the pre-flight gate, verified by HEARTBEAT.
+
+    Arming is judged as before a flight (GPS, EKF, battery, home against ``gate.terrain``;
+    refused while flying). Disarming a vehicle in the air is refused (InputError) unless
+    ``force``: its motors stop and it falls.
+    """
+    from gcs_planner.link.operator import arm, disarm, set_mode
+    from gcs_planner.preflight import Action
+
+    with open_vehicle(connection, on_vehicle=on_vehicle) as link:
+        checked = gated(link, action, gate, progress=progress, on_preflight=on_preflight)
+        state = checked.state
+        if action is Action.MODE:
+            assert mode is not None
+            return checked, set_mode(link, mode)
+        if action is Action.ARM:
+            return checked, arm(link)
+        if state.in_air and not force:
+            height = ("" if state.relative_alt_m is None
+                      else f", {state.relative_alt_m:.1f} m above home")
+            raise InputError(f"the vehicle is in the air ({state.landed_state}{height}): "
+                             "disarming stops its motors and it falls; --force to disarm "
+                             "anyway, or 'mode LAND'/'mode RTL'", field="disarm")
+        return checked, disarm(link, force=force)

@@ -1,14 +1,43 @@
-"""Fixtures shared across test modules."""
+"""Fixtures shared across test modules.
+
+The suite writes only to temporary folders and leaves the checkout as it found it: the
+user's state folder (upload backups) is a temporary one, Hypothesis keeps no example
+database and its caches (``.hypothesis/``) go to a temporary folder, and so does
+matplotlib's cache. Tool caches
+that are gitignored stay where their tools put them (``__pycache__``, numba's cache beside
+the modules, ``.pytest_cache``).
+"""
+
+import atexit
+import shutil
+import tempfile
 
 import pytest
+from hypothesis import settings
+from hypothesis.configuration import set_hypothesis_home_dir
 
 pytest_plugins = ("link_fixtures",)
 
+# Hypothesis keeps caches (constants, unicode data) in .hypothesis/ of the working directory
+# even without an example database: both go to a folder removed after the run.
+_HYPOTHESIS_HOME = tempfile.mkdtemp(prefix="gcs-planner-hypothesis-")
+atexit.register(shutil.rmtree, _HYPOTHESIS_HOME, ignore_errors=True)
+set_hypothesis_home_dir(_HYPOTHESIS_HOME)
+settings.register_profile("no-database", database=None)
+settings.load_profile("no-database")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _caches_in_tmp(tmp_path_factory):
+    """matplotlib's font cache (``~/.config/matplotlib`` otherwise), once per session."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("MPLCONFIGDIR", str(tmp_path_factory.mktemp("matplotlib")))
+    yield
+    mp.undo()
+
 
 @pytest.fixture(autouse=True)
-def _backups_in_tmp(tmp_path_factory, monkeypatch):
-    """Vehicle-mission backups (``out/`` of the working directory by default) go to a
-    temporary folder, never into the checkout."""
-    import gcs_planner.link.backup as backup
-
-    monkeypatch.setattr(backup, "BACKUP_FOLDER", tmp_path_factory.mktemp("backups") / "out")
+def _state_in_tmp(tmp_path_factory, monkeypatch):
+    """Vehicle-mission backups go to ``$XDG_STATE_HOME/gcs-planner/backups``: a temporary
+    folder per test (subprocesses inherit it), never the user's or the checkout."""
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("state")))

@@ -93,8 +93,10 @@ def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path,
     home = Home.from_deg(lat, lon, round(default_dem().height_at(lat, lon), 2))
     vehicle, server, connection = sim_udp(fast, speedup=4.0, position_s=0.05, home=home,
                                           prearm_s=0.0)
-    proc = _start("fly", str(DEMO), "--iterations", "150", "--connect", connection,
-                  cwd=tmp_path)  # the vehicle's backup goes to tmp_path/out
+    request = tmp_path / "demo.toml"  # its files go to tmp_path/out, not missions/out
+    request.write_text(DEMO.read_text())
+    proc = _start("fly", str(request), "--iterations", "150", "--connect", connection,
+                  cwd=tmp_path)
     code, stderr = _interrupt_when(proc, "Flying", after_s=1.0)
     errors = [line for line in _said(stderr) if line.startswith("error:")]
     with server.lock:
@@ -105,7 +107,8 @@ def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path,
     assert message.startswith("error: interrupted while flying: the vehicle is ARMED and "
                               "flying its mission without us (last heard armed in AUTO")
     assert " m above our DEM" in message and "its mission stays uploaded" in message
-    assert len(list((tmp_path / "out").glob("backup-1-*.waypoints"))) == 1
+    backups = Path(os.environ["XDG_STATE_HOME"]) / "gcs-planner" / "backups"  # conftest
+    assert len(list(backups.glob("backup-sys1-*.waypoints"))) == 1
 
 
 def test_ctrl_c_while_a_fleet_flies_says_each_vehicles_state(tmp_path, sim_udp):

@@ -94,12 +94,14 @@ def test_json_results_say_what_the_result_line_says(sim_udp, tmp_path, capsys):
     got = json.loads(out)
     times = {key: got.pop(key) for key in ("elapsed_s", "backup_s", "upload_s", "verify_s")}
     backup = got.pop("backup")
+    checks = {c["check"]: c["verdict"] for c in got.pop("preflight")}
+    assert checks["armed"] == "ok" and checks["gcs id"] == "ok"
     assert got == {"command": "upload", "file": str(path), "count": 4, "home_row": False,
                    "firmware": "PX4", "acked": True, "verified": True, "retries": 0,
                    "backup_count": 0}
     # the default folder (conftest points it into a temporary folder, never the checkout)
-    default = backup_module.BACKUP_FOLDER
-    assert Path(backup).parent == default and Path(backup).name.startswith("backup-1-")
+    default = backup_module.backup_folder()
+    assert Path(backup).parent == default and Path(backup).name.startswith("backup-sys1-")
     assert Path(backup).exists()
     assert all(t > 0 for t in times.values())
     back = tmp_path / "back.waypoints"
@@ -109,7 +111,9 @@ def test_json_results_say_what_the_result_line_says(sim_udp, tmp_path, capsys):
                                "home_row": False, "firmware": "PX4"}
     code, out, err = _run(["clear", *link], capsys)
     assert code == 0, err
-    assert json.loads(out) == {"command": "clear", "cleared": True, "firmware": "PX4"}
+    got = json.loads(out)
+    assert {c["check"]: c["verdict"] for c in got.pop("preflight")}["armed"] == "ok"
+    assert got == {"command": "clear", "cleared": True, "firmware": "PX4"}
 
 
 @pytest.mark.parametrize("out, problem", [("nonexistent/dir/x.waypoints", "does not exist"),

@@ -75,13 +75,16 @@ def test_check_fails_a_leg_through_a_ridge_with_high_end_points(capsys, tmp_path
     assert main(["check", str(high), "--dem", str(ridge_hgt), "--clearance", "30"]) == 0
 
 
-def test_check_outside_the_dem_is_unsafe_no_data(capsys, tmp_path, ridge_hgt):
+def test_check_outside_the_dem_is_bad_input_saying_the_dem_does_not_cover_it(
+        capsys, tmp_path, ridge_hgt):
     wp = _examples()[0]
     text = wp.read_text().replace("46.5", "45.5")  # move the mission off the tile
     moved = tmp_path / "moved.waypoints"
     moved.write_text(text)
-    assert main(["check", str(moved), "--dem", str(ridge_hgt)]) == 1
-    assert "NO DATA" in capsys.readouterr().out
+    assert main(["check", str(moved), "--dem", str(ridge_hgt)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1
+    assert "the DEM does not cover the mission" in err and "inf" not in err
 
 
 def test_check_requires_a_dem(capsys):

@@ -1,6 +1,7 @@
 """``plan`` and ``demo`` as a user runs them: files, JSON, exit codes, one-line errors."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -103,7 +104,8 @@ def _fast_sim(sim_udp, lat=46.06, lon=-29.94):
 
     fast = ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0)
     home = Home.from_deg(lat, lon, round(default_dem().height_at(lat, lon), 2))
-    return sim_udp(fast, speedup=400.0, position_s=0.05, home=home)
+    # its ground is the DEM (as SITL's follows served terrain): the route descends below home
+    return sim_udp(fast, speedup=400.0, position_s=0.05, home=home, terrain=default_dem())
 
 
 def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, capsys, sim_udp):
@@ -116,23 +118,29 @@ def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, cap
     assert result["flight"]["landed"]
 
 
-def test_fly_refuses_a_vehicle_away_from_the_start_before_sending_anything(
+def test_fly_refuses_a_vehicle_whose_way_to_the_start_is_unsafe_before_sending_anything(
         tmp_path, capsys, sim_udp):
-    vehicle, _, connection = _fast_sim(sim_udp, lat=46.07, lon=-29.94)  # 1.1 km north
+    vehicle, _, connection = _fast_sim(sim_udp, lat=46.12, lon=-29.94)  # mountains between
     code = main(["--quiet", "fly", str(request(tmp_path)), "--connect", connection])
-    err = capsys.readouterr().err.strip()
-    assert code == 2 and len(err.splitlines()) == 1
-    assert "the vehicle is 1,112 m from the mission's start" in err and "--force" in err
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 2 and "pre-flight check 'transit' failed" in line, line
+    assert "m from the vehicle to item 3: lowest clearance -" in line and "--force" in line
     assert vehicle.mission == () and not vehicle.armed
 
 
-def test_fly_force_flies_from_away_with_a_warning(tmp_path, capsys, sim_udp):
-    _, _, connection = _fast_sim(sim_udp, lat=46.0605, lon=-29.94)  # 56 m north
+def test_fly_force_flies_an_unsafe_transit_after_naming_it(tmp_path, capsys, sim_udp):
+    # 56 m north the ground is higher: the takeoff's absolute altitude tops out below 30 m
+    _, _, connection = _fast_sim(sim_udp, lat=46.0605, lon=-29.94)
     code = main(["--quiet", "fly", str(request(tmp_path)), "--connect", connection, "--force",
                  "--json"])
     captured = capsys.readouterr()
-    assert code == 0 and json.loads(captured.out)["flight"]["landed"]
-    assert "--force: the vehicle is 56 m from the mission's start" in captured.err
+    result = json.loads(captured.out)
+    assert code == 0 and result["flight"]["landed"], captured.err
+    warned = [line for line in captured.err.splitlines() if "--force: flying an unsafe" in line]
+    assert warned and re.search(r"transit of 56 m from the vehicle to item 3: lowest clearance "
+                                r"\d+\.\d m at 46\.060500, -29\.940000", warned[0])
+    transit = next(c for c in result["preflight"] if c["check"] == "transit")
+    assert transit["verdict"] == "warn"
 
 
 @pytest.mark.parametrize("text, field", [
@@ -223,7 +231,8 @@ def test_outputs_are_all_or_nothing(tmp_path, capsys):
                  "--plan-json", str(tmp_path / "missing" / "x.plan")])
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1
-    assert f"{tmp_path / 'missing' / 'x.plan'}: folder " in err and "does not exist" in err
+    assert f"{tmp_path / 'missing' / 'x.plan'}: field '--plan-json': folder " in err
+    assert "does not exist" in err
     assert kept.read_text() == "the operator's file\n"
     assert not (tmp_path / "missing").exists()
 

@@ -130,6 +130,7 @@ def test_all_or_nothing_replaces_every_file_or_none(tmp_path):
 
 
 def test_all_or_nothing_puts_back_what_a_failed_rename_had_replaced(tmp_path):
+    from gcs_planner.errors import InputError
     from gcs_planner.fileio import all_or_nothing
 
     a = tmp_path / "a.waypoints"
@@ -137,7 +138,8 @@ def test_all_or_nothing_puts_back_what_a_failed_rename_had_replaced(tmp_path):
     blocked = tmp_path / "dir.plan"
     blocked.mkdir()  # a folder where the second file should go: its rename fails
     (blocked / "x").write_text("keeps the folder non-empty")
-    with pytest.raises(OSError), all_or_nothing([a, blocked]) as (ta, tb):
+    with pytest.raises(InputError, match=f"^{blocked}: cannot write here"), \
+            all_or_nothing([a, blocked]) as (ta, tb):
         ta.write_text("new a")
         tb.write_text("new b")
     assert a.read_text() == "old a" and blocked.is_dir()

@@ -77,6 +77,13 @@ def test_three_simulated_vehicles_fly_the_fleet_to_the_end(planned, tmp_path, ca
     assert not any(pair["conflict"] for pair in observed)
     report = Path(planned.request.source).parent / "out" / "fleet-separation.json"
     assert json.loads(report.read_text())["pairs"] == out["pairs"]
+    from gcs_planner.link.backup import backup_folder, list_backups
+
+    backups = list_backups()  # each vehicle's, in the state folder, named by system and name
+    assert sorted(b.vehicle for b in backups) == ["alpha", "bravo", "charlie"]
+    assert all(b.system == 1 and b.path.parent == backup_folder() for b in backups)
+    assert {r["result"]["upload"]["backup"] for r in out["vehicles"]} == {
+        str(b.path) for b in backups}
 
 
 def test_an_unreachable_vehicle_keeps_the_fleet_on_the_ground_and_is_named(planned, capsys):

@@ -224,55 +224,8 @@ def test_refused_arm_with_an_unknown_result_code_is_named_not_a_key_error():
     assert "PreArm: Need Position Estimate" in str(err.value)
 
 
-def _fly_items():
-    from gcs_planner.mission.items import MissionItem as Item
-
-    return (Item(seq=1, frame=3, command=22, z=30.0),
-            Item(seq=2, frame=0, command=16, x=461000000, y=-299000000, z=600.0),
-            Item(seq=3, frame=0, command=16, x=461010000, y=-299000000, z=600.0),
-            Item(seq=4, frame=0, command=21, x=461010000, y=-299000000, z=0.0))
-
-
-def _heartbeat(armed: bool):
-    base = 89 | (128 if armed else 0)
-    return mavlink.MAVLink_heartbeat_message(2, 3, base, 3, 4, 3)
-
-
-def test_a_disarm_in_the_air_on_the_way_to_the_land_is_not_a_landing():
-    # Review finding: any disarm after the last waypoint used to count as the LAND's end.
-    from gcs_planner.link.connection import Vehicle
-    from gcs_planner.link.fly import _observe, _Watch
-
-    items = _fly_items()
-    watch = _Watch(Vehicle(Peer(1, 1), 3, 2), None, begun_at=0.0)
-    for t, msg in enumerate([_heartbeat(True), *[mavlink.MAVLink_mission_item_reached_message(s)
-                                                 for s in (1, 2, 3)],
-                             mavlink.MAVLink_extended_sys_state_message(0, 2)]):  # IN_AIR
-        _observe(msg, float(t), watch, items, None)
-    _observe(_heartbeat(False), 10.0, watch, items, None)
-    assert not watch.landed and watch.disarmed_at == 10.0  # waits for the next report...
-    with pytest.raises(OperationError, match="disarmed in the air"):
-        from gcs_planner.link.fly import _check_deadlines
-
-        _check_deadlines(13.0, watch, 100.0, 100.0, 60.0, 60.0, 4)
-    # ...and a report of being on the ground settles it as the LAND's end
-    watch.disarmed_at = 10.0
-    _observe(mavlink.MAVLink_extended_sys_state_message(0, 1), 10.5, watch, items, None)
-    assert watch.landed and watch.finished_at is not None
-
-
-def test_a_heartbeat_from_before_the_start_cannot_end_the_flight():
-    from gcs_planner.link.connection import Vehicle
-    from gcs_planner.link.fly import _observe, _Watch
-
-    items = _fly_items()
-    watch = _Watch(Vehicle(Peer(1, 1), 3, 2), None, begun_at=0.0)
-    guided = mavlink.MAVLink_heartbeat_message(2, 3, 89 | 128, 4, 4, 3)  # armed in GUIDED
-    _observe(guided, 0.3, watch, items, None)  # late, reordered: ignored
-    _observe(_heartbeat(True), 0.5, watch, items, None)
-    assert watch.started
-    with pytest.raises(OperationError, match="left its mission mode"):
-        _observe(guided, 5.0, watch, items, None)
+# The flight watch's tests (a disarm on the way to the LAND, a HEARTBEAT from before the
+# start) are in test_flight_watch.py, against the sans-IO FlightWatch.
 
 
 def _requests(machine, seqs, now=0.1):

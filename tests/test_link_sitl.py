@@ -78,7 +78,9 @@ def test_rtl_and_loiter_finishes_end_as_ardupilot_reports_them(sim_udp, gcs, fin
     home = Home.from_deg(*start, float(dem.height(np.array([start[0]]),
                                                   np.array([start[1]]))[0]))
     options = BuildOptions(finish=finish, cruise_speed_m_s=12.0, takeoff_alt_m=80.0)
-    mission = build_mission(_planned_nodes(dem, start, goal), home, options, terrain=dem)
+    nodes = _planned_nodes(dem, start, goal)
+    nodes[-1, 2] = nodes[:, 2].max()  # RTL flies home straight at this height: over it all
+    mission = build_mission(nodes, home, options, terrain=dem)
     vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], home=home, speedup=200.0,
                                position_s=0.02, terrain=dem)
     link = gcs(conn)

@@ -249,7 +249,7 @@ def test_lost_answers_are_asked_for_again_on_a_lossy_link():
     vehicle = _vehicle()
     gcs = Responder(Hills())
     lb = _loop(vehicle, faults=FaultConfig(loss=0.3, duplicate=0.05, reorder=0.05), seed=7)
-    lb.advance(90.0, gcs)
+    lb.advance(120.0, gcs)  # EXTRA3 also carries EKF_STATUS_REPORT and BATTERY_STATUS
     assert vehicle.terrain_db.statistics() == (0, 504)
     corners = [(m.lat, m.lon) for m in gcs.requests]
     assert len(set(corners)) == 9 and len(corners) > 9  # some answers were lost: re-asked

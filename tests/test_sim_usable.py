@@ -151,12 +151,14 @@ def test_fly_the_demo_against_a_sim_process_homed_at_its_start(tmp_path, capsys,
     """The issue's case: ``fly missions/demo.toml`` against ``gcs-planner sim`` ran 15 min and
     timed out; homed at the start it lands at the goal, and away from it is refused."""
     monkeypatch.chdir(tmp_path)
+    demo = tmp_path / "demo.toml"  # its files go to tmp_path/out, not missions/out
+    demo.write_text(DEMO.read_text())
     lat, lon = _demo_start()
     port = free_udp_port()
     proc = _start_sim("--listen", f"udpin:127.0.0.1:{port}", "--home", f"{lat},{lon}",
                       "--dem", str(DEFAULT_TILE_PATH), "--speedup", "100")
     try:
-        code = main(["--quiet", "fly", str(DEMO), "--iterations", "150", "--connect",
+        code = main(["--quiet", "fly", str(demo), "--iterations", "150", "--connect",
                      f"udpout:127.0.0.1:{port}", "--json"])
         out = capsys.readouterr().out
     finally:
@@ -167,10 +169,11 @@ def test_fly_the_demo_against_a_sim_process_homed_at_its_start(tmp_path, capsys,
     proc = _start_sim("--listen", f"udpin:127.0.0.1:{port}")  # the default home, 9 km away
     try:
         started = time.monotonic()
-        code = main(["--quiet", "fly", str(DEMO), "--iterations", "150", "--connect",
+        code = main(["--quiet", "fly", str(demo), "--iterations", "150", "--connect",
                      f"udpout:127.0.0.1:{port}"])
         err = capsys.readouterr().err
     finally:
         _stop(proc)
-    assert code == 2 and "from the mission's start" in err
+    # refused before anything was sent: the pre-flight check names the home it measured
+    assert code == 2 and "pre-flight check 'home' failed" in err and "nothing was sent" in err
     assert time.monotonic() - started < 60

@@ -89,7 +89,8 @@ def test_ctrl_c_in_a_300_item_upload_over_a_300_item_mission_leaves_the_old_one(
                                 "the vehicle's previous mission was restored and verified"), err
     server.ingress.config = server.egress.config = FaultConfig()
     assert download_mission(gcs(conn), timeouts=QUICK).items == old.items
-    backups = list((tmp_path / "out").glob("backup-1-*.waypoints"))
+    state = Path(os.environ["XDG_STATE_HOME"]) / "gcs-planner" / "backups"  # conftest's
+    backups = list(state.glob("backup-sys1-*.waypoints"))
     assert len(backups) == 1  # written before anything was sent
 
 

@@ -2,7 +2,8 @@
 
 Each command group lives in its own module under ``gcs_planner.cli`` and exposes
 ``register(subparsers)``; the handlers it installs take ``(args, ui)`` and return an exit code.
-Exit codes come from this one place: 0 success, 1 failed operation, 2 bad input, 130 Ctrl-C.
+Exit codes come from this one place: 0 success, 1 failed operation, 2 bad input, 130 Ctrl-C
+(143 SIGTERM, handled as Ctrl-C: ``console.sigterm_as_interrupt``).
 """
 
 from __future__ import annotations
@@ -14,14 +15,27 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from gcs_planner import __version__
-from gcs_planner.cli import bench, link, mission, plan, plot, sim, terrain
+from gcs_planner.cli import (
+    backups,
+    bench,
+    link,
+    mission,
+    param,
+    plan,
+    plot,
+    sim,
+    terrain,
+    vehicle,
+)
 from gcs_planner.cli.ui import Ui
+from gcs_planner.console import interrupt_code, sigterm_as_interrupt
 from gcs_planner.errors import GcsPlannerError, InputError, Interrupted
 
 __all__ = ["main", "build_parser"]
 
 # One line per command group; each module registers its own subcommands.
-COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, sim, plot)
+COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, vehicle, sim, plot, backups,
+                          param)
 
 DESCRIPTION = ("Plan safe 3D UAV paths over terrain with the chaotic gravitational search "
                "algorithm, and turn them into MAVLink missions.")
@@ -71,10 +85,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.debug else logging.WARNING)
     ui = Ui(quiet=args.quiet)
+    with sigterm_as_interrupt():
+        return _run(args, ui)
+
+
+def _run(args: argparse.Namespace, ui: Ui) -> int:
     try:
         return int(args.func(args, ui))
     except Interrupted as err:
-        return _fail(ui, err, EXIT_INTERRUPTED, args.debug)
+        return _fail(ui, err, interrupt_code(), args.debug)
     except InputError as err:
         return _fail(ui, err, EXIT_BAD_INPUT, args.debug)
     except GcsPlannerError as err:  # OperationError: a failed operation, an unsafe check
@@ -91,7 +110,7 @@ def _interrupted(ui: Ui) -> int:
     """Ctrl-C before any vehicle or file was touched (those raise ``Interrupted`` saying
     what they left): every write is atomic, so files are as they were."""
     ui.error("interrupted: no file was changed and nothing was sent")
-    return EXIT_INTERRUPTED
+    return interrupt_code()
 
 
 def _caused_by_interrupt(err: BaseException) -> bool:

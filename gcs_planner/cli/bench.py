@@ -15,7 +15,7 @@ from gcs_planner.cli.ui import (
     int_at_least,
     write_json_atomic,
 )
-from gcs_planner.errors import InputError
+from gcs_planner.fileio import check_outputs
 from gcs_planner.planning.budget import bench_estimate, check_budget
 from gcs_planner.planning.options import (
     PAPER_ORDER,
@@ -76,8 +76,7 @@ def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
                               planes=args.planes, check=parse_option(Check, args.check),
                               units=parse_option(Units, args.units), seed=args.seed,
                               algorithms=args.algorithms)
-    if args.json is not None and not args.json.parent.is_dir():
-        raise InputError("folder does not exist", path=str(args.json))
+    check_outputs({"--json": args.json})  # before the runs, not after them
     cost = bench_estimate(settings.runs, len(settings.algorithms), settings.iterations,
                           settings.agents, settings.planes)
     warning = check_budget(cost, fields="--runs x --iterations x --agents x --planes")

@@ -21,6 +21,8 @@ from gcs_planner.vehicle_ops import Connection
 
 if TYPE_CHECKING:
     from gcs_planner.link import UploadReport, Vehicle
+    from gcs_planner.link.gate import GateOptions
+    from gcs_planner.preflight import Preflight
 
 __all__ = ["register"]
 
@@ -59,6 +61,7 @@ def register(subparsers: Any) -> None:
     up.add_argument("--dem", type=Path, metavar="DEM",
                     help="serve this DEM to the vehicle's terrain requests while connected "
                          "(ArduPilot terrain-frame missions)")
+    takeover_arg(up)
     up.set_defaults(func=run_upload)
     down = subparsers.add_parser("download", help="download the vehicle's mission to a file")
     _connect_args(down)
@@ -66,14 +69,37 @@ def register(subparsers: Any) -> None:
     down.set_defaults(func=run_download)
     clear = subparsers.add_parser("clear", help="delete the vehicle's mission")
     _connect_args(clear)
+    takeover_arg(clear)
     clear.set_defaults(func=run_clear)
 
 
+def takeover_arg(parser: argparse.ArgumentParser) -> None:
+    """``--takeover N``: the one way to change the mission of an armed or flying vehicle."""
+    parser.add_argument("--takeover", type=int_at_least(0), metavar="ITEM",
+                        help="act on a vehicle that is armed or flying (another ground "
+                             "station's flight): only when it is flying item ITEM")
+
+
+def _gate(args: argparse.Namespace) -> GateOptions:
+    from gcs_planner.link.gate import GateOptions
+
+    return GateOptions(takeover_item=args.takeover)
+
+
 def connection_args(parser: argparse.ArgumentParser) -> None:
-    """``--baud`` and ``--heartbeat-timeout``, for every command that reaches a vehicle."""
+    """``--baud``, ``--heartbeat-timeout`` and the MAVLink ids, for every command that
+    reaches a vehicle."""
     parser.add_argument("--baud", type=int_at_least(1), default=57600, help="serial baud")
     parser.add_argument("--heartbeat-timeout", type=SECONDS, metavar="S",
                         help="seconds to wait for the heartbeat (default --timeout)")
+    parser.add_argument("--target-system", type=int_at_least(1, 255), metavar="ID",
+                        help="the vehicle's system id on a shared link (default: the first "
+                             "vehicle heard)")
+    parser.add_argument("--target-component", type=int_at_least(1, 255), metavar="ID",
+                        help="the vehicle's component id (default: the autopilot heard)")
+    parser.add_argument("--gcs-sysid", type=int_at_least(1, 255), default=255, metavar="ID",
+                        help="our own system id (default 255); refused when another ground "
+                             "station on the link uses it")
 
 
 def connection(args: argparse.Namespace, url: str | None = None) -> Connection:
@@ -82,7 +108,9 @@ def connection(args: argparse.Namespace, url: str | None = None) -> Connection:
     heartbeat = args.timeout if args.heartbeat_timeout is None else args.heartbeat_timeout
     return Connection(url or args.connect, baud=args.baud, heartbeat_s=heartbeat,
                       transfer_s=args.timeout,
-                      firmware=None if args.firmware is None else Firmware.parse(args.firmware))
+                      firmware=None if args.firmware is None else Firmware.parse(args.firmware),
+                      target_system=args.target_system,
+                      target_component=args.target_component, gcs_sysid=args.gcs_sysid)
 
 
 def _connected(ui: Ui) -> Callable[[Vehicle], None]:
@@ -127,12 +155,16 @@ def _upload_line(report: UploadReport) -> str:
 
 
 def run_upload(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.cli.vehicle import preflight_shower
+
+    seen: list[Preflight] = []
     with stage_progress(ui) as progress:
         done = vehicle_ops.upload_file(
             args.file, connection(args), verify=args.verify, retries=args.retries,
             restore=args.restore, backup_path=args.backup, progress=progress, warn=ui.warn,
             on_vehicle=_connected(ui), on_backup=_backup_note(ui),
-            terrain=mission_ops.load_terrain(args.dem))
+            terrain=mission_ops.load_terrain(args.dem), gate=_gate(args),
+            on_preflight=preflight_shower(ui, seen))
     report = done.report
     _result(ui, args, _upload_line(report), {
         "file": str(args.file), "count": report.mission_items, "home_row": report.home_row,
@@ -140,7 +172,8 @@ def run_upload(args: argparse.Namespace, ui: Ui) -> int:
         "retries": report.retries, "backup": None if done.backup is None else str(done.backup),
         "backup_count": None if report.backup is None else len(report.backup.items),
         "elapsed_s": report.elapsed_s, "backup_s": report.backup_s,
-        "upload_s": report.upload_s, "verify_s": report.verify_s})
+        "upload_s": report.upload_s, "verify_s": report.verify_s,
+        "preflight": seen[-1].to_json() if seen else None})
     return 0
 
 
@@ -155,6 +188,12 @@ def run_download(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def run_clear(args: argparse.Namespace, ui: Ui) -> int:
-    firmware = vehicle_ops.clear(connection(args), on_vehicle=_connected(ui))
-    _result(ui, args, "vehicle mission cleared", {"cleared": True, "firmware": firmware.name})
+    from gcs_planner.cli.vehicle import preflight_shower
+
+    seen: list[Preflight] = []
+    firmware = vehicle_ops.clear(connection(args), on_vehicle=_connected(ui), gate=_gate(args),
+                                 on_preflight=preflight_shower(ui, seen))
+    _result(ui, args, "vehicle mission cleared", {
+        "cleared": True, "firmware": firmware.name,
+        "preflight": seen[-1].to_json() if seen else None})
     return 0

@@ -29,6 +29,7 @@ from gcs_planner.planning.options import Optimizer, option_names
 from gcs_planner.request import MissionRequest, load_request
 
 if TYPE_CHECKING:  # the service (terrain readers, planner) is imported when a command runs
+    from gcs_planner.preflight import Preflight
     from gcs_planner.service import PlannerService, PlanResult
 
 __all__ = ["register", "summary_table", "legs_table", "result_json"]
@@ -68,6 +69,29 @@ def _request_options(parser: argparse.ArgumentParser) -> None:
     connection_args(parser)
 
 
+def _flight_options(fly: argparse.ArgumentParser) -> None:
+    """Taking over, resuming, and what the flight watch does."""
+    from gcs_planner.cli.link import takeover_arg
+
+    takeover_arg(fly)
+    fly.add_argument("--from-item", type=int_at_least(1), metavar="N",
+                     help="fly from mission item N on (MISSION_SET_CURRENT, verified); on "
+                          "the ground after the takeoff")
+    fly.add_argument("--ready-timeout", type=SECONDS, default=60.0, metavar="S",
+                     help="wait up to S seconds for the vehicle's GPS fix, EKF and home "
+                          "(default 60)")
+    fly.add_argument("--on-alarm", choices=("loiter", "rtl", "none"), default="loiter",
+                     help="what to command when the flight watch raises an alarm (ground "
+                          "contact, disarm in the air, no progress, below clearance); "
+                          "default loiter: it stops at once and waits for the operator")
+    fly.add_argument("--alarm-margin", type=METRES, default=10.0, metavar="M",
+                     help="alarm when the vehicle flies lower than the clearance less M "
+                          "metres above our DEM (default 10)")
+    fly.add_argument("--stall-timeout", type=SECONDS, default=30.0, metavar="S",
+                     help="alarm after S seconds without progress along the mission "
+                          "(default 30)")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     plan = subparsers.add_parser("plan", help="plan a mission request and write its files")
     plan.add_argument("request", type=Path, help="mission request (.toml)")
@@ -88,7 +112,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="the vehicle's connection; a fleet: NAME=CONN per vehicle "
                           "(repeatable) over the request's")
     fly.add_argument("--force", action="store_true",
-                     help="fly even when the vehicle is not at the mission's start (warned)")
+                     help="fly even when the way from the vehicle to the mission's start is "
+                          "unsafe (its lowest clearance and where are printed first)")
+    _flight_options(fly)
     fly.add_argument("--time-scale", type=SPEEDUP, default=1.0, metavar="F",
                      help="a fleet's vehicles run F times faster than real time (a "
                           "simulator's --speedup): departure holds are F times shorter")
@@ -112,14 +138,19 @@ def _load(args: argparse.Namespace) -> MissionRequest | FleetRequest:
 
 
 def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: bool,
-          outputs: dict[str, Path | None] | None = None) -> PlanResult:
-    """Plan and write the files; an unsafe plan is shown (why) before export refuses it."""
+          outputs: dict[str, Path | None] | None = None, scheduler: str | None = None,
+          options: dict[str, str] | None = None) -> PlanResult:
+    """Plan and write the files; an unsafe plan is shown (why) before export refuses it.
+    Every output is checked first (``cli.outputs``): a bad one costs no planning."""
+    from gcs_planner.cli.outputs import check_plan_outputs, clearance_warnings, plan_single
     from gcs_planner.service import BUDGET_FIELDS, estimate
 
-    warning = check_budget(estimate(request), fields=BUDGET_FIELDS)
-    if warning:
-        ui.warn(warning)
-    result = service.plan(request)
+    check_plan_outputs(request, outputs, options=options)
+    for warning in (check_budget(estimate(request), fields=BUDGET_FIELDS),
+                    *clearance_warnings(request)):
+        if warning:
+            ui.warn(warning)
+    result = plan_single(service, request, scheduler)
     for warning in result.warnings:
         ui.warn(warning)
     if not result.feasible:
@@ -143,7 +174,8 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
     outputs = {"waypoints": args.out, "plan": args.plan_json, "geojson": args.geojson}
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
-        result = _plan(service, request, ui, as_json=args.json, outputs=outputs)
+        result = _plan(service, request, ui, as_json=args.json, outputs=outputs,
+                       scheduler=args.scheduler)
         if args.upload:
             said = len(result.warnings)
             result = service.upload(result, connection(args, args.upload))
@@ -163,13 +195,19 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
     if not args.connect or len(args.connect) != 1:
         raise InputError("give the vehicle's connection once: --connect CONN",
                          field="--connect")
+    from gcs_planner.cli.vehicle import preflight_shower
+
+    seen: list[Preflight] = []
     with stage_progress(ui) as progress:
-        service = PlannerService(progress=progress)
-        result = _plan(service, request, ui, as_json=args.json)
+        service = PlannerService(progress=progress, on_preflight=preflight_shower(ui, seen))
+        result = _plan(service, request, ui, as_json=args.json, scheduler=args.scheduler)
         said = len(result.warnings)
-        result = service.fly(result, connection(args, args.connect[0]), force=args.force)
+        result = service.fly(result, connection(args, args.connect[0]), force=args.force,
+                             takeover_item=args.takeover, ready_s=args.ready_timeout,
+                             start_item=args.from_item, on_alarm=args.on_alarm,
+                             alarm_margin_m=args.alarm_margin, stall_s=args.stall_timeout)
         _warn_new(ui, result, said)
-    _show(ui, result, as_json=args.json)
+    _show(ui, result, as_json=args.json, preflight=seen[-1] if seen else None)
     return 0
 
 
@@ -189,6 +227,7 @@ def demo_request_path() -> Path:
 
 
 def run_demo(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.cli.outputs import demo_options
     from gcs_planner.service import PlannerService, simulated_vehicle
 
     request = load_request(demo_request_path())
@@ -198,16 +237,21 @@ def run_demo(args: argparse.Namespace, ui: Ui) -> int:
                    for kind in ("waypoints", "plan", "geojson")}
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
-        result = _plan(service, request, ui, as_json=args.json, outputs=outputs)
+        result = _plan(service, request, ui, as_json=args.json, outputs=outputs,
+                       options=demo_options())
         with simulated_vehicle(result, speedup=args.speedup) as connection:
             result = service.fly(result, connection, timeout_s=args.timeout)
     _show(ui, result, as_json=args.json)
     return 0
 
 
-def _show(ui: Ui, result: PlanResult, *, as_json: bool) -> None:
+def _show(ui: Ui, result: PlanResult, *, as_json: bool,
+          preflight: Preflight | None = None) -> None:
     if as_json:
-        ui.print_json(result_json(result))
+        data = result_json(result)
+        if preflight is not None:
+            data["preflight"] = preflight.to_json()
+        ui.print_json(data)
         return
     ui.out.print(summary_table(result))
     ui.out.print(legs_table(result))

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from gcs_planner.cli.ui import METRES, Ui
 from gcs_planner.errors import InputError
-from gcs_planner.fileio import all_or_nothing, require_folder
+from gcs_planner.fileio import all_or_nothing, check_outputs
 from gcs_planner.mission_ops import plot_track
 from gcs_planner.request import DEFAULT_CLEARANCE_M
 
@@ -26,25 +26,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     mission.add_argument("--clearance", type=METRES, default=DEFAULT_CLEARANCE_M,
                          help="required clearance in metres, marked on both plots "
                               f"(default {DEFAULT_CLEARANCE_M:g}, as plan)")
-    mission.add_argument("--map", type=Path, help="map PNG (default FILE-map.png)")
-    mission.add_argument("--profile", type=Path, help="profile PNG (default FILE-profile.png)")
+    mission.add_argument("--map", type=Path, help="map image, .png, .jpg, .svg or .pdf "
+                         "(default FILE-map.png)")
+    mission.add_argument("--profile", type=Path, help="profile image (default "
+                         "FILE-profile.png)")
     mission.set_defaults(func=run_plot_mission)
     for name, help_text in (("convergence", "mean best-so-far curves (the paper's Figs. 6, 8)"),
                             ("paths", "best paths over the paper's maps (Figs. 5, 7)")):
         kind = kinds.add_parser(name, help=help_text)
         kind.add_argument("table1", type=Path, help="JSON from 'bench table1 --json'")
-        kind.add_argument("--out", type=Path, required=True, help="PNG to write")
+        kind.add_argument("--out", type=Path, required=True,
+                          help="image to write (.png, .jpg, .svg or .pdf)")
         kind.set_defaults(func=run_plot_table1)
 
 
 def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.plot import save_profile, save_route_map
+    from gcs_planner.plot import IMAGE_SUFFIXES, save_profile, save_route_map
 
-    track = plot_track(args.file, args.dem)
     stem = args.file.with_suffix("")
     outputs = (args.map or Path(f"{stem}-map.png"), args.profile or Path(f"{stem}-profile.png"))
-    for out in outputs:
-        require_folder(out)
+    check_outputs({"--map": outputs[0], "--profile": outputs[1]},
+                  suffixes={"--map": IMAGE_SUFFIXES, "--profile": IMAGE_SUFFIXES})
+    track = plot_track(args.file, args.dem)
     title = f"{args.file.name} over {args.dem.name}"
     try:
         with all_or_nothing(outputs) as temps:  # both plots, or neither
@@ -65,13 +68,13 @@ def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def run_plot_table1(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.plot import save_convergence, save_paper_paths
+    from gcs_planner.plot import IMAGE_SUFFIXES, save_convergence, save_paper_paths
 
+    check_outputs({"--out": args.out}, suffixes={"--out": IMAGE_SUFFIXES})
     try:
         table1 = json.loads(args.table1.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise InputError(f"cannot read JSON: {err}", path=str(args.table1)) from None
-    require_folder(args.out)
     save = save_convergence if args.plot_command == "convergence" else save_paper_paths
     try:
         save(table1, args.out)

@@ -1,8 +1,9 @@
-"""``sim``: be a simulated vehicle on a real MAVLink connection until Ctrl-C."""
+"""``sim``: be a simulated vehicle on one or more MAVLink connections until Ctrl-C (exit 0)."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -12,7 +13,7 @@ from gcs_planner.cli.link import FIRMWARE_CHOICES
 from gcs_planner.cli.ui import PROBABILITY, SPEEDUP, Ui, int_at_least
 from gcs_planner.errors import InputError
 from gcs_planner.link import FaultConfig
-from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle
+from gcs_planner.link.sim import AIRFRAMES, GPS_FIXES, SimConfig, SimServer, SimVehicle
 
 __all__ = ["register"]
 
@@ -20,8 +21,9 @@ __all__ = ["register"]
 def register(subparsers: Any) -> None:
     """Install ``sim``."""
     sim = subparsers.add_parser("sim", help="run a simulated vehicle until Ctrl-C")
-    sim.add_argument("--listen", required=True, metavar="CONNECTION",
-                     help="e.g. udpin:127.0.0.1:14550 (GCS then uses udpout:...)")
+    sim.add_argument("--listen", required=True, metavar="CONNECTION", action="append",
+                     help="e.g. udpin:127.0.0.1:14550 (GCS then uses udpout:...); repeat it "
+                          "for more ground station ports, like SITL's SERIAL0..2")
     sim.add_argument("--profile", choices=FIRMWARE_CHOICES, default="ardupilot")
     for name in ("loss", "duplicate", "reorder"):
         sim.add_argument(f"--{name}", type=PROBABILITY, default=0.0, metavar="P",
@@ -40,7 +42,26 @@ def register(subparsers: Any) -> None:
     sim.add_argument("--dem", type=Path, metavar="PATH",
                      help="DEM file or folder: ground for --home without ALT, for landing "
                           "and for terrain-relative items")
+    sim.add_argument("--airframe", choices=sorted(AIRFRAMES), default="quadrotor",
+                     metavar="TYPE", help="MAV_TYPE the HEARTBEAT reports (quadrotor, "
+                                          "hexarotor, fixed_wing, ...; default quadrotor)")
+    sim.add_argument("--gps-fix", choices=tuple(GPS_FIXES), default="3d",
+                     help="the best fix the GPS ever reaches; below 3d the vehicle never has "
+                          "a position and refuses to arm (default 3d)")
+    sim.add_argument("--battery", type=_percent, default=100.0, metavar="PCT",
+                     help="battery charge at boot, percent (default 100); drains slowly "
+                          "while armed")
     sim.set_defaults(func=run_sim)
+
+
+def _percent(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and 0.0 <= value <= 100.0):
+        raise argparse.ArgumentTypeError(f"must be a percentage in 0..100, got {text!r}")
+    return value
 
 
 _DEFAULT = SimConfig().home
@@ -73,19 +94,27 @@ def parse_home(text: str) -> tuple[float, float, float | None]:
 
 def sim_config(args: argparse.Namespace) -> SimConfig:
     """The SimConfig of ``sim``'s options; InputError names --home or --dem when bad."""
-    return vehicle_ops.sim_config(args.profile, home=None if args.home is None
-                                  else parse_home(args.home), dem=args.dem,
-                                  capacity=args.capacity, speedup=args.speedup)
+    config = vehicle_ops.sim_config(args.profile, home=None if args.home is None
+                                    else parse_home(args.home), dem=args.dem,
+                                    capacity=args.capacity, speedup=args.speedup)
+    return dataclasses.replace(config, mav_type=AIRFRAMES[args.airframe],
+                               gps_fix=args.gps_fix, battery_pct=args.battery)
 
 
 def run_sim(args: argparse.Namespace, ui: Ui) -> int:
+    """Serve until Ctrl-C, which is how a simulator is meant to stop: exit 0."""
     faults = FaultConfig(loss=args.loss, duplicate=args.duplicate, reorder=args.reorder,
                          delay_s=args.delay / 1000.0)
     config = sim_config(args)
     h = config.home
-    with SimServer(SimVehicle(config), args.listen, faults=faults, seed=args.seed) as server:
-        ui.err.print(f"simulated {args.profile} vehicle on {args.listen} at "
-                     f"{h.lat_deg:.7f},{h.lon_deg:.7f}, {h.alt_amsl_m:.2f} m AMSL "
-                     "(Ctrl-C stops)", soft_wrap=True)
-        server.serve_forever()  # OperationError (exit 1, one line) if the sim thread dies
+    ports = ", ".join(args.listen)
+    try:
+        with SimServer(SimVehicle(config), args.listen, faults=faults,
+                       seed=args.seed) as server:
+            ui.err.print(f"simulated {args.profile} vehicle on {ports} at "
+                         f"{h.lat_deg:.7f},{h.lon_deg:.7f}, {h.alt_amsl_m:.2f} m AMSL "
+                         "(Ctrl-C stops)", soft_wrap=True)
+            server.serve_forever()  # OperationError (exit 1, one line) if the thread dies
+    except KeyboardInterrupt:  # the sockets are closed by the with block on its way out
+        ui.err.print("simulated vehicle stopped")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -29,17 +30,30 @@ from gcs_planner.vehicle_ops import home_row
 
 __all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
            "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "items_text",
-           "mission_count_text", "add_executor_options", "progress_columns", "event_info"]
+           "mission_count_text", "add_executor_options", "progress_columns", "event_info",
+           "PlainProgress", "PLAIN_INTERVAL_S"]
 
 
 class Ui:
-    """Results go to stdout (``out``); progress, warnings and errors to stderr (``err``)."""
+    """Results go to stdout (``out``); progress, warnings and errors to stderr (``err``).
+
+    Progress is drawn as rich bars on a terminal; when stderr is not one (a log file, a
+    service manager's journal, a CI job) it is written as plain lines (``PlainProgress``),
+    as a bar's redraws would fill the log with escape codes.
+    """
 
     def __init__(self, *, quiet: bool = False, out: Console | None = None,
-                 err: Console | None = None) -> None:
+                 err: Console | None = None, clock: Callable[[], float] = time.monotonic
+                 ) -> None:
         self.quiet = quiet
         self.out = out if out is not None else Console(highlight=False)
         self.err = err if err is not None else Console(stderr=True, highlight=False)
+        self.clock = clock
+
+    @property
+    def plain(self) -> bool:
+        """Progress as plain lines: nobody watches stderr as a terminal."""
+        return not self.err.is_terminal
 
     def error(self, message: str) -> None:
         self.err.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False,
@@ -59,6 +73,14 @@ class Ui:
         """A rich progress bar on stderr, handed to the library as a progress callback."""
         if self.quiet:
             yield lambda event: None
+            return
+        if self.plain:
+            lines = PlainProgress(self, labels={})
+            try:
+                yield lambda event: lines.update(ProgressEvent(
+                    description, event.done, event.total, best_cost=event.best_cost))
+            finally:
+                lines.close()
             return
         with Progress(*progress_columns("{task.description}"), TimeRemainingColumn(),
                       console=self.err, transient=True) as bar:
@@ -90,6 +112,13 @@ def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
     if ui.quiet:
         yield lambda event: None
         return
+    if ui.plain:
+        lines = PlainProgress(ui)
+        try:
+            yield lines.update
+        finally:
+            lines.close()
+        return
     with Progress(*progress_columns("{task.description:<17}"), console=ui.err) as bar:
         tasks: dict[str, Any] = {}
 
@@ -101,6 +130,51 @@ def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
                        info=event_info(event))
 
         yield update
+
+
+PLAIN_INTERVAL_S = 5.0  # a plain progress line per stage at most this often (plus the last)
+
+
+class PlainProgress:
+    """Progress for a log: a line per stage when it starts, then at most one every
+    ``interval_s`` seconds, and its last state (when it completes, or at ``close``):
+    ``Planning: 1200/3000 best 812.4``. Stages are labelled as the bars are."""
+
+    def __init__(self, ui: Ui, *, interval_s: float = PLAIN_INTERVAL_S,
+                 labels: dict[str, str] | None = None) -> None:
+        self.ui = ui
+        self.interval_s = interval_s
+        self.labels = STAGE_LABELS if labels is None else labels
+        self._said_at: dict[str, float] = {}
+        self._pending: dict[str, ProgressEvent] = {}  # the latest event not yet written
+        self._last: dict[str, ProgressEvent] = {}  # the last one written
+
+    def update(self, event: ProgressEvent) -> None:
+        if self._last.get(event.stage) == event:  # nothing new to say
+            self._pending.pop(event.stage, None)
+            return
+        now = self.ui.clock()
+        said = self._said_at.get(event.stage)
+        done = bool(event.total) and event.done >= event.total
+        if said is None or done or now - said >= self.interval_s:
+            self._write(event, now)
+        else:
+            self._pending[event.stage] = event
+
+    def close(self) -> None:
+        """Write each stage's last state if it was held back."""
+        for event in list(self._pending.values()):
+            self._write(event, self.ui.clock())
+
+    def _write(self, event: ProgressEvent, now: float) -> None:
+        self._pending.pop(event.stage, None)
+        self._said_at[event.stage] = now
+        self._last[event.stage] = event
+        label = self.labels.get(event.stage, event.stage)
+        count = f"{event.done}/{event.total}" if event.total else str(event.done)
+        info = event_info(event)
+        self.ui.err.print(f"{label}: {count}" + (f" {info}" if info else ""), markup=False,
+                          highlight=False, soft_wrap=True)
 
 
 def event_info(event: ProgressEvent) -> str:

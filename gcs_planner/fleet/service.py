@@ -188,20 +188,19 @@ class FleetService:
         if missing:
             raise InputError(f"no connection for {', '.join(missing)} (give the vehicle's "
                              "'connection' or --connect NAME=CONN)", field="connection")
-        from gcs_planner.link.backup import default_backup_path
+        from gcs_planner.link.backup import backup_folder, vehicle_named
 
-        backups = {n: default_backup_path(f"{plan.request.name}-{n}") for n in plan.names}
-        require_folder(backups[plan.names[0]], field="backup", create=True)  # once, not racing
+        backup_folder(create=True)  # once, before any vehicle is touched
         gate = _Gate(plan.names, self.vehicle_progress)
         done: dict[str, PlanResult] = {}
         errors: dict[str, str] = {}
         bugs: list[BaseException] = []
 
         def run(name: str) -> None:
-            service = PlannerService(progress=self.vehicle_progress(name),
-                                     backup_path=backups[name])
+            service = PlannerService(progress=self.vehicle_progress(name))
             try:
-                done[name] = work(service, name, connections[name], gate)
+                with vehicle_named(name):  # its backup: backup-sysSYSID-NAME-UTCTIME
+                    done[name] = work(service, name, connections[name], gate)
             except GcsPlannerError as err:
                 errors[name] = str(err)
                 if not isinstance(err, _NotStarted):  # kept on the ground: not a failure

@@ -26,6 +26,13 @@ logger = logging.getLogger(__name__)
 _NOT_VEHICLES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
                            mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB})
 T = TypeVar("T", bound=Transfer)
+# For its first PROBE_S everything we send comes from another component of our system: a
+# router (ArduPilot's MAVLink routing) forwards no message to the link where it has seen the
+# same system and component, so a second ground station with our ids would stay unheard; a
+# probe component keeps it audible while the pre-flight check listens (``read_state``, which
+# ends no earlier), and no transfer starts before.
+PROBE_S = 2.2
+PROBE_COMPONENT = mavlink.MAV_COMP_ID_USER1
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,9 +80,13 @@ class VehicleLink:
     """
 
     def __init__(self, conn: Any, *, me: Peer = GCS, heartbeat_s: float = 1.0,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, probe_s: float = 0.0) -> None:
+        """``probe_s``: for this long after opening, send as ``PROBE_COMPONENT`` and start no
+        transfer, so a ground station already using our ids is heard (``PROBE_S``)."""
         self.conn, self.me, self.clock = conn, me, clock
+        self.probe_s = probe_s
         self.heartbeat_s = heartbeat_s
+        self.opened_at = clock()
         self.vehicle: Vehicle | None = None
         self.heartbeats: dict[Peer, Message] = {}
         self.legacy_set_current: set[Peer] = set()
@@ -93,14 +104,14 @@ class VehicleLink:
 
     @classmethod
     def open(cls, connection: str, *, baud: int = 57600, me: Peer = GCS,
-             heartbeat_s: float = 1.0) -> VehicleLink:
+             heartbeat_s: float = 1.0, probe_s: float = 0.0) -> VehicleLink:
         """Open a connection string (udpin:, udpout:, udp:, tcp:, tcpin:, serial + baud).
 
         Raises InputError (one line naming ``connection``) when it cannot be opened.
         """
         conn = open_connection(connection, baud=baud, source_system=me.system,
                                source_component=me.component, retries=1)
-        return cls(conn, me=me, heartbeat_s=heartbeat_s)
+        return cls(conn, me=me, heartbeat_s=heartbeat_s, probe_s=probe_s)
 
     def __enter__(self) -> VehicleLink:
         return self
@@ -115,7 +126,22 @@ class VehicleLink:
             self._thread.join(timeout=5)
         self.conn.close()
 
+    def _send_as(self, msg: Message, component: int) -> None:
+        """Send ``msg`` from our system's ``component`` instead of our own component."""
+        with self._send_lock:
+            mav = self.conn.mav
+            own, mav.srcComponent = mav.srcComponent, component
+            try:
+                mav.send(msg)
+            except OSError as err:
+                logger.debug("send failed: %s", err)
+            finally:
+                mav.srcComponent = own
+
     def send(self, msg: Message) -> None:
+        if self.clock() - self.opened_at < self.probe_s:
+            self._send_as(msg, PROBE_COMPONENT)
+            return
         with self._send_lock:
             try:
                 self.conn.mav.send(msg)
@@ -172,9 +198,10 @@ class VehicleLink:
     def _tick(self, now: float) -> None:
         if now - self._beat_at >= self.heartbeat_s:
             self._beat_at = now
-            self.send(mavlink.MAVLink_heartbeat_message(
+            beat = mavlink.MAVLink_heartbeat_message(
                 mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                mavlink.MAV_STATE_ACTIVE, 3))
+                mavlink.MAV_STATE_ACTIVE, 3)
+            self.send(beat)
         with self._lock:
             out = self._transfer.on_tick(now) if self._transfer else []
         self._send_all(out)
@@ -186,10 +213,11 @@ class VehicleLink:
             if self._transfer is not None and self._transfer.done:
                 self._transfer_done.set()
 
-    def wait_vehicle(self, timeout_s: float = 5.0, *, firmware: Firmware | None = None
-                     ) -> Vehicle:
+    def wait_vehicle(self, timeout_s: float = 5.0, *, firmware: Firmware | None = None,
+                     system: int | None = None, component: int | None = None) -> Vehicle:
         """Wait for a vehicle's HEARTBEAT, and until it has booted, and target it (system and
-        component explicitly); ``firmware`` overrides the profile its HEARTBEAT implies.
+        component explicitly); ``firmware`` overrides the profile its HEARTBEAT implies;
+        ``system``/``component`` pick one vehicle on a shared link (None: the first heard).
 
         A vehicle still in MAV_STATE_BOOT is not ready: ArduPilot answers a mission upload
         then with NO_SPACE ("Only 0 items are supported") until its storage is up. Raises
@@ -201,7 +229,8 @@ class VehicleLink:
                 self.check_alive()
                 found = [(p, m) for p, m in self.heartbeats.items()
                          if m.type not in _NOT_VEHICLES
-                         and m.autopilot != mavlink.MAV_AUTOPILOT_INVALID]
+                         and m.autopilot != mavlink.MAV_AUTOPILOT_INVALID
+                         and system in (None, p.system) and component in (None, p.component)]
                 ready = [(p, m) for p, m in found if m.system_status != mavlink.MAV_STATE_BOOT]
                 if ready:
                     peer, msg = ready[0]
@@ -211,11 +240,19 @@ class VehicleLink:
                 if left <= 0:
                     what = ("vehicle still booting (MAV_STATE_BOOT)" if found
                             else "no vehicle heartbeat")
+                    if not found and (system, component) != (None, None):
+                        heard = sorted({p.system for p, m in self.heartbeats.items()
+                                        if m.type not in _NOT_VEHICLES})
+                        what = (f"no heartbeat from vehicle system {system}, component "
+                                f"{component} (vehicles heard: "
+                                f"{', '.join(map(str, heard)) or 'none'})")
                     raise OperationError(f"{what} within {timeout_s:g} s", stage="connect")
                 self._heard.wait(min(left, 0.1))
 
     def run(self, transfer: T, *, wait_s: float) -> T:
         """Run ``transfer`` to its end (at most ``wait_s`` plus a second) and return it."""
+        while (wait := self.opened_at + self.probe_s - self.clock()) > 0:
+            self._stop.wait(wait)  # answers to a transfer would go to the probe component
         with self._lock:
             if self._transfer is not None:
                 raise RuntimeError("one transfer at a time per vehicle")

@@ -1,8 +1,12 @@
 """The simulated vehicle: ArduPilot-, PX4- and MAVLink-spec-like mission protocol, flight
-modes, arming and telemetry, and a kinematic flight."""
+modes, arming, parameters, health telemetry and faults, a kinematic flight that can hit the
+ground, and a server with one or more ground station ports."""
 
+from gcs_planner.link.sim.config import AIRFRAMES, airframe_type
 from gcs_planner.link.sim.flight import Flight, Phase, TrackSample
+from gcs_planner.link.sim.health import GPS_FIXES
 from gcs_planner.link.sim.mission_server import MissionServer, validate_item
+from gcs_planner.link.sim.params import ParamTable
 from gcs_planner.link.sim.profiles import (
     ARDUPILOT,
     GENERIC,
@@ -14,6 +18,6 @@ from gcs_planner.link.sim.server import SimServer
 from gcs_planner.link.sim.terrain import TerrainDatabase
 from gcs_planner.link.sim.vehicle import SimConfig, SimVehicle
 
-__all__ = ["ARDUPILOT", "GENERIC", "PX4", "Flight", "MissionServer", "Phase", "SimConfig",
-           "SimServer", "SimVehicle", "TerrainDatabase", "TrackSample", "VehicleProfile",
-           "validate_item", "vehicle_profile"]
+__all__ = ["AIRFRAMES", "ARDUPILOT", "GENERIC", "GPS_FIXES", "PX4", "Flight", "MissionServer",
+           "ParamTable", "Phase", "SimConfig", "SimServer", "SimVehicle", "TerrainDatabase",
+           "TrackSample", "VehicleProfile", "airframe_type", "validate_item", "vehicle_profile"]

@@ -7,6 +7,12 @@ line from where the leg starts to the waypoint in a frame whose height is above 
 terrain under the vehicle is added (``AC_WPNav::get_terrain_offset``). Without a height
 there the leg cannot start (``ModeAuto::wp_start``: ``set_wp_destination_loc`` fails) and
 ``terrain_missing`` is set for the vehicle's failsafe.
+
+Ground contact (``Flight.ground``), as ArduPilot SITL's ``Aircraft::update_position``: a leg
+(not the descent of a landing) that takes the vehicle below the ground stops it there, the
+altitude clamped to the ground, ground speed 0; ``hit`` records the descent rate for the
+vehicle's "SIM Hit ground" and the vehicle stays where it is (``wrecked``) until it is given
+something else to fly. It reports no item reached meanwhile.
 """
 
 from __future__ import annotations
@@ -33,11 +39,14 @@ from gcs_planner.mission.profiles import ARDUCOPTER_RATES, FlightRates
 from gcs_planner.mission.track import item_alt_amsl
 from gcs_planner.terrain.dem import HeightSource
 
-__all__ = ["Phase", "TrackSample", "Flight", "TerrainDatum"]
+__all__ = ["Phase", "TrackSample", "Flight", "TerrainDatum", "Ground"]
 
 TerrainDatum = Callable[[float, float], "float | None"]
 """(lat_deg, lon_deg) -> the AMSL altitude a terrain-frame altitude of 0 means there, from
 the vehicle's own terrain database; None when it has no height there."""
+Ground = Callable[[float, float], "float | None"]
+"""(lat_deg, lon_deg) -> the AMSL height of the simulated ground there; None: no ground."""
+_GROUND_MARGIN_M = 0.01  # below the ground by more than this: contact (not rounding)
 
 _M_PER_DEG = 111_319.49  # WGS84 equatorial metres per degree; legs are short (NOTES 2.6)
 _FLY_TO = frozenset({NAV_WAYPOINT, NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS,
@@ -95,6 +104,10 @@ class Flight:
         self._from_ground = False
         self.follow: TerrainDatum | None = None
         self.terrain_missing = False  # a terrain-frame item found no terrain height
+        self.ground: Ground | None = None
+        self.wrecked = False  # stopped in the ground by a contact, until the next start
+        self.hit: float | None = None  # descent rate (m/s, down) of a contact not yet told
+        self.velocity_ned = (0.0, 0.0, 0.0)  # m/s over the last step
 
     @property
     def on_ground(self) -> bool:
@@ -118,7 +131,7 @@ class Flight:
         """Begin flying ``items`` at ``seq`` (from the ground or from where it is)."""
         self._from_ground = self.on_ground
         self.items, self.seq, self.phase = items, seq, Phase.MISSION
-        self._landing = False
+        self._landing = self.wrecked = False
 
     def hold(self) -> None:
         """Stop where it is: in the air it hovers (HOLD), on the ground it stays."""
@@ -130,11 +143,15 @@ class Flight:
         self.t_s += dt_s
         reached: list[int] = []
         budget = dt_s
-        while self.phase is Phase.MISSION and budget > 0 and len(reached) < 50:
+        before = (self.lat, self.lon, self.alt)
+        while self.phase is Phase.MISSION and budget > 0 and len(reached) < 50 \
+                and not self.wrecked:
             if self.seq >= len(self.items):
                 self.phase = Phase.HOLD
                 break
             budget, done = self._advance(self.items[self.seq], budget)
+            if self._into_ground(before, dt_s):
+                break
             if not done:
                 break
             reached.append(self.seq)
@@ -142,9 +159,28 @@ class Flight:
                 self._from_ground = False
             if self.phase is Phase.MISSION:
                 self.seq += 1
+        self._velocity(before, dt_s)
         if self.phase is not Phase.GROUND:
             self.track.append(TrackSample(self.t_s, self.lat, self.lon, self.alt, self.seq))
         return reached
+
+    def _into_ground(self, before: tuple[float, float, float], dt_s: float) -> bool:
+        """Stop in the ground when a leg went below it (a landing's descent excepted)."""
+        if self.ground is None or self.phase is not Phase.MISSION or self._landing:
+            return False
+        ground = self.ground(self.lat, self.lon)
+        if ground is None or not math.isfinite(ground) or self.alt >= ground - _GROUND_MARGIN_M:
+            return False
+        self.hit = (before[2] - self.alt) / dt_s if dt_s > 0 else 0.0
+        self.alt, self.wrecked = ground, True
+        return True
+
+    def _velocity(self, before: tuple[float, float, float], dt_s: float) -> None:
+        if dt_s <= 0:
+            return
+        north = (self.lat - before[0]) * _M_PER_DEG
+        east = (self.lon - before[1]) * _M_PER_DEG * math.cos(math.radians(self.lat))
+        self.velocity_ned = (north / dt_s, east / dt_s, (before[2] - self.alt) / dt_s)
 
     def _advance(self, item: MissionItem, budget: float) -> tuple[float, bool]:
         """Spend up to ``budget`` s on ``item``; (time left, item reached)."""

@@ -1,11 +1,18 @@
-"""Run a ``SimVehicle`` on a real MAVLink connection, behind the fault shim, in one thread."""
+"""Run a ``SimVehicle`` on one or more real MAVLink connections (ports, like SITL's SERIAL0..2),
+behind the fault shim, in one thread.
+
+Every message the vehicle sends goes out on every port; what comes in on one port is routed
+as ArduPilot routes it (``routing.Router``): a ground station's HEARTBEAT, broadcasts and
+messages for other systems are forwarded, unchanged, to the other ports.
+"""
 
 from __future__ import annotations
 
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -13,6 +20,7 @@ from gcs_planner.errors import OperationError
 from gcs_planner.link.faults import FaultConfig, FaultShim
 from gcs_planner.link.mav import Message
 from gcs_planner.link.ports import open_connection
+from gcs_planner.link.sim.routing import Router
 from gcs_planner.link.sim.vehicle import SimVehicle
 
 __all__ = ["SimServer"]
@@ -21,39 +29,52 @@ logger = logging.getLogger(__name__)
 
 
 class SimServer:
-    """Serve ``vehicle`` on ``connection`` (e.g. ``udpin:127.0.0.1:14550``).
+    """Serve ``vehicle`` on ``connection`` (e.g. ``udpin:127.0.0.1:14550``), or on each of
+    several connections (a sequence: one port per ground station).
 
     Faults apply to both directions, each with its own generator spawned from ``seed``.
-    Use as a context manager; ``stop()`` joins the thread and closes the socket.
+    Use as a context manager; ``stop()`` joins the thread and closes the sockets.
     """
 
-    def __init__(self, vehicle: SimVehicle, connection: str, *,
+    def __init__(self, vehicle: SimVehicle, connection: str | Sequence[str], *,
                  faults: FaultConfig | None = None, seed: int = 0, tick_s: float = 0.002,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.vehicle = vehicle
-        self.connection = connection
+        self.connections = (connection,) if isinstance(connection, str) else tuple(connection)
+        if not self.connections:
+            raise ValueError("SimServer needs at least one connection")
+        self.connection = self.connections[0]
         config = faults if faults is not None else FaultConfig()
         up, down = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-        self.ingress: FaultShim[Message] = FaultShim(config, rng=up)
-        self.egress: FaultShim[Message] = FaultShim(config, rng=down)
+        # in: (port, message); out: (port, forwarded message) or (None, the vehicle's own)
+        self.ingress: FaultShim[tuple[int, Message]] = FaultShim(config, rng=up)
+        self.egress: FaultShim[tuple[int | None, Message]] = FaultShim(config, rng=down)
+        self.router = Router(vehicle.me)
         self.tick_s, self.clock = tick_s, clock
         self.lock = threading.Lock()  # held while the vehicle runs; take it to inspect
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._conn = None
+        self._conns: list[Any] = []
         self._failure: Exception | None = None
 
     def start(self) -> SimServer:
-        """Open the connection and start serving; raises InputError if it cannot open."""
+        """Open every connection and start serving; raises InputError if one cannot open
+        (those already open are closed again)."""
         c = self.vehicle.config
-        self._conn = open_connection(self.connection, field="listen", source_system=c.system,
-                                     source_component=c.component)
+        try:
+            for connection in self.connections:
+                self._conns.append(open_connection(connection, field="listen",
+                                                   source_system=c.system,
+                                                   source_component=c.component))
+        except BaseException:
+            self._close()
+            raise
         self._thread = threading.Thread(target=self._run, name="sim-vehicle", daemon=True)
         self._thread.start()
         return self
 
     def stop(self) -> None:
-        """Join the thread and close the socket; OperationError if the thread had died."""
+        """Join the thread and close the sockets; OperationError if the thread had died."""
         self._shutdown()
         self.check_alive()
 
@@ -62,9 +83,12 @@ class SimServer:
         if self._thread is not None:
             self._thread.join(timeout=5)
             self._thread = None
-        if self._conn is not None:
-            self._conn.close()
-            self._conn = None
+        self._close()
+
+    def _close(self) -> None:
+        for conn in self._conns:
+            conn.close()
+        self._conns = []
 
     def __enter__(self) -> SimServer:
         return self.start()
@@ -101,37 +125,55 @@ class SimServer:
             self._stop.set()
 
     def _serve(self) -> None:
-        conn = self._conn
-        assert conn is not None
+        conns = self._conns
         while not self._stop.is_set():
             now = self.clock()
-            busy = self._receive(conn, now)
+            busy = False
+            for port, conn in enumerate(conns):
+                busy = self._receive(conn, port, now) or busy
             with self.lock:
-                out: list[Message] = []
-                for msg in self.ingress.pop_due(now):
-                    out += self.vehicle.on_message(msg, now)
-                out += self.vehicle.on_tick(now)
-            for msg in out:
-                self.egress.push(msg, now)
-            for msg in self.egress.pop_due(now):
-                try:
-                    conn.mav.send(msg)
-                except OSError as err:
-                    logger.debug("send failed: %s", err)
-            if not busy:
-                conn.select(self.tick_s)
+                out: list[tuple[int | None, Message]] = []
+                for source, msg in self.ingress.pop_due(now):
+                    local, forward = self.router.route(msg, source)
+                    out += [(p, msg) for p in forward]
+                    if local:
+                        out += [(None, m) for m in self.vehicle.on_message(msg, now)]
+                out += [(None, m) for m in self.vehicle.on_tick(now)]
+            for packet in out:
+                self.egress.push(packet, now)
+            for target, reply in self.egress.pop_due(now):
+                self._send(conns, target, reply)
+            if busy:
+                continue
+            if len(conns) == 1:
+                conns[0].select(self.tick_s)
+            else:  # pymavlink waits on one socket only
+                time.sleep(self.tick_s)
 
-    def _receive(self, conn: object, now: float) -> bool:
+    @staticmethod
+    def _send(conns: list[Any], port: int | None, msg: Message) -> None:
+        """The vehicle's own messages to every port; a forwarded one, unchanged (its sender's
+        ids and sequence), to ``port``."""
+        for conn in conns if port is None else [conns[port]]:
+            try:
+                if port is None:
+                    conn.mav.send(msg)
+                else:
+                    conn.write(msg.get_msgbuf())
+            except OSError as err:
+                logger.debug("send failed: %s", err)
+
+    def _receive(self, conn: Any, port: int, now: float) -> bool:
         got = False
         for _ in range(64):
             try:
-                msg = conn.recv_msg()  # type: ignore[attr-defined]
+                msg = conn.recv_msg()
             except OSError as err:
                 logger.debug("receive failed: %s", err)
                 return got
             if msg is None:
                 return got
             if msg.get_type() != "BAD_DATA":
-                self.ingress.push(msg, now)
+                self.ingress.push((port, msg), now)
                 got = True
         return got

@@ -38,12 +38,16 @@ on ArduCopter SITL, read in the PX4 source, or the MAVLink spec for the generic 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from gcs_planner.link.mav import Message, Peer, addressed_to, mavlink
+from gcs_planner.link.sim import health
+from gcs_planner.link.sim.config import SimConfig
 from gcs_planner.link.sim.flight import Flight, Phase
+from gcs_planner.link.sim.health import GPS_FIXES, Battery, HealthState
 from gcs_planner.link.sim.mission_server import MissionServer
-from gcs_planner.link.sim.profiles import ARDUCOPTER_MODES, ARDUPILOT, PX4_MODES, VehicleProfile
+from gcs_planner.link.sim.params import ParamTable
+from gcs_planner.link.sim.profiles import ARDUCOPTER_MODES, PX4_MODES, VehicleProfile
+from gcs_planner.link.sim.streams import EKF, ESTIMATOR, MESSAGE_NAMES, STREAMS, Streams
 from gcs_planner.link.sim.terrain import TerrainDatabase, VehiclePosition
 from gcs_planner.mission.commands import (
     FRAME_GLOBAL,
@@ -66,27 +70,13 @@ from gcs_planner.mission.profiles import (
     px4_custom_mode,
     px4_mode,
 )
-from gcs_planner.terrain.dem import HeightSource
 
 __all__ = ["SimConfig", "SimVehicle"]
 
 FORCE_ARM = 21196  # COMPONENT_ARM_DISARM param2: skip the pre-arm checks
-_DEFAULT_HOME = Home.from_deg(46.125, -29.875, 0.0)
 
-# Messages a GCS can ask for (SET_MESSAGE_INTERVAL param1 / REQUEST_MESSAGE param1).
-_TERRAIN_STREAMS = ("TERRAIN_REPORT", "TERRAIN_REQUEST")  # ArduPilot's EXTRA3 stream
-_EKF = "EKF_STATUS_REPORT"  # ArduPilot's own (EXTRA3); PX4 and the spec have none
-_STREAMS = ("HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE",
-            *_TERRAIN_STREAMS, _EKF)
-# EKF_STATUS_REPORT flags before and after the estimator has a position (as ArduCopter:
-# attitude and velocities first, the absolute position once GPS is used)
-_EKF_ATTITUDE = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ | mavlink.EKF_VELOCITY_VERT
-                 | mavlink.EKF_POS_VERT_ABS)
-_EKF_NO_POSITION = _EKF_ATTITUDE | mavlink.EKF_CONST_POS_MODE
-_EKF_POSITION = (_EKF_ATTITUDE | mavlink.EKF_POS_HORIZ_REL | mavlink.EKF_POS_HORIZ_ABS
-                 | mavlink.EKF_PRED_POS_HORIZ_REL | mavlink.EKF_PRED_POS_HORIZ_ABS)
-_MESSAGE_NAMES = {getattr(mavlink, "MAVLINK_MSG_ID_" + name): name for name in _STREAMS}
-_EXT_SYS_STATE_S = 1.0  # PX4 streams EXTENDED_SYS_STATE at 1 Hz
+_TERRAIN_STREAMS = ("TERRAIN_REPORT", "TERRAIN_REQUEST")
+_STAT_FLUSH_S = 30.0  # AP_Stats saves STAT_RUNTIME every 30 simulated s (SITL: each ~31 s)
 _TERRAIN_UPDATE_S = 1.0  # AP_Terrain::update runs at 1 Hz
 _TERRAIN_FRAMES = frozenset({FRAME_TERRAIN, FRAME_TERRAIN_INT})
 
@@ -117,92 +107,21 @@ _PX4_FLAGS: dict[int, int] = {  # HEARTBEAT base_mode flags per main mode, as PX
                    | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED)}
 
 
+def _param_overrides(c: SimConfig) -> dict[str, float]:
+    """The table values the simulator's own settings give (disarm delay, ids, terrain)."""
+    if c.profile.firmware is Firmware.ARDUPILOT:
+        return {"DISARM_DELAY": c.disarm_delay_s, "MAV_SYSID": c.system,
+                "TERRAIN_ENABLE": 1 if c.has_terrain_database else 0,
+                "TERRAIN_SPACING": c.terrain_spacing_m}
+    if c.profile.firmware is Firmware.PX4:
+        return {"COM_DISARM_PRFLT": c.disarm_delay_s, "MAV_SYS_ID": c.system,
+                "MAV_COMP_ID": c.component}
+    return {}
+
+
 def _whole(value: float) -> int:
     """A command param as an integer; -1 for NaN or infinity (never a valid choice here)."""
     return int(value) if math.isfinite(value) else -1
-
-
-@dataclass(frozen=True, slots=True)
-class SimConfig:
-    """Options of a simulated vehicle.
-
-    ``speedup`` scales simulated flight time against the caller's clock (protocol timers,
-    ``boot_s``, ``prearm_s`` and stream periods keep real time, as on a real radio; the
-    firmware's own timers, ``disarm_delay_s`` and landing, run in simulated time).
-    ``legacy_set_current`` makes the vehicle answer DO_SET_MISSION_CURRENT with UNSUPPORTED,
-    to exercise the GCS fallback.
-
-    ``boot_s``: time after the vehicle first sees the clock during which it is booting
-    (HEARTBEAT MAV_STATE_BOOT; ArduPilot answers a MISSION_COUNT with NO_SPACE).
-    ``prearm_s``: time after that first clock reading until ARM is accepted (the estimator
-    has no position before; ArduPilot "Arm: Need Position Estimate").
-    ``disarm_delay_s``: simulated seconds armed on the ground, not taking off, before the
-    vehicle disarms itself (ArduPilot DISARM_DELAY, PX4 COM_DISARM_PRFLT; 0 never).
-    ``stream_position``: send GLOBAL_POSITION_INT (every ``position_s``) and
-    EXTENDED_SYS_STATE without being asked; None as the firmware does (ArduPilot no, PX4
-    and generic yes).
-    ``home``: where the vehicle boots (on the ground); ``home_on_terrain`` replaces its
-    altitude by the ground height of ``terrain`` there (ValueError when there is none).
-    ``terrain_following``: the vehicle keeps its own terrain database, filled over MAVLink
-    (TERRAIN_ENABLE); None as the profile does (ArduPilot on, as on Copter; others have
-    none). ``terrain_spacing_m``: its grid spacing (TERRAIN_SPACING, 100 m by default).
-    """
-
-    profile: VehicleProfile = ARDUPILOT
-    system: int = 1
-    component: int = 1
-    home: Home = _DEFAULT_HOME
-    capacity: int | None = None
-    speedup: float = 1.0
-    heartbeat_s: float = 1.0
-    status_s: float = 1.0
-    position_s: float = 0.2
-    legacy_set_current: bool = False
-    mav_type: int = mavlink.MAV_TYPE_QUADROTOR
-    terrain: HeightSource | None = None
-    boot_s: float = 0.3
-    prearm_s: float = 2.0
-    disarm_delay_s: float = 10.0
-    stream_position: bool | None = None
-    home_on_terrain: bool = False
-    terrain_following: bool | None = None
-    terrain_spacing_m: int = 100
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.home, Home):
-            raise ValueError(f"home must be a Home, got {self.home!r}")
-        if self.home_on_terrain:
-            object.__setattr__(self, "home", _on_ground(self.home, self.terrain))
-        if not (math.isfinite(self.speedup) and self.speedup > 0):
-            raise ValueError(f"speedup must be > 0, got {self.speedup}")
-        for name in ("boot_s", "prearm_s", "disarm_delay_s"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be >= 0, got {value}")
-        if self.terrain_following and not self.profile.terrain_database:
-            raise ValueError(f"terrain_following needs the ArduPilot profile, got "
-                             f"{self.profile.name}")
-        if not (isinstance(self.terrain_spacing_m, int) and 1 <= self.terrain_spacing_m <= 65535):
-            raise ValueError(f"terrain_spacing_m must be an int in 1..65535, got "
-                             f"{self.terrain_spacing_m!r}")
-
-    @property
-    def has_terrain_database(self) -> bool:
-        """True when the vehicle keeps its own terrain database (``terrain_following``)."""
-        if self.terrain_following is None:
-            return self.profile.terrain_database
-        return self.terrain_following
-
-
-def _on_ground(home: Home, terrain: HeightSource | None) -> Home:
-    """``home`` at the ground height of ``terrain`` there; ValueError without one."""
-    if terrain is None:
-        raise ValueError("home_on_terrain needs terrain (a DEM) to take the height from")
-    ground = terrain.height_at(home.lat_deg, home.lon_deg)
-    if not math.isfinite(ground):
-        raise ValueError(f"the terrain has no ground height at home {home.lat_deg:.7f},"
-                         f"{home.lon_deg:.7f} (outside it, or a void)")
-    return Home(home.lat_e7, home.lon_e7, float(ground))
 
 
 class SimVehicle:
@@ -226,9 +145,18 @@ class SimVehicle:
         self.current = self._first_seq()
         self.reached: list[int] = []  # as reported with MISSION_ITEM_REACHED
         self.gcs_seen: set[Peer] = set()
-        self.intervals: dict[str, float | None] = {}  # requested period (s), None = off
+        self.streams = Streams(c)
+        self.intervals = self.streams.intervals  # requested period (s), None = off
         self._version = self.server.version
-        self._last: dict[str, float] = {}
+        self._last = self.streams.last
+        self.params = ParamTable(c.profile.firmware, overrides=_param_overrides(c))
+        self._disarm_param = {Firmware.ARDUPILOT: "DISARM_DELAY",
+                              Firmware.PX4: "COM_DISARM_PRFLT"}.get(c.profile.firmware)
+        self._disarm_initial = None if self._disarm_param is None else \
+            self.params[self._disarm_param]
+        self.battery = Battery(c.battery_pct, c.battery_drain_pct_per_min)
+        self._runtime_s = 0.0  # simulated seconds since boot (STAT_RUNTIME)
+        self._flushed_s = 0.0
         self._tick_at: float | None = None
         self._epoch: float | None = None
         self._booted = False
@@ -241,6 +169,7 @@ class SimVehicle:
                            else None)
         if self.terrain_db is not None:
             self.flight.follow = self._terrain_datum
+        self.flight.ground = self._ground_at
 
     # --- state ---------------------------------------------------------------------------
     @property
@@ -317,9 +246,14 @@ class SimVehicle:
         return self._epoch is None or now - self._epoch < self.config.boot_s
 
     def position_ok(self, now: float) -> bool:
-        """True once the estimator has a position (the pre-arm checks can pass)."""
-        return self._epoch is not None and now - self._epoch >= max(self.config.prearm_s,
-                                                                    self.config.boot_s)
+        """True once the estimator has a position (the pre-arm checks can pass); never with
+        a GPS that reaches no 3D fix (``SimConfig.gps_fix``)."""
+        return (self._epoch is not None and self._gps_usable
+                and now - self._epoch >= max(self.config.prearm_s, self.config.boot_s))
+
+    @property
+    def _gps_usable(self) -> bool:
+        return GPS_FIXES[self.config.gps_fix] >= mavlink.GPS_FIX_TYPE_3D_FIX
 
     # --- messages in ---------------------------------------------------------------------
     def on_message(self, msg: Message, now: float) -> list[Message]:
@@ -338,6 +272,8 @@ class SimVehicle:
             return out
         if kind in ("TERRAIN_DATA", "TERRAIN_CHECK"):  # no target fields
             return self._on_terrain(msg)
+        if self.params.handles(msg):
+            return self.params.on_message(msg, self.me, ready=not self.booting(now))
         if not addressed_to(msg, self.me):
             return []
         if kind == "COMMAND_LONG":
@@ -347,7 +283,7 @@ class SimVehicle:
         if kind == "SET_MODE":
             return self._on_set_mode_message(msg, now)
         if kind == "REQUEST_DATA_STREAM":
-            return self._on_request_data_stream(msg)
+            self.streams.request_data_stream(msg)  # a message, not a command: no ACK
         return []
 
     def _on_heartbeat(self, msg: Message, now: float) -> list[Message]:
@@ -382,7 +318,7 @@ class SimVehicle:
         if cmd == mavlink.MAV_CMD_MISSION_START:
             return self._on_mission_start(msg, now)
         if cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-            return self._on_set_message_interval(msg)
+            return [self._ack(msg, self.streams.set_interval(_whole(msg.param1), msg.param2))]
         if cmd == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
             if self.config.legacy_set_current:
                 return [self._ack(msg, "UNSUPPORTED")]
@@ -395,53 +331,14 @@ class SimVehicle:
             # SITL: ACCEPTED, but no HOME_POSITION until its home is set
             home = [self._home_position()] if self._home is not None else []
             return [self._ack(msg, "ACCEPTED"), *home]
-        if cmd == mavlink.MAV_CMD_REQUEST_MESSAGE and wanted in _MESSAGE_NAMES:
-            answer = self._message(_MESSAGE_NAMES[wanted], now)
+        if cmd == mavlink.MAV_CMD_REQUEST_MESSAGE:
+            name = MESSAGE_NAMES.get(wanted)
+            if name is None or not self.streams.offers(name):  # SITL: FAILED (MSG_LAST)
+                return [self._ack(msg, "FAILED" if self.firmware is Firmware.ARDUPILOT
+                                  else "UNSUPPORTED")]
+            answer = self._message(name, now)  # sent once, as the firmware does
             return [self._ack(msg, "ACCEPTED"), *([answer] if answer is not None else [])]
         return [self._ack(msg, "UNSUPPORTED")]
-
-    # --- telemetry requests --------------------------------------------------------------
-    def _on_set_message_interval(self, msg: Message) -> list[Message]:
-        name = _MESSAGE_NAMES.get(_whole(msg.param1))
-        us = msg.param2
-        if name is None or not math.isfinite(us) or (
-                name == _EKF and self.firmware is not Firmware.ARDUPILOT):
-            return [self._ack(msg, "DENIED")]
-        if us == 0:  # the default rate
-            self.intervals.pop(name, None)
-        else:
-            self.intervals[name] = us / 1e6 if us > 0 else None
-            self._last.pop(name, None)
-        return [self._ack(msg, "ACCEPTED")]
-
-    def _on_request_data_stream(self, msg: Message) -> list[Message]:
-        if self.firmware is not Firmware.ARDUPILOT:  # PX4 and the spec: SET_MESSAGE_INTERVAL
-            return []
-        on = msg.start_stop and msg.req_message_rate > 0
-        period = 1.0 / msg.req_message_rate if on else None
-        names: tuple[str, ...] = ()
-        if msg.req_stream_id in (mavlink.MAV_DATA_STREAM_ALL, mavlink.MAV_DATA_STREAM_POSITION):
-            names += ("GLOBAL_POSITION_INT",)
-        if msg.req_stream_id in (mavlink.MAV_DATA_STREAM_ALL, mavlink.MAV_DATA_STREAM_EXTRA3):
-            names += _TERRAIN_STREAMS
-        for name in names:
-            self.intervals[name] = period
-            self._last.pop(name, None)
-        return []  # a message, not a command: no ACK
-
-    def _period(self, name: str) -> float | None:
-        if name in self.intervals:
-            return self.intervals[name]
-        if name == "HEARTBEAT":
-            return self.config.heartbeat_s
-        if name == "MISSION_CURRENT":
-            return self.config.status_s
-        if name in (*_TERRAIN_STREAMS, _EKF):  # SR*_EXTRA3 is 0 until a GCS asks
-            return None
-        stream = self.config.stream_position
-        if not (self.profile.streams_position if stream is None else stream):
-            return None
-        return self.config.position_s if name == "GLOBAL_POSITION_INT" else _EXT_SYS_STATE_S
 
     # --- modes ---------------------------------------------------------------------------
     def _on_do_set_mode(self, msg: Message, now: float) -> list[Message]:
@@ -583,6 +480,9 @@ class SimVehicle:
         return [self._ack(msg, "ACCEPTED"), *self._arm(now)]
 
     def _arm_refusal(self, now: float, forced: bool) -> list[Message] | None:
+        prearm = None if forced else self._prearm_refusal(now)
+        if prearm is not None:
+            return [self._text(prearm, 2)]
         if self.firmware is Firmware.ARDUPILOT:
             if not forced and not self.position_ok(now):
                 return [self._text("Arm: Need Position Estimate", 2)]
@@ -752,7 +652,8 @@ class SimVehicle:
         f, h = self.flight, self.flight.home
         return mavlink.MAVLink_global_position_int_message(
             int(f.t_s * 1000) & 0xFFFFFFFF, round(f.lat * 1e7), round(f.lon * 1e7),
-            round(f.alt * 1000), round((f.alt - h.alt_amsl_m) * 1000), 0, 0, 0, 65535)
+            round(f.alt * 1000), round((f.alt - h.alt_amsl_m) * 1000),
+            *(round(v * 100) for v in f.velocity_ned), 65535)
 
     def _extended_sys_state(self) -> Message:
         vtol = (mavlink.MAV_VTOL_STATE_MC if self.firmware is Firmware.ARDUPILOT
@@ -766,20 +667,92 @@ class SimVehicle:
             return self._mission_current()
         if name == "GLOBAL_POSITION_INT":
             return self._position()
+        if name == "EXTENDED_SYS_STATE":
+            return self._extended_sys_state()
+        if name == "HOME_POSITION":
+            return self._home_position() if self._home is not None else None
         if name in _TERRAIN_STREAMS:
             return self._terrain_message(name, now)
-        if name == _EKF:
-            flags = _EKF_POSITION if self.position_ok(now) else _EKF_NO_POSITION
-            return mavlink.MAVLink_ekf_status_report_message(flags, 0.1, 0.1, 0.1, 0.1, 0.0)
-        return self._extended_sys_state()
+        return self._health_message(name, now)
 
-    def _due(self, name: str, period_s: float | None, now: float) -> bool:
-        if period_s is None:
-            return False
-        if now - self._last.get(name, -math.inf) >= period_s:
-            self._last[name] = now
-            return True
+    # --- health (SYS_STATUS, GPS, battery, estimator) ------------------------------------
+    def _health(self, now: float) -> HealthState:
+        f = self.flight
+        north, east, _ = f.velocity_ned
+        booting = self.booting(now)
+        fix = health.gps_fix_type(booting=booting, position_ok=self.position_ok(now),
+                                  best=GPS_FIXES[self.config.gps_fix])
+        return HealthState(
+            time_s=0.0 if self._epoch is None else now - self._epoch, fix_type=fix,
+            position_ok=self.position_ok(now), arming_ok=self._prearm_refusal(now) is None,
+            battery_low=self._battery_low(), lat_deg=f.lat, lon_deg=f.lon, alt_amsl_m=f.alt,
+            ground_speed_m_s=math.hypot(north, east),
+            course_deg=math.degrees(math.atan2(east, north)) % 360.0)
+
+    def _health_message(self, name: str, now: float) -> Message:
+        h = self._health(now)
+        if name == "SYS_STATUS":
+            return health.sys_status(h, self.battery,
+                                     ardupilot=self.firmware is Firmware.ARDUPILOT)
+        if name == "GPS_RAW_INT":
+            return health.gps_raw_int(h)
+        if name == "BATTERY_STATUS":
+            return health.battery_status(self.battery, low=h.battery_low)
+        if name == EKF:
+            return health.ekf_status_report(h, booting=self.booting(now))
+        assert name == ESTIMATOR, name
+        return health.estimator_status(h)
+
+    def _battery_low(self) -> bool:
+        """Below the low-voltage threshold (ArduPilot BATT_LOW_VOLT, PX4 BAT_LOW_THR)."""
+        if self.firmware is Firmware.ARDUPILOT:
+            low = self.params["BATT_LOW_VOLT"]
+            return low > 0 and self.battery.volts < low
+        if self.firmware is Firmware.PX4:
+            return self.battery.pct / 100.0 < self.params["BAT_LOW_THR"]
         return False
+
+    def _prearm_refusal(self, now: float) -> str | None:
+        """The pre-arm check that fails now (GPS, battery), as the firmware words it."""
+        ardupilot = self.firmware is Firmware.ARDUPILOT
+        if ardupilot and self.params["ARMING_CHECK"] == 0:
+            return None
+        if not self._gps_usable and not self.booting(now):
+            return "PreArm: GPS 1: Bad fix" if ardupilot else "Preflight Fail: GPS fix too low"
+        if ardupilot and self._battery_low():  # AP_BattMonitor arming_checks, low_voltage
+            return "PreArm: Battery 1 low voltage failsafe"
+        return None
+
+    # --- parameters ----------------------------------------------------------------------
+    def _disarm_delay_s(self) -> float:
+        """DISARM_DELAY / COM_DISARM_PRFLT once a ground station set it, else the config's
+        (which may be fractional, unlike ArduPilot's whole seconds)."""
+        name = self._disarm_param
+        if name is None or self.params[name] == self._disarm_initial:
+            return self.config.disarm_delay_s
+        return max(self.params[name], 0.0)
+
+    def _stat_runtime(self, sim_dt: float) -> list[Message]:
+        """ArduPilot's AP_Stats: STAT_RUNTIME saved (and sent, unasked) every 30 s."""
+        self._runtime_s += sim_dt
+        if self.firmware is not Firmware.ARDUPILOT or \
+                self._runtime_s - self._flushed_s < _STAT_FLUSH_S:
+            return []
+        self._flushed_s = self._runtime_s
+        return [self.params.set_internal("STAT_RUNTIME", math.floor(self._runtime_s))]
+
+    def _ground_at(self, lat_deg: float, lon_deg: float) -> float | None:
+        """SITL's ground: flat at the boot altitude, shifted by the terrain's rise from the
+        boot point (``Aircraft::ground_height_difference``), so a home far from the DEM
+        still boots on its own ground."""
+        boot, terrain = self.config.home, self.config.terrain
+        if terrain is None:
+            return boot.alt_amsl_m
+        here = terrain.height_at(lat_deg, lon_deg)
+        there = terrain.height_at(boot.lat_deg, boot.lon_deg)
+        if not (math.isfinite(here) and math.isfinite(there)):
+            return boot.alt_amsl_m
+        return boot.alt_amsl_m + (here - there)
 
     def on_tick(self, now: float) -> list[Message]:
         self._clock(now)
@@ -793,10 +766,12 @@ class SimVehicle:
                 out.append(self._text("ArduPilot Ready", 6))
             self._last.pop("HEARTBEAT", None)  # say STANDBY at once
         out += self._fly(now)
-        if self.terrain_db is not None and self._due("TERRAIN_UPDATE", _TERRAIN_UPDATE_S, now):
+        out += self.params.on_tick()
+        if self.terrain_db is not None and self.streams.due_every(
+                "TERRAIN_UPDATE", _TERRAIN_UPDATE_S, now):
             self._terrain_update(now)
-        for name in _STREAMS:
-            if self._due(name, self._period(name), now):
+        for name in STREAMS:
+            if self.streams.offers(name) and self.streams.due(name, now):
                 msg = self._message(name, now)
                 out += [msg] if msg is not None else []
         return out
@@ -806,7 +781,8 @@ class SimVehicle:
         dt = 0.0 if self._tick_at is None else max(0.0, now - self._tick_at)
         self._tick_at = now
         sim_dt = dt * self.config.speedup
-        out: list[Message] = []
+        self.battery.step(sim_dt, armed=self.armed)
+        out = self._stat_runtime(sim_dt) if not self.booting(now) else []
         if self.flight.phase is Phase.MISSION:
             out += self._step(sim_dt, now)
         if self.armed:
@@ -816,11 +792,14 @@ class SimVehicle:
     def _step(self, sim_dt: float, now: float) -> list[Message]:
         out = []
         reached = self.flight.step(sim_dt)
+        if self.flight.hit is not None:  # SITL's text (MAV_SEVERITY_INFO, velocity_ef.z)
+            out.append(self._text(f"SIM Hit ground at {self.flight.hit:f} m/s", 6))
+            self.flight.hit = None
         landed = self.flight.phase is Phase.LANDED
         if landed:
             self._landed_s = 0.0
         if not self._flying_mission:
-            return []
+            return out
         for seq in reached:
             item = self.flight.items[seq]
             if (landed and seq == reached[-1] and not self.profile.reports_land_reached
@@ -846,7 +825,7 @@ class SimVehicle:
             if self._landed_s >= self.profile.land_disarm_s:
                 return self._disarm(now, "landing")
             return []
-        delay = self.config.disarm_delay_s
+        delay = self._disarm_delay_s()
         if not (self.flight.on_ground and self.profile.ground_disarm and delay > 0):
             return []
         self._ground_s += sim_dt
