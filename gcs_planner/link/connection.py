@@ -18,12 +18,12 @@ from gcs_planner.link.ports import open_connection
 from gcs_planner.link.transfer import Timeouts, Transfer
 from gcs_planner.mission.model import Firmware
 
-__all__ = ["Vehicle", "VehicleLink"]
+__all__ = ["Vehicle", "VehicleLink", "NOT_VEHICLES", "PROBE_S", "PROBE_COMPONENT"]
 
 logger = logging.getLogger(__name__)
 
 # Heartbeats from these MAV_TYPEs are not vehicles (NOTES 4.3: first heartbeat may be a GCS).
-_NOT_VEHICLES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+NOT_VEHICLES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
                            mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB})
 T = TypeVar("T", bound=Transfer)
 # For its first PROBE_S everything we send comes from another component of our system: a
@@ -228,7 +228,7 @@ class VehicleLink:
             while True:
                 self.check_alive()
                 found = [(p, m) for p, m in self.heartbeats.items()
-                         if m.type not in _NOT_VEHICLES
+                         if m.type not in NOT_VEHICLES
                          and m.autopilot != mavlink.MAV_AUTOPILOT_INVALID
                          and system in (None, p.system) and component in (None, p.component)]
                 ready = [(p, m) for p, m in found if m.system_status != mavlink.MAV_STATE_BOOT]
@@ -242,7 +242,7 @@ class VehicleLink:
                             else "no vehicle heartbeat")
                     if not found and (system, component) != (None, None):
                         heard = sorted({p.system for p, m in self.heartbeats.items()
-                                        if m.type not in _NOT_VEHICLES})
+                                        if m.type not in NOT_VEHICLES})
                         what = (f"no heartbeat from vehicle system {system}, component "
                                 f"{component} (vehicles heard: "
                                 f"{', '.join(map(str, heard)) or 'none'})")

@@ -8,7 +8,7 @@ from dataclasses import dataclass, fields
 from typing import Literal, get_args
 
 from gcs_planner.link.connection import Vehicle
-from gcs_planner.link.mav import Message, mavlink
+from gcs_planner.link.mav import Message, mavlink, mavutil
 from gcs_planner.mission.commands import (
     NAV_LAND,
     NAV_LOITER_UNLIM,
@@ -29,9 +29,9 @@ from gcs_planner.mission.profiles import (
     px4_custom_mode,
 )
 from gcs_planner.progress import ProgressEvent
-from gcs_planner.terrain.dem import Terrain, local_radii_m
+from gcs_planner.terrain.dem import Terrain, flat_distance_m
 
-__all__ = ["Position", "FlightLog", "OnAlarm", "WatchOptions", "ARMED", "mode_name",
+__all__ = ["Position", "FlightLog", "OnAlarm", "WatchOptions", "ARMED", "mode_name", "mode_table",
            "in_mission_mode", "set_mode_command", "alarm_mode", "position_of", "horizontal_m",
            "hold_s", "positional", "LANDS", "TAKEOFFS", "FlightRecord"]
 
@@ -112,9 +112,28 @@ class WatchOptions:
                 raise ValueError(f"{f.name} must be a number of seconds > 0, got {value!r}")
 
 
+def mode_table(vehicle: Vehicle) -> dict[str, int]:
+    """The vehicle's own flight modes, NAME -> HEARTBEAT custom_mode: ArduPilot's per
+    airframe (Copter, Plane, Rover, ... as pymavlink maps MAV_TYPE), PX4's main/sub modes;
+    empty for a firmware without flight modes (generic)."""
+    if vehicle.firmware is Firmware.ARDUPILOT:
+        return dict(mavutil.mode_mapping_byname(vehicle.mav_type) or
+                    mavutil.mode_mapping_byname(mavlink.MAV_TYPE_QUADROTOR))
+    if vehicle.firmware is Firmware.PX4:
+        return {name: px4_custom_mode(main, sub)
+                for name, (_, main, sub) in mavutil.px4_map.items()}
+    return {}
+
+
 def mode_name(vehicle: Vehicle, heartbeat: Message) -> str:
-    """The vehicle's flight mode as its firmware names it (a number when unknown)."""
-    name = PROFILES[vehicle.firmware].mode_name(int(heartbeat.custom_mode))
+    """The vehicle's flight mode as its firmware names it (a number when unknown):
+    ArduPilot's names for its airframe (custom_mode 11 is a plane's RTL, a copter's DRIFT),
+    PX4's main.sub names, for a generic vehicle AUTO or not."""
+    custom = int(heartbeat.custom_mode)
+    if vehicle.firmware is Firmware.ARDUPILOT:
+        names = {value: name for name, value in mode_table(vehicle).items()}
+        return names.get(custom, f"mode {custom}")
+    name = PROFILES[vehicle.firmware].mode_name(custom)
     if name is not None:
         return name
     return "AUTO" if heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED else "not AUTO"
@@ -159,9 +178,7 @@ def position_of(msg: Message, terrain: Terrain | None, received_s: float = math.
 
 def horizontal_m(p: Position, item: MissionItem) -> float:
     """Ground distance from position ``p`` to a positional item (local flat frame)."""
-    north, east = local_radii_m(p.lat_deg)
-    return math.hypot(math.radians(item.lat_deg - p.lat_deg) * north,
-                      math.radians(item.lon_deg - p.lon_deg) * east)
+    return flat_distance_m(p.lat_deg, p.lon_deg, item.lat_deg, item.lon_deg)
 
 
 def hold_s(item: MissionItem | None) -> float:

@@ -23,10 +23,8 @@ from gcs_planner.link.flight_state import (
     OnAlarm,
     Position,
     WatchOptions,
-    horizontal_m,
     in_mission_mode,
     mode_name,
-    position_of,
     set_mode_command,
 )
 from gcs_planner.link.flight_watch import FlightWatch
@@ -44,11 +42,9 @@ from gcs_planner.progress import ProgressEvent, ProgressFn, report
 from gcs_planner.terrain.dem import Terrain
 
 __all__ = ["Position", "FlightLog", "fly_mission", "request_telemetry", "arm_when_ready",
-           "mode_name", "in_mission_mode", "vehicle_position", "check_start_distance",
-           "wait_ready_to_fly", "vehicle_airborne",
-           "START_TOLERANCE_M", "TerrainCheck", "terrain_check_points", "require_vehicle_terrain"]
+           "mode_name", "in_mission_mode", "wait_ready_to_fly", "vehicle_airborne",
+           "TerrainCheck", "terrain_check_points", "require_vehicle_terrain"]
 
-START_TOLERANCE_M = 50.0  # farther from the mission's start, the first leg is not the checked one
 _TELEMETRY = (mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
               mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE)
 _KINDS = ("HEARTBEAT", "MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "STATUSTEXT",
@@ -343,43 +339,3 @@ def _interrupted(link: VehicleLink, inbox: queue.Queue[Message], watch: FlightWa
     else:
         now = f"the vehicle is disarmed ({watch.state_text()})"
     return Interrupted(f"interrupted while flying: {now}; its mission stays uploaded")
-
-
-def vehicle_position(link: VehicleLink, *, timeout_s: float = 5.0,
-                     terrain: Terrain | None = None) -> Position | None:
-    """The vehicle's GLOBAL_POSITION_INT (telemetry asked for first), or None when it sends
-    none within ``timeout_s`` or reports 0, 0 (no position estimate yet)."""
-    vehicle = link.require_vehicle()
-    with link.subscribe("GLOBAL_POSITION_INT") as inbox:
-        request_telemetry(link)
-        end = link.clock() + timeout_s
-        while (left := end - link.clock()) > 0:
-            msg = link.next_message(inbox, left)
-            if msg is not None and is_from(msg, vehicle.peer) and (msg.lat or msg.lon):
-                return position_of(msg, terrain)
-    return None
-
-
-def check_start_distance(position: Position | None, items: tuple[MissionItem, ...], *,
-                         tolerance_m: float = START_TOLERANCE_M, force: bool = False
-                         ) -> str | None:
-    """Refuse (InputError) a vehicle farther than ``tolerance_m`` from the mission's start:
-    it would fly an unchecked leg to the route. With ``force`` that is a warning instead.
-    Returns the warning (also when its position is unknown), else None."""
-    first = next((i for i in items if i.positional and (i.x or i.y)), None)
-    if first is None:
-        return None
-    if position is None:
-        return ("the vehicle sent no position: cannot tell whether it stands at the "
-                "mission's start")
-    away = horizontal_m(position, first)
-    if away <= tolerance_m:
-        return None
-    problem = (f"the vehicle is {away:,.0f} m from the mission's start ({first.lat_deg:.6f}, "
-               f"{first.lon_deg:.6f}; it is at {position.lat_deg:.6f}, "
-               f"{position.lon_deg:.6f}), more than {tolerance_m:g} m: its way to the route "
-               "is not a leg we checked")
-    if force:
-        return f"--force: {problem}"
-    raise InputError(f"{problem} (move it, plan from where it is, or --force)",
-                     field="connect")

@@ -11,15 +11,13 @@ import queue
 from dataclasses import dataclass
 
 from gcs_planner.errors import InputError, OperationError
-from gcs_planner.link.connection import Vehicle, VehicleLink
-from gcs_planner.link.mav import Message, is_from, mavlink, mavutil, result_name
-from gcs_planner.mission.model import Firmware
-from gcs_planner.mission.profiles import PROFILES, px4_custom_mode
+from gcs_planner.link.connection import VehicleLink
+from gcs_planner.link.flight_state import ARMED, mode_name, mode_table
+from gcs_planner.link.mav import Message, is_from, mavlink, result_name
+from gcs_planner.mission.profiles import PROFILES
 
-__all__ = ["mode_table", "mode_of", "set_mode", "arm", "disarm", "Switched",
-           "FORCE_DISARM_MAGIC"]
+__all__ = ["set_mode", "arm", "disarm", "Switched", "FORCE_DISARM_MAGIC"]
 
-ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 FORCE_DISARM_MAGIC = 21196.0  # COMPONENT_ARM_DISARM param2: disarm even in the air (spec)
 _VERIFY_S = 3.0  # ArduPilot and PX4 send HEARTBEAT at 1 Hz: three chances
 
@@ -30,31 +28,6 @@ class Switched:
 
     before: str
     after: str
-
-
-def mode_table(vehicle: Vehicle) -> dict[str, int]:
-    """The vehicle's own flight modes, NAME -> HEARTBEAT custom_mode: ArduPilot's per
-    airframe (Copter, Plane, Rover, ... as pymavlink maps MAV_TYPE), PX4's main/sub modes;
-    empty for a firmware without flight modes (generic)."""
-    if vehicle.firmware is Firmware.ARDUPILOT:
-        return dict(mavutil.mode_mapping_byname(vehicle.mav_type) or
-                    mavutil.mode_mapping_byname(mavlink.MAV_TYPE_QUADROTOR))
-    if vehicle.firmware is Firmware.PX4:
-        return {name: px4_custom_mode(main, sub)
-                for name, (_, main, sub) in mavutil.px4_map.items()}
-    return {}
-
-
-def mode_of(vehicle: Vehicle, heartbeat: Message) -> str:
-    """A HEARTBEAT's flight mode by the vehicle's own name for it."""
-    custom = int(heartbeat.custom_mode)
-    profile = PROFILES[vehicle.firmware]
-    for name, value in mode_table(vehicle).items():
-        if profile.mode_params(value) == profile.mode_params(custom):
-            return name
-    if vehicle.firmware is Firmware.GENERIC:
-        return "AUTO" if heartbeat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED else "not AUTO"
-    return f"mode {custom}"
 
 
 def _heartbeat(link: VehicleLink, beats: queue.Queue[Message], timeout_s: float,
@@ -110,16 +83,16 @@ def set_mode(link: VehicleLink, name: str) -> Switched:
     custom = table[wanted]
     profile = PROFILES[vehicle.firmware]
     with link.subscribe("HEARTBEAT") as beats, link.subscribe("STATUSTEXT") as texts:
-        before = mode_of(vehicle, _heartbeat(link, beats, _VERIFY_S, f"mode {wanted}"))
+        before = mode_name(vehicle, _heartbeat(link, beats, _VERIFY_S, f"mode {wanted}"))
         result = link.command(mavlink.MAV_CMD_DO_SET_MODE,
                               float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
                               *map(float, profile.mode_params(custom)))
         if result != mavlink.MAV_RESULT_ACCEPTED:
             raise _refused(f"switch to {wanted}", result, texts)
-        _until(link, beats, f"switch to {wanted}", before,
-               lambda hb: profile.mode_params(int(hb.custom_mode))
-               == profile.mode_params(custom))
-    return Switched(before, wanted)
+        shown = _until(link, beats, f"switch to {wanted}", before,
+                       lambda hb: profile.mode_params(int(hb.custom_mode))
+                       == profile.mode_params(custom))
+    return Switched(before, mode_name(vehicle, shown))
 
 
 def _arm_state(hb: Message) -> str:

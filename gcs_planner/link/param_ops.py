@@ -24,7 +24,7 @@ from gcs_planner.param_files import NOT_LOADED, FileParam, format_value
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 
 __all__ = ["SetReport", "LoadPlan", "LoadReport", "param_timeouts", "get_param", "set_param",
-           "fetch_params", "plan_load", "load_params", "armed"]
+           "fetch_params", "plan_load", "load_params"]
 
 _MAX_LIST = 4096  # ArduCopter SITL (May 2025) has 1354; a list's watchdog covers this many
 _MINDELTA = 1e-6  # MAVProxy's mavparm: a file value this close to the vehicle's is unchanged
@@ -198,9 +198,3 @@ def _changed_text(done: Sequence[SetReport]) -> str:
         return "no parameter was changed"
     return (f"{len(done)} already changed and verified ("
             + ", ".join(f"{r.name} {r.old.text} -> {r.new.text}" for r in done) + ")")
-
-
-def armed(link: VehicleLink) -> bool:
-    """True when the vehicle's last HEARTBEAT says MAV_MODE_FLAG_SAFETY_ARMED."""
-    beat = link.heartbeats.get(link.require_vehicle().peer)
-    return beat is not None and bool(beat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)

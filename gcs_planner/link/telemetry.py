@@ -15,7 +15,8 @@ import queue
 from collections.abc import Callable, Iterator
 
 from gcs_planner.errors import OperationError
-from gcs_planner.link.connection import VehicleLink
+from gcs_planner.link.connection import NOT_VEHICLES, VehicleLink
+from gcs_planner.link.flight_state import ARMED, mode_name
 from gcs_planner.link.mav import Message, Peer, command_long, is_from, mavlink
 from gcs_planner.mission.model import Firmware
 from gcs_planner.preflight import VehicleState
@@ -30,13 +31,10 @@ STATE_MESSAGES = ("HEARTBEAT", "SYS_STATUS", "EKF_STATUS_REPORT", "ESTIMATOR_STA
 _ASKED = ("SYS_STATUS", "GPS_RAW_INT", "GLOBAL_POSITION_INT", "HOME_POSITION",
           "BATTERY_STATUS", "EXTENDED_SYS_STATE", "MISSION_CURRENT")
 _ESTIMATOR = {Firmware.PX4: "ESTIMATOR_STATUS"}  # others: EKF_STATUS_REPORT (ArduPilot)
-_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 # EKF_STATUS_REPORT and ESTIMATOR_STATUS share these bit values (ATTITUDE, VELOCITY_HORIZ,
 # POS_HORIZ_ABS, POS_VERT_ABS; CONST_POS_MODE 128; UNINITIALIZED 1024 on ArduPilot).
 _EKF_NEEDED = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ | mavlink.EKF_POS_HORIZ_ABS
                | mavlink.EKF_POS_VERT_ABS)
-_NOT_VEHICLES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
-                           mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB})
 MIN_LISTEN_S = 1.2  # over one 1 Hz GCS heartbeat period
 
 
@@ -66,7 +64,7 @@ class StateCollector:
         if kind == "HEARTBEAT":
             if msg.type == mavlink.MAV_TYPE_GCS:
                 self.gcs.add(msg.get_srcSystem())
-            elif msg.type not in _NOT_VEHICLES and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
+            elif msg.type not in NOT_VEHICLES and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
                 self.vehicles.add(msg.get_srcSystem())
         if is_from(msg, self.vehicle) or (kind == "HOME_POSITION"
                                           and msg.get_srcSystem() == self.vehicle.system):
@@ -103,7 +101,7 @@ class StateCollector:
             system=self.vehicle.system, component=self.vehicle.component,
             autopilot=_enum_name("MAV_AUTOPILOT", hb.autopilot, "MAV_AUTOPILOT_"),
             mav_type=int(hb.type), mav_type_name=_enum_name("MAV_TYPE", hb.type, "MAV_TYPE_"),
-            armed=bool(hb.base_mode & _ARMED), mode=self.mode_of(hb),
+            armed=bool(hb.base_mode & ARMED), mode=self.mode_of(hb),
             system_status=_enum_name("MAV_STATE", hb.system_status, "MAV_STATE_"),
             gcs_sysid=self.me.system, other_gcs=tuple(sorted(self.gcs)),
             vehicles=tuple(sorted(self.vehicles)), heard=tuple(sorted(got)),
@@ -178,10 +176,8 @@ def request_streams(link: VehicleLink, *, hz: float = 2.0) -> None:
 
 
 def _collector(link: VehicleLink) -> StateCollector:
-    from gcs_planner.link.operator import mode_of
-
     vehicle = link.require_vehicle()
-    collector = StateCollector(vehicle.peer, link.me, lambda hb: mode_of(vehicle, hb))
+    collector = StateCollector(vehicle.peer, link.me, lambda hb: mode_name(vehicle, hb))
     for hb in list(link.heartbeats.values()):  # heard before we subscribed
         collector.on_message(hb)
     return collector

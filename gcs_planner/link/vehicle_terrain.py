@@ -11,7 +11,7 @@ from gcs_planner.link.mav import is_from, mavlink
 from gcs_planner.mission.commands import FRAME_TERRAIN
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
-from gcs_planner.terrain.dem import local_radii_m
+from gcs_planner.terrain.dem import flat_distance_m
 
 __all__ = ["TERRAIN_CHECK_STEP_M", "TerrainCheck", "terrain_check_points",
            "require_vehicle_terrain"]
@@ -42,9 +42,8 @@ def terrain_check_points(items: tuple[MissionItem, ...], *,
             continue
         if item.frame == FRAME_TERRAIN:
             if before is not None:
-                north, east = local_radii_m(item.lat_deg)
-                length = math.hypot(math.radians(item.lat_deg - before.lat_deg) * north,
-                                    math.radians(item.lon_deg - before.lon_deg) * east)
+                length = flat_distance_m(item.lat_deg, item.lon_deg, before.lat_deg,
+                                         before.lon_deg)
                 n = math.ceil(length / step_m)
                 for k in range(1, n):
                     t = k / n

@@ -19,7 +19,7 @@ from gcs_planner.mission.commands import NAV_TAKEOFF, NAV_VTOL_TAKEOFF
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home
 from gcs_planner.mission.track import item_alt_amsl
-from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.dem import Terrain, flat_distance_m
 
 __all__ = ["TransitLeg", "Transit", "judge_transit"]
 
@@ -83,17 +83,10 @@ class Transit:
         below = ""
         if climb is not None and not climb.min_clearance_m >= 0:
             below = f"; the takeoff climb ends {-climb.min_clearance_m:.1f} m below ground"
-        length = _horizontal_m(low.start, low.end)
+        length = flat_distance_m(*low.start[:2], *low.end[:2])
         return (f"transit of {length:,.0f} m from the vehicle to item {low.to_seq}: lowest "
                 f"clearance {low.min_clearance_m:.1f} m at {low.min_lat:.6f}, "
                 f"{low.min_lon:.6f} (required {self.required_m:g} m){below}")
-
-
-def _horizontal_m(a: tuple[float, float, float], b: tuple[float, float, float]) -> float:
-    from gcs_planner.terrain.dem import local_radii_m
-
-    north, east = local_radii_m(a[0])
-    return math.hypot(math.radians(b[0] - a[0]) * north, math.radians(b[1] - a[1]) * east)
 
 
 def _first_target(items: tuple[MissionItem, ...], start_item: int | None
@@ -137,7 +130,8 @@ def judge_transit(items: tuple[MissionItem, ...], position: tuple[float, float, 
     if len(points) < 2:
         return Transit((), required_m)
     p = np.array(points, dtype=np.float64)
-    horizontal = [_horizontal_m(a, b) for a, b in zip(points[:-1], points[1:], strict=True)]
+    horizontal = [flat_distance_m(*a[:2], *b[:2])
+                  for a, b in zip(points[:-1], points[1:], strict=True)]
     # a leg that stays over the launch point is part of the climb-out, which (as the plan's
     # takeoff legs) must only stay above ground
     kinds = [k if k == "climb" or h >= CLIMB_OUT_M else "climb"

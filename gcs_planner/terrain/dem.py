@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from gcs_planner.terrain.interp import bilinear
 
 __all__ = ["Bounds", "Dem", "HeightSource", "Terrain", "TileSet", "datum_is_amsl", "datum_warning",
-           "local_radii_m", "tile_key", "tile_name"]
+           "local_radii_m", "flat_distance_m", "tile_key", "tile_name"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -97,6 +97,15 @@ def local_radii_m(lat_deg: float) -> tuple[float, float]:
     meridian = _WGS84_A * (1.0 - _WGS84_E2) / w**3
     parallel = _WGS84_A / w * math.cos(math.radians(lat_deg))
     return meridian, parallel
+
+
+def flat_distance_m(lat_deg: float, lon_deg: float, to_lat_deg: float, to_lon_deg: float
+                    ) -> float:
+    """Ground distance (metres) from the first point to the second in the local flat frame
+    at the first (``local_radii_m``): short legs, as the flight watch and checks measure them."""
+    north, east = local_radii_m(lat_deg)
+    return math.hypot(math.radians(to_lat_deg - lat_deg) * north,
+                      math.radians(to_lon_deg - lon_deg) * east)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
