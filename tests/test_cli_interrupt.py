@@ -4,60 +4,27 @@ things are in; never a traceback, never a changed file."""
 from __future__ import annotations
 
 import os
-import re
 import signal
 import subprocess
-import sys
-import threading
-import time
 from pathlib import Path
 
 import pytest
+from processes import signal_when, start_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "missions" / "demo.toml"
 
 
 def _start(*args: str, cwd: Path = ROOT) -> subprocess.Popen[str]:
-    # TTY_COMPATIBLE: rich draws its progress live, so the test sees when a stage has begun
-    env = {**os.environ, "TTY_COMPATIBLE": "1", "COLUMNS": "120"}
-    return subprocess.Popen([sys.executable, "-c", "from gcs_planner.console import run; run()",
-                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env, cwd=cwd)
+    return start_cli(*args, cwd=cwd, terminal=True)
 
 
 def _interrupt_when(proc: subprocess.Popen[str], marker: str, *, timeout_s: float = 60.0,
                     after_s: float = 0.3) -> tuple[int, str]:
     """SIGINT once ``marker`` appeared on stderr (plus ``after_s``); the exit code and
     stderr without its terminal escapes."""
-    seen = threading.Event()
-    lines: list[str] = []
-
-    def read() -> None:
-        assert proc.stderr is not None
-        buffer = ""
-        while chunk := proc.stderr.read(1):
-            buffer += chunk
-            if marker in buffer:
-                seen.set()
-            if chunk == "\n":
-                lines.append(buffer)
-                buffer = ""
-        lines.append(buffer)
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    try:
-        assert seen.wait(timeout_s), f"{marker!r} never appeared: {''.join(lines)[-500:]}"
-        time.sleep(after_s)
-        proc.send_signal(signal.SIGINT)
-        code = proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    reader.join(5)
-    return code, re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", "".join(lines))
+    return signal_when(proc, marker, signal.SIGINT, after_s=after_s, timeout_s=timeout_s,
+                       exit_s=30)
 
 
 def _said(stderr: str) -> list[str]:

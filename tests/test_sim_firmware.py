@@ -12,10 +12,11 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+from sim_messages import command_ack, of_type, send_to
 
 from gcs_planner.link import DownloadMachine, Peer, UploadMachine
 from gcs_planner.link.loopback import Loopback
-from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink
+from gcs_planner.link.mav import item_to_msg, mavlink
 from gcs_planner.link.sim import ARDUPILOT, GENERIC, PX4, SimConfig, SimVehicle, vehicle_profile
 from gcs_planner.link.sim.profiles import px4_custom_mode
 from gcs_planner.mission import Firmware, Mission, to_vehicle_items
@@ -30,26 +31,18 @@ AUTO, GUIDED, LOITER = 3, 4, 5
 PX4_MISSION = px4_custom_mode(4, 4)
 
 
-def _send(vehicle: SimVehicle, msg, now: float) -> list:
-    codec = Codec(GCS)
-    return [out for m in codec.parse(codec.pack(msg)) for out in vehicle.on_message(m, now)]
 
 
 def _command(vehicle: SimVehicle, now: float, command: int, *params: float):
     """COMMAND_LONG ``command``; (its COMMAND_ACK result, STATUSTEXTs, everything sent)."""
-    p = [*params, *[0.0] * (7 - len(params))]
-    out = _send(vehicle, mavlink.MAVLink_command_long_message(1, 1, command, 0, *p), now)
-    acks = [m.result for m in out if m.get_type() == "COMMAND_ACK" and m.command == command]
-    assert len(acks) == 1, out
-    return acks[0], _texts(out), out
+    result, out = command_ack(vehicle, now, command, *params)
+    return result, _texts(out), out
 
 
 def _texts(msgs) -> list[str]:
     return [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
 
 
-def _of(msgs, kind: str) -> list:
-    return [m for m in msgs if m.get_type() == kind]
 
 
 def _run(vehicle: SimVehicle, start: float, end: float, step: float = 0.02, *,
@@ -95,15 +88,15 @@ def _ready(profile=ARDUPILOT, *, items=None, **config) -> tuple[SimVehicle, floa
 def test_ardupilot_boot_answers_no_space_then_accepts_the_upload():
     vehicle = SimVehicle(SimConfig(profile=ARDUPILOT))
     assert vehicle.config.boot_s == 0.3
-    beat = _of(vehicle.on_tick(0.0), "HEARTBEAT")
+    beat = of_type(vehicle.on_tick(0.0), "HEARTBEAT")
     assert beat[0].system_status == mavlink.MAV_STATE_BOOT
-    out = _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), 0.1)
-    assert [m.type for m in _of(out, "MISSION_ACK")] == [4]  # MAV_MISSION_NO_SPACE
+    out = send_to(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), 0.1)
+    assert [m.type for m in of_type(out, "MISSION_ACK")] == [4]  # MAV_MISSION_NO_SPACE
     assert _texts(out) == ["Only 0 items are supported"]
     booted = vehicle.on_tick(0.31)  # booted: STANDBY at once, not a heartbeat later
-    assert [m.system_status for m in _of(booted, "HEARTBEAT")] == [mavlink.MAV_STATE_STANDBY]
+    assert [m.system_status for m in of_type(booted, "HEARTBEAT")] == [mavlink.MAV_STATE_STANDBY]
     assert "ArduPilot Ready" in _texts(booted)
-    out = _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), 0.4)
+    out = send_to(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), 0.4)
     assert [(m.get_type(), m.seq) for m in out] == [("MISSION_REQUEST", 0)]
 
 
@@ -112,11 +105,11 @@ def test_ardupilot_refuses_to_arm_until_it_has_a_position_saying_why():
     vehicle.on_tick(0.0)
     result, texts, out = _command(vehicle, 0.5, 400, 1.0)
     assert result == FAILED and texts == ["Arm: Need Position Estimate"]
-    assert _of(out, "STATUSTEXT")[0].severity == mavlink.MAV_SEVERITY_CRITICAL
+    assert of_type(out, "STATUSTEXT")[0].severity == mavlink.MAV_SEVERITY_CRITICAL
     assert not vehicle.armed
     result, texts, out = _command(vehicle, 1.0, 400, 1.0)
     assert result == ACCEPTED and texts == ["Arming motors"] and vehicle.armed
-    assert _of(out, "HEARTBEAT")[0].base_mode & ARMED
+    assert of_type(out, "HEARTBEAT")[0].base_mode & ARMED
 
 
 def test_ardupilot_will_not_arm_in_auto():
@@ -133,14 +126,14 @@ def test_ardupilot_armed_in_auto_on_the_ground_waits_for_mission_start_then_disa
     assert _command(vehicle, now, 176, 1, GUIDED)[0] == ACCEPTED
     assert _command(vehicle, now, 400, 1)[0] == ACCEPTED
     result, _, out = _command(vehicle, now, 176, 1, AUTO)
-    assert result == ACCEPTED and _of(out, "HEARTBEAT")[0].custom_mode == AUTO
+    assert result == ACCEPTED and of_type(out, "HEARTBEAT")[0].custom_mode == AUTO
     # 10 s of DISARM_DELAY at 10x: 0.95 s of the caller's clock and it still sits there
     out, later = _run(vehicle, now, now + 0.95)
     assert vehicle.armed and vehicle.flight.alt == HOME.alt_amsl_m
-    assert _of(out, "MISSION_ITEM_REACHED") == [] and vehicle.landed_state == ON_GROUND
+    assert of_type(out, "MISSION_ITEM_REACHED") == [] and vehicle.landed_state == ON_GROUND
     out, _ = _run(vehicle, later, later + 0.2, until=lambda v: not v.armed)
     assert not vehicle.armed and "Disarming motors" in _texts(out)
-    assert not _of(out, "HEARTBEAT")[-1].base_mode & ARMED
+    assert not of_type(out, "HEARTBEAT")[-1].base_mode & ARMED
     assert _command(vehicle, later + 0.3, 300)[0] == ACCEPTED  # accepted, but disarmed
     _run(vehicle, later + 0.3, later + 1.0)
     assert vehicle.flight.alt == HOME.alt_amsl_m
@@ -151,10 +144,10 @@ def test_guided_arm_auto_mission_start_flies_lands_and_disarms_without_reaching_
     for command, params in ((176, (1, GUIDED)), (400, (1,)), (176, (1, AUTO)), (300, ())):
         assert _command(vehicle, now, command, *params)[0] == ACCEPTED, command
     out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
-    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [1, 2]  # no REACHED for LAND
+    assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [1, 2]  # no REACHED for LAND
     assert "Reached command #2" in _texts(out) and "Disarming motors" in _texts(out)
     assert not vehicle.armed and vehicle.landed_state == ON_GROUND
-    beat = _of(out, "HEARTBEAT")[-1]
+    beat = of_type(out, "HEARTBEAT")[-1]
     assert beat.custom_mode == AUTO and beat.system_status == mavlink.MAV_STATE_STANDBY
     assert not beat.base_mode & ARMED
     assert vehicle.current == 1  # the disarm resets the mission
@@ -171,7 +164,7 @@ def test_ardupilot_heartbeat_reports_mode_armed_and_airborne():
     _command(vehicle, now, 400, 1)
     beat = vehicle._heartbeat(now)
     assert beat.base_mode == 217 and beat.system_status == mavlink.MAV_STATE_STANDBY
-    _send(vehicle, mavlink.MAVLink_set_mode_message(1, 1, LOITER), now)  # SET_MODE: no ACK
+    send_to(vehicle, mavlink.MAVLink_set_mode_message(1, 1, LOITER), now)  # SET_MODE: no ACK
     assert vehicle._heartbeat(now).custom_mode == LOITER
     result, texts, _ = _command(vehicle, now, 176, 1, 99)
     assert result == FAILED and texts == ["No such mode 99"]
@@ -185,29 +178,29 @@ def test_ardupilot_heartbeat_reports_mode_armed_and_airborne():
 def test_ardupilot_sends_no_position_until_asked_then_at_the_rate():
     vehicle, now = _ready()
     out, now = _run(vehicle, now, now + 2.0, step=0.01)
-    assert _of(out, "GLOBAL_POSITION_INT") == [] and _of(out, "EXTENDED_SYS_STATE") == []
-    assert _of(out, "HEARTBEAT") and _of(out, "MISSION_CURRENT")  # always sent
+    assert of_type(out, "GLOBAL_POSITION_INT") == [] and of_type(out, "EXTENDED_SYS_STATE") == []
+    assert of_type(out, "HEARTBEAT") and of_type(out, "MISSION_CURRENT")  # always sent
     assert _command(vehicle, now, 511, 33, 100_000)[0] == ACCEPTED  # 10 Hz
     out, now = _run(vehicle, now, now + 1.0, step=0.01)
-    assert 9 <= len(_of(out, "GLOBAL_POSITION_INT")) <= 11
+    assert 9 <= len(of_type(out, "GLOBAL_POSITION_INT")) <= 11
     assert _command(vehicle, now, 511, 33, -1)[0] == ACCEPTED  # off again
     out, now = _run(vehicle, now, now + 1.0, step=0.01)
-    assert _of(out, "GLOBAL_POSITION_INT") == []
+    assert of_type(out, "GLOBAL_POSITION_INT") == []
     assert _command(vehicle, now, 511, 999, 100_000)[0] == DENIED
 
 
 def test_request_data_stream_starts_and_stops_positions_on_ardupilot():
     vehicle, now = _ready()
     stream = mavlink.MAVLink_request_data_stream_message
-    assert _send(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 1), now) == []
+    assert send_to(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 1), now) == []
     out, now = _run(vehicle, now, now + 1.0, step=0.01)
-    assert 3 <= len(_of(out, "GLOBAL_POSITION_INT")) <= 5
-    _send(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 0), now)
+    assert 3 <= len(of_type(out, "GLOBAL_POSITION_INT")) <= 5
+    send_to(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 0), now)
     out, now = _run(vehicle, now, now + 1.0, step=0.01)
-    assert _of(out, "GLOBAL_POSITION_INT") == []
-    _send(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_ALL, 2, 1), now)
+    assert of_type(out, "GLOBAL_POSITION_INT") == []
+    send_to(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_ALL, 2, 1), now)
     out, now = _run(vehicle, now, now + 1.0, step=0.01)
-    assert 1 <= len(_of(out, "GLOBAL_POSITION_INT")) <= 3
+    assert 1 <= len(of_type(out, "GLOBAL_POSITION_INT")) <= 3
 
 
 def test_extended_sys_state_reports_takeoff_in_air_landing_and_on_ground():
@@ -217,7 +210,7 @@ def test_extended_sys_state_reports_takeoff_in_air_landing_and_on_ground():
         assert _command(vehicle, now, command, *params)[0] == ACCEPTED
     out, _ = _run(vehicle, now, now + 5.0, step=0.01, until=lambda v: not v.armed)
     out += vehicle.on_tick(now + 6.0)
-    states = [m.landed_state for m in _of(out, "EXTENDED_SYS_STATE")]
+    states = [m.landed_state for m in of_type(out, "EXTENDED_SYS_STATE")]
     distinct = [s for i, s in enumerate(states) if i == 0 or s != states[i - 1]]
     assert distinct == [TAKEOFF, IN_AIR, LANDING, ON_GROUND]  # as ArduCopter SITL said
 
@@ -232,10 +225,10 @@ def test_ardupilot_holds_in_loiter_and_resumes_in_auto():
     where = (vehicle.flight.lat, vehicle.flight.alt)
     out, now = _run(vehicle, now, now + 0.5)
     assert (vehicle.flight.lat, vehicle.flight.alt) == where
-    assert _of(out, "MISSION_CURRENT")[-1].mission_state == 4  # PAUSED
+    assert of_type(out, "MISSION_CURRENT")[-1].mission_state == 4  # PAUSED
     assert _command(vehicle, now, 176, 1, AUTO)[0] == ACCEPTED
     out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
-    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [2]
+    assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [2]
 
 
 def test_ardupilot_rtl_flies_home_lands_and_disarms_reporting_no_item():
@@ -247,7 +240,7 @@ def test_ardupilot_rtl_flies_home_lands_and_disarms_reporting_no_item():
     assert vehicle.flight.lat > HOME.lat_deg
     assert _command(vehicle, now, 176, 1, 6)[0] == ACCEPTED  # RTL
     out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
-    assert not vehicle.armed and _of(out, "MISSION_ITEM_REACHED") == []
+    assert not vehicle.armed and of_type(out, "MISSION_ITEM_REACHED") == []
     assert abs(vehicle.flight.lat - HOME.lat_deg) < 1e-9
     assert vehicle.flight.alt == pytest.approx(HOME.alt_amsl_m)
     assert _command(vehicle, now, 300, 1, 0)[0] == DENIED  # first/last item: unsupported
@@ -272,15 +265,15 @@ def test_px4_mission_mode_then_arm_takes_off_and_disarms_after_landing():
     assert beat.custom_mode == px4_custom_mode(3) and beat.autopilot == mavlink.MAV_AUTOPILOT_PX4
     result, _, out = _command(vehicle, now, 176, 1, 4, 4)
     assert result == ACCEPTED
-    beat = _of(out, "HEARTBEAT")[0]
+    beat = of_type(out, "HEARTBEAT")[0]
     assert beat.custom_mode == PX4_MISSION == 0x04040000
     assert (beat.custom_mode >> 16) & 0xFF == 4 and (beat.custom_mode >> 24) & 0xFF == 4
     assert beat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
     assert _command(vehicle, now, 400, 1)[0] == ACCEPTED  # no MISSION_START needed
     out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
-    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
+    assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
     assert "Disarmed by landing" in _texts(out) and not vehicle.armed
-    assert _of(out, "GLOBAL_POSITION_INT")  # streamed without a request
+    assert of_type(out, "GLOBAL_POSITION_INT")  # streamed without a request
 
 
 def test_px4_refuses_to_arm_or_enter_mission_mode_until_ready():
@@ -299,7 +292,7 @@ def test_px4_mission_start_arms_and_flies():
     result, _, out = _command(vehicle, now, 300, 0, 2)
     assert result == ACCEPTED and vehicle.armed and vehicle.mode == PX4_MISSION
     out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
-    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
+    assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
 
 
 def test_px4_disarms_when_armed_on_the_ground_without_taking_off():
@@ -318,7 +311,7 @@ def test_generic_profile_heartbeat_autopilot_0_spec_mission_and_mission_start():
     beat = vehicle._heartbeat(now)
     assert beat.autopilot == mavlink.MAV_AUTOPILOT_GENERIC == 0
     assert beat.custom_mode == 0 and beat.base_mode == 0
-    out = _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), now)
+    out = send_to(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), now)
     assert [m.get_type() for m in out] == ["MISSION_REQUEST_INT"]  # no home row asked for
     items = _mission(Firmware.GENERIC)
     assert len(items) == 3 and items[0].command == 22
@@ -328,20 +321,20 @@ def test_generic_profile_heartbeat_autopilot_0_spec_mission_and_mission_start():
     assert _command(vehicle, now, 400, 1)[0] == ACCEPTED
     result, _, out = _command(vehicle, now, 300, 0, 0)
     assert result == ACCEPTED
-    assert _of(out, "HEARTBEAT")[0].base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    assert of_type(out, "HEARTBEAT")[0].base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
     out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
-    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
-    assert _of(out, "GLOBAL_POSITION_INT")  # streamed by default
+    assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
+    assert of_type(out, "GLOBAL_POSITION_INT")  # streamed by default
 
 
 def test_generic_profile_stores_atomically_and_wants_mav_frame_mission_for_commands():
     items = _mission(Firmware.GENERIC)
     vehicle, now = _ready(GENERIC, items=items)
-    _send(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 2, 0), now)  # a new upload
+    send_to(vehicle, mavlink.MAVLink_mission_count_message(1, 1, 2, 0), now)  # a new upload
     assert vehicle.mission == _stored(items)  # the old mission until the new one is complete
     bad = MissionItem(seq=0, frame=0, command=178, param1=1.0, param2=5.0)
-    out = _send(vehicle, item_to_msg(bad, VEHICLE), now)
-    assert [m.type for m in _of(out, "MISSION_ACK")] == [3]  # UNSUPPORTED outside frame 2
+    out = send_to(vehicle, item_to_msg(bad, VEHICLE), now)
+    assert [m.type for m in of_type(out, "MISSION_ACK")] == [3]  # UNSUPPORTED outside frame 2
     assert vehicle.mission == _stored(items)
 
 
@@ -373,9 +366,9 @@ def test_ardupilot_reads_seq_0_back_as_its_own_home_never_the_uploaded_row():
     assert (got[0].x, got[0].y, got[0].z, got[0].frame) == (0, 0, 0.0, 0)  # as SITL
     assert got[1:] == _stored(items[1:])
     result, _, out = _command(vehicle, lb.now, 512, 242)
-    assert result == ACCEPTED and _of(out, "HOME_POSITION") == []  # no home yet
+    assert result == ACCEPTED and of_type(out, "HOME_POSITION") == []  # no home yet
     lb.advance(2.0)  # the estimator has a position: home is where the vehicle stands
-    announced = _of(lb.sent_by_vehicle, "HOME_POSITION")
+    announced = of_type(lb.sent_by_vehicle, "HOME_POSITION")
     assert [(m.latitude, m.longitude, m.altitude) for m in announced] == [
         (HOME.lat_e7, HOME.lon_e7, round(HOME.alt_amsl_m * 1000))]
     got = lb.run(DownloadMachine(VEHICLE)).result().items
@@ -422,7 +415,7 @@ def test_arming_moves_home_to_where_the_vehicle_arms_and_relative_items_follow(p
     result, _, out = _command(vehicle, lb.now, 400, 1)
     assert result == ACCEPTED
     hill = (HOME.lat_e7 + 9_000, HOME.lon_e7, 30_000)
-    assert [(m.latitude, m.longitude, m.altitude) for m in _of(out, "HOME_POSITION")] == [hill]
+    assert [(m.latitude, m.longitude, m.altitude) for m in of_type(out, "HOME_POSITION")] == [hill]
     if profile is ARDUPILOT:
         assert vehicle.mission[0].x == hill[0] and vehicle.mission[0].z == 30.0
         for command, params in ((176, (1, AUTO)), (300, ())):
@@ -441,7 +434,7 @@ def test_generic_vehicle_keeps_its_first_home_when_armed_elsewhere():
     assert _command(vehicle, now, 300, 0, 0)[0] == ACCEPTED
     _, now = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     result, _, out = _command(vehicle, now, 400, 1)
-    assert result == ACCEPTED and _of(out, "HOME_POSITION") == [] and vehicle.home == HOME
+    assert result == ACCEPTED and of_type(out, "HOME_POSITION") == [] and vehicle.home == HOME
 
 
 def test_home_on_terrain_boots_on_the_ground_of_the_dem():

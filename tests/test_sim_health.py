@@ -7,8 +7,9 @@ from __future__ import annotations
 import math
 
 import pytest
+from sim_messages import command_ack, of_type, send_to
 
-from gcs_planner.link.mav import GCS, Codec, mavlink
+from gcs_planner.link.mav import mavlink
 from gcs_planner.link.sim import PX4, SimConfig, SimVehicle, airframe_type
 from gcs_planner.mission import Firmware, Home, Mission, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
@@ -21,33 +22,22 @@ S = mavlink
 HILL_HOME = (46.06, -29.94)  # SITL's home in the default tile, 1417 m; 2 km NNW is 688 m higher
 
 
-def _send(vehicle: SimVehicle, msg, now: float) -> list:
-    codec = Codec(GCS)
-    return [out for m in codec.parse(codec.pack(msg)) for out in vehicle.on_message(m, now)]
 
 
-def _command(vehicle: SimVehicle, now: float, command: int, *params: float):
-    p = [*params, *[0.0] * (7 - len(params))]
-    out = _send(vehicle, mavlink.MAVLink_command_long_message(1, 1, command, 0, *p), now)
-    acks = [m.result for m in out if m.get_type() == "COMMAND_ACK" and m.command == command]
-    assert len(acks) == 1, out
-    return acks[0], out
 
 
-def _of(msgs, kind: str) -> list:
-    return [m for m in msgs if m.get_type() == kind]
 
 
 def _texts(msgs) -> list[tuple[int, str]]:
-    return [(m.severity, m.text) for m in _of(msgs, "STATUSTEXT")]
+    return [(m.severity, m.text) for m in of_type(msgs, "STATUSTEXT")]
 
 
 def _ask(vehicle: SimVehicle, now: float, name: str):
     """MAV_CMD_REQUEST_MESSAGE: ACCEPTED and exactly one answer."""
-    result, out = _command(vehicle, now, REQUEST_MESSAGE, getattr(mavlink,
+    result, out = command_ack(vehicle, now, REQUEST_MESSAGE, getattr(mavlink,
                                                                   "MAVLINK_MSG_ID_" + name))
     assert result == ACCEPTED
-    got = _of(out, name)
+    got = of_type(out, name)
     assert len(got) == 1, out
     return got[0]
 
@@ -101,10 +91,10 @@ def test_gps_reports_no_receiver_while_booting_then_no_fix_then_3d():
 
 def test_ardupilot_fails_request_message_for_estimator_status_and_px4_for_ekf():
     vehicle, now = _booted()
-    assert _command(vehicle, now, REQUEST_MESSAGE, 230)[0] == FAILED  # measured on SITL
-    assert _command(vehicle, now, REQUEST_MESSAGE, 9999)[0] == FAILED
+    assert command_ack(vehicle, now, REQUEST_MESSAGE, 230)[0] == FAILED  # measured on SITL
+    assert command_ack(vehicle, now, REQUEST_MESSAGE, 9999)[0] == FAILED
     px4, now = _booted(profile=PX4)
-    assert _command(px4, now, REQUEST_MESSAGE, 193)[0] != ACCEPTED
+    assert command_ack(px4, now, REQUEST_MESSAGE, 193)[0] != ACCEPTED
     assert _ask(px4, now, "ESTIMATOR_STATUS").flags & S.ESTIMATOR_POS_HORIZ_ABS
 
 
@@ -124,15 +114,15 @@ def test_without_a_3d_fix_there_is_no_position_no_home_and_no_arming(fix, fix_ty
     for bit in (S.MAV_SYS_STATUS_SENSOR_GPS, S.MAV_SYS_STATUS_AHRS,
                 S.MAV_SYS_STATUS_PREARM_CHECK):
         assert not status.onboard_control_sensors_health & bit
-    result, out = _command(vehicle, now, REQUEST_MESSAGE, 242)
-    assert result == ACCEPTED and not _of(out, "HOME_POSITION")  # SITL: no home, no answer
-    result, out = _command(vehicle, now, ARM, 1)
+    result, out = command_ack(vehicle, now, REQUEST_MESSAGE, 242)
+    assert result == ACCEPTED and not of_type(out, "HOME_POSITION")  # SITL: no home, no answer
+    result, out = command_ack(vehicle, now, ARM, 1)
     assert result == FAILED and _texts(out) == texts and not vehicle.armed
 
 
 def test_px4_without_a_fix_says_gps_fix_too_low():
     vehicle, now = _booted(profile=PX4, gps_fix="none")
-    result, out = _command(vehicle, now, ARM, 1)
+    result, out = command_ack(vehicle, now, ARM, 1)
     assert result == 1 and _texts(out) == [(2, "Preflight Fail: GPS fix too low")]
 
 
@@ -143,12 +133,12 @@ def test_low_battery_refuses_arming_as_batt_low_volt_does():
     assert battery.charge_state == S.MAV_BATTERY_CHARGE_STATE_LOW
     status = _ask(vehicle, now, "SYS_STATUS")
     assert not status.onboard_control_sensors_health & S.MAV_SYS_STATUS_SENSOR_BATTERY
-    assert _command(vehicle, now, SET_MODE, 1, GUIDED)[0] == ACCEPTED
-    result, out = _command(vehicle, now, ARM, 1)
+    assert command_ack(vehicle, now, SET_MODE, 1, GUIDED)[0] == ACCEPTED
+    result, out = command_ack(vehicle, now, ARM, 1)
     assert result == FAILED and _texts(out) == [(2, "PreArm: Battery 1 low voltage failsafe")]
     healthy, now = _booted(battery_pct=30.0)
-    assert _command(healthy, now, SET_MODE, 1, GUIDED)[0] == ACCEPTED
-    assert _command(healthy, now, ARM, 1)[0] == ACCEPTED
+    assert command_ack(healthy, now, SET_MODE, 1, GUIDED)[0] == ACCEPTED
+    assert command_ack(healthy, now, ARM, 1)[0] == ACCEPTED
 
 
 def test_battery_drains_only_while_armed_at_the_set_rate():
@@ -156,7 +146,7 @@ def test_battery_drains_only_while_armed_at_the_set_rate():
     _, now = _run(vehicle, now, now + 10.0, step=0.1)  # 10 simulated minutes disarmed
     assert vehicle.battery.pct == 80.0
     for command, params in ((SET_MODE, (1, GUIDED)), (ARM, (1,))):
-        assert _command(vehicle, now, command, *params)[0] == ACCEPTED
+        assert command_ack(vehicle, now, command, *params)[0] == ACCEPTED
     _, now = _run(vehicle, now, now + 10.0, step=0.1)  # 10 simulated minutes armed
     assert vehicle.battery.pct == pytest.approx(77.0, abs=0.01)  # 0.3 % per minute
     status = _ask(vehicle, now, "SYS_STATUS")
@@ -165,28 +155,28 @@ def test_battery_drains_only_while_armed_at_the_set_rate():
 
 def test_extended_status_stream_carries_sys_status_gps_and_mission_current():
     vehicle, now = _booted()
-    _send(vehicle, mavlink.MAVLink_request_data_stream_message(
+    send_to(vehicle, mavlink.MAVLink_request_data_stream_message(
         1, 1, S.MAV_DATA_STREAM_EXTENDED_STATUS, 4, 1), now)
     out, now = _run(vehicle, now, now + 2.0)
-    assert 7 <= len(_of(out, "SYS_STATUS")) <= 9 and 7 <= len(_of(out, "GPS_RAW_INT")) <= 9
-    assert 7 <= len(_of(out, "MISSION_CURRENT")) <= 9  # 4 Hz instead of 1 Hz
-    assert not _of(out, "BATTERY_STATUS") and not _of(out, "EKF_STATUS_REPORT")
-    _send(vehicle, mavlink.MAVLink_request_data_stream_message(
+    assert 7 <= len(of_type(out, "SYS_STATUS")) <= 9 and 7 <= len(of_type(out, "GPS_RAW_INT")) <= 9
+    assert 7 <= len(of_type(out, "MISSION_CURRENT")) <= 9  # 4 Hz instead of 1 Hz
+    assert not of_type(out, "BATTERY_STATUS") and not of_type(out, "EKF_STATUS_REPORT")
+    send_to(vehicle, mavlink.MAVLink_request_data_stream_message(
         1, 1, S.MAV_DATA_STREAM_EXTRA3, 2, 1), now)
     out, now = _run(vehicle, now, now + 2.0)
-    assert 3 <= len(_of(out, "BATTERY_STATUS")) <= 5
-    assert 3 <= len(_of(out, "EKF_STATUS_REPORT")) <= 5
-    _send(vehicle, mavlink.MAVLink_request_data_stream_message(1, 1, 0, 0, 0), now)  # stop
+    assert 3 <= len(of_type(out, "BATTERY_STATUS")) <= 5
+    assert 3 <= len(of_type(out, "EKF_STATUS_REPORT")) <= 5
+    send_to(vehicle, mavlink.MAVLink_request_data_stream_message(1, 1, 0, 0, 0), now)  # stop
     out, _ = _run(vehicle, now, now + 3.0)
-    assert not _of(out, "SYS_STATUS") and not _of(out, "BATTERY_STATUS")
-    assert 2 <= len(_of(out, "MISSION_CURRENT")) <= 4  # the simulator's 1 Hz again
+    assert not of_type(out, "SYS_STATUS") and not of_type(out, "BATTERY_STATUS")
+    assert 2 <= len(of_type(out, "MISSION_CURRENT")) <= 4  # the simulator's 1 Hz again
 
 
 def test_set_message_interval_streams_sys_status():
     vehicle, now = _booted()
-    assert _command(vehicle, now, 511, 1, 500_000)[0] == ACCEPTED
+    assert command_ack(vehicle, now, 511, 1, 500_000)[0] == ACCEPTED
     out, _ = _run(vehicle, now, now + 2.0)
-    assert 3 <= len(_of(out, "SYS_STATUS")) <= 5
+    assert 3 <= len(of_type(out, "SYS_STATUS")) <= 5
 
 
 def test_px4_streams_its_state_messages_by_default():
@@ -194,14 +184,14 @@ def test_px4_streams_its_state_messages_by_default():
     out, _ = _run(vehicle, 0.0, 6.0)
     for name, low in (("SYS_STATUS", 5), ("GPS_RAW_INT", 5), ("BATTERY_STATUS", 2),
                       ("ESTIMATOR_STATUS", 2), ("HOME_POSITION", 1)):
-        assert len(_of(out, name)) >= low, name
-    assert not _of(out, "EKF_STATUS_REPORT")
+        assert len(of_type(out, name)) >= low, name
+    assert not of_type(out, "EKF_STATUS_REPORT")
 
 
 def test_the_airframe_is_the_heartbeats_mav_type():
     vehicle = SimVehicle(SimConfig(mav_type=airframe_type("hexarotor")))
     out, _ = _run(vehicle, 0.0, 1.1)
-    assert {m.type for m in _of(out, "HEARTBEAT")} == {S.MAV_TYPE_HEXAROTOR}
+    assert {m.type for m in of_type(out, "HEARTBEAT")} == {S.MAV_TYPE_HEXAROTOR}
     assert airframe_type("fixed_wing") == S.MAV_TYPE_FIXED_WING
     with pytest.raises(ValueError, match="unknown airframe 'blimpish'.*quadrotor"):
         airframe_type("blimpish")
@@ -225,8 +215,8 @@ def test_a_home_far_below_the_dem_still_boots_on_its_own_ground_and_arms():
     low = dem.height_at(lat, lon) - 1364.0
     vehicle, now = _booted(home=Home.from_deg(lat, lon, low), terrain=dem)
     assert _ask(vehicle, now, "GLOBAL_POSITION_INT").alt == round(low * 1000)
-    assert _command(vehicle, now, SET_MODE, 1, GUIDED)[0] == ACCEPTED
-    assert _command(vehicle, now, ARM, 1)[0] == ACCEPTED
+    assert command_ack(vehicle, now, SET_MODE, 1, GUIDED)[0] == ACCEPTED
+    assert command_ack(vehicle, now, ARM, 1)[0] == ACCEPTED
     assert _ask(vehicle, now, "HOME_POSITION").altitude == round(low * 1000)
 
 
@@ -251,7 +241,7 @@ def test_a_leg_into_a_hill_stops_at_the_ground_armed_in_auto_and_silent():
                            home_on_terrain=True, speedup=50.0, terrain_following=False)
     vehicle.server.mission[:] = list(_hill_mission(vehicle.config.home, 20.0))
     for command, params in ((SET_MODE, (1, GUIDED)), (ARM, (1,)), (MISSION_START, ())):
-        assert _command(vehicle, now, command, *params)[0] == ACCEPTED
+        assert command_ack(vehicle, now, command, *params)[0] == ACCEPTED
     out, now = _run(vehicle, now, now + 20.0)  # 1000 simulated s: the leg takes ~200
     hits = [(sev, text) for sev, text in _texts(out) if text.startswith("SIM Hit ground")]
     assert len(hits) == 1 and hits[0][0] == 6  # MAV_SEVERITY_INFO, as SITL
@@ -260,14 +250,14 @@ def test_a_leg_into_a_hill_stops_at_the_ground_armed_in_auto_and_silent():
     ground = dem.height_at(f.lat, f.lon)
     assert f.alt == pytest.approx(ground, abs=1e-6)
     assert ground > vehicle.config.home.alt_amsl_m + 20.0  # it was on the slope, not at home
-    assert [m.seq for m in _of(out, "MISSION_ITEM_REACHED")] == [1]  # the takeoff, no more
+    assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [1]  # the takeoff, no more
     assert vehicle.armed and vehicle.mode == AUTO
     pos = _ask(vehicle, now, "GLOBAL_POSITION_INT")
     assert (pos.vx, pos.vy, pos.vz) == (0, 0, 0)  # ground speed 0
     assert _ask(vehicle, now, "GPS_RAW_INT").vel == 0
     later, _ = _run(vehicle, now, now + 10.0)
-    assert not _of(later, "MISSION_ITEM_REACHED") and vehicle.armed
-    assert _of(later, "MISSION_CURRENT")[-1].mission_state == S.MISSION_STATE_ACTIVE
+    assert not of_type(later, "MISSION_ITEM_REACHED") and vehicle.armed
+    assert of_type(later, "MISSION_CURRENT")[-1].mission_state == S.MISSION_STATE_ACTIVE
     assert not [t for _, t in _texts(later) if t.startswith("SIM Hit ground")]
 
 
@@ -277,7 +267,7 @@ def test_the_same_leg_high_enough_lands_at_its_end():
                            home_on_terrain=True, speedup=50.0, terrain_following=False)
     vehicle.server.mission[:] = list(_hill_mission(vehicle.config.home, 800.0))
     for command, params in ((SET_MODE, (1, GUIDED)), (ARM, (1,)), (MISSION_START, ())):
-        assert _command(vehicle, now, command, *params)[0] == ACCEPTED
+        assert command_ack(vehicle, now, command, *params)[0] == ACCEPTED
     out, _ = _run(vehicle, now, now + 30.0)
     assert not [t for _, t in _texts(out) if t.startswith("SIM Hit ground")]
     assert not vehicle.armed  # landed on the ground at the end, and disarmed

@@ -8,8 +8,9 @@ import struct
 import time
 
 import pytest
+from sim_messages import of_type, send_to
 
-from gcs_planner.link.mav import GCS, Codec, mavlink
+from gcs_planner.link.mav import mavlink
 from gcs_planner.link.sim import PX4, SimConfig, SimVehicle
 from gcs_planner.link.sim.params import ARDUCOPTER_PARAMS, stored_value
 
@@ -19,13 +20,8 @@ INT8, INT16, INT32, REAL32 = 2, 4, 6, 9
 N = len(ARDUCOPTER_PARAMS)
 
 
-def _send(vehicle: SimVehicle, msg, now: float) -> list:
-    codec = Codec(GCS)
-    return [out for m in codec.parse(codec.pack(msg)) for out in vehicle.on_message(m, now)]
 
 
-def _of(msgs, kind: str) -> list:
-    return [m for m in msgs if m.get_type() == kind]
 
 
 def _booted(**config) -> tuple[SimVehicle, float]:
@@ -38,25 +34,25 @@ def _booted(**config) -> tuple[SimVehicle, float]:
 
 
 def _read(vehicle: SimVehicle, now: float, name: str = "", index: int = -1) -> list:
-    return _send(vehicle, mavlink.MAVLink_param_request_read_message(1, 1, name.encode(),
+    return send_to(vehicle, mavlink.MAVLink_param_request_read_message(1, 1, name.encode(),
                                                                       index), now)
 
 
 def _set(vehicle: SimVehicle, now: float, name: str, value: float, ptype: int) -> list:
-    return _send(vehicle, mavlink.MAVLink_param_set_message(1, 1, name.encode(), value, ptype),
+    return send_to(vehicle, mavlink.MAVLink_param_set_message(1, 1, name.encode(), value, ptype),
                  now)
 
 
 def test_request_list_sends_the_banner_then_every_parameter_indexed_five_a_tick():
     vehicle, now = _booted()
-    out = _send(vehicle, mavlink.MAVLink_param_request_list_message(1, 1), now)
-    assert [m.text for m in _of(out, "STATUSTEXT")][0].startswith("ArduCopter V4.7.0")
+    out = send_to(vehicle, mavlink.MAVLink_param_request_list_message(1, 1), now)
+    assert [m.text for m in of_type(out, "STATUSTEXT")][0].startswith("ArduCopter V4.7.0")
     first = vehicle.on_tick(now + 0.02)
-    assert len(_of(first, "PARAM_VALUE")) == 5
-    values = _of(first, "PARAM_VALUE")
+    assert len(of_type(first, "PARAM_VALUE")) == 5
+    values = of_type(first, "PARAM_VALUE")
     t = now + 0.04
     while vehicle.params.listing:
-        values += _of(vehicle.on_tick(t), "PARAM_VALUE")
+        values += of_type(vehicle.on_tick(t), "PARAM_VALUE")
         t += 0.02
     assert [m.param_index for m in values] == list(range(N))
     assert {m.param_count for m in values} == {N}
@@ -68,7 +64,7 @@ def test_request_list_sends_the_banner_then_every_parameter_indexed_five_a_tick(
 def test_request_list_while_booting_is_ignored():
     vehicle = SimVehicle(SimConfig())
     vehicle.on_tick(0.0)
-    _send(vehicle, mavlink.MAVLink_param_request_list_message(1, 1), 0.1)
+    send_to(vehicle, mavlink.MAVLink_param_request_list_message(1, 1), 0.1)
     assert not vehicle.params.listing
 
 
@@ -118,7 +114,7 @@ def test_stat_runtime_is_sent_unasked_every_30_simulated_seconds():
     vehicle, now = _booted(speedup=10.0)
     seen = []
     for i in range(1, 1001):  # 20 s real: 22 + 200 simulated s since the boot ended
-        seen += _of(vehicle.on_tick(now + i * 0.02), "PARAM_VALUE")
+        seen += of_type(vehicle.on_tick(now + i * 0.02), "PARAM_VALUE")
     assert {m.param_id for m in seen} == {"STAT_RUNTIME"}
     assert len(seen) == 7 and all(m.param_index == 65535 for m in seen)
     values = [m.param_value for m in seen]  # whole seconds since boot (SITL: every ~31 s)
@@ -130,7 +126,7 @@ def test_disarm_delay_set_by_a_ground_station_is_the_delay_flown():
     vehicle, now = _booted(speedup=10.0)
     _set(vehicle, now, "DISARM_DELAY", 3.0, INT8)
     for command, params in ((176, (1, 4)), (400, (1,))):
-        _send(vehicle, mavlink.MAVLink_command_long_message(1, 1, command, 0, *params,
+        send_to(vehicle, mavlink.MAVLink_command_long_message(1, 1, command, 0, *params,
                                                            *[0.0] * (7 - len(params))), now)
     assert vehicle.armed
     t = now
@@ -182,7 +178,7 @@ def test_sitl_and_the_simulator_agree_on_a_read_a_set_and_an_unknown_name(sitl):
                     mavlink.MAVLink_param_request_read_message(1, 1, b"NO_SUCH", -1)):
             real = [(m.param_id, m.param_value, m.param_type, m.param_index) for m in ask(msg)]
             ours = [(m.param_id, m.param_value, m.param_type, m.param_index)
-                    for m in _send(vehicle, msg, now)]
+                    for m in send_to(vehicle, msg, now)]
             assert real == ours
     finally:
         conn.close()

@@ -12,11 +12,12 @@ import math
 
 import numpy as np
 import pytest
+from sim_messages import of_type, send_to
 
 from gcs_planner.link import Peer, UploadMachine
 from gcs_planner.link.faults import FaultConfig
 from gcs_planner.link.loopback import Loopback
-from gcs_planner.link.mav import GCS, Codec, mavlink
+from gcs_planner.link.mav import mavlink
 from gcs_planner.link.sim import PX4, SimConfig, SimVehicle
 from gcs_planner.link.sim.vehicle import FORCE_ARM, RTL
 from gcs_planner.link.terrain_server import TerrainServer
@@ -101,17 +102,12 @@ class Serving:
         return self.server.on_tick(now)
 
 
-def _send(vehicle: SimVehicle, msg, now: float) -> list:
-    codec = Codec(GCS)
-    return [out for m in codec.parse(codec.pack(msg)) for out in vehicle.on_message(m, now)]
 
 
-def _of(msgs, kind: str) -> list:
-    return [m for m in msgs if m.get_type() == kind]
 
 
 def _texts(msgs) -> list[str]:
-    return [m.text for m in _of(msgs, "STATUSTEXT")]
+    return [m.text for m in of_type(msgs, "STATUSTEXT")]
 
 
 def _tick(vehicle: SimVehicle, start: float, end: float, step: float = 0.05) -> list:
@@ -176,16 +172,16 @@ def test_no_terrain_messages_until_the_extra3_stream_is_asked_for():
     assert not [m for _, m in _tick(vehicle, 0.0, 5.0) if m.get_type().startswith("TERRAIN")]
     interval = mavlink.MAVLink_command_long_message(
         1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 33, 200_000, 0, 0, 0, 0, 0)
-    _send(vehicle, interval, 5.0)
-    _send(vehicle, mavlink.MAVLink_request_data_stream_message(
+    send_to(vehicle, interval, 5.0)
+    send_to(vehicle, mavlink.MAVLink_request_data_stream_message(
         1, 1, mavlink.MAV_DATA_STREAM_POSITION, 5, 1), 5.0)
     out = [m for _, m in _tick(vehicle, 5.0, 8.0)]
-    assert _of(out, "GLOBAL_POSITION_INT") and not _of(out, "TERRAIN_REQUEST")
+    assert of_type(out, "GLOBAL_POSITION_INT") and not of_type(out, "TERRAIN_REQUEST")
 
 
 def test_first_request_and_report_are_what_sitl_sends_from_the_same_home():
     vehicle = _vehicle()
-    _send(vehicle, mavlink.MAVLink_request_data_stream_message(1, 1, 0, 4, 1), 1.0)
+    send_to(vehicle, mavlink.MAVLink_request_data_stream_message(1, 1, 0, 4, 1), 1.0)
     out = _tick(vehicle, 1.0, 7.05)
     requests = [(t, m) for t, m in out if m.get_type() == "TERRAIN_REQUEST"]
     assert [(m.lat, m.lon, m.grid_spacing, m.mask) for _, m in requests] == [
@@ -202,18 +198,18 @@ def test_first_request_and_report_are_what_sitl_sends_from_the_same_home():
 def test_answered_blocks_are_stored_and_only_the_rest_asked_for():
     dem = Hills()
     vehicle = _vehicle()
-    _send(vehicle, _extra3(), 1.0)
-    first = _of([m for _, m in _tick(vehicle, 1.0, 1.1)], "TERRAIN_REQUEST")[0]
+    send_to(vehicle, _extra3(), 1.0)
+    first = of_type([m for _, m in _tick(vehicle, 1.0, 1.1)], "TERRAIN_REQUEST")[0]
     blocks = request_blocks(first.lat, first.lon, first.grid_spacing, first.mask)[:10]
     for block in blocks:
         heights = [int(h) for h in block_heights(dem, block)]
-        _send(vehicle, mavlink.MAVLink_terrain_data_message(
+        send_to(vehicle, mavlink.MAVLink_terrain_data_message(
             block.lat_e7, block.lon_e7, 100, block.bit, heights), 1.5)
     out = [m for _, m in _tick(vehicle, 1.5, 3.1)]
-    again = _of(out, "TERRAIN_REQUEST")[0]
+    again = of_type(out, "TERRAIN_REQUEST")[0]
     assert (again.lat, again.lon, again.mask) == (first.lat, first.lon, MASK_ALL & ~0x3FF)
-    assert (_of(out, "TERRAIN_REPORT")[-1].pending, _of(out, "TERRAIN_REPORT")[-1].loaded) == (
-        494, 10)
+    report = of_type(out, "TERRAIN_REPORT")[-1]
+    assert (report.pending, report.loaded) == (494, 10)
     block = blocks[3]  # bit 3: posts x 0..3 north, y 12..15 east of the grid corner
     stored = vehicle.terrain_db._cache[SITL_CORNER].heights[0:4, 12:16]
     assert stored.ravel().tolist() == [int(h) for h in block_heights(dem, block)]
@@ -221,13 +217,13 @@ def test_answered_blocks_are_stored_and_only_the_rest_asked_for():
 
 def test_data_for_another_grid_or_spacing_is_ignored():
     vehicle = _vehicle()
-    _send(vehicle, _extra3(), 1.0)
+    send_to(vehicle, _extra3(), 1.0)
     _tick(vehicle, 1.0, 1.1)
     data = [0] * 16
-    _send(vehicle, mavlink.MAVLink_terrain_data_message(SITL_CORNER[0] + 1, SITL_CORNER[1],
+    send_to(vehicle, mavlink.MAVLink_terrain_data_message(SITL_CORNER[0] + 1, SITL_CORNER[1],
                                                         100, 0, data), 1.2)
-    _send(vehicle, mavlink.MAVLink_terrain_data_message(*SITL_CORNER, 30, 0, data), 1.2)
-    _send(vehicle, mavlink.MAVLink_terrain_data_message(*SITL_CORNER, 100, 56, data), 1.2)
+    send_to(vehicle, mavlink.MAVLink_terrain_data_message(*SITL_CORNER, 30, 0, data), 1.2)
+    send_to(vehicle, mavlink.MAVLink_terrain_data_message(*SITL_CORNER, 100, 56, data), 1.2)
     assert vehicle.terrain_db.statistics() == (504, 0)
 
 
@@ -239,7 +235,7 @@ def test_full_grids_move_the_requests_on_to_the_surrounding_grids():
     corners = [(m.lat, m.lon) for m in gcs.requests]
     assert corners[0] == SITL_CORNER and len(set(corners)) == 9 == len(corners)
     assert vehicle.terrain_db.statistics() == (0, 504)
-    report = _of(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1]
+    report = of_type(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1]
     assert report.spacing == 100 and report.pending == 0
     here = _brute_force_height(gcs.served, SITL_HOME.lat_deg, SITL_HOME.lon_deg)
     assert report.terrain_height == pytest.approx(here, abs=0.05)
@@ -266,7 +262,7 @@ def test_the_link_terrain_server_fills_the_vehicle_through_loss():
     lb = Loopback(vehicle, step_s=0.02, faults=FaultConfig(loss=0.2), seed=3)
     lb.advance(120.0, Serving(Hills()))  # EXTRA3 at 1 Hz: a grid per 2 s at best
     assert vehicle.terrain_db.statistics() == (0, 504)
-    assert _of(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1].pending == 0
+    assert of_type(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1].pending == 0
 
 
 # --- TERRAIN_CHECK -----------------------------------------------------------------------
@@ -279,7 +275,7 @@ def test_terrain_check_is_answered_and_its_grid_then_requested():
     far = Home.from_deg(46.16, -29.80, 0.0)  # 11 km NE: outside the 3x3 around home
     lb.send([mavlink.MAVLink_terrain_check_message(far.lat_e7, far.lon_e7)])
     lb.advance(0.1, gcs)
-    report = _of(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1]
+    report = of_type(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1]
     assert (report.lat, report.lon, report.spacing, report.terrain_height) == (
         far.lat_e7, far.lon_e7, 0, 0.0)
     assert report.pending == 56  # its grid is now in the cache, empty
@@ -289,7 +285,7 @@ def test_terrain_check_is_answered_and_its_grid_then_requested():
                                                             int(info.grid_lon_e7))
     lb.send([mavlink.MAVLink_terrain_check_message(far.lat_e7, far.lon_e7)])
     lb.advance(0.1, gcs)
-    report = _of(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1]
+    report = of_type(lb.sent_by_vehicle, "TERRAIN_REPORT")[-1]
     assert report.spacing == 100 and report.lat == far.lat_e7
     assert report.terrain_height == pytest.approx(
         _brute_force_height(gcs.served, far.lat_deg, far.lon_deg), abs=0.05)
@@ -312,7 +308,7 @@ def _command(lb: Loopback, command: int, *params: float) -> tuple[int, list[str]
     lb.send([mavlink.MAVLink_command_long_message(1, 1, command, 0, *p)])
     lb.advance(0.1)
     out = lb.sent_by_vehicle[before:]
-    acks = [m.result for m in _of(out, "COMMAND_ACK") if m.command == command]
+    acks = [m.result for m in of_type(out, "COMMAND_ACK") if m.command == command]
     return acks[0], _texts(out)
 
 

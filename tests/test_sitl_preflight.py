@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from gcs_planner.geo import ceil_cm
+from gcs_planner.mission import save_mission
 from gcs_planner.mission.commands import NAV_WAYPOINT
 from gcs_planner.request import parse_request
 from gcs_planner.service import PlannerService
@@ -76,27 +77,28 @@ def _wait_airborne(recorder, flight, seq: int, timeout_s: float = 120.0) -> None
     raise AssertionError(f"item {seq} not reached: {flight.error}")
 
 
-def _flying(tmp_path):
-    from sitl import arducopter, recording
+def _planned():
+    """The service, the valley route's plan, and a SITL (not started) homed at its start."""
+    from sitl import arducopter
 
     service = PlannerService()
     result = service.plan(_request())
     assert result.feasible, result.reason
     home = result.mission.home
     sitl = arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0))
-    return service, result, sitl, recording
+    return service, result, sitl
 
 
 def test_a_second_ground_station_is_refused_while_the_first_flies_to_the_goal(tmp_path):
-    service, result, running, recording = _flying(tmp_path)
+    from sitl import recording
+
+    service, result, running = _planned()
     request = tmp_path / "valley.toml"
     request.write_text(
         f'[route]\nstart = {{ lat = {START[0]}, lon = {START[1]}, alt_m = 40 }}\n'
         f'goal = {{ lat = {GOAL[0]}, lon = {GOAL[1]}, alt_m = 40 }}\n'
         '[planner]\niterations = 150\nseed = 2\n[mission]\nspeed_m_s = 4\n')
     mission = tmp_path / "m.waypoints"
-    from gcs_planner.mission import save_mission
-
     save_mission(result.mission, mission)
     with running as sitl, recording(sitl.monitor) as recorder:
         flight = _Flight(service, result, sitl.connection)
@@ -139,9 +141,11 @@ def test_a_second_ground_station_is_refused_while_the_first_flies_to_the_goal(tm
 
 
 def test_mode_rtl_from_another_port_is_verified_by_the_next_heartbeat(tmp_path):
+    from sitl import recording
+
     from gcs_planner.link.mav import mavutil
 
-    service, result, running, recording = _flying(tmp_path)
+    service, result, running = _planned()
     with running as sitl, recording(sitl.monitor) as recorder:
         flight = _Flight(service, result, sitl.connection)
         flight.start()

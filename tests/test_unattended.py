@@ -8,11 +8,11 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import pytest
+from processes import signal_when, start_cli
 from rich.console import Console
 
 from gcs_planner.cli.ui import PlainProgress, Ui, stage_progress
@@ -92,38 +92,15 @@ def test_sigterm_inside_the_block_is_a_keyboard_interrupt_and_exit_143():
 
 def _start(*args: str, cwd: Path) -> subprocess.Popen[str]:
     """The console script as a service runs it: stderr is a pipe, not a terminal."""
-    env = {k: v for k, v in os.environ.items() if k not in ("TTY_COMPATIBLE", "FORCE_COLOR")}
-    return subprocess.Popen([sys.executable, "-c", "from gcs_planner.console import run; run()",
-                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env, cwd=cwd)
+    return start_cli(*args, cwd=cwd, terminal=False)
 
 
 def _terminate_when(proc: subprocess.Popen[str], marker: str, *, after_s: float = 0.5,
                     timeout_s: float = 120.0) -> tuple[int, list[str]]:
-    """SIGTERM once a stderr line starts with ``marker``; the exit code and stderr lines."""
-    lines: list[str] = []
-    seen = threading.Event()
-
-    def read() -> None:
-        assert proc.stderr is not None
-        for line in proc.stderr:
-            lines.append(line.rstrip("\n"))
-            if line.startswith(marker):
-                seen.set()
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    try:
-        assert seen.wait(timeout_s), f"{marker!r} never appeared: {lines[-20:]}"
-        time.sleep(after_s)
-        proc.send_signal(signal.SIGTERM)
-        code = proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    reader.join(10)
-    return code, lines
+    """SIGTERM once ``marker`` appeared on stderr; the exit code and stderr lines."""
+    code, stderr = signal_when(proc, marker, signal.SIGTERM, after_s=after_s,
+                               timeout_s=timeout_s, exit_s=60)
+    return code, stderr.splitlines()
 
 
 def test_sigterm_while_planning_exits_143_with_ctrl_cs_line_and_writes_nothing(tmp_path):
