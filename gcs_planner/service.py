@@ -178,7 +178,6 @@ class PlannerService:
         vehicle that is armed or flying is refused (InputError, nothing sent) unless
         ``takeover_item`` names the item it flies; so is one of another airframe.
         """
-
         notes: list[str] = []
         with self._uploaded(result, _connection(connection, timeout_s, firmware),
                             Action.UPLOAD, notes=notes,
@@ -240,7 +239,7 @@ class PlannerService:
         through the one connection path (``vehicle_ops``); yields the link, the vehicle and
         the result with the upload, the backup and the vehicle's note. The pre-flight gate
         (``vehicle_ops.gated``, with ``extra`` checks) may refuse the vehicle before anything
-        is sent; its warnings are the result's.
+        is sent; its result, warnings included, goes to ``on_preflight``.
 
         The plan's DEM is served to the vehicle's terrain requests while the link is open
         (the terrain the mission was checked on is then the vehicle's); what could not be
@@ -282,7 +281,7 @@ def _warned(result: PlanResult, *warnings: str) -> PlanResult:
 
 
 def _transit(result: PlanResult, state: VehicleState, force: bool,
-             takeover_item: int | None) -> tuple[Check, ...]:
+             start_item: int | None) -> tuple[Check, ...]:
     """The transit check: the way from where the vehicle is to the first item it flies,
     judged exactly (``mission.transit``); with ``force`` an unsafe one is a warning."""
     from gcs_planner.mission.profiles import to_vehicle_items
@@ -299,9 +298,8 @@ def _transit(result: PlanResult, state: VehicleState, force: bool,
             else Home.from_deg(state.lat_deg, state.lon_deg, state.alt_amsl_m))
     transit = judge_transit(to_vehicle_items(result.mission),
                             (state.lat_deg, state.lon_deg, state.alt_amsl_m), home,
-                            result.terrain, in_air=bool(state.in_air) or state.armed,
-                            required_m=result.required_clearance_m,
-                            start_item=takeover_item)
+                            result.terrain, in_air=state.flying,
+                            required_m=result.required_clearance_m, start_item=start_item)
     if transit.safe:
         return (Check("transit", Verdict.OK, transit.text(), need),)
     if force:

@@ -22,6 +22,7 @@ from gcs_planner.fileio import require_folder
 from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.profiles import PROFILES, mission_warnings
+from gcs_planner.preflight import Action
 from gcs_planner.progress import ProgressFn
 
 if TYPE_CHECKING:
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
     from gcs_planner.link.operator import Switched
     from gcs_planner.link.sim import SimConfig
     from gcs_planner.link.terrain_server import TerrainServing, TerrainStats
-    from gcs_planner.preflight import Action, Preflight
+    from gcs_planner.preflight import Preflight
     from gcs_planner.terrain.dem import HeightSource
 
 __all__ = ["Connection", "Uploaded", "Downloaded", "open_vehicle", "gated", "upload",
@@ -192,8 +193,6 @@ def upload_file(path: Path, connection: Connection, *, verify: bool = True, retr
     terrain requests are served from it meanwhile (``open_vehicle``). Raises InputError
     (nothing was sent), TransferError or Interrupted (saying what the vehicle holds).
     """
-    from gcs_planner.preflight import Action
-
     mission = load_mission(path)
     if backup_path is not None:
         if backup_path.suffix.lower() not in BACKUP_SUFFIXES:
@@ -235,8 +234,6 @@ def clear(connection: Connection, *, on_vehicle: VehicleFn | None = None,
     """Delete the vehicle's mission (after ``gated``: never while it flies it); the firmware
     it was cleared on. TransferError (mission unchanged) on refusal."""
     from gcs_planner.link import clear_mission
-    from gcs_planner.preflight import Action
-
     with open_vehicle(connection, on_vehicle=on_vehicle) as link:
         gated(link, Action.CLEAR, gate, on_preflight=on_preflight)
         clear_mission(link, timeouts=connection.timeouts())
@@ -320,8 +317,6 @@ def vehicle_state(connection: Connection, *, on_vehicle: VehicleFn | None = None
     ``on_state`` until that returns True or Ctrl-C (the normal end of ``--watch``)."""
     from gcs_planner.link.gate import GateOptions, judge_state
     from gcs_planner.link.telemetry import read_state, watch_states
-    from gcs_planner.preflight import Action
-
     options = GateOptions(terrain=terrain)
     with open_vehicle(connection, on_vehicle=on_vehicle) as link:
         result = judge_state(read_state(link), Action.STATUS, options)
@@ -351,8 +346,6 @@ def command_vehicle(connection: Connection, action: Action, *, mode: str | None 
     ``force``: its motors stop and it falls.
     """
     from gcs_planner.link.operator import arm, disarm, set_mode
-    from gcs_planner.preflight import Action
-
     with open_vehicle(connection, on_vehicle=on_vehicle) as link:
         checked = gated(link, action, gate, progress=progress, on_preflight=on_preflight)
         state = checked.state

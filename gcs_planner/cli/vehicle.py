@@ -1,14 +1,14 @@
 """``status``, ``mode``, ``arm``, ``disarm``: see and take over a vehicle; the pre-flight table.
 
 Every command here and every command that acts on a vehicle shows the pre-flight checks it
-judged (``preflight_table``, stderr) and puts them in ``--json`` (``preflight_json``).
+judged (``preflight_table``, stderr) and puts them in ``--json`` (``Preflight.to_json``).
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,7 @@ from gcs_planner.cli.link import _connect_args, _connected, connection
 from gcs_planner.cli.ui import SECONDS, Ui, stage_progress
 from gcs_planner.preflight import Action, Preflight, PreflightLimits, VehicleState, Verdict
 
-__all__ = ["register", "preflight_table", "state_table", "preflight_shower", "preflight_json"]
+__all__ = ["register", "preflight_table", "state_table", "preflight_shower"]
 
 _STYLES = {Verdict.OK: "green", Verdict.WARN: "yellow", Verdict.FAIL: "bold red",
            Verdict.SKIP: "dim"}
@@ -105,10 +105,6 @@ def state_table(state: VehicleState) -> Table:
     return table
 
 
-def preflight_json(pre: Preflight | None) -> list[dict[str, str]] | None:
-    return None if pre is None else pre.to_json()
-
-
 def preflight_shower(ui: Ui, seen: list[Preflight] | None = None
                      ) -> Callable[[Preflight], None]:
     """An ``on_preflight``: print the table on stderr (not with --quiet; a refusal's table
@@ -134,21 +130,24 @@ def run_status(args: argparse.Namespace, ui: Ui) -> int:
         return 0
 
     def show(pre: Preflight) -> None:
-        if args.json:
-            ui.print_json({"command": "status", "time_utc": time.time(),
-                           "state": pre.state.to_json(), "preflight": pre.to_json()})
+        if args.json:  # per refresh the document status prints, and when it was read
+            ui.print_json({**_status_json(pre),
+                           "time_utc": datetime.now(UTC).isoformat(timespec="seconds")})
         else:
             ui.out.print(state_table(pre.state))
 
     vehicle_ops.vehicle_state(connection(args), on_vehicle=_connected(ui), terrain=terrain,
-                              watch_s=args.watch, on_state=lambda pre: show(pre))
+                              watch_s=args.watch, on_state=show)
     return 0
+
+
+def _status_json(pre: Preflight) -> dict[str, Any]:
+    return {"command": "status", **pre.state.to_json(), "preflight": pre.to_json()}
 
 
 def _print_status(ui: Ui, args: argparse.Namespace, pre: Preflight) -> None:
     if args.json:
-        ui.print_json({"command": "status", **pre.state.to_json(),
-                       "preflight": pre.to_json()})
+        ui.print_json(_status_json(pre))
         return
     ui.out.print(state_table(pre.state))
     ui.out.print(preflight_table(pre))
