@@ -282,10 +282,13 @@ def serve_terrain(connection: Connection, dem: Path | None = None, *,
 
 
 def sim_config(profile: str, *, home: tuple[float, float, float | None] | None = None,
-               dem: Path | None = None, capacity: int | None = None, speedup: float = 1.0
+               dem: Path | None = None, capacity: int | None = None, speedup: float = 1.0,
+               mav_type: int | None = None, gps_fix: str = "3d", battery_pct: float = 100.0
                ) -> SimConfig:
     """A simulated vehicle of ``profile`` booting at ``home`` (lat, lon degrees, AMSL metres
-    or None: the ground of ``dem`` there, else the default's), with ``dem`` as its ground.
+    or None: the ground of ``dem`` there, else the default's), with ``dem`` as its ground;
+    its faults: the airframe its HEARTBEAT reports (``mav_type``, None: a quadrotor), the
+    best GPS fix (``SimConfig.gps_fix``) and the charge at boot.
 
     InputError names ``dem`` (a file that cannot be read) or ``home`` (no ground there).
     """
@@ -297,12 +300,15 @@ def sim_config(profile: str, *, home: tuple[float, float, float | None] | None =
         terrain = load_terrain(dem)
     except InputError as err:  # names the file; say which option gave it
         raise InputError(err.message, path=err.path, line=err.line, field="dem") from None
-    default = SimConfig().home
-    lat, lon, alt = (default.lat_deg, default.lon_deg, None) if home is None else home
+    default = SimConfig()
+    lat, lon, alt = (default.home.lat_deg, default.home.lon_deg, None) if home is None else home
     try:
         return SimConfig(profile=vehicle_profile(profile), capacity=capacity, speedup=speedup,
-                         home=Home.from_deg(lat, lon, default.alt_amsl_m if alt is None else alt),
-                         terrain=terrain, home_on_terrain=alt is None and terrain is not None)
+                         home=Home.from_deg(lat, lon,
+                                            default.home.alt_amsl_m if alt is None else alt),
+                         terrain=terrain, home_on_terrain=alt is None and terrain is not None,
+                         mav_type=default.mav_type if mav_type is None else mav_type,
+                         gps_fix=gps_fix, battery_pct=battery_pct)
     except ValueError as err:  # no ground height there
         hint = "; give --home LAT,LON[,ALT]" if home is None else ""
         raise InputError(f"{err} in {dem}{hint}", field="home") from None

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -94,11 +93,11 @@ def parse_home(text: str) -> tuple[float, float, float | None]:
 
 def sim_config(args: argparse.Namespace) -> SimConfig:
     """The SimConfig of ``sim``'s options; InputError names --home or --dem when bad."""
-    config = vehicle_ops.sim_config(args.profile, home=None if args.home is None
-                                    else parse_home(args.home), dem=args.dem,
-                                    capacity=args.capacity, speedup=args.speedup)
-    return dataclasses.replace(config, mav_type=AIRFRAMES[args.airframe],
-                               gps_fix=args.gps_fix, battery_pct=args.battery)
+    return vehicle_ops.sim_config(args.profile, home=None if args.home is None
+                                  else parse_home(args.home), dem=args.dem,
+                                  capacity=args.capacity, speedup=args.speedup,
+                                  mav_type=AIRFRAMES[args.airframe], gps_fix=args.gps_fix,
+                                  battery_pct=args.battery)
 
 
 def run_sim(args: argparse.Namespace, ui: Ui) -> int:
