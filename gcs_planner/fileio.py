@@ -185,16 +185,13 @@ def _require_writable(path: Path, field: str, *, may_be_missing: bool = False) -
     """The folder exists and a file can be made in it: tried for real (root passes every
     permission test, but not a read-only mount or an immutable folder)."""
     folder = path.parent
-    if folder.exists() and not folder.is_dir():
-        raise InputError(f"folder {str(folder)!r} is not a folder", path=str(path), field=field)
-    if not folder.exists():
-        if not may_be_missing:
-            raise InputError(f"folder {str(folder)!r} does not exist", path=str(path),
-                             field=field)
+    if may_be_missing and not folder.exists():
         folder = folder.parent  # it will be made there
         if not folder.is_dir():
             raise InputError(f"folder {str(folder)!r} does not exist", path=str(path),
                              field=field)
+    else:
+        require_folder(path, field=field)
     try:
         fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=folder)
     except (OSError, ValueError) as err:
