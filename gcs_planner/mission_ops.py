@@ -9,7 +9,7 @@ exact clearance check (compiled) loads only when a DEM is given.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
@@ -29,6 +29,7 @@ from gcs_planner.mission.track import (
     terrain_frame_note,
     track_array,
 )
+from gcs_planner.mission_lint import jump_warnings
 from gcs_planner.terrain.dem import Terrain, datum_warning
 
 if TYPE_CHECKING:
@@ -83,6 +84,7 @@ class CheckResult:
     clearance_m: float
     vertical_error_m: float
     warnings: tuple[str, ...]
+    terrain: Terrain | None = field(default=None, repr=False, compare=False)  # the DEM read
 
     @property
     def required_m(self) -> float:
@@ -165,7 +167,8 @@ def _item_view(item: MissionItem, mission: Mission, terrain: Terrain | None,
 
 def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = None
          ) -> MissionView:
-    """The mission file's items with AMSL, and given ``dem`` AGL and leg clearance."""
+    """The mission file's items with AMSL, and given ``dem`` AGL and leg clearance; its
+    warnings include a DO_JUMP loop the vehicle never leaves."""
     mission = load_mission(path, firmware=firmware)
     terrain = load_terrain(dem)
     legs: dict[int, float] = {}
@@ -176,17 +179,19 @@ def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = Non
                     for i, leg in enumerate(track) if not leg.jump}
     offset = PROFILES[mission.firmware].seq_offset
     items = tuple(_item_view(item, mission, terrain, legs, offset) for item in mission.items)
-    return MissionView(path, mission, items, terrain, _warnings(mission, terrain))
+    return MissionView(path, mission, items, terrain,
+                       (*_warnings(mission, terrain), *jump_warnings(mission)))
 
 
 def check(path: Path, dem: Path, *, clearance_m: float, vertical_error_m: float = 0.0,
           firmware: Firmware | None = None) -> CheckResult:
-    """Every leg's exact clearance above the DEM; the verdict is on the result."""
+    """Every leg's exact clearance above the DEM; the verdict is on the result, and its
+    warnings include a DO_JUMP loop the vehicle never leaves."""
     mission = load_mission(path, firmware=firmware)
     terrain = load_terrain(dem)
     legs, clearance = mission_clearance(mission, terrain)  # type: ignore[arg-type]
     return CheckResult(path, mission, legs, clearance, clearance_m, vertical_error_m,
-                       _warnings(mission, terrain))
+                       (*_warnings(mission, terrain), *jump_warnings(mission)), terrain)
 
 
 def convert(source: Path, output: Path, *, firmware: Firmware | None = None,

@@ -40,7 +40,7 @@ COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, vehicle, sim, plo
 DESCRIPTION = ("Plan safe 3D UAV paths over terrain with the chaotic gravitational search "
                "algorithm, and turn them into MAVLink missions.")
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2  # interrupted: console.interrupt_code()
 
 
 class _Parser(argparse.ArgumentParser):

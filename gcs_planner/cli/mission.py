@@ -15,7 +15,7 @@ from gcs_planner.cli.ui import METRES, Ui
 from gcs_planner.mission.commands import command_name, frame_name
 from gcs_planner.mission.model import Firmware
 from gcs_planner.mission.profiles import mission_warnings
-from gcs_planner.mission_lint import coverage_error, jump_warnings
+from gcs_planner.mission_lint import coverage_error
 from gcs_planner.mission_ops import CheckResult, ItemView, MissionView, required_text
 from gcs_planner.request import DEFAULT_CLEARANCE_M
 
@@ -213,7 +213,7 @@ def run_show(args: argparse.Namespace, ui: Ui) -> int:
     else:
         title = f"{args.file.name}: {len(view.items)} items, {view.mission.firmware.name}"
         ui.out.print(mission_table(view, title=title))
-    _warn_all(ui, (*view.warnings, *jump_warnings(view.mission)))
+    _warn_all(ui, view.warnings)
     return 0
 
 
@@ -222,13 +222,11 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
 
     result = mission_ops.check(args.file, args.dem, clearance_m=args.clearance,
                                vertical_error_m=args.vertical_error, firmware=args.firmware)
-    if result.clearance is not None and result.clearance.unknown.any():  # read it once more
-        uncovered = coverage_error(result.legs, result.clearance, args.dem,
-                                   mission_ops.load_terrain(args.dem))  # type: ignore[arg-type]
-        if uncovered is not None:
-            raise uncovered
-    _warn_all(ui, (*result.warnings, *jump_warnings(result.mission),
-                   *zero_clearance_warning(args.clearance, "--clearance")))
+    uncovered = coverage_error(result.legs, result.clearance, args.dem,
+                               result.terrain)  # type: ignore[arg-type]
+    if uncovered is not None:
+        raise uncovered
+    _warn_all(ui, (*result.warnings, *zero_clearance_warning(args.clearance, "--clearance")))
     if args.json:
         ui.print_json({"file": str(args.file), **check_json(result)})
     if result.clearance is None:
