@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,7 +55,7 @@ if TYPE_CHECKING:  # the link (pymavlink) is imported only when a vehicle is inv
     from gcs_planner.preflight import Check, Preflight, VehicleState
 
 __all__ = ["PlanResult", "PlannerService", "simulated_vehicle", "estimate", "route_request",
-           "load_terrain"]
+           "load_terrain", "output_files", "chosen_outputs", "default_out_folder"]
 
 FloatArray = NDArray[np.float64]
 
@@ -325,14 +325,24 @@ def load_terrain(request: MissionRequest) -> tuple[Terrain, str]:
 def output_files(request: MissionRequest, overrides: Mapping[str, Path | None] | None = None
                  ) -> list[Path]:
     """Files to write: the CLI's, else the request's ``[output]``, else all three in out/."""
-    chosen = {k: v for k, v in (overrides or {}).items() if v is not None}
-    if not chosen:
-        chosen = {k: v for k, v in dataclasses.asdict(request.outputs).items() if v is not None}
-    if not chosen:
-        base = default_out_folder(request)
-        chosen = {kind: base / f"{request.name}.{kind}" for kind in ("waypoints", "plan",
-                                                                     "geojson")}
-    return [Path(p) for p in chosen.values()]
+    return list(chosen_outputs(request, overrides)[1].values())
+
+
+def chosen_outputs(request: MissionRequest, overrides: Mapping[str, Path | None] | None = None
+                   ) -> tuple[Literal["given", "request", "default"], dict[str, Path]]:
+    """Where the outputs come from and each kind's file (``waypoints``, ``plan``,
+    ``geojson``): ``overrides`` (the CLI's), else the request's ``[output]``, else all three
+    in ``out/`` beside the request."""
+    chosen = {k: Path(v) for k, v in (overrides or {}).items() if v is not None}
+    if chosen:
+        return "given", chosen
+    chosen = {k: Path(v) for k, v in dataclasses.asdict(request.outputs).items()
+              if v is not None}
+    if chosen:
+        return "request", chosen
+    base = default_out_folder(request)
+    return "default", {kind: base / f"{request.name}.{kind}"
+                       for kind in ("waypoints", "plan", "geojson")}
 
 
 def default_out_folder(request: MissionRequest) -> Path:

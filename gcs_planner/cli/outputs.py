@@ -35,20 +35,14 @@ def check_plan_outputs(request: MissionRequest, outputs: Mapping[str, Path | Non
     """Refuse (InputError naming the option) the files ``PlannerService.export`` would write
     for ``request``: the CLI's ``outputs`` (by kind; ``options`` names their flags), else the
     request's ``[output]``, else the defaults in ``out/`` beside the request."""
-    names = CLI_OPTIONS if options is None else options
-    from gcs_planner.service import default_out_folder
+    from gcs_planner.service import chosen_outputs, default_out_folder
 
-    chosen = {kind: path for kind, path in (outputs or {}).items() if path is not None}
-    if chosen:
-        named = {names.get(kind, kind): (kind, path) for kind, path in chosen.items()}
-    else:
-        given = {kind: getattr(request.outputs, kind) for kind in FORMAT_SUFFIXES}
-        named = {f"output.{kind}": (kind, path) for kind, path in given.items()
-                 if path is not None}
-        if not named:
-            base = default_out_folder(request)
-            named = {f"default {kind} output": (kind, base / f"{request.name}.{kind}")
-                     for kind in FORMAT_SUFFIXES}
+    names = CLI_OPTIONS if options is None else options
+    source, chosen = chosen_outputs(request, outputs)
+    option = {"given": lambda kind: names.get(kind, kind),
+              "request": lambda kind: f"output.{kind}",
+              "default": lambda kind: f"default {kind} output"}[source]
+    named = {option(kind): (kind, path) for kind, path in chosen.items()}
     check_outputs({option: path for option, (_, path) in named.items()},
                   suffixes={option: FORMAT_SUFFIXES[kind] for option, (kind, _) in named.items()
                             if kind in FORMAT_SUFFIXES},
