@@ -127,13 +127,15 @@ class PlannerService:
     """The whole pipeline; ``progress`` receives every long step's events."""
 
     def __init__(self, *, progress: ProgressFn | None = None,
-                 backup_path: Path | None = None,
+                 backup_path: Path | None = None, backup_vehicle: str | None = None,
                  on_preflight: Callable[[Preflight], None] | None = None) -> None:
         """``backup_path``: where a vehicle's mission is saved before ours replaces it
-        (default a new file in the user's state folder); ``on_preflight`` sees every
-        pre-flight check's result before anything is sent (and before a refusal)."""
+        (default a new file in the user's state folder, named by ``backup_vehicle`` too: a
+        fleet's vehicles may share a system id); ``on_preflight`` sees every pre-flight
+        check's result before anything is sent (and before a refusal)."""
         self.progress = progress
         self.backup_path = backup_path
+        self.backup_vehicle = backup_vehicle
         self.on_preflight = on_preflight
 
     def plan(self, request: MissionRequest) -> PlanResult:
@@ -261,7 +263,8 @@ class PlannerService:
             gated(link, action, gate, extra=extra, progress=self.progress,
                   on_preflight=self.on_preflight)
             done = upload(link, result.mission, connection.timeouts(), verify=True,
-                          backup_path=self.backup_path, progress=self.progress)
+                          backup_path=self.backup_path, progress=self.progress,
+                          backup_vehicle=self.backup_vehicle)
             yield link, vehicle, dataclasses.replace(result, upload=done.report,
                                                      backup=done.backup)
 

@@ -158,9 +158,11 @@ def gated(link: VehicleLink, action: Action, gate: GateOptions | None = None, *,
 def upload(link: VehicleLink, mission: Mission, timeouts: Timeouts, *, verify: bool = True,
            retries: int = 3, restore: Restore = "backup", backup_path: Path | None = None,
            progress: ProgressFn | None = None,
-           on_backup: Callable[[Path, Mission], None] | None = None) -> Uploaded:
+           on_backup: Callable[[Path, Mission], None] | None = None,
+           backup_vehicle: str | None = None) -> Uploaded:
     """``upload_mission`` with the vehicle's mission saved first to ``backup_path`` (default
-    a new ``out/backup-SYSID-UTCTIME.waypoints``); ``on_backup`` hears where, and what."""
+    a new file in the state folder, ``link.backup``, named by its system id and a fleet's
+    ``backup_vehicle``); ``on_backup`` hears where, and what."""
     from gcs_planner.link import upload_mission
     from gcs_planner.link.backup import backup_saver
 
@@ -174,7 +176,7 @@ def upload(link: VehicleLink, mission: Mission, timeouts: Timeouts, *, verify: b
     report = upload_mission(
         link, mission, verify=verify, timeouts=timeouts, progress=progress, retries=retries,
         restore=restore, on_backup=backup_saver(backup_path, link.require_vehicle().peer.system,
-                                                note))
+                                                note, vehicle=backup_vehicle))
     return Uploaded(report, saved[0] if saved else None)
 
 

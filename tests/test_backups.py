@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-import threading
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -16,7 +15,6 @@ from gcs_planner.link.backup import (
     backup_folder,
     default_backup_path,
     list_backups,
-    vehicle_named,
 )
 from gcs_planner.mission import Firmware, save_mission
 
@@ -42,28 +40,9 @@ def test_names_carry_the_system_id_the_fleet_vehicle_and_the_utc_time(tmp_path):
     first.write_text("taken")
     assert default_backup_path(7, folder=tmp_path, now=NOON).name == \
         "backup-sys7-20310504T120007Z-2.waypoints"  # same second: a new name, never over
-    with vehicle_named("north-1"):
-        assert default_backup_path(7, folder=tmp_path, now=NOON).name == \
-            "backup-sys7-north-1-20310504T120007Z.waypoints"
+    assert default_backup_path(7, vehicle="north-1", folder=tmp_path, now=NOON).name == \
+        "backup-sys7-north-1-20310504T120007Z.waypoints"
     assert default_backup_path(7, folder=tmp_path, now=NOON).name.startswith("backup-sys7-2")
-
-
-def test_a_fleet_vehicles_name_holds_only_in_its_own_thread(tmp_path):
-    names: dict[str, str] = {}
-
-    def upload_as(name: str) -> None:
-        with vehicle_named(name):
-            names[name] = default_backup_path(1, folder=tmp_path, now=NOON).name
-
-    threads = [threading.Thread(target=upload_as, args=(n,)) for n in ("a", "b")]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join(10)
-    assert names == {"a": "backup-sys1-a-20310504T120007Z.waypoints",
-                     "b": "backup-sys1-b-20310504T120007Z.waypoints"}
-    assert default_backup_path(1, folder=tmp_path, now=NOON).name == \
-        "backup-sys1-20310504T120007Z.waypoints"
 
 
 def test_an_upload_backs_up_into_the_state_folder_not_the_working_directory(

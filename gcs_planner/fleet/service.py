@@ -188,7 +188,7 @@ class FleetService:
         if missing:
             raise InputError(f"no connection for {', '.join(missing)} (give the vehicle's "
                              "'connection' or --connect NAME=CONN)", field="connection")
-        from gcs_planner.link.backup import backup_folder, vehicle_named
+        from gcs_planner.link.backup import backup_folder
 
         backup_folder(create=True)  # once, before any vehicle is touched
         gate = _Gate(plan.names, self.vehicle_progress)
@@ -197,10 +197,10 @@ class FleetService:
         bugs: list[BaseException] = []
 
         def run(name: str) -> None:
-            service = PlannerService(progress=self.vehicle_progress(name))
+            # its backup: backup-sysSYSID-NAME-UTCTIME
+            service = PlannerService(progress=self.vehicle_progress(name), backup_vehicle=name)
             try:
-                with vehicle_named(name):  # its backup: backup-sysSYSID-NAME-UTCTIME
-                    done[name] = work(service, name, connections[name], gate)
+                done[name] = work(service, name, connections[name], gate)
             except GcsPlannerError as err:
                 errors[name] = str(err)
                 if not isinstance(err, _NotStarted):  # kept on the ground: not a failure

@@ -5,11 +5,9 @@ named by the vehicle and the UTC time; and the list of them (``gcs-planner backu
 
 from __future__ import annotations
 
-import contextvars
 import os
 import re
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -19,16 +17,12 @@ from gcs_planner.fileio import require_folder
 from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.model import Mission
 
-__all__ = ["backup_folder", "default_backup_path", "backup_saver", "vehicle_named",
+__all__ = ["backup_folder", "default_backup_path", "backup_saver",
            "BackupFile", "list_backups"]
 
 _STAMP = "%Y%m%dT%H%M%SZ"
 _NAME = re.compile(r"backup-sys(?P<system>\d+)(?:-(?P<vehicle>[A-Za-z0-9_-]+?))?"
                    r"-(?P<stamp>\d{8}T\d{6}Z)(?:-(?P<n>\d+))?\.waypoints")
-# The fleet vehicle whose upload runs in this thread (``vehicle_named``): its backups carry
-# the name, as a fleet's vehicles may share a system id.
-_VEHICLE: contextvars.ContextVar[str | None] = contextvars.ContextVar("backup_vehicle",
-                                                                      default=None)
 
 
 def backup_folder(*, create: bool = False) -> Path:
@@ -51,23 +45,12 @@ def backup_folder(*, create: bool = False) -> Path:
     return folder
 
 
-@contextmanager
-def vehicle_named(name: str) -> Iterator[None]:
-    """Backups taken in this block (this thread) carry the fleet vehicle's ``name``."""
-    token = _VEHICLE.set(name)
-    try:
-        yield
-    finally:
-        _VEHICLE.reset(token)
-
-
 def default_backup_path(system: int, *, vehicle: str | None = None,
                         folder: Path | None = None, now: datetime | None = None) -> Path:
     """``backup-sysSYSID[-VEHICLE]-UTCTIME.waypoints`` in ``folder`` (default
-    ``backup_folder()``), a new name each time (never overwritten); ``vehicle`` defaults to
-    the fleet vehicle of ``vehicle_named``."""
+    ``backup_folder()``), a new name each time (never overwritten); ``vehicle`` is a fleet
+    vehicle's name, as a fleet's vehicles may share a system id."""
     folder = backup_folder() if folder is None else folder
-    vehicle = _VEHICLE.get() if vehicle is None else vehicle
     stamp = (now or datetime.now(UTC)).strftime(_STAMP)
     head = f"backup-sys{system}" + (f"-{vehicle}" if vehicle else "")
     path = folder / f"{head}-{stamp}.waypoints"
@@ -79,17 +62,17 @@ def default_backup_path(system: int, *, vehicle: str | None = None,
 
 
 def backup_saver(chosen: Path | None, system: int,
-                 on_saved: Callable[[Path, Mission], None] | None = None
-                 ) -> Callable[[Mission], None]:
+                 on_saved: Callable[[Path, Mission], None] | None = None, *,
+                 vehicle: str | None = None) -> Callable[[Mission], None]:
     """An ``on_backup`` for ``upload_mission``: write the backup to ``chosen`` (default a new
-    file in ``backup_folder()``, created if missing) before anything is sent; then
-    ``on_saved``. A backup that cannot be written stops the upload (InputError: nothing
-    was sent)."""
+    file in ``backup_folder()``, created if missing, named by ``system`` and the fleet
+    ``vehicle``) before anything is sent; then ``on_saved``. A backup that cannot be
+    written stops the upload (InputError: nothing was sent)."""
 
     def save(backup: Mission) -> None:
         if chosen is None:
             backup_folder(create=True)
-        path = chosen if chosen is not None else default_backup_path(system)
+        path = chosen if chosen is not None else default_backup_path(system, vehicle=vehicle)
         require_folder(path, field="backup")
         try:
             save_mission(backup, path)
