@@ -44,7 +44,8 @@ except ImportError:  # pragma: no cover - not POSIX: no lock files, the port che
 from gcs_planner.link.mav import mavlink, mavutil
 
 __all__ = ["SITL_DIR", "SITL_BINARY", "SITL_DEFAULTS", "DEFAULT_HOME", "Sitl", "arducopter",
-           "sitl", "Recorder", "recording", "TRACKING_TOLERANCE_M"]
+           "sitl", "Recorder", "recording", "TRACKING_TOLERANCE_M", "Flight", "wait_reached",
+           "gcs_cli"]
 
 SITL_DIR = SHARED / "sitl"
 SITL_BINARY = SITL_DIR / "arducopter"
@@ -99,6 +100,11 @@ class Sitl:
     def monitor(self) -> str:
         """SERIAL1, a second MAVLink port for a monitor beside the link under test."""
         return f"tcp:127.0.0.1:{self.port + 2}"
+
+    @property
+    def third_port(self) -> str:
+        """SERIAL2, a third MAVLink port: another ground station beside link and monitor."""
+        return f"tcp:127.0.0.1:{self.port + 3}"
 
     def log_tail(self, lines: int = 30) -> str:
         """The last ``lines`` lines of the binary's stdout and stderr."""
@@ -318,3 +324,41 @@ def recording(connection: str, kind: type[Recorder] = Recorder) -> Iterator[Reco
     finally:
         recorder.stop.set()
         recorder.join(5.0)
+
+
+class Flight(threading.Thread):
+    """``PlannerService.fly(result, connection)`` in the background: ``flown`` its result, or
+    ``error`` what it raised, for the test thread to judge."""
+
+    def __init__(self, service, result, connection: str) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(daemon=True)
+        self.service, self.result, self.connection = service, result, connection
+        self.flown = self.error = None
+
+    def run(self) -> None:
+        try:
+            self.flown = self.service.fly(self.result, self.connection, timeout_s=15.0)
+        except Exception as err:  # noqa: BLE001 - handed to the test thread
+            self.error = err  # type: ignore[assignment]
+
+
+def wait_reached(recorder: Recorder, flight: Flight, seq: int, timeout_s: float = 120.0) -> None:
+    """Until the independent ``recorder`` has heard item ``seq`` (or later) reached."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and flight.is_alive():
+        if any(kind == "reached" and value >= seq for kind, value in recorder.events):  # type: ignore[operator]
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"item {seq} not reached: {flight.error}")
+
+
+def gcs_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``gcs-planner ARGS`` as a second ground station: its own process, state folder in
+    ``cwd``."""
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "gcs_planner", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120,
+                          env={"XDG_STATE_HOME": str(cwd / "state"), "PATH": "/usr/bin:/bin",
+                               "HOME": str(cwd)})
+

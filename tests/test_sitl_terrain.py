@@ -9,6 +9,7 @@ which ends 780 m below its start, stalls mid-route. Served, SITL lands at the go
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import pytest
 
 from gcs_planner.geo import ceil_cm
 from gcs_planner.link.fly import require_vehicle_terrain
+from gcs_planner.mission import save_mission
 from gcs_planner.mission.commands import FRAME_TERRAIN, NAV_WAYPOINT
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.request import load_request
@@ -49,7 +51,7 @@ def test_served_default_tile_leaves_nothing_pending(sitl):
 
 
 def test_fly_demo_lands_at_the_goal_above_the_clearance(sitl_demo):
-    result, flown, track = sitl_demo
+    result, flown, track, _ = sitl_demo
     flight = flown.flight
     assert flown.upload.verified
     assert flight.landed
@@ -71,16 +73,50 @@ def test_fly_demo_lands_at_the_goal_above_the_clearance(sitl_demo):
     assert agl.min() >= clearance - TRACKING_TOLERANCE_M, agl.min()
 
 
-@pytest.fixture
-def sitl_demo():
-    from sitl import arducopter, recording
+@pytest.fixture(scope="module")
+def sitl_demo(tmp_path_factory):
+    """The demo flown by ``PlannerService.fly`` on SERIAL0, recorded on SERIAL1; while it
+    flies, another ground station on SERIAL2 tries ``fly`` (our GCS id, then another),
+    ``upload`` and ``clear``, and reads ``status --json``: what each returned."""
+    from sitl import Flight, arducopter, gcs_cli, recording, wait_reached
 
     service = PlannerService()
     result = service.plan(load_request(DEMO))
     assert result.feasible, result.reason
     home = result.mission.home
+    tmp = tmp_path_factory.mktemp("second-gcs")
+    request = tmp / "demo.toml"
+    request.write_text(DEMO.read_text())
+    mission = tmp / "demo.waypoints"
+    save_mission(result.mission, mission)
     with arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0)) as s, \
             recording(s.monitor) as recorder:
-        flown = service.fly(result, s.connection, timeout_s=15.0)
+        flight = Flight(service, result, s.connection)
+        flight.start()
+        wait_reached(recorder, flight, 3)
+        other = ["--connect", s.third_port, "-q"]
+        tries = {"fly, our id": gcs_cli("fly", str(request), *other, cwd=tmp)}
+        for name, args in (("fly", ("fly", str(request))), ("upload", ("upload", str(mission))),
+                           ("clear", ("clear",)), ("status", ("status", "--json"))):
+            tries[name] = gcs_cli(*args, *other, "--gcs-sysid", "254", cwd=tmp)
+        flight.join(600)
+    assert flight.error is None, flight.error
     waypoints = [i.seq + 1 for i in result.mission.items if i.command == NAV_WAYPOINT]
-    yield result, flown, recorder.between(waypoints[0], waypoints[-1])
+    yield result, flight.flown, recorder.between(waypoints[0], waypoints[-1]), tries
+
+
+def test_a_second_ground_station_is_refused_while_the_demo_flies(sitl_demo):
+    *_, tries = sitl_demo
+    same_id = tries.pop("fly, our id")
+    line = same_id.stderr.strip().splitlines()[-1]
+    assert same_id.returncode == 2 and "'gcs id'" in line and "system id 255" in line, line
+    status = tries.pop("status")
+    state = json.loads(status.stdout)
+    assert status.returncode == 0 and state["armed"] is True and state["mode"] == "AUTO"
+    assert state["lat_deg"] is not None and state["alt_amsl_m"] > 0
+    assert state["battery_pct"] is not None and 255 in state["other_gcs"]
+    for name, done in tries.items():
+        last = done.stderr.strip().splitlines()[-1]
+        assert done.returncode == 2, (name, done.stderr)
+        assert "'armed'" in last and "ARMED in AUTO" in last and "nothing was sent" in last, \
+            (name, last)

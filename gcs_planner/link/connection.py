@@ -26,11 +26,12 @@ logger = logging.getLogger(__name__)
 NOT_VEHICLES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
                            mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB})
 T = TypeVar("T", bound=Transfer)
-# For its first PROBE_S everything we send comes from another component of our system: a
-# router (ArduPilot's MAVLink routing) forwards no message to the link where it has seen the
-# same system and component, so a second ground station with our ids would stay unheard; a
-# probe component keeps it audible while the pre-flight check listens (``read_state``, which
-# ends no earlier), and no transfer starts before.
+# Until its first transfer (at least PROBE_S after opening) everything we send comes from
+# another component of our system: ArduPilot's MAVLink routing forwards no HEARTBEAT to a
+# link where it has seen the same system and component, and never forgets a route, so a
+# second ground station with our ids would stay unheard there; a probe component keeps it
+# audible while the pre-flight check listens (``read_state``, which ends no earlier), and a
+# command the check refuses has sent nothing as us.
 PROBE_S = 2.2
 PROBE_COMPONENT = mavlink.MAV_COMP_ID_USER1
 
@@ -81,10 +82,12 @@ class VehicleLink:
 
     def __init__(self, conn: Any, *, me: Peer = GCS, heartbeat_s: float = 1.0,
                  clock: Callable[[], float] = time.monotonic, probe_s: float = 0.0) -> None:
-        """``probe_s``: for this long after opening, send as ``PROBE_COMPONENT`` and start no
-        transfer, so a ground station already using our ids is heard (``PROBE_S``)."""
+        """``probe_s``: until a transfer starts, and at least this long after opening, send
+        as ``PROBE_COMPONENT``, so a ground station already using our ids is heard; the first
+        transfer waits for it to pass (``PROBE_S``)."""
         self.conn, self.me, self.clock = conn, me, clock
         self.probe_s = probe_s
+        self._probing = probe_s > 0
         self.heartbeat_s = heartbeat_s
         self.opened_at = clock()
         self.vehicle: Vehicle | None = None
@@ -139,7 +142,7 @@ class VehicleLink:
                 mav.srcComponent = own
 
     def send(self, msg: Message) -> None:
-        if self.clock() - self.opened_at < self.probe_s:
+        if self._probing:
             self._send_as(msg, PROBE_COMPONENT)
             return
         with self._send_lock:
@@ -252,7 +255,8 @@ class VehicleLink:
     def run(self, transfer: T, *, wait_s: float) -> T:
         """Run ``transfer`` to its end (at most ``wait_s`` plus a second) and return it."""
         while (wait := self.opened_at + self.probe_s - self.clock()) > 0:
-            self._stop.wait(wait)  # answers to a transfer would go to the probe component
+            self._stop.wait(wait)  # the listening ``read_state`` relies on is not over
+        self._probing = False  # answers to a transfer come to us, not to the probe
         with self._lock:
             if self._transfer is not None:
                 raise RuntimeError("one transfer at a time per vehicle")
