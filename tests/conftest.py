@@ -29,9 +29,11 @@ settings.load_profile("no-database")
 
 @pytest.fixture(scope="session", autouse=True)
 def _caches_in_tmp(tmp_path_factory):
-    """matplotlib's font cache (``~/.config/matplotlib`` otherwise), once per session."""
+    """matplotlib's font cache (``~/.config/matplotlib`` otherwise), once per session; and a
+    state folder for what runs before any test's own (a module-scoped fixture's flight)."""
     mp = pytest.MonkeyPatch()
     mp.setenv("MPLCONFIGDIR", str(tmp_path_factory.mktemp("matplotlib")))
+    mp.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("session-state")))
     yield
     mp.undo()
 
