@@ -17,7 +17,7 @@ from gcs_planner.fleet.service import FleetPlan, FleetService
 from gcs_planner.link import free_udp_port
 from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
 
-FLEET = Path(__file__).resolve().parents[1] / "missions" / "fleet.toml"
+FLEET = Path(__file__).resolve().parents[2] / "missions" / "fleet.toml"
 SPEEDUP = 100.0
 QUICK = {"planner.agents": 16, "planner.iterations": 60}
 

@@ -10,7 +10,7 @@ import pytest
 
 from gcs_planner.cli import main
 
-MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 DEMO_ROUTE = """
 [route]
 start = { lat = 46.06, lon = -29.94, alt_m = 40 }
@@ -272,7 +272,7 @@ def test_plan_and_check_number_the_legs_alike(tmp_path, capsys):
     assert main(["--quiet", "plan", str(request(tmp_path)), "--out", str(out), "--json"]) == 0
     planned = [(leg["leg"], leg["from_seq"], leg["to_seq"])
                for leg in json.loads(capsys.readouterr().out)["legs"]]
-    dem = Path(__file__).resolve().parents[1] / "terrain" / "default_N46W030.tif"
+    dem = Path(__file__).resolve().parents[2] / "terrain" / "default_N46W030.tif"
     assert main(["check", str(out), "--dem", str(dem), "--json"]) == 0
     checked = [(leg["leg"], leg["from_seq"], leg["to_seq"])
                for leg in json.loads(capsys.readouterr().out)["legs"]]

@@ -12,7 +12,7 @@ from gcs_planner.request import load_request, parse_request
 from gcs_planner.service import PlannerService, output_files, simulated_vehicle
 from gcs_planner.terrain.default_tile import default_dem
 
-MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 QUICK = {"planner.iterations": 120}
 
 

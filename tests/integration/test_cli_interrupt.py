@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from processes import signal_when, start_cli
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "missions" / "demo.toml"
 
 

@@ -87,7 +87,7 @@ def test_a_request_starting_with_a_utf8_bom_is_accepted(tmp_path, capsys):
 def test_a_fleet_request_starting_with_a_utf8_bom_is_accepted(tmp_path):
     from gcs_planner.fleet.request import FleetRequest, load_any
 
-    fleet = Path(__file__).resolve().parents[1] / "missions" / "fleet.toml"
+    fleet = Path(__file__).resolve().parents[2] / "missions" / "fleet.toml"
     path = tmp_path / "fleet.toml"
     path.write_bytes(b"\xef\xbb\xbf" + fleet.read_bytes())
     loaded, plain = load_any(path), load_any(fleet)

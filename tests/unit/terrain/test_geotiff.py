@@ -145,7 +145,7 @@ def test_not_a_tiff_and_multiband_are_refused(tmp_path):
         read_geotiff(path)
 
 
-DEFAULT_TILE = Path(__file__).resolve().parents[1] / "terrain" / "default_N46W030.tif"
+DEFAULT_TILE = Path(__file__).resolve().parents[3] / "terrain" / "default_N46W030.tif"
 
 
 @pytest.mark.parametrize("size", [5000, 20000, 300000])

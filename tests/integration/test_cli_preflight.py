@@ -16,7 +16,7 @@ from gcs_planner.terrain.default_tile import default_dem
 
 pytest_plugins = ("link_fixtures",)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 START = (46.06, -29.94)  # missions/demo.toml's start; the default tile's ground is 1417 m
 
 

@@ -30,7 +30,7 @@ from gcs_planner.vehicle_ops import Connection, open_vehicle
 pytest_plugins = ("sitl",)
 pytestmark = pytest.mark.sitl
 
-DEMO = Path(__file__).resolve().parents[1] / "missions" / "demo.toml"
+DEMO = Path(__file__).resolve().parents[2] / "missions" / "demo.toml"
 
 
 def test_served_default_tile_leaves_nothing_pending(sitl):

@@ -11,7 +11,7 @@ from gcs_planner.fleet.request import FleetRequest, load_any, load_fleet, parse_
 from gcs_planner.mission import Firmware
 from gcs_planner.request import MissionRequest
 
-FLEET = Path(__file__).resolve().parents[1] / "missions" / "fleet.toml"
+FLEET = Path(__file__).resolve().parents[3] / "missions" / "fleet.toml"
 
 
 def _fleet(**extra) -> dict:

@@ -22,7 +22,7 @@ from gcs_planner.mission.profiles import CopterMode
 from gcs_planner.terrain.default_tile import default_dem
 
 DEM = default_dem()
-DEM_PATH = Path(__file__).resolve().parents[1] / "terrain" / "default_N46W030.tif"
+DEM_PATH = Path(__file__).resolve().parents[2] / "terrain" / "default_N46W030.tif"
 HOME = Home.from_deg(46.06, -29.94, DEM.height_at(46.06, -29.94))
 
 

@@ -18,7 +18,7 @@ from gcs_planner.service import load_terrain
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH
 from gcs_planner.terrain.npz import write_npz
 
-MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+MISSIONS = Path(__file__).resolve().parents[3] / "missions"
 FLEETS = (MISSIONS / "fleet.toml",)
 REQUESTS = sorted(p for p in MISSIONS.glob("*.toml") if p not in FLEETS)
 VARIANTS = [(path.name, ()) for path in REQUESTS] + [

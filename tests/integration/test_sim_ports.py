@@ -18,7 +18,7 @@ from gcs_planner.link.mav import Peer, mavlink, mavutil
 from gcs_planner.link.sim import SimServer, SimVehicle
 from gcs_planner.link.sim.routing import Router
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ME = Peer(1, 1)
 
 

@@ -22,7 +22,7 @@ from gcs_planner.progress import ProgressEvent
 from gcs_planner.request import load_request
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "missions" / "demo.toml"
 
 

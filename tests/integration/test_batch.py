@@ -17,7 +17,7 @@ from gcs_planner.progress import ProgressEvent
 from gcs_planner.request import load_request
 from gcs_planner.service import PlannerService, PlanResult
 
-DEMO = Path(__file__).resolve().parents[1] / "missions" / "demo.toml"
+DEMO = Path(__file__).resolve().parents[2] / "missions" / "demo.toml"
 SMALL = {"planner.agents": 10, "planner.iterations": 30}
 # at this size the terrain seeding finds the same path whatever the seed: uniform it is not
 UNIFORM = {**SMALL, "planner.seeding": "uniform"}

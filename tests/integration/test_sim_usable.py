@@ -18,7 +18,7 @@ from gcs_planner.mission.items import MissionItem
 from gcs_planner.request import load_request
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH, default_dem
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "missions" / "demo.toml"
 CMD_REQUEST_MESSAGE, CMD_SET_MODE, CMD_ARM = 512, 176, 400
 GUIDED = 4

@@ -28,7 +28,7 @@ from gcs_planner.link.sim import ARDUPILOT
 from gcs_planner.mission import Firmware, save_mission
 from gcs_planner.mission.items import MissionItem
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 DELAY = FaultConfig(delay_s=0.002)  # each way: a 300-item transfer takes a second or two
 
 
