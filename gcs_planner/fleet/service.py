@@ -221,7 +221,7 @@ class FleetService:
                 while thread.is_alive():
                     thread.join(0.2)
         except KeyboardInterrupt:
-            gate.fail("interrupted")
+            gate.stop()
             raise Interrupted(_interrupted_note(plan, gate, done, errors)) from None
         if bugs:
             raise bugs[0]
@@ -243,6 +243,7 @@ class _Gate:
         self.departed: set[str] = set()
         self.verified: dict[str, PlanResult] = {}  # the result of each verified upload
         self.opened_at: float | None = None
+        self.stopped = False  # the operator's Ctrl-C: no vehicle departs any more
         self.progress = progress
         self._changed = threading.Condition()
 
@@ -251,32 +252,49 @@ class _Gate:
         fleet will not fly."""
         with self._changed:
             self.waiting.discard(name)
-            if not self.waiting and self.opened_at is None and not self.failed:
+            if not self.waiting and self.opened_at is None and not self._halted():
                 self.opened_at = time.monotonic()
             self._changed.notify_all()
-            while self.opened_at is None and not self.failed:
+            while self.opened_at is None and not self._halted():
                 report(self.progress(name), ProgressEvent("gate", 0, 1, info="verified; "
                                                           "waiting for the others"))
                 self._changed.wait(0.5)
-            if self.failed:
-                raise _NotStarted(f"not started: {', '.join(self.failed)} failed, so no "
-                                  "vehicle departs; its verified mission stays uploaded",
-                                  stage="fleet")
-            assert self.opened_at is not None  # the loop above ended on it or a failure
+            self._raise_if_halted()
+            assert self.opened_at is not None  # the loop above ended on it or a halt
             leave = self.opened_at + hold_s
-            while (left := leave - time.monotonic()) > 0 and not self.failed:
+            while (left := leave - time.monotonic()) > 0 and not self._halted():
                 report(self.progress(name), ProgressEvent("hold", 0, 1,
                                                           info=f"departs in {left:.0f} s"))
                 self._changed.wait(min(left, 1.0))
-            if self.failed:
+            if self._halted():
                 raise _NotStarted("not started: the fleet was stopped during its hold",
                                   stage="fleet")
             self.departed.add(name)
 
+    def _halted(self) -> bool:
+        return self.stopped or bool(self.failed)
+
+    def _raise_if_halted(self) -> None:
+        if self.failed:
+            raise _NotStarted(f"not started: {', '.join(self.failed)} failed, so no "
+                              "vehicle departs; its verified mission stays uploaded",
+                              stage="fleet")
+        if self.stopped:
+            raise _NotStarted("not started: the fleet was stopped; its verified mission "
+                              "stays uploaded", stage="fleet")
+
     def fail(self, name: str) -> None:
+        """A vehicle failed: before the gate opened it keeps every vehicle on the ground;
+        after, the others fly on (each vehicle is on its own from then)."""
         with self._changed:
-            if self.opened_at is None or name == "interrupted":
+            if self.opened_at is None:
                 self.failed.append(name)
+            self._changed.notify_all()
+
+    def stop(self) -> None:
+        """The operator stopped the fleet: nobody departs any more, not even from a hold."""
+        with self._changed:
+            self.stopped = True
             self._changed.notify_all()
 
 

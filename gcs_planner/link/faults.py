@@ -94,7 +94,3 @@ class FaultShim(Generic[T]):
         while self._queue and self._queue[0][0] <= now:
             out.append(heapq.heappop(self._queue)[2])
         return out
-
-    def next_due(self) -> float | None:
-        """Time of the next delivery, or None when nothing is in flight."""
-        return self._queue[0][0] if self._queue else None

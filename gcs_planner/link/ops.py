@@ -219,7 +219,6 @@ class _Transaction:
         self.link, self.vehicle, self.items = link, vehicle, items
         self.t, self.progress = timeouts, progress
         self.restore_tries = restore_tries  # the safety net gets at least 4 attempts
-        self.attempts = 0
         self.machine: UploadMachine | None = None  # the upload running or last run
         self.firmware = vehicle.firmware
         self.mixes = self.firmware is Firmware.ARDUPILOT  # writes items as they arrive
@@ -253,7 +252,6 @@ class _Transaction:
                 on_backup(from_vehicle_items(self.backup or (), firmware=self.firmware))
         failures: list[TransferError] = []
         for attempt in range(retries + 1):
-            self.attempts = attempt + 1
             try:
                 return self._attempt(verify, attempt)
             except TransferError as err:
