@@ -75,12 +75,14 @@ def test_check_passes_on_every_mission_a_fleet_wrote(tmp_path, capsys):
         assert "OK: every en-route leg clears the terrain" in capsys.readouterr().out
 
 
-def test_readme_sections_the_requests_point_to_exist():
+def test_doc_sections_the_requests_point_to_exist():
     import re
 
-    headings = {line.lstrip("#").strip() for line in
-                (MISSIONS.parent / "README.md").read_text().splitlines()
-                if line.startswith("#")}
+    root, pointers = MISSIONS.parent, 0
     for path in (*REQUESTS, *FLEETS):
-        for section in re.findall(r'README(?:\.md)? "([^"]+)"', path.read_text()):
-            assert section in headings, f"{path.name} points to README section {section!r}"
+        for page, section in re.findall(r'((?:docs/)?[\w-]+\.md) "([^"]+)"', path.read_text()):
+            headings = {line.lstrip("#").strip() for line in
+                        (root / page).read_text().splitlines() if line.startswith("#")}
+            assert section in headings, f"{path.name} points to {page} section {section!r}"
+            pointers += 1
+    assert pointers >= 2  # demo.toml's and fleet.toml's at least
