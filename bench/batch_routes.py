@@ -23,11 +23,10 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from gcs_planner.batch import plan_requests
+from gcs_planner.app import PlanResult, plan_requests
 from gcs_planner.executors import open_executor
 from gcs_planner.planning.random_routes import random_routes
 from gcs_planner.request import MissionRequest, parse_request
-from gcs_planner.service import PlanResult
 from gcs_planner.terrain.default_tile import default_dem
 
 ROUTE_M = 5000.0

@@ -20,9 +20,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from gcs_planner.app import FleetPlan, FleetService
 from gcs_planner.executors import open_executor
 from gcs_planner.fleet.request import load_fleet
-from gcs_planner.fleet.service import FleetPlan, FleetService
 
 ROOT = Path(__file__).resolve().parents[1]
 

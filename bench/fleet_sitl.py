@@ -6,8 +6,8 @@ each vehicle's real timing depart from the model (``gcs_planner.fleet.timing``)?
 The request is copied to a temporary folder (every output goes there: mission files, the
 separation report, the upload backups, ``fleet_sitl.json``), planned with
 ``FleetService().plan`` and exported. Then three ArduCopter SITL instances boot at once
-(``tests/sitl.py`` ``arducopter()``), each homed at its vehicle's start as
-``tests/test_sitl_terrain.py`` homes one (the mission's home, altitude ``ceil_cm``), all at
+(``gcs_planner.testing.arducopter()``), each homed at its vehicle's start as
+``tests/sitl/test_sitl_terrain.py`` homes one (the mission's home, altitude ``ceil_cm``), all at
 the same ``--speedup``, and ``FleetService().fly(plan, connections, time_scale=speedup)``
 uploads, verifies, waits at the gate, holds and flies them (the DEM is served to each SITL's
 terrain requests). A second connection per vehicle (its SERIAL1) records every
@@ -40,7 +40,6 @@ import json
 import math
 import os
 import shutil
-import sys
 import tempfile
 import threading
 import time
@@ -53,7 +52,6 @@ from rich.console import Console
 from rich.table import Table
 
 ROOT = Path(__file__).resolve().parents[1]
-SITL_DIR = ROOT.parent / "shared" / "sitl"
 FLEET = ROOT / "missions" / "fleet.toml"
 TAKEOFF_AGL_M = 1.0  # "takeoff start": first this high above home (as trajectory_timing.py)
 
@@ -85,20 +83,18 @@ class Track:
 
 
 def _recorder_class():
-    from sitl import Recorder  # tests/ is on sys.path (main)
-
     from gcs_planner.link.mav import mavlink
+    from gcs_planner.testing import ItemReached, TrackPoint, TrackRecorder
 
-    class TimedRecorder(Recorder):
-        """``tests/sitl.Recorder`` keeping our receive time and the vehicle's boot time."""
+    class TimedRecorder(TrackRecorder):
+        """``TrackRecorder`` keeping our receive time and the vehicle's boot time."""
 
         def __init__(self, connection: str, rate_hz: int = 10) -> None:
-            super().__init__(connection)
-            self.rate_hz = rate_hz
-            self.track = Track()
+            super().__init__(connection, rate_hz=rate_hz)
+            self.timed = Track()
 
         def run(self) -> None:
-            tr, conn = self.track, self.conn
+            tr, conn = self.timed, self.conn
             vehicle, armed, boot_s = None, None, math.nan
             while not self.stop.is_set():
                 msg = conn.recv_match(blocking=True, timeout=0.2)
@@ -135,7 +131,7 @@ def _recorder_class():
                     if msg.lat == 0 and msg.lon == 0:
                         continue  # no position yet
                     lla = (msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000)
-                    self.events.append(("pos", lla))
+                    self.record(TrackPoint(*lla, now))
                     tr.wall.append(now)
                     tr.boot.append(msg.time_boot_ms / 1000)
                     tr.lla.append(lla)
@@ -145,7 +141,7 @@ def _recorder_class():
                     if tr.ekf_abs is None and _ekf_ready(msg.flags):
                         tr.ekf_abs = (now, boot_s)
                 elif kind == "MISSION_ITEM_REACHED":
-                    self.events.append(("reached", msg.seq))
+                    self.record(ItemReached(msg.seq, now))
                     if not tr.reached or tr.reached[-1][0] != msg.seq:
                         tr.reached.append((msg.seq, now, boot_s))
                 elif kind == "STATUSTEXT":
@@ -158,7 +154,7 @@ def _recorder_class():
 
 
 def _ekf_ready(flags: int) -> bool:
-    """The test ``gcs_planner.link.fly.wait_ready_to_fly`` applies to EKF_STATUS_REPORT."""
+    """The test ``gcs_planner.link.flight.wait_ready_to_fly`` applies to EKF_STATUS_REPORT."""
     from gcs_planner.link.mav import mavlink
 
     return bool(flags & (mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_PRED_POS_HORIZ_ABS)
@@ -180,7 +176,7 @@ def _instrument_ready() -> dict[str, ReadyCall]:
     """Wrap ``fly.wait_ready_to_fly`` (the fleet service imports it at each ``fly``) to
     record, per vehicle (its ``fleet-NAME`` thread), the COMMAND_ACKs, EKF_STATUS_REPORTs
     and GLOBAL_POSITION_INTs the link received during the call."""
-    from gcs_planner.link import fly
+    from gcs_planner.link import flight as fly
 
     calls: dict[str, ReadyCall] = {}
     original = fly.wait_ready_to_fly
@@ -218,10 +214,10 @@ def _instrument_ready() -> dict[str, ReadyCall]:
 
 
 def _recording_gate():
-    """``fleet.service._Gate`` that remembers when it opened and when each vehicle left."""
-    from gcs_planner.fleet import service
+    """``app.fleet_gate.Gate`` that remembers when it opened and when each vehicle left."""
+    from gcs_planner.app import fleet_gate
 
-    class RecordingGate(service._Gate):
+    class RecordingGate(fleet_gate.Gate):
         instances: list[RecordingGate] = []
 
         def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -419,22 +415,19 @@ def main() -> int:
                     help="remove the temporary folder at the end (kept by default)")
     args = ap.parse_args()
 
-    missing = [p for p in (SITL_DIR / "arducopter", SITL_DIR / "copter.parm") if not p.is_file()]
-    if missing:
-        console.print(f"[yellow]SKIPPED: ArduPilot SITL not available ({missing[0]} is "
-                      "missing; ../shared/sitl is outside the repository)[/yellow]")
+    from gcs_planner.testing import SitlUnavailable, find_sitl
+
+    try:
+        find_sitl()
+    except SitlUnavailable as err:
+        console.print(f"[yellow]SKIPPED: {err}[/yellow]")
         return 0
-    sys.path.insert(0, str(ROOT / "tests"))
-    sys.path.insert(0, str(ROOT / "bench"))
 
-    from sitl import arducopter, recording
-
-    from gcs_planner.fleet import service as fleet_service
+    from gcs_planner.app import Connection, FleetService, fleet_gate
     from gcs_planner.fleet.request import load_fleet
-    from gcs_planner.fleet.service import FleetService
     from gcs_planner.fleet.timing import fleet_frame, flight_profile
     from gcs_planner.geo import ceil_cm
-    from gcs_planner.vehicle_ops import Connection
+    from gcs_planner.testing import arducopter, recording
 
     folder = Path(tempfile.mkdtemp(prefix="fleet-sitl-"))
     source = folder / args.request.name
@@ -474,7 +467,7 @@ def main() -> int:
 
     # 2.-3. boot three SITLs, fly
     gate_class = _recording_gate()
-    fleet_service._Gate = gate_class  # this process only: records the gate's times
+    fleet_gate.Gate = gate_class  # this process only: records the gate's times
     ready_calls = _instrument_ready()
     recorder_class = _recorder_class()
     status = Status(names)
@@ -517,7 +510,7 @@ def main() -> int:
             cpu = {n: 100 * (_cpu_s(p) - cpu0[n]) / max(wall, 1e-9) for n, p in pids.items()}
             time.sleep(1.0)  # the last positions after the disarms
             for n, rec in recorders.items():
-                tracks[n] = rec.track
+                tracks[n] = rec.timed
         except BaseException as err:  # noqa: BLE001 - pytest.fail/skip from the harness
             error = error or f"{type(err).__name__}: {err}"
         finally:
@@ -748,16 +741,16 @@ def _report_ready(names: tuple[str, ...], vehicles: dict[str, Vehicle],
 def _wait_ready(recorders: dict[str, Any], timeout_s: float) -> None:
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
-        if all(r.track.ready is not None and r.track.gps is not None
+        if all(r.timed.ready is not None and r.timed.gps is not None
                for r in recorders.values()):
             time.sleep(2.0)
             console.print("pre-arm OK and EKF using GPS on all: "
-                          + ", ".join(f"{n} at boot {r.track.ready[1]:.1f}/"
-                                      f"{r.track.gps[1]:.1f} s" for n, r in recorders.items()))
+                          + ", ".join(f"{n} at boot {r.timed.ready[1]:.1f}/"
+                                      f"{r.timed.gps[1]:.1f} s" for n, r in recorders.items()))
             return
         time.sleep(0.2)
     console.print("[yellow]not all SITLs reported pre-arm OK within "
-                  f"{timeout_s:.0f} s: {[n for n, r in recorders.items() if r.track.gps is None]}"
+                  f"{timeout_s:.0f} s: {[n for n, r in recorders.items() if r.timed.gps is None]}"
                   "[/yellow]")
 
 

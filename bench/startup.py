@@ -1,10 +1,13 @@
-"""Start-up time of the console script, and whether numba is imported when nothing plans.
+"""Start-up time of the console script against bare Python, and whether numba is imported
+when nothing plans.
 
-Usage: python bench/startup.py [--runs 5]
+Usage: python bench/startup.py [--runs 10]
 
-Every command that never plans should start without numba (about 0.6 s of import): the table
-gives the median wall time of ``--runs`` fresh processes per command, and a line per import
-probe saying whether ``python -X importtime`` saw numba being imported.
+The parser is built from ``gcs_planner.app.choices`` and the command modules load the
+application layer only in their handlers, so ``--help`` should cost little more than
+starting Python. The table gives the median wall time of ``--runs`` fresh processes per
+command and its difference from bare ``python -c pass``; a line per import probe says
+whether ``python -X importtime`` saw numba being imported.
 """
 
 from __future__ import annotations
@@ -21,11 +24,12 @@ from rich.console import Console
 from rich.table import Table
 
 SCRIPT = str(Path(sys.executable).with_name("gcs-planner"))
+BARE = ("python -c pass", [sys.executable, "-c", "pass"])
 COMMANDS = (
     ("gcs-planner --help", [SCRIPT, "--help"]),
-    ("gcs-planner upload --help", [SCRIPT, "upload", "--help"]),
     ("gcs-planner plan --help", [SCRIPT, "plan", "--help"]),
     ("gcs-planner sim --help", [SCRIPT, "sim", "--help"]),
+    ("gcs-planner upload --help", [SCRIPT, "upload", "--help"]),
 )
 # A real upload up to the link: the file is read, the link opened, and no vehicle answers
 # within 0.1 s (start-up plus 0.1 s; the transfer itself is bench/link_throughput.py's).
@@ -33,11 +37,12 @@ SILENT_UPLOAD = ("gcs-planner upload F --connect (silent) --timeout 0.1",
                  ["upload", "{file}", "--connect", "udpout:127.0.0.1:9", "--timeout", "0.1"])
 PROBES = (
     ("import gcs_planner.cli", "import gcs_planner.cli"),
-    ("import gcs_planner.service", "import gcs_planner.service"),
+    ("build the CLI's parser", "from gcs_planner.cli import build_parser; build_parser()"),
+    ("import gcs_planner.app.plan", "import gcs_planner.app.plan"),
     ("python -m gcs_planner --help", "import sys; sys.argv = ['gcs-planner', '--help']\n"
                                      "import runpy; runpy.run_module('gcs_planner')"),
     ("upload, download, clear (their modules)",
-     "import gcs_planner.cli.link, gcs_planner.vehicle_ops, gcs_planner.link, "
+     "import gcs_planner.cli.link, gcs_planner.app.vehicle, gcs_planner.link, "
      "gcs_planner.mission.files"),
 )
 
@@ -61,20 +66,23 @@ def imports_numba(code: str) -> bool:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--runs", type=int, default=10)
     args = parser.parse_args()
     table = Table(title=f"Start-up, median of {args.runs} runs")
     table.add_column("command")
-    table.add_column("seconds", justify="right")
-    for name, argv in COMMANDS:
-        table.add_row(name, f"{median_s(argv, args.runs):.3f}")
+    table.add_column("ms", justify="right")
+    table.add_column("over bare python, ms", justify="right")
+    bare_s = median_s(BARE[1], args.runs)
+    table.add_row(BARE[0], f"{bare_s * 1000:.0f}", "")
     with tempfile.TemporaryDirectory() as folder:
         mission = Path(folder) / "one.waypoints"
         mission.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t46.06\t-29.94\t100\t1\n"
                            "1\t0\t3\t16\t0\t0\t0\t0\t46.07\t-29.94\t50\t1\n")
         name, argv = SILENT_UPLOAD
-        upload = [SCRIPT, *(a.format(file=mission) for a in argv)]
-        table.add_row(name, f"{median_s(upload, args.runs):.3f}")
+        upload = (name, [SCRIPT, *(a.format(file=mission) for a in argv)])
+        for name, command in (*COMMANDS, upload):
+            seconds = median_s(command, args.runs)
+            table.add_row(name, f"{seconds * 1000:.0f}", f"{(seconds - bare_s) * 1000:+.0f}")
     probes = Table(title="numba imported?")
     probes.add_column("probe")
     probes.add_column("numba")

@@ -34,8 +34,10 @@ from rich.console import Console
 from rich.table import Table
 from scipy.optimize import differential_evolution
 
+from gcs_planner.app import PlannerService
 from gcs_planner.errors import InputError
 from gcs_planner.geo import RouteFrame
+from gcs_planner.mission.legs import judge, planned_legs
 from gcs_planner.mission.track import mission_clearance
 from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.planner import plan_route, route_sampler
@@ -43,7 +45,6 @@ from gcs_planner.planning.problem import PathProblem
 from gcs_planner.planning.random_routes import random_routes
 from gcs_planner.planning.route import Endpoint, RouteRequest, route_problem
 from gcs_planner.request import parse_request
-from gcs_planner.service import PlannerService
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.terrain.io import load_dem
@@ -170,7 +171,8 @@ def timing_table(terrains: list[tuple[str, Terrain]], seed: int, runs: int) -> T
         times, ok = [], 0
         for k in range(runs):
             t0 = time.perf_counter()
-            ok += plan_route(request, rng=np.random.default_rng([seed, k])).feasible
+            plan = plan_route(request, rng=np.random.default_rng([seed, k]))
+            ok += judge(planned_legs(plan), plan.limits).feasible
             times.append(time.perf_counter() - t0)
         table.add_row(name, f"{statistics.median(times):.2f}", f"{min(times):.2f}",
                       f"{max(times):.2f}", f"{ok}/{runs}")
@@ -216,7 +218,7 @@ def gap_row(terrain: Terrain, name: str, start: Endpoint, goal: Endpoint, repeat
         times.append(time.perf_counter() - t0)
         costs.append(plan.cost["F"])
         clear.append(plan.min_clearance_m)
-        ok += plan.feasible
+        ok += judge(planned_legs(plan), plan.limits).feasible
     _, seeds = route_sampler(problem, "terrain")
     de = de_reference(problem, seeds, de_iter, seed)
     return GapRow(settings.length_m, ok, repeats, min(clear), float(np.mean(costs)), de,

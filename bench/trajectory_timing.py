@@ -8,12 +8,12 @@ those time stamps, so this bench plans ``missions/demo.toml``, builds that model
 metres at home, timed with ArduCopter's vertical rates read from the vehicle), then flies the
 same plan
 
-- on ArduCopter SITL (``../shared/sitl``) exactly as ``tests/test_sitl_terrain.py`` does
-  (``tests/sitl.py`` ``arducopter()`` at the route's start, ``PlannerService().fly``, which
+- on ArduCopter SITL (``../shared/sitl``) exactly as ``tests/sitl/test_sitl_terrain.py`` does
+  (``gcs_planner.testing.arducopter()`` at the route's start, ``PlannerService().fly``, which
   serves the DEM to SITL's terrain requests), recording a second connection (SERIAL1) with
   the vehicle's boot time of every GLOBAL_POSITION_INT (10 Hz), MISSION_ITEM_REACHED,
   arming, STATUSTEXT, and the timing parameters (PARAM_REQUEST_READ), and
-- on our simulator (``gcs_planner.service.simulated_vehicle``), whose FlightLog carries
+- on our simulator (``gcs_planner.app.simulated_vehicle``), whose FlightLog carries
   positions in its simulated time.
 
 Times run from the takeoff start (the vehicle first 1 m above home; the model's instant at
@@ -36,7 +36,6 @@ import argparse
 import dataclasses
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,13 +45,14 @@ import pymap3d
 from rich.console import Console
 from rich.table import Table
 
+from gcs_planner.app import PlannerService, simulated_vehicle
 from gcs_planner.fleet.timing import LocalFrame, flight_profile
 from gcs_planner.geo import ceil_cm
 from gcs_planner.mission.commands import NAV_LAND, NAV_TAKEOFF, NAV_WAYPOINT
 from gcs_planner.mission.track import flight_track, track_array
 from gcs_planner.planning.separation import Trajectory, trajectory_from_path
 from gcs_planner.request import load_request
-from gcs_planner.service import PlannerService, simulated_vehicle
+from gcs_planner.testing import default_sitl_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "missions" / "demo.toml"
@@ -85,18 +85,15 @@ class Flown:
 
 
 def _timed_recorder_class():
-    sys.path.insert(0, str(ROOT / "tests"))
-    from sitl import Recorder  # noqa: PLC0415 - tests/ only on the path for this bench
-
     from gcs_planner.link.mav import mavlink
+    from gcs_planner.testing import ItemReached, TrackPoint, TrackRecorder
 
-    class TimedRecorder(Recorder):
-        """``tests/sitl.Recorder`` that also keeps the vehicle's time_boot_ms, arming,
+    class TimedRecorder(TrackRecorder):
+        """``TrackRecorder`` that also keeps the vehicle's time_boot_ms, arming,
         STATUSTEXTs and the answers to PARAM_REQUEST_READ for ``PARAMS``."""
 
         def __init__(self, connection: str, rate_hz: int = 10) -> None:
-            super().__init__(connection)
-            self.rate_hz = rate_hz
+            super().__init__(connection, rate_hz=rate_hz)
             self.flown = Flown("ArduCopter SITL")
 
         def run(self) -> None:
@@ -128,12 +125,13 @@ def _timed_recorder_class():
                         f.armed.append((now_s, on))
                         armed = on
                 elif kind == "GLOBAL_POSITION_INT":
-                    self.events.append(("pos", (msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000)))
+                    self.record(TrackPoint(msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000,
+                                           time.monotonic()))
                     f.t.append(now_s)
                     f.lla.append((msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000))
                     f.vel.append((msg.vx / 100, msg.vy / 100, msg.vz / 100))
                 elif kind == "MISSION_ITEM_REACHED":
-                    self.events.append(("reached", msg.seq))
+                    self.record(ItemReached(msg.seq, time.monotonic()))
                     if not f.reached or f.reached[-1][0] != msg.seq:
                         f.reached.append((msg.seq, now_s))
                 elif kind == "STATUSTEXT":
@@ -146,9 +144,8 @@ def _timed_recorder_class():
 
 
 def fly_sitl(result, speedup: float) -> Flown:
-    """The plan flown on ArduCopter SITL as ``tests/test_sitl_terrain.py`` flies it."""
-    sys.path.insert(0, str(ROOT / "tests"))
-    from sitl import arducopter, recording  # noqa: PLC0415
+    """The plan flown on ArduCopter SITL as ``tests/sitl/test_sitl_terrain.py`` flies it."""
+    from gcs_planner.testing import arducopter, recording
 
     recorder_class = _timed_recorder_class()
     home = result.mission.home
@@ -464,7 +461,7 @@ def param_table(params: dict[str, float]) -> Table:
     table.add_column("parameter")
     table.add_column("value", justify="right")
     table.add_column("in copter.parm")
-    parm = (ROOT.parent / "shared" / "sitl" / "copter.parm")
+    parm = default_sitl_dir() / "copter.parm"
     text = parm.read_text() if parm.is_file() else ""
     for name in PARAMS:
         value = params.get(name)

@@ -14,14 +14,12 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
-
 from gcs_planner.errors import InputError
 from gcs_planner.mission.commands import DO_JUMP
+from gcs_planner.mission.legs import LegReport
 from gcs_planner.mission.model import Mission
 from gcs_planner.mission.profiles import PROFILES
-from gcs_planner.mission.track import TrackLeg
-from gcs_planner.terrain.clearance import PathClearance
+from gcs_planner.mission.track import flight_track
 from gcs_planner.terrain.dem import HeightSource
 
 __all__ = ["jump_warnings", "coverage_error", "MAX_JUMP_LOOPS", "MAX_WALK_STEPS"]
@@ -90,22 +88,23 @@ def _jump_only(mission: Mission, jumps: Sequence[int], offset: int) -> str:
             f"after {MAX_JUMP_LOOPS} jumps and ends the mission there")
 
 
-def coverage_error(legs: Sequence[TrackLeg], clearance: PathClearance | None, dem: Path,
+def coverage_error(mission: Mission, legs: Sequence[LegReport], dem: Path,
                    terrain: HeightSource, *, listed: int = 8) -> InputError | None:
     """The one error for a mission the DEM (``terrain``, read from ``dem``) does not cover,
-    or covers only with voids: the items (by the vehicle's seq) and legs without ground data;
-    None when every leg has it."""
-    if clearance is None or not bool(np.any(clearance.unknown)):
+    or covers only with voids: the items (by the vehicle's seq) and legs (``legs``, the
+    mission's, ``track.mission_legs``) without ground data; None when every leg has it."""
+    bad_legs = [leg for leg in legs if leg.unknown]
+    if not bad_legs:
         return None
-    bad_legs = [int(i) for i in np.nonzero(clearance.unknown)[0]]
-    items = sorted({point.wire_seq for i in bad_legs for point in (legs[i].start, legs[i].end)
-                    if math.isnan(terrain.height_at(point.lat_deg, point.lon_deg))})
+    ends = {seq for leg in bad_legs for seq in (leg.from_seq, leg.to_seq)}
+    items = sorted({p.wire_seq for p in flight_track(mission, terrain) if p.wire_seq in ends
+                    and math.isnan(terrain.height_at(p.lat_deg, p.lon_deg))})
     parts = []
     if items:
         parts.append(f"items {_listed([str(s) for s in items], listed)}")
-    parts.append("legs " + _listed([f"{i} (seq {legs[i].start.wire_seq}->"
-                                    f"{legs[i].end.wire_seq}{', DO_JUMP' if legs[i].jump else ''})"
-                                    for i in bad_legs], listed))
+    parts.append("legs " + _listed([f"{leg.index} (seq {leg.from_seq}->{leg.to_seq}"
+                                    f"{', DO_JUMP' if leg.jump else ''})" for leg in bad_legs],
+                                   listed))
     return InputError(f"the DEM does not cover the mission: no ground data under "
                       f"{' and '.join(parts)} (outside the DEM or on its voids); give a DEM "
                       "that covers every leg", path=str(dem), field="--dem")

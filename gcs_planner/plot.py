@@ -16,7 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_bytes_atomic
-from gcs_planner.terrain.clearance import PathClearance, leg_clearance, sample_legs
+from gcs_planner.mission.legs import ClearanceLimit, Verdict, judge, path_legs
+from gcs_planner.terrain.clearance import leg_clearance, sample_legs
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 
 __all__ = ["require_matplotlib", "hillshade", "save_route_map", "save_profile",
@@ -77,11 +78,16 @@ def _map_window(terrain: Terrain, lat: FloatArray, lon: FloatArray
     return lats, lons, terrain.height(grid_lat, grid_lon)
 
 
-def _lowest_title(clear: PathClearance, required_m: float) -> str:
-    bad = int(clear.violations(required_m).sum())
-    low = clear.min_clearance
+def _judged(terrain: Terrain, p: FloatArray, required_m: float) -> Verdict:
+    """The one verdict on the path's legs (``mission.legs``), clearance only."""
+    return judge(path_legs(p, leg_clearance(p, terrain)), ClearanceLimit(required_m))
+
+
+def _lowest_title(verdict: Verdict) -> str:
+    bad = len(verdict.offending)
+    low = verdict.min_clearance_m
     text = f"lowest exact clearance {low:.1f} m" if np.isfinite(low) else "no ground data"
-    return text + (f", {bad} leg(s) below {required_m:g} m" if bad else "")
+    return text + (f", {bad} leg(s) below {verdict.required_m:g} m" if bad else "")
 
 
 def save_route_map(terrain: Terrain, points: ArrayLike, required_m: float, out: Path, *,
@@ -96,7 +102,7 @@ def save_route_map(terrain: Terrain, points: ArrayLike, required_m: float, out: 
     from matplotlib.colors import TwoSlopeNorm
 
     p = np.asarray(points, dtype=np.float64)
-    clear = leg_clearance(p, terrain)
+    verdict = _judged(terrain, p, required_m)
     samples = sample_legs(p, step_m=0.5 * terrain.min_spacing_m)  # for drawing only
     clearance = samples.alt_amsl_m - terrain.height(samples.lat, samples.lon)
     lats, lons, heights = _map_window(terrain, p[:, 0], p[:, 1])
@@ -121,18 +127,18 @@ def save_route_map(terrain: Terrain, points: ArrayLike, required_m: float, out: 
     lines.set_array(np.minimum(clearance[:-1], clearance[1:])[keep])
     ax.add_collection(lines)
     ax.plot(p[:, 1], p[:, 0], "o", ms=4, color="black")
-    bad = clear.violations(required_m)
-    for flag, colour, label in ((False, "white", "lowest point of a leg"),
-                                (True, "red", "leg below the clearance")):
-        sel = (bad == flag) & np.isfinite(clear.min_lat)
-        if sel.any():
-            ax.plot(clear.min_lon[sel], clear.min_lat[sel], "v", ms=7, color=colour,
-                    mec="black", label=label)
+    for keeps, colour, label in ((True, "white", "lowest point of a leg"),
+                                 (False, "red", "leg below the clearance")):
+        marked = [leg for leg in verdict.legs if leg.keeps(required_m) == keeps
+                  and np.isfinite(leg.min_lat)]
+        if marked:
+            ax.plot([leg.min_lon for leg in marked], [leg.min_lat for leg in marked], "v",
+                    ms=7, color=colour, mec="black", label=label)
     ax.plot(p[0, 1], p[0, 0], "^", ms=10, color="white", mec="black", label="start")
     ax.plot(p[-1, 1], p[-1, 0], "s", ms=9, color="white", mec="black", label="goal")
     fig.colorbar(lines, ax=ax, label=f"clearance above ground, m (required {required_m:g})")
     ax.set(xlabel="longitude, deg", ylabel="latitude, deg",
-           title=f"{title or 'Path over terrain'}\n{_lowest_title(clear, required_m)}")
+           title=f"{title or 'Path over terrain'}\n{_lowest_title(verdict)}")
     ax.legend(loc="upper right")
     _save(fig, out, plt)
 
@@ -143,7 +149,7 @@ def save_profile(terrain: Terrain, points: ArrayLike, required_m: float, out: Pa
     leg's exact lowest point marked (red where it is too low)."""
     plt = require_matplotlib()
     p = np.asarray(points, dtype=np.float64)
-    clear = leg_clearance(p, terrain)
+    verdict = _judged(terrain, p, required_m)
     samples = sample_legs(p, step_m=0.5 * terrain.min_spacing_m)  # for drawing only
     ground = terrain.height(samples.lat, samples.lon)
     leg_start_m = np.concatenate(([0.0], np.cumsum(samples.horizontal_m)[:-1]))
@@ -157,16 +163,18 @@ def save_profile(terrain: Terrain, points: ArrayLike, required_m: float, out: Pa
     ax.plot(distance_km, samples.alt_amsl_m, color="navy", lw=2, label="path")
     nodes = samples.starts.tolist() + [samples.leg.size - 1]
     ax.plot(distance_km[nodes], samples.alt_amsl_m[nodes], "o", color="navy", ms=4)
-    at_km = (leg_start_m + clear.min_fraction * clear.horizontal_m) / 1000.0
-    at_alt = p[:-1, 2] + clear.min_fraction * np.diff(p[:, 2])
-    bad = clear.violations(required_m)
+    legs = verdict.legs
+    at_km = (leg_start_m + np.array([leg.min_along_m for leg in legs])) / 1000.0
+    at_alt = np.array([leg.start_alt_m + leg.min_fraction * (leg.end_alt_m - leg.start_alt_m)
+                       for leg in legs])
+    bad = np.array([not leg.keeps(required_m) for leg in legs])
     ax.plot(at_km[~bad], at_alt[~bad], "v", ms=6, color="white", mec="black",
             label="lowest point of a leg (exact)")
     if bad.any():
         ax.plot(at_km[bad], at_alt[bad], "v", ms=7, color="red", mec="black",
                 label="leg below the clearance")
     ax.set(xlabel="distance along the path, km", ylabel="altitude AMSL, m", ylim=(floor, None),
-           title=f"{title or 'Vertical profile'}\n{_lowest_title(clear, required_m)}")
+           title=f"{title or 'Vertical profile'}\n{_lowest_title(verdict)}")
     ax.legend(loc="best")
     _save(fig, out, plt)
 

@@ -24,6 +24,7 @@ from enum import Enum
 from typing import Any
 
 from gcs_planner.errors import InputError
+from gcs_planner.vehicles.airframes import airframe_class  # re-exported: its home is vehicles
 
 __all__ = ["Action", "Verdict", "Check", "PreflightLimits", "VehicleState", "Preflight",
            "judge", "WAITABLE", "PREFLIGHT_RANGES", "airframe_class"]
@@ -101,22 +102,6 @@ class PreflightLimits:
     def from_table(cls, table: Mapping[str, Any]) -> PreflightLimits:
         """The limits among a ``[constraints]`` table's keys (the others are not ours)."""
         return cls(**{f.name: table[f.name] for f in fields(cls) if f.name in table})
-
-
-_COPTERS = frozenset({2, 3, 4, 13, 14, 15, 29, 35})  # quad, coax, heli, hexa, octo, tri, ...
-_PLANES = frozenset({1})
-_VTOLS = frozenset(range(19, 26))
-
-
-def airframe_class(mav_type: int) -> str:
-    """``copter``, ``plane``, ``vtol`` or the MAV_TYPE number: what flies a mission alike."""
-    if mav_type in _COPTERS:
-        return "copter"
-    if mav_type in _PLANES:
-        return "plane"
-    if mav_type in _VTOLS:
-        return "vtol"
-    return f"type {mav_type}"
 
 
 @dataclass(frozen=True, slots=True)

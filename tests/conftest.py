@@ -6,6 +6,9 @@ database and its caches (``.hypothesis/``) go to a temporary folder, and so does
 matplotlib's cache. Tool caches
 that are gitignored stay where their tools put them (``__pycache__``, numba's cache beside
 the modules, ``.pytest_cache``).
+
+The simulator, SITL and recorder fixtures (``sim_udp``, ``gcs``, ``sitl``...) come from the
+installed plugin ``gcs_planner.testing.plugin`` (docs/testing.md).
 """
 
 import atexit
@@ -15,8 +18,6 @@ import tempfile
 import pytest
 from hypothesis import settings
 from hypothesis.configuration import set_hypothesis_home_dir
-
-pytest_plugins = ("link_fixtures",)
 
 # Hypothesis keeps caches (constants, unicode data) in .hypothesis/ of the working directory
 # even without an example database: both go to a folder removed after the run.

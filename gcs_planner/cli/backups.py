@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
-
-from rich import box
-from rich.table import Table
+from typing import TYPE_CHECKING
 
 from gcs_planner.cli.ui import Ui
-from gcs_planner.link.backup import BackupFile, backup_folder, list_backups
 
-__all__ = ["register", "backups_table", "backups_json"]
+if TYPE_CHECKING:  # rich and the app load when the command runs
+    from rich.table import Table
+
+    from gcs_planner.app import BackupFile
+
+__all__ = ["register", "backups_table"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -33,6 +34,9 @@ def _vehicle(backup: BackupFile) -> str:
 def backups_table(backups: list[BackupFile], *, title: str = "") -> Table:
     """File name (the folder is in the title), vehicle (system id, fleet name), UTC time
     and item count, one row each."""
+    from rich import box
+    from rich.table import Table
+
     table = Table(title=title or None, box=box.SIMPLE_HEAD, pad_edge=False)
     for name in ("file", "vehicle", "time (UTC)", "items"):
         table.add_column(name, justify="right" if name == "items" else "left",
@@ -44,18 +48,14 @@ def backups_table(backups: list[BackupFile], *, title: str = "") -> Table:
     return table
 
 
-def backups_json(backups: list[BackupFile]) -> list[dict[str, Any]]:
-    """The list for scripts: time as ISO 8601 UTC, items null for an unreadable file."""
-    return [{"file": str(b.path), "system": b.system, "vehicle": b.vehicle,
-             "time": b.time.isoformat().replace("+00:00", "Z"), "items": b.items}
-            for b in backups]
-
-
 def run_backups(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.app import backup_folder, list_backups
+    from gcs_planner.app.serialize import backups_json
+
     folder = backup_folder()
     found = list_backups(folder)
     if args.json:
-        ui.print_json({"folder": str(folder), "backups": backups_json(found)})
+        ui.print_json(backups_json(folder, found))
     elif not found:
         ui.out.print(f"no backups in {folder}")
     else:

@@ -4,33 +4,18 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from rich.table import Table
-
-from gcs_planner.cli.ui import (
-    MAX_AGENTS,
-    Ui,
-    add_executor_options,
-    int_at_least,
-    write_json_atomic,
-)
-from gcs_planner.fileio import check_outputs
-from gcs_planner.planning.budget import bench_estimate, check_budget
-from gcs_planner.planning.options import (
-    PAPER_ORDER,
-    Check,
-    Optimizer,
-    Units,
-    option_names,
-    parse_option,
-)
-from gcs_planner.request import MAX_PLANES
+from gcs_planner.app.choices import CHECKS, MAX_AGENTS, MAX_PLANES, OPTIMIZERS, PAPER_ORDER, UNITS
+from gcs_planner.cli.args import add_executor_options, int_at_least
+from gcs_planner.cli.ui import Ui
 
 if TYPE_CHECKING:  # the experiment (and its optimizers) is imported when the command runs
-    from gcs_planner.planning.experiment import AlgorithmStats, Table1Settings
+    from rich.table import Table
 
-__all__ = ["register", "table1_tables", "table1_json"]
+    from gcs_planner.app.experiments import AlgorithmStats, Table1Settings
+
+__all__ = ["register", "table1_tables"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -45,58 +30,57 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     table1.add_argument("--agents", type=int_at_least(2, MAX_AGENTS), default=50)
     table1.add_argument("--planes", type=int_at_least(3, MAX_PLANES), default=11,
                         help="n, waypoint planes including start and goal (default 11)")
-    table1.add_argument("--check", choices=option_names(Check), default="waypoints",
+    table1.add_argument("--check", choices=CHECKS, default="waypoints",
                         help="h_min at waypoints only (the paper) or along every segment")
-    table1.add_argument("--units", choices=option_names(Units), default="deg",
+    table1.add_argument("--units", choices=UNITS, default="deg",
                         help="unit of the turn and climb penalties (default deg)")
     table1.add_argument("--seed", type=int_at_least(0), default=0)
     table1.add_argument("--algorithms", type=_algorithm_list, default=PAPER_ORDER,
-                        help="comma-separated subset of " + ",".join(a.name for a in PAPER_ORDER))
+                        help="comma-separated subset of " + ",".join(PAPER_ORDER))
     table1.add_argument("--json", type=Path, metavar="FILE", help="also write the results here")
     add_executor_options(table1)
     table1.set_defaults(func=run_table1_command)
 
 
-def _algorithm_list(text: str) -> tuple[Optimizer, ...]:
-    """``MFO,CGSA`` (any case) to optimizers."""
+def _algorithm_list(text: str) -> tuple[str, ...]:
+    """``MFO,CGSA`` (any case) to the optimizers' names."""
     names = tuple(name.strip().lower() for name in text.split(",") if name.strip())
-    unknown = [n.upper() for n in names if n not in option_names(Optimizer)]
+    unknown = [n.upper() for n in names if n not in OPTIMIZERS]
     if unknown or not names:
         raise argparse.ArgumentTypeError(
             f"unknown algorithm {unknown[0] if unknown else text!r}; "
-            f"choose from {','.join(a.name for a in PAPER_ORDER)}")
-    return tuple(parse_option(Optimizer, n) for n in names)
+            f"choose from {','.join(PAPER_ORDER)}")
+    return names
 
 
 def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.executors import open_executor
-    from gcs_planner.planning.experiment import Table1Settings, run_table1
+    from gcs_planner.app import experiments
+    from gcs_planner.app.outputs import check_outputs
+    from gcs_planner.app.serialize import table1_json, write_json
 
-    settings = Table1Settings(runs=args.runs, iterations=args.iterations, agents=args.agents,
-                              planes=args.planes, check=parse_option(Check, args.check),
-                              units=parse_option(Units, args.units), seed=args.seed,
-                              algorithms=args.algorithms)
+    settings = experiments.table1_settings(
+        runs=args.runs, iterations=args.iterations, agents=args.agents, planes=args.planes,
+        check=args.check, units=args.units, seed=args.seed, algorithms=args.algorithms)
     check_outputs({"--json": args.json})  # before the runs, not after them
-    cost = bench_estimate(settings.runs, len(settings.algorithms), settings.iterations,
-                          settings.agents, settings.planes)
-    warning = check_budget(cost, fields="--runs x --iterations x --agents x --planes")
+    warning = experiments.table1_warning(settings)
     if warning:
         ui.warn(warning)
-    total = len(settings.environments) * len(settings.algorithms) * settings.iterations
-    with open_executor(args.workers, args.scheduler) as executor, \
-            ui.progress("Table 1", total) as progress:
-        stats = run_table1(settings, progress=progress, executor=executor)
+    with experiments.open_executor(args.workers, args.scheduler) as executor, \
+            ui.progress("Table 1", experiments.table1_steps(settings)) as progress:
+        stats = experiments.run_table1(settings, progress=progress, executor=executor)
     for table in table1_tables(stats, settings):
         ui.out.print(table)
     if args.json is not None:
-        write_json_atomic(args.json, table1_json(stats, settings))
+        write_json(args.json, table1_json(stats, settings))
         ui.err.print(f"wrote {args.json}")
     return 0
 
 
 def table1_tables(stats: list[AlgorithmStats], settings: Table1Settings) -> tuple[Table, Table]:
     """The paper's layout (mean, std per algorithm, ours beside the paper's) and the details."""
-    from gcs_planner.planning.experiment import PAPER_TABLE1
+    from rich.table import Table
+
+    from gcs_planner.app.experiments import PAPER_TABLE1
 
     caption = (f"{settings.runs} runs, N = {settings.agents}, T = {settings.iterations}, "
                f"n = {settings.planes}, checks: {settings.check}, penalties in {settings.units}")
@@ -121,22 +105,3 @@ def table1_tables(stats: list[AlgorithmStats], settings: Table1Settings) -> tupl
                         f"{s.costs.max():.2f}", f"{s.feasible_rate:.0%}",
                         f"{s.seconds_per_run:.3f}")
     return main, details
-
-
-def table1_json(stats: list[AlgorithmStats], settings: Table1Settings) -> dict[str, Any]:
-    """Settings and, per environment and algorithm, the figures of ``AlgorithmStats.to_json``."""
-    from gcs_planner.planning.experiment import PAPER_TABLE1
-
-    environments: dict[str, dict[str, Any]] = {}
-    for s in stats:
-        environments.setdefault(s.environment, {})[s.algorithm.name] = s.to_json()
-    return {
-        "settings": {
-            "runs": settings.runs, "iterations": settings.iterations, "agents": settings.agents,
-            "planes": settings.planes, "check": settings.check, "units": settings.units,
-            "seed": settings.seed,
-        },
-        "paper": {env: {a.name: {"mean": m, "std": sd} for a, (m, sd) in algs.items()}
-                  for env, algs in PAPER_TABLE1.items()},
-        "environments": environments,
-    }

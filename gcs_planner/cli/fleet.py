@@ -9,21 +9,17 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
-from rich.markup import escape
-from rich.progress import Progress
-from rich.table import Table
-
 from gcs_planner.cli.link import connection
 from gcs_planner.cli.ui import STAGE_LABELS, Ui, event_info, progress_columns
 from gcs_planner.errors import InputError, OperationError
-from gcs_planner.fleet.request import FleetRequest
 from gcs_planner.progress import ProgressEvent, ProgressFn
 
-if TYPE_CHECKING:
-    from gcs_planner.fleet.service import FleetPlan, FleetService
-    from gcs_planner.vehicle_ops import Connection
+if TYPE_CHECKING:  # rich and the app load when a command runs
+    from rich.table import Table
 
-__all__ = ["run_fleet_plan", "run_fleet_fly", "fleet_json", "connections"]
+    from gcs_planner.app import Connection, FleetPlan, FleetRequest, FleetService
+
+__all__ = ["run_fleet_plan", "run_fleet_fly", "connections"]
 
 _SINGLE_ONLY = {"out": "--out", "plan_json": "--plan-json", "geojson": "--geojson"}
 
@@ -59,8 +55,8 @@ def run_fleet_fly(args: argparse.Namespace, ui: Ui, fleet: FleetRequest) -> int:
 def _planned(args: argparse.Namespace, ui: Ui, fleet: FleetRequest
              ) -> Iterator[tuple[FleetService, FleetPlan]]:
     """The planned, exported fleet inside its progress view and executor."""
-    from gcs_planner.executors import open_executor
-    from gcs_planner.fleet.service import FleetService
+    from gcs_planner.app import FleetService
+    from gcs_planner.app.plan import open_executor
 
     with fleet_progress(ui, [v.name for v in fleet.vehicles]) as (progress, per_vehicle), \
             open_executor(args.workers, args.scheduler) as executor:
@@ -112,6 +108,8 @@ def fleet_progress(ui: Ui, names: list[str]
     if ui.quiet:
         yield (lambda event: None), (lambda name: None)
         return
+    from rich.progress import Progress
+
     width = max(len(n) for n in names) + 1
     with Progress(*progress_columns("{task.description}"), console=ui.err) as bar:
         planning = bar.add_task("Planning the fleet", total=None, info="")
@@ -137,8 +135,12 @@ def fleet_progress(ui: Ui, names: list[str]
 
 def _show(ui: Ui, plan: FleetPlan, *, as_json: bool) -> None:
     if as_json:
+        from gcs_planner.app.serialize import fleet_json
+
         ui.print_json(fleet_json(plan))
         return
+    from rich.markup import escape
+
     ui.out.print(vehicles_table(plan))
     ui.out.print(pairs_table(plan))
     verdict = "[green]separated[/]" if plan.feasible else f"[red]NOT SEPARATED[/]: {plan.reason}"
@@ -152,6 +154,8 @@ def _show(ui: Ui, plan: FleetPlan, *, as_json: bool) -> None:
 
 def vehicles_table(plan: FleetPlan) -> Table:
     """Per vehicle: its plan and hold; once sent, its upload; once flown, its flight."""
+    from rich.table import Table
+
     sep = plan.request.separation
     table = Table(title=f"Fleet {plan.request.name}: {sep.horizontal_m:g} m apart or "
                   f"{sep.vertical_m:g} m above, timing +-{sep.time_margin_s:g} s + "
@@ -201,6 +205,8 @@ def _lowest_observed(plan: FleetPlan, name: str) -> str:
 def pairs_table(plan: FleetPlan) -> Table:
     """Per pair: the exact least horizontal distance on the schedule, when and where, the
     height difference then, and the least one wherever horizontally closer than the minimum."""
+    from rich.table import Table
+
     table = Table(title="Pairs on the schedule: exact minima, metres", padding=(0, 1, 0, 0))
     for column in ("pair", "closest", "at s", "near", "dh then", "dh inside", "ok"):
         table.add_column(column, justify="right", no_wrap=True)
@@ -216,16 +222,3 @@ def pairs_table(plan: FleetPlan) -> Table:
     table.caption = (f"dh inside: least height difference while closer than "
                      f"{sep.horizontal_m:g} m")
     return table
-
-
-def fleet_json(plan: FleetPlan) -> dict[str, Any]:
-    """The fleet for scripts: the separation report plus each vehicle's result."""
-    from gcs_planner.cli.plan import result_json
-    from gcs_planner.fleet.service import schedule_json
-
-    out = schedule_json(plan)
-    for entry, result in zip(out["vehicles"], plan.results, strict=True):
-        entry["error"] = plan.errors.get(entry["name"])
-        entry["result"] = result_json(result)
-    out["files"] = [str(p) for p in plan.files]
-    return out

@@ -7,29 +7,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gcs_planner import mission_ops, vehicle_ops
-from gcs_planner.cli.ui import (
-    SECONDS,
-    Ui,
-    int_at_least,
-    items_text,
-    mission_count_text,
-    stage_progress,
-)
-from gcs_planner.mission.model import Firmware, Mission
-from gcs_planner.vehicle_ops import Connection
+from gcs_planner.app.choices import FIRMWARES, RESTORES
+from gcs_planner.cli.args import SECONDS, int_at_least
+from gcs_planner.cli.ui import Ui, items_text, mission_count_text, stage_progress
 
-if TYPE_CHECKING:
-    from gcs_planner.link import UploadReport, Vehicle
-    from gcs_planner.link.gate import GateOptions
-    from gcs_planner.preflight import Preflight
+if TYPE_CHECKING:  # the app loads when a command runs
+    from gcs_planner.app import Connection, GateOptions, Mission, Preflight, UploadReport, Vehicle
 
-__all__ = ["register"]
-
-FIRMWARE_CHOICES = tuple(f.name.lower() for f in Firmware)
+__all__ = ["register", "connection", "connection_args", "connect_args", "takeover_arg",
+           "connected"]
 
 
-def _connect_args(parser: argparse.ArgumentParser) -> None:
+def connect_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--connect", required=True, metavar="CONN",
                         help="mavutil connection: udpin:HOST:PORT, udpout:HOST:PORT, "
                              "tcp:HOST:PORT, tcpin:HOST:PORT or a serial device")
@@ -37,7 +26,7 @@ def _connect_args(parser: argparse.ArgumentParser) -> None:
                         help="seconds to wait for the vehicle's heartbeat and the base of "
                              "each transfer's deadline (default 10)")
     connection_args(parser)
-    parser.add_argument("--firmware", choices=FIRMWARE_CHOICES,
+    parser.add_argument("--firmware", choices=FIRMWARES,
                         help="mission profile to use whatever the HEARTBEAT says (warned)")
     parser.add_argument("--json", action="store_true",
                         help="print the result as one JSON object instead of a line")
@@ -47,7 +36,7 @@ def register(subparsers: Any) -> None:
     """Install ``upload``, ``download`` and ``clear``."""
     up = subparsers.add_parser("upload", help="upload a mission file and verify it")
     up.add_argument("file", type=Path)
-    _connect_args(up)
+    connect_args(up)
     up.add_argument("--verify", action=argparse.BooleanOptionalAction, default=True,
                     help="read the mission back and compare item by item (default on)")
     up.add_argument("--retries", type=int_at_least(0, 20), default=3, metavar="N",
@@ -55,7 +44,7 @@ def register(subparsers: Any) -> None:
     up.add_argument("--backup", type=Path, metavar="FILE",
                     help="where the vehicle's mission is saved before it is replaced "
                          "(.waypoints; default out/backup-SYSID-UTCTIME.waypoints)")
-    up.add_argument("--restore", choices=("backup", "clear"), default="backup",
+    up.add_argument("--restore", choices=RESTORES, default="backup",
                     help="if the upload fails or is interrupted: upload the backup again "
                          "(default) or clear the vehicle's mission; either is verified")
     up.add_argument("--dem", type=Path, metavar="DEM",
@@ -64,11 +53,11 @@ def register(subparsers: Any) -> None:
     takeover_arg(up)
     up.set_defaults(func=run_upload)
     down = subparsers.add_parser("download", help="download the vehicle's mission to a file")
-    _connect_args(down)
+    connect_args(down)
     down.add_argument("--out", type=Path, required=True, help=".waypoints or .plan file")
     down.set_defaults(func=run_download)
     clear = subparsers.add_parser("clear", help="delete the vehicle's mission")
-    _connect_args(clear)
+    connect_args(clear)
     takeover_arg(clear)
     clear.set_defaults(func=run_clear)
 
@@ -81,7 +70,7 @@ def takeover_arg(parser: argparse.ArgumentParser) -> None:
 
 
 def _gate(args: argparse.Namespace) -> GateOptions:
-    from gcs_planner.link.gate import GateOptions
+    from gcs_planner.app import GateOptions
 
     return GateOptions(takeover_item=args.takeover)
 
@@ -105,6 +94,8 @@ def connection_args(parser: argparse.ArgumentParser) -> None:
 def connection(args: argparse.Namespace, url: str | None = None) -> Connection:
     """The ``Connection`` of ``url`` (default ``--connect``), ``--baud``, the timeouts and
     ``--firmware``: the one way every command reaches a vehicle."""
+    from gcs_planner.app import Connection, Firmware
+
     heartbeat = args.timeout if args.heartbeat_timeout is None else args.heartbeat_timeout
     return Connection(url or args.connect, baud=args.baud, heartbeat_s=heartbeat,
                       transfer_s=args.timeout,
@@ -113,7 +104,7 @@ def connection(args: argparse.Namespace, url: str | None = None) -> Connection:
                       target_component=args.target_component, gcs_sysid=args.gcs_sysid)
 
 
-def _connected(ui: Ui) -> Callable[[Vehicle], None]:
+def connected(ui: Ui) -> Callable[[Vehicle], None]:
     """Say which vehicle answered (and warn when its profile was overridden or guessed)."""
 
     def note(vehicle: Vehicle) -> None:
@@ -125,9 +116,11 @@ def _connected(ui: Ui) -> Callable[[Vehicle], None]:
     return note
 
 
-def _result(ui: Ui, args: argparse.Namespace, line: str, data: dict[str, Any]) -> None:
+def _result(ui: Ui, args: argparse.Namespace, line: str, data: Callable[[], dict[str, Any]]
+            ) -> None:
+    """The line, or with ``--json`` the document ``data`` builds (``app.serialize``)."""
     if args.json:
-        ui.print_json({"command": args.command, **data})
+        ui.print_json(data())
     else:
         ui.out.print(line)
 
@@ -155,45 +148,44 @@ def _upload_line(report: UploadReport) -> str:
 
 
 def run_upload(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.app import serialize
+    from gcs_planner.app.terrain import load_terrain
+    from gcs_planner.app.vehicle import upload_file
     from gcs_planner.cli.vehicle import preflight_shower
 
     seen: list[Preflight] = []
     with stage_progress(ui) as progress:
-        done = vehicle_ops.upload_file(
+        done = upload_file(
             args.file, connection(args), verify=args.verify, retries=args.retries,
             restore=args.restore, backup_path=args.backup, progress=progress, warn=ui.warn,
-            on_vehicle=_connected(ui), on_backup=_backup_note(ui),
-            terrain=mission_ops.load_terrain(args.dem), gate=_gate(args),
+            on_vehicle=connected(ui), on_backup=_backup_note(ui),
+            terrain=load_terrain(args.dem), gate=_gate(args),
             on_preflight=preflight_shower(ui, seen))
-    report = done.report
-    _result(ui, args, _upload_line(report), {
-        "file": str(args.file), "count": report.mission_items, "home_row": report.home_row,
-        "firmware": report.firmware.name, "acked": report.acked, "verified": report.verified,
-        "retries": report.retries, "backup": None if done.backup is None else str(done.backup),
-        "backup_count": None if report.backup is None else len(report.backup.items),
-        "elapsed_s": report.elapsed_s, "backup_s": report.backup_s,
-        "upload_s": report.upload_s, "verify_s": report.verify_s,
-        "preflight": seen[-1].to_json() if seen else None})
+    _result(ui, args, _upload_line(done.report), lambda: serialize.upload_json(
+        args.command, args.file, done, seen[-1] if seen else None))
     return 0
 
 
 def run_download(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.app import serialize
+    from gcs_planner.app.vehicle import download
+
     with ui.progress("Download", 0) as progress:
-        done = vehicle_ops.download(connection(args), args.out, progress=progress,
-                                    on_vehicle=_connected(ui))
+        done = download(connection(args), args.out, progress=progress,
+                        on_vehicle=connected(ui))
     _result(ui, args, f"downloaded {mission_count_text(done.mission)} to {args.out}",
-            {"file": str(args.out), "count": len(done.mission.items),
-             "home_row": done.home_row, "firmware": done.mission.firmware.name})
+            lambda: serialize.download_json(args.command, done))
     return 0
 
 
 def run_clear(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.app import serialize
+    from gcs_planner.app.vehicle import clear
     from gcs_planner.cli.vehicle import preflight_shower
 
     seen: list[Preflight] = []
-    firmware = vehicle_ops.clear(connection(args), on_vehicle=_connected(ui), gate=_gate(args),
-                                 on_preflight=preflight_shower(ui, seen))
-    _result(ui, args, "vehicle mission cleared", {
-        "cleared": True, "firmware": firmware.name,
-        "preflight": seen[-1].to_json() if seen else None})
+    firmware = clear(connection(args), on_vehicle=connected(ui), gate=_gate(args),
+                     on_preflight=preflight_shower(ui, seen))
+    _result(ui, args, "vehicle mission cleared", lambda: serialize.clear_json(
+        args.command, firmware, seen[-1] if seen else None))
     return 0

@@ -5,25 +5,24 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from rich import box
-from rich.table import Table
+from gcs_planner.app.choices import DEFAULT_CLEARANCE_M
+from gcs_planner.cli.args import METRES
+from gcs_planner.cli.ui import Ui
 
-from gcs_planner import mission_ops
-from gcs_planner.cli.ui import METRES, Ui
-from gcs_planner.mission.commands import command_name, frame_name
-from gcs_planner.mission.model import Firmware
-from gcs_planner.mission.profiles import mission_warnings
-from gcs_planner.mission_lint import coverage_error
-from gcs_planner.mission_ops import CheckResult, ItemView, MissionView, required_text
-from gcs_planner.request import DEFAULT_CLEARANCE_M
+if TYPE_CHECKING:  # rich and the app load when a command runs
+    from rich.table import Table
 
-__all__ = ["register", "mission_table", "legs_table", "mission_json", "check_json"]
+    from gcs_planner.app import Firmware
+    from gcs_planner.app.files import CheckResult, ItemView, MissionView
 
+__all__ = ["register", "mission_table", "legs_table"]
 
 
 def _firmware(text: str) -> Firmware:
+    from gcs_planner.app import Firmware
+
     try:
         return Firmware.parse(text)
     except ValueError as err:
@@ -69,6 +68,8 @@ _FRAME_LABELS = {0: "AMSL", 2: "MISSION", 3: "REL HOME", 10: "TERRAIN"}
 
 def _frame_label(frame: int) -> str:
     """Frame number plus what its altitude means (the classic mix-up, NOTES 5.10)."""
+    from gcs_planner.app.files import frame_name
+
     return f"{frame} {_FRAME_LABELS.get(frame, frame_name(frame))}"
 
 
@@ -82,15 +83,14 @@ def _param(value: float) -> str:
     return "-" if math.isnan(value) else f"{value:.7g}"
 
 
-def _num(value: float) -> float | None:
-    return None if math.isnan(value) else value
-
-
 def mission_table(view: MissionView, *, title: str = "") -> Table:
     """A rich table of the items as the vehicle numbers them (ArduPilot: home at seq 0),
     with param1..param4 (``p1..p4``, NaN as -), AMSL, and with a DEM the AGL of each item
     and the minimum clearance of the leg that ends there.
     """
+    from rich import box
+    from rich.table import Table
+
     dem = view.terrain is not None
     table = Table(title=title or None, box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1),
                   pad_edge=False)
@@ -114,6 +114,8 @@ def mission_table(view: MissionView, *, title: str = "") -> Table:
 
 
 def _item_row(view: ItemView, dem: bool) -> list[str]:
+    from gcs_planner.app.files import command_name
+
     item = view.item
     pos = ["", "", "", ""]
     if item.positional:
@@ -127,78 +129,30 @@ def _item_row(view: ItemView, dem: bool) -> list[str]:
     return row
 
 
-def mission_json(view: MissionView) -> dict[str, Any]:
-    """The items for scripts, numbered by wire seq; AMSL/AGL/leg clearance null if unknown."""
-    home = view.mission.home
-    items = [{
-        "seq": v.wire_seq, "command": v.item.command,
-        "command_name": command_name(v.item.command), "frame": v.item.frame,
-        "params": [_num(p) for p in v.item.params],
-        "lat_deg": v.item.lat_deg if v.item.positional else None,
-        "lon_deg": v.item.lon_deg if v.item.positional else None,
-        "z": v.item.z, "alt_amsl_m": _num(v.alt_amsl_m), "agl_m": _num(v.agl_m),
-        "leg_min_clearance_m": None if v.leg_min_clearance_m is None
-        else _num(v.leg_min_clearance_m)} for v in view.items]
-    return {"firmware": view.mission.firmware.name,
-            "home": None if home is None else {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg,
-                                               "alt_amsl_m": home.alt_amsl_m},
-            "items": items, "warnings": list(mission_warnings(view.mission))}
-
-
-def _leg_status(unknown: bool, bad: bool, terminal: bool) -> str:
-    if unknown:
-        return "NO DATA"
-    if bad:
-        return "BELOW GROUND" if terminal else "LOW"
-    return "VERTICAL" if terminal else "OK"
-
-
 def legs_table(result: CheckResult) -> Table:
-    """One row per leg: its end items (wire seq; "jump" for a DO_JUMP's leg back), exact min
-    clearance, where, highest AGL, length, and OK/LOW/NO DATA (VERTICAL for the takeoff and
-    landing legs, which must only stay above ground).
+    """One row per leg of the verdict: its end items (wire seq; "jump" for a DO_JUMP's leg
+    back), exact min clearance, where, highest AGL, length, and its status (OK/LOW/NO DATA;
+    VERTICAL for the takeoff and landing legs, which must only stay above ground).
     """
-    from gcs_planner.planning.report import clearance_text
+    from rich import box
+    from rich.table import Table
 
-    table = Table(title=f"legs, required clearance {result.required_m:g} m (exact)",
+    from gcs_planner.app.files import clearance_text
+
+    required = result.required_m
+    table = Table(title=f"legs, required clearance {required:g} m (exact)",
                   box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1), pad_edge=False)
     for name in ("leg", "from", "to", "min clr m", "at lat", "at lon", "max AGL m", "length m",
                  "status"):
         table.add_column(name, justify="right" if name != "status" else "left")
-    legs, bad = result.legs, set(result.offending)
-    for i, leg in enumerate(result.clearance.legs() if result.clearance else ()):
-        jump = " jump" if legs[i].jump else ""
-        table.add_row(str(i), str(legs[i].start.wire_seq), f"{legs[i].end.wire_seq}{jump}",
+    for leg in result.legs:
+        jump = " jump" if leg.jump else ""
+        table.add_row(str(leg.index), str(leg.from_seq), f"{leg.to_seq}{jump}",
                       clearance_text(leg.min_clearance_m), _fmt(leg.min_lat, 6),
-                      _fmt(leg.min_lon, 6),
-                      _fmt(leg.max_agl_m), _fmt(leg.length_m, 0),
-                      _leg_status(leg.unknown, i in bad, leg.terminal),
-                      style="red" if i in bad else None)
+                      _fmt(leg.min_lon, 6), _fmt(leg.max_agl_m), _fmt(leg.length_m, 0),
+                      leg.status(required).value,
+                      style=None if leg.keeps(required) else "red")
     return table
-
-
-def check_json(result: CheckResult) -> dict[str, Any]:
-    """Verdict (``safe``/``unsafe``/``no legs``), required clearance (``clearance_m`` plus
-    the DEM error), each leg's exact minimum clearance between wire seqs (null where
-    unknown), whether it is a takeoff/landing leg (``terminal``) or a DO_JUMP's leg back
-    (``jump``), and the offending legs.
-    """
-    legs, clearance, bad = result.legs, result.clearance, set(result.offending)
-    head = {"required_clearance_m": result.required_m, "clearance_m": result.clearance_m,
-            "vertical_error_m": result.vertical_error_m}
-    if clearance is None:
-        return {"verdict": result.verdict, **head, "min_clearance_m": None, "legs": [],
-                "offending_legs": []}
-    rows = [{"leg": i, "from_seq": legs[i].start.wire_seq, "to_seq": legs[i].end.wire_seq,
-             "min_clearance_m": _num(leg.min_clearance_m), "at_lat": _num(leg.min_lat),
-             "at_lon": _num(leg.min_lon), "at_fraction": _num(leg.min_fraction),
-             "max_agl_m": None if not math.isfinite(leg.max_agl_m) else leg.max_agl_m,
-             "length_m": _num(leg.length_m), "terminal": leg.terminal, "jump": legs[i].jump,
-             "status": _leg_status(leg.unknown, i in bad, leg.terminal)}
-            for i, leg in enumerate(clearance.legs())]
-    return {"verdict": result.verdict, **head,
-            "min_clearance_m": _num(clearance.min_clearance), "legs": rows,
-            "offending_legs": [rows[i] for i in sorted(bad)]}
 
 
 def _warn_all(ui: Ui, warnings: tuple[str, ...]) -> None:
@@ -207,9 +161,11 @@ def _warn_all(ui: Ui, warnings: tuple[str, ...]) -> None:
 
 
 def run_show(args: argparse.Namespace, ui: Ui) -> int:
-    view = mission_ops.show(args.file, firmware=args.firmware, dem=args.dem)
+    from gcs_planner.app import files, serialize
+
+    view = files.show(args.file, firmware=args.firmware, dem=args.dem)
     if args.json:
-        ui.print_json({"file": str(args.file), **mission_json(view)})
+        ui.print_json(serialize.show_json(args.file, view))
     else:
         title = f"{args.file.name}: {len(view.items)} items, {view.mission.firmware.name}"
         ui.out.print(mission_table(view, title=title))
@@ -218,47 +174,47 @@ def run_show(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def run_check(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.cli.outputs import zero_clearance_warning
+    from gcs_planner.app import files, serialize
+    from gcs_planner.app.outputs import zero_clearance_warning
 
-    result = mission_ops.check(args.file, args.dem, clearance_m=args.clearance,
-                               vertical_error_m=args.vertical_error, firmware=args.firmware)
-    uncovered = coverage_error(result.legs, result.clearance, args.dem,
-                               result.terrain)  # type: ignore[arg-type]
+    result = files.check(args.file, args.dem, clearance_m=args.clearance,
+                         vertical_error_m=args.vertical_error, firmware=args.firmware)
+    uncovered = files.coverage_error(result.mission, result.legs, args.dem,
+                                     result.terrain)  # type: ignore[arg-type]
     if uncovered is not None:
         raise uncovered
     _warn_all(ui, (*result.warnings, *zero_clearance_warning(args.clearance, "--clearance")))
     if args.json:
-        ui.print_json({"file": str(args.file), **check_json(result)})
-    if result.clearance is None:
+        ui.print_json(serialize.check_json(args.file, result))
+    if not result.legs:
         ui.warn("fewer than two flight positions: no legs to check")
     elif not args.json:
         ui.out.print(legs_table(result))
     result.raise_if_unsafe()
-    if not args.json and result.clearance is not None:
+    if not args.json and result.legs:
         ui.out.print(_ok_line(result))
     return 0
 
 
 def _ok_line(result: CheckResult) -> str:
-    from gcs_planner.planning.report import clearance_text
+    from gcs_planner.app.files import clearance_text, required_text
 
-    clearance, legs = result.clearance, result.legs
-    low = clearance.lowest_leg if clearance is not None else None
-    if clearance is None or low is None:
+    low = result.judged.lowest
+    if low is None:
         return "OK: no en-route legs; the takeoff and landing legs stay above ground"
     return (f"OK: every en-route leg clears the terrain by >= "
             f"{required_text(result.clearance_m, result.vertical_error_m)} (exact; lowest "
-            f"{clearance_text(clearance.min_clearance)} m on leg {low} (seq "
-            f"{legs[low].start.wire_seq}->{legs[low].end.wire_seq}) near "
-            f"{clearance.min_lat[low]:.6f}, {clearance.min_lon[low]:.6f})")
+            f"{clearance_text(low.min_clearance_m)} m on leg {low.index} (seq "
+            f"{low.from_seq}->{low.to_seq}) near {low.min_lat:.6f}, {low.min_lon:.6f})")
 
 
 def run_convert(args: argparse.Namespace, ui: Ui) -> int:
-    done = mission_ops.convert(args.input, args.output, firmware=args.firmware, dem=args.dem)
+    from gcs_planner.app import files, serialize
+
+    done = files.convert(args.input, args.output, firmware=args.firmware, dem=args.dem)
     _warn_all(ui, done.warnings)
     if args.json:
-        ui.print_json({"input": str(args.input), "output": str(args.output),
-                       "items": len(done.mission.items), "firmware": done.mission.firmware.name})
+        ui.print_json(serialize.convert_json(args.input, done))
     else:
         ui.out.print(f"wrote {args.output} ({len(done.mission.items)} items)")
     return 0

@@ -9,33 +9,24 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rich.table import Table
+from gcs_planner.cli.args import int_at_least
+from gcs_planner.cli.link import connect_args, connected, connection
+from gcs_planner.cli.ui import Ui, stage_progress
 
-from gcs_planner import vehicle_ops
-from gcs_planner.cli.link import _connect_args, _connected, connection
-from gcs_planner.cli.ui import Ui, int_at_least, stage_progress
-from gcs_planner.fileio import check_outputs
-from gcs_planner.param_files import (
-    SUFFIXES,
-    file_format,
-    parse_value,
-    read_params,
-    save_params,
-    valid_name,
-)
+if TYPE_CHECKING:  # rich and the app load when a command runs
+    from rich.table import Table
 
-if TYPE_CHECKING:
-    from gcs_planner.link import Timeouts, VehicleLink
-    from gcs_planner.link.param_ops import LoadReport
-    from gcs_planner.link.params import ParamValue
+    from gcs_planner.app import LoadReport, ParamValue, Timeouts, VehicleLink
 
-__all__ = ["register", "params_table", "refuse_change_if_armed"]
+__all__ = ["register", "params_table"]
 
 _WRITERS = {"parm": "MAVProxy", "param": "Mission Planner"}
 
 
 def _param_name(text: str) -> str:
     """A parameter name, upper-cased as MAVProxy's ``param set`` does (vehicles' are)."""
+    from gcs_planner.app.params import valid_name
+
     if not valid_name(text):
         raise argparse.ArgumentTypeError(
             f"not a parameter name (letters, digits and _, at most 16): {text!r}")
@@ -43,6 +34,8 @@ def _param_name(text: str) -> str:
 
 
 def _number(text: str) -> int | float:
+    from gcs_planner.app.params import parse_value
+
     try:
         return parse_value(text)
     except ValueError as err:
@@ -70,7 +63,7 @@ def register(subparsers: Any) -> None:
     load.add_argument("file", type=Path)
     for sub, func in ((get, run_get), (change, run_set), (show, run_show), (save, run_save),
                       (load, run_load)):
-        _connect_args(sub)
+        connect_args(sub)
         sub.add_argument("--tries", type=int_at_least(1, 20), default=3, metavar="N",
                          help="send each request up to N times, a second apart (default 3)")
         sub.set_defaults(func=func)
@@ -79,54 +72,43 @@ def register(subparsers: Any) -> None:
                          help="change parameters even while the vehicle is armed")
 
 
-def refuse_change_if_armed(link: VehicleLink, *, force: bool) -> None:
-    """The pre-flight gate for ``param set`` and ``param load``: refused (exit 2, nothing
-    sent) while the vehicle is armed or flying, as retuning a flying vehicle is rarely
-    meant, or when our GCS id is taken; ``--force`` judges it as a mode change is judged
-    (armed only warns)."""
-    from gcs_planner.preflight import Action
-
-    vehicle_ops.gated(link, Action.MODE if force else Action.PARAM_SET)
-
-
 @contextmanager
 def _vehicle(args: argparse.Namespace, ui: Ui, *, change: bool = False
              ) -> Iterator[tuple[VehicleLink, Timeouts]]:
     """The link (``cli.link.connection``: every connecting flag) and the parameter
-    timeouts; with ``change``, after the pre-flight hook."""
-    from gcs_planner.link.param_ops import param_timeouts
+    timeouts; with ``change``, after the pre-flight gate (``params.refuse_change_if_armed``:
+    refused while armed or flying unless ``--force``)."""
+    from gcs_planner.app.params import param_session
 
-    conn = connection(args)
-    with vehicle_ops.open_vehicle(conn, on_vehicle=_connected(ui)) as link:
-        if change:
-            refuse_change_if_armed(link, force=args.force)
-        yield link, param_timeouts(conn.transfer_s, tries=args.tries)
+    with param_session(connection(args), tries=args.tries, on_vehicle=connected(ui),
+                       change=change, force=getattr(args, "force", False)) as session:
+        yield session
 
 
 def _result(ui: Ui, args: argparse.Namespace, lines: Sequence[str], data: dict[str, Any]
             ) -> int:
     if args.json:
-        ui.print_json({"command": "param", "action": args.action, **data})
+        from gcs_planner.app.serialize import param_json
+
+        ui.print_json(param_json(args.action, data))
     else:
         for line in lines:
             ui.out.print(line, markup=False, soft_wrap=True)
     return 0
 
 
-def _entry(p: ParamValue) -> dict[str, Any]:
-    return {"name": p.name, "value": p.value, "type": p.type_name, "index": p.index}
-
-
 def run_get(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.link.param_ops import get_param
+    from gcs_planner.app.params import get_param
+    from gcs_planner.app.serialize import param_entry
 
     with _vehicle(args, ui) as (link, t):
         got = get_param(link, args.name, timeouts=t)
-    return _result(ui, args, [f"{got.name} = {got.text} ({got.type_name})"], _entry(got))
+    return _result(ui, args, [f"{got.name} = {got.text} ({got.type_name})"], param_entry(got))
 
 
 def run_set(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.link.param_ops import set_param
+    from gcs_planner.app.params import set_param
+    from gcs_planner.app.serialize import param_set_json
 
     with _vehicle(args, ui, change=True) as (link, t):
         done = set_param(link, args.name, args.value, timeouts=t)
@@ -135,12 +117,13 @@ def run_set(args: argparse.Namespace, ui: Ui) -> int:
         ui.warn(f"{new.name}: {args.value} travels as the float32 {new.text} "
                 f"(ArduPilot's C-cast encoding of {new.type_name})")
     return _result(ui, args, [f"{new.name}: {done.old.text} -> {new.text} (verified)"],
-                   {**_entry(new), "old": done.old.value, "requested": args.value,
-                    "verified": True})
+                   param_set_json(done, args.value))
 
 
 def params_table(shown: Sequence[ParamValue], total: int) -> Table:
     """The parameters ``shown`` (sorted by the caller) with the vehicle's ``total``."""
+    from rich.table import Table
+
     table = Table(caption=f"{len(shown)} of {total} parameters")
     table.add_column("Name")
     table.add_column("Value", justify="right")
@@ -151,7 +134,8 @@ def params_table(shown: Sequence[ParamValue], total: int) -> Table:
 
 
 def run_show(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.link.param_ops import fetch_params
+    from gcs_planner.app.params import fetch_params
+    from gcs_planner.app.serialize import param_show_json
 
     with stage_progress(ui) as progress, _vehicle(args, ui) as (link, t):
         values = fetch_params(link, timeouts=t, progress=progress)
@@ -159,14 +143,15 @@ def run_show(args: argparse.Namespace, ui: Ui) -> int:
     shown = sorted((p for p in values if fnmatch.fnmatchcase(p.name.upper(), pattern)),
                    key=lambda p: p.name)
     if args.json:
-        return _result(ui, args, [], {"pattern": args.pattern, "count": len(values),
-                                      "params": [_entry(p) for p in shown]})
+        return _result(ui, args, [], param_show_json(args.pattern, len(values), shown))
     ui.out.print(params_table(shown, len(values)))
     return 0
 
 
 def run_save(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.link.param_ops import fetch_params
+    from gcs_planner.app.outputs import check_outputs
+    from gcs_planner.app.params import SUFFIXES, fetch_params, file_format, save_params
+    from gcs_planner.app.serialize import param_save_json
 
     fmt = file_format(args.file, field="file")
     check_outputs({"FILE": args.file}, suffixes={"FILE": tuple(SUFFIXES)})
@@ -175,7 +160,7 @@ def run_save(args: argparse.Namespace, ui: Ui) -> int:
     save_params(args.file, {p.name: p.value for p in values})
     return _result(ui, args, [f"saved {len(values)} parameters to {args.file} "
                               f"({_WRITERS[fmt]} {args.file.suffix})"],
-                   {"file": str(args.file), "format": fmt, "count": len(values)})
+                   param_save_json(args.file, fmt, len(values)))
 
 
 def _load_lines(path: Path, done: LoadReport) -> list[str]:
@@ -189,13 +174,10 @@ def _load_lines(path: Path, done: LoadReport) -> list[str]:
 
 
 def run_load(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.link.param_ops import load_params
+    from gcs_planner.app.params import load_params, read_params
+    from gcs_planner.app.serialize import param_load_json
 
     wanted = read_params(args.file)
     with stage_progress(ui) as progress, _vehicle(args, ui, change=True) as (link, t):
         done = load_params(link, wanted, path=str(args.file), timeouts=t, progress=progress)
-    return _result(ui, args, _load_lines(args.file, done), {
-        "file": str(args.file),
-        "changed": [{"name": r.name, "old": r.old.value, "new": r.new.value}
-                    for r in done.changed],
-        "unchanged": len(done.unchanged), "skipped": list(done.skipped)})
+    return _result(ui, args, _load_lines(args.file, done), param_load_json(args.file, done))

@@ -4,35 +4,35 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from rich.table import Table
-
-import gcs_planner
-from gcs_planner.cli.link import connection, connection_args
-from gcs_planner.cli.ui import (
+from gcs_planner.app.choices import (
+    ALTITUDE_FRAMES,
+    FINISHES,
+    FIRMWARES,
     MAX_AGENTS,
+    ON_ALARM,
+    OPTIMIZERS,
+    OUTPUT_KINDS,
+)
+from gcs_planner.cli.args import (
     METRES,
     SECONDS,
     SPEEDUP,
-    Ui,
     add_executor_options,
     int_at_least,
-    items_text,
-    stage_progress,
 )
+from gcs_planner.cli.fleet import run_fleet_fly, run_fleet_plan
+from gcs_planner.cli.link import connection, connection_args, takeover_arg
+from gcs_planner.cli.ui import Ui, items_text, stage_progress
 from gcs_planner.errors import InputError
-from gcs_planner.fleet.request import FleetRequest, load_any
-from gcs_planner.mission import AltitudeFrame, Finish, Firmware
-from gcs_planner.planning.budget import check_budget
-from gcs_planner.planning.options import Optimizer, option_names
-from gcs_planner.request import MissionRequest, load_request
 
-if TYPE_CHECKING:  # the service (terrain readers, planner) is imported when a command runs
-    from gcs_planner.preflight import Preflight
-    from gcs_planner.service import PlannerService, PlanResult
+if TYPE_CHECKING:  # the app (terrain readers, planner) is imported when a command runs
+    from rich.table import Table
 
-__all__ = ["register", "summary_table", "legs_table", "result_json"]
+    from gcs_planner.app import FleetRequest, MissionRequest, PlannerService, PlanResult, Preflight
+
+__all__ = ["register", "summary_table", "legs_table"]
 
 
 # CLI flag -> request key; the flags override the request file.
@@ -43,24 +43,26 @@ _OVERRIDES = {
     "frame": "mission.frame", "finish": "mission.finish",
     "vertical_error": "terrain.vertical_error_m",
 }
-
+# how errors name the files of ``plan``'s options, and of ``demo --out-dir``
+CLI_OPTIONS = {"waypoints": "--out", "plan": "--plan-json", "geojson": "--geojson"}
+DEMO_OPTIONS = {kind: f"--out-dir ({kind})" for kind in OUTPUT_KINDS}
 
 
 def _request_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dem", help="DEM file or folder (overrides [terrain] dem)")
     parser.add_argument("--seed", type=int_at_least(0))
-    parser.add_argument("--algorithm", choices=option_names(Optimizer))
+    parser.add_argument("--algorithm", choices=OPTIMIZERS)
     parser.add_argument("--iterations", type=int_at_least(1))
     parser.add_argument("--agents", type=int_at_least(2, MAX_AGENTS))
     parser.add_argument("--planes", type=int_at_least(3))
     parser.add_argument("--clearance", type=METRES, metavar="M", help="minimum clearance, m")
     parser.add_argument("--vertical-error", type=METRES, metavar="M",
                         help="the DEM's vertical error, added to the clearance, m")
-    parser.add_argument("--firmware", choices=option_names(Firmware),
+    parser.add_argument("--firmware", choices=FIRMWARES,
                         help="the mission's firmware; with a vehicle also the profile used "
                              "whatever its HEARTBEAT says")
-    parser.add_argument("--frame", choices=option_names(AltitudeFrame))
-    parser.add_argument("--finish", choices=option_names(Finish))
+    parser.add_argument("--frame", choices=ALTITUDE_FRAMES)
+    parser.add_argument("--finish", choices=FINISHES)
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     add_executor_options(parser)  # where a fleet's vehicles are planned
     parser.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
@@ -71,8 +73,6 @@ def _request_options(parser: argparse.ArgumentParser) -> None:
 
 def _flight_options(fly: argparse.ArgumentParser) -> None:
     """Taking over, resuming, and what the flight watch does."""
-    from gcs_planner.cli.link import takeover_arg
-
     takeover_arg(fly)
     fly.add_argument("--from-item", type=int_at_least(1), metavar="N",
                      help="fly from mission item N on (MISSION_SET_CURRENT, verified); on "
@@ -80,7 +80,7 @@ def _flight_options(fly: argparse.ArgumentParser) -> None:
     fly.add_argument("--ready-timeout", type=SECONDS, default=60.0, metavar="S",
                      help="wait up to S seconds for the vehicle's GPS fix, EKF and home "
                           "(default 60)")
-    fly.add_argument("--on-alarm", choices=("loiter", "rtl", "none"), default="loiter",
+    fly.add_argument("--on-alarm", choices=ON_ALARM, default="loiter",
                      help="what to command when the flight watch raises an alarm (ground "
                           "contact, disarm in the air, no progress, below clearance); "
                           "default loiter: it stops at once and waits for the operator")
@@ -131,6 +131,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _load(args: argparse.Namespace) -> MissionRequest | FleetRequest:
+    from gcs_planner.app import load_any
+
     overrides = {key: getattr(args, flag) for flag, key in _OVERRIDES.items()}
     if overrides["terrain.dem"] is not None:
         overrides["terrain.dem"] = str(Path(overrides["terrain.dem"]).resolve())
@@ -141,11 +143,11 @@ def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: 
           outputs: dict[str, Path | None] | None = None, scheduler: str | None = None,
           options: dict[str, str] | None = None) -> PlanResult:
     """Plan and write the files; an unsafe plan is shown (why) before export refuses it.
-    Every output is checked first (``cli.outputs``): a bad one costs no planning."""
-    from gcs_planner.cli.outputs import check_plan_outputs, clearance_warnings, plan_single
-    from gcs_planner.service import BUDGET_FIELDS, estimate
+    Every output is checked first (``app.outputs``): a bad one costs no planning."""
+    from gcs_planner.app.outputs import check_plan_outputs, clearance_warnings
+    from gcs_planner.app.plan import BUDGET_FIELDS, check_budget, estimate, plan_single
 
-    check_plan_outputs(request, outputs, options=options)
+    check_plan_outputs(request, outputs, options=CLI_OPTIONS if options is None else options)
     for warning in (check_budget(estimate(request), fields=BUDGET_FIELDS),
                     *clearance_warnings(request)):
         if warning:
@@ -159,12 +161,10 @@ def _plan(service: PlannerService, request: MissionRequest, ui: Ui, *, as_json: 
 
 
 def run_plan(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.service import PlannerService
+    from gcs_planner.app import FleetRequest, PlannerService
 
     request = _load(args)
     if isinstance(request, FleetRequest):
-        from gcs_planner.cli.fleet import run_fleet_plan
-
         return run_fleet_plan(args, ui, request)
     if args.upload == "":
         raise InputError("--upload needs the vehicle's connection (CONN)", field="--upload")
@@ -185,12 +185,10 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def run_fly(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.service import PlannerService
+    from gcs_planner.app import FleetRequest, PlannerService
 
     request = _load(args)
     if isinstance(request, FleetRequest):
-        from gcs_planner.cli.fleet import run_fleet_fly
-
         return run_fleet_fly(args, ui, request)
     if not args.connect or len(args.connect) != 1:
         raise InputError("give the vehicle's connection once: --connect CONN",
@@ -216,19 +214,9 @@ def _warn_new(ui: Ui, result: PlanResult, said: int) -> None:
         ui.warn(warning)
 
 
-def demo_request_path() -> Path:
-    """``missions/demo.toml`` of this checkout (or of the working directory)."""
-    for root in (Path(gcs_planner.__file__).resolve().parents[1], Path.cwd()):
-        candidate = root / "missions" / "demo.toml"
-        if candidate.is_file():
-            return candidate
-    raise InputError("missions/demo.toml not found; run from the gcs-planner checkout",
-                     path="missions/demo.toml")
-
-
 def run_demo(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.cli.outputs import demo_options
-    from gcs_planner.service import PlannerService, simulated_vehicle
+    from gcs_planner.app import PlannerService, load_request, simulated_vehicle
+    from gcs_planner.app.plan import demo_request_path
 
     request = load_request(demo_request_path())
     outputs = None
@@ -238,7 +226,7 @@ def run_demo(args: argparse.Namespace, ui: Ui) -> int:
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json, outputs=outputs,
-                       options=demo_options())
+                       options=DEMO_OPTIONS)
         with simulated_vehicle(result, speedup=args.speedup) as connection:
             result = service.fly(result, connection, timeout_s=args.timeout)
     _show(ui, result, as_json=args.json)
@@ -248,10 +236,9 @@ def run_demo(args: argparse.Namespace, ui: Ui) -> int:
 def _show(ui: Ui, result: PlanResult, *, as_json: bool,
           preflight: Preflight | None = None) -> None:
     if as_json:
-        data = result_json(result)
-        if preflight is not None:
-            data["preflight"] = preflight.to_json()
-        ui.print_json(data)
+        from gcs_planner.app.serialize import plan_json
+
+        ui.print_json(plan_json(result, preflight))
         return
     ui.out.print(summary_table(result))
     ui.out.print(legs_table(result))
@@ -275,6 +262,8 @@ def _show(ui: Ui, result: PlanResult, *, as_json: bool,
 
 def summary_table(result: PlanResult) -> Table:
     """The one-screen summary of a plan and what happened to it."""
+    from rich.table import Table
+
     legs = result.legs
     route = [s for s in legs if s.kind == "route"]
     table = Table(title=f"Mission {result.request.name}", show_header=False)
@@ -313,6 +302,8 @@ def summary_table(result: PlanResult) -> Table:
 def legs_table(result: PlanResult) -> Table:
     """Per flown leg of the mission as written: wire seqs, kind, length, exact lowest
     clearance and where, highest AGL, climb and turn (metres and degrees)."""
+    from rich.table import Table
+
     table = Table(title="Legs as written: exact clearance on the DEM (takeoff and landing "
                   "verticals need only stay above ground)", padding=(0, 1, 0, 0))
     for column in ("leg", "seq", "kind", "len m", "min clr m", "lowest at", "max AGL",
@@ -321,44 +312,10 @@ def legs_table(result: PlanResult) -> Table:
     required = result.required_clearance_m
     for s in result.legs:
         clear = f"{s.min_clearance_m:.2f}"
-        low = s.min_clearance_m < (0.0 if s.terminal else required) or s.unknown
+        low = not s.keeps(required)
         route = s.kind == "route"
         table.add_row(str(s.index), f"{s.from_seq}-{s.to_seq}", s.kind, f"{s.length_m:.0f}",
                       f"[red]{clear}[/]" if low else clear,
                       f"{s.min_lat:.5f} {s.min_lon:.5f}", f"{s.max_agl_m:.0f}",
                       f"{s.climb_deg:.1f}" if route else "", f"{s.turn_deg:.1f}" if route else "")
     return table
-
-
-def result_json(result: PlanResult) -> dict[str, Any]:
-    """The result for scripts: verdict, metrics, path, legs, files, upload and flight."""
-    out: dict[str, Any] = {
-        "request": result.request.name, "terrain": result.terrain_name,
-        "feasible": result.feasible, "reason": result.reason,
-        "length_m": result.length_m, "min_clearance_m": result.min_clearance_m,
-        "required_clearance_m": result.required_clearance_m,
-        "clearance_m": result.request.clearance_m,
-        "vertical_error_m": result.request.vertical_error_m, "cost": dict(result.cost),
-        "planning_s": result.timing_s["plan"], "mission_items": len(result.mission.items),
-        "path": result.path.tolist(),
-        "legs": [{"leg": s.index, "from_seq": s.from_seq, "to_seq": s.to_seq,
-                  "kind": s.kind, "length_m": s.length_m, "min_clearance_m": s.min_clearance_m,
-                  "min_lat": s.min_lat, "min_lon": s.min_lon, "max_agl_m": s.max_agl_m,
-                  "climb_deg": s.climb_deg, "turn_deg": s.turn_deg, "unknown": s.unknown}
-                 for s in result.legs],
-        "files": [str(p) for p in result.files], "warnings": list(result.warnings),
-        "upload": None, "flight": None,
-    }
-    if result.upload is not None:
-        up = result.upload
-        out["upload"] = {"count": up.mission_items, "home_row": up.home_row,
-                         "verified": up.verified, "firmware": up.firmware.name,
-                         "retries": up.retries, "backup_s": up.backup_s,
-                         "upload_s": up.upload_s, "verify_s": up.verify_s,
-                         "backup": None if result.backup is None else str(result.backup)}
-    if result.flight is not None:
-        out["flight"] = {"reached": list(result.flight.reached),
-                         "positions": len(result.flight.positions),
-                         "landed": result.flight.landed,
-                         "min_agl_m": result.flight.min_agl_m}
-    return out

@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from gcs_planner.cli.ui import METRES, Ui
-from gcs_planner.errors import InputError
-from gcs_planner.fileio import all_or_nothing, check_outputs
-from gcs_planner.mission_ops import plot_track
-from gcs_planner.request import DEFAULT_CLEARANCE_M
+from gcs_planner.app.choices import DEFAULT_CLEARANCE_M
+from gcs_planner.cli.args import METRES
+from gcs_planner.cli.ui import Ui
 
 __all__ = ["register"]
 
@@ -41,45 +38,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_plot_mission(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.plot import IMAGE_SUFFIXES, save_profile, save_route_map
+    from gcs_planner.app.files import plot_mission
 
     stem = args.file.with_suffix("")
     outputs = (args.map or Path(f"{stem}-map.png"), args.profile or Path(f"{stem}-profile.png"))
-    check_outputs({"--map": outputs[0], "--profile": outputs[1]},
-                  suffixes={"--map": IMAGE_SUFFIXES, "--profile": IMAGE_SUFFIXES})
-    track = plot_track(args.file, args.dem)
-    title = f"{args.file.name} over {args.dem.name}"
-    try:
-        with all_or_nothing(outputs) as temps:  # both plots, or neither
-            save_route_map(track.terrain, track.points, args.clearance, temps[0], title=title)
-            save_profile(track.terrain, track.points, args.clearance, temps[1], title=title)
-    except ValueError as err:  # the leg check refuses the track (e.g. antimeridian)
-        raise InputError(f"cannot plot the mission's legs: {err}", path=str(args.file)) from None
+    track = plot_mission(args.file, args.dem, args.clearance, *outputs)
     for out in outputs:
         ui.out.print(f"wrote {out}")
-    clear = track.clearance()
-    if clear is not None:
-        bad = int(clear.violations(args.clearance).sum())
-        ui.out.print(f"lowest exact clearance {clear.min_clearance:.2f} m on the en-route legs; "
-                     f"{bad} of {clear.n_legs} legs below {args.clearance:g} m or without data"
-                     if bad else f"lowest exact clearance {clear.min_clearance:.2f} m: every "
+    verdict = track.verdict(args.clearance)
+    if verdict.legs:
+        bad, low = len(verdict.offending), verdict.min_clearance_m
+        ui.out.print(f"lowest exact clearance {low:.2f} m on the en-route legs; "
+                     f"{bad} of {len(verdict.legs)} legs below {args.clearance:g} m or without "
+                     "data" if bad else f"lowest exact clearance {low:.2f} m: every "
                      f"en-route leg clears {args.clearance:g} m")
     return 0
 
 
 def run_plot_table1(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.plot import IMAGE_SUFFIXES, save_convergence, save_paper_paths
+    from gcs_planner.app.files import plot_table1
 
-    check_outputs({"--out": args.out}, suffixes={"--out": IMAGE_SUFFIXES})
-    try:
-        table1 = json.loads(args.table1.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise InputError(f"cannot read JSON: {err}", path=str(args.table1)) from None
-    save = save_convergence if args.plot_command == "convergence" else save_paper_paths
-    try:
-        save(table1, args.out)
-    except (KeyError, TypeError, ValueError) as err:
-        raise InputError(f"not a 'bench table1 --json' file: {err}",
-                         path=str(args.table1)) from None
+    plot_table1(args.table1, args.out, kind=args.plot_command)
     ui.out.print(f"wrote {args.out}")
     return 0

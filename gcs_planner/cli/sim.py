@@ -5,14 +5,15 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from gcs_planner import vehicle_ops
-from gcs_planner.cli.link import FIRMWARE_CHOICES
-from gcs_planner.cli.ui import PROBABILITY, SPEEDUP, Ui, int_at_least
+from gcs_planner.app.choices import AIRFRAMES, FIRMWARES, GPS_FIXES, SIM_HOME_DEG
+from gcs_planner.cli.args import PROBABILITY, SPEEDUP, int_at_least
+from gcs_planner.cli.ui import Ui
 from gcs_planner.errors import InputError
-from gcs_planner.link import FaultConfig
-from gcs_planner.link.sim import AIRFRAMES, GPS_FIXES, SimConfig, SimServer, SimVehicle
+
+if TYPE_CHECKING:  # the simulator loads when the command runs
+    from gcs_planner.app import SimConfig
 
 __all__ = ["register"]
 
@@ -23,7 +24,7 @@ def register(subparsers: Any) -> None:
     sim.add_argument("--listen", required=True, metavar="CONNECTION", action="append",
                      help="e.g. udpin:127.0.0.1:14550 (GCS then uses udpout:...); repeat it "
                           "for more ground station ports, like SITL's SERIAL0..2")
-    sim.add_argument("--profile", choices=FIRMWARE_CHOICES, default="ardupilot")
+    sim.add_argument("--profile", choices=FIRMWARES, default="ardupilot")
     for name in ("loss", "duplicate", "reorder"):
         sim.add_argument(f"--{name}", type=PROBABILITY, default=0.0, metavar="P",
                          help=f"{name} probability per packet, each direction")
@@ -36,15 +37,15 @@ def register(subparsers: Any) -> None:
                      help="simulated flight time runs K times faster")
     sim.add_argument("--home", metavar="LAT,LON[,ALT]",
                      help="where the vehicle boots, degrees and metres AMSL (default "
-                          f"{_DEFAULT.lat_deg:g},{_DEFAULT.lon_deg:g}); without ALT: the "
+                          f"{SIM_HOME_DEG[0]:g},{SIM_HOME_DEG[1]:g}); without ALT: the "
                           "ground height of --dem there, else 0 m")
     sim.add_argument("--dem", type=Path, metavar="PATH",
                      help="DEM file or folder: ground for --home without ALT, for landing "
                           "and for terrain-relative items")
-    sim.add_argument("--airframe", choices=sorted(AIRFRAMES), default="quadrotor",
+    sim.add_argument("--airframe", choices=AIRFRAMES, default="quadrotor",
                      metavar="TYPE", help="MAV_TYPE the HEARTBEAT reports (quadrotor, "
                                           "hexarotor, fixed_wing, ...; default quadrotor)")
-    sim.add_argument("--gps-fix", choices=tuple(GPS_FIXES), default="3d",
+    sim.add_argument("--gps-fix", choices=GPS_FIXES, default="3d",
                      help="the best fix the GPS ever reaches; below 3d the vehicle never has "
                           "a position and refuses to arm (default 3d)")
     sim.add_argument("--battery", type=_percent, default=100.0, metavar="PCT",
@@ -61,9 +62,6 @@ def _percent(text: str) -> float:
     if not (math.isfinite(value) and 0.0 <= value <= 100.0):
         raise argparse.ArgumentTypeError(f"must be a percentage in 0..100, got {text!r}")
     return value
-
-
-_DEFAULT = SimConfig().home
 
 
 def parse_home(text: str) -> tuple[float, float, float | None]:
@@ -93,22 +91,23 @@ def parse_home(text: str) -> tuple[float, float, float | None]:
 
 def sim_config(args: argparse.Namespace) -> SimConfig:
     """The SimConfig of ``sim``'s options; InputError names --home or --dem when bad."""
-    return vehicle_ops.sim_config(args.profile, home=None if args.home is None
-                                  else parse_home(args.home), dem=args.dem,
-                                  capacity=args.capacity, speedup=args.speedup,
-                                  mav_type=AIRFRAMES[args.airframe], gps_fix=args.gps_fix,
-                                  battery_pct=args.battery)
+    from gcs_planner.app.simulate import sim_config as config
+
+    return config(args.profile, home=None if args.home is None else parse_home(args.home),
+                  dem=args.dem, capacity=args.capacity, speedup=args.speedup,
+                  airframe=args.airframe, gps_fix=args.gps_fix, battery_pct=args.battery)
 
 
 def run_sim(args: argparse.Namespace, ui: Ui) -> int:
     """Serve until Ctrl-C, which is how a simulator is meant to stop: exit 0."""
-    faults = FaultConfig(loss=args.loss, duplicate=args.duplicate, reorder=args.reorder,
-                         delay_s=args.delay / 1000.0)
+    from gcs_planner.app.simulate import simulator
+
     config = sim_config(args)
     h = config.home
     ports = ", ".join(args.listen)
     try:
-        with SimServer(SimVehicle(config), args.listen, faults=faults,
+        with simulator(config, args.listen, loss=args.loss, duplicate=args.duplicate,
+                       reorder=args.reorder, delay_s=args.delay / 1000.0,
                        seed=args.seed) as server:
             ui.err.print(f"simulated {args.profile} vehicle on {ports} at "
                          f"{h.lat_deg:.7f},{h.lon_deg:.7f}, {h.alt_amsl_m:.2f} m AMSL "

@@ -7,19 +7,16 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rich.table import Table
-
-from gcs_planner import terrain_ops, vehicle_ops
+from gcs_planner.cli.args import SECONDS, float_in
 from gcs_planner.cli.link import connection, connection_args
-from gcs_planner.cli.ui import SECONDS, Ui, float_in, stage_progress
-from gcs_planner.terrain_ops import dem_summary, height_answer
+from gcs_planner.cli.ui import Ui, stage_progress
 
-if TYPE_CHECKING:
-    from gcs_planner.link import Vehicle
-    from gcs_planner.link.terrain_server import TerrainStats
+if TYPE_CHECKING:  # rich and the app load when a command runs
+    from rich.table import Table
 
-__all__ = ["register", "dem_summary", "info_table", "tiles_table", "height_answer",
-           "served_line"]
+    from gcs_planner.app import TerrainStats, Vehicle
+
+__all__ = ["register", "info_table", "tiles_table", "served_line"]
 
 LATITUDE = float_in(-90.0, 90.0, what="a latitude in degrees")
 LONGITUDE = float_in(-180.0, 180.0, what="a longitude in degrees")
@@ -48,7 +45,10 @@ def _rows(s: dict[str, Any]) -> list[tuple[str, str]]:
 
 
 def info_table(summary: dict[str, Any]) -> Table:
-    """One tile as a two-column table: where it is, how fine, heights, voids, datum."""
+    """One tile as a two-column table (of ``serialize.dem_json``): where it is, how fine,
+    heights, voids, datum."""
+    from rich.table import Table
+
     table = Table(title="DEM tile", show_header=False)
     table.add_column("field", style="bold")
     table.add_column("value", overflow="fold")
@@ -59,6 +59,8 @@ def info_table(summary: dict[str, Any]) -> Table:
 
 def tiles_table(summaries: list[dict[str, Any]]) -> Table:
     """A tile set: one row per tile (cell, size, spacing, heights, voids, datum)."""
+    from rich.table import Table
+
     table = Table(title=f"{len(summaries)} DEM tiles")
     for name in ("cell", "file", "size", "spacing (m)", "height (m)", "voids", "datum"):
         table.add_column(name, justify="left" if name in ("cell", "file", "datum") else "right")
@@ -74,7 +76,9 @@ def tiles_table(summaries: list[dict[str, Any]]) -> Table:
 
 
 def _info(args: argparse.Namespace, ui: Ui) -> int:
-    summaries = terrain_ops.info(args.file)
+    from gcs_planner.app.terrain import info
+
+    summaries = info(args.file)
     if args.json:
         data: Any = summaries if len(summaries) > 1 else summaries[0]
         ui.print_json(data)
@@ -86,7 +90,9 @@ def _info(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def _height(args: argparse.Namespace, ui: Ui) -> int:
-    answer = terrain_ops.height(args.file, args.lat, args.lon)
+    from gcs_planner.app.terrain import height
+
+    answer = height(args.file, args.lat, args.lon)
     if args.json:
         ui.print_json(answer)
     elif answer["status"] == "ok":
@@ -108,23 +114,21 @@ def served_line(stats: TerrainStats) -> str:
 
 
 def _serve(args: argparse.Namespace, ui: Ui) -> int:
+    from gcs_planner.app.serialize import served_json
+    from gcs_planner.app.terrain import serve_terrain
+
     def connected(vehicle: Vehicle) -> None:
         if not ui.quiet:
             ui.err.print(f"vehicle {vehicle.peer}: serving terrain until Ctrl-C")
 
     with stage_progress(ui) as progress:
-        stats = vehicle_ops.serve_terrain(connection(args), args.dem, duration_s=args.duration,
-                                          on_vehicle=connected, warn=ui.warn,
-                                          progress=progress)
+        stats = serve_terrain(connection(args), args.dem, duration_s=args.duration,
+                              on_vehicle=connected, warn=ui.warn, progress=progress)
     if args.json:
-        ui.print_json({"command": "terrain serve", "requests": stats.requests,
-                       "sent": stats.sent, "blocks": stats.blocks,
-                       "unavailable": stats.unavailable, "pending": stats.pending,
-                       "loaded": stats.loaded})
+        ui.print_json(served_json(stats))
     else:
         ui.out.print(served_line(stats))
     return EXIT_OK
-
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -2,34 +2,31 @@
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from rich.console import Console
-from rich.markup import escape
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
+from gcs_planner.app.choices import MAX_AGENTS
+from gcs_planner.app.serialize import to_text
+from gcs_planner.cli.args import (
+    METRES,
+    PROBABILITY,
+    SECONDS,
+    SPEEDUP,
+    add_executor_options,
+    float_in,
+    int_at_least,
 )
-
-from gcs_planner.fileio import write_text_atomic
-from gcs_planner.mission.model import Mission
 from gcs_planner.progress import ProgressEvent, ProgressFn
-from gcs_planner.request import MAX_AGENTS
-from gcs_planner.vehicle_ops import home_row
+
+if TYPE_CHECKING:  # rich loads with the first console: the parser is built without it
+    from rich.console import Console
+
+    from gcs_planner.app import Mission
 
 __all__ = ["Ui", "int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
-           "MAX_AGENTS", "write_json_atomic", "stage_progress", "STAGE_LABELS", "items_text",
+           "MAX_AGENTS", "stage_progress", "STAGE_LABELS", "items_text",
            "mission_count_text", "add_executor_options", "progress_columns", "event_info",
            "PlainProgress", "PLAIN_INTERVAL_S"]
 
@@ -45,6 +42,8 @@ class Ui:
     def __init__(self, *, quiet: bool = False, out: Console | None = None,
                  err: Console | None = None, clock: Callable[[], float] = time.monotonic
                  ) -> None:
+        from rich.console import Console
+
         self.quiet = quiet
         self.out = out if out is not None else Console(highlight=False)
         self.err = err if err is not None else Console(stderr=True, highlight=False)
@@ -56,16 +55,20 @@ class Ui:
         return not self.err.is_terminal
 
     def error(self, message: str) -> None:
+        from rich.markup import escape
+
         self.err.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False,
                        soft_wrap=True)
 
     def print_json(self, data: Any) -> None:
         """One JSON document on stdout for scripts; NaN and infinities (no ground data, an
         unbounded value) become null, as JSON has no such numbers."""
-        self.out.print_json(json.dumps(_finite(data), allow_nan=False))
+        self.out.print_json(to_text(data))
 
     def warn(self, message: str) -> None:
         """Warnings are shown even with ``--quiet`` (it silences progress, not safety)."""
+        from rich.markup import escape
+
         self.err.print(f"[yellow]warning:[/] {escape(message)}", soft_wrap=True)
 
     @contextmanager
@@ -82,6 +85,8 @@ class Ui:
             finally:
                 lines.close()
             return
+        from rich.progress import Progress, TimeRemainingColumn
+
         with Progress(*progress_columns("{task.description}"), TimeRemainingColumn(),
                       console=self.err, transient=True) as bar:
             task = bar.add_task(description, total=total, info="")
@@ -95,6 +100,8 @@ class Ui:
 
 def progress_columns(description: str) -> tuple[Any, ...]:
     """The columns every progress bar shows: what, bar, done/total, best cost or item, time."""
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+
     return (TextColumn(description), BarColumn(), MofNCompleteColumn(),
             TextColumn("{task.fields[info]}"), TimeElapsedColumn())
 
@@ -119,6 +126,8 @@ def stage_progress(ui: Ui) -> Iterator[ProgressFn]:
         finally:
             lines.close()
         return
+    from rich.progress import Progress
+
     with Progress(*progress_columns("{task.description:<17}"), console=ui.err) as bar:
         tasks: dict[str, Any] = {}
 
@@ -189,76 +198,6 @@ def event_info(event: ProgressEvent) -> str:
     return info
 
 
-def float_in(low: float | None = None, high: float | None = None, *, what: str = "a number",
-             low_open: bool = False, high_open: bool = False) -> Callable[[str], float]:
-    """An argparse ``type`` for finite numbers in a range (open or closed at either end)."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
-        too_low = low is not None and (value <= low if low_open else value < low)
-        too_high = high is not None and (value >= high if high_open else value > high)
-        if not math.isfinite(value) or too_low or too_high:
-            bounds = _range(low, high, low_open, high_open)
-            raise argparse.ArgumentTypeError(f"must be {what} {bounds}, got {text}")
-        return value
-
-    parse.__name__ = what
-    return parse
-
-
-# Every wait is bounded: 10 minutes for a heartbeat or a transfer's base deadline is
-# already far past any radio link that works.
-MAX_TIMEOUT_S = 600.0
-SECONDS = float_in(0.0, MAX_TIMEOUT_S, what="a number of seconds", low_open=True)
-SPEEDUP = float_in(0.0, 10_000.0, what="a speed-up factor", low_open=True)
-PROBABILITY = float_in(0.0, 1.0, what="a probability", high_open=True)
-METRES = float_in(0.0, what="a number of metres")
-
-
-def _range(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
-    if high is None:
-        return f"{'>' if low_open else '>='} {low:g}"
-    if low is None:
-        return f"{'<' if high_open else '<='} {high:g}"
-    return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
-
-
-def int_at_least(minimum: int, maximum: int | None = None) -> Callable[[str], int]:
-    """An argparse ``type`` for integers in [minimum, maximum] (argparse names the option)."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
-        if maximum is not None and value > maximum:
-            raise argparse.ArgumentTypeError(f"must be <= {maximum}, got {value}")
-        return value
-
-    parse.__name__ = f"integer >= {minimum}"
-    return parse
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Write JSON via a temporary file and rename, so a crash never leaves half a file."""
-    write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
-
-
-def _finite(data: Any) -> Any:
-    if isinstance(data, float):
-        return data if math.isfinite(data) else None
-    if isinstance(data, dict):
-        return {key: _finite(value) for key, value in data.items()}
-    if isinstance(data, list | tuple):
-        return [_finite(value) for value in data]
-    return data
-
-
 def items_text(count: int, home_row: bool) -> str:
     """``"26 mission items (+ home row)"``: counts never include ArduPilot's home row."""
     noun = "mission item" if count == 1 else "mission items"
@@ -267,15 +206,6 @@ def items_text(count: int, home_row: bool) -> str:
 
 def mission_count_text(mission: Mission) -> str:
     """``items_text`` of a mission as its firmware stores it."""
+    from gcs_planner.app.vehicle import home_row
+
     return items_text(len(mission.items), home_row(mission))
-
-
-def add_executor_options(parser: argparse.ArgumentParser) -> None:
-    """``--workers N`` or ``--scheduler ADDRESS``: where a batch runs (``open_executor``)."""
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int_at_least(1), metavar="N",
-                       help="processes on this machine (default: one per core; 1 runs "
-                            "everything in this process)")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="run on a Dask cluster instead: its scheduler, e.g. "
-                            "tcp://10.0.0.5:8786 (extra 'dask')")

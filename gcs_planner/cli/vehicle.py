@@ -10,26 +10,24 @@ import argparse
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from rich.table import Table
-from rich.text import Text
+from gcs_planner.cli.args import SECONDS
+from gcs_planner.cli.link import connect_args, connected, connection
+from gcs_planner.cli.ui import Ui, stage_progress
 
-from gcs_planner import mission_ops, vehicle_ops
-from gcs_planner.cli.link import _connect_args, _connected, connection
-from gcs_planner.cli.ui import SECONDS, Ui, stage_progress
-from gcs_planner.preflight import Action, Preflight, PreflightLimits, VehicleState, Verdict
+if TYPE_CHECKING:  # rich and the app load when a command runs
+    from rich.table import Table
+
+    from gcs_planner.app import Preflight, VehicleState
 
 __all__ = ["register", "preflight_table", "state_table", "preflight_shower"]
-
-_STYLES = {Verdict.OK: "green", Verdict.WARN: "yellow", Verdict.FAIL: "bold red",
-           Verdict.SKIP: "dim"}
 
 
 def register(subparsers: Any) -> None:
     """Install ``status``, ``mode``, ``arm`` and ``disarm``."""
     status = subparsers.add_parser("status", help="the vehicle's state and pre-flight checks")
-    _connect_args(status)
+    connect_args(status)
     status.add_argument("--watch", type=SECONDS, nargs="?", const=1.0, metavar="S",
                         help="refresh every S seconds (default 1) until Ctrl-C")
     status.add_argument("--dem", type=Path, metavar="DEM",
@@ -37,18 +35,18 @@ def register(subparsers: Any) -> None:
     status.set_defaults(func=run_status)
     mode = subparsers.add_parser("mode", help="switch the flight mode (verified)")
     mode.add_argument("name", help="a mode of the vehicle's own table, e.g. RTL, LOITER, AUTO")
-    _connect_args(mode)
-    mode.set_defaults(func=run_command, action=Action.MODE)
+    connect_args(mode)
+    mode.set_defaults(func=run_command, action="mode")
     arm = subparsers.add_parser("arm", help="arm after the pre-flight checks (verified)")
-    _connect_args(arm)
+    connect_args(arm)
     _limits_args(arm)
-    arm.set_defaults(func=run_command, action=Action.ARM)
+    arm.set_defaults(func=run_command, action="arm")
     disarm = subparsers.add_parser("disarm", help="disarm (verified); in the air only with "
                                    "--force")
-    _connect_args(disarm)
+    connect_args(disarm)
     disarm.add_argument("--force", action="store_true",
                         help="disarm even in the air: the motors stop and it falls")
-    disarm.set_defaults(func=run_command, action=Action.DISARM)
+    disarm.set_defaults(func=run_command, action="disarm")
 
 
 def _limits_args(parser: argparse.ArgumentParser) -> None:
@@ -63,6 +61,13 @@ def _limits_args(parser: argparse.ArgumentParser) -> None:
 
 def preflight_table(pre: Preflight) -> Table:
     """One row per check: verdict, what the vehicle said, the rule."""
+    from rich.table import Table
+    from rich.text import Text
+
+    from gcs_planner.app import Verdict
+
+    styles = {Verdict.OK: "green", Verdict.WARN: "yellow", Verdict.FAIL: "bold red",
+              Verdict.SKIP: "dim"}
     table = Table(title=f"Pre-flight ({pre.action.value}): system {pre.state.system}, "
                         f"{pre.state.autopilot} {pre.state.mav_type_name}", title_justify="left")
     for column in ("check", "verdict", "measured", "required"):
@@ -70,13 +75,15 @@ def preflight_table(pre: Preflight) -> Table:
     for c in pre.checks:
         if c.verdict is Verdict.SKIP:  # not judged for this action (in --json still)
             continue
-        table.add_row(c.name, Text(c.verdict.value, style=_STYLES[c.verdict]),
+        table.add_row(c.name, Text(c.verdict.value, style=styles[c.verdict]),
                       Text(c.measured), Text(c.required, style="dim"))
     return table
 
 
 def state_table(state: VehicleState) -> Table:
     """The vehicle's state, a row per fact (what ``status`` prints)."""
+    from rich.table import Table
+
     table = Table(show_header=False, title=f"Vehicle {state.system}/{state.component}",
                   title_justify="left")
     table.add_column("fact")
@@ -122,57 +129,52 @@ def preflight_shower(ui: Ui, seen: list[Preflight] | None = None
 
 
 def run_status(args: argparse.Namespace, ui: Ui) -> int:
-    terrain = mission_ops.load_terrain(args.dem)
+    from gcs_planner.app.serialize import status_json
+    from gcs_planner.app.terrain import load_terrain
+    from gcs_planner.app.vehicle import vehicle_state
+
+    terrain = load_terrain(args.dem)
     if args.watch is None:
-        pre = vehicle_ops.vehicle_state(connection(args), on_vehicle=_connected(ui),
-                                        terrain=terrain)
-        _print_status(ui, args, pre)
+        pre = vehicle_state(connection(args), on_vehicle=connected(ui), terrain=terrain)
+        if args.json:
+            ui.print_json(status_json(pre))
+        else:
+            ui.out.print(state_table(pre.state))
+            ui.out.print(preflight_table(pre))
         return 0
 
     def show(pre: Preflight) -> None:
         if args.json:  # per refresh the document status prints, and when it was read
-            ui.print_json({**_status_json(pre),
-                           "time_utc": datetime.now(UTC).isoformat(timespec="seconds")})
+            ui.print_json(status_json(pre, datetime.now(UTC)))
         else:
             ui.out.print(state_table(pre.state))
 
-    vehicle_ops.vehicle_state(connection(args), on_vehicle=_connected(ui), terrain=terrain,
-                              watch_s=args.watch, on_state=show)
+    vehicle_state(connection(args), on_vehicle=connected(ui), terrain=terrain,
+                  watch_s=args.watch, on_state=show)
     return 0
 
 
-def _status_json(pre: Preflight) -> dict[str, Any]:
-    return {"command": "status", **pre.state.to_json(), "preflight": pre.to_json()}
-
-
-def _print_status(ui: Ui, args: argparse.Namespace, pre: Preflight) -> None:
-    if args.json:
-        ui.print_json(_status_json(pre))
-        return
-    ui.out.print(state_table(pre.state))
-    ui.out.print(preflight_table(pre))
-
-
 def run_command(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.link.gate import GateOptions
+    from gcs_planner.app import Action, GateOptions, PreflightLimits
+    from gcs_planner.app.serialize import command_json
+    from gcs_planner.app.terrain import load_terrain
+    from gcs_planner.app.vehicle import command_vehicle
 
-    action: Action = args.action
+    action = Action(args.action)
     gate = GateOptions()
     if action is Action.ARM:
         gate = GateOptions(PreflightLimits(args.home_tolerance, args.battery_min),
-                           terrain=mission_ops.load_terrain(args.dem))
+                           terrain=load_terrain(args.dem))
     seen: list[Preflight] = []
     with stage_progress(ui) as progress:
-        pre, switched = vehicle_ops.command_vehicle(
+        pre, switched = command_vehicle(
             connection(args), action, mode=getattr(args, "name", None),
-            force=getattr(args, "force", False), gate=gate, on_vehicle=_connected(ui),
+            force=getattr(args, "force", False), gate=gate, on_vehicle=connected(ui),
             on_preflight=preflight_shower(ui, seen), progress=progress)
     what = {Action.MODE: "mode", Action.ARM: "arming", Action.DISARM: "arming"}[action]
     line = f"{what}: {switched.before} -> {switched.after} (verified by HEARTBEAT)"
     if args.json:
-        ui.print_json({"command": args.command, "before": switched.before,
-                       "after": switched.after, "verified": True,
-                       "preflight": pre.to_json()})
+        ui.print_json(command_json(args.command, switched, pre))
     else:
         ui.out.print(line)
     return 0

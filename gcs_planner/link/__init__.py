@@ -7,7 +7,13 @@ from gcs_planner.link.connection import Vehicle, VehicleLink
 from gcs_planner.link.control import CancelMachine, ClearMachine, SetCurrentMachine
 from gcs_planner.link.download import DownloadMachine, DownloadResult
 from gcs_planner.link.faults import FaultConfig, FaultShim
-from gcs_planner.link.fly import FlightLog, Position, arm_when_ready, fly_mission, request_telemetry
+from gcs_planner.link.flight import (
+    FlightLog,
+    Position,
+    arm_when_ready,
+    fly_mission,
+    request_telemetry,
+)
 from gcs_planner.link.mav import GCS, Peer
 from gcs_planner.link.ops import (
     Restore,

@@ -17,6 +17,7 @@ from gcs_planner.link.mav import GCS, Message, Peer, mavlink
 from gcs_planner.link.ports import open_connection
 from gcs_planner.link.transfer import Timeouts, Transfer
 from gcs_planner.mission.model import Firmware
+from gcs_planner.vehicles import FirmwareProfile, profile_for
 
 __all__ = ["Vehicle", "VehicleLink", "NOT_VEHICLES", "PROBE_S", "PROBE_COMPONENT"]
 
@@ -53,6 +54,12 @@ class Vehicle:
     def firmware(self) -> Firmware:
         return self.override if self.override is not None else Firmware.of_autopilot(
             self.autopilot)
+
+    @property
+    def profile(self) -> FirmwareProfile:
+        """Every fact of this vehicle's firmware on its airframe (``vehicles.profile_for``:
+        ArduPlane for a fixed wing on ArduPilot, its modes and start sequence included)."""
+        return profile_for(self.firmware, self.mav_type)
 
     @property
     def autopilot_name(self) -> str:

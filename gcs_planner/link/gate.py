@@ -1,7 +1,7 @@
 """The pre-flight gate: read the vehicle's state, judge it, wait for what settles, refuse.
 
-Every command that acts on a vehicle passes here first (``vehicle_ops``, the service's
-upload and fly), so no action reaches a vehicle whose state was not read and judged.
+Every command that acts on a vehicle passes here first (``app.vehicle``, ``app.fly``), so no
+action reaches a vehicle whose state was not read and judged.
 """
 
 from __future__ import annotations

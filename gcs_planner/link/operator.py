@@ -1,25 +1,33 @@
 """Operator commands: change the flight mode, arm, disarm, each verified by a HEARTBEAT.
 
-An accepted COMMAND_ACK only says the vehicle took the command; the proof is its next
-HEARTBEAT showing the new mode or arming state (a mode can be left again at once, e.g. a
-failsafe), so every command here waits for that HEARTBEAT and says what it showed.
+Each runs the flight's one switch machine (``flight.switch.SwitchMachine``, as the alarms
+do) through the link's receive loop and says what its HEARTBEATs showed.
 """
 
 from __future__ import annotations
 
-import queue
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.link.connection import VehicleLink
-from gcs_planner.link.flight_state import ARMED, mode_name, mode_table
-from gcs_planner.link.mav import Message, is_from, mavlink, result_name
-from gcs_planner.mission.profiles import PROFILES
+from gcs_planner.link.flight.modes import armed, mode_name, mode_table
+from gcs_planner.link.flight.switch import (
+    FORCE_DISARM_MAGIC,
+    Switch,
+    SwitchMachine,
+    Verdict,
+    arm_switch,
+    mode_switch,
+)
+from gcs_planner.link.mav import Message, result_name
+from gcs_planner.link.transfer import Timeouts
 
 __all__ = ["set_mode", "arm", "disarm", "Switched", "FORCE_DISARM_MAGIC"]
 
-FORCE_DISARM_MAGIC = 21196.0  # COMPONENT_ARM_DISARM param2: disarm even in the air (spec)
 _VERIFY_S = 3.0  # ArduPilot and PX4 send HEARTBEAT at 1 Hz: three chances
+_COMMAND = Timeouts(ack_s=1.5, retries=3)
+_REASON_S = 0.5  # after a refusal, the wait for the STATUSTEXT that says why
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,41 +38,30 @@ class Switched:
     after: str
 
 
-def _heartbeat(link: VehicleLink, beats: queue.Queue[Message], timeout_s: float,
-               want: str) -> Message:
-    vehicle = link.require_vehicle()
-    end = link.clock() + timeout_s
-    while (left := end - link.clock()) > 0:
-        msg = link.next_message(beats, left)
-        if msg is not None and is_from(msg, vehicle.peer):
-            return msg
-    raise OperationError(f"no HEARTBEAT within {timeout_s:g} s to verify {want}",
+def _run(link: VehicleLink, machine: SwitchMachine, what: str, verifying: str,
+         describe: Callable[[Message], str]) -> Switch:
+    """Run ``machine``; raise its failure as the operator's line (stage ``command``)."""
+    t = machine.command.timeouts
+    switch = link.run(machine, wait_s=2 * _VERIFY_S + t.ack_s * (t.retries + 1)).result()
+    if switch.verdict is Verdict.SHOWN:
+        return switch
+    if switch.verdict is Verdict.REFUSED:
+        assert switch.ack is not None
+        name = result_name(switch.ack, "MAV_RESULT")
+        why = f": the vehicle says {switch.said!r}" if switch.said else ""
+        raise OperationError(f"the vehicle refused to {what} ({name}){why}", stage="command",
+                             result=name)
+    if switch.verdict is Verdict.NOT_SHOWN and switch.ack is None:
+        raise OperationError(f"no COMMAND_ACK for command {machine.command.command}",
+                             stage="command", result="TIMEOUT")
+    if switch.verdict is Verdict.NOT_SHOWN and switch.heard_after:
+        assert switch.before is not None
+        raise OperationError(f"the vehicle accepted the command to {what} but its HEARTBEAT "
+                             f"still shows {describe(switch.before)}", stage="command",
+                             result="NOT_VERIFIED")
+    said = verifying if switch.verdict is Verdict.SILENT else what
+    raise OperationError(f"no HEARTBEAT within {_VERIFY_S:g} s to verify {said}",
                          stage="command", result="TIMEOUT")
-
-
-def _refused(what: str, result: int, texts: queue.Queue[Message]) -> OperationError:
-    said = []
-    while True:
-        try:
-            said.append(texts.get_nowait().text)
-        except queue.Empty:
-            break
-    why = f": the vehicle says {said[-1]!r}" if said else ""
-    return OperationError(f"the vehicle refused to {what} ({result_name(result, 'MAV_RESULT')})"
-                          f"{why}", stage="command", result=result_name(result, "MAV_RESULT"))
-
-
-def _until(link: VehicleLink, beats: queue.Queue[Message], what: str, done: object,
-           check: object) -> Message:
-    """HEARTBEATs after the ACK until ``check(hb)`` holds, for ``_VERIFY_S``."""
-    end = link.clock() + _VERIFY_S
-    last = None
-    while link.clock() < end:
-        last = _heartbeat(link, beats, max(0.1, end - link.clock()), what)
-        if check(last):  # type: ignore[operator]
-            return last
-    raise OperationError(f"the vehicle accepted the command to {what} but its HEARTBEAT "
-                         f"still shows {done}", stage="command", result="NOT_VERIFIED")
 
 
 def set_mode(link: VehicleLink, name: str) -> Switched:
@@ -80,23 +77,19 @@ def set_mode(link: VehicleLink, name: str) -> Switched:
     if wanted not in table:
         modes = ", ".join(table) or "none: it has no flight modes"
         raise InputError(f"the vehicle has no mode {name!r}; its modes: {modes}", field="mode")
-    custom = table[wanted]
-    profile = PROFILES[vehicle.firmware]
-    with link.subscribe("HEARTBEAT") as beats, link.subscribe("STATUSTEXT") as texts:
-        before = mode_name(vehicle, _heartbeat(link, beats, _VERIFY_S, f"mode {wanted}"))
-        result = link.command(mavlink.MAV_CMD_DO_SET_MODE,
-                              float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
-                              *map(float, profile.mode_params(custom)))
-        if result != mavlink.MAV_RESULT_ACCEPTED:
-            raise _refused(f"switch to {wanted}", result, texts)
-        shown = _until(link, beats, f"switch to {wanted}", before,
-                       lambda hb: profile.mode_params(int(hb.custom_mode))
-                       == profile.mode_params(custom))
-    return Switched(before, mode_name(vehicle, shown))
+    machine = mode_switch(vehicle, table[wanted], verify_s=_VERIFY_S, reason_s=_REASON_S,
+                          timeouts=_COMMAND, me=link.me)
+
+    def shown(hb: Message) -> str:
+        return mode_name(vehicle, hb)
+
+    switch = _run(link, machine, f"switch to {wanted}", f"mode {wanted}", shown)
+    assert switch.before is not None and switch.last is not None
+    return Switched(shown(switch.before), shown(switch.last))
 
 
 def _arm_state(hb: Message) -> str:
-    return "armed" if hb.base_mode & ARMED else "disarmed"
+    return "armed" if armed(hb) else "disarmed"
 
 
 def arm(link: VehicleLink) -> Switched:
@@ -114,12 +107,8 @@ def disarm(link: VehicleLink, *, force: bool = False) -> Switched:
 
 def _arm_disarm(link: VehicleLink, *, arm: bool, force: bool) -> Switched:
     what = "arm" if arm else "disarm"
-    with link.subscribe("HEARTBEAT") as beats, link.subscribe("STATUSTEXT") as texts:
-        before = _arm_state(_heartbeat(link, beats, _VERIFY_S, what))
-        result = link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if arm else 0.0,
-                              FORCE_DISARM_MAGIC if force else 0.0)
-        if result != mavlink.MAV_RESULT_ACCEPTED:
-            raise _refused(what, result, texts)
-        want = "armed" if arm else "disarmed"
-        _until(link, beats, what, before, lambda hb: _arm_state(hb) == want)
-    return Switched(before, want)
+    machine = arm_switch(link.require_vehicle(), arm=arm, force=force, verify_s=_VERIFY_S,
+                         reason_s=_REASON_S, timeouts=_COMMAND, me=link.me)
+    switch = _run(link, machine, what, what, _arm_state)
+    assert switch.before is not None
+    return Switched(_arm_state(switch.before), "armed" if arm else "disarmed")

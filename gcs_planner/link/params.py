@@ -15,6 +15,7 @@ from gcs_planner.link.transfer import Machine, Timeouts
 from gcs_planner.mission.model import Firmware
 from gcs_planner.param_files import format_value
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
+from gcs_planner.vehicles import PROFILES
 
 __all__ = ["Encoding", "Number", "ParamValue", "ParamState", "ReadMachine", "SetMachine",
            "ListMachine", "encoding_for", "type_name", "decode_value", "encode_value",
@@ -40,8 +41,8 @@ def encoding_for(firmware: Firmware) -> Encoding:
     """How integer values travel in PARAM_VALUE's float field: ArduPilot casts them to float
     (``cast_to_float`` in GCS_Param.cpp; MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST), PX4
     copies their bytes (``memcpy`` in mavlink_parameters.cpp), as the spec's bytewise
-    encoding does, which any other autopilot is taken to use."""
-    return "c_cast" if firmware is Firmware.ARDUPILOT else "bytewise"
+    encoding does, which any other autopilot is taken to use (``vehicles`` ParamSet)."""
+    return PROFILES[firmware].params.encoding
 
 
 def type_name(param_type: int) -> str:

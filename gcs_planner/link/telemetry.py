@@ -18,9 +18,9 @@ from gcs_planner.errors import OperationError
 from gcs_planner.link.connection import NOT_VEHICLES, VehicleLink
 from gcs_planner.link.flight_state import ARMED, mode_name
 from gcs_planner.link.mav import Message, Peer, command_long, is_from, mavlink
-from gcs_planner.mission.model import Firmware
 from gcs_planner.preflight import VehicleState
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
+from gcs_planner.vehicles import profile_for
 
 __all__ = ["StateCollector", "read_state", "watch_states", "STATE_MESSAGES", "request_streams",
            "state_messages"]
@@ -30,7 +30,6 @@ STATE_MESSAGES = ("HEARTBEAT", "SYS_STATUS", "EKF_STATUS_REPORT", "ESTIMATOR_STA
                   "EXTENDED_SYS_STATE", "MISSION_CURRENT")
 _ASKED = ("SYS_STATUS", "GPS_RAW_INT", "GLOBAL_POSITION_INT", "HOME_POSITION",
           "BATTERY_STATUS", "EXTENDED_SYS_STATE", "MISSION_CURRENT")
-_ESTIMATOR = {Firmware.PX4: "ESTIMATOR_STATUS"}  # others: EKF_STATUS_REPORT (ArduPilot)
 # EKF_STATUS_REPORT and ESTIMATOR_STATUS share these bit values (ATTITUDE, VELOCITY_HORIZ,
 # POS_HORIZ_ABS, POS_VERT_ABS; CONST_POS_MODE 128; UNINITIALIZED 1024 on ArduPilot).
 _EKF_NEEDED = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ | mavlink.EKF_POS_HORIZ_ABS
@@ -188,7 +187,8 @@ def state_messages(link: VehicleLink, *, full: bool = True) -> tuple[str, ...]:
     those that say whether it is flying and what (before a mission change)."""
     if not full:
         return ("EXTENDED_SYS_STATE", "MISSION_CURRENT")
-    return (*_ASKED, _ESTIMATOR.get(link.require_vehicle().firmware, "EKF_STATUS_REPORT"))
+    vehicle = link.require_vehicle()
+    return (*_ASKED, profile_for(vehicle.firmware, vehicle.mav_type).telemetry.estimator)
 
 
 def read_state(link: VehicleLink, *, wanted: tuple[str, ...] | None = None,

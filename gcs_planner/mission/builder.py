@@ -27,6 +27,7 @@ from gcs_planner.mission.commands import (
 from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
 from gcs_planner.mission.model import Firmware, Home, Mission
 from gcs_planner.terrain.dem import HeightSource  # re-exported: its home is terrain
+from gcs_planner.vehicles.lookup import profile_for
 
 __all__ = ["AltitudeFrame", "Finish", "BuildOptions", "HeightSource", "build_mission",
            "OPTION_RANGES"]
@@ -84,9 +85,10 @@ class BuildOptions:
         object.__setattr__(self, "frame", AltitudeFrame(self.frame))
         object.__setattr__(self, "finish", Finish(self.finish))
         object.__setattr__(self, "firmware", Firmware(self.firmware))
-        if self.frame is AltitudeFrame.TERRAIN and self.firmware is not Firmware.ARDUPILOT:
-            raise InputError("the terrain frame (10) is ArduPilot-only; PX4 rejects it",
-                             field="frame")
+        profile = profile_for(self.firmware, self.vehicle_type)
+        if self.frame is AltitudeFrame.TERRAIN and FRAME_TERRAIN not in profile.positional_frames:
+            raise InputError(f"the terrain frame (10) is ArduPilot-only; {profile.label} "
+                             "rejects it", field="frame")
 
 
 def _nodes_array(nodes: ArrayLike) -> NDArray[np.float64]:
@@ -172,8 +174,9 @@ def _takeoff(home: Home, options: BuildOptions) -> dict:
     if options.frame is AltitudeFrame.AMSL:
         z += home.alt_amsl_m
     z = ceil_cm(z)
-    # ArduPilot Copter climbs in place and ignores lat/lon (send 0/0); PX4 wants the launch point.
-    x, y = (0, 0) if options.firmware is Firmware.ARDUPILOT else (home.lat_e7, home.lon_e7)
+    # ArduPilot ignores NAV_TAKEOFF's lat/lon (send 0/0); PX4 wants the launch point.
+    takeoff_here = profile_for(options.firmware, options.vehicle_type).takeoff_here
+    x, y = (0, 0) if takeoff_here else (home.lat_e7, home.lon_e7)
     return {"frame": int(options.frame), "command": NAV_TAKEOFF, "param4": math.nan,
             "x": x, "y": y, "z": z}
 

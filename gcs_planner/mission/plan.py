@@ -28,7 +28,7 @@ __all__ = ["plan_to_dict", "dict_to_plan", "format_plan", "parse_plan", "save_pl
 
 # MAV_FRAME -> QGC AltitudeMode (QGroundControlQmlGlobal.h): 1 Relative, 2 Absolute, 4 Terrain.
 _ALT_MODE = {3: 1, 0: 2, 10: 4}
-_FIRMWARE_TYPES = {3: Firmware.ARDUPILOT, 12: Firmware.PX4, 0: Firmware.GENERIC}
+_FIRMWARE_TYPES = {int(f): f for f in Firmware}  # .plan firmwareType is MAV_AUTOPILOT
 _GEOJSON_TYPES = ("FeatureCollection", "Feature")
 
 

@@ -2,16 +2,17 @@
 
 The legs are the track's consecutive pairs plus, for every DO_JUMP, the leg it flies from the
 last position before it back to its target, so ``mission_clearance`` judges every line the
-vehicle can fly. A leg to an item in frame 10 (MAV_FRAME_GLOBAL_TERRAIN_ALT) is not a
-straight line in AMSL: ArduPilot flies it at a height above its own terrain database that
-changes linearly along the leg (``terrain.terrain_follow``), and that flown profile is what
-``mission_clearance`` judges.
+vehicle can fly, and ``mission_legs`` reports each (``mission.legs.LegReport``). A leg to an
+item in frame 10 (MAV_FRAME_GLOBAL_TERRAIN_ALT) is not a straight line in AMSL: ArduPilot
+flies it at a height above its own terrain database that changes linearly along the leg
+(``terrain.terrain_follow``), and that flown profile is what ``mission_clearance`` judges.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -26,9 +27,16 @@ from gcs_planner.mission.commands import (
     NAV_LAND,
     NAV_RETURN_TO_LAUNCH,
     NAV_VTOL_LAND,
+    NAV_WAYPOINT,
     command_name,
 )
 from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.legs import (
+    LegReport,
+    climb_angles_deg,
+    leg_kinds,
+    reports_from_clearance,
+)
 from gcs_planner.mission.model import Home, Mission
 from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.terrain.dem import HeightSource, Terrain
@@ -38,7 +46,8 @@ if TYPE_CHECKING:  # the exact check is compiled (numba): loaded only when a leg
     from gcs_planner.terrain.terrain_follow import VehicleTerrain
 
 __all__ = ["TrackPoint", "TrackLeg", "item_alt_amsl", "flight_track", "flight_legs",
-           "track_array", "mission_clearance", "follows_terrain", "terrain_frame_note"]
+           "track_array", "mission_clearance", "mission_legs", "follows_terrain",
+           "terrain_frame_note"]
 
 # NAV_ROI (80) and NAV_PATHPLANNING (81) carry a location the vehicle does not fly to.
 _NOT_FLOWN = frozenset({80, 81})
@@ -65,8 +74,9 @@ class TrackPoint:
 
 @dataclass(frozen=True, slots=True)
 class TrackLeg:
-    """A straight leg the vehicle flies, ``start`` to ``end``; ``jump`` for a DO_JUMP's leg
-    back to its target (the track has it only once, however often it is flown)."""
+    """Where a leg the vehicle flies runs, ``start`` to ``end``; ``jump`` for a DO_JUMP's leg
+    back to its target (the track has it only once, however often it is flown). Its report,
+    with the exact clearance, is a ``LegReport`` (``mission_legs``)."""
 
     start: TrackPoint
     end: TrackPoint
@@ -267,3 +277,34 @@ def mission_clearance(mission: Mission, terrain: Terrain, *,
                                        terminal=terminal, follow=followed)
     except ValueError as err:
         raise InputError(f"cannot check the mission's legs: {err}", field="track") from None
+
+
+def mission_legs(mission: Mission, terrain: Terrain, *,
+                 route_legs: Sequence[LegReport] | None = None,
+                 vehicle: VehicleTerrain | None = None) -> tuple[LegReport, ...]:
+    """Every leg the mission flies (``mission_clearance``) with its exact clearance and kind,
+    numbered by wire seq; () with fewer than two flight positions.
+
+    Legs between two waypoints are ``route`` legs; given the planner's reports of them
+    (``route_legs``, in order), they take its turn and climb (those limits are judged on
+    the planner's geometry); every other leg has no turn and the climb of its ends.
+    """
+    legs, clearance = mission_clearance(mission, terrain, vehicle=vehicle)
+    if clearance is None:
+        return ()
+    route = np.array([not leg.jump and leg.start.command == NAV_WAYPOINT
+                      and leg.end.command == NAV_WAYPOINT for leg in legs])
+    alts = np.array([(leg.start.alt_amsl_m, leg.end.alt_amsl_m) for leg in legs])
+    turns = np.zeros(clearance.n_legs)
+    climbs = climb_angles_deg(alts[:, 1] - alts[:, 0], clearance.horizontal_m)
+    if route_legs is not None:
+        if int(route.sum()) != len(route_legs):
+            raise RuntimeError(f"the mission has {int(route.sum())} waypoint legs for "
+                               f"{len(route_legs)} planned legs")  # a builder bug, not input
+        turns[route] = [leg.turn_deg for leg in route_legs]
+        climbs[route] = [leg.climb_deg for leg in route_legs]
+    kinds = leg_kinds(clearance.terminal, route, jump=[leg.jump for leg in legs],
+                      returns=[leg.end.command == NAV_RETURN_TO_LAUNCH for leg in legs])
+    seqs = [(leg.start.wire_seq, leg.end.wire_seq) for leg in legs]
+    return reports_from_clearance(clearance, seqs, alts, kinds, turn_deg=turns,
+                                  climb_deg=climbs)

@@ -10,6 +10,7 @@ altitudes relative to home (an error in its home shifts every such altitude).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -17,11 +18,21 @@ import numpy as np
 
 from gcs_planner.mission.commands import NAV_TAKEOFF, NAV_VTOL_TAKEOFF
 from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.legs import (
+    ClearanceLimit,
+    LegKind,
+    LegReport,
+    Verdict,
+    judge,
+    reports_from_clearance,
+)
 from gcs_planner.mission.model import Home
 from gcs_planner.mission.track import item_alt_amsl
 from gcs_planner.terrain.dem import Terrain, flat_distance_m
 
-__all__ = ["TransitLeg", "Transit", "judge_transit"]
+__all__ = ["Transit", "judge_transit", "CLIMB_OUT_M"]
+
+Position = tuple[float, float, float]  # lat deg, lon deg, alt AMSL m
 
 _TAKEOFFS = frozenset({NAV_TAKEOFF, NAV_VTOL_TAKEOFF})
 CLIMB_OUT_M = 10.0
@@ -31,41 +42,33 @@ has to keep the en-route clearance)."""
 
 
 @dataclass(frozen=True, slots=True)
-class TransitLeg:
-    """One leg of the transit with its exact lowest clearance over the DEM and where."""
-
-    kind: str  # "climb" (vertical, over the vehicle) or "transit"
-    to_seq: int
-    start: tuple[float, float, float]
-    end: tuple[float, float, float]
-    min_clearance_m: float
-    min_lat: float
-    min_lon: float
-    unknown: bool
-
-
-@dataclass(frozen=True, slots=True)
 class Transit:
-    """The transit's legs and the verdict: ``safe`` when the climb stays above ground and
-    every other leg keeps ``required_m`` over known ground."""
+    """The transit's legs (kind ``climb``, vertical over the vehicle, or ``transit``) through
+    ``points`` (leg i runs ``points[i]`` to ``points[i + 1]``), judged like every leg:
+    ``safe`` when the climb stays above ground and every other leg keeps ``required_m`` over
+    known ground."""
 
-    legs: tuple[TransitLeg, ...]
+    legs: tuple[LegReport, ...]
+    points: tuple[Position, ...]
     required_m: float
 
     @property
-    def lowest(self) -> TransitLeg | None:
-        flown = [leg for leg in self.legs if leg.kind == "transit"]
-        return min(flown, key=lambda leg: (not leg.unknown, leg.min_clearance_m), default=None)
+    def verdict(self) -> Verdict:
+        return judge(self.legs, ClearanceLimit(self.required_m))
 
     @property
     def safe(self) -> bool:
-        for leg in self.legs:
-            if leg.unknown:
-                return False
-            need = 0.0 if leg.kind == "climb" else self.required_m
-            if not leg.min_clearance_m >= need:
-                return False
-        return True
+        return self.verdict.feasible
+
+    @property
+    def lowest(self) -> LegReport | None:
+        """The transit leg without DEM data, else the one with the lowest clearance."""
+        flown = [leg for leg in self.legs if leg.kind is LegKind.TRANSIT]
+        return min(flown, key=lambda leg: (not leg.unknown, leg.min_clearance_m), default=None)
+
+    def ends(self, leg: LegReport) -> tuple[Position, Position]:
+        """Where ``leg`` starts and ends."""
+        return self.points[leg.index], self.points[leg.index + 1]
 
     def text(self) -> str:
         """One line: the lowest clearance and where, or why it is unknown."""
@@ -76,14 +79,15 @@ class Transit:
                 return (f"the takeoff climb over the vehicle ends "
                         f"{-climb.min_clearance_m:.1f} m below ground")
             return "no transit: the vehicle climbs to the mission's first item where it stands"
+        start, end = self.ends(low)
         if low.unknown:
-            return (f"the transit to item {low.to_seq} leaves our DEM (from {low.start[0]:.6f}, "
-                    f"{low.start[1]:.6f})")
-        climb = next((leg for leg in self.legs if leg.kind == "climb"), None)
+            return (f"the transit to item {low.to_seq} leaves our DEM (from {start[0]:.6f}, "
+                    f"{start[1]:.6f})")
+        climb = next((leg for leg in self.legs if leg.kind is LegKind.CLIMB), None)
         below = ""
         if climb is not None and not climb.min_clearance_m >= 0:
             below = f"; the takeoff climb ends {-climb.min_clearance_m:.1f} m below ground"
-        length = flat_distance_m(*low.start[:2], *low.end[:2])
+        length = flat_distance_m(*start[:2], *end[:2])
         return (f"transit of {length:,.0f} m from the vehicle to item {low.to_seq}: lowest "
                 f"clearance {low.min_clearance_m:.1f} m at {low.min_lat:.6f}, "
                 f"{low.min_lon:.6f} (required {self.required_m:g} m){below}")
@@ -100,8 +104,17 @@ def _first_target(items: tuple[MissionItem, ...], start_item: int | None
     return takeoff, (after[0] if after else None)
 
 
-def judge_transit(items: tuple[MissionItem, ...], position: tuple[float, float, float],
-                  home: Home, terrain: Terrain, *, in_air: bool, required_m: float,
+def _at_top(leg: LegReport, top: Position, terrain: Terrain) -> LegReport:
+    """A climb judged at the top it climbs to (vertical from where the vehicle stands)."""
+    ground = terrain.height_at(top[0], top[1])
+    low = top[2] - ground
+    return dataclasses.replace(leg, min_clearance_m=low, min_lat=top[0], min_lon=top[1],
+                               min_fraction=1.0, ground_m=ground,
+                               unknown=leg.unknown or not math.isfinite(low))
+
+
+def judge_transit(items: tuple[MissionItem, ...], position: Position, home: Home,
+                  terrain: Terrain, *, in_air: bool, required_m: float,
                   start_item: int | None = None) -> Transit:
     """The transit from ``position`` (lat, lon degrees, alt AMSL metres) into ``items`` (the
     wire list, ArduPilot's home row at seq 0 included or not) as the vehicle flies it,
@@ -114,36 +127,33 @@ def judge_transit(items: tuple[MissionItem, ...], position: tuple[float, float, 
     from gcs_planner.terrain.clearance import segment_clearance
 
     takeoff, target = _first_target(items, start_item)
-    points: list[tuple[float, float, float]] = [position]
-    kinds: list[str] = []
-    seqs: list[int] = []
+    points: list[Position] = [position]
+    kinds: list[LegKind] = []
+    seqs: list[tuple[int | None, int]] = []
     lat, lon, _ = position
     if not in_air and takeoff is not None:
         points.append((lat, lon, item_alt_amsl(takeoff, home, terrain, lat_deg=lat,
                                                lon_deg=lon)))
-        kinds.append("climb")
-        seqs.append(takeoff.seq)
+        kinds.append(LegKind.CLIMB)
+        seqs.append((None, takeoff.seq))
     if target is not None:
         points.append((target.lat_deg, target.lon_deg, item_alt_amsl(target, home, terrain)))
-        kinds.append("transit")
-        seqs.append(target.seq)
+        kinds.append(LegKind.TRANSIT)
+        seqs.append((seqs[-1][1] if seqs else None, target.seq))
     if len(points) < 2:
-        return Transit((), required_m)
+        return Transit((), tuple(points), required_m)
     p = np.array(points, dtype=np.float64)
     horizontal = [flat_distance_m(*a[:2], *b[:2])
                   for a, b in zip(points[:-1], points[1:], strict=True)]
     # a leg that stays over the launch point is part of the climb-out, which (as the plan's
     # takeoff legs) must only stay above ground
-    kinds = [k if k == "climb" or h >= CLIMB_OUT_M else "climb"
+    kinds = [LegKind.CLIMB if h < CLIMB_OUT_M else k
              for k, h in zip(kinds, horizontal, strict=True)]
     clear = segment_clearance(p[:-1], p[1:], terrain,
-                              terminal=np.array([k == "climb" for k in kinds]))
-    low = clear.min_clearance_m.copy()
-    for i, kind in enumerate(kinds):
-        if kind == "climb":  # vertical from where it stands: judged at the top it climbs to
-            low[i] = points[i + 1][2] - terrain.height_at(points[i + 1][0], points[i + 1][1])
-    legs = tuple(TransitLeg(kind, seq, points[i], points[i + 1], float(low[i]),
-                            float(clear.min_lat[i]), float(clear.min_lon[i]),
-                            bool(clear.unknown[i]) or not math.isfinite(low[i]))
-                 for i, (kind, seq) in enumerate(zip(kinds, seqs, strict=True)))
-    return Transit(legs, required_m)
+                              terminal=np.array([k.terminal for k in kinds]))
+    legs = reports_from_clearance(clear, seqs, np.column_stack([p[:-1, 2], p[1:, 2]]), kinds)
+    legs = tuple(_at_top(leg, points[i + 1], terrain) if leg.kind is LegKind.CLIMB else
+                 dataclasses.replace(leg, unknown=leg.unknown
+                                     or not math.isfinite(leg.min_clearance_m))
+                 for i, leg in enumerate(legs))
+    return Transit(legs, tuple(points), required_m)

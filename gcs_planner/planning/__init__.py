@@ -1,7 +1,8 @@
 """Path planning: the paper's problem, its cost and the GSA, CGSA and MFO optimizers.
 
 The public face, importable from here: ``plan_route`` (the one planning entry, for a DEM or
-a paper map) with ``RouteRequest``, ``Endpoint``, ``MapPoint`` and ``RoutePlan``; the limits
+a paper map, returning its geometry; ``mission.legs.judge`` gives the verdict) with
+``RouteRequest``, ``Endpoint``, ``MapPoint`` and ``RoutePlan``; the limits
 (``Limits``) and the option enums; the optimizer interface (``minimize``,
 ``minimize_batch``, ``ALGORITHMS``, ``Budget``, ``RunResult``) and the paper's experiment
 (``run_table1``). Names resolve on first use, so importing a submodule stays cheap.
@@ -21,7 +22,6 @@ _PUBLIC = {
     "engine": ("minimize", "minimize_batch", "spawn_generators"),
     "result": ("Budget", "RunResult"),
     "problem": ("PathProblem", "BoxProblem"),
-    "report": ("SegmentReport", "verdict"),
     "experiment": ("Table1Settings", "run_table1", "paper_problem"),
 }
 _HOME = {name: module for module, names in _PUBLIC.items() for name in names}

@@ -2,10 +2,11 @@
 
 ``plan_route`` builds the path problem (``route.py``), seeds the population around
 terrain-following paths (``seeding.py``), runs CGSA (or GSA/MFO), polishes the best path
-(``refine.py``), lifts legs the exact check finds too low, and judges the path as a mission
-will store it (degE7 lat/lon, altitudes rounded up to the centimetre) with the exact
-clearance on the DEM (``report.py``). A plan that breaks the clearance anywhere comes back
-with ``feasible=False`` and the reason, never as a success.
+(``refine.py``), and lifts legs the exact check finds too low. It returns its geometry: the
+path as a mission will store it (degE7 lat/lon, altitudes rounded up to the centimetre),
+each leg's turn and climb and its exact clearance on the DEM (``report.py``). The verdict on
+it is one layer up (``mission.legs.judge(planned_legs(plan), limits)``), so that a planned
+path and a written mission are judged by the same rules.
 """
 
 from __future__ import annotations
@@ -21,10 +22,11 @@ from numpy.typing import NDArray
 from gcs_planner.geo import RouteFrame, quantize_geodetic
 from gcs_planner.planning.algorithms import ALGORITHMS
 from gcs_planner.planning.engine import Sampler, minimize, uniform_sampler
+from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.options import Seeding
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.planning.refine import compass_search
-from gcs_planner.planning.report import SegmentReport, segment_reports, verdict
+from gcs_planner.planning.report import segment_geometry
 from gcs_planner.planning.result import Budget, StopReason
 from gcs_planner.planning.route import (
     RouteRequest,
@@ -53,42 +55,41 @@ def _frozen(a: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class RoutePlan:
-    """A planned route. Arrays are read-only copies.
+    """A planned route: its geometry, not a verdict. Arrays are read-only copies.
 
     Attributes
     ----------
-    feasible, reason : the DEM verdict; ``reason`` is ``"ok"`` or the first broken limit.
     frame : the route frame (None on a paper map, whose own metres are the frame).
+    settings : the route's settings.  limits : the limits it was planned for.
     route_xyz : (n, 3) waypoints in the route frame, metres (z AMSL).
     geodetic : (n, 3) waypoints as (lat deg, lon deg, alt AMSL m), quantized as a mission
-        stores them (``geo.quantize_geodetic``); the verdict is on exactly these.
+        stores them (``geo.quantize_geodetic``); the clearance is of exactly these.
     cost : F1..F4 and F on the optimizer's problem.
-    segments : per-leg report, exact on the DEM.  min_clearance_m : lowest over all legs.
-    required_clearance_m : what every leg had to prove (clearance plus DEM vertical error).
+    turn_deg, climb_deg : (n - 1,) each leg's larger turn at its ends and its climb, degrees,
+        on the optimizer's geometry.  clearance : the exact clearance of each geodetic leg.
     history : (T,) optimizer best-so-far cost per iteration.
     n_evals : cost evaluations (optimizer and polish).  stop_reason : why the optimizer stopped.
     timing_s : seconds per stage (``problem``, ``seed``, ``optimize``, ``refine``, ``report``,
         ``total``).
     """
 
-    feasible: bool
-    reason: str
     frame: RouteFrame | None
     settings: RouteSettings
+    limits: Limits
     route_xyz: FloatArray
     geodetic: FloatArray
     x: FloatArray
     cost: Mapping[str, float]
-    segments: tuple[SegmentReport, ...]
-    min_clearance_m: float
-    required_clearance_m: float
+    turn_deg: FloatArray
+    climb_deg: FloatArray
+    clearance: PathClearance
     history: FloatArray
     n_evals: int
     stop_reason: StopReason
     timing_s: Mapping[str, float]
 
     def __post_init__(self) -> None:
-        for name in ("route_xyz", "geodetic", "x", "history"):
+        for name in ("route_xyz", "geodetic", "x", "turn_deg", "climb_deg", "history"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "cost", MappingProxyType(dict(self.cost)))
         object.__setattr__(self, "timing_s", MappingProxyType(dict(self.timing_s)))
@@ -96,6 +97,25 @@ class RoutePlan:
     @property
     def elapsed_s(self) -> float:
         return self.timing_s["total"]
+
+    @property
+    def min_clearance_m(self) -> float:
+        """Lowest exact clearance over the en-route legs, metres (NaN: none known)."""
+        return self.clearance.min_clearance
+
+    @property
+    def required_clearance_m(self) -> float:
+        """What every leg had to prove: the clearance plus the DEM's vertical error."""
+        return self.limits.required_m
+
+    @property
+    def stopped_early(self) -> bool:
+        """The progress callback stopped the optimizer before its budget ran out."""
+        return self.stop_reason == "callback"
+
+    # Transitional, for bench/terrain_routes.py and tests/unit/terrain/test_sharp_ridge.py:
+    # the verdict belongs to mission.legs (``judge(planned_legs(plan), plan.limits)``); once
+    # they judge there, these two properties and their upward import go.
 
 
 def route_sampler(problem: PathProblem, seeding: Seeding) -> tuple[Sampler, FloatArray]:
@@ -123,12 +143,14 @@ def plan_route(request: RouteRequest, *, rng: np.random.Generator,
     request : endpoints, terrain, limits and options.
     rng : the run's random generator.
     progress : optional callback; ``"optimize"`` events as the optimizer runs, then
-        ``"refine"`` and ``"report"``. Returning True stops the optimizer early.
+        ``"refine"`` and ``"report"``. Returning True stops the optimizer early
+        (``RoutePlan.stopped_early``).
 
     Returns
     -------
     RoutePlan
-        Also when infeasible: ``feasible`` is False and ``reason`` says why.
+        The best path found, whether or not it keeps the limits: judge it with
+        ``mission.legs.judge(planned_legs(plan), request.limits)``.
 
     Raises
     ------
@@ -156,35 +178,32 @@ def plan_route(request: RouteRequest, *, rng: np.random.Generator,
     report(progress, ProgressEvent("refine", 1, 1, float(problem.cost(x[None])[0])))
     lap("refine")
     frame = None if corridor is None else corridor.frame
-    x, route_xyz, geodetic, segments, clear = _lift(problem, x, frame, request)
-    feasible, reason = verdict(segments, request.limits)
-    if run.stop_reason == "callback":
-        reason += " (optimizer stopped early by the progress callback)"
+    x, route_xyz, geodetic, (turns, climbs, clear) = _lift(problem, x, frame, request)
     report(progress, ProgressEvent("report", 1, 1))
     lap("report")
     timing["total"] = clock[-1] - clock[0]
-    return RoutePlan(feasible, reason, frame, settings, route_xyz, geodetic, x,
-                     problem.evaluate(x).as_dict(), segments, clear.min_clearance,
-                     request.limits.required_m, run.history, run.n_evals + polish_evals,
-                     run.stop_reason, timing)
+    return RoutePlan(frame, settings, request.limits, route_xyz, geodetic, x,
+                     problem.evaluate(x).as_dict(), turns, climbs, clear, run.history,
+                     run.n_evals + polish_evals, run.stop_reason, timing)
 
 
 def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame | None, request: RouteRequest,
-          ) -> tuple[FloatArray, FloatArray, FloatArray, tuple[SegmentReport, ...],
-                     PathClearance]:
+          ) -> tuple[FloatArray, FloatArray, FloatArray,
+                     tuple[FloatArray, FloatArray, PathClearance]]:
     """Raise nodes of legs the exact check finds too low, until every leg clears.
 
     The optimizer sees the ground at samples along each segment; a crest between two
     samples can still cut the clearance. Where the exact clearance of the quantized path (as
     it will be written) dips below the requirement, the leg's nodes go up by the deficit plus
     a safety step; a leg hanging from the fixed start or goal lifts its free node by
-    deficit / fraction. A few rounds; what remains is reported by the verdict.
+    deficit / fraction. A few rounds; what remains shows in the returned clearance.
     """
     x = x.copy()
     for _ in range(_LIFT_ROUNDS + 1):
         route_xyz = problem.waypoints(x)
         geodetic = quantize_geodetic(geodetic_waypoints(problem, x, frame))
-        segments, clear = segment_reports(route_xyz, geodetic, request.terrain)
+        geometry = segment_geometry(route_xyz, geodetic, request.terrain)
+        clear = geometry[2]
         deficit = request.limits.required_m + _LIFT_STEP_M - clear.min_clearance_m
         low = np.nan_to_num(deficit, nan=0.0) > _LIFT_STEP_M
         if not low.any():
@@ -197,5 +216,5 @@ def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame | None, request
         np.maximum.at(up, legs, np.where(to_goal, d / np.maximum(1.0 - f, _MIN_SHARE), d))
         np.maximum.at(up, legs + 1, np.where(from_start, d / np.maximum(f, _MIN_SHARE), d))
         x[1::2] = np.minimum(x[1::2] + up[1:-1], problem.upper[1::2])
-    return x, route_xyz, geodetic, segments, clear
+    return x, route_xyz, geodetic, geometry
 

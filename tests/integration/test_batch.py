@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from distributed import LocalCluster
 
-from gcs_planner.batch import attached_terrain, plan_requests
+from gcs_planner.app.plan import PlannerService, attached_terrain, plan_requests
+from gcs_planner.app.result import PlanResult
 from gcs_planner.errors import InputError
 from gcs_planner.executors import open_executor
 from gcs_planner.progress import ProgressEvent
 from gcs_planner.request import load_request
-from gcs_planner.service import PlannerService, PlanResult
 
 DEMO = Path(__file__).resolve().parents[2] / "missions" / "demo.toml"
 SMALL = {"planner.agents": 10, "planner.iterations": 30}

@@ -7,7 +7,6 @@ import json
 from pathlib import Path
 
 import pytest
-from link_fixtures import FAST, waypoints
 from rich.console import Console
 
 import gcs_planner.link.backup as backup_module
@@ -16,6 +15,8 @@ from gcs_planner.cli.link import run_upload
 from gcs_planner.link import free_udp_port
 from gcs_planner.link.sim import SimVehicle
 from gcs_planner.mission import Firmware, save_mission
+from gcs_planner.testing import FAST_PROFILES as FAST
+from gcs_planner.testing import sample_waypoints as waypoints
 
 
 @pytest.fixture(autouse=True)

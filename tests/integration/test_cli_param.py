@@ -10,17 +10,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pytest
-from link_fixtures import BOOTED, FAST
 
 from gcs_planner.cli import main
 from gcs_planner.link import free_udp_port
 from gcs_planner.mission import Firmware
 from gcs_planner.param_files import read_params
+from gcs_planner.testing import BOOTED
+from gcs_planner.testing import FAST_PROFILES as FAST
 
 if TYPE_CHECKING:
-    from sitl import Sitl
-
-pytest_plugins = ("sitl",)
+    from gcs_planner.testing import Sitl
 
 
 def _run(argv: list[str], capsys) -> tuple[int, str, str]:
@@ -175,11 +174,11 @@ def test_bad_input_exits_2_before_connecting(nowhere, tmp_path, capsys):
 # -- real ArduCopter SITL -------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def copter() -> Iterator[Sitl]:
+def copter(sitl_dir) -> Iterator[Sitl]:
     """One ArduCopter SITL for every test below (each SERIAL0 client in turn)."""
-    from sitl import arducopter
+    from gcs_planner.testing import arducopter
 
-    with arducopter() as running:
+    with arducopter(sitl_dir=sitl_dir) as running:
         yield running
 
 

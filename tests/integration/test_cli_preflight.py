@@ -8,13 +8,11 @@ import shutil
 from pathlib import Path
 
 import pytest
-from link_fixtures import FAST
 
 from gcs_planner.cli import main
 from gcs_planner.mission import Firmware, Home
 from gcs_planner.terrain.default_tile import default_dem
-
-pytest_plugins = ("link_fixtures",)
+from gcs_planner.testing import FAST_PROFILES as FAST
 
 ROOT = Path(__file__).resolve().parents[2]
 START = (46.06, -29.94)  # missions/demo.toml's start; the default tile's ground is 1417 m

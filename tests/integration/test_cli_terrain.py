@@ -7,8 +7,10 @@ import pytest
 from rich.console import Console
 from shared_data import terrain_sample
 
+from gcs_planner.app.serialize import dem_json as dem_summary
+from gcs_planner.app.serialize import height_json as height_answer
 from gcs_planner.cli import main
-from gcs_planner.cli.terrain import dem_summary, height_answer, info_table, tiles_table
+from gcs_planner.cli.terrain import info_table, tiles_table
 from gcs_planner.terrain.dem import Dem
 from gcs_planner.terrain.io import load_dem
 from gcs_planner.terrain.srtm import write_hgt

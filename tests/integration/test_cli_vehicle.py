@@ -10,7 +10,6 @@ import time
 from pathlib import Path
 
 import pytest
-from link_fixtures import BOOTED, FAST, QUICK
 from processes import start_cli
 
 from gcs_planner.cli import main
@@ -20,6 +19,9 @@ from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.profiles import CopterMode
 from gcs_planner.terrain.default_tile import default_dem
+from gcs_planner.testing import BOOTED
+from gcs_planner.testing import FAST_PROFILES as FAST
+from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
 
 DEM = default_dem()
 DEM_PATH = Path(__file__).resolve().parents[2] / "terrain" / "default_N46W030.tif"

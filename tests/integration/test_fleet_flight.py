@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
+from gcs_planner.app.fleet import FleetPlan, FleetService
 from gcs_planner.cli import main
 from gcs_planner.fleet.request import load_fleet
-from gcs_planner.fleet.service import FleetPlan, FleetService
 from gcs_planner.link import free_udp_port
 from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle, vehicle_profile
 
@@ -101,7 +101,7 @@ def test_an_unreachable_vehicle_keeps_the_fleet_on_the_ground_and_is_named(plann
 
 
 def _connection(url: str):
-    from gcs_planner.vehicle_ops import Connection
+    from gcs_planner.app.vehicle import Connection
 
     return Connection(url, heartbeat_s=2.0, transfer_s=5.0)
 
@@ -111,10 +111,9 @@ def test_ready_to_fly_waits_for_the_position_estimate_arming_needs(sim_udp, gcs)
     fleet's departure clock starts only then, and the ARM that follows is accepted at once."""
     import time
 
-    from link_fixtures import FAST
-
-    from gcs_planner.link.fly import arm_when_ready, wait_ready_to_fly
+    from gcs_planner.link.flight import arm_when_ready, wait_ready_to_fly
     from gcs_planner.mission import Firmware
+    from gcs_planner.testing import FAST_PROFILES as FAST
 
     vehicle, _, url = sim_udp(FAST[Firmware.ARDUPILOT], prearm_s=2.0, boot_s=0.2,
                               position_s=0.1)

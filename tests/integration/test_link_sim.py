@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from link_fixtures import BOOTED, waypoints
 
 from gcs_planner.link import Peer, UploadMachine
 from gcs_planner.link.loopback import Loopback
@@ -14,6 +13,8 @@ from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
 from gcs_planner.mission import Firmware, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.profiles import wire_altitude
+from gcs_planner.testing import BOOTED
+from gcs_planner.testing import sample_waypoints as waypoints
 
 VEHICLE = Peer(1, 1)
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from link_fixtures import FAST, QUICK
 
 from gcs_planner.link import fly_mission, for_vehicle, upload_mission
 from gcs_planner.mission import BuildOptions, Finish, Firmware, Home, build_mission
 from gcs_planner.mission.track import mission_clearance
 from gcs_planner.terrain.default_tile import default_dem
+from gcs_planner.testing import FAST_PROFILES as FAST
+from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
 
 CLEARANCE_M = 30.0
 

@@ -8,7 +8,6 @@ import threading
 import time
 
 import pytest
-from link_fixtures import FAST, QUICK, waypoints
 
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.link import (
@@ -29,6 +28,9 @@ from gcs_planner.link.sim import SimServer, SimVehicle
 from gcs_planner.mission import Firmware, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.progress import ProgressEvent
+from gcs_planner.testing import FAST_PROFILES as FAST
+from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
+from gcs_planner.testing import sample_waypoints as waypoints
 
 BOTH = [Firmware.ARDUPILOT, Firmware.PX4]
 

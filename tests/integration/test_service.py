@@ -6,10 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gcs_planner.app.outputs import output_files
+from gcs_planner.app.plan import PlannerService
+from gcs_planner.app.simulate import simulated_vehicle
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.mission import load_mission
 from gcs_planner.request import load_request, parse_request
-from gcs_planner.service import PlannerService, output_files, simulated_vehicle
 from gcs_planner.terrain.default_tile import default_dem
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"

@@ -14,8 +14,6 @@ from gcs_planner.link.mav import mavlink
 from gcs_planner.link.sim import PX4, SimConfig, SimVehicle
 from gcs_planner.link.sim.params import ARDUCOPTER_PARAMS, stored_value
 
-pytest_plugins = ("sitl",)
-
 INT8, INT16, INT32, REAL32 = 2, 4, 6, 9
 N = len(ARDUCOPTER_PARAMS)
 

@@ -9,21 +9,20 @@ its NAV_TAKEOFF and then, made current once the takeoff is complete, flies from 
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import numpy as np
 import pytest
 
+from gcs_planner.app.vehicle import Connection, open_vehicle
 from gcs_planner.errors import OperationError
-from gcs_planner.geo import ceil_cm
 from gcs_planner.link import VehicleLink, fly_mission, for_vehicle, upload_mission
 from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.terrain.default_tile import default_dem
-from gcs_planner.vehicle_ops import Connection, open_vehicle
+from gcs_planner.testing import Sitl
 
-pytest_plugins = ("sitl",)
 pytestmark = pytest.mark.sitl
 
 DEM = default_dem()
@@ -49,20 +48,19 @@ def _mission() -> Mission:
 
 
 @contextmanager
-def _uploaded(mission: Mission) -> Iterator[tuple[VehicleLink, tuple[MissionItem, ...]]]:
-    from sitl import arducopter
-
+def _uploaded(sitl_factory: Callable[..., Sitl], mission: Mission
+              ) -> Iterator[tuple[VehicleLink, tuple[MissionItem, ...]]]:
     home = mission.home
     assert home is not None
-    with arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0)) as sitl, \
-            open_vehicle(Connection(sitl.connection, heartbeat_s=15.0), terrain=DEM) as link:
+    sitl = sitl_factory(home=home)
+    with open_vehicle(Connection(sitl.connection, heartbeat_s=15.0), terrain=DEM) as link:
         assert upload_mission(link, mission).verified
         yield link, for_vehicle(mission, link.require_vehicle())
 
 
-def test_below_the_required_clearance_sitl_is_commanded_rtl_and_shows_it():
+def test_below_the_required_clearance_sitl_is_commanded_rtl_and_shows_it(sitl_factory):
     mission = _mission()
-    with _uploaded(mission) as (link, items), pytest.raises(OperationError) as caught:
+    with _uploaded(sitl_factory, mission) as (link, items), pytest.raises(OperationError) as caught:
         fly_mission(link, items, timeout_s=240.0, terrain=DEM, on_alarm="rtl",
                     required_clearance_m=ABOVE_M + 60.0, alarm_margin_m=10.0)
     err, line = caught.value, str(caught.value)
@@ -72,9 +70,9 @@ def test_below_the_required_clearance_sitl_is_commanded_rtl_and_shows_it():
     assert "commanded RTL: the vehicle took it (the vehicle is armed in RTL)" in line
 
 
-def test_from_item_on_the_ground_takes_off_then_flies_from_that_item_on_sitl():
+def test_from_item_on_the_ground_takes_off_then_flies_from_that_item_on_sitl(sitl_factory):
     mission = _mission()
-    with _uploaded(mission) as (link, items):
+    with _uploaded(sitl_factory, mission) as (link, items):
         log = fly_mission(link, items, timeout_s=240.0, terrain=DEM, start_item=4)
     assert log.started_from == 4
     assert log.reached[0] == 1  # the NAV_TAKEOFF, flown from the ground

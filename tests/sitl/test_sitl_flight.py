@@ -3,10 +3,11 @@
 ``PlannerService.fly`` against SITL homed at the route's start: our DEM served to its terrain
 requests, telemetry requested, ARM retried until the EKF is ready, GUIDED -> arm -> AUTO ->
 MISSION_START, every item reached, the LAND ends in a disarm. A second connection (SITL's
-SERIAL1) records GLOBAL_POSITION_INT on its own, and the flown track must keep the requested
-clearance above our DEM, less a tracking tolerance. In the terrain frame the vehicle flies
-above its own terrain database, filled from our DEM: ``fly`` starts only once TERRAIN_CHECK
-finds it loaded, and the plan was judged on the profile the vehicle flies over it.
+SERIAL1, the plugin's ``flight_recorder``) records GLOBAL_POSITION_INT on its own, and the
+flown track must keep the requested clearance above our DEM, less a tracking tolerance. In
+the terrain frame the vehicle flies above its own terrain database, filled from our DEM:
+``fly`` starts only once TERRAIN_CHECK finds it loaded, and the plan was judged on the
+profile the vehicle flies over it.
 
 The route is a 1.5 km valley floor on the default tile (the whole demo, which ends 780 m
 below its start, is flown in test_sitl_terrain.py).
@@ -14,15 +15,13 @@ below its start, is flown in test_sitl_terrain.py).
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from gcs_planner.geo import ceil_cm
+from gcs_planner.app import PlannerService
 from gcs_planner.request import parse_request
-from gcs_planner.service import PlannerService
 from gcs_planner.terrain.default_tile import default_dem
+from gcs_planner.testing import TRACKING_TOLERANCE_M, assert_flew_above
 
-pytest_plugins = ("sitl",)
 pytestmark = pytest.mark.sitl
 
 CLEARANCE_M = 30.0
@@ -39,17 +38,16 @@ def _request(frame: str):
 
 
 @pytest.mark.parametrize("frame", ["amsl", "relative", "terrain"])
-def test_plan_and_fly_lands_at_the_goal_above_the_clearance(frame):
-    from sitl import TRACKING_TOLERANCE_M, arducopter, recording
-
+def test_plan_and_fly_lands_at_the_goal_above_the_clearance(frame, sitl_factory,
+                                                           flight_recorder):
     service = PlannerService()
     result = service.plan(_request(frame))
     assert result.feasible, result.reason
     home = result.mission.home
     dem = default_dem()
-    with arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0)) as sitl, \
-            recording(sitl.monitor) as recorder:
-        flown = service.fly(result, sitl.connection, timeout_s=15.0)
+    sitl = sitl_factory(home=home)
+    recorder = flight_recorder(sitl.monitor)
+    flown = service.fly(result, sitl.connection, timeout_s=15.0)
     flight = flown.flight
     assert flown.upload.verified
     # every item up to the LAND, which ArduPilot ends by disarming (no ITEM_REACHED for it)
@@ -59,8 +57,6 @@ def test_plan_and_fly_lands_at_the_goal_above_the_clearance(frame):
 
     # the independent record: positions between the first and the last waypoint
     waypoints = [i.seq + 1 for i in result.mission.items if i.command == 16]
-    en_route = recorder.between(waypoints[0], waypoints[-1])
+    en_route = recorder.track.between(waypoints[0], waypoints[-1])
     assert len(en_route) > 20
-    p = np.array(en_route)
-    agl = p[:, 2] - dem.height(p[:, 0], p[:, 1])
-    assert agl.min() >= CLEARANCE_M - TRACKING_TOLERANCE_M, agl.min()
+    assert_flew_above(en_route, dem, CLEARANCE_M - TRACKING_TOLERANCE_M)

@@ -8,21 +8,18 @@ from __future__ import annotations
 
 import pytest
 
-from gcs_planner.geo import ceil_cm
+from gcs_planner.app import PlannerService
+from gcs_planner.link.mav import mavutil
 from gcs_planner.request import parse_request
-from gcs_planner.service import PlannerService
+from gcs_planner.testing import BackgroundCall, gcs_cli, wait_reached
 
-pytest_plugins = ("sitl",)
 pytestmark = pytest.mark.sitl
 
 START, GOAL = (46.117, -29.93373), (46.11256, -29.91541)  # the 1.5 km valley floor
 
 
-def test_mode_rtl_from_another_port_is_verified_by_the_next_heartbeat(tmp_path):
-    from sitl import Flight, arducopter, gcs_cli, recording, wait_reached
-
-    from gcs_planner.link.mav import mavutil
-
+def test_mode_rtl_from_another_port_is_verified_by_the_next_heartbeat(tmp_path, sitl_factory,
+                                                                      flight_recorder):
     service = PlannerService()
     result = service.plan(parse_request({
         "route": {"start": {"lat": START[0], "lon": START[1], "alt_m": 40},
@@ -31,22 +28,22 @@ def test_mode_rtl_from_another_port_is_verified_by_the_next_heartbeat(tmp_path):
         "mission": {"speed_m_s": 4, "takeoff_alt_m": 40}}))
     assert result.feasible, result.reason
     home = result.mission.home
-    with arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0)) as sitl, \
-            recording(sitl.monitor) as recorder:
-        flight = Flight(service, result, sitl.connection)
-        flight.start()
-        wait_reached(recorder, flight, 3)
-        done = gcs_cli("mode", "rtl", "--connect", sitl.third_port, "--gcs-sysid", "254",
-                       cwd=tmp_path)
-        # an independent listener on the port the command used (SERIAL1 is the recorder's)
-        watch = mavutil.mavlink_connection(sitl.third_port, source_system=246)
-        try:
+    sitl = sitl_factory(home=home)
+    recorder = flight_recorder(sitl.monitor)
+    flight = BackgroundCall(lambda: service.fly(result, sitl.connection, timeout_s=15.0))
+    flight.start()
+    wait_reached(recorder, 3, flight=flight)
+    done = gcs_cli("mode", "rtl", "--connect", sitl.third_port, "--gcs-sysid", "254",
+                   cwd=tmp_path)
+    # an independent listener on the port the command used (SERIAL1 is the recorder's)
+    watch = mavutil.mavlink_connection(sitl.third_port, source_system=246)
+    try:
+        hb = watch.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+        while hb is not None and hb.get_srcSystem() != 1:
             hb = watch.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
-            while hb is not None and hb.get_srcSystem() != 1:
-                hb = watch.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
-        finally:
-            watch.close()
-        flight.join(120)
+    finally:
+        watch.close()
+    flight.join(120)
     assert done.returncode == 0, done.stderr
     assert "-> RTL (verified by HEARTBEAT)" in done.stdout
     assert hb is not None and hb.custom_mode == 6  # ArduCopter RTL

@@ -10,24 +10,29 @@ which ends 780 m below its start, stalls mid-route. Served, SITL lands at the go
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from gcs_planner.geo import ceil_cm
-from gcs_planner.link.fly import require_vehicle_terrain
+from gcs_planner.app import PlannerService
+from gcs_planner.app.vehicle import Connection, open_vehicle
+from gcs_planner.link.vehicle_terrain import require_vehicle_terrain
 from gcs_planner.mission import save_mission
 from gcs_planner.mission.commands import FRAME_TERRAIN, NAV_WAYPOINT
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.request import load_request
-from gcs_planner.service import PlannerService
 from gcs_planner.terrain.default_tile import default_dem
-from gcs_planner.terrain.dem import local_radii_m
-from gcs_planner.vehicle_ops import Connection, open_vehicle
+from gcs_planner.testing import (
+    TRACKING_TOLERANCE_M,
+    BackgroundCall,
+    arducopter,
+    assert_ended_near,
+    assert_flew_above,
+    gcs_cli,
+    recording,
+    wait_reached,
+)
 
-pytest_plugins = ("sitl",)
 pytestmark = pytest.mark.sitl
 
 DEMO = Path(__file__).resolve().parents[2] / "missions" / "demo.toml"
@@ -58,28 +63,20 @@ def test_fly_demo_lands_at_the_goal_above_the_clearance(sitl_demo):
     assert flight.reached[-1] >= len(result.mission.items) - 1
     goal = result.request.goal
     end = flight.positions[-1]
-    north, east = local_radii_m(goal.lat)
-    away = math.hypot(math.radians(end.lat_deg - goal.lat) * north,
-                      math.radians(end.lon_deg - goal.lon) * east)
-    assert away < 10.0
+    assert_ended_near([(end.lat_deg, end.lon_deg, end.alt_amsl_m)], goal.lat, goal.lon, 10.0)
     assert end.alt_amsl_m < 700.0  # on the ground at the goal, 780 m below the start
-    from sitl import TRACKING_TOLERANCE_M
 
     clearance = result.request.limits.clearance_m
     assert flight.min_agl_m >= clearance - TRACKING_TOLERANCE_M
-    p = np.array(track)
-    assert len(p) > 20
-    agl = p[:, 2] - default_dem().height(p[:, 0], p[:, 1])
-    assert agl.min() >= clearance - TRACKING_TOLERANCE_M, agl.min()
+    assert len(track) > 20
+    assert_flew_above(track, default_dem(), clearance - TRACKING_TOLERANCE_M)
 
 
 @pytest.fixture(scope="module")
-def sitl_demo(tmp_path_factory):
+def sitl_demo(tmp_path_factory, sitl_dir):
     """The demo flown by ``PlannerService.fly`` on SERIAL0, recorded on SERIAL1; while it
     flies, another ground station on SERIAL2 tries ``fly`` (our GCS id, then another),
     ``upload`` and ``clear``, and reads ``status --json``: what each returned."""
-    from sitl import Flight, arducopter, gcs_cli, recording, wait_reached
-
     service = PlannerService()
     result = service.plan(load_request(DEMO))
     assert result.feasible, result.reason
@@ -89,11 +86,10 @@ def sitl_demo(tmp_path_factory):
     request.write_text(DEMO.read_text())
     mission = tmp / "demo.waypoints"
     save_mission(result.mission, mission)
-    with arducopter(home=(home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0)) as s, \
-            recording(s.monitor) as recorder:
-        flight = Flight(service, result, s.connection)
+    with arducopter(home, sitl_dir=sitl_dir) as s, recording(s.monitor) as recorder:
+        flight = BackgroundCall(lambda: service.fly(result, s.connection, timeout_s=15.0))
         flight.start()
-        wait_reached(recorder, flight, 3)
+        wait_reached(recorder, 3, flight=flight)
         other = ["--connect", s.third_port, "-q"]
         tries = {"fly, our id": gcs_cli("fly", str(request), *other, cwd=tmp)}
         for name, args in (("fly", ("fly", str(request))), ("upload", ("upload", str(mission))),
@@ -102,7 +98,7 @@ def sitl_demo(tmp_path_factory):
         flight.join(600)
     assert flight.error is None, flight.error
     waypoints = [i.seq + 1 for i in result.mission.items if i.command == NAV_WAYPOINT]
-    yield result, flight.flown, recorder.between(waypoints[0], waypoints[-1]), tries
+    yield result, flight.result, recorder.track.between(waypoints[0], waypoints[-1]), tries
 
 
 def test_a_second_ground_station_is_refused_while_the_demo_flies(sitl_demo):

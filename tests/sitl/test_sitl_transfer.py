@@ -1,17 +1,15 @@
 """Mission transfers against the real ArduPilot: ArduCopter SITL from ``../shared/sitl``.
 
 Each test boots a fresh SITL (about a second with ``--speedup 10``), so no test sees another's
-mission. Skips when the binary is absent (see ``tests/sitl.py``).
+mission. Skips when the binary is absent (the plugin's ``sitl`` fixture, docs/testing.md).
 """
 
 from __future__ import annotations
 
 import random
 from collections.abc import Iterator
-from typing import TYPE_CHECKING
 
 import pytest
-from link_fixtures import waypoints
 
 from gcs_planner.link import (
     VehicleLink,
@@ -22,11 +20,9 @@ from gcs_planner.link import (
 )
 from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
+from gcs_planner.testing import Sitl
+from gcs_planner.testing import sample_waypoints as waypoints
 
-if TYPE_CHECKING:  # imported by pytest_plugins below, so that pytest rewrites its asserts
-    from sitl import Sitl
-
-pytest_plugins = ("sitl",)  # the fixture sitl: a fresh SITL per test
 pytestmark = pytest.mark.sitl
 
 CM = 0.01

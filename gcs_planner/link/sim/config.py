@@ -10,6 +10,8 @@ from gcs_planner.link.sim.health import GPS_FIXES
 from gcs_planner.link.sim.profiles import ARDUPILOT, VehicleProfile
 from gcs_planner.mission.model import Home
 from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.vehicles.lookup import profile_for
+from gcs_planner.vehicles.profile import FirmwareProfile
 
 __all__ = ["SimConfig", "DEFAULT_HOME", "AIRFRAMES", "airframe_type"]
 
@@ -58,8 +60,12 @@ class SimConfig:
     (TERRAIN_ENABLE); None as the profile does (ArduPilot on, as on Copter; others have
     none). ``terrain_spacing_m``: its grid spacing (TERRAIN_SPACING, 100 m by default).
 
-    Faults: ``mav_type`` is the airframe the HEARTBEAT reports (MAV_TYPE; ``airframe_type``
-    names them). ``gps_fix`` is the best fix the GPS ever reaches (``"none"``, ``"2d"``,
+    ``mav_type`` is the airframe the HEARTBEAT reports (MAV_TYPE; ``airframe_type`` names
+    them); with ``profile`` it picks the vehicle's facts (``facts``: ArduPlane for a fixed
+    wing or QuadPlane VTOL type on ArduPilot, else the firmware's multicopter), so a plane
+    flies plane modes and kinematics.
+
+    Faults: ``gps_fix`` is the best fix the GPS ever reaches (``"none"``, ``"2d"``,
     ``"3d"``): below 3D the estimator never has a position (no home, EKF without position,
     arming refused with "PreArm: GPS 1: Bad fix"). ``battery_pct`` is the charge at boot, which
     drains by ``battery_drain_pct_per_min`` per simulated minute while armed (3S pack, 12.6 V
@@ -100,7 +106,7 @@ class SimConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be >= 0, got {value}")
-        if self.terrain_following and not self.profile.terrain_database:
+        if self.terrain_following and not self.facts.reports.terrain_database:
             raise ValueError(f"terrain_following needs the ArduPilot profile, got "
                              f"{self.profile.name}")
         if not (isinstance(self.terrain_spacing_m, int) and 1 <= self.terrain_spacing_m <= 65535):
@@ -121,10 +127,16 @@ class SimConfig:
             raise ValueError(f"mav_type must be a MAV_TYPE in 0..255, got {self.mav_type!r}")
 
     @property
+    def facts(self) -> FirmwareProfile:
+        """Everything the vehicle is and does besides its mission protocol: its firmware
+        on its airframe (``gcs_planner.vehicles``)."""
+        return profile_for(self.profile.firmware, self.mav_type)
+
+    @property
     def has_terrain_database(self) -> bool:
         """True when the vehicle keeps its own terrain database (``terrain_following``)."""
         if self.terrain_following is None:
-            return self.profile.terrain_database
+            return self.facts.reports.terrain_database
         return self.terrain_following
 
 

@@ -1,4 +1,5 @@
-"""A simple kinematic flight through a mission: straight legs at the mission's speed.
+"""A simple kinematic flight of a copter through a mission: straight legs at the mission's
+speed, takeoff and landing in place (``plane.PlaneFlight`` flies a fixed wing).
 
 Terrain-frame items (MAV_FRAME_GLOBAL_TERRAIN_ALT) follow the vehicle's own terrain when it
 has a database (``Flight.follow``), as ArduCopter does: the target moves along the straight
@@ -35,9 +36,9 @@ from gcs_planner.mission.commands import (
 )
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home
-from gcs_planner.mission.profiles import ARDUCOPTER_RATES, FlightRates
 from gcs_planner.mission.track import item_alt_amsl
 from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.vehicles.rates import ARDUCOPTER_RATES, FlightRates
 
 __all__ = ["Phase", "TrackSample", "Flight", "TerrainDatum", "Ground"]
 
@@ -112,6 +113,11 @@ class Flight:
     @property
     def on_ground(self) -> bool:
         return self.phase in (Phase.GROUND, Phase.LANDED)
+
+    @property
+    def moves_in_hold(self) -> bool:
+        """A copter hovers when it holds: ``step`` has nothing to do (a plane circles)."""
+        return False
 
     @property
     def landed_state(self) -> int:

@@ -26,13 +26,6 @@ GPS_FIXES = {"none": mavlink.GPS_FIX_TYPE_NO_FIX, "2d": mavlink.GPS_FIX_TYPE_2D_
 CELLS = 3  # SITL's pack: SIM_BATT_VOLTAGE 12.6 V
 _CELL_EMPTY_V, _CELL_FULL_V = 3.3, 4.2
 _S = mavlink  # short alias for the many MAV_SYS_STATUS_* names
-# ArduCopter SITL, disarmed in STABILIZE with a 3D fix: present / enabled / health
-_AP_PRESENT, _AP_ENABLED, _AP_HEALTH = 1399979055, 1382128687, 1467063343
-_PX4_SENSORS = (_S.MAV_SYS_STATUS_SENSOR_3D_GYRO | _S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-                | _S.MAV_SYS_STATUS_SENSOR_3D_MAG | _S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-                | _S.MAV_SYS_STATUS_SENSOR_GPS | _S.MAV_SYS_STATUS_AHRS
-                | _S.MAV_SYS_STATUS_SENSOR_BATTERY | _S.MAV_SYS_STATUS_PREARM_CHECK
-                | _S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 # Bits that follow the vehicle's state (cleared in ``health`` when it is not good)
 _GPS, _AHRS, _BATTERY, _PREARM = (_S.MAV_SYS_STATUS_SENSOR_GPS, _S.MAV_SYS_STATUS_AHRS,
                                   _S.MAV_SYS_STATUS_SENSOR_BATTERY,
@@ -119,11 +112,11 @@ def gps_fix_type(*, booting: bool, position_ok: bool, best: int) -> int:
     return best
 
 
-def sys_status(h: HealthState, battery: Battery, *, ardupilot: bool) -> Message:
-    """SYS_STATUS: sensor bits (GPS healthy with a 3D fix, AHRS once the position is used,
-    battery above its low voltage, PREARM_CHECK when arming would pass)."""
-    present, enabled, health = ((_AP_PRESENT, _AP_ENABLED, _AP_HEALTH) if ardupilot
-                                else (_PX4_SENSORS, _PX4_SENSORS, _PX4_SENSORS))
+def sys_status(h: HealthState, battery: Battery, *, sensors: tuple[int, int, int]) -> Message:
+    """SYS_STATUS: the firmware's sensor bits (present, enabled, health when all is well;
+    ``vehicles`` ``Reports.sensors``) with GPS healthy only with a 3D fix, AHRS once the
+    position is used, battery above its low voltage, PREARM_CHECK when arming would pass."""
+    present, enabled, health = sensors
     if h.fix_type == mavlink.GPS_FIX_TYPE_NO_GPS:  # ArduPilot: present once status > NO_GPS
         present &= ~_GPS
         enabled &= ~_GPS

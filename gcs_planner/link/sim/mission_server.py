@@ -18,10 +18,9 @@ from gcs_planner.link.mav import (
     msg_to_item,
 )
 from gcs_planner.link.sim.profiles import VehicleProfile
-from gcs_planner.mission.commands import DO_JUMP, FRAME_GLOBAL, FRAME_MISSION, NAV_WAYPOINT
+from gcs_planner.mission.commands import DO_JUMP, FRAME_MISSION, NAV_WAYPOINT
 from gcs_planner.mission.items import ItemValueError, MissionItem
-from gcs_planner.mission.model import Firmware
-from gcs_planner.mission.profiles import ardupilot_centimetres
+from gcs_planner.vehicles.altitude import ardupilot_centimetres
 
 __all__ = ["ServerState", "MissionServer", "validate_item"]
 
@@ -125,14 +124,11 @@ class MissionServer:
         """PX4 (mavlink_mission.cpp, GETLIST): a COUNT from anyone re-requests item 0 while none
         has arrived, else is refused with ERROR "busy" sent to the transfer partner, not to the
         sender; the transfer goes on. The generic profile answers the sender."""
-        if self._expected == 0 and (sender == self.partner or self._px4):
+        to_partner = self.profile.busy_answers_partner
+        if self._expected == 0 and (sender == self.partner or to_partner):
             return self._request(now)
         assert self.partner is not None
-        return [self._ack(self.partner if self._px4 else sender, mavlink.MAV_MISSION_ERROR)]
-
-    @property
-    def _px4(self) -> bool:
-        return self.profile.firmware is Firmware.PX4
+        return [self._ack(self.partner if to_partner else sender, mavlink.MAV_MISSION_ERROR)]
 
     def _on_mission_item(self, msg: Message, sender: Peer, now: float) -> list[Message]:
         return self._on_mission_item_int(msg, sender, now)
@@ -184,14 +180,18 @@ class MissionServer:
         self._expected += 1
 
     def _as_stored(self, item: MissionItem) -> MissionItem:
-        if self.profile.atomic:
-            return dataclasses.replace(item, current=0)
-        # ArduPilot: altitude as int32 cm (truncated), autocontinue not kept, NaN yaw as 0.
-        params: dict[str, Any] = {f"param{i}": 0.0 if math.isnan(p) else p
-                  for i, p in enumerate(item.params, start=1)}
-        z = ardupilot_centimetres(item.z) / 100 if item.positional else item.z
-        return dataclasses.replace(item, current=0, autocontinue=1, z=z,
-                                   **params)
+        """What the vehicle keeps (ArduPilot: altitude as int32 cm, truncated; autocontinue
+        not kept; NaN params, such as yaw, as 0)."""
+        p = self.profile
+        changes: dict[str, Any] = {"current": 0}
+        if p.nan_params_as_zero:
+            changes.update({f"param{i}": 0.0 if math.isnan(v) else v
+                            for i, v in enumerate(item.params, start=1)})
+        if p.centimetre_altitudes and item.positional:
+            changes["z"] = ardupilot_centimetres(item.z) / 100
+        if not p.keeps_autocontinue:
+            changes["autocontinue"] = 1
+        return dataclasses.replace(item, **changes)
 
     def _store(self, items: list[MissionItem]) -> None:
         self.mission = list(items)
@@ -219,8 +219,9 @@ class MissionServer:
                               else mavlink.MAV_MISSION_INVALID_SEQUENCE)]
         self._heard_at = now
         item = self.mission[msg.seq]
-        if not self.profile.atomic and not item.positional:
-            item = dataclasses.replace(item, frame=FRAME_GLOBAL)  # ArduPilot: DO_ items in frame 0
+        readback = self.profile.command_frame_readback
+        if readback is not None and not item.positional:  # ArduPilot: DO_ items in frame 0
+            item = dataclasses.replace(item, frame=readback)
         return [item_to_msg(item, sender, round_up=False)]
 
     def _on_mission_ack(self, msg: Message, sender: Peer, now: float) -> list[Message]:

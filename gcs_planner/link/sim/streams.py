@@ -1,14 +1,11 @@
 """Which telemetry the simulated vehicle sends, and how often: its default streams and what a
 ground station asks for (MAV_CMD_SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM).
 
-ArduPilot streams nothing but HEARTBEAT on a new link (measured on SITL; the simulator also
-sends MISSION_CURRENT at 1 Hz, which the ground station code relies on). REQUEST_DATA_STREAM
-starts ArduCopter's stream groups (``GCS_Mavlink.cpp`` ``STREAM_*_msgs``, checked on SITL):
-EXTENDED_STATUS carries SYS_STATUS, GPS_RAW_INT and MISSION_CURRENT; POSITION carries
-GLOBAL_POSITION_INT; EXTRA3 carries TERRAIN_REPORT/REQUEST, EKF_STATUS_REPORT and
-BATTERY_STATUS. PX4 streams its normal-mode set (``mavlink_main.cpp``, MAVLINK_MODE_NORMAL):
-SYS_STATUS and GPS_RAW_INT at 1 Hz, BATTERY_STATUS, ESTIMATOR_STATUS and HOME_POSITION at
-0.5 Hz, GLOBAL_POSITION_INT and EXTENDED_SYS_STATE. Periods are in the caller's (real) time.
+What each firmware streams unasked, and its REQUEST_DATA_STREAM groups, are facts of
+``gcs_planner.vehicles`` (``Telemetry``). ArduPilot streams nothing but HEARTBEAT on a new
+link (measured on SITL; the simulator also sends MISSION_CURRENT at 1 Hz, which the ground
+station code relies on); PX4 streams its normal-mode set. Periods are in the caller's (real)
+time.
 """
 
 from __future__ import annotations
@@ -17,27 +14,16 @@ import math
 
 from gcs_planner.link.mav import Message, mavlink
 from gcs_planner.link.sim.config import SimConfig
-from gcs_planner.mission.model import Firmware
+from gcs_planner.vehicles.telemetry import EKF, ESTIMATOR, Telemetry
 
 __all__ = ["Streams", "STREAMS", "MESSAGE_NAMES", "TERRAIN_STREAMS", "EKF", "ESTIMATOR"]
 
 TERRAIN_STREAMS = ("TERRAIN_REPORT", "TERRAIN_REQUEST")  # ArduPilot's EXTRA3
-EKF = "EKF_STATUS_REPORT"  # ArduPilot's own (EXTRA3); PX4 has ESTIMATOR_STATUS instead
-ESTIMATOR = "ESTIMATOR_STATUS"
 STREAMS = ("HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE",
            *TERRAIN_STREAMS, EKF, ESTIMATOR, "SYS_STATUS", "GPS_RAW_INT", "BATTERY_STATUS",
            "HOME_POSITION")
 """Every message a ground station can ask for, by SET_MESSAGE_INTERVAL or REQUEST_MESSAGE."""
 MESSAGE_NAMES = {getattr(mavlink, "MAVLINK_MSG_ID_" + name): name for name in STREAMS}
-
-_GROUPS = {  # REQUEST_DATA_STREAM id -> the messages of that ArduCopter group we send
-    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT"),
-    mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT",),
-    mavlink.MAV_DATA_STREAM_EXTRA3: (*TERRAIN_STREAMS, EKF, "BATTERY_STATUS"),
-}
-_PX4_STATUS = {"SYS_STATUS": 1.0, "GPS_RAW_INT": 1.0, "BATTERY_STATUS": 2.0, ESTIMATOR: 2.0,
-               "HOME_POSITION": 2.0}
-_EXT_SYS_STATE_S = 1.0  # PX4 streams EXTENDED_SYS_STATE at 1 Hz
 
 
 class Streams:
@@ -45,21 +31,14 @@ class Streams:
 
     def __init__(self, config: SimConfig) -> None:
         self.config = config
+        self.telemetry: Telemetry = config.facts.telemetry
         self.intervals: dict[str, float | None] = {}  # requested period (s), None = off
         self.last: dict[str, float] = {}
 
-    @property
-    def firmware(self) -> Firmware:
-        return self.config.profile.firmware
-
     def offers(self, name: str) -> bool:
         """The firmware has this message (ArduPilot no ESTIMATOR_STATUS, PX4 no
-        EKF_STATUS_REPORT or terrain; the generic vehicle answers either estimator)."""
-        if name == ESTIMATOR:
-            return self.firmware is not Firmware.ARDUPILOT
-        if name == EKF:
-            return self.firmware is not Firmware.PX4
-        return True
+        EKF_STATUS_REPORT; the generic vehicle answers either estimator)."""
+        return self.telemetry.offers(name)
 
     def set_interval(self, msg_id: int, interval_us: float) -> str:
         """MAV_CMD_SET_MESSAGE_INTERVAL: the MAV_RESULT name (0 = default rate, -1 = off)."""
@@ -74,16 +53,11 @@ class Streams:
         return "ACCEPTED"
 
     def request_data_stream(self, msg: Message) -> None:
-        """REQUEST_DATA_STREAM (ArduPilot only; a message, no ACK): start or stop a group."""
-        if self.firmware is not Firmware.ARDUPILOT:  # PX4 and the spec: SET_MESSAGE_INTERVAL
-            return
+        """REQUEST_DATA_STREAM (a message, no ACK): start or stop a group; ignored by a
+        firmware without groups (PX4 and the spec: SET_MESSAGE_INTERVAL only)."""
         on = msg.start_stop and msg.req_message_rate > 0
         period = 1.0 / msg.req_message_rate if on else None
-        if msg.req_stream_id == mavlink.MAV_DATA_STREAM_ALL:
-            names = tuple(n for group in _GROUPS.values() for n in group)
-        else:
-            names = _GROUPS.get(msg.req_stream_id, ())
-        for name in names:
+        for name in self.telemetry.group(msg.req_stream_id):
             if period is None and name == "MISSION_CURRENT":
                 self.intervals.pop(name, None)  # back to the simulator's 1 Hz, never silent
                 continue
@@ -99,14 +73,15 @@ class Streams:
             return c.heartbeat_s
         if name == "MISSION_CURRENT":
             return c.status_s
-        streams = c.profile.streams_position if c.stream_position is None else c.stream_position
+        t = self.telemetry
+        streams = t.streams_position if c.stream_position is None else c.stream_position
         if not streams:
             return None
         if name == "GLOBAL_POSITION_INT":
             return c.position_s
         if name == "EXTENDED_SYS_STATE":
-            return _EXT_SYS_STATE_S
-        return _PX4_STATUS.get(name) if self.firmware is Firmware.PX4 else None
+            return t.ext_sys_state_s
+        return t.status_periods.get(name)
 
     def due(self, name: str, now: float) -> bool:
         """True (and restart its period) when ``name`` should go out at ``now``."""

@@ -7,7 +7,8 @@ import threading
 
 import pytest
 
-from gcs_planner.fleet.service import _Gate, _NotStarted
+from gcs_planner.app.fleet_gate import Gate as _Gate
+from gcs_planner.app.fleet_gate import NotStarted as _NotStarted
 
 
 def _depart_in_thread(gate: _Gate, name: str, hold_s: float) -> dict[str, object]:

@@ -7,8 +7,6 @@ import json
 from datetime import UTC, datetime
 from pathlib import Path
 
-from link_fixtures import FAST, QUICK, waypoints
-
 from gcs_planner.cli import main
 from gcs_planner.link import VehicleLink, upload_mission
 from gcs_planner.link.backup import (
@@ -17,6 +15,9 @@ from gcs_planner.link.backup import (
     list_backups,
 )
 from gcs_planner.mission import Firmware, save_mission
+from gcs_planner.testing import FAST_PROFILES as FAST
+from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
+from gcs_planner.testing import sample_waypoints as waypoints
 
 NOON = datetime(2031, 5, 4, 12, 0, 7, tzinfo=UTC)
 

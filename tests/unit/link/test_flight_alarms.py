@@ -10,7 +10,6 @@ import re
 
 import numpy as np
 import pytest
-from link_fixtures import FAST, QUICK
 
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.link import fly_mission, for_vehicle, upload_mission
@@ -18,6 +17,8 @@ from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.profiles import CopterMode
 from gcs_planner.terrain.default_tile import default_dem
+from gcs_planner.testing import FAST_PROFILES as FAST
+from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
 
 DEM = default_dem()
 HOME_LAT, HOME_LON = 46.10, -29.95

@@ -8,8 +8,9 @@ import pytest
 
 from gcs_planner.errors import OperationError
 from gcs_planner.link.connection import Vehicle
-from gcs_planner.link.flight_state import WatchOptions, alarm_mode, hold_s
-from gcs_planner.link.flight_watch import FlightWatch, WatchState
+from gcs_planner.link.flight import FlightWatch, WatchOptions, WatchState
+from gcs_planner.link.flight.modes import alarm_mode
+from gcs_planner.link.flight.state import hold_s
 from gcs_planner.link.mav import Codec, Message, Peer, mavlink
 from gcs_planner.mission.items import MissionItem as Item
 from gcs_planner.mission.model import Firmware
@@ -54,7 +55,7 @@ class Script:
         self.sent: list[Message] = []
         self.t = self.beat_at = 0.0
         self.mode = AUTO
-        self.watch.begin(0.0)
+        self.watch.start(0.0)
 
     def say(self, msg: Message, dt: float = 0.1) -> list[Message]:
         self.t += dt

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import queue
-
 import numpy as np
 import pytest
-from link_fixtures import BOOTED, QUICK, waypoints
 
-from gcs_planner.errors import OperationError
 from gcs_planner.link import (
     ClearMachine,
     DownloadMachine,
@@ -19,13 +15,15 @@ from gcs_planner.link import (
     Timeouts,
     TransferError,
     UploadMachine,
-    arm_when_ready,
 )
 from gcs_planner.link.loopback import Loopback
 from gcs_planner.link.mav import Codec, mavlink, result_name
 from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
 from gcs_planner.link.upload import UploadState
 from gcs_planner.mission import Firmware, diff_items, to_vehicle_items
+from gcs_planner.testing import BOOTED
+from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
+from gcs_planner.testing import sample_waypoints as waypoints
 
 VEHICLE = Peer(1, 1)
 LOSSY = FaultConfig(loss=0.3, duplicate=0.1, reorder=0.2, delay_s=0.002)
@@ -193,35 +191,7 @@ def test_fault_config_rejects_bad_probabilities():
         FaultConfig(loss=1.0)
 
 
-def test_refused_arm_with_an_unknown_result_code_is_named_not_a_key_error():
-    class Refusing:  # a link whose vehicle answers every command with a code we don't know
-        def __init__(self) -> None:
-            self.t = 0.0
-
-        def command(self, command: int, *params: float) -> int:
-            self.t += 0.4
-            return 42
-
-        def clock(self) -> float:
-            self.t += 0.05
-            return self.t
-
-        def check_alive(self) -> None:
-            pass
-
-        def next_message(self, inbox: queue.Queue, timeout_s: float):
-            try:
-                return inbox.get_nowait()
-            except queue.Empty:
-                self.t += timeout_s
-                return None
-
-    texts: queue.Queue = queue.Queue()
-    texts.put(mavlink.MAVLink_statustext_message(2, b"PreArm: Need Position Estimate"))
-    with pytest.raises(OperationError, match="refused to arm for 3 s") as err:
-        arm_when_ready(Refusing(), texts, timeout_s=3.0)  # type: ignore[arg-type]
-    assert err.value.result == "RESULT_42"
-    assert "PreArm: Need Position Estimate" in str(err.value)
+# An unknown refusal code of the start sequence: test_flight_start.py.
 
 
 # The flight watch's tests (a disarm on the way to the LAND, a HEARTBEAT from before the

@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 import pytest
-from link_fixtures import FAST, QUICK, waypoints
 
 from gcs_planner.errors import Interrupted
 from gcs_planner.link import (
@@ -27,6 +26,9 @@ from gcs_planner.link import (
 from gcs_planner.link.sim import ARDUPILOT
 from gcs_planner.mission import Firmware, save_mission
 from gcs_planner.mission.items import MissionItem
+from gcs_planner.testing import FAST_PROFILES as FAST
+from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
+from gcs_planner.testing import sample_waypoints as waypoints
 
 ROOT = Path(__file__).resolve().parents[3]
 DELAY = FaultConfig(delay_s=0.002)  # each way: a 300-item transfer takes a second or two

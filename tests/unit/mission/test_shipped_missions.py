@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
+from gcs_planner.app.plan import request_terrain as load_terrain
 from gcs_planner.cli import main
 from gcs_planner.request import load_request
-from gcs_planner.service import load_terrain
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH
 from gcs_planner.terrain.npz import write_npz
 

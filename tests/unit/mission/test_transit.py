@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gcs_planner.app.plan import PlannerService
 from gcs_planner.mission import Home
 from gcs_planner.mission.profiles import to_vehicle_items
 from gcs_planner.mission.transit import judge_transit
 from gcs_planner.request import parse_request
-from gcs_planner.service import PlannerService
 from gcs_planner.terrain.clearance import leg_clearance
 from gcs_planner.terrain.default_tile import default_dem
 
@@ -55,13 +55,15 @@ def test_a_transit_through_a_hill_is_unsafe_with_its_exact_lowest_clearance(demo
     assert leg is not None and leg.kind == "transit" and leg.to_seq == first.seq
     # an independent check of the same straight leg: the planner's exact leg clearance, and a
     # dense sample of the DEM (never below the exact minimum, within a few cm of it)
-    exact = leg_clearance(np.array([leg.start, leg.end]), DEM).min_clearance_m[0]
+    start, end = t.ends(leg)
+    exact = leg_clearance(np.array([start, end]), DEM).min_clearance_m[0]
     assert leg.min_clearance_m == pytest.approx(exact, abs=1e-6)
     s = np.linspace(0, 1, 20001)
-    pts = np.array(leg.start) + s[:, None] * (np.array(leg.end) - np.array(leg.start))
+    pts = np.array(start) + s[:, None] * (np.array(end) - np.array(start))
     sampled = (pts[:, 2] - DEM.height(pts[:, 0], pts[:, 1])).min()
     assert exact <= sampled + 1e-6 and sampled - exact < 0.5
     assert exact < -900 and not t.safe
+    assert t.verdict.offending == (leg,)  # the one verdict: the climb stays above ground
     assert f"{exact:.1f} m" in t.text() and "item" in t.text()
 
 
@@ -92,7 +94,8 @@ def test_in_the_air_it_flies_straight_from_where_it_is(demo):
     t = judge_transit(items, (lat, lon, alt), demo.mission.home, DEM, in_air=True,
                       required_m=30.0, start_item=target.seq)
     assert [leg.kind for leg in t.legs] == ["transit"]
-    assert t.legs[0].to_seq == target.seq and t.legs[0].start == (lat, lon, alt)
+    assert t.legs[0].to_seq == target.seq and t.ends(t.legs[0])[0] == (lat, lon, alt)
+    assert t.legs[0].from_seq is None  # from where the vehicle is, not from an item
 
 
 def test_off_the_dem_is_never_safe(demo):

@@ -17,13 +17,13 @@ import numpy as np
 import pytest
 from shared_data import terrain_sample
 
+from gcs_planner.app.plan import PlannerService
 from gcs_planner.geo import RouteFrame
 from gcs_planner.mission.files import load_mission
 from gcs_planner.mission.track import mission_clearance
 from gcs_planner.planning.random_routes import random_routes, route_line
 from gcs_planner.planning.route import Endpoint
 from gcs_planner.request import parse_request
-from gcs_planner.service import PlannerService
 from gcs_planner.terrain.clearance import sample_legs
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Dem, Terrain, local_radii_m

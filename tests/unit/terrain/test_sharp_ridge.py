@@ -13,6 +13,7 @@ import pytest
 
 from gcs_planner.cli import main
 from gcs_planner.mission.files import load_mission
+from gcs_planner.mission.legs import judge, planned_legs
 from gcs_planner.mission.track import flight_track, mission_clearance
 from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.planner import plan_route
@@ -49,7 +50,8 @@ def test_library_plan_clears_the_knife_edges_exactly():
     dem = knife_ridge()
     plan = plan_route(RouteRequest(START, GOAL, dem, Limits(CLEARANCE_M)),
                       rng=np.random.default_rng(3))
-    assert plan.feasible, plan.reason
+    verdict = judge(planned_legs(plan), plan.limits)
+    assert verdict.feasible, verdict.reason
     assert plan.min_clearance_m >= CLEARANCE_M
     assert _dense_min(plan.geodetic, dem) >= CLEARANCE_M  # the old planner: 12.4 m
 

@@ -17,12 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from gcs_planner.app.files import check
 from gcs_planner.mission.builder import AltitudeFrame, BuildOptions, build_mission
 from gcs_planner.mission.commands import FRAME_GLOBAL, FRAME_TERRAIN
 from gcs_planner.mission.files import save_mission
 from gcs_planner.mission.model import Home
 from gcs_planner.mission.track import mission_clearance, terrain_frame_note
-from gcs_planner.mission_ops import check
 from gcs_planner.terrain.ardupilot_grid import terrain_height
 from gcs_planner.terrain.clearance import sample_legs, segment_clearance
 from gcs_planner.terrain.dem import Dem, local_radii_m
