@@ -66,6 +66,7 @@ def _same(a: PlanResult, b: PlanResult) -> None:
     assert repr(a.legs) == repr(b.legs)
 
 
+@pytest.mark.slow
 def test_every_executor_gives_the_results_of_planning_each_here(planned, planned_here):
     assert len(planned) == len(planned_here)
     for a, b in zip(planned, planned_here, strict=True):
@@ -83,12 +84,14 @@ def test_results_are_in_request_order_with_their_terrain_attached(planned, plann
     assert planned[0].terrain.height_at(46.07, -29.93) == here.height_at(46.07, -29.93)
 
 
+@pytest.mark.slow
 def test_progress_counts_finished_routes(requests):
     events = []
     plan_requests(requests[:2], progress=events.append)
     assert events == [ProgressEvent("routes", k, 2) for k in range(3)]
 
 
+@pytest.mark.slow
 def test_a_refused_request_raises_its_error_from_the_worker():
     too_big = load_request(DEMO, {"planner.agents": 500, "planner.iterations": 100_000,
                                   "planner.planes": 201})  # hours: refused before planning

@@ -20,6 +20,7 @@ def table1_json(tmp_path_factory):
     return json.loads(out.read_text())
 
 
+@pytest.mark.slow
 def test_json_has_every_figure_per_environment_and_algorithm(table1_json):
     for env in ("simple", "complex"):
         for alg in ("MFO", "GSA", "CGSA"):
@@ -63,6 +64,7 @@ def test_an_unreachable_scheduler_is_one_line_naming_the_option(capsys):
     assert "'--scheduler'" in err and "no Dask scheduler answered" in err
 
 
+@pytest.mark.slow
 def test_table_is_printed_beside_the_papers_figures(capsys):
     assert main(["--quiet", "bench", "table1", "--runs", "2", "--iterations", "5",
                  "--algorithms", "cgsa"]) == 0

@@ -34,6 +34,7 @@ def _said(stderr: str) -> list[str]:
     return [line for line in lines if line.startswith(("error:", "warning:"))]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("marker, args", [
     ("Planning", ["plan", str(DEMO), "--iterations", "100000"]),
     ("Table 1", ["bench", "table1", "--runs", "50"]),
@@ -50,6 +51,7 @@ def test_ctrl_c_while_computing_exits_130_with_one_line(tmp_path, marker, args):
     assert not (tmp_path / "t.json").exists()
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path, sim_udp):
     from gcs_planner.link.sim import ARDUPILOT
     from gcs_planner.mission import Home
@@ -78,6 +80,7 @@ def test_ctrl_c_while_flying_says_the_vehicle_is_still_armed_and_where(tmp_path,
     assert len(list(backups.glob("backup-sys1-*.waypoints"))) == 1
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_a_fleet_flies_says_each_vehicles_state(tmp_path, sim_udp):
     from gcs_planner.fleet.request import load_fleet
     from gcs_planner.link.sim import ARDUPILOT

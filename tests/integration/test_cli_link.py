@@ -31,6 +31,7 @@ def _run(argv: list[str], capsys) -> tuple[int, str, str]:
     return code, out, err
 
 
+@pytest.mark.slow
 def test_upload_download_clear_round_trip(sim_udp, tmp_path, capsys):
     vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT])
     path = tmp_path / "m.waypoints"
@@ -44,6 +45,7 @@ def test_upload_download_clear_round_trip(sim_udp, tmp_path, capsys):
     assert code == 0 and vehicle.mission == ()
 
 
+@pytest.mark.slow
 def test_upload_failure_is_one_line_exit_1_and_says_what_the_vehicle_holds(
         sim_udp, tmp_path, capsys):
     _, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], capacity=3)
@@ -71,6 +73,7 @@ def test_bad_inputs_give_one_line_and_a_nonzero_exit(tmp_path, capsys):
         assert len(err.strip().splitlines()) == 1 and err.startswith("error:"), err
 
 
+@pytest.mark.slow
 def test_upload_progress_bar_renders_on_the_ui_console(sim_udp, tmp_path):
     from gcs_planner.cli import build_parser
     from gcs_planner.cli.ui import Ui
@@ -85,6 +88,7 @@ def test_upload_progress_bar_renders_on_the_ui_console(sim_udp, tmp_path):
     assert "Upload" in err.getvalue()
 
 
+@pytest.mark.slow
 def test_json_results_say_what_the_result_line_says(sim_udp, tmp_path, capsys):
     _, _, conn = sim_udp(FAST[Firmware.PX4])
     path = tmp_path / "m.plan"

@@ -43,6 +43,7 @@ def copter_sim(sim_udp):
     return vehicle, ["--connect", conn, "--timeout", "3"]
 
 
+@pytest.mark.slow
 def test_get_set_and_show_on_the_ardupilot_profile(copter_sim, capsys):
     vehicle, conn = copter_sim
     code, out, _ = _run(["param", "get", "angle_max", *conn], capsys)
@@ -60,6 +61,7 @@ def test_get_set_and_show_on_the_ardupilot_profile(copter_sim, capsys):
     assert code == 0 and "ANGLE_MAX" in out and "4500" in out and "1 of" in out
 
 
+@pytest.mark.slow
 def test_px4_integers_travel_bytewise_end_to_end(sim_udp, capsys):
     vehicle, _, url = sim_udp(FAST[Firmware.PX4], **BOOTED)
     conn = ["--connect", url, "--timeout", "3"]
@@ -71,6 +73,7 @@ def test_px4_integers_travel_bytewise_end_to_end(sim_udp, capsys):
     assert (code, out) == (0, "MPC_XY_CRUISE: 5 -> 7.25 (verified)\n")
 
 
+@pytest.mark.slow
 def test_values_the_parameter_cannot_hold_exit_2_and_nothing_is_set(copter_sim, capsys):
     vehicle, conn = copter_sim
     for value, says in (("4500.5", "cannot take the fraction 4500.5"),
@@ -80,6 +83,7 @@ def test_values_the_parameter_cannot_hold_exit_2_and_nothing_is_set(copter_sim, 
     assert vehicle.params["ANGLE_MAX"] == 3000
 
 
+@pytest.mark.slow
 def test_a_name_the_vehicle_lacks_is_bad_input_and_a_silent_vehicle_a_failure(
         copter_sim, sim_udp, capsys):
     _, conn = copter_sim
@@ -92,6 +96,7 @@ def test_a_name_the_vehicle_lacks_is_bad_input_and_a_silent_vehicle_a_failure(
     assert code == 1 and "the vehicle does not answer parameter requests" in _one_error(err)
 
 
+@pytest.mark.slow
 def test_save_then_load_sets_only_what_the_file_changes(copter_sim, tmp_path, capsys):
     vehicle, conn = copter_sim
     for name in ("all.parm", "all.param"):
@@ -115,6 +120,7 @@ def test_save_then_load_sets_only_what_the_file_changes(copter_sim, tmp_path, ca
     assert code == 0 and json.loads(out)["changed"] == []
 
 
+@pytest.mark.slow
 def test_load_refuses_names_the_vehicle_lacks_before_setting_anything(copter_sim, tmp_path,
                                                                       capsys):
     vehicle, conn = copter_sim
@@ -127,6 +133,7 @@ def test_load_refuses_names_the_vehicle_lacks_before_setting_anything(copter_sim
     assert vehicle.params["ANGLE_MAX"] == 3000
 
 
+@pytest.mark.slow
 def test_an_armed_vehicle_keeps_its_parameters_unless_forced(copter_sim, tmp_path, capsys):
     vehicle, conn = copter_sim
     vehicle.armed = True  # the next HEARTBEAT says SAFETY_ARMED

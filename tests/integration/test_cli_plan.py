@@ -69,6 +69,7 @@ def test_start_outside_the_dem_names_the_point(tmp_path, capsys):
     assert "47.5" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_demo_plans_uploads_verifies_and_flies_to_the_end(tmp_path, capsys):
     code = main(["--quiet", "demo", "--out-dir", str(tmp_path), "--speedup", "400", "--json"])
     assert code == 0
@@ -108,6 +109,7 @@ def _fast_sim(sim_udp, lat=46.06, lon=-29.94):
     return sim_udp(fast, speedup=400.0, position_s=0.05, home=home, terrain=default_dem())
 
 
+@pytest.mark.slow
 def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, capsys, sim_udp):
     _, _, connection = _fast_sim(sim_udp)
     code = main(["--quiet", "fly", str(request(tmp_path)), "--connect", connection, "--json"])
@@ -118,6 +120,7 @@ def test_fly_follows_the_flight_on_a_simulator_until_the_last_item(tmp_path, cap
     assert result["flight"]["landed"]
 
 
+@pytest.mark.slow
 def test_fly_refuses_a_vehicle_whose_way_to_the_start_is_unsafe_before_sending_anything(
         tmp_path, capsys, sim_udp):
     vehicle, _, connection = _fast_sim(sim_udp, lat=46.12, lon=-29.94)  # mountains between
@@ -128,6 +131,7 @@ def test_fly_refuses_a_vehicle_whose_way_to_the_start_is_unsafe_before_sending_a
     assert vehicle.mission == () and not vehicle.armed
 
 
+@pytest.mark.slow
 def test_fly_force_flies_an_unsafe_transit_after_naming_it(tmp_path, capsys, sim_udp):
     # 56 m north the ground is higher: the takeoff's absolute altitude tops out below 30 m
     _, _, connection = _fast_sim(sim_udp, lat=46.0605, lon=-29.94)
@@ -176,6 +180,7 @@ def test_global_flags_also_work_after_the_subcommand(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["feasible"] is True
 
 
+@pytest.mark.slow
 def test_dem_vertical_error_is_planned_for_reported_and_checked(tmp_path, capsys):
     out = tmp_path / "e.waypoints"
     code = main(["--quiet", "plan", str(request(tmp_path, "[terrain]\nvertical_error_m = 8\n")),

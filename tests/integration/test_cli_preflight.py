@@ -40,6 +40,7 @@ def _untouched(vehicle) -> None:
     assert not vehicle.flying and vehicle.mission == ()
 
 
+@pytest.mark.slow
 def test_a_home_1364_m_below_the_dem_is_refused_before_arming(sim_udp, demo, capsys):
     vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], home=Home.from_deg(*START, 53.0),
                                terrain=default_dem(), speedup=20)
@@ -51,6 +52,7 @@ def test_a_home_1364_m_below_the_dem_is_refused_before_arming(sim_udp, demo, cap
     _untouched(vehicle)
 
 
+@pytest.mark.slow
 def test_an_airframe_that_is_not_the_requests_is_refused(sim_udp, demo, capsys):
     vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], home=Home.from_deg(*START, 1417.0),
                                terrain=default_dem(), mav_type=1)
@@ -61,6 +63,7 @@ def test_an_airframe_that_is_not_the_requests_is_refused(sim_udp, demo, capsys):
     _untouched(vehicle)
 
 
+@pytest.mark.slow
 def test_no_fix_is_refused_after_waiting_for_it(sim_udp, demo, capsys):
     vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], home=Home.from_deg(*START, 1417.0),
                                terrain=default_dem(), gps_fix="2d")
@@ -70,6 +73,7 @@ def test_no_fix_is_refused_after_waiting_for_it(sim_udp, demo, capsys):
     _untouched(vehicle)
 
 
+@pytest.mark.slow
 def test_a_low_battery_is_refused_naming_the_charge_and_the_floor(sim_udp, demo, capsys):
     vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], home=Home.from_deg(*START, 1417.0),
                                terrain=default_dem(), battery_pct=25.0)
@@ -79,6 +83,7 @@ def test_a_low_battery_is_refused_naming_the_charge_and_the_floor(sim_udp, demo,
     _untouched(vehicle)
 
 
+@pytest.mark.slow
 def test_an_unsafe_transit_is_named_and_only_flown_with_force(sim_udp, demo, capsys):
     north = (46.12, -29.94)  # 6.7 km north of the start, the mountains in between
     dem = default_dem()

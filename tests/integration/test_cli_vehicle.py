@@ -40,6 +40,7 @@ def grounded(sim_udp):
     return vehicle, ["--connect", conn, "--timeout", "3"]
 
 
+@pytest.mark.slow
 def test_status_json_says_what_the_vehicle_is(grounded, capsys):
     vehicle, conn = grounded
     code, out, err = _run(["status", *conn, "--json"], capsys)
@@ -51,6 +52,7 @@ def test_status_json_says_what_the_vehicle_is(grounded, capsys):
     assert {c["check"] for c in state["preflight"]} >= {"armed", "gps", "ekf", "battery"}
 
 
+@pytest.mark.slow
 def test_mode_is_verified_and_an_unknown_one_refused(grounded, capsys):
     vehicle, conn = grounded
     code, out, err = _run(["mode", "loiter", *conn], capsys)
@@ -63,6 +65,7 @@ def test_mode_is_verified_and_an_unknown_one_refused(grounded, capsys):
     assert vehicle.mode == CopterMode.LOITER
 
 
+@pytest.mark.slow
 def test_arm_and_disarm_on_the_ground(grounded, capsys):
     vehicle, conn = grounded
     assert _run(["mode", "guided", *conn], capsys)[0] == 0
@@ -86,6 +89,7 @@ def _mission() -> Mission:
     return Mission(tuple(items), HOME, Firmware.ARDUPILOT)
 
 
+@pytest.mark.slow
 def test_in_the_air_disarm_is_refused_and_mode_takes_it_over_from_another_port(capsys):
     """A flight from port A; port B (another ground station) sees it armed in the air,
     cannot disarm it without --force, and takes it over with ``mode loiter``."""
@@ -127,6 +131,7 @@ def _fly(link: VehicleLink, mission: Mission) -> object:
         return err
 
 
+@pytest.mark.slow
 def test_status_watch_prints_a_document_per_refresh_until_ctrl_c(tmp_path):
     port = free_udp_port()
     vehicle = SimVehicle(SimConfig(profile=FAST[Firmware.ARDUPILOT], home=HOME, **BOOTED))

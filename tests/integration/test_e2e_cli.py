@@ -40,6 +40,7 @@ def sim_process():
         process.wait(timeout=10)
 
 
+@pytest.mark.slow
 def test_plan_check_upload_download_round_trip(tmp_path: Path, sim_process: str):
     request = tmp_path / "route.toml"
     request.write_text(REQUEST)
@@ -62,6 +63,7 @@ def test_plan_check_upload_download_round_trip(tmp_path: Path, sim_process: str)
         assert (a.command, a.x, a.y) == (b.command, b.x, b.y)
 
 
+@pytest.mark.slow
 def test_check_refuses_a_mission_that_cuts_into_the_ground(tmp_path: Path):
     planned = tmp_path / "route.waypoints"
     request = tmp_path / "route.toml"

@@ -44,6 +44,7 @@ def vehicles(plan: FleetPlan) -> Iterator[dict[str, str]]:
         yield urls
 
 
+@pytest.mark.slow
 def test_the_shipped_fleet_is_planned_safe_and_separated(planned):
     assert planned.feasible, planned.reason
     assert all(r.feasible for r in planned.results)
@@ -56,6 +57,7 @@ def test_the_shipped_fleet_is_planned_safe_and_separated(planned):
     assert min(p.horizontal_m for p in planned.schedule.pairs) < 1000
 
 
+@pytest.mark.slow
 def test_three_simulated_vehicles_fly_the_fleet_to_the_end(planned, tmp_path, capsys):
     with vehicles(planned) as urls:
         args = ["--quiet", "fly", str(planned.request.source), "--time-scale", str(SPEEDUP),
@@ -86,6 +88,7 @@ def test_three_simulated_vehicles_fly_the_fleet_to_the_end(planned, tmp_path, ca
         str(b.path) for b in backups}
 
 
+@pytest.mark.slow
 def test_an_unreachable_vehicle_keeps_the_fleet_on_the_ground_and_is_named(planned, capsys):
     with vehicles(planned) as urls:
         urls["bravo"] = f"udpout:127.0.0.1:{free_udp_port()}"  # nobody there
@@ -106,6 +109,7 @@ def _connection(url: str):
     return Connection(url, heartbeat_s=2.0, transfer_s=5.0)
 
 
+@pytest.mark.slow
 def test_ready_to_fly_waits_for_the_position_estimate_arming_needs(sim_udp, gcs):
     """ArduPilot's EKF_STATUS_REPORT (asked for) says when it has an absolute position; the
     fleet's departure clock starts only then, and the ARM that follows is accepted at once."""

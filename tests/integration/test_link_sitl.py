@@ -26,6 +26,7 @@ def _planned_nodes(dem, start, goal, n: int = 6) -> np.ndarray:
     return np.column_stack([lat[idx], lon[idx], alts])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("firmware", [Firmware.ARDUPILOT, Firmware.PX4], ids=["ap", "px4"])
 def test_planned_mission_flies_in_order_above_terrain_plus_clearance(sim_udp, gcs, firmware):
     dem = default_dem()
@@ -69,6 +70,7 @@ def test_planned_mission_flies_in_order_above_terrain_plus_clearance(sim_udp, gc
     assert np.all(np.array([p.alt_amsl_m for p in heard]) - ground > 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("finish", [Finish.RTL, Finish.LOITER])
 def test_rtl_and_loiter_finishes_end_as_ardupilot_reports_them(sim_udp, gcs, finish):
     # Measured on ArduCopter SITL: an RTL is reported reached, then the copter lands and

@@ -35,6 +35,7 @@ from gcs_planner.testing import sample_waypoints as waypoints
 BOTH = [Firmware.ARDUPILOT, Firmware.PX4]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("firmware", BOTH, ids=["ardupilot", "px4"])
 @pytest.mark.parametrize("n", [1, 2, 100, 700])
 def test_upload_then_download_round_trips_exactly(sim_udp, gcs, firmware, n):
@@ -57,6 +58,7 @@ def test_upload_then_download_round_trips_exactly(sim_udp, gcs, firmware, n):
     assert download_mission(link, timeouts=QUICK).items == mission.items
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("firmware", BOTH, ids=["ardupilot", "px4"])
 def test_lossy_link_with_duplicates_and_reordering_still_uploads_and_verifies(
         sim_udp, gcs, firmware):
@@ -70,6 +72,7 @@ def test_lossy_link_with_duplicates_and_reordering_still_uploads_and_verifies(
     assert server.egress.duplicated > 0
 
 
+@pytest.mark.slow
 def test_vehicle_that_never_answers_times_out_within_the_deadline():
     port = free_udp_port()
     with VehicleLink.open(f"udpin:127.0.0.1:{port}") as listener, \
@@ -101,6 +104,7 @@ def test_vehicle_that_never_answers_times_out_within_the_deadline():
             thread.join()
 
 
+@pytest.mark.slow
 def test_no_space_is_named_and_leaves_the_mission_unchanged(sim_udp, gcs):
     vehicle, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], capacity=5)
     link = gcs(conn)
@@ -111,6 +115,7 @@ def test_no_space_is_named_and_leaves_the_mission_unchanged(sim_udp, gcs):
     assert vehicle.mission == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("firmware", BOTH, ids=["ardupilot", "px4"])
 def test_invalid_item_is_named_with_its_seq_and_field(sim_udp, gcs, firmware):
     _, _, conn = sim_udp(FAST[firmware])
@@ -126,6 +131,7 @@ def test_invalid_item_is_named_with_its_seq_and_field(sim_udp, gcs, firmware):
     assert err.value.vehicle_mission == expected
 
 
+@pytest.mark.slow
 def test_interrupted_upload_keeps_px4_mission_and_reports_mix_on_ardupilot(sim_udp, gcs):
     for firmware, left in ((Firmware.PX4, "unchanged"), (Firmware.ARDUPILOT, "mixed")):
         vehicle, server, conn = sim_udp(FAST[firmware])

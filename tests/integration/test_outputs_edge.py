@@ -293,6 +293,7 @@ def test_an_unreachable_scheduler_for_a_single_plan_is_exit_2_and_writes_nothing
     assert _files(tmp_path) == ["req.toml"]
 
 
+@pytest.mark.slow
 def test_a_single_plan_runs_on_the_scheduler_given_with_the_same_result(tmp_path, capsys):
     from distributed import LocalCluster
 

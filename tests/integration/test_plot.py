@@ -44,6 +44,7 @@ def mission_file(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, size", [("convergence", (495, 1320)), ("paths", (605, 1320))])
 def test_table1_plots_are_non_trivial_pngs_of_the_expected_size(kind, size, table1_file,
                                                                 tmp_path):
@@ -54,6 +55,7 @@ def test_table1_plots_are_non_trivial_pngs_of_the_expected_size(kind, size, tabl
     assert n_colours > 50
 
 
+@pytest.mark.slow
 def test_mission_map_and_profile_are_written_beside_the_mission(mission_file, capsys):
     assert main(["plot", "mission", str(mission_file), "--dem", str(DEFAULT_TILE_PATH),
                  "--clearance", "30"]) == 0

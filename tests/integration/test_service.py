@@ -95,6 +95,7 @@ def test_missing_dem_and_start_outside_it_are_bad_input(tmp_path):
         PlannerService().plan(outside)
 
 
+@pytest.mark.slow
 def test_fly_uploads_verifies_and_reaches_every_item_on_the_simulator(demo_plan):
     with simulated_vehicle(demo_plan, speedup=400.0) as connection:
         result = PlannerService().fly(demo_plan, connection, timeout_s=5.0)

@@ -119,6 +119,7 @@ def _start_sim(*args: str) -> subprocess.Popen[bytes]:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
+@pytest.mark.slow
 def test_sim_on_two_listen_ports_stops_on_ctrl_c_with_exit_0():
     ports = [free_udp_port(), free_udp_port()]
     proc = _start_sim(*[arg for p in ports for arg in ("--listen", f"udpin:127.0.0.1:{p}")],

@@ -327,6 +327,7 @@ def test_arming_waits_for_the_terrain_of_a_terrain_frame_mission():
     assert _command(lb, 400, 1) == (ACCEPTED, ["Arming motors"])
 
 
+@pytest.mark.slow
 def test_a_terrain_frame_item_flies_over_the_served_terrain_not_the_dem():
     dem, served = Hills(), Hills(tilt=0.01)  # what the vehicle is given differs from its DEM
     vehicle = _vehicle(terrain=dem, home_on_terrain=True, speedup=20.0)

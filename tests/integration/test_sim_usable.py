@@ -52,6 +52,7 @@ def _stop(proc: subprocess.Popen[bytes]) -> tuple[bytes, bytes]:
     return proc.communicate(timeout=10)
 
 
+@pytest.mark.slow
 def test_sim_boots_at_the_home_given_on_the_dem_ground_and_serves_seq_0_as_its_home():
     lat, lon = _demo_start()
     ground = default_dem().height_at(lat, lon)
@@ -88,6 +89,7 @@ def test_sim_boots_at_the_home_given_on_the_dem_ground_and_serves_seq_0_as_its_h
     assert f"at {lat:.7f},{lon:.7f}, {ground:.2f} m AMSL" in err.decode()
 
 
+@pytest.mark.slow
 def test_sim_without_home_says_where_the_vehicle_is():
     port = free_udp_port()
     proc = _start_sim("--listen", f"udpin:127.0.0.1:{port}")
@@ -147,6 +149,7 @@ def test_the_port_is_free_again_once_the_first_sim_stops(capsys):
         assert server.vehicle is not None
 
 
+@pytest.mark.slow
 def test_fly_the_demo_against_a_sim_process_homed_at_its_start(tmp_path, capsys, monkeypatch):
     """The issue's case: ``fly missions/demo.toml`` against ``gcs-planner sim`` ran 15 min and
     timed out; homed at the start it lands at the goal, and away from it is refused."""

@@ -103,6 +103,7 @@ def _terminate_when(proc: subprocess.Popen[str], marker: str, *, after_s: float 
     return code, stderr.splitlines()
 
 
+@pytest.mark.slow
 def test_sigterm_while_planning_exits_143_with_ctrl_cs_line_and_writes_nothing(tmp_path):
     request = tmp_path / "demo.toml"
     request.write_text(DEMO.read_text())
@@ -117,6 +118,7 @@ def test_sigterm_while_planning_exits_143_with_ctrl_cs_line_and_writes_nothing(t
     assert sorted(p.name for p in tmp_path.iterdir()) == ["demo.toml"]
 
 
+@pytest.mark.slow
 def test_sigterm_mid_flight_exits_143_saying_the_vehicles_state(tmp_path):
     start = load_request(DEMO).start
     port = free_udp_port()

@@ -157,6 +157,7 @@ def table_here():
     return run_table1(TINY_TABLE)
 
 
+@pytest.mark.slow
 def test_table1_is_the_same_bit_for_bit_on_every_executor(executor, table_here):
     here = table_here
     events = []

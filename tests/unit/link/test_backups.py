@@ -7,6 +7,8 @@ import json
 from datetime import UTC, datetime
 from pathlib import Path
 
+import pytest
+
 from gcs_planner.cli import main
 from gcs_planner.link import VehicleLink, upload_mission
 from gcs_planner.link.backup import (
@@ -46,6 +48,7 @@ def test_names_carry_the_system_id_the_fleet_vehicle_and_the_utc_time(tmp_path):
     assert default_backup_path(7, folder=tmp_path, now=NOON).name.startswith("backup-sys7-2")
 
 
+@pytest.mark.slow
 def test_an_upload_backs_up_into_the_state_folder_not_the_working_directory(
         sim_udp, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)

@@ -71,6 +71,7 @@ def _flying(sim_udp, gcs, mission: Mission):
     return vehicle, server, link, for_vehicle(mission, link.require_vehicle())
 
 
+@pytest.mark.slow
 def test_a_leg_into_a_hill_ends_at_the_contact_in_loiter_naming_where(sim_udp, gcs):
     # south-east of home the ground rises from 1585 m to 2400 m within 2.4 km: a leg at
     # 1700 m AMSL runs into the slope a few hundred metres out
@@ -102,6 +103,7 @@ def test_a_leg_into_a_hill_ends_at_the_contact_in_loiter_naming_where(sim_udp, g
                                (wreck[1] - HOME_LON) * 77_000.0) > 50.0
 
 
+@pytest.mark.slow
 def test_a_pass_below_the_required_clearance_commands_rtl(sim_udp, gcs):
     # safe legs west of home, each 80 m above the highest ground under it, while the
     # operator asked for 40 m more than the lowest pass between the first waypoint and the
@@ -121,6 +123,7 @@ def test_a_pass_below_the_required_clearance_commands_rtl(sim_udp, gcs):
     assert mode == CopterMode.RTL
 
 
+@pytest.mark.slow
 def test_from_item_on_the_ground_takes_off_then_flies_from_that_item(sim_udp, gcs):
     legs = _safe_legs([500.0, 1000.0, 1500.0], above_m=60.0)
     vehicle, server, link, items = _flying(sim_udp, gcs, _mission(legs))

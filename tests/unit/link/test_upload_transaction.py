@@ -67,6 +67,7 @@ def _interrupt_when(proc: subprocess.Popen, ready, timeout_s: float = 20.0) -> t
             proc.communicate()
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_a_300_item_upload_over_a_300_item_mission_leaves_the_old_one(
         sim_udp, gcs, tmp_path):
     vehicle, server, conn = sim_udp(FAST[Firmware.ARDUPILOT])
@@ -96,6 +97,7 @@ def test_ctrl_c_in_a_300_item_upload_over_a_300_item_mission_leaves_the_old_one(
     assert len(backups) == 1  # written before anything was sent
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_a_download_exits_130_with_one_line_and_writes_no_file(sim_udp, tmp_path):
     vehicle, server, conn = sim_udp(FAST[Firmware.PX4])
     with VehicleLink.open(conn) as link:
@@ -126,6 +128,7 @@ def _with_bad_item(mission, seq: int):
     return dataclasses.replace(mission, items=tuple(items))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("restore, left", [("backup", "restored"), ("clear", "cleared")])
 def test_a_rejected_upload_on_ardupilot_is_undone_and_verified(sim_udp, gcs, restore, left):
     vehicle, server, conn = sim_udp(FAST[Firmware.ARDUPILOT])
@@ -153,6 +156,7 @@ SCALED = Timeouts(ack_s=0.05, idle_s=0.15, item_retry_s=0.0125, item_retry_min_s
                   error_grace_s=0.03, base_s=5.0, per_item_s=0.1)
 
 
+@pytest.mark.slow
 def test_lossy_seeded_uploads_end_verified_or_restored_never_mixed(sim_udp, gcs):
     outcomes = []
     for seed in range(3):
@@ -176,6 +180,7 @@ def test_lossy_seeded_uploads_end_verified_or_restored_never_mixed(sim_udp, gcs)
     assert set(outcomes) <= {"verified", "restored"}
 
 
+@pytest.mark.slow
 def test_a_failed_transfer_is_retried_from_the_start(sim_udp, gcs):
     vehicle, server, conn = sim_udp(FAST[Firmware.ARDUPILOT])
     link = gcs(conn)
@@ -210,6 +215,7 @@ def test_a_failed_transfer_is_retried_from_the_start(sim_udp, gcs):
     assert _holds(vehicle, server, waypoints(40, alt_m=700.0))
 
 
+@pytest.mark.slow
 def test_a_second_concurrent_uploader_is_refused(sim_udp, gcs):
     vehicle, server, conn = sim_udp(FAST[Firmware.ARDUPILOT], faults=DELAY)
     first, second = gcs(conn), gcs(conn, me=Peer(254, 190))
@@ -249,6 +255,7 @@ def _interrupt_main_at(stage: str, done: int, *more: tuple[str, int]):
     return at
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_atomic_firmware_cancels_and_leaves_the_old_mission(sim_udp, gcs):
     vehicle, server, conn = sim_udp(FAST[Firmware.PX4], faults=DELAY)
     link = gcs(conn)
@@ -263,6 +270,7 @@ def test_ctrl_c_on_atomic_firmware_cancels_and_leaves_the_old_mission(sim_udp, g
         assert vehicle.server.state.value == "idle"  # the cancel was honoured
 
 
+@pytest.mark.slow
 def test_a_second_ctrl_c_during_the_restore_says_the_mission_may_be_mixed(sim_udp, gcs):
     vehicle, server, conn = sim_udp(FAST[Firmware.ARDUPILOT], faults=DELAY)
     link = gcs(conn)

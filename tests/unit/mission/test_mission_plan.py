@@ -138,6 +138,7 @@ def test_random_corruptions_raise_only_input_error(data):
         assert "\n" not in str(err)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(data=st.data())
 def test_random_structural_edits_raise_only_input_error(data):

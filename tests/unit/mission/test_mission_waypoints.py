@@ -260,6 +260,7 @@ def test_random_missions_round_trip(mission):
 _VALID = format_waypoints(sample_mission())
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(data=st.data())
 def test_random_corruptions_raise_only_input_error(data):

@@ -41,6 +41,7 @@ def test_every_shipped_request_is_covered():
         p.name for p in REQUESTS}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "flags"), VARIANTS,
                          ids=[f"{n}{' '.join(f)}" for n, f in VARIANTS])
 def test_check_passes_on_what_plan_wrote(name, flags, tmp_path, capsys):
@@ -61,6 +62,7 @@ def test_check_passes_on_what_plan_wrote(name, flags, tmp_path, capsys):
         assert "OK: every en-route leg clears the terrain" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_check_passes_on_every_mission_a_fleet_wrote(tmp_path, capsys):
     source = tmp_path / "fleet.toml"
     source.write_text(FLEETS[0].read_text())

@@ -25,6 +25,7 @@ def test_best_path_runs_from_start_to_goal_and_curve_falls():
     assert stats.costs.min() == pytest.approx(stats.breakdown["F"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("environment", ["simple", "complex"])
 def test_cgsa_at_paper_settings_is_near_the_paper_and_beats_gsa(environment):
     settings = Table1Settings(runs=4, algorithms=(Optimizer.GSA, Optimizer.CGSA),

@@ -35,6 +35,7 @@ print(sorted(caches), repr(result.cost))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not hasattr(numba.config, "CACHE_LOCATOR_CLASSES"),
                     reason="this numba cannot be told to find no cache location")
 def test_kernels_compile_per_process_when_no_cache_location_is_writable(tmp_path):

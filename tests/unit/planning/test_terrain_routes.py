@@ -59,6 +59,7 @@ def _request(start: Endpoint, goal: Endpoint, dem: Path | None, seed: int):
     return parse_request(data)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k", range(ROUTES_PER_TILE))
 @pytest.mark.parametrize("tile", TILES)
 def test_route_is_feasible_with_exact_clearance_or_refused_with_reason(tile, k, tmp_path):

@@ -24,6 +24,7 @@ def test_committed_tile_equals_a_fresh_regeneration(built):
     assert committed.vertical_datum == built.vertical_datum == "EGM96 geoid (EPSG:5773)"
 
 
+@pytest.mark.slow
 def test_writing_twice_gives_identical_bytes(tmp_path):
     a = write_default_tile(tmp_path / "a.tif").read_bytes()
     b = write_default_tile(tmp_path / "b.tif").read_bytes()

@@ -242,6 +242,7 @@ def test_truncated_at_every_offset_only_input_errors_escape(tmp_path, compress):
         assert str(info.value).startswith(f"{path}: ") and "\n" not in str(info.value), n
 
 
+@pytest.mark.slow
 def test_random_byte_damage_gives_a_dem_or_an_input_error(tmp_path):
     rng = np.random.default_rng(14)
     data = _small_tiff(True)

@@ -28,6 +28,7 @@ def test_srtm3_tile_is_georeferenced_from_its_name(tmp_path):
     assert dem.height(45.0 - 10 / 1200, -72.0 + 20 / 1200) == pytest.approx(10 + 40)
 
 
+@pytest.mark.slow
 def test_srtm1_tile_has_one_arc_second_posts(tmp_path):
     path = write_hgt(np.zeros((3601, 3601)), tmp_path, -14, -77)
     dem = read_hgt(path)
@@ -124,6 +125,7 @@ def _zipped_tile(heights: np.ndarray) -> bytes:
     return buffer.getvalue()
 
 
+@pytest.mark.slow
 def test_damaged_deflate_data_in_a_zip_is_an_input_error_naming_it(tmp_path):
     data = bytearray(_zipped_tile(np.random.default_rng(3).integers(0, 3000, (1201, 1201))))
     path = tmp_path / "N44W072.hgt.zip"

@@ -119,6 +119,7 @@ def _slope_bound(dem: Dem, vehicle, points, agl) -> np.ndarray:
     return climb + ground + own
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(4))
 def test_exact_flown_minimum_against_brute_force(seed):
     rng = np.random.default_rng(seed)
