@@ -18,9 +18,9 @@ from gcs_planner.errors import InputError
 from gcs_planner.mission.commands import DO_JUMP
 from gcs_planner.mission.legs import LegReport
 from gcs_planner.mission.model import Mission
-from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.mission.track import flight_track
 from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.vehicles.lookup import profile_for
 
 __all__ = ["jump_warnings", "coverage_error", "MAX_JUMP_LOOPS", "MAX_WALK_STEPS"]
 
@@ -34,7 +34,7 @@ def jump_warnings(mission: Mission) -> tuple[str, ...]:
     vehicle's seq) and for a chain of jumps with nothing between them, which the firmware
     cuts short by ending the mission; none when the walk ends (or is too long to follow)."""
     items = mission.items
-    offset = PROFILES[mission.firmware].seq_offset
+    offset = profile_for(mission.firmware, mission.vehicle_type).seq_offset
     counts: dict[int, int] = {}
     seen: dict[tuple[int, tuple[tuple[int, int], ...]], int] = {}
     taken: list[int] = []  # the jumps taken, in order

@@ -24,10 +24,10 @@ from enum import Enum
 from typing import Any
 
 from gcs_planner.errors import InputError
-from gcs_planner.vehicles.airframes import airframe_class  # re-exported: its home is vehicles
+from gcs_planner.vehicles.airframes import airframe_class
 
 __all__ = ["Action", "Verdict", "Check", "PreflightLimits", "VehicleState", "Preflight",
-           "judge", "WAITABLE", "PREFLIGHT_RANGES", "airframe_class"]
+           "judge", "WAITABLE", "PREFLIGHT_RANGES"]
 
 
 class Action(Enum):

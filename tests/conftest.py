@@ -28,6 +28,19 @@ settings.register_profile("no-database", database=None)
 settings.load_profile("no-database")
 
 
+FAST_TIER = "not slow and not sitl"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The project's own tests run the fast tier unless ``-m`` says otherwise (``-m ""``:
+    every tier, as .ci/run does). Set here, not in addopts, so that ``pytest examples`` (a
+    user's tests, which this file does not reach) runs all of its tests."""
+    given = any(arg == "-m" or (arg.startswith("-m") and not arg.startswith("--"))
+                for arg in config.invocation_params.args)
+    if not given and not config.option.markexpr:
+        config.option.markexpr = FAST_TIER
+
+
 @pytest.fixture(scope="session", autouse=True)
 def _caches_in_tmp(tmp_path_factory):
     """matplotlib's font cache (``~/.config/matplotlib`` otherwise), once per session; and a

@@ -3,10 +3,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from gcs_planner.link.mav import GCS, Codec, Message, mavlink
 from gcs_planner.link.sim import SimVehicle
 
-__all__ = ["send_to", "of_type", "command_ack"]
+__all__ = ["send_to", "of_type", "command_ack", "run_ticks"]
 
 
 def send_to(vehicle: SimVehicle, msg: Message, now: float) -> list[Message]:
@@ -27,3 +29,16 @@ def command_ack(vehicle: SimVehicle, now: float, command: int, *params: float
     acks = [m.result for m in out if m.get_type() == "COMMAND_ACK" and m.command == command]
     assert len(acks) == 1, out
     return acks[0], out
+
+
+def run_ticks(vehicle: SimVehicle, start: float, end: float, step: float = 0.02, *,
+              until: Callable[[SimVehicle], bool] | None = None) -> tuple[list[Message], float]:
+    """Tick from ``start`` to ``end`` (or until ``until(vehicle)``); (all sent, last time)."""
+    out: list[Message] = []
+    now = start
+    while now < end:
+        out += vehicle.on_tick(now)
+        if until is not None and until(vehicle):
+            break
+        now = round(now + step, 9)
+    return out, now

@@ -32,7 +32,6 @@ from gcs_planner.mission.legs import (
     judge,
 )
 from gcs_planner.mission.model import Firmware, Mission
-from gcs_planner.mission.profiles import PROFILES, mission_warnings
 from gcs_planner.mission.track import (
     flight_track,
     item_alt_amsl,
@@ -40,8 +39,10 @@ from gcs_planner.mission.track import (
     terrain_frame_note,
     track_array,
 )
+from gcs_planner.mission.wire import mission_warnings
 from gcs_planner.mission_lint import coverage_error, jump_warnings
 from gcs_planner.terrain.dem import Terrain, datum_warning
+from gcs_planner.vehicles.lookup import profile_for
 
 __all__ = ["ItemView", "MissionView", "CheckResult", "Converted", "show", "check", "convert",
            "PlotTrack", "plot_track", "plot_mission", "plot_table1", "required_text",
@@ -75,7 +76,7 @@ class MissionView:
     @property
     def seq_offset(self) -> int:
         """1 where the firmware numbers a home row 0 (ArduPilot)."""
-        return PROFILES[self.mission.firmware].seq_offset
+        return profile_for(self.mission.firmware, self.mission.vehicle_type).seq_offset
 
 
 @dataclass(frozen=True, slots=True)
@@ -181,7 +182,7 @@ def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = Non
     if terrain is not None:  # the lowest clearance of the leg ending at each item
         legs = {leg.to_seq: leg.min_clearance_m for leg in mission_legs(mission, terrain)
                 if not leg.jump}
-    offset = PROFILES[mission.firmware].seq_offset
+    offset = profile_for(mission.firmware, mission.vehicle_type).seq_offset
     items = tuple(_item_view(item, mission, terrain, legs, offset) for item in mission.items)
     return MissionView(path, mission, items, terrain,
                        (*_warnings(mission, terrain), *jump_warnings(mission)))

@@ -116,7 +116,7 @@ def _uploaded(result: PlanResult, connection: Connection, action: Action, *,
     (the terrain the mission was checked on is then the vehicle's); what could not be
     served is appended to ``notes`` (from the server's thread, so read it after)."""
     from gcs_planner.link.gate import GateOptions
-    from gcs_planner.preflight import airframe_class
+    from gcs_planner.vehicles.airframes import airframe_class
 
     require_safe(result, action.value)
     with open_vehicle(connection, terrain=result.terrain, warn=notes.append) as link:
@@ -140,8 +140,8 @@ def _transit(result: PlanResult, state: VehicleState, force: bool,
              start_item: int | None) -> tuple[Check, ...]:
     """The transit check: the way from where the vehicle is to the first item it flies,
     judged exactly (``mission.transit``); with ``force`` an unsafe one is a warning."""
-    from gcs_planner.mission.profiles import to_vehicle_items
     from gcs_planner.mission.transit import judge_transit
+    from gcs_planner.mission.wire import to_vehicle_items
     from gcs_planner.preflight import Check, Verdict
 
     need = f"the way to the route keeps {result.required_clearance_m:g} m (--force: fly it)"

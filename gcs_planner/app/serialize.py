@@ -163,7 +163,7 @@ def show_json(path: Path, view: MissionView) -> JsonObject:
     ``params``, ``lat_deg``/``lon_deg`` (null unless positional), ``z``, ``alt_amsl_m``,
     ``agl_m``, ``leg_min_clearance_m``: null if unknown) and the firmware's ``warnings``."""
     from gcs_planner.mission.commands import command_name
-    from gcs_planner.mission.profiles import mission_warnings
+    from gcs_planner.mission.wire import mission_warnings
 
     home = view.mission.home
     items = [{

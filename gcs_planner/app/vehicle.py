@@ -21,9 +21,10 @@ from gcs_planner.errors import InputError, Interrupted
 from gcs_planner.fileio import require_folder
 from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.model import Firmware, Mission
-from gcs_planner.mission.profiles import PROFILES, mission_warnings
+from gcs_planner.mission.wire import mission_warnings
 from gcs_planner.preflight import Action
 from gcs_planner.progress import ProgressFn
+from gcs_planner.vehicles.lookup import profile_for
 
 if TYPE_CHECKING:
     from gcs_planner.link import Restore, Timeouts, UploadReport, Vehicle, VehicleLink
@@ -95,7 +96,8 @@ class Downloaded:
 
 def home_row(mission: Mission) -> bool:
     """True when the firmware stores the mission with a home row (ArduPilot, not empty)."""
-    return PROFILES[mission.firmware].home_item and bool(mission.items or mission.home)
+    profile = profile_for(mission.firmware, mission.vehicle_type)
+    return profile.home_item and bool(mission.items or mission.home)
 
 
 @contextmanager

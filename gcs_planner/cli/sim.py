@@ -44,7 +44,9 @@ def register(subparsers: Any) -> None:
                           "and for terrain-relative items")
     sim.add_argument("--airframe", choices=AIRFRAMES, default="quadrotor",
                      metavar="TYPE", help="MAV_TYPE the HEARTBEAT reports (quadrotor, "
-                                          "hexarotor, fixed_wing, ...; default quadrotor)")
+                                          "hexarotor, fixed_wing, ...; default quadrotor); "
+                                          "on the ArduPilot profile a fixed wing flies as "
+                                          "ArduPlane")
     sim.add_argument("--gps-fix", choices=GPS_FIXES, default="3d",
                      help="the best fix the GPS ever reaches; below 3d the vehicle never has "
                           "a position and refuses to arm (default 3d)")

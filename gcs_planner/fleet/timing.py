@@ -1,13 +1,13 @@
 """How long a mission takes and where the vehicle is when: its flight as a timed trajectory.
 
-The model copies the firmware's defaults (``profiles.FlightRates``): the vertical takeoff at
-the takeoff rate, every leg at the mission's cruise speed unless its climb or descent at the
-vertical rates needs longer (ArduCopter's and PX4's waypoint navigation limit the vertical
-speed apart from the horizontal), then a landing at the descent rate and, for its last
-metres, the landing rate; every change of speed costs the ramp its acceleration and jerk
-allow (``_ramped``; ArduCopter's). Corners are not modelled (none cost time measurably on
-SITL), nor an airframe that cannot reach the mission's speed; the fleet schedule's timing
-margin covers the rest.
+The model copies the defaults of the mission's firmware on its airframe
+(``vehicles.FlightRates``): the vertical takeoff at the takeoff rate, every leg at the
+mission's cruise speed unless its climb or descent at the vertical rates needs longer
+(ArduCopter's and PX4's waypoint navigation limit the vertical speed apart from the
+horizontal), then a landing at the descent rate and, for its last metres, the landing rate;
+every change of speed costs the ramp its acceleration and jerk allow (``_ramped``;
+ArduCopter's). Corners are not modelled (none cost time measurably on SITL), nor an airframe
+that cannot reach the mission's speed; the fleet schedule's timing margin covers the rest.
 """
 
 from __future__ import annotations
@@ -21,10 +21,11 @@ from numpy.typing import NDArray
 
 from gcs_planner.mission import Mission
 from gcs_planner.mission.commands import NAV_LAND, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH
-from gcs_planner.mission.profiles import PROFILES, FlightRates
 from gcs_planner.mission.track import flight_track, track_array
 from gcs_planner.planning.separation import Trajectory, trajectory_from_path
 from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.vehicles.lookup import profile_for
+from gcs_planner.vehicles.rates import FlightRates
 
 __all__ = ["LocalFrame", "FlightProfile", "fleet_frame", "flight_profile", "home_frame"]
 
@@ -89,7 +90,7 @@ def flight_profile(name: str, mission: Mission, terrain: HeightSource,
     """The timed flight of ``mission`` (see the module docstring) in ``frame``."""
     if mission.home is None:
         raise ValueError(f"{name}: the mission has no home position")
-    rates = PROFILES[mission.firmware].rates
+    rates = profile_for(mission.firmware, mission.vehicle_type).rates
     home = mission.home
     track = flight_track(mission, terrain)
     points = [np.array((home.lat_deg, home.lon_deg, home.alt_amsl_m))]

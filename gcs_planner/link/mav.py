@@ -22,7 +22,7 @@ from typing import Any  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 from gcs_planner.mission.items import MissionItem  # noqa: E402
-from gcs_planner.mission.profiles import wire_altitude  # noqa: E402
+from gcs_planner.vehicles.altitude import wire_altitude  # noqa: E402
 
 __all__ = [
     "mavutil", "mavlink", "Message", "Peer", "GCS", "result_name", "item_to_msg",

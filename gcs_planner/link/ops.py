@@ -22,13 +22,9 @@ from gcs_planner.link.transfer import Timeouts, TransferError, VehicleMission, s
 from gcs_planner.link.upload import UploadMachine, UploadResult
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Mission
-from gcs_planner.mission.profiles import (
-    PROFILES,
-    diff_items,
-    from_vehicle_items,
-    to_vehicle_items,
-)
+from gcs_planner.mission.wire import diff_items, from_vehicle_items, to_vehicle_items
 from gcs_planner.progress import ProgressFn
+from gcs_planner.vehicles.lookup import PROFILES
 
 __all__ = ["UploadReport", "Restore", "upload_items", "download_items", "download_mission",
            "upload_mission", "clear_mission", "set_current", "for_vehicle", "cancel_upload"]
@@ -93,7 +89,7 @@ def upload_items(link: VehicleLink, items: Sequence[MissionItem], *,
     vehicle = link.require_vehicle()
     t = timeouts if timeouts is not None else Timeouts()
     machine = UploadMachine(items, vehicle.peer, timeouts=t, me=link.me, progress=progress,
-                            mixed_on_failure=vehicle.firmware is Firmware.ARDUPILOT)
+                            mixed_on_failure=not vehicle.profile.protocol.atomic)
     _run(link, machine, t.deadline_s(len(machine.items)))
     return machine.result()
 
@@ -221,7 +217,7 @@ class _Transaction:
         self.restore_tries = restore_tries  # the safety net gets at least 4 attempts
         self.machine: UploadMachine | None = None  # the upload running or last run
         self.firmware = vehicle.firmware
-        self.mixes = self.firmware is Firmware.ARDUPILOT  # writes items as they arrive
+        self.mixes = not vehicle.profile.protocol.atomic  # writes items as they arrive
         self.backup: tuple[MissionItem, ...] | None = None
         self.stage = "backup"
         self.sending = False  # a MISSION_COUNT of ours may be in progress at the vehicle

@@ -16,11 +16,10 @@ from collections.abc import Callable, Iterator
 
 from gcs_planner.errors import OperationError
 from gcs_planner.link.connection import NOT_VEHICLES, VehicleLink
-from gcs_planner.link.flight_state import ARMED, mode_name
+from gcs_planner.link.flight.modes import ARMED, mode_name
 from gcs_planner.link.mav import Message, Peer, command_long, is_from, mavlink
 from gcs_planner.preflight import VehicleState
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
-from gcs_planner.vehicles import profile_for
 
 __all__ = ["StateCollector", "read_state", "watch_states", "STATE_MESSAGES", "request_streams",
            "state_messages"]
@@ -187,8 +186,7 @@ def state_messages(link: VehicleLink, *, full: bool = True) -> tuple[str, ...]:
     those that say whether it is flying and what (before a mission change)."""
     if not full:
         return ("EXTENDED_SYS_STATE", "MISSION_CURRENT")
-    vehicle = link.require_vehicle()
-    return (*_ASKED, profile_for(vehicle.firmware, vehicle.mav_type).telemetry.estimator)
+    return (*_ASKED, link.require_vehicle().profile.telemetry.estimator)
 
 
 def read_state(link: VehicleLink, *, wanted: tuple[str, ...] | None = None,

@@ -1,17 +1,16 @@
-"""Missions: MAVLink items, firmware profiles, the path builder and mission files."""
+"""Missions: MAVLink items, the wire lists a firmware expects, the path builder and mission
+files."""
 
 from gcs_planner.mission.builder import (
     AltitudeFrame,
     BuildOptions,
     Finish,
-    HeightSource,
     build_mission,
 )
 from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Home, Mission
-from gcs_planner.mission.profiles import (
-    PROFILES,
+from gcs_planner.mission.wire import (
     diff_items,
     from_vehicle_items,
     mission_warnings,
@@ -19,7 +18,7 @@ from gcs_planner.mission.profiles import (
 )
 
 __all__ = [
-    "AltitudeFrame", "BuildOptions", "Finish", "Firmware", "HeightSource", "Home",
-    "Mission", "MissionItem", "PROFILES", "build_mission", "diff_items", "from_vehicle_items",
+    "AltitudeFrame", "BuildOptions", "Finish", "Firmware", "Home",
+    "Mission", "MissionItem", "build_mission", "diff_items", "from_vehicle_items",
     "load_mission", "mission_warnings", "save_mission", "to_vehicle_items",
 ]

@@ -26,10 +26,10 @@ from gcs_planner.mission.commands import (
 )
 from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
 from gcs_planner.mission.model import Firmware, Home, Mission
-from gcs_planner.terrain.dem import HeightSource  # re-exported: its home is terrain
+from gcs_planner.terrain.dem import HeightSource
 from gcs_planner.vehicles.lookup import profile_for
 
-__all__ = ["AltitudeFrame", "Finish", "BuildOptions", "HeightSource", "build_mission",
+__all__ = ["AltitudeFrame", "Finish", "BuildOptions", "build_mission",
            "OPTION_RANGES"]
 
 logger = logging.getLogger(__name__)
@@ -146,7 +146,7 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
     Returns
     -------
     Mission
-        Neutral items (seq from 0); see ``profiles.to_vehicle_items`` for the wire list.
+        Neutral items (seq from 0); see ``wire.to_vehicle_items`` for the wire list.
 
     Raises
     ------

@@ -2,6 +2,18 @@
 
 from __future__ import annotations
 
+# The frame numbers live below vehicles/ and mission/, which both use them.
+from gcs_planner.mavlink_ids import (
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_INT,
+    FRAME_MISSION,
+    FRAME_RELATIVE,
+    FRAME_RELATIVE_INT,
+    FRAME_TERRAIN,
+    FRAME_TERRAIN_INT,
+    GLOBAL_FRAMES,
+)
+
 __all__ = [
     "FRAME_GLOBAL", "FRAME_MISSION", "FRAME_RELATIVE", "FRAME_TERRAIN", "FRAME_GLOBAL_INT",
     "FRAME_RELATIVE_INT", "FRAME_TERRAIN_INT",
@@ -11,10 +23,7 @@ __all__ = [
     "command_name", "frame_name", "has_location", "canonical_frame",
 ]
 
-FRAME_GLOBAL, FRAME_MISSION, FRAME_RELATIVE, FRAME_TERRAIN = 0, 2, 3, 10
-FRAME_GLOBAL_INT, FRAME_RELATIVE_INT, FRAME_TERRAIN_INT = 5, 6, 11
 CANONICAL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_MISSION, FRAME_RELATIVE, FRAME_TERRAIN})
-GLOBAL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_RELATIVE, FRAME_TERRAIN})
 # The _INT global frames were superseded in 2024-03 by 0/3/10 (NOTES 2.1 correction): read
 # them as synonyms, never write them.
 FRAME_SYNONYMS = {FRAME_GLOBAL_INT: FRAME_GLOBAL, FRAME_RELATIVE_INT: FRAME_RELATIVE,

@@ -7,11 +7,11 @@ import os
 from pathlib import Path
 
 from gcs_planner.errors import InputError
-from gcs_planner.mission.builder import HeightSource
 from gcs_planner.mission.geojson import EXPORT_ONLY, save_geojson
 from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.plan import load_plan, save_plan
 from gcs_planner.mission.waypoints import load_waypoints, save_waypoints
+from gcs_planner.terrain.dem import HeightSource
 
 __all__ = ["READ_SUFFIXES", "WRITE_SUFFIXES", "load_mission", "save_mission"]
 

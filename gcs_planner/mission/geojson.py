@@ -21,12 +21,12 @@ from typing import Any
 import numpy as np
 
 from gcs_planner.fileio import write_text_atomic
-from gcs_planner.mission.builder import HeightSource
 from gcs_planner.mission.commands import command_name, frame_name
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Mission
-from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.mission.track import flight_track, item_alt_amsl
+from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.vehicles.lookup import profile_for
 
 __all__ = ["mission_to_geojson", "format_geojson", "save_geojson", "EXPORT_ONLY"]
 
@@ -48,7 +48,7 @@ def _agl(terrain: HeightSource | None, lat: list[float], lon: list[float],
 
 def _item_feature(item: MissionItem, mission: Mission, terrain: HeightSource | None
                   ) -> dict[str, Any]:
-    offset = PROFILES[mission.firmware].seq_offset
+    offset = profile_for(mission.firmware, mission.vehicle_type).seq_offset
     amsl = item_alt_amsl(item, mission.home, terrain, seq_offset=offset)
     agl = None
     if terrain is not None:

@@ -4,39 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import IntEnum
 
+from gcs_planner.mavlink_ids import Firmware  # MAV_AUTOPILOT, shared with vehicles/
 from gcs_planner.mission.commands import DO_JUMP
 from gcs_planner.mission.items import ItemValueError, MissionItem, e7_to_deg, lat_to_e7, lon_to_e7
 
 __all__ = ["Firmware", "Home", "Mission"]
-
-
-class Firmware(IntEnum):
-    """Target autopilot; the values are MAV_AUTOPILOT numbers (HEARTBEAT, .plan firmwareType).
-
-    ``GENERIC`` (MAV_AUTOPILOT_GENERIC, 0) is any other MAVLink vehicle, e.g. one built on
-    MAVSDK's mission server: the mission protocol as the MAVLink spec defines it.
-    """
-
-    GENERIC = 0
-    ARDUPILOT = 3
-    PX4 = 12
-
-    @classmethod
-    def parse(cls, text: str) -> Firmware:
-        """``"ardupilot"``, ``"px4"`` or ``"generic"`` (any case) to a Firmware; ValueError
-        names the choices."""
-        try:
-            return cls[text.strip().upper()]
-        except KeyError:
-            raise ValueError(f"unknown firmware {text!r}; expected ardupilot, px4 or "
-                             "generic") from None
-
-    @classmethod
-    def of_autopilot(cls, autopilot: int) -> Firmware:
-        """The profile for a HEARTBEAT's MAV_AUTOPILOT: ArduPilot, PX4, else generic."""
-        return cls(autopilot) if autopilot in (cls.ARDUPILOT, cls.PX4) else cls.GENERIC
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,7 +54,7 @@ class Home:
 class Mission:
     """Vehicle-neutral items (``seq`` == index, no home item) plus home and firmware.
 
-    DO_JUMP targets (param1) are neutral indices; ``profiles.to_vehicle_items`` adds the
+    DO_JUMP targets (param1) are neutral indices; ``wire.to_vehicle_items`` adds the
     ArduPilot home item and shifts them. ``home`` None means unknown (a 0/0/0 Home is
     normalized to None so files round-trip exactly). Speeds feed the .plan header.
     """

@@ -38,8 +38,8 @@ from gcs_planner.mission.legs import (
     reports_from_clearance,
 )
 from gcs_planner.mission.model import Home, Mission
-from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.terrain.dem import HeightSource, Terrain
+from gcs_planner.vehicles.lookup import profile_for
 
 if TYPE_CHECKING:  # the exact check is compiled (numba): loaded only when a leg is checked
     from gcs_planner.terrain.clearance import PathClearance
@@ -127,7 +127,7 @@ def flight_track(mission: Mission, terrain: HeightSource | None = None
     ``mission_clearance`` puts them over the vehicle's terrain.
     """
     home = mission.home
-    offset = PROFILES[mission.firmware].seq_offset
+    offset = profile_for(mission.firmware, mission.vehicle_type).seq_offset
     here = (home.lat_deg, home.lon_deg) if home else None
     alt = agl = math.nan
     points: list[TrackPoint] = []

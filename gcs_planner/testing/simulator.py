@@ -15,9 +15,8 @@ from gcs_planner.mission.items import MissionItem
 __all__ = ["BOOTED", "FAST_PROFILES", "LOOPBACK_TIMEOUTS", "RunningSim", "run_simulator",
            "sample_waypoints"]
 
-FAST_PROFILES = {Firmware.ARDUPILOT: ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0),
-                 Firmware.PX4: PX4.with_timing(rerequest_s=0.02, abort_s=1.0),
-                 Firmware.GENERIC: GENERIC.with_timing(rerequest_s=0.02, abort_s=1.0)}
+FAST_PROFILES = {p.firmware: p.with_timing(rerequest_s=0.02, abort_s=1.0)
+                 for p in (ARDUPILOT, PX4, GENERIC)}
 """Vehicle profiles with loopback-speed re-requests, so that lossy tests finish in seconds."""
 
 BOOTED = {"boot_s": 0.0, "prearm_s": 0.0}

@@ -4,14 +4,10 @@ generic MAVLink vehicle.
 ``profile_for(firmware, airframe)`` gives one ``FirmwareProfile``: flight modes (name <->
 custom_mode, what each mode flies), how a mission is started, the home-row and
 stored-altitude rules, what the vehicle's mission server accepts, its telemetry streams,
-its parameters and their defaults, and how it arms, changes mode and reports. The ground
-station builds and checks wire lists from it (``to_vehicle_items``, ``diff_items``), and
-the simulator (``link.sim``) behaves by it.
+its parameters and their defaults, and how it arms, changes mode and reports. The facts are
+data and import nothing of ``mission``: ``mission.wire`` builds and checks wire lists from
+them (``to_vehicle_items``, ``diff_items``), and the simulator (``link.sim``) behaves by them.
 """
-
-# gcs_planner.mission imports this package (mission.profiles, mission.builder) and this
-# package imports mission's leaf modules: load mission first, whichever is imported first.
-import gcs_planner.mission  # noqa: F401, I001
 
 from gcs_planner.vehicles.airframes import Airframe, airframe_class, airframe_of
 from gcs_planner.vehicles.altitude import ardupilot_centimetres, wire_altitude
@@ -23,18 +19,11 @@ from gcs_planner.vehicles.modes import Px4Auto, Px4Main, px4_custom_mode, px4_mo
 from gcs_planner.vehicles.profile import FirmwareProfile, FlightStart
 from gcs_planner.vehicles.px4 import PX4
 from gcs_planner.vehicles.rates import ARDUCOPTER_RATES, PX4_RATES, FlightRates
-from gcs_planner.vehicles.wire import (
-    diff_items,
-    from_vehicle_items,
-    mission_warnings,
-    to_vehicle_items,
-)
 
 __all__ = [
     "ALL_PROFILES", "ARDUCOPTER", "ARDUCOPTER_RATES", "ARDUPLANE", "Airframe", "CopterMode",
     "FirmwareProfile", "FlightRates", "FlightStart", "GENERIC", "PROFILES", "PX4",
     "PX4_RATES", "PlaneMode", "Px4Auto", "Px4Main", "airframe_class", "airframe_of",
-    "ardupilot_centimetres", "ardupilot_mode_names", "diff_items", "from_vehicle_items",
-    "mission_warnings", "profile_for", "px4_custom_mode", "px4_mode", "stored_altitude",
-    "to_vehicle_items", "wire_altitude",
+    "ardupilot_centimetres", "ardupilot_mode_names", "profile_for", "px4_custom_mode",
+    "px4_mode", "stored_altitude", "wire_altitude",
 ]

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from gcs_planner.mission.commands import FRAME_MISSION, FRAME_TERRAIN, FRAME_TERRAIN_INT
-from gcs_planner.mission.model import Firmware
+from gcs_planner.mavlink_ids import FRAME_MISSION, FRAME_TERRAIN, FRAME_TERRAIN_INT, Firmware
 from gcs_planner.vehicles.airframes import Airframe
 from gcs_planner.vehicles.ardupilot_modes import (
     ARDUCOPTER_MODES,

@@ -71,7 +71,8 @@ _BY_MAV_TYPE: Mapping[int, Mapping[str, int]] = {
 
 def ardupilot_mode_names(mav_type: int) -> Mapping[str, int]:
     """The mode names of the ArduPilot vehicle a HEARTBEAT's MAV_TYPE runs (Copter's for a
-    type pymavlink does not map, as ``mode_table`` falls back to a quadrotor)."""
+    type pymavlink does not map, as pymavlink's ``mode_mapping_byname`` users fall back to a
+    quadrotor)."""
     return _BY_MAV_TYPE.get(mav_type, COPTER_MODE_NAMES)
 
 
@@ -98,7 +99,8 @@ ARDUCOPTER_MODES = ArduPilotModes(
         _copter(_C.LOITER, Role.HOLD),
         _copter(_C.RTL, Role.RETURN, armable=False),
         _copter(_C.LAND, Role.LAND, position=False, armable=False))},
-    initial=_C.STABILIZE, mission=_C.AUTO, alarm={"rtl": _C.RTL, "loiter": _C.LOITER})
+    initial=_C.STABILIZE, mission=_C.AUTO, alarm={"rtl": _C.RTL, "loiter": _C.LOITER},
+    by_mav_type=_BY_MAV_TYPE)
 
 _P = PlaneMode
 # The ArduPlane modes the simulator flies; HEARTBEAT base_mode measured on ArduPlane SITL
@@ -115,4 +117,5 @@ ARDUPLANE_MODES = ArduPilotModes(
         _copter(_P.RTL, Role.RETURN, armable=False),
         _copter(_P.LOITER, Role.HOLD),
         _copter(_P.GUIDED, Role.HOLD))},
-    initial=_P.MANUAL, mission=_P.AUTO, alarm={"rtl": _P.RTL, "loiter": _P.LOITER})
+    initial=_P.MANUAL, mission=_P.AUTO, alarm={"rtl": _P.RTL, "loiter": _P.LOITER},
+    by_mav_type=_BY_MAV_TYPE)

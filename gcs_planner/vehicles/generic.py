@@ -3,8 +3,7 @@ mission server), which most non-ArduPilot/PX4 vehicles follow."""
 
 from __future__ import annotations
 
-from gcs_planner.mission.commands import FRAME_MISSION
-from gcs_planner.mission.model import Firmware
+from gcs_planner.mavlink_ids import FRAME_MISSION, Firmware
 from gcs_planner.vehicles.airframes import Airframe
 from gcs_planner.vehicles.conduct import Arming, MissionStart, ModeRules, Reports
 from gcs_planner.vehicles.modes import NO_MODES

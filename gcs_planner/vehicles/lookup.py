@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from gcs_planner.mission.model import Firmware
+from gcs_planner.mavlink_ids import Firmware
 from gcs_planner.vehicles.airframes import Airframe, parse_airframe
 from gcs_planner.vehicles.ardupilot import ARDUCOPTER, ARDUPLANE
 from gcs_planner.vehicles.generic import GENERIC

@@ -103,9 +103,14 @@ class ModeTable:
         """The flown mode of that number; None for one the simulator does not fly."""
         return self.flown.get(custom_mode)
 
-    def name_of(self, custom_mode: int) -> str | None:
-        """A custom_mode as the firmware names it (a number when unknown); None without
-        flight modes."""
+    def names_for(self, mav_type: int) -> Mapping[str, int]:
+        """Every mode's name -> custom_mode on a vehicle of that HEARTBEAT MAV_TYPE (only
+        ArduPilot numbers its modes per vehicle type)."""
+        return self.names
+
+    def name_of(self, custom_mode: int, mav_type: int | None = None) -> str | None:
+        """A custom_mode as the firmware names it on that MAV_TYPE (None: this table's own
+        vehicle), a number when unknown; None without flight modes."""
         raise NotImplementedError
 
     def params_of(self, custom_mode: int) -> tuple[int, int]:
@@ -131,10 +136,17 @@ class ModeTable:
 
 @dataclass(frozen=True, slots=True)
 class ArduPilotModes(ModeTable):
-    """ArduPilot: ``custom_mode`` is the vehicle's mode number (Copter ``Mode::Number``)."""
+    """ArduPilot: ``custom_mode`` is the vehicle's mode number (Copter ``Mode::Number``);
+    ``by_mav_type`` the names of every ArduPilot vehicle (Rover, Sub, ...) by MAV_TYPE."""
 
-    def name_of(self, custom_mode: int) -> str | None:
-        for name, number in self.names.items():
+    by_mav_type: Mapping[int, Mapping[str, int]] = field(default_factory=dict)
+
+    def names_for(self, mav_type: int) -> Mapping[str, int]:
+        return self.by_mav_type.get(mav_type, self.names)
+
+    def name_of(self, custom_mode: int, mav_type: int | None = None) -> str | None:
+        names = self.names if mav_type is None else self.names_for(mav_type)
+        for name, number in names.items():
             if number == custom_mode:
                 return name
         return f"mode {custom_mode}"
@@ -147,7 +159,7 @@ class ArduPilotModes(ModeTable):
 class Px4Modes(ModeTable):
     """PX4: main and sub mode packed into ``custom_mode``; named MAIN or AUTO.SUB."""
 
-    def name_of(self, custom_mode: int) -> str | None:
+    def name_of(self, custom_mode: int, mav_type: int | None = None) -> str | None:
         main, sub = px4_mode(custom_mode)
         name = mode_label(Px4Main, main, "main ")
         return f"{name}.{mode_label(Px4Auto, sub, '')}" if main == Px4Main.AUTO else name
@@ -175,7 +187,7 @@ class NoModes(ModeTable):
     """A vehicle without flight modes (the MAVLink spec's generic vehicle): custom_mode 0,
     the AUTO_ENABLED flag says whether a mission runs."""
 
-    def name_of(self, custom_mode: int) -> str | None:
+    def name_of(self, custom_mode: int, mav_type: int | None = None) -> str | None:
         return None
 
 

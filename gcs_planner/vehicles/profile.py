@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gcs_planner.mission.commands import GLOBAL_FRAMES
-from gcs_planner.mission.model import Firmware
+from gcs_planner.mavlink_ids import GLOBAL_FRAMES, Firmware
 from gcs_planner.vehicles.airframes import Airframe
 from gcs_planner.vehicles.altitude import centimetre_altitude, float32_altitude
 from gcs_planner.vehicles.conduct import Arming, ModeRules, Reports
@@ -109,10 +108,11 @@ class FirmwareProfile:
         return float32_altitude(z)
 
     # --- flight modes --------------------------------------------------------------------
-    def mode_name(self, custom_mode: int) -> str | None:
-        """A HEARTBEAT custom_mode as the firmware names it (a number when unknown); None
-        for a firmware without flight modes (generic)."""
-        return self.modes.name_of(custom_mode)
+    def mode_name(self, custom_mode: int, mav_type: int | None = None) -> str | None:
+        """A HEARTBEAT custom_mode as the firmware names it on a vehicle of ``mav_type``
+        (None: this profile's airframe), a number when unknown; None for a firmware without
+        flight modes (generic)."""
+        return self.modes.name_of(custom_mode, mav_type)
 
     def mode_params(self, custom_mode: int) -> tuple[int, int]:
         """DO_SET_MODE param2 and param3 for a custom_mode: PX4 (main, sub), else (mode, 0);

@@ -6,15 +6,15 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from gcs_planner.mission.commands import (
+from gcs_planner.mavlink_ids import (
     FRAME_GLOBAL,
     FRAME_GLOBAL_INT,
     FRAME_RELATIVE,
     FRAME_RELATIVE_INT,
     FRAME_TERRAIN,
     FRAME_TERRAIN_INT,
+    Firmware,
 )
-from gcs_planner.mission.model import Firmware
 
 __all__ = ["MissionProtocol", "COMMON_COMMANDS", "SPLINE_WAYPOINT", "NO_TERRAIN_FRAMES",
            "TERRAIN_FRAMES"]

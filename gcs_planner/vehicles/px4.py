@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from gcs_planner.mission.commands import FRAME_MISSION
-from gcs_planner.mission.model import Firmware
+from gcs_planner.mavlink_ids import FRAME_MISSION, Firmware
 from gcs_planner.vehicles.airframes import Airframe
 from gcs_planner.vehicles.conduct import (
     Arming,

@@ -17,11 +17,11 @@ from gcs_planner.link import VehicleLink, fly_mission, for_vehicle, free_udp_por
 from gcs_planner.link.sim import SimConfig, SimServer, SimVehicle
 from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import CopterMode
 from gcs_planner.terrain.default_tile import default_dem
 from gcs_planner.testing import BOOTED
 from gcs_planner.testing import FAST_PROFILES as FAST
 from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
+from gcs_planner.vehicles import CopterMode
 
 DEM = default_dem()
 DEM_PATH = Path(__file__).resolve().parents[2] / "terrain" / "default_N46W030.tif"

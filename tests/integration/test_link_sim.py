@@ -12,9 +12,9 @@ from gcs_planner.link.mav import GCS, Codec, item_to_msg, mavlink, msg_to_item
 from gcs_planner.link.sim import ARDUPILOT, PX4, SimConfig, SimVehicle
 from gcs_planner.mission import Firmware, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import wire_altitude
 from gcs_planner.testing import BOOTED
 from gcs_planner.testing import sample_waypoints as waypoints
+from gcs_planner.vehicles import wire_altitude
 
 VEHICLE = Peer(1, 1)
 

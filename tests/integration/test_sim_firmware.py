@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-from sim_messages import command_ack, of_type, send_to
+from sim_messages import command_ack, of_type, run_ticks, send_to
 
 from gcs_planner.link import DownloadMachine, Peer, UploadMachine
 from gcs_planner.link.loopback import Loopback
@@ -44,17 +44,6 @@ def _texts(msgs) -> list[str]:
 
 
 
-
-def _run(vehicle: SimVehicle, start: float, end: float, step: float = 0.02, *,
-         until=None) -> tuple[list, float]:
-    """Tick from ``start`` to ``end`` (or until ``until(vehicle)``); (all sent, last time)."""
-    out, now = [], start
-    while now < end:
-        out += vehicle.on_tick(now)
-        if until is not None and until(vehicle):
-            break
-        now = round(now + step, 9)
-    return out, now
 
 
 def _mission(firmware: Firmware = Firmware.ARDUPILOT) -> tuple[MissionItem, ...]:
@@ -128,14 +117,14 @@ def test_ardupilot_armed_in_auto_on_the_ground_waits_for_mission_start_then_disa
     result, _, out = _command(vehicle, now, 176, 1, AUTO)
     assert result == ACCEPTED and of_type(out, "HEARTBEAT")[0].custom_mode == AUTO
     # 10 s of DISARM_DELAY at 10x: 0.95 s of the caller's clock and it still sits there
-    out, later = _run(vehicle, now, now + 0.95)
+    out, later = run_ticks(vehicle, now, now + 0.95)
     assert vehicle.armed and vehicle.flight.alt == HOME.alt_amsl_m
     assert of_type(out, "MISSION_ITEM_REACHED") == [] and vehicle.landed_state == ON_GROUND
-    out, _ = _run(vehicle, later, later + 0.2, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, later, later + 0.2, until=lambda v: not v.armed)
     assert not vehicle.armed and "Disarming motors" in _texts(out)
     assert not of_type(out, "HEARTBEAT")[-1].base_mode & ARMED
     assert _command(vehicle, later + 0.3, 300)[0] == ACCEPTED  # accepted, but disarmed
-    _run(vehicle, later + 0.3, later + 1.0)
+    run_ticks(vehicle, later + 0.3, later + 1.0)
     assert vehicle.flight.alt == HOME.alt_amsl_m
 
 
@@ -143,7 +132,7 @@ def test_guided_arm_auto_mission_start_flies_lands_and_disarms_without_reaching_
     vehicle, now = _ready(speedup=40.0)
     for command, params in ((176, (1, GUIDED)), (400, (1,)), (176, (1, AUTO)), (300, ())):
         assert _command(vehicle, now, command, *params)[0] == ACCEPTED, command
-    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [1, 2]  # no REACHED for LAND
     assert "Reached command #2" in _texts(out) and "Disarming motors" in _texts(out)
     assert not vehicle.armed and vehicle.landed_state == ON_GROUND
@@ -171,20 +160,20 @@ def test_ardupilot_heartbeat_reports_mode_armed_and_airborne():
     assert _command(vehicle, now, 176, 0, GUIDED)[0] == DENIED  # not a custom mode
     _command(vehicle, now, 176, 1, GUIDED)
     _command(vehicle, now, 300)
-    _run(vehicle, now, now + 0.3)
+    run_ticks(vehicle, now, now + 0.3)
     assert vehicle._heartbeat(now + 0.3).system_status == mavlink.MAV_STATE_ACTIVE
 
 
 def test_ardupilot_sends_no_position_until_asked_then_at_the_rate():
     vehicle, now = _ready()
-    out, now = _run(vehicle, now, now + 2.0, step=0.01)
+    out, now = run_ticks(vehicle, now, now + 2.0, step=0.01)
     assert of_type(out, "GLOBAL_POSITION_INT") == [] and of_type(out, "EXTENDED_SYS_STATE") == []
     assert of_type(out, "HEARTBEAT") and of_type(out, "MISSION_CURRENT")  # always sent
     assert _command(vehicle, now, 511, 33, 100_000)[0] == ACCEPTED  # 10 Hz
-    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    out, now = run_ticks(vehicle, now, now + 1.0, step=0.01)
     assert 9 <= len(of_type(out, "GLOBAL_POSITION_INT")) <= 11
     assert _command(vehicle, now, 511, 33, -1)[0] == ACCEPTED  # off again
-    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    out, now = run_ticks(vehicle, now, now + 1.0, step=0.01)
     assert of_type(out, "GLOBAL_POSITION_INT") == []
     assert _command(vehicle, now, 511, 999, 100_000)[0] == DENIED
 
@@ -193,13 +182,13 @@ def test_request_data_stream_starts_and_stops_positions_on_ardupilot():
     vehicle, now = _ready()
     stream = mavlink.MAVLink_request_data_stream_message
     assert send_to(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 1), now) == []
-    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    out, now = run_ticks(vehicle, now, now + 1.0, step=0.01)
     assert 3 <= len(of_type(out, "GLOBAL_POSITION_INT")) <= 5
     send_to(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 4, 0), now)
-    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    out, now = run_ticks(vehicle, now, now + 1.0, step=0.01)
     assert of_type(out, "GLOBAL_POSITION_INT") == []
     send_to(vehicle, stream(1, 1, mavlink.MAV_DATA_STREAM_ALL, 2, 1), now)
-    out, now = _run(vehicle, now, now + 1.0, step=0.01)
+    out, now = run_ticks(vehicle, now, now + 1.0, step=0.01)
     assert 1 <= len(of_type(out, "GLOBAL_POSITION_INT")) <= 3
 
 
@@ -208,7 +197,7 @@ def test_extended_sys_state_reports_takeoff_in_air_landing_and_on_ground():
     assert _command(vehicle, now, 511, 245, 20_000)[0] == ACCEPTED
     for command, params in ((176, (1, GUIDED)), (400, (1,)), (300, ())):
         assert _command(vehicle, now, command, *params)[0] == ACCEPTED
-    out, _ = _run(vehicle, now, now + 5.0, step=0.01, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now, now + 5.0, step=0.01, until=lambda v: not v.armed)
     out += vehicle.on_tick(now + 6.0)
     states = [m.landed_state for m in of_type(out, "EXTENDED_SYS_STATE")]
     distinct = [s for i, s in enumerate(states) if i == 0 or s != states[i - 1]]
@@ -219,15 +208,15 @@ def test_ardupilot_holds_in_loiter_and_resumes_in_auto():
     vehicle, now = _ready(speedup=40.0)
     for command, params in ((176, (1, GUIDED)), (400, (1,)), (300, ())):
         _command(vehicle, now, command, *params)
-    _, now = _run(vehicle, now, now + 5.0, until=lambda v: v.current == 2)
-    _, now = _run(vehicle, now, now + 0.05)
+    _, now = run_ticks(vehicle, now, now + 5.0, until=lambda v: v.current == 2)
+    _, now = run_ticks(vehicle, now, now + 0.05)
     assert _command(vehicle, now, 176, 1, LOITER)[0] == ACCEPTED
     where = (vehicle.flight.lat, vehicle.flight.alt)
-    out, now = _run(vehicle, now, now + 0.5)
+    out, now = run_ticks(vehicle, now, now + 0.5)
     assert (vehicle.flight.lat, vehicle.flight.alt) == where
     assert of_type(out, "MISSION_CURRENT")[-1].mission_state == 4  # PAUSED
     assert _command(vehicle, now, 176, 1, AUTO)[0] == ACCEPTED
-    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [2]
 
 
@@ -235,11 +224,11 @@ def test_ardupilot_rtl_flies_home_lands_and_disarms_reporting_no_item():
     vehicle, now = _ready(speedup=40.0)
     for command, params in ((176, (1, GUIDED)), (400, (1,)), (300, ())):
         _command(vehicle, now, command, *params)
-    _, now = _run(vehicle, now, now + 5.0, until=lambda v: v.current == 2)
-    _, now = _run(vehicle, now, now + 0.1)
+    _, now = run_ticks(vehicle, now, now + 5.0, until=lambda v: v.current == 2)
+    _, now = run_ticks(vehicle, now, now + 0.1)
     assert vehicle.flight.lat > HOME.lat_deg
     assert _command(vehicle, now, 176, 1, 6)[0] == ACCEPTED  # RTL
-    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert not vehicle.armed and of_type(out, "MISSION_ITEM_REACHED") == []
     assert abs(vehicle.flight.lat - HOME.lat_deg) < 1e-9
     assert vehicle.flight.alt == pytest.approx(HOME.alt_amsl_m)
@@ -270,7 +259,7 @@ def test_px4_mission_mode_then_arm_takes_off_and_disarms_after_landing():
     assert (beat.custom_mode >> 16) & 0xFF == 4 and (beat.custom_mode >> 24) & 0xFF == 4
     assert beat.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
     assert _command(vehicle, now, 400, 1)[0] == ACCEPTED  # no MISSION_START needed
-    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
     assert "Disarmed by landing" in _texts(out) and not vehicle.armed
     assert of_type(out, "GLOBAL_POSITION_INT")  # streamed without a request
@@ -291,16 +280,16 @@ def test_px4_mission_start_arms_and_flies():
     vehicle, now = _ready(PX4, speedup=40.0)
     result, _, out = _command(vehicle, now, 300, 0, 2)
     assert result == ACCEPTED and vehicle.armed and vehicle.mode == PX4_MISSION
-    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
 
 
 def test_px4_disarms_when_armed_on_the_ground_without_taking_off():
     vehicle, now = _ready(PX4, speedup=10.0)
     assert _command(vehicle, now, 400, 1)[0] == ACCEPTED  # Position mode: it waits
-    out, _ = _run(vehicle, now, now + 0.95)
+    out, _ = run_ticks(vehicle, now, now + 0.95)
     assert vehicle.armed
-    out, _ = _run(vehicle, now + 0.95, now + 1.2, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now + 0.95, now + 1.2, until=lambda v: not v.armed)
     assert not vehicle.armed and "Disarmed by auto preflight disarming" in _texts(out)
 
 
@@ -322,7 +311,7 @@ def test_generic_profile_heartbeat_autopilot_0_spec_mission_and_mission_start():
     result, _, out = _command(vehicle, now, 300, 0, 0)
     assert result == ACCEPTED
     assert of_type(out, "HEARTBEAT")[0].base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
-    out, _ = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    out, _ = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert [m.seq for m in of_type(out, "MISSION_ITEM_REACHED")] == [0, 1, 2]
     assert of_type(out, "GLOBAL_POSITION_INT")  # streamed by default
 
@@ -404,7 +393,7 @@ def _start_mission(vehicle: SimVehicle, now: float) -> None:
 def test_arming_moves_home_to_where_the_vehicle_arms_and_relative_items_follow(profile):
     vehicle, now = _ready(profile, items=_land_on_a_hill(profile.firmware), speedup=40.0)
     _start_mission(vehicle, now)
-    _, now = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    _, now = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert not vehicle.armed and vehicle.flight.alt == pytest.approx(30.0)
     assert vehicle.home == HOME  # disarming leaves it; the next arming moves it
     lb = Loopback(vehicle)
@@ -420,11 +409,11 @@ def test_arming_moves_home_to_where_the_vehicle_arms_and_relative_items_follow(p
         assert vehicle.mission[0].x == hill[0] and vehicle.mission[0].z == 30.0
         for command, params in ((176, (1, AUTO)), (300, ())):
             assert _command(vehicle, lb.now, command, *params)[0] == ACCEPTED
-    _run(vehicle, lb.now, lb.now + 3.0)
+    run_ticks(vehicle, lb.now, lb.now + 3.0)
     assert vehicle.flight.alt == pytest.approx(50.0)  # 20 m above the new home, not 20 AMSL
     assert _command(vehicle, lb.now + 3.0, 176, *((1, 6) if profile is ARDUPILOT
                                                   else (1, 4, 5)))[0] == ACCEPTED  # RTL
-    _run(vehicle, lb.now + 3.0, lb.now + 8.0, until=lambda v: not v.armed)
+    run_ticks(vehicle, lb.now + 3.0, lb.now + 8.0, until=lambda v: not v.armed)
     assert (round(vehicle.flight.lat * 1e7), vehicle.flight.alt) == (hill[0], 30.0)
 
 
@@ -432,7 +421,7 @@ def test_generic_vehicle_keeps_its_first_home_when_armed_elsewhere():
     vehicle, now = _ready(GENERIC, items=_land_on_a_hill(Firmware.GENERIC), speedup=40.0)
     assert _command(vehicle, now, 400, 1)[0] == ACCEPTED
     assert _command(vehicle, now, 300, 0, 0)[0] == ACCEPTED
-    _, now = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    _, now = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     result, _, out = _command(vehicle, now, 400, 1)
     assert result == ACCEPTED and of_type(out, "HOME_POSITION") == [] and vehicle.home == HOME
 

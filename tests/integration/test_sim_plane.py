@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from sim_messages import command_ack, of_type, send_to
+from sim_messages import command_ack, of_type, run_ticks, send_to
 
 from gcs_planner.link import Peer, UploadMachine
 from gcs_planner.link.loopback import Loopback
@@ -55,16 +55,6 @@ def _ready(items=()) -> tuple[SimVehicle, float]:
     return vehicle, lb.now
 
 
-def _run(vehicle: SimVehicle, start: float, end: float, step: float = 0.02, *,
-         until=None) -> tuple[list, float]:
-    out, now = [], start
-    while now < end:
-        out += vehicle.on_tick(now)
-        if until is not None and until(vehicle):
-            break
-        now = round(now + step, 9)
-    return out, now
-
 
 def _from_home_m(vehicle: SimVehicle) -> tuple[float, float]:
     """(north, east) metres of the vehicle from its boot point."""
@@ -91,7 +81,7 @@ def test_arduplane_refuses_to_arm_in_rtl_arms_in_manual_and_stays_armed_on_the_g
     command_ack(vehicle, now, SET_MODE, 1, MANUAL)
     result, out = command_ack(vehicle, now, ARM, 1)
     assert result == ACCEPTED and "Throttle armed" in _texts(out)
-    _run(vehicle, now, now + 6.0, step=0.05)  # 60 simulated seconds: no DISARM_DELAY
+    run_ticks(vehicle, now, now + 6.0, step=0.05)  # 60 simulated seconds: no DISARM_DELAY
     assert vehicle.armed
 
 
@@ -106,13 +96,13 @@ def test_arduplane_takes_off_along_its_heading_as_soon_as_it_is_in_auto():
     vehicle, now = _ready(_mission(land=True))
     command_ack(vehicle, now, ARM, 1)
     assert command_ack(vehicle, now, SET_MODE, 1, AUTO)[0] == ACCEPTED  # no MISSION_START
-    out, now = _run(vehicle, now, now + 0.4)  # 4 simulated seconds
+    out, now = run_ticks(vehicle, now, now + 0.4)  # 4 simulated seconds
     north, east = _from_home_m(vehicle)
     climb = vehicle.flight.alt - HOME.alt_amsl_m
     assert vehicle.landed_state == mavlink.MAV_LANDED_STATE_TAKEOFF
     assert 15.0 < climb < 25.0 and abs(east) < 1.0  # about TECS_CLMB_MAX 5 m/s
     assert math.isclose(north / 4.0, 22.0, rel_tol=0.1)  # at AIRSPEED_CRUISE, heading north
-    out, now = _run(vehicle, now, now + 1.0, until=lambda v: 1 in v.reached)
+    out, now = run_ticks(vehicle, now, now + 1.0, until=lambda v: 1 in v.reached)
     assert vehicle.reached == [1]
 
 
@@ -120,13 +110,13 @@ def test_arduplane_glides_to_its_landing_and_disarms_land_disarmdelay_later():
     vehicle, now = _ready(_mission(land=True))
     command_ack(vehicle, now, ARM, 1)
     command_ack(vehicle, now, SET_MODE, 1, AUTO)
-    out, now = _run(vehicle, now, now + 20.0, until=lambda v: v.flight.on_ground)
+    out, now = run_ticks(vehicle, now, now + 20.0, until=lambda v: v.flight.on_ground)
     assert vehicle.armed and vehicle.reached == [1, 2]  # none for the NAV_LAND
     assert "Reached waypoint #2 dist 0m" in _texts(out)
     assert math.isclose(_from_home_m(vehicle)[0], 2 * 90_000e-7 * _M_PER_DEG, abs_tol=1.0)
     assert vehicle.mode == AUTO
     landed = now
-    out, now = _run(vehicle, now, now + 5.0, until=lambda v: not v.armed)
+    out, now = run_ticks(vehicle, now, now + 5.0, until=lambda v: not v.armed)
     assert 19.0 <= (now - landed) * 10.0 <= 21.0  # LAND_DISARMDELAY 20 s
     assert _texts(out)[-2:] == ["Throttle disarmed", "Auto disarmed"]
 
@@ -135,16 +125,16 @@ def test_arduplane_ends_a_mission_in_rtl_and_circles_home_at_rtl_altitude():
     vehicle, now = _ready(_mission(land=False))
     command_ack(vehicle, now, ARM, 1)
     command_ack(vehicle, now, SET_MODE, 1, AUTO)
-    out, now = _run(vehicle, now, now + 10.0, until=lambda v: v.mode == RTL)
+    out, now = run_ticks(vehicle, now, now + 10.0, until=lambda v: v.mode == RTL)
     assert "Mission complete, changing mode to RTL" in _texts(out)
-    out, now = _run(vehicle, now, now + 15.0)
+    out, now = run_ticks(vehicle, now, now + 15.0)
     current = of_type(out, "MISSION_CURRENT")[-1]
     assert (current.mission_state, current.mission_mode) == (
         mavlink.MISSION_STATE_COMPLETE, 0)  # as SITL, in RTL
     assert math.isclose(vehicle.flight.alt - vehicle.home.alt_amsl_m, 100.0)  # RTL_ALTITUDE
     distances = []
     for _ in range(20):
-        _, now = _run(vehicle, now, now + 0.1)
+        _, now = run_ticks(vehicle, now, now + 0.1)
         distances.append(math.hypot(*_from_home_m(vehicle)))
     assert all(math.isclose(d, 80.0, abs_tol=1.0) for d in distances)  # WP_LOITER_RAD
     speed = math.hypot(*vehicle.flight.velocity_ned[:2])
@@ -155,13 +145,13 @@ def test_arduplane_loiter_circles_where_it_was_at_its_altitude():
     vehicle, now = _ready(_mission(land=False))
     command_ack(vehicle, now, ARM, 1)
     command_ack(vehicle, now, SET_MODE, 1, AUTO)
-    _, now = _run(vehicle, now, now + 3.0, until=lambda v: 1 in v.reached)
-    _, now = _run(vehicle, now, now + 0.5)
+    _, now = run_ticks(vehicle, now, now + 3.0, until=lambda v: 1 in v.reached)
+    _, now = run_ticks(vehicle, now, now + 0.5)
     assert command_ack(vehicle, now, SET_MODE, 1, LOITER)[0] == ACCEPTED
     centre, alt = _from_home_m(vehicle), vehicle.flight.alt
     seen = []
     for _ in range(30):
-        _, now = _run(vehicle, now, now + 0.1)
+        _, now = run_ticks(vehicle, now, now + 0.1)
         north, east = _from_home_m(vehicle)
         seen.append(math.hypot(north - centre[0], east - centre[1]))
         assert vehicle.flight.alt == alt

@@ -21,7 +21,6 @@ from gcs_planner.link.mav import Message
 from gcs_planner.link.vehicle_terrain import require_vehicle_terrain
 from gcs_planner.mission.commands import FRAME_TERRAIN
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.progress import ProgressFn
 from gcs_planner.terrain.dem import Terrain
 
@@ -118,7 +117,7 @@ def fly_mission(link: VehicleLink, items: tuple[MissionItem, ...], *, timeout_s:
     vehicle = link.require_vehicle()
     options = WatchOptions(timeout_s, link_loss_s, land_timeout_s, stall_s, ground_contact_m,
                            alarm_margin_m, required_clearance_m, on_alarm)
-    check_start_item(items, start_item, PROFILES[vehicle.firmware])
+    check_start_item(items, start_item, vehicle.profile)
     if any(i.positional and i.frame == FRAME_TERRAIN for i in items):
         require_vehicle_terrain(link, items, timeout_s=terrain_check_s, progress=progress)
     machine = FlightMachine(vehicle, items, options, ready_s=arm_timeout_s, terrain=terrain,

@@ -21,8 +21,8 @@ from gcs_planner.link.flight.state import (
 )
 from gcs_planner.mission.commands import NAV_RETURN_TO_LAUNCH, command_name
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import FirmwareProfile
 from gcs_planner.terrain.dem import Terrain
+from gcs_planner.vehicles.profile import FirmwareProfile
 
 __all__ = ["WatchState", "FlightPhases", "jumps_after_takeoff", "spot", "STALE_S"]
 

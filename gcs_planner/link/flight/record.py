@@ -16,7 +16,6 @@ from gcs_planner.link.flight.state import (
 from gcs_planner.link.mav import Message, mavlink
 from gcs_planner.mission.commands import NAV_WAYPOINT
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import PROFILES
 from gcs_planner.progress import ProgressEvent
 from gcs_planner.terrain.dem import Terrain
 
@@ -31,7 +30,7 @@ class FlightRecord:
     def __init__(self, vehicle: Vehicle, items: tuple[MissionItem, ...], *,
                  terrain: Terrain | None = None) -> None:
         self.vehicle, self.items, self.terrain = vehicle, items, terrain
-        self.profile = PROFILES[vehicle.firmware]
+        self.profile = vehicle.profile
         self.reached: list[int] = []
         self.positions: list[Position] = []
         self.texts: list[str] = []

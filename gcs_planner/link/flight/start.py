@@ -27,8 +27,8 @@ from gcs_planner.link.mav import GCS, Message, Peer, mavlink
 from gcs_planner.link.transfer import Transfer
 from gcs_planner.mission.commands import command_name
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import PROFILES, FirmwareProfile
 from gcs_planner.progress import ProgressFn
+from gcs_planner.vehicles.profile import FirmwareProfile
 
 __all__ = ["Started", "StartMachine", "start_steps", "check_start_item", "arm_step"]
 
@@ -113,7 +113,7 @@ class StartMachine(Step[Started]):
                  progress: ProgressFn | None = None, me: Peer = GCS) -> None:
         super().__init__(vehicle.peer, me=me)
         self.items = items
-        self.profile = PROFILES[vehicle.firmware]
+        self.profile = vehicle.profile
         self.ready_s, self.start_item, self.heartbeat = ready_s, start_item, heartbeat
         self.legacy, self.progress = legacy_set_current, progress
         self.texts: list[str] = []

@@ -19,7 +19,6 @@ from gcs_planner.link.flight.machine import Step
 from gcs_planner.link.flight.modes import armed, set_mode_command
 from gcs_planner.link.mav import GCS, Message, Peer, mavlink
 from gcs_planner.link.transfer import Timeouts
-from gcs_planner.mission.profiles import PROFILES
 
 __all__ = ["Verdict", "Switch", "SwitchMachine", "mode_switch", "arm_switch",
            "FORCE_DISARM_MAGIC"]
@@ -126,7 +125,7 @@ def mode_switch(vehicle: Vehicle, mode: int, *, before: Message | None = None,
                 verify_s: float = 3.0, reason_s: float = 0.0,
                 timeouts: Timeouts | None = None, me: Peer = GCS) -> SwitchMachine:
     """DO_SET_MODE to ``mode`` (a HEARTBEAT custom_mode), shown by a HEARTBEAT in it."""
-    profile = PROFILES[vehicle.firmware]
+    profile = vehicle.profile
     command = set_mode_command(profile, mode)
     wanted = profile.mode_params(mode)
     return SwitchMachine(vehicle.peer, int(command[0]), tuple(map(float, command[1:])),

@@ -25,7 +25,7 @@ from gcs_planner.errors import OperationError
 from gcs_planner.link.connection import Vehicle
 from gcs_planner.link.control import SetCurrentMachine
 from gcs_planner.link.flight.alarm import PROGRESS_M, switch_text, vehicle_text
-from gcs_planner.link.flight.modes import alarm_mode, in_mission_mode
+from gcs_planner.link.flight.modes import in_mission_mode
 from gcs_planner.link.flight.phases import STALE_S, FlightPhases, WatchState, spot
 from gcs_planner.link.flight.state import LANDS, FlightLog, Position, WatchOptions, hold_s
 from gcs_planner.link.flight.switch import SwitchMachine, mode_switch
@@ -263,7 +263,7 @@ class FlightWatch(FlightPhases):
         """An alarm: one line (what, where, when); the commanded mode follows unless
         ``on_alarm`` is "none", the firmware has no such mode, or the vehicle is disarmed."""
         line = f"{what} {self._where()}, {self._when(now)}"
-        mode = alarm_mode(self.vehicle.firmware, self.options.on_alarm)
+        mode = self.profile.alarm_mode(self.options.on_alarm)
         if self.options.on_alarm == "none":
             raise self._end(result, f"{line}; nothing commanded (on_alarm none): "
                             f"{self._now_text()}")

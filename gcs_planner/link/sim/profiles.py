@@ -8,7 +8,7 @@ vehicle's other facts (modes, telemetry, parameters, arming) come from the firmw
 
 from __future__ import annotations
 
-from gcs_planner.mission.model import Firmware
+from gcs_planner.mavlink_ids import Firmware
 from gcs_planner.vehicles.ardupilot import ARDUPILOT_PROTOCOL
 from gcs_planner.vehicles.generic import GENERIC_PROTOCOL
 from gcs_planner.vehicles.lookup import profile_for

@@ -13,7 +13,6 @@ from gcs_planner.preflight import (
     PreflightLimits,
     VehicleState,
     Verdict,
-    airframe_class,
     judge,
 )
 
@@ -147,12 +146,6 @@ def test_limits_are_checked_at_the_door_naming_the_request_key():
         PreflightLimits(battery_min_pct=120)
     with pytest.raises(InputError, match="constraints.home_tolerance_m"):
         PreflightLimits(home_tolerance_m=math.inf)
-
-
-@pytest.mark.parametrize("mav_type, kind", [(2, "copter"), (13, "copter"), (1, "plane"),
-                                            (20, "vtol"), (10, "type 10")])
-def test_airframe_classes(mav_type, kind):
-    assert airframe_class(mav_type) == kind
 
 
 def test_json_lists_every_check():

@@ -15,10 +15,10 @@ from gcs_planner.errors import InputError, OperationError
 from gcs_planner.link import fly_mission, for_vehicle, upload_mission
 from gcs_planner.mission import Firmware, Home, Mission
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import CopterMode
 from gcs_planner.terrain.default_tile import default_dem
 from gcs_planner.testing import FAST_PROFILES as FAST
 from gcs_planner.testing import LOOPBACK_TIMEOUTS as QUICK
+from gcs_planner.vehicles import CopterMode
 
 DEM = default_dem()
 HOME_LAT, HOME_LON = 46.10, -29.95

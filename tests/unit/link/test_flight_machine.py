@@ -12,8 +12,8 @@ from gcs_planner.link import FaultConfig, Peer
 from gcs_planner.link.flight import FlightMachine, WatchOptions
 from gcs_planner.link.mav import mavlink
 from gcs_planner.link.sim import ARDUPILOT, GENERIC, PX4
-from gcs_planner.mission.profiles import CopterMode
 from gcs_planner.progress import ProgressEvent
+from gcs_planner.vehicles import CopterMode
 
 OTHER_GCS = Peer(254, 190)
 

@@ -20,9 +20,9 @@ from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.link.transfer import Transfer
 from gcs_planner.mission import Firmware, Home, Mission, to_vehicle_items
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.profiles import PROFILES, CopterMode, Px4Auto, Px4Main, px4_custom_mode
 from gcs_planner.progress import ProgressEvent
 from gcs_planner.testing import BOOTED
+from gcs_planner.vehicles import PROFILES, CopterMode, Px4Auto, Px4Main, px4_custom_mode
 
 ME = Peer(1, 1)
 LOSSY = FaultConfig(loss=0.2, duplicate=0.1, reorder=0.2, delay_s=0.01,

@@ -12,8 +12,8 @@ from gcs_planner.link.flight.switch import Verdict, arm_switch, mode_switch
 from gcs_planner.link.loopback import Loopback
 from gcs_planner.link.mav import Codec, mavlink
 from gcs_planner.link.sim import PX4, SimConfig, SimVehicle
-from gcs_planner.mission.profiles import CopterMode, Px4Auto, Px4Main, px4_custom_mode
 from gcs_planner.testing import BOOTED
+from gcs_planner.vehicles import CopterMode, Px4Auto, Px4Main, px4_custom_mode
 
 ME = Peer(1, 1)
 COPTER = Vehicle(ME, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, mavlink.MAV_TYPE_QUADROTOR)

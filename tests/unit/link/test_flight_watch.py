@@ -9,13 +9,12 @@ import pytest
 from gcs_planner.errors import OperationError
 from gcs_planner.link.connection import Vehicle
 from gcs_planner.link.flight import FlightWatch, WatchOptions, WatchState
-from gcs_planner.link.flight.modes import alarm_mode
 from gcs_planner.link.flight.state import hold_s
 from gcs_planner.link.mav import Codec, Message, Peer, mavlink
 from gcs_planner.mission.items import MissionItem as Item
 from gcs_planner.mission.model import Firmware
-from gcs_planner.mission.profiles import CopterMode, Px4Auto, Px4Main, px4_custom_mode
 from gcs_planner.terrain.default_tile import default_dem
+from gcs_planner.vehicles import CopterMode, Px4Auto, Px4Main, profile_for, px4_custom_mode
 
 VEHICLE = Peer(1, 1)
 ARDUCOPTER = Vehicle(VEHICLE, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, mavlink.MAV_TYPE_QUADROTOR)
@@ -260,8 +259,8 @@ def test_a_mode_not_shown_by_a_heartbeat_in_time_is_said_and_the_command_re_sent
 
 def test_px4_is_commanded_its_hold_mode_and_verified_by_its_heartbeat():
     hold = px4_custom_mode(Px4Main.AUTO, Px4Auto.LOITER)
-    assert alarm_mode(Firmware.PX4, "loiter") == hold and alarm_mode(Firmware.GENERIC,
-                                                                     "rtl") is None
+    assert PX4.profile.alarm_mode("loiter") == hold
+    assert profile_for(Firmware.GENERIC).alarm_mode("rtl") is None
     items = tuple(Item(seq=i.seq - 1, frame=i.frame, command=i.command, x=i.x, y=i.y, z=i.z)
                   for i in _mission()[1:])
     s = Script(PX4, items)

@@ -7,8 +7,8 @@ import pytest
 
 from gcs_planner.app.plan import PlannerService
 from gcs_planner.mission import Home
-from gcs_planner.mission.profiles import to_vehicle_items
 from gcs_planner.mission.transit import judge_transit
+from gcs_planner.mission.wire import to_vehicle_items
 from gcs_planner.request import parse_request
 from gcs_planner.terrain.clearance import leg_clearance
 from gcs_planner.terrain.default_tile import default_dem

@@ -101,8 +101,19 @@ def test_do_set_mode_params_and_back():
     assert not GENERIC.modes.settable
 
 
-def test_alarm_modes_are_those_flight_state_commanded():
-    """What link/flight_state.alarm_mode had: ArduCopter RTL/LOITER, PX4 Return/Hold."""
+def test_ardupilot_names_follow_the_heartbeats_vehicle_type():
+    """A rover on the ArduCopter profile is named as Rover; other tables ignore the type."""
+    assert ARDUCOPTER.modes.names_for(mavlink.MAV_TYPE_GROUND_ROVER) is ardupilot_mode_names(
+        mavlink.MAV_TYPE_GROUND_ROVER)
+    assert ARDUCOPTER.mode_name(4, mavlink.MAV_TYPE_GROUND_ROVER) == "HOLD"
+    assert ARDUCOPTER.mode_name(4) == "GUIDED" and ARDUPLANE.mode_name(11) == "RTL"
+    assert ARDUPLANE.modes.names_for(mavlink.MAV_TYPE_FIXED_WING) is PLANE_MODE_NAMES
+    assert PX4.modes.names_for(mavlink.MAV_TYPE_FIXED_WING) is PX4_MODE_NAMES
+    assert GENERIC.modes.names_for(mavlink.MAV_TYPE_QUADROTOR) == {}
+
+
+def test_alarm_modes_per_firmware_and_airframe():
+    """ArduCopter RTL/LOITER, ArduPlane its own RTL/LOITER, PX4 Return/Hold, generic none."""
     assert (ARDUCOPTER.alarm_mode("rtl"), ARDUCOPTER.alarm_mode("loiter")) == (6, 5)
     assert (PX4.alarm_mode("rtl"), PX4.alarm_mode("loiter")) == (px4_custom_mode(4, 5),
                                                                  px4_custom_mode(4, 3))

@@ -114,13 +114,3 @@ def test_kinematics_per_airframe():
     assert ARDUPLANE.kinematics == "plane"
     assert ARDUPLANE.rates.airspeed_m_s is not None and ARDUCOPTER.rates.airspeed_m_s is None
 
-
-def test_mission_profiles_is_a_thin_import_of_vehicles():
-    """Old imports keep working and give vehicles' own objects."""
-    from gcs_planner import vehicles
-    from gcs_planner.mission import profiles
-
-    assert profiles.PROFILES is vehicles.PROFILES
-    assert profiles.to_vehicle_items is vehicles.to_vehicle_items
-    assert profiles.CopterMode is vehicles.CopterMode
-    assert profiles.FirmwareProfile is vehicles.FirmwareProfile

@@ -1,4 +1,5 @@
-"""Firmware profiles: wire lists for ArduPilot (home at 0) and PX4, inverse, read-back diff."""
+"""The wire lists a firmware expects (mission.wire): ArduPilot (home at 0) and PX4, inverse,
+read-back diff."""
 
 from __future__ import annotations
 
@@ -10,7 +11,6 @@ from mission_samples import HOME, assert_missions_equal, sample_mission
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission import (
-    PROFILES,
     Firmware,
     Mission,
     MissionItem,
@@ -19,6 +19,7 @@ from gcs_planner.mission import (
     mission_warnings,
     to_vehicle_items,
 )
+from gcs_planner.vehicles import PROFILES
 
 
 def _with_jump(firmware: Firmware) -> Mission:
