@@ -213,7 +213,7 @@ def arducopter(home: SitlHome | Home = DEFAULT_HOME, speedup: float = 10,
                     home=sitl_home(home), speedup=speedup)
         args = [str(files.binary), "--model", "+", "--speedup", f"{speedup:g}", "--wipe",
                 "--defaults", str(files.defaults),
-                "--home", ",".join(f"{v:g}" for v in sitl.home), "-I", str(n)]
+                "--home", ",".join(f"{v:.9g}" for v in sitl.home), "-I", str(n)]
         t0 = time.monotonic()
         with open(sitl.log_path, "wb") as log:
             proc = subprocess.Popen(args, cwd=folder, stdin=subprocess.DEVNULL, stdout=log,
