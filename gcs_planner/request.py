@@ -15,7 +15,10 @@ A request has six optional tables; unknown tables or keys are rejected by name::
                    units = "deg"|"rad" (texts of their enums: ``options.option_names``)
     [mission]      frame = "amsl"|"relative"|"terrain", takeoff_alt_m = 30, speed_m_s = 10,
                    acceptance_radius_m = 2, finish = "land"|"rtl"|"loiter",
-                   firmware = "ardupilot"|"px4"|"generic"
+                   firmware = "ardupilot"|"px4"|"generic", vehicle = "copter"|"plane"
+                   (a plane: speed_m_s defaults to its AIRSPEED_CRUISE and its climb is
+                   limited to what its TECS_CLMB_MAX holds at that speed, unless
+                   max_climb_deg is stricter; ``vehicles.flight_limits``)
     [output]       waypoints, plan, geojson: files relative to the request
                    (default out/<request name>.waypoints, .plan, .geojson)
 
@@ -37,10 +40,22 @@ from typing import Any, get_args, get_type_hints
 from gcs_planner.errors import InputError
 from gcs_planner.mission.builder import BuildOptions
 from gcs_planner.mission.items import ItemValueError, wire_float
-from gcs_planner.planning.limits import DEFAULT_CLEARANCE_M, LIMIT_RANGES, PAPER_LIMITS, Limits
+from gcs_planner.planning.limits import (
+    DEFAULT_CLEARANCE_M,
+    LIMIT_RANGES,
+    PAPER_LIMITS,
+    LimitOrigin,
+    Limits,
+    LimitSource,
+    RequestKey,
+    VehicleParams,
+)
 from gcs_planner.planning.options import Check, Optimizer, Seeding, Units, parse_option
 from gcs_planner.planning.route import PAPER_PLANES, Endpoint, MapPoint
 from gcs_planner.preflight import PreflightLimits
+from gcs_planner.vehicles.airframes import Airframe, airframe_of
+from gcs_planner.vehicles.flight_limits import plane_limits
+from gcs_planner.vehicles.lookup import profile_for
 
 __all__ = ["MissionRequest", "PlannerOptions", "Outputs", "load_request", "parse_request",
            "read_toml", "PAPER_MAPS", "DEFAULT_CLEARANCE_M"]
@@ -59,6 +74,9 @@ _PREFLIGHT_KEYS = tuple(f.name for f in fields(PreflightLimits))
 _MISSION_KEYS = {"frame": "frame", "takeoff_alt_m": "takeoff_alt_m",
                  "speed_m_s": "cruise_speed_m_s", "acceptance_radius_m": "acceptance_radius_m",
                  "finish": "finish", "firmware": "firmware"}
+# [mission] vehicle -> the MAV_TYPE the mission is built for (QUADROTOR, FIXED_WING)
+VEHICLES = {Airframe.COPTER: 2, Airframe.PLANE: 1}
+_SPEED_KEY = RequestKey("mission.speed_m_s")
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,7 +105,8 @@ class MissionRequest:
 
     ``start``/``goal`` are ``Endpoint``s on a DEM, ``MapPoint``s (or None for the paper's S
     and T) on a paper map; ``limits`` holds ``[constraints]`` and ``terrain.vertical_error_m``
-    with the terrain's defaults resolved; ``mission`` the builder's options.
+    with the terrain's defaults resolved (a plane's climb limit included); ``mission`` the
+    builder's options; ``speed_source`` where ``mission.cruise_speed_m_s`` came from.
     """
 
     name: str
@@ -101,6 +120,12 @@ class MissionRequest:
     outputs: Outputs = field(default_factory=Outputs)
     source: Path | None = None
     preflight: PreflightLimits = PreflightLimits()
+    speed_source: LimitSource = _SPEED_KEY
+
+    @property
+    def airframe(self) -> Airframe:
+        """What the mission is built for: ``[mission] vehicle``."""
+        return airframe_of(self.mission.vehicle_type) or Airframe.COPTER
 
     @property
     def clearance_m(self) -> float:
@@ -175,11 +200,16 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
         planner = replace(planner, iterations=given.get("iterations", PAPER_ITERATIONS),
                           planes=given.get("planes", PAPER_PLANES))
     output = _values(_table(merged, "output", where), Outputs, "output", where)
+    mission_table = _table(merged, "mission", where)
+    mission = _mission(mission_table, where)
+    speed_source: LimitSource = _SPEED_KEY
+    if airframe_of(mission.vehicle_type) is Airframe.PLANE:
+        mission, limits, speed_source = _plane(mission, limits, mission_table, constraints)
     request = MissionRequest(
         name=source.stem if source is not None else "request",
         start=_point(route, "start", paper, where), goal=_point(route, "goal", paper, where),
         dem=None if dem is None else base / dem, paper=paper, limits=limits, planner=planner,
-        mission=_mission(_table(merged, "mission", where), where), preflight=preflight,
+        mission=mission, preflight=preflight, speed_source=speed_source,
         outputs=Outputs(**{k: base / v for k, v in output.items()}), source=source)
     _check_semantics(request, where)
     return request
@@ -269,17 +299,47 @@ def _values(table: Mapping[str, Any], cls: type, prefix: str, where: str | None,
             for name in names if name in table}
 
 
+def _plane(mission: BuildOptions, limits: Limits, table: Mapping[str, Any],
+           constraints: Mapping[str, Any]) -> tuple[BuildOptions, Limits, LimitSource]:
+    """A plane's builder options and limits: its cruise airspeed unless ``speed_m_s`` is
+    given, and its steepest climb unless ``max_climb_deg`` is given and stricter."""
+    plane = plane_limits(profile_for(mission.firmware, mission.vehicle_type))
+    speed_source: LimitSource = _SPEED_KEY
+    if "speed_m_s" not in table:
+        mission = replace(mission, cruise_speed_m_s=plane.airspeed.value)
+        speed_source = VehicleParams(plane.climb_source.airframe, (plane.airspeed,))
+    given = "max_climb_deg" in constraints
+    if not (given and limits.max_climb_deg <= plane.climb_deg):
+        limits = replace(limits, max_climb_deg=plane.climb_deg, origins=(
+            *limits.origins, LimitOrigin("max_climb_deg", plane.climb_source)))
+    return mission, limits, speed_source
+
+
+def _vehicle(table: Mapping[str, Any], where: str | None) -> int:
+    """``[mission] vehicle`` as the MAV_TYPE its mission is built for (default copter)."""
+    name = typed_value(table, "vehicle", str, "mission", where)
+    if name is None:
+        return VEHICLES[Airframe.COPTER]
+    for airframe, mav_type in VEHICLES.items():
+        if name == airframe.value:
+            return mav_type
+    raise InputError(f"must be one of {', '.join(a.value for a in VEHICLES)}, got {name!r}",
+                     path=where, field="mission.vehicle")
+
+
 def _mission(table: Mapping[str, Any], where: str | None) -> BuildOptions:
     """``[mission]`` as builder options, checked by the builder's own rules."""
-    only_keys(table, tuple(_MISSION_KEYS), "mission", where)
+    only_keys(table, (*_MISSION_KEYS, "vehicle"), "mission", where)
     hints = get_type_hints(BuildOptions)
-    values = {key: typed_value(table, key, _kind(hints[f]), "mission", where)
-              for key, f in _MISSION_KEYS.items() if key in table}
+    values: dict[str, Any] = {key: typed_value(table, key, _kind(hints[f]), "mission", where)
+                              for key, f in _MISSION_KEYS.items() if key in table}
     _check_wire_numbers({f"mission.{k}": v for k, v in values.items()
                          if isinstance(v, float)}, where)
     keys = {f: f"mission.{k}" for k, f in _MISSION_KEYS.items()}
+    vehicle_type = _vehicle(table, where)
     try:
-        return BuildOptions(**{_MISSION_KEYS[k]: v for k, v in values.items()})
+        return BuildOptions(**{_MISSION_KEYS[k]: v for k, v in values.items()},
+                            vehicle_type=vehicle_type)
     except InputError as err:
         raise InputError(err.message, path=where, field=keys.get(err.field or "")) from None
 

@@ -16,6 +16,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from gcs_planner.planning.limits import LIMIT_UNITS, RequestKey
+
 if TYPE_CHECKING:
     from gcs_planner.app.files import CheckResult, Converted, MissionView
     from gcs_planner.app.fleet import FleetPlan
@@ -29,10 +31,12 @@ if TYPE_CHECKING:
     from gcs_planner.link.terrain_server import TerrainStats
     from gcs_planner.mission.model import Firmware
     from gcs_planner.planning.experiment import AlgorithmStats, Table1Settings
+    from gcs_planner.planning.limits import LimitSource
     from gcs_planner.preflight import Preflight
+    from gcs_planner.request import MissionRequest
     from gcs_planner.terrain.dem import Dem, TileSet
 
-__all__ = ["to_text", "write_json", "finite", "plan_json", "fleet_json",
+__all__ = ["to_text", "write_json", "finite", "plan_json", "limits_json", "fleet_json",
            "schedule_json", "pair_json", "show_json", "check_json",
            "convert_json", "dem_json", "height_json",
            "served_json", "upload_json", "download_json", "clear_json", "status_json",
@@ -80,7 +84,9 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     ``warnings``; ``upload`` (``count``, ``home_row``, ``verified``, ``firmware``,
     ``retries``, ``backup_s``, ``upload_s``, ``verify_s``, ``backup``) and ``flight``
     (``reached``, ``positions``, ``landed``, ``min_agl_m``) or null; with ``preflight``, the
-    checks judged before the flight."""
+    checks judged before the flight. ``airframe`` (``"copter"``, ``"plane"``: the request's
+    ``mission.vehicle``) and ``limits`` (``limits_json``: each limit planned and judged
+    with, its value, unit and source)."""
     out: JsonObject = {
         "request": result.request.name, "terrain": result.terrain_name,
         "feasible": result.feasible, "reason": result.reason,
@@ -92,6 +98,7 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
         "path": result.path.tolist(), "legs": result.judged.legs_json(),
         "files": [str(p) for p in result.files], "warnings": list(result.warnings),
         "upload": None, "flight": None,
+        "airframe": result.request.airframe.value, "limits": limits_json(result.request),
     }
     if result.upload is not None:
         up = result.upload
@@ -108,6 +115,32 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     if preflight is not None:
         out["preflight"] = preflight.to_json()
     return out
+
+
+def limits_json(request: MissionRequest) -> list[JsonObject]:
+    """Each limit a request is planned and judged with (``speed_m_s``, then the ``Limits``
+    that are set): ``limit``, ``value``, ``unit`` and ``source``, which is ``{"kind":
+    "request", "key": ...}`` (the request key, given or its default) or ``{"kind":
+    "parameters", "airframe": ..., "params": [{"name", "value", "unit"}], "text": ...}``
+    (derived from the airframe's parameter defaults)."""
+    limits = request.limits
+    rows = [_limit_row("speed_m_s", request.mission.cruise_speed_m_s, "m/s",
+                       request.speed_source)]
+    for name, unit in LIMIT_UNITS.items():
+        value = getattr(limits, name)
+        if value is not None:
+            rows.append(_limit_row(name, value, unit, limits.source(name)))
+    return rows
+
+
+def _limit_row(name: str, value: float, unit: str, source: LimitSource) -> JsonObject:
+    if isinstance(source, RequestKey):
+        where: JsonObject = {"kind": "request", "key": source.key}
+    else:
+        where = {"kind": "parameters", "airframe": source.airframe,
+                 "params": [{"name": p.name, "value": p.value, "unit": p.unit}
+                            for p in source.params], "text": source.text}
+    return {"limit": name, "value": value, "unit": unit, "source": where}
 
 
 def pair_json(pair: PairReport) -> JsonObject:

@@ -6,7 +6,8 @@ takeoff, climb or landing leg (``LegKind.terminal``) must only stay above ground
 other leg must keep the required clearance (the clearance plus the DEM's vertical error),
 and a leg on a void or off the DEM proves nothing, so it fails. Judged against the
 planner's ``Limits``, the turn and climb of the planned (``route``) legs and the ceilings of
-every leg count too. ``Verdict.to_json`` is the one JSON form of the legs and the verdict.
+every leg count too (a climb limit derived from an airframe's parameters is refused naming
+them). ``Verdict.to_json`` is the one JSON form of the legs and the verdict.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from gcs_planner.planning.limits import Limits
+from gcs_planner.planning.limits import Limits, VehicleParams
 from gcs_planner.planning.report import climb_angles_deg
 
 if TYPE_CHECKING:
@@ -269,11 +270,30 @@ def _clearance_fault(leg: LegReport, limits: Limits | ClearanceLimit) -> str | N
     where = f"{leg.name} near ({leg.min_lat:.7f}, {leg.min_lon:.7f})"
     if leg.terminal:
         return f"{where}: the {leg.kind} leg is {-leg.min_clearance_m:.2f} m below ground"
+    climb = _climb_fault(leg, limits, where) if isinstance(limits, Limits) else None
+    if climb is not None:
+        return climb
     error = (f" ({limits.clearance_m:g} m + {limits.vertical_error_m:g} m DEM error)"
              if limits.vertical_error_m else "")
     note = _RETURN_NOTE if leg.kind is LegKind.RETURN else ""
     return (f"{where}: clearance {clearance_text(leg.min_clearance_m)} m is below the "
             f"required {limits.required_m:g} m{error}{note}")
+
+
+def _climb_fault(leg: LegReport, limits: Limits, where: str) -> str | None:
+    """A leg too low where its airframe could not have climbed clear: the climb angle from
+    the leg's start over its lowest point that keeping the clearance needs, when it is above
+    a climb limit derived from the airframe's parameters (None otherwise)."""
+    source = limits.source("max_climb_deg")
+    if not isinstance(source, VehicleParams):
+        return None
+    rise = leg.ground_m + limits.required_m - leg.start_alt_m
+    need = math.degrees(math.atan2(rise, leg.min_along_m))
+    if need <= limits.max_climb_deg:
+        return None
+    return (f"{where}: keeping {limits.required_m:g} m above the terrain needs a climb of "
+            f"{need:.1f} deg, above the {source.airframe}'s {limits.max_climb_deg:.1f} deg "
+            f"({source.text})")
 
 
 def _limit_fault(legs: Sequence[LegReport], limits: Limits) -> str | None:
@@ -289,6 +309,10 @@ def _limit_fault(legs: Sequence[LegReport], limits: Limits) -> str | None:
         values = [getattr(leg, attr) for leg in judged]
         if limit is not None and values and max(values) > limit + _ANGLE_TOLERANCE_DEG:
             leg = judged[int(np.argmax(values))]
+            source = limits.source("max_climb_deg")
+            if attr == "climb_deg" and isinstance(source, VehicleParams):
+                return (f"{leg.name} climbs {leg.climb_deg:.1f} deg, above the "
+                        f"{source.airframe}'s {limit:.1f} deg ({source.text})")
             return (f"{leg.name}: {name} {getattr(leg, attr):.1f} {unit} exceeds "
                     f"{limit:g} {unit}")
     if limits.ceiling_amsl_m is not None and legs:

@@ -3,6 +3,10 @@
 The request's ``[constraints]`` (and ``terrain.vertical_error_m``) become a ``Limits``; the
 cost derives its thresholds from it (``cost.CostConfig``) and the verdict judges the legs
 against it (``report.verdict``). Errors name the request key the value comes from.
+
+Each limit also says where it came from (``Limits.source``): its request key (given or the
+default), or an airframe's parameters (a plane's climb from TECS_CLMB_MAX and
+AIRSPEED_CRUISE), so that a refusal and ``plan --json`` can name it.
 """
 
 from __future__ import annotations
@@ -12,7 +16,8 @@ from dataclasses import dataclass, fields
 
 from gcs_planner.errors import InputError
 
-__all__ = ["Limits", "LIMIT_RANGES", "PAPER_LIMITS", "DEFAULT_CLEARANCE_M"]
+__all__ = ["Limits", "LIMIT_RANGES", "PAPER_LIMITS", "DEFAULT_CLEARANCE_M", "RequestKey",
+           "ParamValue", "VehicleParams", "LimitSource", "LimitOrigin", "LIMIT_UNITS"]
 
 DEFAULT_CLEARANCE_M = 30.0  # every command's default: plan, check, plot
 
@@ -27,12 +32,66 @@ LIMIT_RANGES: dict[str, tuple[str, float | None, float | None, bool]] = {
 }
 
 
+LIMIT_UNITS = {"clearance_m": "m", "max_turn_deg": "deg", "max_climb_deg": "deg",
+               "ceiling_amsl_m": "m", "ceiling_agl_m": "m", "vertical_error_m": "m"}
+
+
+@dataclass(frozen=True, slots=True)
+class RequestKey:
+    """A limit set by the request key ``key`` (or that key's default)."""
+
+    key: str
+
+    @property
+    def text(self) -> str:
+        return self.key
+
+
+@dataclass(frozen=True, slots=True)
+class ParamValue:
+    """One vehicle parameter a limit is derived from: its name, value and unit."""
+
+    name: str
+    value: float
+    unit: str
+
+    @property
+    def text(self) -> str:
+        return f"{self.name} {self.value:g} {self.unit}"
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleParams:
+    """A limit derived from the parameters ``params`` of the ``airframe`` (its name, e.g.
+    ``"plane"``), as the vehicle's firmware sets them by default."""
+
+    airframe: str
+    params: tuple[ParamValue, ...]
+
+    @property
+    def text(self) -> str:
+        """``"TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s"``."""
+        return " at ".join(p.text for p in self.params)
+
+
+LimitSource = RequestKey | VehicleParams
+
+
+@dataclass(frozen=True, slots=True)
+class LimitOrigin:
+    """Where the ``Limits`` field ``limit`` came from, when not from its request key."""
+
+    limit: str
+    source: LimitSource
+
+
 @dataclass(frozen=True, slots=True)
 class Limits:
     """Clearance above ground, turn and climb angles, ceilings (metres, degrees; None = none).
 
     ``vertical_error_m`` is the DEM's vertical error, added to ``clearance_m`` wherever
-    clearance is judged (``required_m``).
+    clearance is judged (``required_m``). ``origins`` names the limits that did not come
+    from their request key (``source``).
 
     Raises
     ------
@@ -46,9 +105,12 @@ class Limits:
     ceiling_amsl_m: float | None = None
     ceiling_agl_m: float | None = None
     vertical_error_m: float = 0.0
+    origins: tuple[LimitOrigin, ...] = ()
 
     def __post_init__(self) -> None:
         for f in fields(self):
+            if f.name == "origins":
+                continue
             value = getattr(self, f.name)
             if value is None and f.default is None:
                 continue
@@ -60,6 +122,13 @@ class Limits:
                 shown = f"{value:g}" if isinstance(value, int | float) else repr(value)
                 raise InputError(f"must be {_allowed(low, high, low_open)}, got {shown}",
                                  field=key)
+
+    def source(self, limit: str) -> LimitSource:
+        """Where the field ``limit`` came from: its origin, else its request key."""
+        for origin in self.origins:
+            if origin.limit == limit:
+                return origin.source
+        return RequestKey(LIMIT_RANGES[limit][0])
 
     @property
     def required_m(self) -> float:

@@ -1,0 +1,128 @@
+"""Issue 22, first slice: a plane request is planned with a plane's limits, refused when no
+plane could fly it, reported in ``plan --json``, and never flown or uploaded yet."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gcs_planner.app import PlannerService
+from gcs_planner.cli import main
+from gcs_planner.errors import InputError
+from gcs_planner.link import free_udp_port
+from gcs_planner.link.sim import ARDUPILOT, SimConfig, SimServer, SimVehicle, airframe_type
+from gcs_planner.mission import save_mission
+from gcs_planner.request import load_request
+from gcs_planner.terrain.dem import Dem
+from gcs_planner.terrain.npz import write_npz
+
+ROUTE = """
+[route]
+start = { lat = 46.06, lon = -29.94, alt_m = 40 }
+goal = { lat = 46.10, lon = -29.90, alt_m = 40 }
+[planner]
+iterations = 60
+agents = 20
+"""
+PLANE = '[mission]\nvehicle = "plane"\n'
+
+
+def _cliff(tmp_path):
+    """Flat ground at 0 m to the west of lon 0.01, a 1500 m plateau east of it."""
+    lon = np.arange(0, 81) * 0.00025
+    heights = np.where(lon[None, :] > 0.01, 1500.0, 0.0) * np.ones((81, 1))
+    return write_npz(Dem(heights, 0.02, 0.0, 0.00025, 0.00025), tmp_path / "cliff.npz")
+
+
+def test_a_plane_over_a_cliff_is_refused_in_one_line_naming_leg_limit_and_parameters(
+        tmp_path, capsys):
+    dem = _cliff(tmp_path)
+    path = tmp_path / "cliff.toml"
+    path.write_text(f'[terrain]\ndem = "{dem.name}"\n[route]\n'
+                    'start = { lat = 0.01, lon = 0.002 }\n'
+                    'goal = { lat = 0.01, lon = 0.018 }\n[planner]\niterations = 60\n'
+                    'agents = 20\n' + PLANE)
+    out = tmp_path / "cliff.waypoints"
+    code = main(["--quiet", "plan", str(path), "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 1
+    assert not out.exists()
+    refusal = [line for line in err.splitlines() if not line.startswith("warning: DEM")]
+    assert len(refusal) == 1, err
+    assert "needs a climb of" in refusal[0] and "above the plane's 13.1 deg" in refusal[0]
+    assert "(TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s)" in refusal[0]
+
+
+def test_plan_json_reports_airframe_and_limits_with_their_sources(tmp_path, capsys):
+    path = tmp_path / "plane.toml"
+    path.write_text(ROUTE + PLANE)
+    code = main(["--quiet", "plan", str(path), "--out", str(tmp_path / "p.waypoints"),
+                 "--json"])
+    result = json.loads(capsys.readouterr().out)
+    assert code in (0, 1)
+    assert result["airframe"] == "plane"
+    limits = {row["limit"]: row for row in result["limits"]}
+    assert limits["speed_m_s"]["value"] == 22.0
+    assert limits["speed_m_s"]["source"]["params"] == [
+        {"name": "AIRSPEED_CRUISE", "value": 22.0, "unit": "m/s"}]
+    climb = limits["max_climb_deg"]
+    assert climb["value"] == pytest.approx(math.degrees(math.asin(5 / 22)))
+    assert climb["source"] == {"kind": "parameters", "airframe": "plane", "params": [
+        {"name": "TECS_CLMB_MAX", "value": 5.0, "unit": "m/s"},
+        {"name": "AIRSPEED_CRUISE", "value": 22.0, "unit": "m/s"}],
+        "text": "TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s"}
+    assert limits["clearance_m"]["source"] == {"kind": "request",
+                                               "key": "constraints.clearance_m"}
+
+
+def test_plan_json_of_a_copter_reports_its_airframe_and_request_limits(tmp_path, capsys):
+    path = tmp_path / "copter.toml"
+    path.write_text(ROUTE)
+    assert main(["--quiet", "plan", str(path), "--out", str(tmp_path / "c.waypoints"),
+                 "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["airframe"] == "copter"
+    limits = {row["limit"]: row for row in result["limits"]}
+    assert limits["max_climb_deg"] == {"limit": "max_climb_deg", "value": 45.0, "unit": "deg",
+                                       "source": {"kind": "request",
+                                                  "key": "constraints.max_climb_deg"}}
+    assert limits["speed_m_s"]["value"] == 10.0
+
+
+@pytest.fixture(scope="module")
+def plane_plan(tmp_path_factory):
+    path = tmp_path_factory.mktemp("plane") / "plane.toml"
+    path.write_text(ROUTE + PLANE)
+    return PlannerService().plan(load_request(path))
+
+
+PLANE_REFUSAL = ("plane missions can be planned and checked but are not yet proven for "
+                 "flight; nothing was sent")
+
+
+def test_fly_and_upload_of_a_plane_plan_are_refused_before_anything_is_sent(plane_plan):
+    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, mav_type=airframe_type("fixed_wing"),
+                                   home=plane_plan.mission.home, speedup=200.0,
+                                   terrain=plane_plan.terrain))
+    before = vehicle.mission
+    service = PlannerService()
+    port = free_udp_port()
+    with SimServer(vehicle, f"udpin:127.0.0.1:{port}"):
+        for act in (service.fly, service.upload):
+            with pytest.raises(InputError) as err:
+                act(plane_plan, f"udpout:127.0.0.1:{port}", timeout_s=2.0)
+            assert str(err.value) == PLANE_REFUSAL
+    assert vehicle.mission == before  # no mission item reached the simulator
+    assert not vehicle.armed
+
+
+def test_upload_of_a_plane_mission_file_exits_2_in_one_line(plane_plan, tmp_path, capsys):
+    path = tmp_path / "plane.plan"
+    save_mission(plane_plan.mission, path)
+    code = main(["--quiet", "upload", str(path), "--connect", "udpout:127.0.0.1:9"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert err.splitlines() == [err] and PLANE_REFUSAL in err
