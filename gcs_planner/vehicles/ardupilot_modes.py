@@ -80,7 +80,7 @@ _AP_BASE = STABILIZE_ENABLED | MANUAL_INPUT_ENABLED  # every ArduCopter mode (SI
 _POSITION_CONTROL = _AP_BASE | GUIDED_ENABLED  # modes that hold a position (GUIDED_ENABLED)
 
 
-def _copter(mode: IntEnum, role: Role, *, position: bool = True, armable: bool = True,
+def _mode(mode: IntEnum, role: Role, *, position: bool = True, armable: bool = True,
             flags: int = _POSITION_CONTROL) -> Mode:
     return Mode(int(mode), mode.name, role, needs_position=position, armable=armable,
                 base_flags=flags)
@@ -93,12 +93,12 @@ _C = CopterMode
 ARDUCOPTER_MODES = ArduPilotModes(
     names=COPTER_MODE_NAMES,
     flown={m.custom_mode: m for m in (
-        _copter(_C.STABILIZE, Role.MANUAL, position=False, flags=_AP_BASE),
-        _copter(_C.AUTO, Role.MISSION, armable=False),
-        _copter(_C.GUIDED, Role.HOLD),
-        _copter(_C.LOITER, Role.HOLD),
-        _copter(_C.RTL, Role.RETURN, armable=False),
-        _copter(_C.LAND, Role.LAND, position=False, armable=False))},
+        _mode(_C.STABILIZE, Role.MANUAL, position=False, flags=_AP_BASE),
+        _mode(_C.AUTO, Role.MISSION, armable=False),
+        _mode(_C.GUIDED, Role.HOLD),
+        _mode(_C.LOITER, Role.HOLD),
+        _mode(_C.RTL, Role.RETURN, armable=False),
+        _mode(_C.LAND, Role.LAND, position=False, armable=False))},
     initial=_C.STABILIZE, mission=_C.AUTO, alarm={"rtl": _C.RTL, "loiter": _C.LOITER},
     by_mav_type=_BY_MAV_TYPE)
 
@@ -110,12 +110,12 @@ _P = PlaneMode
 ARDUPLANE_MODES = ArduPilotModes(
     names=PLANE_MODE_NAMES,
     flown={m.custom_mode: m for m in (
-        _copter(_P.MANUAL, Role.MANUAL, position=False, flags=_AP_BASE),
-        _copter(_P.STABILIZE, Role.MANUAL, position=False, flags=_AP_BASE),
-        _copter(_P.FLY_BY_WIRE_A, Role.MANUAL, position=False, flags=_AP_BASE),
-        _copter(_P.AUTO, Role.MISSION),
-        _copter(_P.RTL, Role.RETURN, armable=False),
-        _copter(_P.LOITER, Role.HOLD),
-        _copter(_P.GUIDED, Role.HOLD))},
+        _mode(_P.MANUAL, Role.MANUAL, position=False, flags=_AP_BASE),
+        _mode(_P.STABILIZE, Role.MANUAL, position=False, flags=_AP_BASE),
+        _mode(_P.FLY_BY_WIRE_A, Role.MANUAL, position=False, flags=_AP_BASE),
+        _mode(_P.AUTO, Role.MISSION),
+        _mode(_P.RTL, Role.RETURN, armable=False),
+        _mode(_P.LOITER, Role.HOLD),
+        _mode(_P.GUIDED, Role.HOLD))},
     initial=_P.MANUAL, mission=_P.AUTO, alarm={"rtl": _P.RTL, "loiter": _P.LOITER},
     by_mav_type=_BY_MAV_TYPE)
