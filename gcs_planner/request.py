@@ -16,9 +16,10 @@ A request has six optional tables; unknown tables or keys are rejected by name::
     [mission]      frame = "amsl"|"relative"|"terrain", takeoff_alt_m = 30, speed_m_s = 10,
                    acceptance_radius_m = 2, finish = "land"|"rtl"|"loiter",
                    firmware = "ardupilot"|"px4"|"generic", vehicle = "copter"|"plane"
-                   (a plane: speed_m_s defaults to its AIRSPEED_CRUISE and its climb is
+                   (a plane: speed_m_s defaults to its AIRSPEED_CRUISE, its climb is
                    limited to what its TECS_CLMB_MAX holds at that speed, unless
-                   max_climb_deg is stricter; ``vehicles.flight_limits``)
+                   max_climb_deg is stricter, and finish defaults to "loiter";
+                   ``vehicles.flight_limits``)
     [output]       waypoints, plan, geojson: files relative to the request
                    (default out/<request name>.waypoints, .plan, .geojson)
 
@@ -38,7 +39,7 @@ from types import UnionType
 from typing import Any, get_args, get_type_hints
 
 from gcs_planner.errors import InputError
-from gcs_planner.mission.builder import BuildOptions
+from gcs_planner.mission.builder import BuildOptions, Finish
 from gcs_planner.mission.items import ItemValueError, wire_float
 from gcs_planner.planning.limits import (
     DEFAULT_CLEARANCE_M,
@@ -204,7 +205,7 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     mission = _mission(mission_table, where)
     speed_source: LimitSource = _SPEED_KEY
     if airframe_of(mission.vehicle_type) is Airframe.PLANE:
-        mission, limits, speed_source = _plane(mission, limits, mission_table, constraints)
+        mission, limits, speed_source = _plane(mission, limits, mission_table, constraints, where)
     request = MissionRequest(
         name=source.stem if source is not None else "request",
         start=_point(route, "start", paper, where), goal=_point(route, "goal", paper, where),
@@ -300,11 +301,18 @@ def _values(table: Mapping[str, Any], cls: type, prefix: str, where: str | None,
 
 
 def _plane(mission: BuildOptions, limits: Limits, table: Mapping[str, Any],
-           constraints: Mapping[str, Any]) -> tuple[BuildOptions, Limits, LimitSource]:
+           constraints: Mapping[str, Any], where: str | None
+           ) -> tuple[BuildOptions, Limits, LimitSource]:
     """A plane's builder options and limits: its cruise airspeed unless ``speed_m_s`` is
     given, and its steepest climb unless ``max_climb_deg`` is given and stricter."""
     plane = plane_limits(profile_for(mission.firmware, mission.vehicle_type))
     speed_source: LimitSource = _SPEED_KEY
+    if "finish" not in table:
+        mission = replace(mission, finish=Finish.LOITER)  # it circles over the goal
+    elif mission.finish is Finish.LAND:
+        raise InputError('a plane\'s landing (approach and glide over the terrain) is not '
+                         'proven yet: use finish = "loiter" or "rtl"', path=where,
+                         field="mission.finish")
     if "speed_m_s" not in table:
         mission = replace(mission, cruise_speed_m_s=plane.airspeed.value)
         speed_source = VehicleParams(plane.climb_source.airframe, (plane.airspeed,))

@@ -18,7 +18,6 @@ from gcs_planner.app.vehicle import (
     Connection,
     gated,
     open_vehicle,
-    require_flyable,
     upload_with_backup,
 )
 from gcs_planner.mission.model import Home
@@ -124,7 +123,6 @@ def _uploaded(result: PlanResult, connection: Connection, action: Action, *,
     from gcs_planner.link.gate import GateOptions
     from gcs_planner.vehicles.airframes import airframe_class
 
-    require_flyable(result.mission.vehicle_type)
     require_safe(result, action.value)
     with open_vehicle(connection, terrain=result.terrain, warn=notes.append) as link:
         vehicle = link.require_vehicle()

@@ -22,6 +22,7 @@ import numpy as np
 
 from gcs_planner.app import fly as flying
 from gcs_planner.app.outputs import default_out_folder, output_files
+from gcs_planner.app.plane import plane_mission, plane_route
 from gcs_planner.app.result import FloatArray, PlanResult, require_safe
 from gcs_planner.app.vehicle import Connection
 from gcs_planner.errors import InputError
@@ -48,6 +49,7 @@ from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Terrain, datum_warning
 from gcs_planner.terrain.io import load_dem
 from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
+from gcs_planner.vehicles.airframes import Airframe
 
 if TYPE_CHECKING:
     from gcs_planner.link import VehicleLink
@@ -82,10 +84,15 @@ class PlannerService:
         started = time.perf_counter()
         check_budget(estimate(request), fields=BUDGET_FIELDS, path=_source(request))
         terrain, name = request_terrain(request)
-        plan = plan_route(route_request(request, terrain, name), rng=np.random.default_rng(
-            request.planner.seed), progress=self.progress)
+        asked = route_request(request, terrain, name)
+        ends = None
+        if request.airframe is Airframe.PLANE:
+            asked, ends = plane_route(request, asked, terrain)
+        plan = plan_route(asked, rng=np.random.default_rng(request.planner.seed),
+                          progress=self.progress)
         route = judge(planned_legs(plan), request.limits)
-        mission = _mission(plan.geodetic, terrain, request.mission)
+        mission = (_mission(plan.geodetic, terrain, request.mission) if ends is None else
+                   plane_mission(plan.geodetic, terrain, request, ends))
         written = judge(mission_legs(mission, terrain, route_legs=route.legs), request.limits)
         feasible, reason = plan_verdict(plan, route, written)
         timing = {"plan": time.perf_counter() - started}

@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from gcs_planner.preflight import Preflight
     from gcs_planner.terrain.dem import HeightSource
 
-__all__ = ["Connection", "Uploaded", "Downloaded", "open_vehicle", "gated", "require_flyable",
+__all__ = ["Connection", "Uploaded", "Downloaded", "open_vehicle", "gated",
            "upload_with_backup", "upload_file", "download", "clear", "home_row",
            "vehicle_state", "command_vehicle", "Action"]
 
@@ -180,17 +180,6 @@ def upload_with_backup(link: VehicleLink, mission: Mission, timeouts: Timeouts, 
     return Uploaded(report, saved[0] if saved else None)
 
 
-def require_flyable(vehicle_type: int) -> None:
-    """InputError (nothing is sent) for a plane's mission: until the path a plane really
-    flies (its climb-out after takeoff, its turn arcs) is proven, a plane mission is only
-    planned and checked (issue 22)."""
-    from gcs_planner.vehicles.airframes import Airframe, airframe_of
-
-    if airframe_of(vehicle_type) is Airframe.PLANE:
-        raise InputError("plane missions can be planned and checked but are not yet proven "
-                         "for flight; nothing was sent")
-
-
 def upload_file(path: Path, connection: Connection, *, verify: bool = True, retries: int = 3,
                 restore: Restore = "backup", backup_path: Path | None = None,
                 progress: ProgressFn | None = None, warn: Callable[[str], None] | None = None,
@@ -207,7 +196,6 @@ def upload_file(path: Path, connection: Connection, *, verify: bool = True, retr
     (nothing was sent), TransferError or Interrupted (saying what the vehicle holds).
     """
     mission = load_mission(path)
-    require_flyable(mission.vehicle_type)
     if backup_path is not None:
         if backup_path.suffix.lower() not in BACKUP_SUFFIXES:
             raise InputError("a backup is written as .waypoints", path=str(backup_path),

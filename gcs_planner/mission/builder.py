@@ -19,6 +19,7 @@ from gcs_planner.mission.commands import (
     FRAME_RELATIVE,
     FRAME_TERRAIN,
     NAV_LAND,
+    NAV_LOITER_TO_ALT,
     NAV_LOITER_UNLIM,
     NAV_RETURN_TO_LAUNCH,
     NAV_TAKEOFF,
@@ -27,12 +28,18 @@ from gcs_planner.mission.commands import (
 from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
 from gcs_planner.mission.model import Firmware, Home, Mission
 from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.vehicles.airframes import Airframe, airframe_of
+from gcs_planner.vehicles.flight_limits import PlaneFlight, plane_limits
 from gcs_planner.vehicles.lookup import profile_for
 
 __all__ = ["AltitudeFrame", "Finish", "BuildOptions", "build_mission",
            "OPTION_RANGES"]
 
 logger = logging.getLogger(__name__)
+
+
+TAKEOFF_PITCH_DEG = 10.0
+"""A plane's NAV_TAKEOFF param1, its least climb-out pitch (ArduPlane takes 4 deg for 0)."""
 
 
 class AltitudeFrame(IntEnum):
@@ -128,8 +135,17 @@ def _frame_base(lat: NDArray[np.float64], lon: NDArray[np.float64], home: Home,
 
 
 def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = None, *,
-                  terrain: HeightSource | None = None) -> Mission:
+                  terrain: HeightSource | None = None, takeoff_heading_deg: float | None = None,
+                  finish_alt_amsl: float | None = None) -> Mission:
     """Mission for a planned path: takeoff, speed, one waypoint per node, then the finish.
+
+    A plane (``options.vehicle_type`` a fixed wing) takes off to ``takeoff_alt_m`` along
+    ``takeoff_heading_deg`` (NAV_TAKEOFF at 10 deg pitch; ``mission.plane_start`` puts the
+    first node at the top of that climb-out), circles up to the first node's altitude if it
+    is higher (NAV_LOITER_TO_ALT) and flies on from there, so the first node gets no
+    waypoint; at the goal it circles down to ``finish_alt_amsl`` if that is lower. Its speed
+    is an airspeed, and its circles have the radius its path is proven with
+    (``mission.plane_track``).
 
     Parameters
     ----------
@@ -157,16 +173,59 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
     arr = _nodes_array(nodes)
     lat, lon, alt = arr[:, 0], arr[:, 1], arr[:, 2]
     z = _frame_z(alt, lat, lon, home, options, terrain)
+    plane = _plane(options)
     try:
-        specs = [_takeoff(home, options), _speed(options)]
+        if plane is None:
+            specs = [_takeoff(home, options), _speed(options)]
+        else:
+            specs, lat, lon, z = _plane_start(lat, lon, z, alt, home, options, plane)
         specs += [_waypoint(la, lo, zz, options) for la, lo, zz in zip(lat, lon, z, strict=True)]
-        specs.append(_finish(lat[-1], lon[-1], alt[-1], z[-1], options, terrain))
+        end_alt, end_z = float(alt[-1]), float(z[-1])
+        if plane is not None and finish_alt_amsl is not None and finish_alt_amsl < end_alt - 0.5:
+            end_alt = finish_alt_amsl  # it circles down over the goal, then finishes there
+            end_z = float(_frame_z(np.array([end_alt]), lat[-1:], lon[-1:], home, options,
+                                   terrain)[0])
+            specs.append(_loiter_to_alt(lat[-1], lon[-1], end_z, plane, options))
+        finish = _finish(lat[-1], lon[-1], end_alt, end_z, options, terrain)
+        if plane is not None and finish["command"] == NAV_LOITER_UNLIM:
+            finish["param3"] = plane.loiter_radius_m  # the radius proven, not the vehicle's
+        specs.append(finish)
     except ValueError as err:
         raise InputError(str(err), field="nodes") from None
     items = tuple(MissionItem(seq=i, **spec) for i, spec in enumerate(specs))
     speed = options.cruise_speed_m_s
     return Mission(items, home, options.firmware, options.vehicle_type,
-                   cruise_speed_m_s=speed, hover_speed_m_s=speed)
+                   cruise_speed_m_s=speed, hover_speed_m_s=speed,
+                   takeoff_heading_deg=takeoff_heading_deg if plane is not None else None)
+
+
+def _plane_start(lat: NDArray[np.float64], lon: NDArray[np.float64], z: NDArray[np.float64],
+                 alt: NDArray[np.float64], home: Home, options: BuildOptions,
+                 plane: PlaneFlight) -> tuple[list[dict], NDArray[np.float64],
+                                              NDArray[np.float64], NDArray[np.float64]]:
+    """A plane's takeoff and airspeed items, the climbing circle over the first node when it
+    is above the takeoff's top, and the nodes left to fly to."""
+    specs = [{**_takeoff(home, options), "param1": TAKEOFF_PITCH_DEG},
+             {**_speed(options), "param1": 0.0}]  # 0: airspeed
+    if float(alt[0]) > home.alt_amsl_m + options.takeoff_alt_m + 0.5:
+        specs.append(_loiter_to_alt(lat[0], lon[0], float(z[0]), plane, options))
+    return specs, lat[1:], lon[1:], z[1:]
+
+
+def _loiter_to_alt(lat: float, lon: float, z: float, plane: PlaneFlight,
+                   options: BuildOptions) -> dict:
+    # param2 the radius (proven), param1 0 (no heading wanted), param4 0 (leave from the
+    # circle's edge towards the next item)
+    return {"frame": int(options.frame), "command": NAV_LOITER_TO_ALT,
+            "param2": plane.loiter_radius_m, "x": lat_to_e7(float(lat)),
+            "y": lon_to_e7(float(lon)), "z": float(z)}
+
+
+def _plane(options: BuildOptions) -> PlaneFlight | None:
+    """How the mission's vehicle flies if it is a plane (None: it climbs in place)."""
+    if airframe_of(options.vehicle_type) is not Airframe.PLANE:
+        return None
+    return plane_limits(profile_for(options.firmware, options.vehicle_type)).flight
 
 
 def _takeoff(home: Home, options: BuildOptions) -> dict:

@@ -39,12 +39,13 @@ class LegKind(StrEnum):
     """What a leg is; its value is the ``kind`` of every JSON form."""
 
     ROUTE = "route"  # between two (planned) waypoints; turn and climb limits apply
-    TAKEOFF = "takeoff"  # the vertical climb over the launch point
+    TAKEOFF = "takeoff"  # the vertical climb over the launch point (a plane's climb-out)
     CLIMB = "climb"  # a transit's climb where the vehicle stands
     TRANSIT = "transit"  # any other flown leg, and the way from the vehicle to the mission
     RETURN = "return"  # an RTL's straight flight home
     JUMP = "jump"  # a DO_JUMP's leg back to its target
-    LANDING = "landing"  # the vertical descent over the landing point
+    LANDING = "landing"  # the vertical descent over the landing point (a plane's glide)
+    LOITER = "loiter"  # a plane's circle at a loiter item, all round
 
     @property
     def terminal(self) -> bool:

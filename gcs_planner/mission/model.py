@@ -57,6 +57,8 @@ class Mission:
     DO_JUMP targets (param1) are neutral indices; ``wire.to_vehicle_items`` adds the
     ArduPilot home item and shifts them. ``home`` None means unknown (a 0/0/0 Home is
     normalized to None so files round-trip exactly). Speeds feed the .plan header.
+    ``takeoff_heading_deg`` is where a plane's NAV_TAKEOFF climbs out (degrees from north;
+    None: towards its first waypoint); no file format carries it.
     """
 
     items: tuple[MissionItem, ...]
@@ -65,6 +67,7 @@ class Mission:
     vehicle_type: int = 2  # MAV_TYPE_QUADROTOR
     cruise_speed_m_s: float = 15.0
     hover_speed_m_s: float = 5.0
+    takeoff_heading_deg: float | None = None
 
     def __post_init__(self) -> None:
         items = tuple(self.items)

@@ -44,6 +44,7 @@ from gcs_planner.vehicles.lookup import profile_for
 if TYPE_CHECKING:  # the exact check is compiled (numba): loaded only when a leg is checked
     from gcs_planner.terrain.clearance import PathClearance
     from gcs_planner.terrain.terrain_follow import VehicleTerrain
+    from gcs_planner.vehicles.flight_limits import PlaneFlight
 
 __all__ = ["TrackPoint", "TrackLeg", "item_alt_amsl", "flight_track", "flight_legs",
            "track_array", "mission_clearance", "mission_legs", "follows_terrain",
@@ -279,16 +280,35 @@ def mission_clearance(mission: Mission, terrain: Terrain, *,
         raise InputError(f"cannot check the mission's legs: {err}", field="track") from None
 
 
+def _plane_flight(mission: Mission) -> PlaneFlight | None:
+    """How the mission's vehicle flies, if it is a plane (None: a copter or other)."""
+    from gcs_planner.vehicles.airframes import Airframe, airframe_of
+
+    if airframe_of(mission.vehicle_type) is not Airframe.PLANE:
+        return None
+    from gcs_planner.vehicles.flight_limits import plane_limits
+
+    return plane_limits(profile_for(mission.firmware, mission.vehicle_type)).flight
+
+
 def mission_legs(mission: Mission, terrain: Terrain, *,
                  route_legs: Sequence[LegReport] | None = None,
                  vehicle: VehicleTerrain | None = None) -> tuple[LegReport, ...]:
     """Every leg the mission flies (``mission_clearance``) with its exact clearance and kind,
     numbered by wire seq; () with fewer than two flight positions.
 
-    Legs between two waypoints are ``route`` legs; given the planner's reports of them
+    A plane's mission is judged on the path a plane flies (``mission.plane_track``: its
+    climb-out, swaths as wide as its turns swing, loiter circles), with its turns and climbs
+    from that path. Legs between two waypoints are ``route`` legs; given the planner's
+    reports of them
     (``route_legs``, in order), they take its turn and climb (those limits are judged on
     the planner's geometry); every other leg has no turn and the climb of its ends.
     """
+    flight = _plane_flight(mission)
+    if flight is not None:
+        from gcs_planner.mission.plane_track import plane_legs
+
+        return plane_legs(mission, terrain, flight)
     legs, clearance = mission_clearance(mission, terrain, vehicle=vehicle)
     if clearance is None:
         return ()

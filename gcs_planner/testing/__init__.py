@@ -29,6 +29,7 @@ if TYPE_CHECKING:
         Sitl,
         SitlHome,
         arducopter,
+        arduplane,
         sitl_home,
     )
     from gcs_planner.testing.sitl_files import (
@@ -49,7 +50,7 @@ _HOMES = {
     **dict.fromkeys(("BOOTED", "FAST_PROFILES", "LOOPBACK_TIMEOUTS", "RunningSim",
                      "run_simulator", "sample_waypoints"), "simulator"),
     **dict.fromkeys(("DEFAULT_HOME", "TRACKING_TOLERANCE_M", "Sitl", "SitlHome", "arducopter",
-                     "sitl_home"), "sitl"),
+                     "arduplane", "sitl_home"), "sitl"),
     **dict.fromkeys(("ENV_VAR", "SitlFiles", "SitlUnavailable", "default_sitl_dir",
                      "find_sitl"), "sitl_files"),
     **dict.fromkeys(("FlownTrack", "ItemReached", "TrackPoint"), "track"),
@@ -59,7 +60,8 @@ __all__ = [
     "BOOTED", "DEFAULT_HOME", "ENV_VAR", "FAST_PROFILES", "LOOPBACK_TIMEOUTS",
     "TRACKING_TOLERANCE_M", "BackgroundCall", "FlownTrack", "ItemReached", "RunningSim",
     "Sitl", "SitlFiles", "SitlHome", "SitlUnavailable", "TrackPoint", "TrackRecorder",
-    "arducopter", "assert_ended_near", "assert_flew_above", "default_sitl_dir", "find_sitl",
+    "arducopter", "arduplane", "assert_ended_near", "assert_flew_above", "default_sitl_dir",
+    "find_sitl",
     "gcs_cli", "recording", "run_simulator", "sample_waypoints", "sitl_home", "wait_reached",
 ]
 

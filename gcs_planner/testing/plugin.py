@@ -31,7 +31,7 @@ SimulatorFactory = Callable[..., "RunningSim"]
 SitlFactory = Callable[..., "Sitl"]
 RecorderFactory = Callable[..., "TrackRecorder"]
 
-_SITL_FIXTURES = frozenset({"sitl", "sitl_factory", "sitl_dir"})
+_SITL_FIXTURES = frozenset({"sitl", "sitl_factory", "plane_factory", "sitl_dir"})
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -159,6 +159,26 @@ def sitl_factory(sitl_dir: Path) -> Iterator[SitlFactory]:
                   instance: int | None = None) -> Sitl:
             return stack.enter_context(arducopter(home, speedup, instance,
                                                   sitl_dir=sitl_dir))
+
+        yield start
+
+
+@pytest.fixture
+def plane_factory(sitl_dir: Path) -> Iterator[SitlFactory]:
+    """Boot ArduPlane SITLs, as ``sitl_factory`` does ArduCopter ones (the test is skipped,
+    saying where it looked, when the folder lacks ``arduplane``)."""
+    from gcs_planner.testing.sitl import DEFAULT_HOME, arduplane
+    from gcs_planner.testing.sitl_files import SitlUnavailable, find_sitl
+
+    try:
+        find_sitl(sitl_dir, binary="arduplane", defaults="plane.parm")
+    except SitlUnavailable as err:
+        pytest.skip(str(err))
+    with ExitStack() as stack:
+        def start(home: SitlHome | Home = DEFAULT_HOME, speedup: float = 10,
+                  instance: int | None = None) -> Sitl:
+            return stack.enter_context(arduplane(home, speedup, instance,
+                                                 sitl_dir=sitl_dir))
 
         yield start
 

@@ -1,7 +1,8 @@
-"""Run the real ArduPilot ArduCopter SITL binary for a test or a benchmark.
+"""Run the real ArduPilot SITL binaries (ArduCopter, ArduPlane) for a test or a benchmark.
 
-``arducopter()`` is a context manager: it picks a free instance, boots the binary in its own
-temporary folder, waits until the autopilot has finished initialising, yields a ``Sitl``
+``arducopter()`` (and ``arduplane()``) is a context manager: it picks a free instance, boots
+the binary in its own temporary folder, waits until the autopilot has finished initialising,
+yields a ``Sitl``
 (``.connection`` for ``VehicleLink.open``, ``.monitor``, ``.pid``, ``.log_tail()``) and always
 stops the process and removes the folder.
 
@@ -36,7 +37,7 @@ from gcs_planner.mission import Home
 from gcs_planner.testing.sitl_files import claim_instance, find_sitl, serial0_port
 
 __all__ = ["DEFAULT_HOME", "TRACKING_TOLERANCE_M", "Sitl", "SitlHome", "arducopter",
-           "sitl_home"]
+           "arduplane", "sitl_home"]
 
 SitlHome = tuple[float, float, float, float]
 """lat (deg), lon (deg), ground altitude AMSL (m), heading (deg): SITL's ``--home``."""
@@ -99,11 +100,12 @@ class Sitl:
         return "\n".join(text.splitlines()[-lines:])
 
 
-def sitl_home(home: SitlHome | Home) -> SitlHome:
+def sitl_home(home: SitlHome | Home, heading_deg: float = 0.0) -> SitlHome:
     """SITL's ``--home`` for a mission's ``Home``: its altitude rounded up to whole
-    centimetres (never below our ground), heading 0; a ``SitlHome`` as it is."""
+    centimetres (never below our ground), pointing at ``heading_deg``; a ``SitlHome`` as
+    it is."""
     if isinstance(home, Home):
-        return (home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), 0.0)
+        return (home.lat_deg, home.lon_deg, ceil_cm(home.alt_amsl_m), heading_deg)
     return home
 
 
@@ -180,6 +182,19 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
             proc.wait(_STOP_WAIT_S)
 
 
+@dataclass(frozen=True, slots=True)
+class _Airframe:
+    """How one SITL binary is booted: its file names and ``--model``."""
+
+    binary: str
+    defaults: str
+    model: str
+
+
+_COPTER = _Airframe("arducopter", "copter.parm", "+")
+_PLANE = _Airframe("arduplane", "plane.parm", "plane")
+
+
 @contextlib.contextmanager
 def arducopter(home: SitlHome | Home = DEFAULT_HOME, speedup: float = 10,
                instance: int | None = None, *, sitl_dir: str | os.PathLike[str] | None = None,
@@ -206,13 +221,31 @@ def arducopter(home: SitlHome | Home = DEFAULT_HOME, speedup: float = 10,
         It did not come up (stage ``"sitl"``, with the log tail). The process is stopped
         (terminate, then kill) and its folder removed on exit, whatever happened inside.
     """
-    files = find_sitl(sitl_dir)
+    with _boot(_COPTER, home, speedup, instance, sitl_dir, ready_timeout_s) as sitl:
+        yield sitl
+
+
+@contextlib.contextmanager
+def arduplane(home: SitlHome | Home = DEFAULT_HOME, speedup: float = 10,
+              instance: int | None = None, *, sitl_dir: str | os.PathLike[str] | None = None,
+              ready_timeout_s: float = READY_TIMEOUT_S) -> Iterator[Sitl]:
+    """Boot ArduPlane SITL (``--model plane --wipe`` with ``plane.parm``) and yield it ready;
+    as ``arducopter`` otherwise. The home's heading is where the plane points, so where its
+    NAV_TAKEOFF climbs out."""
+    with _boot(_PLANE, home, speedup, instance, sitl_dir, ready_timeout_s) as sitl:
+        yield sitl
+
+
+@contextlib.contextmanager
+def _boot(airframe: _Airframe, home: SitlHome | Home, speedup: float, instance: int | None,
+          sitl_dir: str | os.PathLike[str] | None, ready_timeout_s: float) -> Iterator[Sitl]:
+    files = find_sitl(sitl_dir, binary=airframe.binary, defaults=airframe.defaults)
     with claim_instance(instance) as n, tempfile.TemporaryDirectory(
             prefix=f"sitl-I{n}-") as folder:
         sitl = Sitl(instance=n, pid=0, folder=Path(folder), log_path=Path(folder) / "sitl.log",
                     home=sitl_home(home), speedup=speedup)
-        args = [str(files.binary), "--model", "+", "--speedup", f"{speedup:g}", "--wipe",
-                "--defaults", str(files.defaults),
+        args = [str(files.binary), "--model", airframe.model, "--speedup", f"{speedup:g}",
+                "--wipe", "--defaults", str(files.defaults),
                 "--home", ",".join(f"{v:.9g}" for v in sitl.home), "-I", str(n)]
         t0 = time.monotonic()
         with open(sitl.log_path, "wb") as log:

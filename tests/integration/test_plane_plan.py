@@ -11,9 +11,6 @@ import pytest
 
 from gcs_planner.app import PlannerService
 from gcs_planner.cli import main
-from gcs_planner.errors import InputError
-from gcs_planner.link import free_udp_port
-from gcs_planner.link.sim import ARDUPILOT, SimConfig, SimServer, SimVehicle, airframe_type
 from gcs_planner.mission import save_mission
 from gcs_planner.request import load_request
 from gcs_planner.terrain.dem import Dem
@@ -52,7 +49,7 @@ def test_a_plane_over_a_cliff_is_refused_in_one_line_naming_leg_limit_and_parame
     assert not out.exists()
     refusal = [line for line in err.splitlines() if not line.startswith("warning: DEM")]
     assert len(refusal) == 1, err
-    assert "needs a climb of" in refusal[0] and "above the plane's 13.1 deg" in refusal[0]
+    assert "needs a climb of" in refusal[0] and "above the plane's 11.1 deg" in refusal[0]
     assert "(TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s)" in refusal[0]
 
 
@@ -69,7 +66,8 @@ def test_plan_json_reports_airframe_and_limits_with_their_sources(tmp_path, caps
     assert limits["speed_m_s"]["source"]["params"] == [
         {"name": "AIRSPEED_CRUISE", "value": 22.0, "unit": "m/s"}]
     climb = limits["max_climb_deg"]
-    assert climb["value"] == pytest.approx(math.degrees(math.asin(5 / 22)))
+    # TECS_CLMB_MAX at AIRSPEED_CRUISE as true airspeed at 3000 m (x1.161)
+    assert climb["value"] == pytest.approx(math.degrees(math.atan(5 / (22 * 1.161))))
     assert climb["source"] == {"kind": "parameters", "airframe": "plane", "params": [
         {"name": "TECS_CLMB_MAX", "value": 5.0, "unit": "m/s"},
         {"name": "AIRSPEED_CRUISE", "value": 22.0, "unit": "m/s"}],
@@ -99,30 +97,28 @@ def plane_plan(tmp_path_factory):
     return PlannerService().plan(load_request(path))
 
 
-PLANE_REFUSAL = ("plane missions can be planned and checked but are not yet proven for "
-                 "flight; nothing was sent")
+def test_a_plane_mission_climbs_out_along_its_heading_and_circles_at_the_goal(plane_plan):
+    mission = plane_plan.mission
+    takeoff, speed = mission.items[0], mission.items[1]
+    assert (takeoff.command, takeoff.param1) == (22, 10.0)  # NAV_TAKEOFF, 10 deg pitch
+    assert (speed.command, speed.param1, speed.param2) == (178, 0.0, 22.0)  # airspeed
+    last = mission.items[-1]
+    assert (last.command, last.param3) == (17, 80.0)  # LOITER_UNLIM at WP_LOITER_RAD
+    assert mission.takeoff_heading_deg is not None
+    kinds = [leg.kind.value for leg in plane_plan.judged.legs]
+    assert kinds[0] == "takeoff" and kinds[-1] == "loiter"
+    # the climb-out ends where a plane climbing at 11.1 deg after a 60 m run reaches it
+    climb_out = plane_plan.judged.legs[0]
+    up = climb_out.end_alt_m - mission.home.alt_amsl_m
+    assert climb_out.horizontal_m == pytest.approx(60 + up / math.tan(math.radians(
+        math.degrees(math.atan(5 / (22 * 1.161))))), rel=1e-3)
 
 
-def test_fly_and_upload_of_a_plane_plan_are_refused_before_anything_is_sent(plane_plan):
-    vehicle = SimVehicle(SimConfig(profile=ARDUPILOT, mav_type=airframe_type("fixed_wing"),
-                                   home=plane_plan.mission.home, speedup=200.0,
-                                   terrain=plane_plan.terrain))
-    before = vehicle.mission
-    service = PlannerService()
-    port = free_udp_port()
-    with SimServer(vehicle, f"udpin:127.0.0.1:{port}"):
-        for act in (service.fly, service.upload):
-            with pytest.raises(InputError) as err:
-                act(plane_plan, f"udpout:127.0.0.1:{port}", timeout_s=2.0)
-            assert str(err.value) == PLANE_REFUSAL
-    assert vehicle.mission == before  # no mission item reached the simulator
-    assert not vehicle.armed
-
-
-def test_upload_of_a_plane_mission_file_exits_2_in_one_line(plane_plan, tmp_path, capsys):
+def test_fly_of_a_plane_mission_is_no_longer_refused_by_its_airframe(plane_plan, tmp_path,
+                                                                      capsys):
     path = tmp_path / "plane.plan"
     save_mission(plane_plan.mission, path)
-    code = main(["--quiet", "upload", str(path), "--connect", "udpout:127.0.0.1:9"])
+    code = main(["--quiet", "upload", str(path), "--connect", "udpout:127.0.0.1:9",
+                 "--timeout", "0.5"])
     err = capsys.readouterr().err.strip()
-    assert code == 2
-    assert err.splitlines() == [err] and PLANE_REFUSAL in err
+    assert code != 2, err  # it tried to reach a vehicle (there is none): not refused

@@ -27,6 +27,7 @@ from gcs_planner.vehicles.profile import FirmwareProfile
 __all__ = ["WatchState", "FlightPhases", "jumps_after_takeoff", "spot", "STALE_S"]
 
 _LOITER_RADIUS_M = 10.0  # "loitering at the last item": this close, horizontally
+_CIRCLE_SWAY_M = 30.0  # a plane's circle: ArduPlane SITL swung 24 m wide of a 90 deg turn
 _HOME_RADIUS_M = 30.0  # an RTL this close to where the vehicle took off: its descent
 STALE_S = 2.0  # a HEARTBEAT from before the start can still arrive this late
 
@@ -136,7 +137,11 @@ class FlightPhases(FlightRecord):
         return positional(item)
 
     def _over(self, item: MissionItem) -> bool:
-        return horizontal_m(self.positions[-1], item) <= max(_LOITER_RADIUS_M, item.param2)
+        """Loitering at ``item``: within its acceptance radius, or on a plane's circle of
+        radius param3 (give or take how wide it swings)."""
+        circle = abs(item.param3) + _CIRCLE_SWAY_M if item.param3 else 0.0
+        return horizontal_m(self.positions[-1], item) <= max(_LOITER_RADIUS_M, item.param2,
+                                                             circle)
 
     def _landed(self, now: float) -> None:
         """The LAND (or RTL) ended in a disarm on the ground: EXTENDED_SYS_STATE says so, or

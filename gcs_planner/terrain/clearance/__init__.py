@@ -19,6 +19,8 @@ hand-overs, degree lines), ``follow`` (the vehicle's own grid under a frame-10 l
 from gcs_planner.terrain.clearance.exact import leg_clearance, segment_clearance
 from gcs_planner.terrain.clearance.geometry import VERTICAL_LEG_M, sample_legs, terminal_legs
 from gcs_planner.terrain.clearance.results import LegClearance, LegSamples, PathClearance
+from gcs_planner.terrain.clearance.swath import SwathClearance, swath_clearance
 
 __all__ = ["LegClearance", "LegSamples", "PathClearance", "VERTICAL_LEG_M", "leg_clearance",
-           "segment_clearance", "terminal_legs", "sample_legs"]
+           "segment_clearance", "terminal_legs", "sample_legs",
+           "SwathClearance", "swath_clearance"]

@@ -1,0 +1,75 @@
+"""A plane's plan: its route begins at the top of a clear climb-out and ends over the goal at
+an altitude its climb and sink limits can reach (``mission.plane_start``); its mission takes
+off along that heading, circles up or down where it must, and is launched from the request's
+start."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from gcs_planner.errors import InputError
+from gcs_planner.geo import ceil_cm
+from gcs_planner.mission import Home, Mission, build_mission
+from gcs_planner.mission.plane_start import PlaneEnds, plane_ends
+from gcs_planner.planning.route import AltRef, Endpoint, RouteRequest
+from gcs_planner.request import MissionRequest
+from gcs_planner.terrain.dem import Terrain
+from gcs_planner.vehicles.flight_limits import plane_limits
+from gcs_planner.vehicles.lookup import profile_for
+
+__all__ = ["plane_route", "plane_mission", "CONE_BAND_M", "PLANE_MARGIN_M"]
+
+CONE_BAND_M = 200.0
+"""How far beside the line start-goal the cones of ``plane_ends`` look."""
+PLANE_MARGIN_M = 20.0
+"""What the planner adds to the clearance for a plane: the terrain beside its line (its
+turns swing wide) and its climb lag are proven on the flown path, not planned for."""
+
+
+def _ground(terrain: Terrain, point: Endpoint, key: str) -> float:
+    ground = terrain.height_at(point.lat, point.lon)
+    if ground != ground:
+        raise InputError("no ground height there (DEM void or outside)", field=key)
+    return float(ground)
+
+
+def _amsl(terrain: Terrain, point: Endpoint, key: str) -> float:
+    ground = _ground(terrain, point, key)
+    return point.alt_m + (ground if point.alt_ref is AltRef.AGL else 0.0)
+
+
+def plane_route(request: MissionRequest, route: RouteRequest, terrain: Terrain
+                ) -> tuple[RouteRequest, PlaneEnds]:
+    """``route`` re-ended for a plane: from the top of its climb-out (at the altitude it
+    climbs to first) to the goal at the altitude it can arrive at; InputError (one line)
+    when no climb-out is clear."""
+    start, goal = request.start, request.goal
+    if not isinstance(start, Endpoint) or not isinstance(goal, Endpoint):
+        raise InputError("a plane is planned on a DEM, not on the paper's maps",
+                         field="mission.vehicle")
+    flight = plane_limits(profile_for(request.mission.firmware,
+                                      request.mission.vehicle_type)).flight
+    ground = _ground(terrain, start, "route.start")
+    takeoff = _amsl(terrain, start, "route.start") - ground
+    ends = plane_ends(terrain, (start.lat, start.lon, ground), takeoff,
+                      (goal.lat, goal.lon, _amsl(terrain, goal, "route.goal")), flight,
+                      required_m=request.limits.required_m,
+                      climb_deg=request.limits.max_climb_deg, pad_m=CONE_BAND_M,
+                      margin_m=PLANE_MARGIN_M + 5.0)
+    top = Endpoint(ends.top[0], ends.top[1], ends.start_alt_m, AltRef.AMSL)
+    arrive = Endpoint(goal.lat, goal.lon, ends.goal_alt_m, AltRef.AMSL)
+    return dataclasses.replace(route, start=top, goal=arrive,
+                               margin_m=max(route.margin_m, PLANE_MARGIN_M)), ends
+
+
+def plane_mission(path: object, terrain: Terrain, request: MissionRequest,
+                  ends: PlaneEnds) -> Mission:
+    """The plane's mission for the planned ``path`` (lat, lon, alt rows from the top of the
+    climb-out to the goal), launched from the request's start."""
+    start, goal = request.start, request.goal
+    assert isinstance(start, Endpoint) and isinstance(goal, Endpoint)
+    home = Home.from_deg(start.lat, start.lon, ceil_cm(_ground(terrain, start, "route.start")))
+    options = dataclasses.replace(request.mission, takeoff_alt_m=ends.takeoff_m)
+    return build_mission(path, home, options, terrain=terrain,  # type: ignore[arg-type]
+                         takeoff_heading_deg=ends.heading_deg,
+                         finish_alt_amsl=ends.finish_alt_m)

@@ -1,0 +1,117 @@
+"""Plan and fly a plane over rising terrain against the real ArduPlane SITL.
+
+``PlannerService.fly`` against ArduPlane SITL booted at the route's start, pointing along the
+plan's takeoff heading (an operator lines the plane up so), our DEM served to its terrain
+requests: MANUAL -> arm -> AUTO, NAV_TAKEOFF climbs out along the heading, a climbing circle
+first where the terrain rises faster than the plane can climb, every waypoint, the loiter
+over the goal. A second connection (SITL's SERIAL1) records positions and STATUSTEXT on its
+own: no "Hit ground" after arming, the flown track keeps the clearance less 10 m over our
+DEM away from the takeoff and the goal, and it ends circling within 250 m of the goal.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from gcs_planner.app import PlannerService
+from gcs_planner.request import parse_request
+from gcs_planner.terrain.dem import flat_distance_m
+from gcs_planner.testing import TrackRecorder, assert_flew_above, sitl_home
+
+pytestmark = pytest.mark.sitl
+
+CLEARANCE_M = 30.0
+TOLERANCE_M = 10.0  # issue 22: the flown track within clearance - 10 m of our DEM
+SAMPLES = Path(__file__).resolve().parents[3] / "shared" / "terrain-samples"
+
+ROUTES = {
+    # default tile: a valley floor rising to its head, and a climb across the east ridges
+    "valley": (None, (46.117, -29.93373), (46.11256, -29.91541)),
+    "east ridges": (None, (46.12, -29.88), (46.155, -29.84)),
+    # a real tile: up the flank of the Presidential Range (N44W072, SRTM)
+    "presidential": ("N44W072.hgt", (44.25, -71.34), (44.28, -71.30)),
+}
+
+
+class _Watcher(TrackRecorder):
+    """The recorder, also keeping every STATUSTEXT the vehicle sends."""
+
+    def __init__(self, connection: str) -> None:
+        super().__init__(connection)
+        self.texts: list[str] = []
+
+    def on_message(self, msg: Any, now: float) -> None:
+        if msg.get_type() == "STATUSTEXT":
+            self.texts.append(msg.text)
+        super().on_message(msg, now)
+
+
+def _hits(texts: list[str]) -> list[str]:
+    """"SIM Hit ground" after arming, except the plane settling on its wheels as its ground
+    run begins (under 1 m/s, before it leaves the ground): SITL's ground there follows the
+    served terrain grid, a few centimetres from the home altitude it booted at."""
+    hits, rolling = [], False
+    for text in texts:
+        rolling = rolling or text.startswith("Triggered AUTO")
+        if text.startswith("Takeoff complete"):
+            rolling = False
+        if "Hit ground" in text:
+            speed = float(re.search(r"at ([0-9.]+) m/s", text).group(1))  # type: ignore[union-attr]
+            if not (rolling and speed < 1.0):
+                hits.append(text)
+    return hits
+
+
+def _request(dem: str | None, start, goal):
+    data: dict[str, Any] = {
+        "route": {"start": {"lat": start[0], "lon": start[1], "alt_m": 40},
+                  "goal": {"lat": goal[0], "lon": goal[1], "alt_m": 60}},
+        "constraints": {"clearance_m": CLEARANCE_M},
+        "planner": {"seed": 1},
+        "mission": {"vehicle": "plane", "frame": "amsl"}}
+    if dem is not None:
+        if not (SAMPLES / dem).is_file():
+            pytest.skip(f"{SAMPLES / dem} is absent (../shared is outside the repository)")
+        data["terrain"] = {"dem": str(SAMPLES / dem)}
+    return parse_request(data)
+
+
+@pytest.mark.parametrize("route", sorted(ROUTES))
+def test_a_plane_flies_over_rising_terrain_and_circles_at_the_goal(route, plane_factory):
+    dem_name, start, goal = ROUTES[route]
+    service = PlannerService()
+    result = service.plan(_request(dem_name, start, goal))
+    assert result.feasible, result.reason
+    mission = result.mission
+    assert mission.takeoff_heading_deg is not None
+    sitl = plane_factory(home=sitl_home(mission.home, mission.takeoff_heading_deg))
+    watcher = _Watcher(sitl.monitor)
+    watcher.start()
+    try:
+        flown = service.fly(result, sitl.connection, timeout_s=15.0)
+    finally:
+        watcher.close()
+    assert flown.upload.verified
+    assert not _hits(watcher.texts), watcher.texts
+
+    terrain = result.terrain
+    points = [p for p in watcher.track.points if abs(p.lat_deg) > 1 or abs(p.lon_deg) > 1]
+    home = mission.home
+    run = 600.0  # the climb-out and its circle (takeoff run + WP_LOITER_RAD + sway)
+    en_route = [p for p in points
+                if flat_distance_m(home.lat_deg, home.lon_deg, p.lat_deg, p.lon_deg) > run
+                and flat_distance_m(goal[0], goal[1], p.lat_deg, p.lon_deg) > 250.0]
+    assert len(en_route) > 20
+    low = assert_flew_above([(p.lat_deg, p.lon_deg, p.alt_amsl_m) for p in en_route], terrain,
+                            CLEARANCE_M - TOLERANCE_M)
+    print(f"{route}: lowest en-route {low:.1f} m above our DEM, {len(en_route)} points")
+    # it ends circling the goal
+    last = points[-20:]
+    assert max(flat_distance_m(goal[0], goal[1], p.lat_deg, p.lon_deg) for p in last) < 250.0
+    assert flown.flight.min_agl_m >= CLEARANCE_M - TOLERANCE_M or math.isnan(
+        flown.flight.min_agl_m)
