@@ -134,11 +134,22 @@ def _uploaded(result: PlanResult, connection: Connection, action: Action, *,
                            takeover_item, ready_s)
         # its warnings reach the operator through on_preflight, before anything is sent
         gated(link, action, gate, extra=extra, progress=progress, on_preflight=on_preflight)
+        if _plane(result) and takeover_item is None:
+            from gcs_planner.app.plane_checks import check_plane
+
+            check_plane(link, result)  # its own parameters and heading, before anything is sent
         done = upload_with_backup(link, result.mission, connection.timeouts(), verify=True,
                                   backup_path=backup_path, progress=progress,
                                   backup_vehicle=backup_vehicle)
         yield link, vehicle, dataclasses.replace(result, upload=done.report,
                                                  backup=done.backup)
+
+
+def _plane(result: PlanResult) -> bool:
+    from gcs_planner.vehicles.airframes import Airframe, airframe_of
+
+    return airframe_of(result.mission.vehicle_type) is Airframe.PLANE and (
+        result.terrain is not None and result.request.paper is None)
 
 
 def _transit(result: PlanResult, state: VehicleState, force: bool,

@@ -85,8 +85,9 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     ``retries``, ``backup_s``, ``upload_s``, ``verify_s``, ``backup``) and ``flight``
     (``reached``, ``positions``, ``landed``, ``min_agl_m``) or null; with ``preflight``, the
     checks judged before the flight. ``airframe`` (``"copter"``, ``"plane"``: the request's
-    ``mission.vehicle``) and ``limits`` (``limits_json``: each limit planned and judged
-    with, its value, unit and source)."""
+    ``mission.vehicle``), ``takeoff_heading_deg`` (a plane's climb-out, degrees from
+    north; null for a copter) and ``limits`` (``limits_json``: each limit planned and
+    judged with, its value, unit and source)."""
     out: JsonObject = {
         "request": result.request.name, "terrain": result.terrain_name,
         "feasible": result.feasible, "reason": result.reason,
@@ -99,6 +100,7 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
         "files": [str(p) for p in result.files], "warnings": list(result.warnings),
         "upload": None, "flight": None,
         "airframe": result.request.airframe.value, "limits": limits_json(result.request),
+        "takeoff_heading_deg": result.mission.takeoff_heading_deg,
     }
     if result.upload is not None:
         up = result.upload

@@ -280,6 +280,9 @@ def summary_table(result: PlanResult) -> Table:
         ("clearance", f"min {result.min_clearance_m:.2f} m (exact, as written), "
                       f"required {required:g} m"),
     ]
+    heading = result.mission.takeoff_heading_deg
+    if heading is not None:
+        rows.append(("takeoff", f"climb-out along {heading:.0f} deg: line the plane up on it"))
     if error:
         rows.append(("DEM error", f"{error:g} m, in the required clearance "
                                   f"({result.request.clearance_m:g} m + {error:g} m)"))

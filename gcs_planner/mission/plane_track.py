@@ -41,6 +41,7 @@ from gcs_planner.mission.commands import (
     NAV_LOITER_UNLIM,
     NAV_RETURN_TO_LAUNCH,
     NAV_TAKEOFF,
+    NAV_WAYPOINT,
 )
 from gcs_planner.mission.legs import LegKind, LegReport, climb_angles_deg
 from gcs_planner.mission.model import Mission
@@ -193,6 +194,7 @@ def plane_path(mission: Mission, terrain: Terrain, flight: PlaneFlight) -> list[
     carry = 0.0
     course = heading
     circled = 0.0  # the radius of the circle it leaves, 0 if none
+    at_waypoint = False  # the leg starts at a waypoint (a planned turn)
     for i, p in enumerate(points):
         target = _point(p)
         if p.command == NAV_RETURN_TO_LAUNCH:
@@ -207,7 +209,10 @@ def plane_path(mission: Mission, terrain: Terrain, flight: PlaneFlight) -> list[
                       if _bearing(target, _point(q)) is not None), None)
         turn = max(_turn(course, bearing), _turn(bearing, after))
         if bearing is not None:
-            leg = PlaneLeg(kind, last_seq, p.wire_seq, here, target, _turn(course, bearing))
+            # the turn limit is the planner's, at its waypoints: not where the climb-out
+            # ends or a circle is left (those swing wide, as the sway covers)
+            planned_turn = _turn(course, bearing) if at_waypoint else 0.0
+            leg = PlaneLeg(kind, last_seq, p.wire_seq, here, target, planned_turn)
             sway = max(flight.sway_m(turn), circled + flight.sway_m(0.0))
             if kind is LegKind.LANDING:
                 leg.pieces.append((here, target, sway, 0.0))
@@ -230,6 +235,7 @@ def plane_path(mission: Mission, terrain: Terrain, flight: PlaneFlight) -> list[
             legs.append(ring)
             course, circled, carry = None, radius, 0.0  # it leaves the circle's edge
         here, last_seq = target, p.wire_seq
+        at_waypoint = p.command == NAV_WAYPOINT
     return legs
 
 

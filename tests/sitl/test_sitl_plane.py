@@ -115,3 +115,28 @@ def test_a_plane_flies_over_rising_terrain_and_circles_at_the_goal(route, plane_
     assert max(flat_distance_m(goal[0], goal[1], p.lat_deg, p.lon_deg) for p in last) < 250.0
     assert flown.flight.min_agl_m >= CLEARANCE_M - TOLERANCE_M or math.isnan(
         flown.flight.min_agl_m)
+
+
+def test_a_plane_whose_parameters_climb_slower_is_refused_before_anything_is_sent(
+        plane_factory):
+    from gcs_planner.errors import InputError
+    from gcs_planner.link import VehicleLink
+    from gcs_planner.link.ops import download_items
+    from gcs_planner.link.param_ops import set_param
+
+    dem_name, start, goal = ROUTES["valley"]
+    service = PlannerService()
+    result = service.plan(_request(dem_name, start, goal))
+    assert result.feasible, result.reason
+    mission = result.mission
+    sitl = plane_factory(home=sitl_home(mission.home, mission.takeoff_heading_deg))
+    with VehicleLink.open(sitl.connection) as link:
+        link.wait_vehicle(5.0)
+        set_param(link, "TECS_CLMB_MAX", 1.0)  # the operator's own change
+    with pytest.raises(InputError) as err:
+        service.fly(result, sitl.connection, timeout_s=15.0)
+    assert "TECS_CLMB_MAX 1" in str(err.value) and "nothing was sent" in str(err.value)
+    with VehicleLink.open(sitl.connection) as link:
+        link.wait_vehicle(5.0)
+        held = download_items(link)
+    assert len(held) <= 1  # ArduPlane's home row only: no item of ours reached it
