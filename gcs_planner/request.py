@@ -309,10 +309,6 @@ def _plane(mission: BuildOptions, limits: Limits, table: Mapping[str, Any],
     speed_source: LimitSource = _SPEED_KEY
     if "finish" not in table:
         mission = replace(mission, finish=Finish.LOITER)  # it circles over the goal
-    elif mission.finish is Finish.LAND:
-        raise InputError('a plane\'s landing (approach and glide over the terrain) is not '
-                         'proven yet: use finish = "loiter" or "rtl"', path=where,
-                         field="mission.finish")
     if "speed_m_s" not in table:
         mission = replace(mission, cruise_speed_m_s=plane.airspeed.value)
         speed_source = VehicleParams(plane.climb_source.airframe, (plane.airspeed,))

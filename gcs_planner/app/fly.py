@@ -163,6 +163,10 @@ def _transit(result: PlanResult, state: VehicleState, force: bool,
     need = f"the way to the route keeps {result.required_clearance_m:g} m (--force: fly it)"
     if result.terrain is None or result.request.paper is not None:
         return ()
+    if _plane(result) and not state.flying:
+        # a plane does not climb where it stands: its climb-out from home along the heading
+        # it points at is proven again with its own parameters (app.plane_checks)
+        return ()
     if state.lat_deg is None or state.lon_deg is None or state.alt_amsl_m is None:
         return (Check("transit", Verdict.FAIL, "no position: cannot judge the way from the "
                       "vehicle to the route", need),)

@@ -6,14 +6,17 @@ start."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from gcs_planner.errors import InputError
 from gcs_planner.geo import ceil_cm
 from gcs_planner.mission import Home, Mission, build_mission
+from gcs_planner.mission.builder import Finish
+from gcs_planner.mission.plane_landing import plane_approach
 from gcs_planner.mission.plane_start import PlaneEnds, plane_ends
 from gcs_planner.planning.route import AltRef, Endpoint, RouteRequest
 from gcs_planner.request import MissionRequest
-from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.dem import Terrain, local_radii_m
 from gcs_planner.vehicles.flight_limits import plane_limits
 from gcs_planner.vehicles.lookup import profile_for
 
@@ -51,13 +54,23 @@ def plane_route(request: MissionRequest, route: RouteRequest, terrain: Terrain
                                       request.mission.vehicle_type)).flight
     ground = _ground(terrain, start, "route.start")
     takeoff = _amsl(terrain, start, "route.start") - ground
-    ends = plane_ends(terrain, (start.lat, start.lon, ground), takeoff,
-                      (goal.lat, goal.lon, _amsl(terrain, goal, "route.goal")), flight,
+    end = (goal.lat, goal.lon, _amsl(terrain, goal, "route.goal"))
+    approach = None
+    if request.mission.finish is Finish.LAND:  # the route ends where the glide begins
+        rn, re = local_radii_m(start.lat)
+        arriving = math.degrees(math.atan2(math.radians(goal.lon - start.lon) * re,
+                                           math.radians(goal.lat - start.lat) * rn))
+        approach = plane_approach(terrain, (goal.lat, goal.lon), flight,
+                                  required_m=request.limits.required_m,
+                                  arriving_deg=arriving % 360.0)
+        end = (*approach.circle, approach.start[2])
+    ends = plane_ends(terrain, (start.lat, start.lon, ground), takeoff, end, flight,
                       required_m=request.limits.required_m,
                       climb_deg=request.limits.max_climb_deg, pad_m=CONE_BAND_M,
                       margin_m=PLANE_MARGIN_M + 5.0)
+    ends = dataclasses.replace(ends, approach=approach)
     top = Endpoint(ends.top[0], ends.top[1], ends.start_alt_m, AltRef.AMSL)
-    arrive = Endpoint(goal.lat, goal.lon, ends.goal_alt_m, AltRef.AMSL)
+    arrive = Endpoint(end[0], end[1], ends.goal_alt_m, AltRef.AMSL)
     return dataclasses.replace(route, start=top, goal=arrive,
                                margin_m=max(route.margin_m, PLANE_MARGIN_M)), ends
 
@@ -72,4 +85,6 @@ def plane_mission(path: object, terrain: Terrain, request: MissionRequest,
     options = dataclasses.replace(request.mission, takeoff_alt_m=ends.takeoff_m)
     return build_mission(path, home, options, terrain=terrain,  # type: ignore[arg-type]
                          takeoff_heading_deg=ends.heading_deg,
-                         finish_alt_amsl=ends.finish_alt_m)
+                         finish_alt_amsl=ends.finish_alt_m,
+                         landing=None if ends.approach is None else (
+                             ends.approach.start[:2], ends.approach.touchdown[:2]))

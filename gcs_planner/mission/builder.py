@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from dataclasses import dataclass
@@ -14,6 +15,7 @@ from gcs_planner.errors import InputError
 from gcs_planner.geo import ceil_cm
 from gcs_planner.mission.commands import (
     DO_CHANGE_SPEED,
+    DO_LAND_START,
     FRAME_GLOBAL,
     FRAME_MISSION,
     FRAME_RELATIVE,
@@ -136,7 +138,9 @@ def _frame_base(lat: NDArray[np.float64], lon: NDArray[np.float64], home: Home,
 
 def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = None, *,
                   terrain: HeightSource | None = None, takeoff_heading_deg: float | None = None,
-                  finish_alt_amsl: float | None = None) -> Mission:
+                  finish_alt_amsl: float | None = None,
+                  landing: tuple[tuple[float, float], tuple[float, float]] | None = None
+                  ) -> Mission:
     """Mission for a planned path: takeoff, speed, one waypoint per node, then the finish.
 
     A plane (``options.vehicle_type`` a fixed wing) takes off to ``takeoff_alt_m`` along
@@ -145,7 +149,9 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
     is higher (NAV_LOITER_TO_ALT) and flies on from there, so the first node gets no
     waypoint; at the goal it circles down to ``finish_alt_amsl`` if that is lower. Its speed
     is an airspeed, and its circles have the radius its path is proven with
-    (``mission.plane_track``).
+    (``mission.plane_track``). A plane landing (``landing``: the approach point and the
+    touchdown, lat, lon; ``mission.plane_landing``) ends DO_LAND_START, a waypoint at the
+    approach point at ``finish_alt_amsl`` and NAV_LAND at the touchdown on the ground.
 
     Parameters
     ----------
@@ -179,6 +185,8 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
             specs = [_takeoff(home, options), _speed(options)]
         else:
             specs, lat, lon, z = _plane_start(lat, lon, z, alt, home, options, plane)
+        if plane is not None:  # 0: ArduPlane turns within WP_RADIUS, as its path is proven
+            options = dataclasses.replace(options, acceptance_radius_m=0.0)
         specs += [_waypoint(la, lo, zz, options) for la, lo, zz in zip(lat, lon, z, strict=True)]
         end_alt, end_z = float(alt[-1]), float(z[-1])
         if plane is not None and finish_alt_amsl is not None and finish_alt_amsl < end_alt - 0.5:
@@ -186,10 +194,14 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
             end_z = float(_frame_z(np.array([end_alt]), lat[-1:], lon[-1:], home, options,
                                    terrain)[0])
             specs.append(_loiter_to_alt(lat[-1], lon[-1], end_z, plane, options))
-        finish = _finish(lat[-1], lon[-1], end_alt, end_z, options, terrain)
-        if plane is not None and finish["command"] == NAV_LOITER_UNLIM:
-            finish["param3"] = plane.loiter_radius_m  # the radius proven, not the vehicle's
-        specs.append(finish)
+        if plane is not None and landing is not None and options.finish is Finish.LAND:
+            specs += _plane_landing(*landing[0], end_z, landing[1], options, terrain,
+                                    home.alt_amsl_m)
+        else:
+            finish = _finish(lat[-1], lon[-1], end_alt, end_z, options, terrain)
+            if plane is not None and finish["command"] == NAV_LOITER_UNLIM:
+                finish["param3"] = plane.loiter_radius_m  # the radius proven
+            specs.append(finish)
     except ValueError as err:
         raise InputError(str(err), field="nodes") from None
     items = tuple(MissionItem(seq=i, **spec) for i, spec in enumerate(specs))
@@ -210,6 +222,28 @@ def _plane_start(lat: NDArray[np.float64], lon: NDArray[np.float64], z: NDArray[
     if float(alt[0]) > home.alt_amsl_m + options.takeoff_alt_m + 0.5:
         specs.append(_loiter_to_alt(lat[0], lon[0], float(z[0]), plane, options))
     return specs, lat[1:], lon[1:], z[1:]
+
+
+def _plane_landing(lat: float, lon: float, z: float, touchdown: tuple[float, float],
+                   options: BuildOptions, terrain: HeightSource | None,
+                   home_alt: float) -> list[dict]:
+    """DO_LAND_START and the approach waypoint at (``lat``, ``lon``, ``z``), NAV_LAND at the
+    ``touchdown`` on the ground: the glide ArduPlane flies between them."""
+    at = {"x": lat_to_e7(float(lat)), "y": lon_to_e7(float(lon))}
+    start = {"frame": int(options.frame), "command": DO_LAND_START, **at, "z": 0.0}
+    approach = _waypoint(lat, lon, z, options)
+    if terrain is None:
+        raise InputError("a plane's landing needs the ground height there (a DEM)",
+                         field="terrain")
+    ground = float(terrain.height_at(*touchdown))
+    if options.frame is AltitudeFrame.TERRAIN:
+        z_land = 0.0
+    else:  # ArduPlane glides to NAV_LAND's altitude: the ground there, in the frame
+        base = 0.0 if options.frame is AltitudeFrame.AMSL else home_alt
+        z_land = ceil_cm(ground, base)
+    land = {"frame": int(options.frame), "command": NAV_LAND, "param4": math.nan,
+            "x": lat_to_e7(touchdown[0]), "y": lon_to_e7(touchdown[1]), "z": z_land}
+    return [start, approach, land]
 
 
 def _loiter_to_alt(lat: float, lon: float, z: float, plane: PlaneFlight,

@@ -20,7 +20,7 @@ __all__ = [
     "CANONICAL_FRAMES", "GLOBAL_FRAMES", "FRAME_SYNONYMS",
     "NAV_WAYPOINT", "NAV_LOITER_UNLIM", "NAV_RETURN_TO_LAUNCH", "NAV_LAND", "NAV_TAKEOFF",
     "NAV_VTOL_TAKEOFF", "NAV_VTOL_LAND", "NAV_LOITER_TURNS", "NAV_LOITER_TIME",
-    "NAV_LOITER_TO_ALT", "DO_JUMP", "DO_CHANGE_SPEED",
+    "NAV_LOITER_TO_ALT", "DO_JUMP", "DO_CHANGE_SPEED", "DO_LAND_START",
     "command_name", "frame_name", "has_location", "canonical_frame",
 ]
 
@@ -40,7 +40,7 @@ _FRAME_NAMES = {
 NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH = 16, 17, 20
 NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LOITER_TO_ALT = 18, 19, 31
 NAV_LAND, NAV_TAKEOFF, NAV_VTOL_TAKEOFF, NAV_VTOL_LAND = 21, 22, 84, 85
-DO_JUMP, DO_CHANGE_SPEED = 177, 178
+DO_JUMP, DO_CHANGE_SPEED, DO_LAND_START = 177, 178, 189
 
 # id -> (name, has_location); has_location agrees with pymavlink's MAV_CMD metadata
 # (a test checks it), so x/y mean degE7 exactly where QGC and MAVProxy scale them.

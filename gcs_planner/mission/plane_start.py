@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs_planner.errors import InputError
+from gcs_planner.mission.plane_landing import Approach
 from gcs_planner.mission.plane_track import RING_CHORDS
 from gcs_planner.terrain.dem import Dem, Terrain, TileSet, local_radii_m
 from gcs_planner.vehicles.flight_limits import PlaneFlight
@@ -49,7 +50,8 @@ class PlaneEnds:
     from over ``top`` (higher than the top: a climbing circle first), ``goal_alt_m`` the one
     it arrives at over the goal, ``finish_alt_m`` the one it finishes at there (the
     requested one, or the least at which its circle keeps the clearance all round; below
-    the arrival: a descending circle first)."""
+    the arrival: a descending circle first); ``approach`` its landing, if it lands (the
+    goal is then the approach point)."""
 
     heading_deg: float
     takeoff_m: float
@@ -57,6 +59,7 @@ class PlaneEnds:
     start_alt_m: float
     goal_alt_m: float
     finish_alt_m: float
+    approach: Approach | None = None
 
     @property
     def climbs_first(self) -> bool:

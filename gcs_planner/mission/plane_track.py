@@ -214,8 +214,11 @@ def plane_path(mission: Mission, terrain: Terrain, flight: PlaneFlight) -> list[
             planned_turn = _turn(course, bearing) if at_waypoint else 0.0
             leg = PlaneLeg(kind, last_seq, p.wire_seq, here, target, planned_turn)
             sway = max(flight.sway_m(turn), circled + flight.sway_m(0.0))
-            if kind is LegKind.LANDING:
-                leg.pieces.append((here, target, sway, 0.0))
+            if kind is LegKind.LANDING:  # lined up after its first ALIGN_M
+                from gcs_planner.mission.plane_landing import glide_pieces
+
+                leg.pieces.extend((a, b, w, 0.0) for a, b, w in
+                                  glide_pieces(here, target, sway, flight.sway_m(0.0)))
             else:
                 carry = _straight(leg, carry, flight, sway)
             circled = 0.0

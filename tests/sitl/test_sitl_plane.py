@@ -11,6 +11,7 @@ DEM away from the takeoff and the goal, and it ends circling within 250 m of the
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -19,6 +20,7 @@ from typing import Any
 import pytest
 
 from gcs_planner.app import PlannerService
+from gcs_planner.mission.builder import Finish
 from gcs_planner.request import parse_request
 from gcs_planner.terrain.dem import flat_distance_m
 from gcs_planner.testing import TrackRecorder, assert_flew_above, sitl_home
@@ -65,6 +67,17 @@ def _hits(texts: list[str]) -> list[str]:
             if not (rolling and speed < 1.0):
                 hits.append(text)
     return hits
+
+
+def _touchdown(points):
+    """(where the wheels met the ground, where the plane came to rest): the first position
+    of the last stretch within 1.5 m of the altitude it rests at (it rolls on from there;
+    the firmware's "Distance from LAND point" is to where it rests)."""
+    rest = points[-1]
+    first = len(points) - 1
+    while first > 0 and abs(points[first - 1].alt_amsl_m - rest.alt_amsl_m) < 1.5:
+        first -= 1
+    return points[first], rest
 
 
 def _request(dem: str | None, start, goal):
@@ -140,3 +153,55 @@ def test_a_plane_whose_parameters_climb_slower_is_refused_before_anything_is_sen
         link.wait_vehicle(5.0)
         held = download_items(link)
     assert len(held) <= 1  # ArduPlane's home row only: no item of ours reached it
+
+
+LANDINGS = {
+    # default tile: from the hills north-east down to a flat shelf at 477 m
+    "default tile": (None, (46.13, -29.80), (46.12, -29.775)),
+    # N44W072 (SRTM): across the valleys west of the Presidential Range to a flat floor
+    "presidential": ("N44W072.hgt", (44.30, -71.70), (44.24, -71.62)),
+}
+
+
+@pytest.mark.parametrize("route", sorted(LANDINGS))
+def test_a_plane_lands_within_50_m_of_its_landing_point(route, plane_factory):
+    from gcs_planner.link import VehicleLink
+    from gcs_planner.link.param_ops import set_param
+
+    dem_name, start, goal = LANDINGS[route]
+    request = _request(dem_name, start, goal)
+    request = dataclasses.replace(request, mission=dataclasses.replace(
+        request.mission, finish=Finish.LAND))
+    service = PlannerService()
+    result = service.plan(request)
+    assert result.feasible, result.reason
+    mission = result.mission
+    land = mission.items[-1]
+    assert land.command == 21 and mission.items[-3].command == 189  # DO_LAND_START first
+    sitl = plane_factory(home=sitl_home(mission.home, mission.takeoff_heading_deg))
+    with VehicleLink.open(sitl.connection) as link:
+        link.wait_vehicle(5.0)
+        set_param(link, "RTL_AUTOLAND", 2)  # the operator's: DO_LAND_START needs it to arm
+    watcher = _Watcher(sitl.monitor)
+    watcher.start()
+    try:
+        flown = service.fly(result, sitl.connection, timeout_s=15.0)
+    finally:
+        watcher.close()
+    assert flown.flight.landed
+    points = [p for p in watcher.track.points if abs(p.lat_deg) > 1 or abs(p.lon_deg) > 1]
+    touchdown, rest = _touchdown(points)
+    down = flat_distance_m(land.lat_deg, land.lon_deg, touchdown.lat_deg, touchdown.lon_deg)
+    off = flat_distance_m(land.lat_deg, land.lon_deg, rest.lat_deg, rest.lon_deg)
+    print(f"{route}: touched down {down:.1f} m and came to rest {off:.1f} m from the landing "
+          f"point; {[t for t in watcher.texts if 'Hit' in t or 'Land' in t]}")
+    assert down <= 50.0
+    assert off <= down + 100.0  # the roll-out (SITL has no brakes)
+    landing = next(i for i, t in enumerate(watcher.texts) if t.endswith(" Land"))
+    assert not _hits(watcher.texts[:landing]), watcher.texts  # no contact before the glide
+    en_route = [p for p in points
+                if flat_distance_m(mission.home.lat_deg, mission.home.lon_deg, p.lat_deg,
+                                   p.lon_deg) > 600.0
+                and flat_distance_m(land.lat_deg, land.lon_deg, p.lat_deg, p.lon_deg) > 1000.0]
+    assert_flew_above([(p.lat_deg, p.lon_deg, p.alt_amsl_m) for p in en_route],
+                      result.terrain, CLEARANCE_M - TOLERANCE_M)

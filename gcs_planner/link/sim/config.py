@@ -63,7 +63,8 @@ class SimConfig:
     ``mav_type`` is the airframe the HEARTBEAT reports (MAV_TYPE; ``airframe_type`` names
     them); with ``profile`` it picks the vehicle's facts (``facts``: ArduPlane for a fixed
     wing or QuadPlane VTOL type on ArduPilot, else the firmware's multicopter), so a plane
-    flies plane modes and kinematics.
+    flies plane modes and kinematics. ``heading_deg`` is where it points at boot (as SITL's
+    ``--home lat,lon,alt,heading``): a plane's NAV_TAKEOFF runs along it.
 
     Faults: ``gps_fix`` is the best fix the GPS ever reaches (``"none"``, ``"2d"``,
     ``"3d"``): below 3D the estimator never has a position (no home, EKF without position,
@@ -94,12 +95,15 @@ class SimConfig:
     gps_fix: str = "3d"
     battery_pct: float = 100.0
     battery_drain_pct_per_min: float = 0.3
+    heading_deg: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.home, Home):
             raise ValueError(f"home must be a Home, got {self.home!r}")
         if self.home_on_terrain:
             object.__setattr__(self, "home", _on_ground(self.home, self.terrain))
+        if not math.isfinite(self.heading_deg):
+            raise ValueError(f"heading_deg must be finite, got {self.heading_deg}")
         if not (math.isfinite(self.speedup) and self.speedup > 0):
             raise ValueError(f"speedup must be > 0, got {self.speedup}")
         for name in ("boot_s", "prearm_s", "disarm_delay_s"):

@@ -55,7 +55,8 @@ class VehicleCore:
         self.me = Peer(c.system, c.component)
         self.server = MissionServer(c.profile, self.me, capacity=c.capacity)
         self.server.busy_check = lambda: self.flying
-        self.flight: Flight = flight_for(self.facts, c.home, terrain=c.terrain)
+        self.flight: Flight = flight_for(self.facts, c.home, terrain=c.terrain,
+                                         heading_deg=c.heading_deg)
         self.armed = False
         self.mode = self.facts.modes.initial
         self.auto_armed = False  # ArduCopter: AUTO flies only after MISSION_START (throttle)

@@ -15,15 +15,17 @@ KINEMATICS = ("copter", "plane")
 
 
 def flight_for(facts: FirmwareProfile, home: Home, *,
-               terrain: HeightSource | None = None) -> Flight:
+               terrain: HeightSource | None = None, heading_deg: float = 0.0) -> Flight:
     """The flight of ``facts``'s airframe from ``home`` at its firmware's rates; a plane's
-    RTL altitude is its RTL_ALTITUDE default (100 m when the table has none)."""
+    RTL altitude is its RTL_ALTITUDE default (100 m when the table has none), and it points
+    at ``heading_deg`` on the ground."""
     if facts.kinematics == "plane":
         try:
             rtl_alt_m = facts.params.default("RTL_ALTITUDE")
         except KeyError:
             rtl_alt_m = 100.0
-        return PlaneFlight(home, rates=facts.rates, terrain=terrain, rtl_alt_m=rtl_alt_m)
+        return PlaneFlight(home, rates=facts.rates, terrain=terrain, rtl_alt_m=rtl_alt_m,
+                           heading_deg=heading_deg)
     if facts.kinematics != "copter":
         raise ValueError(f"unknown kinematics {facts.kinematics!r}; expected one of "
                          f"{', '.join(KINEMATICS)}")
