@@ -85,6 +85,8 @@ def plane_mission(path: object, terrain: Terrain, request: MissionRequest,
     options = dataclasses.replace(request.mission, takeoff_alt_m=ends.takeoff_m)
     return build_mission(path, home, options, terrain=terrain,  # type: ignore[arg-type]
                          takeoff_heading_deg=ends.heading_deg,
-                         finish_alt_amsl=ends.finish_alt_m,
+                         # an RTL flies home from where it arrives: no circle down first
+                         finish_alt_amsl=None if options.finish is Finish.RTL
+                         else ends.finish_alt_m,
                          landing=None if ends.approach is None else (
                              ends.approach.start[:2], ends.approach.touchdown[:2]))

@@ -31,7 +31,7 @@ __all__ = ["PLANE_PARAMS", "HEADING_TOLERANCE_DEG", "check_plane", "vehicle_flig
            "judge_on_vehicle"]
 
 PLANE_PARAMS = {"AIRSPEED_CRUISE": "m/s", "TECS_CLMB_MAX": "m/s", "TECS_SINK_MAX": "m/s",
-                "WP_LOITER_RAD": "m", "RTL_ALTITUDE": "m"}
+                "WP_LOITER_RAD": "m", "RTL_ALTITUDE": "m", "ROLL_LIMIT_DEG": "deg"}
 HEADING_TOLERANCE_DEG = 10.0
 """How far the plane may point from the plan's takeoff heading before its climb-out is
 judged along where it points instead."""
@@ -43,7 +43,7 @@ def vehicle_flight(values: dict[str, float]) -> PlaneFlight:
     """How the plane flies with its parameters ``values`` (``PLANE_PARAMS``)."""
     return PlaneFlight(values["AIRSPEED_CRUISE"], values["TECS_CLMB_MAX"],
                        values["TECS_SINK_MAX"], abs(values["WP_LOITER_RAD"]),
-                       values["RTL_ALTITUDE"])
+                       values["RTL_ALTITUDE"], values["ROLL_LIMIT_DEG"])
 
 
 def judge_on_vehicle(result: PlanResult, values: dict[str, float],
@@ -64,7 +64,10 @@ def judge_on_vehicle(result: PlanResult, values: dict[str, float],
         limits = dataclasses.replace(limits, max_climb_deg=flight.climb_deg, origins=(
             *others, LimitOrigin("max_climb_deg", VehicleParams("plane", params))))
     assert result.terrain is not None
-    verdict = judge(plane_legs(mission, result.terrain, flight), limits)
+    try:
+        verdict = judge(plane_legs(mission, result.terrain, flight), limits)
+    except InputError as err:  # a circle tighter than it turns
+        return f"with the vehicle's parameters: {err.message}"
     if verdict.feasible:
         return None
     shown = ", ".join(f"{name} {values[name]:g}" for name in PLANE_PARAMS)

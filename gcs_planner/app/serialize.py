@@ -86,8 +86,9 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     (``reached``, ``positions``, ``landed``, ``min_agl_m``) or null; with ``preflight``, the
     checks judged before the flight. ``airframe`` (``"copter"``, ``"plane"``: the request's
     ``mission.vehicle``), ``takeoff_heading_deg`` (a plane's climb-out, degrees from
-    north; null for a copter) and ``limits`` (``limits_json``: each limit planned and
-    judged with, its value, unit and source)."""
+    north; null for a copter), ``plane`` (``plane_json``; null for a copter) and
+    ``limits`` (``limits_json``: each limit planned and judged with, its value, unit and
+    source)."""
     out: JsonObject = {
         "request": result.request.name, "terrain": result.terrain_name,
         "feasible": result.feasible, "reason": result.reason,
@@ -101,6 +102,7 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
         "upload": None, "flight": None,
         "airframe": result.request.airframe.value, "limits": limits_json(result.request),
         "takeoff_heading_deg": result.mission.takeoff_heading_deg,
+        "plane": plane_json(result),
     }
     if result.upload is not None:
         up = result.upload
@@ -117,6 +119,24 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     if preflight is not None:
         out["preflight"] = preflight.to_json()
     return out
+
+
+def plane_json(result: PlanResult) -> JsonObject | None:
+    """How a plane's flown path was proven (null for a copter): ``airspeed_m_s``,
+    ``ground_speed_m_s`` (true airspeed at 3000 m), ``climb_deg``, ``min_turn_radius_m``,
+    ``loiter_radius_m``, ``lag_s`` (climb lag), ``sway_m`` ([turn deg, metres] rows)."""
+    from gcs_planner.vehicles.airframes import Airframe
+    from gcs_planner.vehicles.flight_limits import SWAY_TABLE, plane_limits
+    from gcs_planner.vehicles.lookup import profile_for
+
+    if result.request.airframe is not Airframe.PLANE:
+        return None
+    options = result.request.mission
+    flight = plane_limits(profile_for(options.firmware, options.vehicle_type)).flight
+    return {"airspeed_m_s": flight.airspeed_m_s, "ground_speed_m_s": flight.ground_speed_m_s,
+            "climb_deg": flight.climb_deg, "min_turn_radius_m": flight.min_turn_radius_m,
+            "loiter_radius_m": flight.loiter_radius_m, "lag_s": flight.lag_s,
+            "sway_m": [list(row) for row in SWAY_TABLE]}
 
 
 def limits_json(request: MissionRequest) -> list[JsonObject]:

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs_planner.errors import InputError
-from gcs_planner.mission.plane_track import RING_CHORDS
+from gcs_planner.mission.plane_track import ring_pieces
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 from gcs_planner.vehicles.flight_limits import PlaneFlight
 
@@ -126,7 +126,6 @@ def plane_approach(terrain: Terrain, site: tuple[float, float], flight: PlaneFli
     slope = math.tan(math.radians(GLIDE_DEG))
     radius = flight.loiter_radius_m
     wide = radius + flight.sway_m(0.0)  # it glides from the edge of the circle it leaves
-    ring_width = flight.sway_m(90.0) + radius * (1.0 - math.cos(math.pi / RING_CHORDS))
     flat_ok: list[float] = []
     for h in headings:
         e, n = math.sin(math.radians(h)), math.cos(math.radians(h))
@@ -156,12 +155,10 @@ def plane_approach(terrain: Terrain, site: tuple[float, float], flight: PlaneFli
             tos.append((*start, top))
             widths.append(wide)
             need.append(required_m)
-            angles = np.arange(RING_CHORDS + 1) * 2.0 * math.pi / RING_CHORDS
-            ring = [_moved(circle[0], circle[1], radius * math.sin(t), radius * math.cos(t))
-                    for t in angles]
-            froms += [(*p, top) for p in ring[:-1]]
-            tos += [(*p, top) for p in ring[1:]]
-            widths += [ring_width] * RING_CHORDS
+            for ra, rb, rw, _ in ring_pieces((*circle, top), radius, top, flight):
+                froms.append(ra)
+                tos.append(rb)
+                widths.append(rw)
             clear = swath_clearance(np.array(froms), np.array(tos), terrain,
                                     half_width_m=np.array(widths))
             low = np.where(clear.unknown, -np.inf, clear.min_clearance_m)

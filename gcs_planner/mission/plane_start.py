@@ -30,7 +30,7 @@ import numpy as np
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission.plane_landing import Approach
-from gcs_planner.mission.plane_track import RING_CHORDS
+from gcs_planner.mission.plane_track import ring_pieces
 from gcs_planner.terrain.dem import Dem, Terrain, TileSet, local_radii_m
 from gcs_planner.vehicles.flight_limits import PlaneFlight
 
@@ -137,9 +137,6 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
                           key=lambda h: abs((h - toward + 180.0) % 360.0 - 180.0))
     takeoffs = [start_agl_m + step for step in TAKEOFF_STEPS_M]
     radius = flight.loiter_radius_m
-    sway = flight.sway_m(90.0)
-    step = 2.0 * math.pi / RING_CHORDS
-    ring_width = sway + radius * (1.0 - math.cos(step / 2.0))
     a, b, width, owner = [], [], [], []
     tops: list[tuple[float, float, Point]] = []
     for t in takeoffs:
@@ -157,13 +154,10 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
             b.append(top)
             width.append(5.0)
             owner.append((k, 0))
-            angles = np.arange(RING_CHORDS + 1) * step
-            rl, rlo = _offsets(top[0], top[1], radius * np.sin(angles),
-                               radius * np.cos(angles))
-            for i in range(RING_CHORDS):
-                a.append((rl[i], rlo[i], top[2]))
-                b.append((rl[i + 1], rlo[i + 1], top[2]))
-                width.append(ring_width)
+            for ra, rb, rw, _ in ring_pieces(top, radius, top[2], flight):
+                a.append(ra)
+                b.append(rb)
+                width.append(rw)
                 owner.append((k, 1))
     clear = swath_clearance(np.array(a), np.array(b), terrain, half_width_m=np.array(width))
     low = np.where(np.isnan(clear.min_clearance_m) | clear.unknown, -np.inf,
@@ -187,23 +181,20 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
     t, h, top = tops[int(np.flatnonzero(ok)[0])]
     need = required_m + margin_m
     start_alt = max(top[2], _cone(terrain, top, top, goal, pad_m, need, climb_deg))
-    finish = max(goal[2], _ring_floor(terrain, goal, radius, ring_width, required_m))
+    finish = max(goal[2], _ring_floor(terrain, goal, radius, flight, required_m))
     arrive = max(finish, _cone(terrain, goal, top, goal, pad_m, need, climb_deg))
     return PlaneEnds(h, t, top, math.ceil(start_alt), math.ceil(arrive), math.ceil(finish))
 
 
-def _ring_floor(terrain: Terrain, centre: Point, radius: float, width: float,
+def _ring_floor(terrain: Terrain, centre: Point, radius: float, flight: PlaneFlight,
                 required_m: float) -> float:
-    """The least altitude at which a circle of ``radius`` (swath ``width``) around
-    ``centre`` keeps ``required_m`` all round, exactly."""
+    """The least altitude at which a circle of ``radius`` around ``centre`` keeps
+    ``required_m`` all round, exactly (``plane_track.ring_pieces``)."""
     from gcs_planner.terrain.clearance.swath import swath_clearance
 
-    step = 2.0 * math.pi / RING_CHORDS
-    angles = np.arange(RING_CHORDS + 1) * step
-    rl, rlo = _offsets(centre[0], centre[1], radius * np.sin(angles), radius * np.cos(angles))
-    a = np.column_stack([rl[:-1], rlo[:-1], np.zeros(RING_CHORDS)])
-    b = np.column_stack([rl[1:], rlo[1:], np.zeros(RING_CHORDS)])
-    clear = swath_clearance(a, b, terrain, half_width_m=width)
+    pieces = ring_pieces((*centre[:2], 0.0), radius, 0.0, flight)
+    clear = swath_clearance(np.array([p[0] for p in pieces]), np.array([p[1] for p in pieces]),
+                            terrain, half_width_m=np.array([p[2] for p in pieces]))
     if np.any(clear.unknown):
         return math.inf
     return float(-np.min(clear.min_clearance_m)) + required_m + 0.5

@@ -42,6 +42,7 @@ from gcs_planner.mission.commands import (
     NAV_RETURN_TO_LAUNCH,
     NAV_TAKEOFF,
     NAV_WAYPOINT,
+    command_name,
 )
 from gcs_planner.mission.legs import LegKind, LegReport, climb_angles_deg
 from gcs_planner.mission.model import Mission
@@ -49,11 +50,15 @@ from gcs_planner.mission.track import TrackPoint, flight_track
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 from gcs_planner.vehicles.flight_limits import PlaneFlight
 
-__all__ = ["PlaneLeg", "plane_path", "plane_legs", "LOITERS", "RING_CHORDS"]
+__all__ = ["PlaneLeg", "plane_path", "plane_legs", "ring_pieces", "LOITERS", "RING_CHORDS",
+           "RING_WIDER"]
 
 LOITERS = frozenset({NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LOITER_TO_ALT})
 RING_CHORDS = 24
 """Chords of a loiter circle; each chord's swath is widened by the arc's sagitta."""
+RING_WIDER = 1.15
+"""The circle's swath is centred this much wider than commanded and covers as much more
+again: ArduPlane SITL flew 80 m circles at 92 m (60 m AMSL) to 103 m (1477 m AMSL)."""
 _TAKEOFF_SWAY_M = 5.0  # it holds its course on the climb-out
 _POINT_M = 1.0  # closer than this horizontally, two items are one place
 _DECAY = 3.0  # a carried lag is bounded by the chord of exp(-s / lag_m) over 3 lag_m
@@ -147,11 +152,18 @@ def _straight(leg: PlaneLeg, carry: float, flight: PlaneFlight, sway: float) -> 
     return out
 
 
-def _ring(centre: Point, radius: float, alt: float, sway: float) -> list:
+def ring_pieces(centre: Point, radius: float, alt: float, flight: PlaneFlight
+                ) -> list[tuple[Point, Point, float, float]]:
+    """The swaths (a, b, half width, 0) that cover a circle of ``radius`` flown at ``alt``
+    around ``centre``: ``RING_CHORDS`` chords on a circle ``RING_WIDER`` times wider, each
+    widened by the sway after a 90 deg turn, the difference and the arc's sagitta, so that
+    they cover from ``radius`` less that sway to ``RING_WIDER ** 2`` times it plus the sway
+    (ArduPlane SITL circled 92-103 m for 80 m, wider as it flew higher)."""
     step = 2.0 * math.pi / RING_CHORDS
-    corners = [_moved(centre, radius * math.sin(i * step), radius * math.cos(i * step), alt)
+    middle = radius * RING_WIDER
+    corners = [_moved(centre, middle * math.sin(i * step), middle * math.cos(i * step), alt)
                for i in range(RING_CHORDS + 1)]
-    width = sway + radius * (1.0 - math.cos(step / 2.0))
+    width = flight.sway_m(90.0) + middle - radius + middle * (1.0 - math.cos(step / 2.0))
     return [(a, b, width, 0.0) for a, b in zip(corners[:-1], corners[1:], strict=True)]
 
 
@@ -230,11 +242,17 @@ def plane_path(mission: Mission, terrain: Terrain, flight: PlaneFlight) -> list[
             radius = _radius(item.param2 if p.command == NAV_LOITER_TO_ALT else item.param3, flight)
             if p.command == NAV_RETURN_TO_LAUNCH:
                 radius = flight.loiter_radius_m
+            if radius < flight.min_turn_radius_m:
+                raise InputError(
+                    f"item {p.wire_seq} {command_name(p.command)}: a circle of {radius:g} m is "
+                    f"tighter than the plane turns ({flight.min_turn_radius_m:.0f} m at "
+                    f"ROLL_LIMIT_DEG {flight.roll_limit_deg:g} and "
+                    f"{flight.ground_speed_m_s:.1f} m/s)", field="param3")
             # it enters the circle as low as it arrived and then holds (or climbs or sinks
             # to) the item's altitude, the lag gone
             alt = min(here[2] - carry if bearing is None else target[2] - carry, target[2])
             ring = PlaneLeg(LegKind.LOITER, p.wire_seq, p.wire_seq, target, target)
-            ring.pieces.extend(_ring(target, radius, alt, flight.sway_m(90.0)))
+            ring.pieces.extend(ring_pieces(target, radius, alt, flight))
             legs.append(ring)
             course, circled, carry = None, radius, 0.0  # it leaves the circle's edge
         here, last_seq = target, p.wire_seq

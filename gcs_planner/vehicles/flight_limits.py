@@ -42,7 +42,8 @@ class PlaneFlight:
 
     Speeds m/s, distances m. ``ground_speed_m_s`` is the airspeed as true airspeed
     (``TAS_FACTOR``); ``climb_m_s``/``sink_m_s`` TECS_CLMB_MAX/TECS_SINK_MAX;
-    ``loiter_radius_m`` WP_LOITER_RAD; ``rtl_alt_m`` RTL_ALTITUDE above home.
+    ``loiter_radius_m`` WP_LOITER_RAD; ``rtl_alt_m`` RTL_ALTITUDE above home;
+    ``roll_limit_deg`` ROLL_LIMIT_DEG.
     """
 
     airspeed_m_s: float
@@ -50,6 +51,7 @@ class PlaneFlight:
     sink_m_s: float
     loiter_radius_m: float
     rtl_alt_m: float
+    roll_limit_deg: float = 65.0
     lag_s: float = 4.0
     ground_run_m: float = 60.0
 
@@ -61,6 +63,12 @@ class PlaneFlight:
     def climb_deg(self) -> float:
         """The steepest climb over the ground: TECS_CLMB_MAX at the true airspeed."""
         return math.degrees(math.atan2(self.climb_m_s, self.ground_speed_m_s))
+
+    @property
+    def min_turn_radius_m(self) -> float:
+        """The tightest level turn at the true airspeed and ROLL_LIMIT_DEG: v^2 / (g tan)."""
+        return self.ground_speed_m_s ** 2 / (9.80665 * math.tan(math.radians(
+            min(self.roll_limit_deg, 89.0))))
 
     @property
     def lag_m(self) -> float:
@@ -101,6 +109,7 @@ def plane_limits(profile: FirmwareProfile) -> PlaneLimits:
     airspeed = ParamValue("AIRSPEED_CRUISE", value("AIRSPEED_CRUISE"), "m/s")
     climb = ParamValue("TECS_CLMB_MAX", value("TECS_CLMB_MAX"), "m/s")
     flight = PlaneFlight(airspeed.value, climb.value, value("TECS_SINK_MAX"),
-                         value("WP_LOITER_RAD"), value("RTL_ALTITUDE"))
+                         value("WP_LOITER_RAD"), value("RTL_ALTITUDE"),
+                         value("ROLL_LIMIT_DEG"))
     return PlaneLimits(airspeed, flight.climb_deg,
                        VehicleParams(profile.airframe.value, (climb, airspeed)), flight)

@@ -12,7 +12,7 @@ import pytest
 from gcs_planner.app import PlannerService
 from gcs_planner.cli import main
 from gcs_planner.mission import save_mission
-from gcs_planner.request import load_request
+from gcs_planner.request import load_request, parse_request
 from gcs_planner.terrain.dem import Dem
 from gcs_planner.terrain.npz import write_npz
 
@@ -122,3 +122,16 @@ def test_fly_of_a_plane_mission_is_no_longer_refused_by_its_airframe(plane_plan,
                  "--timeout", "0.5"])
     err = capsys.readouterr().err.strip()
     assert code != 2, err  # it tried to reach a vehicle (there is none): not refused
+
+
+def test_a_plane_rtl_over_the_hills_is_refused_naming_its_way_home():
+    # up the valley, then RTL: home at RTL_ALTITUDE 100 m, straight over the valley's side
+    result = PlannerService().plan(parse_request({
+        "route": {"start": {"lat": 46.117, "lon": -29.93373, "alt_m": 40},
+                  "goal": {"lat": 46.11256, "lon": -29.91541, "alt_m": 60}},
+        "planner": {"seed": 1}, "mission": {"vehicle": "plane", "finish": "rtl"}}))
+    assert not result.feasible
+    assert result.reason.startswith("as written: return leg")
+    assert "RTL flies straight home" in result.reason
+    kinds = [leg.kind.value for leg in result.judged.legs]
+    assert kinds[-2:] == ["return", "loiter"]  # home, then the circle over it

@@ -12,7 +12,7 @@ from gcs_planner.app.plane_checks import judge_on_vehicle
 from gcs_planner.request import parse_request
 
 DEFAULTS = {"AIRSPEED_CRUISE": 22.0, "TECS_CLMB_MAX": 5.0, "TECS_SINK_MAX": 5.0,
-            "WP_LOITER_RAD": 80.0, "RTL_ALTITUDE": 100.0}
+            "WP_LOITER_RAD": 80.0, "RTL_ALTITUDE": 100.0, "ROLL_LIMIT_DEG": 65.0}
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +34,7 @@ def test_a_slower_climbing_vehicle_is_refused_naming_its_parameters(valley):
     why = judge_on_vehicle(valley, {**DEFAULTS, "TECS_CLMB_MAX": 1.0}, None)
     assert why is not None
     assert why.startswith("with the vehicle's parameters (AIRSPEED_CRUISE 22, TECS_CLMB_MAX 1,")
+    assert "ROLL_LIMIT_DEG 65" in why
     assert "leg" in why and "TECS_CLMB_MAX 1 m/s at AIRSPEED_CRUISE 22 m/s" in why
 
 
@@ -46,3 +47,9 @@ def test_a_plane_lined_up_into_the_hill_is_refused_and_told_where_to_point(valle
     assert refused, "some heading on this slope must climb out into the ground"
     assert all(f"the plan's takeoff heading is {planned:.0f} deg: line it up" in why
                for why in refused)
+
+
+def test_a_plane_that_cannot_turn_its_circles_is_refused(valley):
+    # ROLL_LIMIT_DEG 5: at 25.5 m/s the tightest circle is 760 m, wider than the 80 m ones
+    why = judge_on_vehicle(valley, {**DEFAULTS, "ROLL_LIMIT_DEG": 5.0}, None)
+    assert why is not None and "tighter than the plane turns (760 m at ROLL_LIMIT_DEG 5" in why
