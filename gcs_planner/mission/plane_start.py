@@ -15,7 +15,10 @@ climb angle. So before the route is planned, ``plane_ends`` picks:
   takeoff altitude, the plane climbs to it on that circle (NAV_LOITER_TO_ALT).
 - the goal's altitudes: it finishes at the requested one, or higher where its circle there
   would not keep the clearance all round; it arrives at no lower than that and the same
-  cone, and circles down (NAV_LOITER_TO_ALT) to finish, proven on the same circle.
+  cone, and circles down (NAV_LOITER_TO_ALT) to finish, proven on the same circle;
+- neither end more than 80 % of the climb limit over the straight line between them above
+  the other: the higher end is kept, the lower one raised, and the plane circles up or down
+  the rest there.
 
 The cones are a necessary condition for a path, not a path: the planner then plans between
 these ends and the exact verdict on the flown path (``mission.plane_track``) decides.
@@ -37,6 +40,7 @@ from gcs_planner.vehicles.flight_limits import PlaneFlight
 __all__ = ["PlaneEnds", "plane_ends", "HEADINGS", "TAKEOFF_STEPS_M"]
 
 HEADINGS = 16
+_SLACK = 0.8  # the share of the climb limit the route may use to climb or sink between ends
 TAKEOFF_STEPS_M = (0.0, 20.0, 40.0, 60.0, 100.0)
 """Takeoff altitudes tried above the requested start altitude."""
 
@@ -183,6 +187,11 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
     start_alt = max(top[2], _cone(terrain, top, top, goal, pad_m, need, climb_deg))
     finish = max(goal[2], _ring_floor(terrain, goal, radius, flight, required_m))
     arrive = max(finish, _cone(terrain, goal, top, goal, pad_m, need, climb_deg))
+    # one end far above the other: the route cannot climb or sink the difference at the
+    # limit (the straight line is the shortest way), so it circles for the rest at the ends
+    reach = math.hypot(*_enu_of(top, goal)) * math.tan(math.radians(climb_deg)) * _SLACK
+    arrive = max(arrive, start_alt - reach)
+    start_alt = max(start_alt, arrive - reach)
     return PlaneEnds(h, t, top, math.ceil(start_alt), math.ceil(arrive), math.ceil(finish))
 
 

@@ -3,6 +3,7 @@ plane could fly it, reported in ``plan --json``, and never flown or uploaded yet
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -135,3 +136,21 @@ def test_a_plane_rtl_over_the_hills_is_refused_naming_its_way_home():
     assert "RTL flies straight home" in result.reason
     kinds = [leg.kind.value for leg in result.judged.legs]
     assert kinds[-2:] == ["return", "loiter"]  # home, then the circle over it
+
+
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_a_plane_mission_round_trips_through_the_files_other_ground_stations_open(
+        plane_plan, tmp_path, suffix):
+    from gcs_planner.mission import load_mission
+
+    path = tmp_path / f"plane{suffix}"
+    save_mission(plane_plan.mission, path)
+    back = load_mission(path)
+    items = plane_plan.mission.items
+    if suffix == ".waypoints":  # Mission Planner's files hold NaN ("unchanged") as 0
+        items = tuple(dataclasses.replace(i, param4=0.0) if math.isnan(i.param4) else i
+                      for i in items)
+    assert back.items == items  # the proven items, as QGC and Mission Planner upload them
+    if suffix == ".plan":  # QGC's vehicleType 1 (fixed wing): it plans and flies it as a plane
+        assert json.loads(path.read_text())["mission"]["vehicleType"] == 1
+        assert back.vehicle_type == 1
