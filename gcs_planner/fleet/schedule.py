@@ -9,11 +9,15 @@ when their flights are long; those fleets are refused, naming the pair and where
 
 The model. A mission's flight is a timed trajectory in one local east/north/up frame of the
 fleet (``timing.flight_profile``), from the first metre of its takeoff to touchdown (a
-LOITER_UNLIM keeps it in the air at its last point for good). A pair conflicts when at one
-instant both are airborne and closer than ``horizontal_m`` horizontally and ``vertical_m``
-vertically (``separation.first_conflict``, exact per interval). A vehicle standing on the
-ground, before its hold ends or after landing, is not traffic: the terrain clearance keeps
-every en-route leg above it, and vehicles sharing a field must be able to take off in turn.
+LOITER_UNLIM keeps it in the air for good: a copter at its last point, a plane anywhere on
+its circle, ``FlightProfile.hold_radius_m`` about ``hold_centre``). A pair conflicts when at
+one instant both are airborne and closer than ``horizontal_m`` horizontally and
+``vertical_m`` vertically (``separation.first_conflict``, exact per interval); against a
+circle that is its centre closer than ``horizontal_m`` plus its radius: where on it the
+plane is after minutes of circling the model cannot say, so the whole circle is held. A
+vehicle standing on the ground, before its hold ends or after landing, is not traffic: the
+terrain clearance keeps every en-route leg above it, and vehicles sharing a field must be
+able to take off in turn.
 
 Timing margin. Each vehicle may run early or late by up to its margin (``time_margin_s`` plus
 ``time_margin_pct`` of its flight time), so a pair's true relative shift is anywhere within
@@ -30,6 +34,7 @@ all before it. Greedy: a different order might separate a fleet this one cannot.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -52,9 +57,11 @@ FloatArray = NDArray[np.float64]
 _HORIZON_S = 1e6  # "for good": before departure and after landing
 
 
-def _airborne(profile: FlightProfile, delay_s: float, pad_s: float) -> tuple[Trajectory, ...]:
-    """Where the vehicle is in the air when departing at ``delay_s``: its flight (padded by
-    ``pad_s`` on the pad and at touchdown), and a loiter at its last point for good."""
+def _airborne(profile: FlightProfile, delay_s: float,
+              pad_s: float) -> tuple[tuple[Trajectory, float], ...]:
+    """Where the vehicle is in the air when departing at ``delay_s``, each piece with the
+    radius it fills about its trajectory: its flight (padded by ``pad_s`` on the pad and at
+    touchdown, 0), and its hold for good (its circle's radius; a copter's is 0)."""
     air = profile.air
     t = air.t + delay_s
     first, last = air.positions[0], air.positions[-1]
@@ -63,8 +70,10 @@ def _airborne(profile: FlightProfile, delay_s: float, pad_s: float) -> tuple[Tra
         flying = Trajectory(np.concatenate(([t[0] - pad_s], t, [t[-1] + pad_s])),
                             np.vstack((first, air.positions, last)))
     if not profile.ends_airborne:
-        return (flying,)
-    return flying, Trajectory(np.array([t[-1], _HORIZON_S]), np.vstack((last, last)))
+        return ((flying, 0.0),)
+    at = last if profile.hold_centre is None else profile.hold_centre
+    return ((flying, 0.0), (Trajectory(np.array([t[-1], _HORIZON_S]), np.vstack((at, at))),
+                            profile.hold_radius_m))
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,9 +135,9 @@ class _Pair:
         """The first conflict with ``b`` departing ``offset`` steps after ``a``, widened."""
         if offset not in self.memo:
             found = None
-            for pa in self.a_pieces:
-                for pb in _airborne(self.b, offset * self.step, self.step / 2):
-                    hit = first_conflict(pa, pb, self.horizontal, self.vertical)
+            for pa, ra in self.a_pieces:
+                for pb, rb in _airborne(self.b, offset * self.step, self.step / 2):
+                    hit = first_conflict(pa, pb, self.horizontal + ra + rb, self.vertical)
                     if hit is not None and (found is None or hit.time_s < found[0]):
                         found = (hit.time_s, hit.position_a, hit.position_b)
             self.memo[offset] = found
@@ -198,13 +207,15 @@ def _report(a: FlightProfile, b: FlightProfile, delay_a: float, delay_b: float,
     """Exact minima of the pair on the planned schedule, over the time both are airborne."""
     best = None
     within = None
-    for pa in _airborne(a, delay_a, 0.0):
-        for pb in _airborne(b, delay_b, 0.0):
+    for pa, ra in _airborne(a, delay_a, 0.0):
+        for pb, rb in _airborne(b, delay_b, 0.0):
             approach = closest_approach(pa, pb)
-            if approach is not None and (best is None
-                                         or approach.horizontal.distance_m < best.distance_m):
-                best = approach.horizontal
-            close = vertical_within(pa, pb, separation.horizontal_m)
+            if approach is not None:  # from a circle: from its edge
+                near = dataclasses.replace(approach.horizontal, distance_m=max(
+                    approach.horizontal.distance_m - ra - rb, 0.0))
+                if best is None or near.distance_m < best.distance_m:
+                    best = near
+            close = vertical_within(pa, pb, separation.horizontal_m + ra + rb)
             if close is not None and (within is None or close.distance_m < within.distance_m):
                 within = close
     if best is None:  # never airborne at the same time

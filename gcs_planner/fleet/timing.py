@@ -8,26 +8,66 @@ horizontal), then a landing at the descent rate and, for its last metres, the la
 every change of speed costs the ramp its acceleration and jerk allow (``_ramped``;
 ArduCopter's). Corners are not modelled (none cost time measurably on SITL), nor an airframe
 that cannot reach the mission's speed; the fleet schedule's timing margin covers the rest.
+
+A plane (``Airframe.PLANE``) keeps its airspeed, so its flight is timed along the path it
+flies (``mission.plane_track.plane_path``) at one ground speed: the mission's airspeed
+(DO_CHANGE_SPEED, else AIRSPEED_CRUISE, within AIRSPEED_MIN..MAX) as true airspeed
+(``PlaneFlight.ground_speed_m_s``). Its takeoff runs along the heading at that speed from the
+first metre (lift-off speed taken as the ground speed) for ``LIFT_OFF_M`` and climbs out at
+``CLIMB_OUT_DEG`` (SITL's, not the latest the clearance proof allows) to the takeoff's
+altitude, then flies on to the next item; a straight leg slopes to its end's altitude, at
+most at TECS_CLMB_MAX/TECS_SINK_MAX. A circle is joined at its tangent (from
+inside it: straight out along the course) and flown in its direction (positive radius
+clockwise) in ``RING_CHORDS`` chords a lap, climbing or sinking at ``CIRCLE_VZ_SHARE`` of
+those rates; a NAV_LOITER_TO_ALT is left once at its altitude, where its tangent points at
+the next item (at once when that lies within WP_LOITER_RAD of the centre), as ArduPlane
+does. What it circles for good (NAV_LOITER_UNLIM, an RTL's circle over home at RTL_ALTITUDE,
+the last item) is its hold: ``FlightProfile.hold_centre`` and ``hold_radius_m``, the whole
+circle (see ``FlightProfile``). A landing glides at the ground speed to touchdown.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import pymap3d
 from numpy.typing import NDArray
 
-from gcs_planner.mission import Mission
-from gcs_planner.mission.commands import NAV_LAND, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH
+from gcs_planner.mission import Home, Mission
+from gcs_planner.mission.commands import (
+    DO_CHANGE_SPEED,
+    NAV_LAND,
+    NAV_LOITER_TO_ALT,
+    NAV_LOITER_TURNS,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+)
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.legs import LegKind
+from gcs_planner.mission.plane_track import RING_CHORDS, plane_path
 from gcs_planner.mission.track import flight_track, track_array
 from gcs_planner.planning.separation import Trajectory, trajectory_from_path
-from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.terrain.dem import HeightSource, Terrain
+from gcs_planner.vehicles.airframes import Airframe, airframe_of
+from gcs_planner.vehicles.flight_limits import TAS_FACTOR, PlaneFlight, plane_limits
 from gcs_planner.vehicles.lookup import profile_for
+from gcs_planner.vehicles.profile import FirmwareProfile
 from gcs_planner.vehicles.rates import FlightRates
 
-__all__ = ["LocalFrame", "FlightProfile", "fleet_frame", "flight_profile", "home_frame"]
+__all__ = ["LocalFrame", "FlightProfile", "fleet_frame", "flight_profile", "home_frame",
+           "CIRCLE_VZ_SHARE", "CLIMB_OUT_DEG", "LIFT_OFF_M"]
+
+LIFT_OFF_M, LIFT_OFF_S, CLIMB_OUT_DEG = 14.0, 2.5, 19.5
+"""NAV_TAKEOFF on SITL: lift-off after 14 m in 2.5 s, then a climb at 18-20 deg along the heading
+(``mission.plane_track`` proves the takeoff up to the latest it can end: 60 m, TECS_CLMB_MAX)."""
+
+CIRCLE_VZ_SHARE = 0.68
+"""What a plane climbs or sinks banked on a circle, of TECS_CLMB_MAX/TECS_SINK_MAX: SITL made
+3.4 m/s up and 3.3 down where 5 were asked."""
 
 FloatArray = NDArray[np.float64]
 
@@ -70,8 +110,17 @@ def fleet_frame(missions: Sequence[Mission]) -> LocalFrame:
 class FlightProfile:
     """One vehicle's modelled flight, time 0 at its departure (the takeoff's first metre).
 
-    ``air`` runs from the pad to touchdown (or to the loiter point, ``ends_airborne``);
+    ``air`` runs from the pad to touchdown (or to where it holds for good, ``ends_airborne``);
     ``speed_m_s``/``vertical_m_s`` are its top horizontal and vertical speeds.
+
+    The hold, for good from ``air``'s end: at ``hold_centre`` (east, north, up; None: the last
+    point of ``air``), and anywhere within ``hold_radius_m`` of it horizontally: a plane
+    circles there, a copter (0) hovers. The whole circle counts, at every instant: after
+    minutes of circling its place on the circle is not known to better than the timing
+    margin (a lap of 80 m is 20 s), so a lap-by-lap trajectory would claim what the model
+    cannot keep, and would cost a vertex every second for good. The radius is the circle's
+    and the sway its ring is proven clear over (``PlaneFlight.sway_m(90)``, 30 m), which
+    holds SITL's flown 92-103 m of an 80 m circle.
     """
 
     name: str
@@ -79,6 +128,8 @@ class FlightProfile:
     ends_airborne: bool
     speed_m_s: float
     vertical_m_s: float
+    hold_radius_m: float = 0.0
+    hold_centre: FloatArray | None = None
 
     @property
     def duration_s(self) -> float:
@@ -90,6 +141,8 @@ def flight_profile(name: str, mission: Mission, terrain: HeightSource,
     """The timed flight of ``mission`` (see the module docstring) in ``frame``."""
     if mission.home is None:
         raise ValueError(f"{name}: the mission has no home position")
+    if airframe_of(mission.vehicle_type) is Airframe.PLANE:
+        return _plane_profile(name, mission, terrain, frame)
     rates = profile_for(mission.firmware, mission.vehicle_type).rates
     home = mission.home
     track = flight_track(mission, terrain)
@@ -170,3 +223,205 @@ def _ramped(air: Trajectory, stops: set[int], rates: FlightRates) -> Trajectory:
 def home_frame(mission: Mission) -> LocalFrame:
     """The frame at the mission's home (one vehicle's own)."""
     return fleet_frame([mission])
+
+
+def _plane_profile(name: str, mission: Mission, terrain: HeightSource,
+                   frame: LocalFrame) -> FlightProfile:
+    """A plane's timed flight along its flown legs (module docstring)."""
+    firmware = profile_for(mission.firmware, mission.vehicle_type)
+    flight = plane_limits(firmware).flight
+    speed = _airspeed(mission, firmware, flight) * TAS_FACTOR
+    # plane_path reads heights only (height_at), which every HeightSource has
+    legs = plane_path(mission, cast(Terrain, terrain), flight)
+    if not legs:
+        raise ValueError(f"{name}: the plane's mission flies no leg")
+    items = {p.wire_seq: mission.items[p.seq] for p in flight_track(mission, terrain)}
+    home = cast(Home, mission.home)  # flight_profile has checked it
+
+    def enu(point: tuple[float, float, float]) -> FloatArray:
+        return frame.to_enu(np.array([point]))[0]
+
+    fly = _Flown(enu(legs[0].start), speed, flight)
+    hold: FloatArray | None = None
+    radius = flight.loiter_radius_m
+    for i, leg in enumerate(legs):
+        end = enu(leg.end)
+        after = legs[i + 1] if i + 1 < len(legs) else None
+        if leg.kind is LegKind.TAKEOFF:
+            fly.take_off(end)
+        elif leg.kind is LegKind.LOITER:
+            item = items[leg.to_seq]
+            radius, sense = _circle_of(item, flight)
+            if item.command == NAV_RETURN_TO_LAUNCH:  # at RTL_ALTITUDE (-1: as it came)
+                radius, sense = flight.loiter_radius_m, 1.0
+                if flight.rtl_alt_m >= 0:
+                    end[2] = enu((home.lat_deg, home.lon_deg,
+                                  home.alt_amsl_m + flight.rtl_alt_m))[2]
+                else:
+                    end[2] = fly.here[2]
+            theta = fly.join(end, radius, sense)
+            if item.command in (NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH) or after is None:
+                fly.orbit(end, radius, sense, theta, None)
+                hold = end
+                break
+            if item.command == NAV_LOITER_TO_ALT:
+                to = enu(after.end)[:2]
+                near = float(np.hypot(*(to - end[:2]))) < flight.loiter_radius_m
+                fly.orbit(end, radius, sense, theta, None if near else to)
+            else:  # LOITER_TURNS (param1 turns) or LOITER_TIME (param1 s), then on
+                turns = item.param1 if item.command == NAV_LOITER_TURNS else (
+                    item.param1 * speed / (2.0 * math.pi * radius))
+                fly.orbit(end, radius, sense, theta, None, sweep=2.0 * math.pi * max(turns, 0))
+        elif after is not None and after.kind is LegKind.LOITER and after.to_seq == leg.to_seq:
+            continue  # the leg to a circle: joined at its tangent, not flown to its centre
+        else:
+            fly.line(end)
+            if leg.kind is LegKind.LANDING:
+                break
+    else:  # the mission ends on a waypoint: ArduPlane circles there
+        centre, radius = fly.here.copy(), flight.loiter_radius_m
+        fly.orbit(centre, radius, 1.0, fly.join(centre, radius, 1.0), None)
+        hold = centre
+    air = fly.trajectory()
+    step = np.diff(air.positions, axis=0) / np.diff(air.t)[:, None]
+    return FlightProfile(
+        name, air, hold is not None,
+        max(speed, float(np.max(np.hypot(step[:, 0], step[:, 1]), initial=0.0))),
+        float(np.max(np.abs(step[:, 2]), initial=0.0)),
+        radius + flight.sway_m(90.0) if hold is not None else 0.0, hold)
+
+
+def _airspeed(mission: Mission, firmware: FirmwareProfile, flight: PlaneFlight) -> float:
+    """The airspeed the mission flies: its first DO_CHANGE_SPEED of airspeed (type 0), else
+    AIRSPEED_CRUISE, held within AIRSPEED_MIN..AIRSPEED_MAX as ArduPlane holds it."""
+    speed = next((item.param2 for item in mission.items if item.command == DO_CHANGE_SPEED
+                  and item.param1 == 0 and item.param2 > 0), flight.airspeed_m_s)
+    params = firmware.params
+    try:
+        low, high = float(params.default("AIRSPEED_MIN")), float(params.default("AIRSPEED_MAX"))
+    except KeyError:
+        return float(speed)
+    return float(min(max(speed, low), high))
+
+
+def _circle_of(item: MissionItem, flight: PlaneFlight) -> tuple[float, float]:
+    """A loiter item's radius (param2 of LOITER_TO_ALT, else param3; 0: WP_LOITER_RAD) and
+    sense (1 clockwise for a positive radius, -1 anticlockwise)."""
+    raw = item.param2 if item.command == NAV_LOITER_TO_ALT else item.param3
+    if not (raw and math.isfinite(raw)):
+        return flight.loiter_radius_m, 1.0
+    return abs(raw), (1.0 if raw > 0 else -1.0)
+
+
+class _Flown:
+    """A plane's timed vertices (east, north, up), appended leg by leg at one ground speed.
+
+    Bearings are radians clockwise from north, a point on a circle ``c + r (sin, cos)``;
+    ``course`` the unit horizontal direction it flies last (None before it moves).
+    """
+
+    def __init__(self, start: FloatArray, speed_m_s: float, flight: PlaneFlight) -> None:
+        self.t, self.p = [0.0], [np.asarray(start, dtype=np.float64)]
+        self.speed, self.flight = speed_m_s, flight
+        self.course: FloatArray | None = None
+
+    @property
+    def here(self) -> FloatArray:
+        return self.p[-1]
+
+    def _add(self, dt: float, point: FloatArray) -> None:
+        if dt > 1e-9:
+            self.t.append(self.t[-1] + dt)
+            self.p.append(np.asarray(point, dtype=np.float64))
+
+    def take_off(self, top: FloatArray) -> None:
+        """The ground run towards ``top`` (the latest the climb-out can end), then the climb
+        at ``CLIMB_OUT_DEG`` to its altitude: where the next item is flown from."""
+        start = self.here
+        way = top[:2] - start[:2]
+        length = float(np.hypot(*way))
+        if length < 1e-6:
+            return
+        self.course = way / length
+        run = min(LIFT_OFF_M, length)
+        out = min(length, run + max(float(top[2] - start[2]), 0.0)
+                  / math.tan(math.radians(CLIMB_OUT_DEG)))
+        self._add(LIFT_OFF_S * run / LIFT_OFF_M, np.append(start[:2] + self.course * run,
+                                                           start[2]))
+        self._add((out - run) / self.speed, np.append(start[:2] + self.course * out, top[2]))
+
+    def line(self, to: FloatArray, share: float | None = None) -> None:
+        """Straight to ``to`` at the ground speed, sloping to its altitude no faster than the
+        climb/sink rate (what it cannot make it makes up on the next leg); with ``share``
+        (towards a circle) climbing or sinking at that share of the rate until there."""
+        here = self.here
+        way = to[:2] - here[:2]
+        length = float(np.hypot(*way))
+        if length < 1e-6:
+            return
+        dt = length / self.speed
+        dz = float(to[2] - here[2])
+        rate = self.flight.climb_m_s if dz > 0 else self.flight.sink_m_s
+        self.course = way / length
+        if share is not None and abs(dz) < share * rate * dt:  # level before the end
+            s = abs(dz) / (share * rate * dt)
+            self._add(s * dt, np.append(here[:2] + s * way, to[2]))
+            self._add((1.0 - s) * dt, to)
+            return
+        dz = math.copysign(min(abs(dz), (share or 1.0) * rate * dt), dz)
+        self._add(dt, np.array((to[0], to[1], here[2] + dz)))
+
+    def join(self, centre: FloatArray, radius: float, sense: float) -> float:
+        """Fly onto the circle (from outside at its tangent, from inside straight out along
+        the course), towards ``centre``'s altitude at the circle's rate (its altitude is
+        the target from the item's start: no slope); the bearing where it joins."""
+        rel = self.here[:2] - centre[:2]
+        d = float(np.hypot(*rel))
+        if d > radius + 1e-6:
+            theta = math.atan2(rel[0], rel[1]) + sense * math.acos(radius / d)
+        elif d < radius - 1e-6:
+            u = self.course if self.course is not None else (
+                rel / d if d > 1e-9 else np.array((0.0, 1.0)))
+            along = float(rel @ u)
+            out = rel + (-along + math.sqrt(along**2 - d**2 + radius**2)) * u
+            theta = math.atan2(out[0], out[1])
+        else:
+            return math.atan2(rel[0], rel[1])
+        self.line(np.array((centre[0] + radius * math.sin(theta),
+                            centre[1] + radius * math.cos(theta), centre[2])), CIRCLE_VZ_SHARE)
+        return theta
+
+    def orbit(self, centre: FloatArray, radius: float, sense: float, theta: float,
+              leave_to: FloatArray | None, sweep: float | None = None) -> None:
+        """Round the circle from bearing ``theta``: until at ``centre``'s altitude (at
+        ``CIRCLE_VZ_SHARE`` of the climb/sink rate) and then on until its tangent points at
+        ``leave_to`` (None: no further), or for ``sweep`` radians whatever its altitude."""
+        z0 = float(self.here[2])
+        dz = float(centre[2]) - z0
+        rate = CIRCLE_VZ_SHARE * (self.flight.climb_m_s if dz > 0 else self.flight.sink_m_s)
+        omega = self.speed / radius
+        level = omega * abs(dz) / rate  # the angle flown to the altitude
+        if sweep is None:
+            sweep = level
+            if leave_to is not None:
+                rel = leave_to - centre[:2]
+                d = float(np.hypot(*rel))
+                exit_at = math.atan2(rel[0], rel[1]) - sense * math.acos(min(radius / d, 1.0))
+                more = (sense * (exit_at - (theta + sense * level))) % (2.0 * math.pi)
+                sweep += 0.0 if more > 2.0 * math.pi - 1e-9 else more
+        chord = 2.0 * math.pi / RING_CHORDS
+        angles = np.unique(np.concatenate((np.arange(chord, sweep, chord),
+                                           [level] if 0 < level < sweep else [], [sweep])))
+        t0 = self.t[-1]
+        for a in angles[angles > 1e-12]:
+            bearing = theta + sense * a
+            dt = a / omega
+            z = z0 + math.copysign(min(rate * dt, abs(dz)), dz)
+            self.t.append(t0 + dt)
+            self.p.append(np.array((centre[0] + radius * math.sin(bearing),
+                                    centre[1] + radius * math.cos(bearing), z)))
+        end = theta + sense * sweep
+        self.course = sense * np.array((math.cos(end), -math.sin(end)))
+
+    def trajectory(self) -> Trajectory:
+        return Trajectory(np.array(self.t), np.array(self.p))

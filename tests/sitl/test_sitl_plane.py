@@ -46,10 +46,12 @@ class _Watcher(TrackRecorder):
     def __init__(self, connection: str) -> None:
         super().__init__(connection)
         self.texts: list[str] = []
+        self.heard: list[float] = []  # when each text came (time.monotonic())
 
     def on_message(self, msg: Any, now: float) -> None:
         if msg.get_type() == "STATUSTEXT":
             self.texts.append(msg.text)
+            self.heard.append(now)
         super().on_message(msg, now)
 
 
@@ -69,15 +71,14 @@ def _hits(texts: list[str]) -> list[str]:
     return hits
 
 
-def _touchdown(points):
-    """(where the wheels met the ground, where the plane came to rest): the first position
-    of the last stretch within 1.5 m of the altitude it rests at (it rolls on from there;
-    the firmware's "Distance from LAND point" is to where it rests)."""
-    rest = points[-1]
-    first = len(points) - 1
-    while first > 0 and abs(points[first - 1].alt_amsl_m - rest.alt_amsl_m) < 1.5:
-        first -= 1
-    return points[first], rest
+def _touchdown(points, watcher: _Watcher):
+    """(where the wheels met the ground, where the plane came to rest): the position when
+    SITL said "SIM Hit ground" after the NAV_LAND began (it rolls on from there; the
+    firmware's "Distance from LAND point" is to where it rests)."""
+    landing = next(i for i, t in enumerate(watcher.texts) if t.endswith(" Land"))
+    hit = next(watcher.heard[i] for i in range(landing, len(watcher.texts))
+               if "Hit ground" in watcher.texts[i])
+    return min(points, key=lambda p: abs(p.t_s - hit)), points[-1]
 
 
 def _request(dem: str | None, start, goal):
@@ -190,7 +191,7 @@ def test_a_plane_lands_within_50_m_of_its_landing_point(route, plane_factory):
         watcher.close()
     assert flown.flight.landed
     points = [p for p in watcher.track.points if abs(p.lat_deg) > 1 or abs(p.lon_deg) > 1]
-    touchdown, rest = _touchdown(points)
+    touchdown, rest = _touchdown(points, watcher)
     down = flat_distance_m(land.lat_deg, land.lon_deg, touchdown.lat_deg, touchdown.lon_deg)
     off = flat_distance_m(land.lat_deg, land.lon_deg, rest.lat_deg, rest.lon_deg)
     print(f"{route}: touched down {down:.1f} m and came to rest {off:.1f} m from the landing "

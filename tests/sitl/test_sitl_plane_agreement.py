@@ -40,10 +40,12 @@ ALT_TOL_M = 5.0
 """Altitude when each item is reached within 5 m (measured 0.1-0.4 m): ArduPlane ends a
 NAV_LOITER_TO_ALT once within 5 m of its altitude, so this is the figure SITL itself rounds
 to."""
-TRACK_TOL_M = 60.0
-"""Every simulator position within 60 m of SITL's track, and every SITL position within 60 m
-of ours (measured 43 m, where the climb-out joins the first circle: we join it at the tangent,
-L1 cuts inside it on its first turn; legs and circles agree within about 15 m)."""
+TRACK_TOL_M = 75.0
+"""Every simulator position within 75 m of SITL's track, and every SITL position within 75 m
+of ours. Measured 43 m with waypoints reached within 2 m, 55-61 m over three runs since the
+waypoints are reached within WP_RADIUS (as the plane's path is proven): the worst is where a
+circle is joined (we join it at the tangent, L1 cuts inside it or swings out on its first
+turn); legs and circles agree within about 15 m. The run-to-run spread is about 5 m."""
 
 
 class _SimClock(TrackRecorder):
