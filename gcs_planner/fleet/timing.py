@@ -12,7 +12,8 @@ that cannot reach the mission's speed; the fleet schedule's timing margin covers
 A plane (``Airframe.PLANE``) keeps its airspeed, so its flight is timed along the path it
 flies (``mission.plane_track.plane_path``) at one ground speed: the mission's airspeed
 (DO_CHANGE_SPEED, else AIRSPEED_CRUISE, within AIRSPEED_MIN..MAX) as true airspeed
-(``PlaneFlight.ground_speed_m_s``). Its takeoff runs along the heading at that speed from the
+(the airspeed times ``tas_factor`` of each leg's altitude, as SITL flew it; circles
+``radius_factor`` wider than commanded). Its takeoff runs along the heading at that speed from the
 first metre (lift-off speed taken as the ground speed) for ``LIFT_OFF_M`` and climbs out at
 ``CLIMB_OUT_DEG`` (SITL's, not the latest the clearance proof allows) to the takeoff's
 altitude, then flies on to the next item; a straight leg slopes to its end's altitude, at
@@ -53,7 +54,12 @@ from gcs_planner.mission.track import flight_track, track_array
 from gcs_planner.planning.separation import Trajectory, trajectory_from_path
 from gcs_planner.terrain.dem import HeightSource, Terrain
 from gcs_planner.vehicles.airframes import Airframe, airframe_of
-from gcs_planner.vehicles.flight_limits import TAS_FACTOR, PlaneFlight, plane_limits
+from gcs_planner.vehicles.flight_limits import (
+    PlaneFlight,
+    plane_limits,
+    radius_factor,
+    tas_factor,
+)
 from gcs_planner.vehicles.lookup import profile_for
 from gcs_planner.vehicles.profile import FirmwareProfile
 from gcs_planner.vehicles.rates import FlightRates
@@ -230,11 +236,14 @@ def _plane_profile(name: str, mission: Mission, terrain: HeightSource,
     """A plane's timed flight along its flown legs (module docstring)."""
     firmware = profile_for(mission.firmware, mission.vehicle_type)
     flight = plane_limits(firmware).flight
-    speed = _airspeed(mission, firmware, flight) * TAS_FACTOR
     # plane_path reads heights only (height_at), which every HeightSource has
     legs = plane_path(mission, cast(Terrain, terrain), flight)
     if not legs:
         raise ValueError(f"{name}: the plane's mission flies no leg")
+    # each leg at the ground speed SITL flies at its altitude (the climb limit is planned
+    # with the higher TAS_FACTOR; timing wants the likely speed, not the bound)
+    airspeed = _airspeed(mission, firmware, flight)
+    speed = airspeed * tas_factor(legs[0].end[2])
     items = {p.wire_seq: mission.items[p.seq] for p in flight_track(mission, terrain)}
     home = cast(Home, mission.home)  # flight_profile has checked it
 
@@ -247,6 +256,7 @@ def _plane_profile(name: str, mission: Mission, terrain: HeightSource,
     for i, leg in enumerate(legs):
         end = enu(leg.end)
         after = legs[i + 1] if i + 1 < len(legs) else None
+        speed = fly.speed = airspeed * tas_factor(leg.end[2])
         if leg.kind is LegKind.TAKEOFF:
             fly.take_off(end)
         elif leg.kind is LegKind.LOITER:
@@ -259,6 +269,7 @@ def _plane_profile(name: str, mission: Mission, terrain: HeightSource,
                                   home.alt_amsl_m + flight.rtl_alt_m))[2]
                 else:
                     end[2] = fly.here[2]
+            radius *= radius_factor(leg.end[2])  # it flies circles wider than commanded
             theta = fly.join(end, radius, sense)
             if item.command in (NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH) or after is None:
                 fly.orbit(end, radius, sense, theta, None)

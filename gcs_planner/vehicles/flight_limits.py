@@ -4,9 +4,13 @@ lines (``PlaneFlight``), as measured on ArduPlane SITL (May 2025 build, plane.pa
 
 Measured there (46.06 N, 1417 m AMSL, no wind; ``docs/missions.md`` "Fixed wing"):
 
-- Airspeed 22 m/s (AIRSPEED_CRUISE) was 25.4 m/s over the ground: SITL's air is thinner than
-  sea level. We plan with the true airspeed of ISA air at 3000 m (x1.161, 25.5 m/s), so that
-  a plane up to 3000 m AMSL climbs at least as steeply as planned.
+- Airspeed 22 m/s (AIRSPEED_CRUISE) was 22.1, 23.4 and 25.4 m/s over the ground at 60, 600 and
+  1477 m AMSL: the ISA density ratio rho0 / rho (``tas_factor``; real air gives its square
+  root). We plan its climb with x1.193 (``TAS_FACTOR``, 26.2 m/s), which covers SITL up to
+  1800 m AMSL and real air up to about 4000 m, so the plane climbs at least as steeply as
+  planned there.
+- It flies circles wider than commanded: 92, 97 and 103 m for 80 m at those altitudes
+  (``radius_factor``).
 - A climbing leg lags the altitude ArduPlane slopes between waypoints: 8-9 m at 2.6 m/s and
   11 m at 3.4 m/s, about 3.3 s of climb; we bound it by ``lag_s`` = 4 s of the leg's climb
   rate, reached within ``lag_s`` of flight and decaying after it.
@@ -27,10 +31,23 @@ import numpy as np
 from gcs_planner.planning.limits import ParamValue, VehicleParams
 from gcs_planner.vehicles.profile import FirmwareProfile
 
-__all__ = ["PlaneLimits", "PlaneFlight", "plane_limits", "TAS_FACTOR", "SWAY_TABLE"]
+__all__ = ["PlaneLimits", "PlaneFlight", "plane_limits", "TAS_FACTOR", "SWAY_TABLE",
+           "tas_factor", "radius_factor"]
 
-TAS_FACTOR = 1.161
-"""True over equivalent airspeed in ISA air at 3000 m (sqrt(1.225 / 0.909))."""
+TAS_FACTOR = 1.193
+"""Ground speed over airspeed the climb limit is planned with: ``tas_factor`` at 1800 m."""
+
+
+def tas_factor(alt_amsl_m: float) -> float:
+    """Ground speed over airspeed in still air at ``alt_amsl_m``, as ArduPlane SITL flew it:
+    the ISA density ratio rho0 / rho(h) (1.006 at 60 m, 1.060 at 600 m, 1.155 at 1477 m)."""
+    return float((1.0 - 2.25577e-5 * min(max(alt_amsl_m, -500.0), 11_000.0)) ** -4.2559)
+
+
+def radius_factor(alt_amsl_m: float) -> float:
+    """Flown over commanded circle radius at ``alt_amsl_m``: a line through SITL's 1.150 at
+    60 m, 1.218 at 590 m and 1.292 at 1477 m AMSL."""
+    return 1.144 + 1.0e-4 * max(alt_amsl_m, 0.0)
 
 SWAY_TABLE = ((0.0, 10.0), (90.0, 30.0), (135.0, 75.0), (180.0, 100.0))
 """(turn deg, sideways departure m): measured 24 m at 90 deg and 72 m at 130 deg, rounded up."""
@@ -40,8 +57,8 @@ SWAY_TABLE = ((0.0, 10.0), (90.0, 30.0), (135.0, 75.0), (180.0, 100.0))
 class PlaneFlight:
     """How a plane flies a mission, for the proof of its flown path (``mission.plane_track``).
 
-    Speeds m/s, distances m. ``ground_speed_m_s`` is the airspeed as true airspeed
-    (``TAS_FACTOR``); ``climb_m_s``/``sink_m_s`` TECS_CLMB_MAX/TECS_SINK_MAX;
+    Speeds m/s, distances m. ``ground_speed_m_s`` is the airspeed times ``TAS_FACTOR`` (what
+    its climb is planned with); ``climb_m_s``/``sink_m_s`` TECS_CLMB_MAX/TECS_SINK_MAX;
     ``loiter_radius_m`` WP_LOITER_RAD; ``rtl_alt_m`` RTL_ALTITUDE above home;
     ``roll_limit_deg`` ROLL_LIMIT_DEG.
     """

@@ -48,7 +48,7 @@ PX4_RATES = FlightRates(1.5, 3.0, 1.5, 0.7, 5.0)
 # ArduPlane (TECS defaults, SITL's plane.parm): TECS_CLMB_MAX 5 m/s (also the takeoff's),
 # TECS_SINK_MAX 5 m/s on a leg, TECS_SINK_MIN 2 m/s in the flare below LAND_FLARE_ALT 3 m
 # (the simulator's glide does not model the flare); AIRSPEED_CRUISE 22 m/s, WP_LOITER_RAD
-# 80 m (plane.parm). SITL flew 25.5 m/s over the ground at 1.4 km AMSL (true airspeed).
+# 80 m (plane.parm). SITL flew 25.4 m/s over the ground at 1477 m AMSL (vehicles.flight_limits).
 ARDUPLANE_RATES = FlightRates(5.0, 5.0, 5.0, 2.0, 3.0, airspeed_m_s=22.0,
                               loiter_radius_m=80.0)
 # PX4 fixed wing: FW_T_CLMB_MAX 5 m/s, FW_T_SINK_MAX 5 m/s, FW_T_SINK_MIN 2 m/s,

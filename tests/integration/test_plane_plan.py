@@ -50,7 +50,7 @@ def test_a_plane_over_a_cliff_is_refused_in_one_line_naming_leg_limit_and_parame
     assert not out.exists()
     refusal = [line for line in err.splitlines() if not line.startswith("warning: DEM")]
     assert len(refusal) == 1, err
-    assert "needs a climb of" in refusal[0] and "above the plane's 11.1 deg" in refusal[0]
+    assert "needs a climb of" in refusal[0] and "above the plane's 10.8 deg" in refusal[0]
     assert "(TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s)" in refusal[0]
 
 
@@ -67,8 +67,8 @@ def test_plan_json_reports_airframe_and_limits_with_their_sources(tmp_path, caps
     assert limits["speed_m_s"]["source"]["params"] == [
         {"name": "AIRSPEED_CRUISE", "value": 22.0, "unit": "m/s"}]
     climb = limits["max_climb_deg"]
-    # TECS_CLMB_MAX at AIRSPEED_CRUISE as true airspeed at 3000 m (x1.161)
-    assert climb["value"] == pytest.approx(math.degrees(math.atan(5 / (22 * 1.161))))
+    # TECS_CLMB_MAX at AIRSPEED_CRUISE times TAS_FACTOR (1.193)
+    assert climb["value"] == pytest.approx(math.degrees(math.atan(5 / (22 * 1.193))))
     assert climb["source"] == {"kind": "parameters", "airframe": "plane", "params": [
         {"name": "TECS_CLMB_MAX", "value": 5.0, "unit": "m/s"},
         {"name": "AIRSPEED_CRUISE", "value": 22.0, "unit": "m/s"}],
@@ -108,11 +108,11 @@ def test_a_plane_mission_climbs_out_along_its_heading_and_circles_at_the_goal(pl
     assert mission.takeoff_heading_deg is not None
     kinds = [leg.kind.value for leg in plane_plan.judged.legs]
     assert kinds[0] == "takeoff" and kinds[-1] == "loiter"
-    # the climb-out ends where a plane climbing at 11.1 deg after a 60 m run reaches it
+    # the climb-out ends where a plane climbing at 10.8 deg after a 60 m run reaches it
     climb_out = plane_plan.judged.legs[0]
     up = climb_out.end_alt_m - mission.home.alt_amsl_m
     assert climb_out.horizontal_m == pytest.approx(60 + up / math.tan(math.radians(
-        math.degrees(math.atan(5 / (22 * 1.161))))), rel=1e-3)
+        math.degrees(math.atan(5 / (22 * 1.193))))), rel=1e-3)
 
 
 def test_fly_of_a_plane_mission_is_no_longer_refused_by_its_airframe(plane_plan, tmp_path,

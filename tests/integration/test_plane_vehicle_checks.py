@@ -50,6 +50,6 @@ def test_a_plane_lined_up_into_the_hill_is_refused_and_told_where_to_point(valle
 
 
 def test_a_plane_that_cannot_turn_its_circles_is_refused(valley):
-    # ROLL_LIMIT_DEG 5: at 25.5 m/s the tightest circle is 760 m, wider than the 80 m ones
+    # ROLL_LIMIT_DEG 5: at 26.2 m/s the tightest circle is 803 m, wider than the 80 m ones
     why = judge_on_vehicle(valley, {**DEFAULTS, "ROLL_LIMIT_DEG": 5.0}, None)
-    assert why is not None and "tighter than the plane turns (760 m at ROLL_LIMIT_DEG 5" in why
+    assert why is not None and "tighter than the plane turns (803 m at ROLL_LIMIT_DEG 5" in why

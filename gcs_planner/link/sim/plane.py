@@ -48,9 +48,10 @@ from gcs_planner.mission.commands import (
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home
 from gcs_planner.terrain.dem import HeightSource
+from gcs_planner.vehicles.flight_limits import radius_factor, tas_factor
 from gcs_planner.vehicles.rates import ARDUPLANE_RATES, FlightRates
 
-__all__ = ["PlaneFlight", "tas_factor", "radius_factor"]
+__all__ = ["PlaneFlight"]
 
 _M_PER_DEG = 111_319.49  # as flight.py: WGS84 equatorial metres per degree, short legs
 _LOITER_TO_ALT = mavlink.MAV_CMD_NAV_LOITER_TO_ALT
@@ -69,18 +70,6 @@ TURN_RATE_DEG_S = 24.0  # the fastest turn (a 45 deg bank at 23 m/s)
 WP_RADIUS_M = 50.0  # plane.parm WP_RADIUS
 LOITER_ALT_M = 5.0  # NAV_LOITER_TO_ALT: altitude reached within this
 EXIT_DEG = 10.0  # NAV_LOITER_TO_ALT: leaves when the course is within this of the next item
-
-
-def tas_factor(alt_amsl_m: float) -> float:
-    """Ground speed over airspeed in still air at ``alt_amsl_m``, as SITL flew it: the ISA
-    density ratio rho0 / rho(h) (1.006 at 60 m, 1.060 at 600 m, 1.155 at 1477 m)."""
-    return float((1.0 - 2.25577e-5 * min(max(alt_amsl_m, -500.0), 11_000.0)) ** -4.2559)
-
-
-def radius_factor(alt_amsl_m: float) -> float:
-    """Flown over commanded circle radius at ``alt_amsl_m``, a line through SITL's 1.150 at
-    60 m, 1.218 at 590 m and 1.292 at 1477 m AMSL."""
-    return 1.144 + 1.0e-4 * max(alt_amsl_m, 0.0)
 
 
 def _wrap180(deg: float) -> float:

@@ -12,8 +12,8 @@ from gcs_planner.request import parse_request
 from gcs_planner.vehicles.airframes import Airframe
 
 ROUTE = {"start": {"lat": 46.05, "lon": -29.9}, "goal": {"lat": 46.06, "lon": -29.88}}
-# TECS_CLMB_MAX over AIRSPEED_CRUISE as true airspeed at 3000 m (x1.161)
-PLANE_CLIMB_DEG = math.degrees(math.atan(5.0 / (22.0 * 1.161)))
+# TECS_CLMB_MAX over AIRSPEED_CRUISE times TAS_FACTOR (1.193)
+PLANE_CLIMB_DEG = math.degrees(math.atan(5.0 / (22.0 * 1.193)))
 CLIMB_SOURCE = VehicleParams("plane", (ParamValue("TECS_CLMB_MAX", 5.0, "m/s"),
                                        ParamValue("AIRSPEED_CRUISE", 22.0, "m/s")))
 
@@ -42,7 +42,7 @@ def test_a_plane_flies_at_airspeed_cruise_and_climbs_what_tecs_clmb_max_holds_th
     assert request.mission.cruise_speed_m_s == 22.0
     assert request.speed_source == VehicleParams(
         "plane", (ParamValue("AIRSPEED_CRUISE", 22.0, "m/s"),))
-    assert request.limits.max_climb_deg == pytest.approx(11.0759, abs=1e-4)
+    assert request.limits.max_climb_deg == pytest.approx(10.7862, abs=1e-4)
     assert request.limits.max_climb_deg == pytest.approx(PLANE_CLIMB_DEG)
     assert request.limits.source("max_climb_deg") == CLIMB_SOURCE
     assert CLIMB_SOURCE.text == "TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s"

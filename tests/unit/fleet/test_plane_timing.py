@@ -27,12 +27,24 @@ from gcs_planner.fleet.timing import (
 from gcs_planner.mission import Home, Mission
 from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
 from gcs_planner.terrain.dem import Dem
-from gcs_planner.vehicles.flight_limits import TAS_FACTOR
+from gcs_planner.vehicles.flight_limits import radius_factor, tas_factor
 
 DEM = Dem(np.zeros((1201, 1201)), 0.05, 0.0, 0.00005, 0.00005)
 HOME = (0.005, 0.015)
-V = 22.0 * TAS_FACTOR  # AIRSPEED_CRUISE 22 m/s as true airspeed: 25.542 m/s over the ground
-R = 80.0  # WP_LOITER_RAD, and every circle's radius here
+R = 80.0  # WP_LOITER_RAD, and every circle's commanded radius here
+
+
+def V(alt_m: float) -> float:  # noqa: N802 - the speed, as in the formulas
+    """AIRSPEED_CRUISE 22 m/s over the ground at ``alt_m`` AMSL, as SITL flew it."""
+    return 22.0 * tas_factor(alt_m)
+
+
+def RF(alt_m: float) -> float:  # noqa: N802
+    """The radius an 80 m circle is flown at, at ``alt_m`` AMSL (92 m near sea level)."""
+    return R * radius_factor(alt_m)
+
+
+V50 = V(50.0)
 CIRCLE_VZ = CIRCLE_VZ_SHARE * 5.0  # TECS_CLMB_MAX / TECS_SINK_MAX 5 m/s, banked: 3.4 m/s
 SEP = Separation(horizontal_m=100, vertical_m=30, time_margin_s=10, time_margin_pct=0,
                  max_delay_s=30, delay_step_s=1)
@@ -56,7 +68,7 @@ def _enu(mission: Mission, lat: float, lon: float = HOME[1], alt: float = 50.0):
 
 
 CLIMB_OUT_M = 50.0 / math.tan(math.radians(CLIMB_OUT_DEG))  # 141.2 m to 50 m
-TOP_S = LIFT_OFF_S + CLIMB_OUT_M / V  # 2.5 s run, then the climb at the ground speed
+TOP_S = LIFT_OFF_S + CLIMB_OUT_M / V50  # 2.5 s run, then the climb at the ground speed
 
 
 def test_the_takeoff_runs_and_climbs_along_the_heading_at_the_ground_speed():
@@ -65,11 +77,11 @@ def test_the_takeoff_runs_and_climbs_along_the_heading_at_the_ground_speed():
     assert air.t[1] == pytest.approx(LIFT_OFF_S)
     np.testing.assert_allclose(air.positions[1], (0.0, LIFT_OFF_M, 0.0), atol=1e-9)
     # (the frame's up is the tangent plane's: 50 m AMSL 155 m north is 0.002 m lower)
-    assert air.t[2] == pytest.approx(TOP_S, abs=1e-3)  # 8.03 s
+    assert air.t[2] == pytest.approx(TOP_S, abs=5e-3)  # 8.9 s
     np.testing.assert_allclose(air.positions[2], (0.0, LIFT_OFF_M + CLIMB_OUT_M, 50.0),
                                atol=0.05)
     wp = _enu(mission, 0.01)  # 552.9 m north: level on from the top at the ground speed
-    assert air.t[3] == pytest.approx(TOP_S + (wp[1] - LIFT_OFF_M - CLIMB_OUT_M) / V,
+    assert air.t[3] == pytest.approx(TOP_S + (wp[1] - LIFT_OFF_M - CLIMB_OUT_M) / V50,
                                      abs=1e-3)
     np.testing.assert_allclose(air.positions[3], wp, atol=1e-6)
 
@@ -91,19 +103,19 @@ def test_a_climbing_circle_lasts_its_climb_at_the_banked_rate_then_leaves_on_its
     # item's start: 29.4 s, 1.46 laps after the 3.1 s out
     climbed = at_wp + 100.0 / CIRCLE_VZ
     joined = profile.air.t[4]
-    assert joined == pytest.approx(at_wp + R / V, abs=1e-3)  # (the centre is 9 mm off it)
-    omega = V / R
+    r, v = RF(150.0), V(150.0)  # the circle flown wider, at 150 m (the item's altitude)
+    assert joined == pytest.approx(at_wp + r / v, abs=1e-3)  # (the centre is 9 mm off it)
+    omega = v / r
     angle_up = omega * (climbed - joined)
     # it leaves where its course points at the next circle's centre: bearing -acos(r/d)
-    exit_bearing = -math.acos(R / float(np.hypot(*(q[:2] - c[:2]))))
+    exit_bearing = -math.acos(r / float(np.hypot(*(q[:2] - c[:2]))))
     left = joined + (angle_up + (exit_bearing - angle_up) % (2 * math.pi)) / omega
-    x = c[:2] + R * np.array((math.sin(exit_bearing), math.cos(exit_bearing)))
-    to_hold = math.sqrt(float(np.sum((q[:2] - x) ** 2)) - R**2)  # tangent onto the hold
-    assert profile.duration_s == pytest.approx(left + to_hold / V, abs=1e-6)
-    assert profile.duration_s == pytest.approx(147.75, abs=0.01)
+    x = c[:2] + r * np.array((math.sin(exit_bearing), math.cos(exit_bearing)))
+    to_hold = math.sqrt(float(np.sum((q[:2] - x) ** 2)) - r**2)  # tangent onto the hold
+    assert profile.duration_s == pytest.approx(left + to_hold / v, abs=1e-6)
     assert profile.ends_airborne
     np.testing.assert_allclose(profile.hold_centre, q, atol=1e-9)
-    assert profile.hold_radius_m == R + 30.0  # and the sway its ring is proven over
+    assert profile.hold_radius_m == pytest.approx(r + 30.0)  # and the sway it swings
     # where it leaves the climbing circle: on it, at the exit bearing, at 150 m
     leaving = profile.air.at([left])[0]
     np.testing.assert_allclose(leaving[:2], x, atol=1e-3)
@@ -115,21 +127,24 @@ def test_positions_on_the_circle_go_round_it_clockwise_at_its_radius():
     c = _enu(mission, 0.01, alt=150.0)  # the circle's centre (its item's place and height)
     at_wp = profile.air.t[3]
     start = profile.air.positions[3]
-    joined = profile.air.t[4]  # 80 m straight out north from the waypoint
-    assert joined == pytest.approx(at_wp + R / V, abs=1e-3)
-    omega = V / R
+    joined = profile.air.t[4]  # straight out north from the waypoint onto the flown circle
+    r, v = RF(150.0), V(150.0)
+    assert joined == pytest.approx(at_wp + r / v, abs=1e-3)
+    omega = v / r
     chord = 2 * math.pi / 24
-    for k in range(1, 30):  # every 15 deg of the 1.46 laps of climbing: a vertex on the circle
+    climbing = int((at_wp + 100.0 / CIRCLE_VZ - joined) * omega / chord)  # 0.97 laps
+    assert climbing >= 20
+    for k in range(1, climbing + 1):  # every 15 deg while it climbs: a vertex on the circle
         t = joined + k * chord / omega
         p = profile.air.at([t])[0]
         bearing = k * chord  # from north (where it joined), clockwise
-        np.testing.assert_allclose(p[:2] - c[:2], (R * math.sin(bearing),
-                                                   R * math.cos(bearing)), atol=1e-6)
+        np.testing.assert_allclose(p[:2] - c[:2], (r * math.sin(bearing),
+                                                   r * math.cos(bearing)), atol=1e-6)
         assert p[2] == pytest.approx(start[2] + CIRCLE_VZ * (t - at_wp), abs=1e-6)
         mid = profile.air.at([t + chord / omega / 2])[0]  # between vertices: on the chord
-        assert R * math.cos(chord / 2) - 1e-6 <= np.hypot(*(mid[:2] - c[:2])) <= R
+        assert r * math.cos(chord / 2) - 1e-6 <= np.hypot(*(mid[:2] - c[:2])) <= r
     quarter = profile.air.at([joined + (math.pi / 2) / omega])[0]  # a quarter lap: east
-    np.testing.assert_allclose(quarter[:2] - c[:2], (R, 0.0), atol=1e-6)
+    np.testing.assert_allclose(quarter[:2] - c[:2], (r, 0.0), atol=1e-6)
 
 
 def test_rtl_flies_straight_home_to_rtl_altitude_and_circles_over_home():
@@ -138,9 +153,10 @@ def test_rtl_flies_straight_home_to_rtl_altitude_and_circles_over_home():
     wp = _enu(mission, 0.01)
     at_wp = profile.air.t[3]
     np.testing.assert_allclose(profile.air.positions[3], wp, atol=1e-6)
-    tangent = math.sqrt(wp[1] ** 2 - R**2)  # 547 m to the circle over home
-    assert profile.duration_s == pytest.approx(at_wp + tangent / V, abs=1e-6)
-    assert profile.ends_airborne and profile.hold_radius_m == R + 30.0
+    r = RF(50.0)  # the RTL circle's leg is proven from the 50 m it returns at
+    tangent = math.sqrt(wp[1] ** 2 - r**2)  # 545 m to the circle over home
+    assert profile.duration_s == pytest.approx(at_wp + tangent / V50, abs=1e-6)
+    assert profile.ends_airborne and profile.hold_radius_m == pytest.approx(r + 30.0)
     np.testing.assert_allclose(profile.hold_centre, _enu(mission, *HOME, alt=100.0),
                                atol=1e-9)  # RTL_ALTITUDE 100 m over home
     # it climbs the 50 m at the banked rate on the way: level 14.7 s after the waypoint
@@ -153,15 +169,17 @@ def test_a_landing_glides_at_the_ground_speed_to_touchdown_and_ends_on_the_groun
                      _item(3, 21, 0.025, z=0.0))
     profile = flight_profile("p", mission, DEM, home_frame(mission))
     down = _enu(mission, 0.025, alt=0.0)
-    # straight north all the way: 2.76 km from home, the last 553 m gliding down 50 m
-    assert profile.duration_s == pytest.approx(TOP_S + (down[1] - LIFT_OFF_M - CLIMB_OUT_M)
-                                               / V, abs=1e-3)
+    # straight north all the way: 2.76 km from home, the last 553 m gliding down 50 m (at
+    # the speed at the touchdown's altitude)
+    wp2 = _enu(mission, 0.02)
+    glide = float(np.hypot(*(down[:2] - wp2[:2])))
+    assert profile.duration_s == pytest.approx(
+        TOP_S + (wp2[1] - LIFT_OFF_M - CLIMB_OUT_M) / V50 + glide / V(0.0), abs=1e-3)
     assert not profile.ends_airborne and profile.hold_radius_m == 0.0
     np.testing.assert_allclose(profile.air.positions[-1], down, atol=1e-6)
-    wp2 = _enu(mission, 0.02)
     np.testing.assert_allclose(profile.air.positions[-2], wp2, atol=1e-6)  # from waypoint 2
     gliding = profile.air.t[-1] - profile.air.t[-2]
-    assert gliding == pytest.approx(float(np.hypot(*(down[:2] - wp2[:2]))) / V, rel=1e-9)
+    assert gliding == pytest.approx(glide / V(0.0), rel=1e-9)
 
 
 def test_a_copter_flying_the_same_items_is_timed_as_before():
@@ -191,8 +209,8 @@ def _holding_pair(apart_m: float):
 
 
 def test_two_planes_whose_holding_circles_come_within_the_minimum_are_in_conflict():
-    # centres 250 m apart, well beyond the 100 m minimum: but the circles' edges (80 m
-    # each) come within 90 m, and the model holds them to their proven 110 m
+    # centres 250 m apart, well beyond the 100 m minimum: but the circles (80 m, flown at
+    # 92 m at 100 m AMSL) come within 66 m, and the model holds them to 92 m + 30 m sway
     profiles, frame = _holding_pair(250.0)
     centres = [p.hold_centre for p in profiles]
     assert float(np.hypot(*(centres[1][:2] - centres[0][:2]))) == pytest.approx(250.0,
@@ -201,12 +219,13 @@ def test_two_planes_whose_holding_circles_come_within_the_minimum_are_in_conflic
     assert not schedule.feasible  # both hold for good: no departure hold can part them
     assert schedule.reason.startswith("b cannot be separated from a")
     pair, = schedule.pairs
-    assert pair.horizontal_m == pytest.approx(250.0 - 2 * 110.0, abs=0.5)
+    hold = RF(100.0) + 30.0
+    assert pair.horizontal_m == pytest.approx(250.0 - 2 * hold, abs=0.5)
     assert not pair.separated(SEP)
-    # brute force: points on the two flown-radius circles (80 + 30 m) come that close
+    # brute force: points on the two circles (flown radius + sway) come that close
     ring = np.linspace(0, 2 * math.pi, 3601)
-    pa = centres[0][:2] + 110.0 * np.column_stack((np.sin(ring), np.cos(ring)))
-    pb = centres[1][:2] + 110.0 * np.column_stack((np.sin(ring), np.cos(ring)))
+    pa = centres[0][:2] + hold * np.column_stack((np.sin(ring), np.cos(ring)))
+    pb = centres[1][:2] + hold * np.column_stack((np.sin(ring), np.cos(ring)))
     closest = np.min(np.hypot(*(pa[:, None, :] - pb[None, :, :]).transpose(2, 0, 1)))
     assert closest == pytest.approx(pair.horizontal_m, abs=0.5)
     # the same pair held at their centres would have passed: the circle is what counts
@@ -219,5 +238,5 @@ def test_holding_circles_farther_apart_than_the_minimum_need_no_hold():
     schedule = schedule_fleet(profiles, SEP, frame)
     assert schedule.feasible and schedule.delays_s == (0.0, 0.0)
     pair, = schedule.pairs
-    assert pair.horizontal_m == pytest.approx(400.0 - 2 * 110.0, abs=0.5)
+    assert pair.horizontal_m == pytest.approx(400.0 - 2 * (RF(100.0) + 30.0), abs=0.5)
     assert pair.separated(SEP)

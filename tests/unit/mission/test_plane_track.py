@@ -79,7 +79,7 @@ def test_a_climbing_leg_is_proven_below_its_line_by_the_climb_lag():
     items[2] = MissionItem(seq=2, frame=0, command=16, x=items[2].x, y=items[2].y, z=300.0)
     mission = Mission(tuple(items), _mission(1).home, vehicle_type=1, takeoff_heading_deg=0.0)
     leg = next(leg for leg in plane_legs(mission, dem, FLIGHT) if leg.from_seq == 2)
-    # 240 m over about 3.3 km: 1.8 m/s at 25.5 m/s over the ground, lag 4 s -> 7.3 m low
+    # 240 m over about 3.3 km: 1.9 m/s at 26.2 m/s over the ground, lag 4 s -> 7.3 m low
     rate = 240.0 / leg.horizontal_m * FLIGHT.ground_speed_m_s
     assert 50.0 < leg.min_clearance_m < 60.0  # lowest at the start: the lag carried in
     ends = plane_path(mission, dem, FLIGHT)
