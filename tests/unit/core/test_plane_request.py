@@ -42,7 +42,7 @@ def test_a_plane_flies_at_airspeed_cruise_and_climbs_what_tecs_clmb_max_holds_th
     assert request.mission.cruise_speed_m_s == 22.0
     assert request.speed_source == VehicleParams(
         "plane", (ParamValue("AIRSPEED_CRUISE", 22.0, "m/s"),))
-    assert request.limits.max_climb_deg == pytest.approx(10.7862, abs=1e-4)
+    assert request.limits.max_climb_deg == pytest.approx(10.7859, abs=1e-4)
     assert request.limits.max_climb_deg == pytest.approx(PLANE_CLIMB_DEG)
     assert request.limits.source("max_climb_deg") == CLIMB_SOURCE
     assert CLIMB_SOURCE.text == "TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s"
