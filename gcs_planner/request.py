@@ -39,6 +39,7 @@ from types import UnionType
 from typing import Any, get_args, get_type_hints
 
 from gcs_planner.errors import InputError
+from gcs_planner.mavlink_ids import Firmware
 from gcs_planner.mission.builder import BuildOptions, Finish
 from gcs_planner.mission.items import ItemValueError, wire_float
 from gcs_planner.planning.limits import (
@@ -305,7 +306,11 @@ def _plane(mission: BuildOptions, limits: Limits, table: Mapping[str, Any],
            ) -> tuple[BuildOptions, Limits, LimitSource]:
     """A plane's builder options and limits: its cruise airspeed unless ``speed_m_s`` is
     given, and its steepest climb unless ``max_climb_deg`` is given and stricter."""
-    plane = plane_limits(profile_for(mission.firmware, mission.vehicle_type))
+    profile = profile_for(mission.firmware, mission.vehicle_type)
+    if profile.firmware is not Firmware.ARDUPILOT:
+        raise InputError(f"a plane is planned for ArduPlane only (its flown path was measured "
+                         f"there); {profile.label} is not", path=where, field="mission.firmware")
+    plane = plane_limits(profile)
     speed_source: LimitSource = _SPEED_KEY
     if "finish" not in table:
         mission = replace(mission, finish=Finish.LOITER)  # it circles over the goal
@@ -348,7 +353,7 @@ def _mission(table: Mapping[str, Any], where: str | None) -> BuildOptions:
         raise InputError(err.message, path=where, field=keys.get(err.field or "")) from None
 
 
-_GEODETIC_KEYS = ("lat", "lon", "alt_m", "alt_ref")
+_GEODETIC_KEYS = ("lat", "lon", "alt_m", "alt_ref", "heading_deg")
 
 
 def _point(route: Mapping[str, Any], key: str, paper: str | None,
@@ -365,8 +370,8 @@ def _point(route: Mapping[str, Any], key: str, paper: str | None,
     keys, other = (MapPoint._fields, _GEODETIC_KEYS) if local else (_GEODETIC_KEYS,
                                                                     MapPoint._fields)
     if any(k not in table for k in keys[:3 if local else 2]) or any(k in table for k in other):
-        raise InputError("give lat and lon (and optionally alt_m, alt_ref), or x, y and z on a "
-                         "paper map", path=where, field=name)
+        raise InputError("give lat and lon (and optionally alt_m, alt_ref, heading_deg), or x, "
+                         "y and z on a paper map", path=where, field=name)
     if local != (paper is not None):
         wanted = "x, y, z" if paper else "lat, lon"
         raise InputError(f"on this terrain the point must be given as {wanted}", path=where,
@@ -397,6 +402,14 @@ def _check_semantics(request: MissionRequest, where: str | None) -> None:
     if p.corridor_m is not None and not p.corridor_m > 0:
         raise InputError(f"must be > 0, got {p.corridor_m}", path=where,
                          field="planner.corridor_m")
+    if isinstance(request.goal, Endpoint) and request.goal.heading_deg is not None:
+        raise InputError("a goal has no heading (a plane's landing heading is chosen for its "
+                         "terrain)", path=where, field="route.goal.heading_deg")
+    if (isinstance(request.start, Endpoint) and request.start.heading_deg is not None
+            and request.airframe is not Airframe.PLANE):
+        raise InputError('the takeoff heading is a plane\'s ([mission] vehicle = "plane"); a '
+                         "copter climbs where it stands", path=where,
+                         field="route.start.heading_deg")
 
 
 def _check_wire_numbers(numbers: Mapping[str, float], where: str | None) -> None:

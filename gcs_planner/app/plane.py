@@ -67,7 +67,7 @@ def plane_route(request: MissionRequest, route: RouteRequest, terrain: Terrain
     ends = plane_ends(terrain, (start.lat, start.lon, ground), takeoff, end, flight,
                       required_m=request.limits.required_m,
                       climb_deg=request.limits.max_climb_deg, pad_m=CONE_BAND_M,
-                      margin_m=PLANE_MARGIN_M + 5.0)
+                      margin_m=PLANE_MARGIN_M + 5.0, heading_deg=start.heading_deg)
     ends = dataclasses.replace(ends, approach=approach)
     top = Endpoint(ends.top[0], ends.top[1], ends.start_alt_m, AltRef.AMSL)
     arrive = Endpoint(end[0], end[1], ends.goal_alt_m, AltRef.AMSL)

@@ -40,6 +40,8 @@ _MAX_SAMPLED_HEADING_DEG = 45.0  # segments up to this far off the axis are samp
 @dataclass(frozen=True, slots=True)
 class Endpoint:
     """A start or goal: degrees, and a height above ground (``"agl"``) or sea level.
+    ``heading_deg`` (a plane's start only): the takeoff heading, degrees from north (None:
+    the planner picks the clearest climb-out nearest the goal).
 
     Lat/lon are taken at 1e-7 degrees, as missions store them (degE7), so the point checked
     against the DEM is the point written and flown.
@@ -49,6 +51,7 @@ class Endpoint:
     lon: float
     alt_m: float = 50.0
     alt_ref: AltRef = AltRef.AGL
+    heading_deg: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lat) and -90.0 <= self.lat <= 90.0):
@@ -57,6 +60,10 @@ class Endpoint:
             raise InputError(f"longitude must lie in -180..360 degrees, got {self.lon}",
                              field="lon")
         object.__setattr__(self, "alt_ref", parse_option(AltRef, self.alt_ref, "alt_ref"))
+        heading = self.heading_deg
+        if heading is not None and not (math.isfinite(heading) and 0.0 <= heading < 360.0):
+            raise InputError(f"must lie in 0..360 degrees from north, got {heading}",
+                             field="heading_deg")
         object.__setattr__(self, "lat", round(float(self.lat) * 1e7) / 1e7)
         object.__setattr__(self, "lon", round(float(self.lon) * 1e7) / 1e7)
 

@@ -55,6 +55,16 @@ class _Watcher(TrackRecorder):
         super().on_message(msg, now)
 
 
+def _fly_watched(service: PlannerService, result, sitl) -> tuple[Any, _Watcher]:
+    """``service.fly`` on ``sitl``, watched by a second connection on its monitor port."""
+    watcher = _Watcher(sitl.monitor)
+    watcher.start()
+    try:
+        return service.fly(result, sitl.connection, timeout_s=15.0), watcher
+    finally:
+        watcher.close()
+
+
 def _hits(texts: list[str]) -> list[str]:
     """"SIM Hit ground" after arming, except the plane settling on its wheels as its ground
     run begins (under 1 m/s, before it leaves the ground): SITL's ground there follows the
@@ -104,12 +114,7 @@ def test_a_plane_flies_over_rising_terrain_and_circles_at_the_goal(route, plane_
     mission = result.mission
     assert mission.takeoff_heading_deg is not None
     sitl = plane_factory(home=sitl_home(mission.home, mission.takeoff_heading_deg))
-    watcher = _Watcher(sitl.monitor)
-    watcher.start()
-    try:
-        flown = service.fly(result, sitl.connection, timeout_s=15.0)
-    finally:
-        watcher.close()
+    flown, watcher = _fly_watched(service, result, sitl)
     assert flown.upload.verified
     assert not _hits(watcher.texts), watcher.texts
 
@@ -183,12 +188,7 @@ def test_a_plane_lands_within_50_m_of_its_landing_point(route, plane_factory):
     with VehicleLink.open(sitl.connection) as link:
         link.wait_vehicle(5.0)
         set_param(link, "RTL_AUTOLAND", 2)  # the operator's: DO_LAND_START needs it to arm
-    watcher = _Watcher(sitl.monitor)
-    watcher.start()
-    try:
-        flown = service.fly(result, sitl.connection, timeout_s=15.0)
-    finally:
-        watcher.close()
+    flown, watcher = _fly_watched(service, result, sitl)
     assert flown.flight.landed
     points = [p for p in watcher.track.points if abs(p.lat_deg) > 1 or abs(p.lon_deg) > 1]
     touchdown, rest = _touchdown(points, watcher)

@@ -64,3 +64,26 @@ def test_an_unknown_vehicle_is_refused_naming_the_key(value):
         _request({"vehicle": value})
     assert err.value.field == "mission.vehicle"
     assert str(err.value).startswith("field 'mission.vehicle': must be ")
+
+
+def test_a_plane_may_be_given_its_takeoff_heading_and_nothing_else_may():
+    route = {"start": {"lat": 46.1, "lon": -29.9, "heading_deg": 64.0},
+             "goal": {"lat": 46.11, "lon": -29.91}}
+    request = parse_request({"route": route, "mission": {"vehicle": "plane"}})
+    assert request.start.heading_deg == 64.0
+    with pytest.raises(InputError) as err:  # a copter climbs where it stands
+        parse_request({"route": route})
+    assert err.value.field == "route.start.heading_deg"
+    for where, heading in (("start", 360.0), ("goal", 10.0)):
+        bad = {**route, where: {**route[where], "heading_deg": heading}}
+        with pytest.raises(InputError) as err:
+            parse_request({"route": bad, "mission": {"vehicle": "plane"}})
+        assert err.value.field == f"route.{where}.heading_deg"
+
+
+def test_a_plane_on_another_firmware_than_ardupilot_is_refused_naming_the_key():
+    with pytest.raises(InputError) as err:
+        parse_request({"route": {"start": {"lat": 46.1, "lon": -29.9},
+                                 "goal": {"lat": 46.11, "lon": -29.91}},
+                       "mission": {"vehicle": "plane", "firmware": "px4"}})
+    assert err.value.field == "mission.firmware" and "ArduPlane only" in err.value.message

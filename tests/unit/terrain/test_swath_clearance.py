@@ -75,6 +75,22 @@ def _legs_inside(rng, dem, n, margin_deg=0.0012):
             np.column_stack([lat[:, 1], lon[:, 1], alt[:, 1]]))
 
 
+
+def _assert_brute_force(a, b, terrain, dems, half, extend):
+    """The exact swath minimum is no higher than any dense sample of the swath, and no lower
+    than the dense minimum less what the sampling step can miss (climb and ground slope)."""
+    got = swath_clearance(a, b, terrain, half_width_m=half, extend_m=extend)
+    assert not got.unknown.any()
+    grad = _gradient_bound(dems)
+    for i in range(len(a)):
+        low, step = _dense(a[i], b[i], terrain, half[i], extend[i])
+        _, _, _, length = _frame(a[i], b[i])
+        slack = (abs(b[i, 2] - a[i, 2]) / length + grad) * 0.5 * step
+        assert got.min_clearance_m[i] <= low + ROUND_OFF_M
+        assert low - got.min_clearance_m[i] <= slack + ROUND_OFF_M
+    return got
+
+
 def test_zero_width_is_exactly_segment_clearance(tmp_path):
     rng = np.random.default_rng(1)
     dem = _random_dem(rng, tmp_path)
@@ -95,16 +111,8 @@ def test_exact_minimum_against_dense_sampling(seed, tmp_path):
     a, b = _legs_inside(rng, dem, 4)
     half = rng.uniform(5.0, 45.0, 4)
     extend = np.array([0.0, 30.0, 0.0, 15.0])
-    got = swath_clearance(a, b, dem, half_width_m=half, extend_m=extend)
-    assert not got.unknown.any()
-    grad = _gradient_bound([dem])
-    for i in range(4):
-        low, step = _dense(a[i], b[i], dem, half[i], extend[i])
-        _, _, _, length = _frame(a[i], b[i])
-        slack = (abs(b[i, 2] - a[i, 2]) / length + grad) * 0.5 * step
-        assert got.min_clearance_m[i] <= low + ROUND_OFF_M
-        assert low - got.min_clearance_m[i] <= slack + ROUND_OFF_M
-        # the reported place reproduces the reported minimum
+    got = _assert_brute_force(a, b, dem, [dem], half, extend)
+    for i in range(len(a)):  # the reported place reproduces the reported minimum
         assert got.ground_m[i] == pytest.approx(dem.height_at(got.min_lat[i], got.min_lon[i]),
                                                 abs=1e-6)
 
@@ -184,15 +192,7 @@ def test_a_swath_across_a_tile_seam_matches_dense_sampling():
     a = np.array([[45.997, 7.002, 620.0], [46.0015, 7.0025, 650.0], [45.996, 7.006, 640.0]])
     b = np.array([[46.003, 7.006, 660.0], [45.9985, 7.0055, 610.0], [46.004, 7.0062, 600.0]])
     half, extend = np.array([40.0, 25.0, 30.0]), np.array([0.0, 20.0, 10.0])
-    got = swath_clearance(a, b, tiles, half_width_m=half, extend_m=extend)
-    assert not got.unknown.any()
-    grad = _gradient_bound([south, north])
-    for i in range(3):
-        low, step = _dense(a[i], b[i], tiles, half[i], extend[i])
-        _, _, _, length = _frame(a[i], b[i])
-        slack = (abs(b[i, 2] - a[i, 2]) / length + grad) * 0.5 * step
-        assert got.min_clearance_m[i] <= low + ROUND_OFF_M
-        assert low - got.min_clearance_m[i] <= slack + ROUND_OFF_M
+    _assert_brute_force(a, b, tiles, [south, north], half, extend)
 
 
 def test_widths_must_be_finite_and_not_negative():
