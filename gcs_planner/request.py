@@ -29,11 +29,9 @@ the file's own keys.
 
 from __future__ import annotations
 
-import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
-from enum import Enum
 from pathlib import Path
 from types import UnionType
 from typing import Any, get_args, get_type_hints
@@ -52,9 +50,10 @@ from gcs_planner.planning.limits import (
     RequestKey,
     VehicleParams,
 )
-from gcs_planner.planning.options import Check, Optimizer, Seeding, Units, parse_option
+from gcs_planner.planning.options import Check, Optimizer, Seeding, Units
 from gcs_planner.planning.route import PAPER_PLANES, Endpoint, MapPoint
 from gcs_planner.preflight import PreflightLimits
+from gcs_planner.toml_keys import only_keys, typed_value
 from gcs_planner.vehicles.airframes import Airframe, airframe_of
 from gcs_planner.vehicles.flight_limits import plane_limits
 from gcs_planner.vehicles.lookup import profile_for
@@ -241,15 +240,6 @@ def _with_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any],
     return merged
 
 
-def only_keys(table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str,
-          where: str | None) -> None:
-    for key in table:
-        if key not in allowed:
-            name = f"{prefix}.{key}" if prefix else key
-            raise InputError(f"unknown key; allowed here: {', '.join(allowed)}", path=where,
-                             field=name)
-
-
 def _table(data: Mapping[str, Any], name: str, where: str | None) -> dict[str, Any]:
     value = data.get(name, {})
     if not isinstance(value, dict):
@@ -257,29 +247,6 @@ def _table(data: Mapping[str, Any], name: str, where: str | None) -> dict[str, A
     return value
 
 
-def typed_value(table: Mapping[str, Any], key: str, kind: Any, prefix: str,
-           where: str | None) -> Any:
-    """``table[key]`` checked against ``kind`` (ints are accepted as floats; an option enum
-    takes its members' texts, ``options.option_names``), or None."""
-    if key not in table:
-        return None
-    value = table[key]
-    name = f"{prefix}.{key}"
-    if isinstance(kind, type) and issubclass(kind, Enum):
-        try:
-            return parse_option(kind, value)
-        except ValueError as err:
-            raise InputError(str(err), path=where, field=name) from None
-    ok = (isinstance(value, kind) and not isinstance(value, bool)) or (
-        kind is float and isinstance(value, int) and not isinstance(value, bool))
-    if not ok:
-        raise InputError(f"must be {_KIND_NAMES[kind]}, got {value!r}", path=where, field=name)
-    if kind is float and not math.isfinite(value):
-        raise InputError(f"must be finite, got {value!r}", path=where, field=name)
-    return float(value) if kind is float else value
-
-
-_KIND_NAMES = {float: "a number", int: "an integer", str: "a string"}
 
 
 def _kind(annotation: Any) -> Any:

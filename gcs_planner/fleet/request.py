@@ -27,13 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from gcs_planner.errors import InputError
-from gcs_planner.request import (
-    MissionRequest,
-    only_keys,
-    parse_request,
-    read_toml,
-    typed_value,
-)
+from gcs_planner.request import MissionRequest, parse_request, read_toml
+from gcs_planner.toml_keys import only_keys, typed_value
 
 __all__ = ["FleetVehicle", "Separation", "FleetRequest", "is_fleet", "load_fleet",
            "parse_fleet", "load_any", "MAX_VEHICLES"]

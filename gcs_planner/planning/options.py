@@ -6,32 +6,12 @@ below compares option strings. Each member's text is its lower-case name (``"cgs
 
 from __future__ import annotations
 
-from enum import Enum, StrEnum
-from typing import TypeVar
+from enum import StrEnum
+
+from gcs_planner.toml_keys import option_names, parse_option
 
 __all__ = ["Optimizer", "PAPER_ORDER", "Seeding", "Check", "Units", "AltRef", "option_names",
            "parse_option"]
-
-E = TypeVar("E", bound=Enum)
-
-
-def option_names(kind: type[Enum]) -> tuple[str, ...]:
-    """The texts of an option enum as requests and the CLI spell them: lower-case names
-    (also for the mission's ``AltitudeFrame``, ``Finish`` and ``Firmware``)."""
-    return tuple(member.name.lower() for member in kind)
-
-
-def parse_option(kind: type[E], value: object, field: str | None = None) -> E:
-    """The member of ``kind`` spelt ``value`` (or ``value`` if it is one).
-
-    Raises ValueError listing the choices (after ``field``, if given) otherwise.
-    """
-    if isinstance(value, kind):
-        return value
-    if isinstance(value, str) and value in option_names(kind):
-        return kind[value.upper()]
-    name = f"{field} " if field else ""
-    raise ValueError(f"{name}must be one of {', '.join(option_names(kind))}, got {value!r}")
 
 
 class Optimizer(StrEnum):

@@ -19,10 +19,11 @@ CLI_ALLOWED = {"gcs_planner", "gcs_planner.errors", "gcs_planner.progress",
 LAYERS: tuple[frozenset[str], ...] = (
     # the base every layer may use: the package's version, the error family, progress
     # events, atomic files, the route frame, the numba wrapper, executors, parameter files,
-    # the MAVLink numbers vehicles/ and mission/ share
+    # the MAVLink numbers vehicles/ and mission/ share, the request tables' key checks
     frozenset({"", "errors", "progress", "fileio", "geo", "jit", "executors",
-               "param_files", "mavlink_ids"}),
-    frozenset({"terrain"}),
+               "param_files", "mavlink_ids", "toml_keys"}),
+    # the ground, and the zones over it (geometry both)
+    frozenset({"terrain", "airspace"}),
     frozenset({"planning"}),
     # the pre-flight limits and verdict judge a vehicle's state by its airframe
     frozenset({"vehicles", "preflight"}),
