@@ -25,9 +25,9 @@ from typing import Any
 
 import shapely
 
-from gcs_planner.airspace.model import AltRef, Airspace, Circle, Keep, Polygon, Zone
+from gcs_planner.airspace.model import Airspace, AltRef, Circle, Keep, Polygon, Zone
 from gcs_planner.errors import InputError
-from gcs_planner.request import only_keys, typed_value
+from gcs_planner.toml_keys import only_keys, typed_value
 
 __all__ = ["parse_airspace", "DEFAULT_MARGIN_M"]
 
@@ -37,7 +37,7 @@ _ZONE_KEYS = ("name", "keep", "circle", "polygon", "floor_m", "ceiling_m", "alt_
 _CIRCLE_KEYS = ("lat", "lon", "radius_m")
 _VERTICAL_KEYS = ("keep", "floor_m", "ceiling_m", "alt_ref")  # shared by TOML and GeoJSON
 _GEOMETRIES = ("Polygon", "MultiPolygon", "Point")
-_POINT = re.compile(r"\[\s*(\S+)\s+(\S+)")  # GEOS: "Self-intersection[x y]"
+_POINT = re.compile(r"\[\s*([-+.0-9eE]+)\s+([-+.0-9eE]+)")  # GEOS: "Self-intersection[x y]"
 _ON_EDGE_DEG = 1e-9  # ~0.1 mm: an edge through the point GEOS reports
 
 
@@ -175,8 +175,8 @@ def _circle(lat: float, lon: float, radius: float | None, field: str,
 def _polygon(vertices: list[tuple[float, float]], field: str, vertex: Callable[[int], str],
              where: str | None) -> Polygon:
     """A simple polygon of (lat, lon) ``vertices`` (a closing repeat of the first dropped);
-    ``vertex(j)`` names vertex j in errors. Checked in lon/lat, whose straight edges and
-    crossings a local metric frame (an affine map of them) keeps."""
+    ``vertex(j)`` names vertex j in errors. Checked in lon/lat: a local equirectangular
+    frame is an affine map of it, so it has the same crossings."""
     for j, (lat, lon) in enumerate(vertices):
         _check_lat(lat, vertex(j), where)
         _check_lon(lon, vertex(j), where)
@@ -191,11 +191,10 @@ def _polygon(vertices: list[tuple[float, float]], field: str, vertex: Callable[[
             raise InputError(f"repeats vertex {j} (an edge of no length)", path=where,
                              field=vertex((j + 1) % n))
     ring = shapely.Polygon([(lon, lat) for lat, lon in vertices])
-    if ring.area == 0:
-        raise InputError("encloses no area (its vertices are on one line)", path=where,
-                         field=field)
     if not ring.is_valid:
-        raise InputError(_crossing(vertices, shapely.is_valid_reason(ring)), path=where,
+        flat = ring.convex_hull.area == 0
+        raise InputError("encloses no area (its vertices are on one line)" if flat else
+                         _crossing(vertices, shapely.is_valid_reason(ring)), path=where,
                          field=field)
     return Polygon(tuple(vertices))
 
@@ -212,9 +211,10 @@ def _crossing(vertices: list[tuple[float, float]], reason: str) -> str:
              for j in range(n)]
     near = shapely.distance(edges, shapely.Point(lon, lat)) <= _ON_EDGE_DEG
     names = [f"{j}-{(j + 1) % n}" for j in range(n) if near[j]]
-    which = f"edges {', '.join(names[:-1])} and {names[-1]}" if len(names) > 1 else "edges"
-    return (f"the polygon crosses itself: {which} meet at lat {lat:.6f}, lon {lon:.6f} "
-            "(its edges must not touch or cross)")
+    which = (f"edges {', '.join(names[:-1])} and {names[-1]} meet" if len(names) > 1
+             else "its edges meet")
+    return (f"the polygon crosses itself: {which} at lat {lat:.6f}, lon {lon:.6f} "
+            "(edges must not touch or cross)")
 
 
 def _zone(name: str, shape: Circle | Polygon, table: Mapping[str, Any], prefix: str,
