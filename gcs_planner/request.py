@@ -36,6 +36,8 @@ from pathlib import Path
 from types import UnionType
 from typing import Any, get_args, get_type_hints
 
+from gcs_planner.airspace.model import Airspace
+from gcs_planner.airspace.parse import parse_airspace
 from gcs_planner.errors import InputError
 from gcs_planner.mavlink_ids import Firmware
 from gcs_planner.mission.builder import BuildOptions, Finish
@@ -107,7 +109,8 @@ class MissionRequest:
     ``start``/``goal`` are ``Endpoint``s on a DEM, ``MapPoint``s (or None for the paper's S
     and T) on a paper map; ``limits`` holds ``[constraints]`` and ``terrain.vertical_error_m``
     with the terrain's defaults resolved (a plane's climb limit included); ``mission`` the
-    builder's options; ``speed_source`` where ``mission.cruise_speed_m_s`` came from.
+    builder's options; ``speed_source`` where ``mission.cruise_speed_m_s`` came from;
+    ``airspace`` the zones of ``[airspace]`` and ``[[zones]]`` (``airspace.parse``).
     """
 
     name: str
@@ -122,6 +125,7 @@ class MissionRequest:
     source: Path | None = None
     preflight: PreflightLimits = PreflightLimits()
     speed_source: LimitSource = _SPEED_KEY
+    airspace: Airspace = field(default_factory=Airspace)
 
     @property
     def airframe(self) -> Airframe:
@@ -142,7 +146,8 @@ class MissionRequest:
         return self.limits.required_m
 
 
-_TOP_LEVEL = ("route", "terrain", "constraints", "planner", "mission", "output")
+_TOP_LEVEL = ("route", "terrain", "constraints", "planner", "mission", "output", "airspace",
+              "zones")
 
 
 def load_request(path: str | Path, overrides: Mapping[str, Any] | None = None) -> MissionRequest:
@@ -206,11 +211,12 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     speed_source: LimitSource = _SPEED_KEY
     if airframe_of(mission.vehicle_type) is Airframe.PLANE:
         mission, limits, speed_source = _plane(mission, limits, mission_table, constraints, where)
+    airspace = parse_airspace(merged, base=base, where=where)
     request = MissionRequest(
         name=source.stem if source is not None else "request",
         start=_point(route, "start", paper, where), goal=_point(route, "goal", paper, where),
         dem=None if dem is None else base / dem, paper=paper, limits=limits, planner=planner,
-        mission=mission, preflight=preflight, speed_source=speed_source,
+        mission=mission, preflight=preflight, speed_source=speed_source, airspace=airspace,
         outputs=Outputs(**{k: base / v for k, v in output.items()}), source=source)
     _check_semantics(request, where)
     return request
@@ -372,11 +378,34 @@ def _check_semantics(request: MissionRequest, where: str | None) -> None:
     if isinstance(request.goal, Endpoint) and request.goal.heading_deg is not None:
         raise InputError("a goal has no heading (a plane's landing heading is chosen for its "
                          "terrain)", path=where, field="route.goal.heading_deg")
+    _check_ends_in_airspace(request, where)
     if (isinstance(request.start, Endpoint) and request.start.heading_deg is not None
             and request.airframe is not Airframe.PLANE):
         raise InputError('the takeoff heading is a plane\'s ([mission] vehicle = "plane"); a '
                          "copter climbs where it stands", path=where,
                          field="route.start.heading_deg")
+
+
+def _check_ends_in_airspace(request: MissionRequest, where: str | None) -> None:
+    """A start or goal inside a keep-out zone, or outside the keep-in zone: refused naming
+    the zone (horizontally: a vehicle there is in the zone's column whatever its height)."""
+    if not request.airspace.zones:
+        return
+    from gcs_planner.airspace.distance import leg_zone_distances
+    from gcs_planner.airspace.model import Keep
+
+    for key in ("start", "goal"):
+        point = getattr(request, key)
+        if not isinstance(point, Endpoint):
+            continue
+        here = [(point.lat, point.lon, 0.0)]
+        # only the horizontal distance is used: the floor and ceiling do not matter here
+        for d in leg_zone_distances(here, here, request.airspace,
+                                    ground=lambda lat, lon: 0.0):
+            if d.horizontal_m < 0:
+                side = "inside keep-out" if d.keep is Keep.OUT else "outside keep-in"
+                raise InputError(f"the {key} is {side} zone {d.zone!r} ({-d.horizontal_m:.1f} m "
+                                 "from its edge)", path=where, field=f"route.{key}")
 
 
 def _check_wire_numbers(numbers: Mapping[str, float], where: str | None) -> None:

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gcs_planner.airspace.distance import airspace_fault
 from gcs_planner.app import fly as flying
 from gcs_planner.app.outputs import default_out_folder, output_files
 from gcs_planner.app.plane import plane_mission, plane_route
@@ -40,6 +41,7 @@ from gcs_planner.mission import (
 )
 from gcs_planner.mission.legs import Verdict, judge, planned_legs
 from gcs_planner.mission.track import mission_legs
+from gcs_planner.mission.zones import mission_zone_distances
 from gcs_planner.planning.budget import WorkEstimate, check_budget, plan_estimate
 from gcs_planner.planning.planner import RoutePlan, plan_route
 from gcs_planner.planning.route import MAX_DEFAULT_PLANES, RouteRequest
@@ -95,12 +97,16 @@ class PlannerService:
                    plane_mission(plan.geodetic, terrain, request, ends))
         written = judge(mission_legs(mission, terrain, route_legs=route.legs), request.limits)
         feasible, reason = plan_verdict(plan, route, written)
+        zones = mission_zone_distances(mission, terrain, request.airspace)
+        fault = airspace_fault(zones)
+        if feasible and fault is not None:  # the planner does not avoid zones yet (issue 23)
+            feasible, reason = False, f"as written: {fault}"
         timing = {"plan": time.perf_counter() - started}
         datum = datum_warning(terrain)  # type: ignore[arg-type]
         warnings = (*([datum] if datum else []), *mission_warnings(mission))
         return PlanResult(request, name, plan.geodetic, written, feasible, reason, plan.cost,
                           mission, plan.history, MappingProxyType(timing), warnings,
-                          terrain=terrain)
+                          terrain=terrain, zones=zones)
 
     def export(self, result: PlanResult, outputs: Mapping[str, Path | None] | None = None
                ) -> PlanResult:

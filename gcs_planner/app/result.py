@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
+    from gcs_planner.airspace.distance import ZoneDistance
     from gcs_planner.link import FlightLog, UploadReport
     from gcs_planner.mission import Mission
     from gcs_planner.mission.legs import LegReport, Verdict
@@ -32,7 +33,8 @@ class PlanResult:
     ``path`` is (n, 3) lat deg, lon deg, alt AMSL m from start to goal, as the mission stores
     it; ``judged`` the one verdict (``mission.legs.judge``) on the mission's flown legs
     (numbered by wire seq) with their exact clearance on the DEM; ``feasible``/``reason``
-    the plan's: the planned path's verdict, then the written mission's; ``cost`` F1..F4 and F.
+    the plan's: the planned path's verdict, then the written mission's; ``cost`` F1..F4 and F;
+    ``zones`` every flown leg's distance to every zone of the request (``mission.zones``).
     """
 
     request: MissionRequest
@@ -51,6 +53,7 @@ class PlanResult:
     backup: Path | None = None  # where the vehicle's previous mission was saved
     flight: FlightLog | None = None
     terrain: Terrain | None = field(default=None, repr=False, compare=False)
+    zones: tuple[ZoneDistance, ...] = ()
 
     def __getstate__(self) -> list[object]:
         """Pickled with ``cost`` and ``timing_s`` as dicts (a ``MappingProxyType`` does not

@@ -86,9 +86,9 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     (``reached``, ``positions``, ``landed``, ``min_agl_m``) or null; with ``preflight``, the
     checks judged before the flight. ``airframe`` (``"copter"``, ``"plane"``: the request's
     ``mission.vehicle``), ``takeoff_heading_deg`` (a plane's climb-out, degrees from
-    north; null for a copter), ``plane`` (``plane_json``; null for a copter) and
-    ``limits`` (``limits_json``: each limit planned and judged with, its value, unit and
-    source)."""
+    north; null for a copter), ``plane`` (``plane_json``; null for a copter), ``zones``
+    (``zones_json``) and ``limits`` (``limits_json``: each limit planned and judged with,
+    its value, unit and source)."""
     out: JsonObject = {
         "request": result.request.name, "terrain": result.terrain_name,
         "feasible": result.feasible, "reason": result.reason,
@@ -103,6 +103,7 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
         "airframe": result.request.airframe.value, "limits": limits_json(result.request),
         "takeoff_heading_deg": result.mission.takeoff_heading_deg,
         "plane": plane_json(result),
+        "zones": zones_json(result),
     }
     if result.upload is not None:
         up = result.upload
@@ -119,6 +120,18 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     if preflight is not None:
         out["preflight"] = preflight.to_json()
     return out
+
+
+def zones_json(result: PlanResult) -> list[JsonObject]:
+    """Every flown leg's distance to every zone of the request, in leg order: ``leg`` (a leg
+    report's ``leg``), ``zone``, ``keep`` (``out``/``in``), ``horizontal_m`` (to the edge;
+    negative inside a keep-out zone or outside the keep-in one), ``at_lat``/``at_lon`` (where
+    on the leg), ``vertical_clear`` (over its ceiling or under its floor), ``margin_m``,
+    ``ok``; [] without zones."""
+    return [{"leg": d.leg, "zone": d.zone, "keep": d.keep.value,
+             "horizontal_m": d.horizontal_m, "at_lat": d.lat, "at_lon": d.lon,
+             "vertical_clear": d.vertical_clear, "margin_m": d.margin_m, "ok": d.ok}
+            for d in result.zones]
 
 
 def plane_json(result: PlanResult) -> JsonObject | None:

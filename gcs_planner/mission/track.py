@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # the exact check is compiled (numba): loaded only when a leg
 
 __all__ = ["TrackPoint", "TrackLeg", "item_alt_amsl", "flight_track", "flight_legs",
            "track_array", "mission_clearance", "mission_legs", "follows_terrain",
-           "terrain_frame_note"]
+           "terrain_frame_note", "plane_flight"]
 
 # NAV_ROI (80) and NAV_PATHPLANNING (81) carry a location the vehicle does not fly to.
 _NOT_FLOWN = frozenset({80, 81})
@@ -280,7 +280,7 @@ def mission_clearance(mission: Mission, terrain: Terrain, *,
         raise InputError(f"cannot check the mission's legs: {err}", field="track") from None
 
 
-def _plane_flight(mission: Mission) -> PlaneFlight | None:
+def plane_flight(mission: Mission) -> PlaneFlight | None:
     """How the mission's vehicle flies, if it is a plane (None: a copter or other)."""
     from gcs_planner.vehicles.airframes import Airframe, airframe_of
 
@@ -304,7 +304,7 @@ def mission_legs(mission: Mission, terrain: Terrain, *,
     (``route_legs``, in order), they take its turn and climb (those limits are judged on
     the planner's geometry); every other leg has no turn and the climb of its ends.
     """
-    flight = _plane_flight(mission)
+    flight = plane_flight(mission)
     if flight is not None:
         from gcs_planner.mission.plane_track import plane_legs
 

@@ -1,0 +1,84 @@
+"""Issue 23, first slice: a request's zones are read, a start inside one is refused in one
+line, and every flown leg is judged against every zone exactly: a plan that crosses a
+keep-out zone is refused naming it (the planner does not yet route around zones), one that
+keeps the margin reports each leg's distance in plan --json."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from gcs_planner.app import PlannerService
+from gcs_planner.cli import main
+from gcs_planner.errors import InputError
+from gcs_planner.request import parse_request
+
+ROUTE = {"start": {"lat": 46.117, "lon": -29.93373, "alt_m": 40},
+         "goal": {"lat": 46.11256, "lon": -29.91541, "alt_m": 40}}
+PLANNER = {"iterations": 150, "seed": 2}
+
+
+def _request(zones, **airspace):
+    return parse_request({"route": ROUTE, "planner": PLANNER, "zones": zones,
+                          "airspace": airspace, "mission": {"speed_m_s": 12}})
+
+
+def _distance_m(lat, lon, lat0, lon0):
+    """Independent flat-earth distance (metres) for the test's own checks."""
+    north = math.radians(lat - lat0) * 6_371_000.0
+    east = math.radians(lon - lon0) * 6_371_000.0 * math.cos(math.radians(lat0))
+    return math.hypot(north, east)
+
+
+def test_a_keep_out_circle_across_the_route_is_refused_naming_it():
+    mid = ((ROUTE["start"]["lat"] + ROUTE["goal"]["lat"]) / 2,
+           (ROUTE["start"]["lon"] + ROUTE["goal"]["lon"]) / 2)
+    result = PlannerService().plan(_request(
+        [{"name": "airfield", "circle": {"lat": mid[0], "lon": mid[1], "radius_m": 200}}]))
+    assert not result.feasible
+    assert result.reason.startswith("as written: leg") and "'airfield'" in result.reason
+    crossing = [d for d in result.zones if not d.ok]
+    assert crossing and all(d.horizontal_m < 0 for d in crossing)  # inside the circle
+
+
+def test_a_zone_beside_the_route_is_kept_and_reported_per_leg(tmp_path, capsys):
+    far = {"name": "village", "circle": {"lat": 46.125, "lon": -29.925, "radius_m": 150}}
+    path = tmp_path / "zones.toml"
+    path.write_text(
+        '[route]\nstart = { lat = 46.117, lon = -29.93373, alt_m = 40 }\n'
+        'goal = { lat = 46.11256, lon = -29.91541, alt_m = 40 }\n'
+        '[planner]\niterations = 150\nseed = 2\n[mission]\nspeed_m_s = 12\n'
+        '[airspace]\nmargin_m = 25\n[[zones]]\nname = "village"\n'
+        'circle = { lat = 46.125, lon = -29.925, radius_m = 150 }\n')
+    assert main(["--quiet", "plan", str(path), "--out", str(tmp_path / "z.waypoints"),
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = out["zones"]
+    assert rows and {r["zone"] for r in rows} == {"village"}
+    assert all(r["ok"] and r["horizontal_m"] >= 25 for r in rows)
+    # independently: the path's legs sampled every ~1 m come as close to the circle as the
+    # least distance reported, and no closer
+    centre = (far["circle"]["lat"], far["circle"]["lon"])
+    least = min(r["horizontal_m"] for r in rows)
+    sampled = math.inf
+    for a, b in zip(out["path"][:-1], out["path"][1:], strict=True):
+        steps = max(2, int(_distance_m(a[0], a[1], b[0], b[1])))
+        for k in range(steps + 1):
+            t = k / steps
+            lat, lon = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+            sampled = min(sampled, _distance_m(lat, lon, *centre) - 150.0)
+    assert least <= sampled + 0.5  # the exact minimum is no higher than any sample
+    assert sampled - least <= 2.0  # and the samples find it (1 m steps, flat-earth test)
+
+
+@pytest.mark.parametrize("key, zone", [
+    ("start", {"name": "pad", "circle": {"lat": 46.117, "lon": -29.93373, "radius_m": 50}}),
+    ("goal", {"name": "site", "keep": "in",
+              "circle": {"lat": 46.117, "lon": -29.93373, "radius_m": 500}}),
+])
+def test_an_end_inside_a_keep_out_zone_or_outside_the_keep_in_one_is_refused(key, zone):
+    with pytest.raises(InputError) as err:
+        _request([zone])
+    assert err.value.field == f"route.{key}" and repr(zone["name"]) in err.value.message
