@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import time
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from gcs_planner.testing import TrackRecorder, assert_flew_above, sitl_home
 pytestmark = pytest.mark.sitl
 
 CLEARANCE_M = 30.0
+DRAIN_S = 3.0  # wall seconds the watcher goes on after fly returns (30 s simulated)
 TOLERANCE_M = 10.0  # issue 22: the flown track within clearance - 10 m of our DEM
 SAMPLES = Path(__file__).resolve().parents[3] / "shared" / "terrain-samples"
 
@@ -60,7 +62,9 @@ def _fly_watched(service: PlannerService, result, sitl) -> tuple[Any, _Watcher]:
     watcher = _Watcher(sitl.monitor)
     watcher.start()
     try:
-        return service.fly(result, sitl.connection, timeout_s=15.0), watcher
+        flown = service.fly(result, sitl.connection, timeout_s=15.0)
+        time.sleep(DRAIN_S)  # a loaded machine's recorder may be behind: let it catch up
+        return flown, watcher
     finally:
         watcher.close()
 
@@ -83,12 +87,17 @@ def _hits(texts: list[str]) -> list[str]:
 
 def _touchdown(points, watcher: _Watcher):
     """(where the wheels met the ground, where the plane came to rest): the position when
-    SITL said "SIM Hit ground" after the NAV_LAND began (it rolls on from there; the
-    firmware's "Distance from LAND point" is to where it rests)."""
+    SITL said "SIM Hit ground" after the NAV_LAND began, or, when it touched too gently to
+    say so, the first position after that within 2 m of the height it rests at (it rolls on
+    from there; the firmware's "Distance from LAND point" is to where it rests)."""
+    rest = points[-1]
     landing = next(i for i, t in enumerate(watcher.texts) if t.endswith(" Land"))
-    hit = next(watcher.heard[i] for i in range(landing, len(watcher.texts))
-               if "Hit ground" in watcher.texts[i])
-    return min(points, key=lambda p: abs(p.t_s - hit)), points[-1]
+    hits = [watcher.heard[i] for i in range(landing, len(watcher.texts))
+            if "Hit ground" in watcher.texts[i]]
+    if hits:
+        return min(points, key=lambda p: abs(p.t_s - hits[0])), rest
+    after = [p for p in points if p.t_s >= watcher.heard[landing]]
+    return next(p for p in after if p.alt_amsl_m <= rest.alt_amsl_m + 2.0), rest
 
 
 def _request(dem: str | None, start, goal):
