@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs_planner.errors import InputError
-from gcs_planner.mission.plane_track import ring_pieces
-from gcs_planner.terrain.dem import Terrain, local_radii_m
+from gcs_planner.mission.plane_track import moved, ring_pieces
+from gcs_planner.terrain.dem import Terrain, flat_distance_m
 from gcs_planner.vehicles.flight_limits import PlaneFlight
 
 __all__ = ["Approach", "plane_approach", "GLIDE_DEG", "APPROACH_M", "FLAT_M",
@@ -63,18 +63,13 @@ class Approach:
     circle: tuple[float, float]
 
 
-def _moved(lat: float, lon: float, east_m: float, north_m: float) -> tuple[float, float]:
-    rn, re = local_radii_m(lat)
-    return lat + math.degrees(north_m / rn), lon + math.degrees(east_m / re)
-
-
 def _between(p: Point, q: Point, s: float) -> Point:
     return (p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]), p[2] + s * (q[2] - p[2]))
 
 
-def _flat(p: Point, q: Point) -> float:
-    rn, re = local_radii_m(p[0])
-    return math.hypot(math.radians(q[0] - p[0]) * rn, math.radians(q[1] - p[1]) * re)
+def _moved_ll(lat: float, lon: float, east_m: float, north_m: float) -> tuple[float, float]:
+    lat2, lon2, _ = moved((lat, lon, 0.0), east_m, north_m, 0.0)
+    return lat2, lon2
 
 
 def glide_pieces(start: Point, touchdown: Point, wide_m: float, narrow_m: float
@@ -82,7 +77,7 @@ def glide_pieces(start: Point, touchdown: Point, wide_m: float, narrow_m: float
     """The glide from ``start`` to ``touchdown`` as swath pieces (a, b, half width):
     ``wide_m`` for the first ``ALIGN_M`` (it may still swing from a turn), ``narrow_m`` after
     (lined up)."""
-    length = _flat(start, touchdown)
+    length = flat_distance_m(*start[:2], *touchdown[:2])
     s = min(1.0, ALIGN_M / length) if length > 0 else 1.0
     mid = _between(start, touchdown, s)
     pieces = [(start, mid, wide_m)]
@@ -96,11 +91,11 @@ def _glide(start: Point, touchdown: Point, low_at: float, width: float, required
     """The glide's swath pieces (ends, half widths) and the clearance each must keep:
     ``required_m`` while the line is farther than ``low_at`` from the touchdown (that high
     above it), then above ground."""
-    split = max(0.0, 1.0 - low_at / max(_flat(start, touchdown), 1e-9))
+    split = max(0.0, 1.0 - low_at / max(flat_distance_m(*start[:2], *touchdown[:2]), 1e-9))
     cut = _between(start, touchdown, split)
     a, b, widths, need = [], [], [], []
     for p, q, keep in ((start, cut, required_m), (cut, touchdown, 0.0)):
-        if _flat(p, q) > 0.0:
+        if flat_distance_m(*p[:2], *q[:2]) > 0.0:
             a.append(p)
             b.append(q)
             widths.append(width)
@@ -129,8 +124,8 @@ def plane_approach(terrain: Terrain, site: tuple[float, float], flight: PlaneFli
     flat_ok: list[float] = []
     for h in headings:
         e, n = math.sin(math.radians(h)), math.cos(math.radians(h))
-        a = _moved(lat, lon, -ROLLOUT_BEFORE_M * e, -ROLLOUT_BEFORE_M * n)
-        b = _moved(lat, lon, ROLLOUT_AFTER_M * e, ROLLOUT_AFTER_M * n)
+        a = _moved_ll(lat, lon, -ROLLOUT_BEFORE_M * e, -ROLLOUT_BEFORE_M * n)
+        b = _moved_ll(lat, lon, ROLLOUT_AFTER_M * e, ROLLOUT_AFTER_M * n)
         roll = segment_clearance(np.array([(*a, ground)]), np.array([(*b, ground)]), terrain)
         if (not roll.unknown[0] and roll.min_clearance_m[0] >= -FLAT_M
                 and roll.max_agl_m[0] <= FLAT_M):
@@ -146,8 +141,8 @@ def plane_approach(terrain: Terrain, site: tuple[float, float], flight: PlaneFli
         top = ground + length * slope
         for h in flat_ok:
             e, n = math.sin(math.radians(h)), math.cos(math.radians(h))
-            start = _moved(lat, lon, -length * e, -length * n)
-            circle = _moved(lat, lon, -(length + lead) * e, -(length + lead) * n)
+            start = _moved_ll(lat, lon, -length * e, -length * n)
+            circle = _moved_ll(lat, lon, -(length + lead) * e, -(length + lead) * n)
             low_at = required_m / slope  # where the line is required_m above the touchdown
             froms, tos, widths, need = _glide((*start, top), (lat, lon, ground), low_at, narrow,
                                         required_m)

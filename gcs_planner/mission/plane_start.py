@@ -33,7 +33,7 @@ import numpy as np
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission.plane_landing import Approach
-from gcs_planner.mission.plane_track import ring_pieces
+from gcs_planner.mission.plane_track import local_enu, moved, ring_pieces
 from gcs_planner.terrain.dem import Dem, Terrain, TileSet, local_radii_m
 from gcs_planner.vehicles.flight_limits import PlaneFlight
 
@@ -70,12 +70,6 @@ class PlaneEnds:
         return self.start_alt_m > self.top[2] + 0.5
 
 
-def _offsets(lat: float, lon: float, east: np.ndarray, north: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray]:
-    rn, re = local_radii_m(lat)
-    return lat + np.degrees(north / rn), lon + np.degrees(east / re)
-
-
 def _cone(terrain: Terrain, at: Point, start: Point, goal: Point, band_m: float,
           required_m: float, climb_deg: float) -> float:
     """The least altitude over ``at`` from which a path climbing (or sinking) at most
@@ -86,7 +80,7 @@ def _cone(terrain: Terrain, at: Point, start: Point, goal: Point, band_m: float,
     best = -math.inf
     slope = math.tan(math.radians(climb_deg))
     rn, re = local_radii_m(at[0])
-    ge, gn = _enu_of(start, goal)
+    ge, gn = local_enu(start, goal)
     length = max(math.hypot(ge, gn), 1e-6)
     tiles: tuple[Dem, ...] = terrain.tiles if isinstance(terrain, TileSet) else (
         (terrain,) if isinstance(terrain, Dem) else ())
@@ -132,7 +126,7 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
     from gcs_planner.terrain.clearance.swath import swath_clearance
 
     lat, lon, ground = home
-    toward = math.degrees(math.atan2(*_enu_of(home, goal))) % 360.0
+    toward = math.degrees(math.atan2(*local_enu(home, goal))) % 360.0
     if heading_deg is not None:
         headings = [heading_deg % 360.0]
     else:
@@ -148,13 +142,10 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
         for h in headings:
             hr = math.radians(h)
             k = len(tops)
-            la, lo = _offsets(lat, lon, np.array([flight.ground_run_m * math.sin(hr),
-                                                  run * math.sin(hr)]),
-                              np.array([flight.ground_run_m * math.cos(hr),
-                                        run * math.cos(hr)]))
-            top = (float(la[1]), float(lo[1]), ground + t)
+            lift = flight.ground_run_m
+            top = moved(home, run * math.sin(hr), run * math.cos(hr), ground + t)
             tops.append((t, h, top))
-            a.append((la[0], lo[0], ground))
+            a.append(moved(home, lift * math.sin(hr), lift * math.cos(hr), ground))
             b.append(top)
             width.append(5.0)
             owner.append((k, 0))
@@ -189,7 +180,7 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
     arrive = max(finish, _cone(terrain, goal, top, goal, pad_m, need, climb_deg))
     # one end far above the other: the route cannot climb or sink the difference at the
     # limit (the straight line is the shortest way), so it circles for the rest at the ends
-    reach = math.hypot(*_enu_of(top, goal)) * math.tan(math.radians(climb_deg)) * _SLACK
+    reach = math.hypot(*local_enu(top, goal)) * math.tan(math.radians(climb_deg)) * _SLACK
     arrive = max(arrive, start_alt - reach)
     start_alt = max(start_alt, arrive - reach)
     return PlaneEnds(h, t, top, math.ceil(start_alt), math.ceil(arrive), math.ceil(finish))
@@ -207,8 +198,3 @@ def _ring_floor(terrain: Terrain, centre: Point, radius: float, flight: PlaneFli
     if np.any(clear.unknown):
         return math.inf
     return float(-np.min(clear.min_clearance_m)) + required_m + 0.5
-
-
-def _enu_of(a: Point, b: Point) -> tuple[float, float]:
-    rn, re = local_radii_m(a[0])
-    return (math.radians(b[1] - a[1]) * re, math.radians(b[0] - a[0]) * rn)

@@ -50,7 +50,8 @@ from gcs_planner.mission.track import TrackPoint, flight_track
 from gcs_planner.terrain.dem import Terrain, local_radii_m
 from gcs_planner.vehicles.flight_limits import PlaneFlight
 
-__all__ = ["PlaneLeg", "plane_path", "plane_legs", "ring_pieces", "LOITERS", "RING_CHORDS",
+__all__ = ["PlaneLeg", "plane_path", "plane_legs", "ring_pieces", "local_enu", "moved",
+           "LOITERS", "RING_CHORDS",
            "RING_WIDER"]
 
 LOITERS = frozenset({NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LOITER_TO_ALT})
@@ -81,19 +82,21 @@ class PlaneLeg:
     pieces: list[tuple[Point, Point, float, float]] = field(default_factory=list)
 
 
-def _enu(origin: Point, p: Point) -> tuple[float, float]:
+def local_enu(origin: Point, p: Point) -> tuple[float, float]:
+    """East and north metres of ``p`` from ``origin`` in the local flat frame at it."""
     north, east = local_radii_m(origin[0])
     return (math.radians(p[1] - origin[1]) * east, math.radians(p[0] - origin[0]) * north)
 
 
-def _moved(origin: Point, east_m: float, north_m: float, alt: float) -> Point:
+def moved(origin: Point, east_m: float, north_m: float, alt: float) -> Point:
+    """The point ``east_m``, ``north_m`` from ``origin`` (its local flat frame), at ``alt``."""
     north, east = local_radii_m(origin[0])
     return (origin[0] + math.degrees(north_m / north), origin[1] + math.degrees(east_m / east),
             alt)
 
 
 def _bearing(a: Point, b: Point) -> float | None:
-    e, n = _enu(a, b)
+    e, n = local_enu(a, b)
     return None if math.hypot(e, n) < _POINT_M else math.degrees(math.atan2(e, n)) % 360.0
 
 
@@ -119,7 +122,7 @@ def _profile(a: Point, b: Point, carry: float, flight: PlaneFlight
     that is below its tangent at 0 (capped at ``lag``); falling, below its chord over
     ``3 lag_m`` (and constant after). The bound is the line ``a`` -> ``b`` less that.
     """
-    e, n = _enu(a, b)
+    e, n = local_enu(a, b)
     length = math.hypot(e, n)
     z0, z1 = a[2], b[2]
     if length < 1e-3:
@@ -161,7 +164,7 @@ def ring_pieces(centre: Point, radius: float, alt: float, flight: PlaneFlight
     (ArduPlane SITL circled 92-103 m for 80 m, wider as it flew higher)."""
     step = 2.0 * math.pi / RING_CHORDS
     middle = radius * RING_WIDER
-    corners = [_moved(centre, middle * math.sin(i * step), middle * math.cos(i * step), alt)
+    corners = [moved(centre, middle * math.sin(i * step), middle * math.cos(i * step), alt)
                for i in range(RING_CHORDS + 1)]
     width = flight.sway_m(90.0) + middle - radius + middle * (1.0 - math.cos(step / 2.0))
     return [(a, b, width, 0.0) for a, b in zip(corners[:-1], corners[1:], strict=True)]
@@ -192,9 +195,9 @@ def plane_path(mission: Mission, terrain: Terrain, flight: PlaneFlight) -> list[
         heading = 0.0 if heading is None else heading
         run = flight.takeoff_run_m(takeoff.alt_amsl_m - home.alt_amsl_m)
         h = math.radians(heading)
-        start = _moved(here, flight.ground_run_m * math.sin(h),
+        start = moved(here, flight.ground_run_m * math.sin(h),
                        flight.ground_run_m * math.cos(h), home.alt_amsl_m)
-        top = _moved(here, run * math.sin(h), run * math.cos(h), takeoff.alt_amsl_m)
+        top = moved(here, run * math.sin(h), run * math.cos(h), takeoff.alt_amsl_m)
         climb = PlaneLeg(LegKind.TAKEOFF, None, takeoff.wire_seq, here, top)
         climb.pieces.append((start, top, _TAKEOFF_SWAY_M, 0.0))
         legs.append(climb)
@@ -310,8 +313,8 @@ def _report(i: int, leg: PlaneLeg, owner: NDArray[np.intp], swath, nominal) -> L
 
 def _fraction(leg: PlaneLeg, lat: float, lon: float) -> float:
     """How far along the leg (0..1, horizontally) the point ``lat``, ``lon`` lies."""
-    e, n = _enu(leg.start, leg.end)
-    pe, pn = _enu(leg.start, (lat, lon, 0.0))
+    e, n = local_enu(leg.start, leg.end)
+    pe, pn = local_enu(leg.start, (lat, lon, 0.0))
     length2 = e * e + n * n
     if length2 < 1e-6 or not math.isfinite(pe):
         return 0.0
