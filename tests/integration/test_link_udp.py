@@ -207,11 +207,14 @@ def test_no_heartbeat_is_an_operation_error():
 
 
 def _heartbeat_until_heard(fake, link, autopilot: int, status: int = 3) -> None:
-    for _ in range(100):
+    """Send HEARTBEATs until ``link`` has one (the fake learns our address only from our
+    first packet, which a loaded CI machine may take seconds to deliver)."""
+    for _ in range(500):
         if link.heartbeats:
             return
         fake.send(mavlink.MAVLink_heartbeat_message(2, autopilot, 0, 0, status, 3))
         threading.Event().wait(0.02)
+    raise AssertionError("the fake vehicle's HEARTBEAT never reached the link in 10 s")
 
 
 def test_a_generic_mavlink_vehicle_gets_the_spec_profile():
