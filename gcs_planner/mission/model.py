@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from gcs_planner.airspace.model import Zone
 from gcs_planner.mavlink_ids import Firmware  # MAV_AUTOPILOT, shared with vehicles/
 from gcs_planner.mission.commands import DO_JUMP
+from gcs_planner.mission.fence import RallyPoint
 from gcs_planner.mission.items import ItemValueError, MissionItem, e7_to_deg, lat_to_e7, lon_to_e7
 
 __all__ = ["Firmware", "Home", "Mission"]
@@ -58,7 +60,9 @@ class Mission:
     ArduPilot home item and shifts them. ``home`` None means unknown (a 0/0/0 Home is
     normalized to None so files round-trip exactly). Speeds feed the .plan header.
     ``takeoff_heading_deg`` is where a plane's NAV_TAKEOFF climbs out (degrees from north;
-    None: towards its first waypoint); no file format carries it.
+    None: towards its first waypoint); no file format carries it. ``fence`` and ``rally``:
+    the geofence zones and rally points that travel with the mission (a .plan's geoFence and
+    rallyPoints; the vehicle keeps them as lists of their own, ``mission.fence``).
     """
 
     items: tuple[MissionItem, ...]
@@ -68,10 +72,14 @@ class Mission:
     cruise_speed_m_s: float = 15.0
     hover_speed_m_s: float = 5.0
     takeoff_heading_deg: float | None = None
+    fence: tuple[Zone, ...] = ()
+    rally: tuple[RallyPoint, ...] = ()
 
     def __post_init__(self) -> None:
         items = tuple(self.items)
         object.__setattr__(self, "items", items)
+        object.__setattr__(self, "fence", tuple(self.fence))
+        object.__setattr__(self, "rally", tuple(self.rally))
         object.__setattr__(self, "firmware", Firmware(self.firmware))
         if self.home is not None and self.home.unknown:
             object.__setattr__(self, "home", None)
