@@ -8,6 +8,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from gcs_planner.errors import InputError
 from gcs_planner.geo import ceil_cm
 from gcs_planner.mission import Home, Mission, build_mission
@@ -17,6 +19,7 @@ from gcs_planner.mission.plane_start import PlaneEnds, plane_ends
 from gcs_planner.planning.route import AltRef, Endpoint, RouteRequest
 from gcs_planner.request import MissionRequest
 from gcs_planner.terrain.dem import Terrain, local_radii_m
+from gcs_planner.terrain.terrain_follow import served_terrain, vehicle_height
 from gcs_planner.vehicles.flight_limits import plane_limits
 from gcs_planner.vehicles.lookup import profile_for
 
@@ -41,6 +44,19 @@ def _amsl(terrain: Terrain, point: Endpoint, key: str) -> float:
     return point.alt_m + (ground if point.alt_ref is AltRef.AGL else 0.0)
 
 
+def vehicle_ground(terrain: Terrain, home: tuple[float, float], at: tuple[float, float]
+                   ) -> float:
+    """The ground at ``at`` as the vehicle's terrain database puts it once we serve it
+    (``TERRAIN_SPACING`` 100 m), relative to its home at our ground there
+    (``AP_Terrain::height_above_terrain``): what ArduPlane flares by, and the ground SITL
+    flies over (``mission.plane_landing``)."""
+    vehicle = served_terrain(terrain)
+    lat = np.array([at[0], home[0]])
+    own = vehicle_height(vehicle, lat, np.array([at[1], home[1]]))
+    home_alt = ceil_cm(float(terrain.height_at(*home)))
+    return float(own[0] - own[1]) + home_alt
+
+
 def plane_route(request: MissionRequest, route: RouteRequest, terrain: Terrain
                 ) -> tuple[RouteRequest, PlaneEnds]:
     """``route`` re-ended for a plane: from the top of its climb-out (at the altitude it
@@ -62,7 +78,9 @@ def plane_route(request: MissionRequest, route: RouteRequest, terrain: Terrain
                                            math.radians(goal.lat - start.lat) * rn))
         approach = plane_approach(terrain, (goal.lat, goal.lon), flight,
                                   required_m=request.limits.required_m,
-                                  arriving_deg=arriving % 360.0)
+                                  arriving_deg=arriving % 360.0,
+                                  aim_m=vehicle_ground(terrain, (start.lat, start.lon),
+                                                       (goal.lat, goal.lon)))
         end = (*approach.circle, approach.start[2])
     ends = plane_ends(terrain, (start.lat, start.lon, ground), takeoff, end, flight,
                       required_m=request.limits.required_m,
@@ -89,4 +107,4 @@ def plane_mission(path: object, terrain: Terrain, request: MissionRequest,
                          finish_alt_amsl=None if options.finish is Finish.RTL
                          else ends.finish_alt_m,
                          landing=None if ends.approach is None else (
-                             ends.approach.start[:2], ends.approach.touchdown[:2]))
+                             ends.approach.start[:2], ends.approach.touchdown))

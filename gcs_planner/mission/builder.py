@@ -139,7 +139,7 @@ def _frame_base(lat: NDArray[np.float64], lon: NDArray[np.float64], home: Home,
 def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = None, *,
                   terrain: HeightSource | None = None, takeoff_heading_deg: float | None = None,
                   finish_alt_amsl: float | None = None,
-                  landing: tuple[tuple[float, float], tuple[float, float]] | None = None
+                  landing: tuple[tuple[float, float], tuple[float, float, float]] | None = None
                   ) -> Mission:
     """Mission for a planned path: takeoff, speed, one waypoint per node, then the finish.
 
@@ -149,9 +149,10 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
     is higher (NAV_LOITER_TO_ALT) and flies on from there, so the first node gets no
     waypoint; at the goal it circles down to ``finish_alt_amsl`` if that is lower. Its speed
     is an airspeed, and its circles have the radius its path is proven with
-    (``mission.plane_track``). A plane landing (``landing``: the approach point and the
-    touchdown, lat, lon; ``mission.plane_landing``) ends DO_LAND_START, a waypoint at the
-    approach point at ``finish_alt_amsl`` and NAV_LAND at the touchdown on the ground.
+    (``mission.plane_track``). A plane landing (``landing``: the approach point, lat, lon,
+    and the touchdown, lat, lon and the height AMSL it aims at; ``mission.plane_landing``)
+    ends DO_LAND_START, a waypoint at the approach point at ``finish_alt_amsl`` and NAV_LAND
+    at the touchdown.
 
     Parameters
     ----------
@@ -195,8 +196,7 @@ def build_mission(nodes: ArrayLike, home: Home, options: BuildOptions | None = N
                                    terrain)[0])
             specs.append(_loiter_to_alt(lat[-1], lon[-1], end_z, plane, options))
         if plane is not None and landing is not None and options.finish is Finish.LAND:
-            specs += _plane_landing(*landing[0], end_z, landing[1], options, terrain,
-                                    home.alt_amsl_m)
+            specs += _plane_landing(*landing[0], end_z, landing[1], options, home.alt_amsl_m)
         else:
             finish = _finish(lat[-1], lon[-1], end_alt, end_z, options, terrain)
             if plane is not None and finish["command"] == NAV_LOITER_UNLIM:
@@ -224,23 +224,20 @@ def _plane_start(lat: NDArray[np.float64], lon: NDArray[np.float64], z: NDArray[
     return specs, lat[1:], lon[1:], z[1:]
 
 
-def _plane_landing(lat: float, lon: float, z: float, touchdown: tuple[float, float],
-                   options: BuildOptions, terrain: HeightSource | None,
+def _plane_landing(lat: float, lon: float, z: float,
+                   touchdown: tuple[float, float, float], options: BuildOptions,
                    home_alt: float) -> list[dict]:
     """DO_LAND_START and the approach waypoint at (``lat``, ``lon``, ``z``), NAV_LAND at the
-    ``touchdown`` on the ground: the glide ArduPlane flies between them."""
+    ``touchdown`` (at its height AMSL; 0 above the vehicle's terrain in the terrain frame):
+    the glide ArduPlane flies between them."""
     at = {"x": lat_to_e7(float(lat)), "y": lon_to_e7(float(lon))}
     start = {"frame": int(options.frame), "command": DO_LAND_START, **at, "z": 0.0}
     approach = _waypoint(lat, lon, z, options)
-    if terrain is None:
-        raise InputError("a plane's landing needs the ground height there (a DEM)",
-                         field="terrain")
-    ground = float(terrain.height_at(*touchdown))
     if options.frame is AltitudeFrame.TERRAIN:
         z_land = 0.0
-    else:  # ArduPlane glides to NAV_LAND's altitude: the ground there, in the frame
+    else:  # ArduPlane glides to NAV_LAND's altitude, in the frame
         base = 0.0 if options.frame is AltitudeFrame.AMSL else home_alt
-        z_land = ceil_cm(ground, base)
+        z_land = ceil_cm(touchdown[2], base)
     land = {"frame": int(options.frame), "command": NAV_LAND, "param4": math.nan,
             "x": lat_to_e7(touchdown[0]), "y": lon_to_e7(touchdown[1]), "z": z_land}
     return [start, approach, land]

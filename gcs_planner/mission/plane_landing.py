@@ -19,7 +19,18 @@ direction the route arrives from first), the first that holds:
   unaligned and stopped 56 m past the landing point; lined up first, 3 m from it).
 
 The route ends at that circle; the mission then flies [the circle down], DO_LAND_START, a
-waypoint at the approach point, NAV_LAND at the landing point on our ground.
+waypoint at the approach point, NAV_LAND at the landing point at ``aim_m``.
+
+Where it aims (``aim_m``): ArduPlane flares by its height above NAV_LAND's altitude, so the
+touchdown moves along the ground by the height error over the glide's slope (14 m a metre at
+4 deg). The caller gives the ground as the vehicle's own terrain database places it
+relative to its home (``AP_Terrain::height_above_terrain``), which is the ground ArduPlane
+SITL flies over: on the default tile's shelf our DEM's height there was 4.2 m off it (the
+grid at a rough home), and the plane, aiming at our height, touched down 34 m and rested
+54 m past the point. The glide and the flat touchdown are proven over our DEM as well: the
+touchdown window is widened by where the glide would meet our ground instead (before the
+point if it aims below our ground, past it if above), and the glide may end that much
+below our ground.
 """
 
 from __future__ import annotations
@@ -53,7 +64,8 @@ Point = tuple[float, float, float]
 @dataclass(frozen=True, slots=True)
 class Approach:
     """A landing: ``heading_deg`` it lands along, ``start`` the approach point (lat, lon, the
-    glide's start height AMSL), ``touchdown`` the landing point on our ground, ``circle``
+    glide's start height AMSL), ``touchdown`` the landing point (lat, lon, the height AMSL it
+    aims to touch down at, NAV_LAND's), ``circle``
     where the route ends and it sinks to the glide's height (``LEAD_RADII`` circle radii
     before the approach point, on its line, so that it lines up before it glides)."""
 
@@ -86,15 +98,16 @@ def glide_pieces(start: Point, touchdown: Point, wide_m: float, narrow_m: float
     return pieces
 
 
-def _glide(start: Point, touchdown: Point, low_at: float, width: float, required_m: float
-           ) -> tuple[list[Point], list[Point], list[float], list[float]]:
+def _glide(start: Point, touchdown: Point, low_at: float, width: float, required_m: float,
+           short_m: float) -> tuple[list[Point], list[Point], list[float], list[float]]:
     """The glide's swath pieces (ends, half widths) and the clearance each must keep:
     ``required_m`` while the line is farther than ``low_at`` from the touchdown (that high
-    above it), then above ground."""
+    above it), then above ground, or at most ``short_m`` below it (where the touchdown
+    aims below our ground)."""
     split = max(0.0, 1.0 - low_at / max(flat_distance_m(*start[:2], *touchdown[:2]), 1e-9))
     cut = _between(start, touchdown, split)
     a, b, widths, need = [], [], [], []
-    for p, q, keep in ((start, cut, required_m), (cut, touchdown, 0.0)):
+    for p, q, keep in ((start, cut, required_m), (cut, touchdown, -short_m)):
         if flat_distance_m(*p[:2], *q[:2]) > 0.0:
             a.append(p)
             b.append(q)
@@ -104,9 +117,11 @@ def _glide(start: Point, touchdown: Point, low_at: float, width: float, required
 
 
 def plane_approach(terrain: Terrain, site: tuple[float, float], flight: PlaneFlight, *,
-                   required_m: float, arriving_deg: float) -> Approach:
+                   required_m: float, arriving_deg: float,
+                   aim_m: float | None = None) -> Approach:
     """The approach to land at ``site`` (lat, lon) for a route arriving along
-    ``arriving_deg`` (module docstring); InputError naming what failed when none holds."""
+    ``arriving_deg``, touching down at ``aim_m`` AMSL (None: our ground there; module
+    docstring); InputError naming what failed when none holds."""
     from gcs_planner.terrain.clearance import segment_clearance
     from gcs_planner.terrain.clearance.swath import swath_clearance
 
@@ -115,37 +130,41 @@ def plane_approach(terrain: Terrain, site: tuple[float, float], flight: PlaneFli
     if not math.isfinite(ground):
         raise InputError("no ground height at the landing point (DEM void or outside)",
                          field="route.goal")
+    aim = float(ground) if aim_m is None else float(aim_m)
+    slope = math.tan(math.radians(GLIDE_DEG))
+    short_m = max(0.0, ground - aim)  # the glide meets our ground this much higher up
+    before = ROLLOUT_BEFORE_M + short_m / slope
+    after = ROLLOUT_AFTER_M + max(0.0, aim - ground) / slope
     steps = [arriving_deg + k * 360.0 / HEADINGS for k in range(HEADINGS)]
     headings = sorted((h % 360.0 for h in steps),
                       key=lambda h: abs((h - arriving_deg + 180.0) % 360.0 - 180.0))
-    slope = math.tan(math.radians(GLIDE_DEG))
     radius = flight.loiter_radius_m
     wide = radius + flight.sway_m(0.0)  # it glides from the edge of the circle it leaves
     flat_ok: list[float] = []
     for h in headings:
         e, n = math.sin(math.radians(h)), math.cos(math.radians(h))
-        a = _moved_ll(lat, lon, -ROLLOUT_BEFORE_M * e, -ROLLOUT_BEFORE_M * n)
-        b = _moved_ll(lat, lon, ROLLOUT_AFTER_M * e, ROLLOUT_AFTER_M * n)
+        a = _moved_ll(lat, lon, -before * e, -before * n)
+        b = _moved_ll(lat, lon, after * e, after * n)
         roll = segment_clearance(np.array([(*a, ground)]), np.array([(*b, ground)]), terrain)
         if (not roll.unknown[0] and roll.min_clearance_m[0] >= -FLAT_M
                 and roll.max_agl_m[0] <= FLAT_M):
             flat_ok.append(h)
     if not flat_ok:
         raise InputError(f"the landing point is not flat: along no heading does the ground "
-                         f"from {ROLLOUT_BEFORE_M:g} m before to {ROLLOUT_AFTER_M:g} m after it "
+                         f"from {before:.0f} m before to {after:.0f} m after it "
                          f"stay within {FLAT_M:g} m of its height", field="route.goal")
     best = (-math.inf, "")
     narrow = flight.sway_m(0.0)
     lead = LEAD_RADII * radius
     for length in APPROACH_M:
-        top = ground + length * slope
+        top = aim + length * slope
         for h in flat_ok:
             e, n = math.sin(math.radians(h)), math.cos(math.radians(h))
             start = _moved_ll(lat, lon, -length * e, -length * n)
             circle = _moved_ll(lat, lon, -(length + lead) * e, -(length + lead) * n)
-            low_at = required_m / slope  # where the line is required_m above the touchdown
-            froms, tos, widths, need = _glide((*start, top), (lat, lon, ground), low_at, narrow,
-                                        required_m)
+            low_at = (required_m + short_m) / slope  # the line required_m above both grounds
+            froms, tos, widths, need = _glide((*start, top), (lat, lon, aim), low_at, narrow,
+                                              required_m, short_m)
             froms.append((*circle, top))  # from the circle's edge, lining up on the approach
             tos.append((*start, top))
             widths.append(wide)
@@ -163,7 +182,7 @@ def plane_approach(terrain: Terrain, site: tuple[float, float], flight: PlaneFli
             margin = min(glide, around - required_m)
             if margin >= 0.0:
                 return Approach(h, (*start, math.ceil(top * 100.0) / 100.0),
-                                (lat, lon, float(ground)), circle)
+                                (lat, lon, math.ceil(aim * 100.0) / 100.0), circle)
             if margin > best[0]:
                 best = (margin, f"heading {h:.0f} deg from {length:g} m: the glide is "
                         f"{-glide:.1f} m short of its clearance (required {required_m:g} m "

@@ -173,9 +173,12 @@ def test_a_plane_whose_parameters_climb_slower_is_refused_before_anything_is_sen
 
 LANDINGS = {
     # N44W072 (SRTM): across the valleys west of the Presidential Range to a flat floor.
-    # (On the default tile's flat shelf at 46.12, -29.775 it touched down 33-36 m past the
-    # landing point and rolled on to rest 54-56 m past it: not yet within 50 m.)
     "presidential": ("N44W072.hgt", (44.30, -71.70), (44.24, -71.62)),
+    # The default tile: from a rough slope (the vehicle's terrain grid 4.2 m above our DEM at
+    # home, so SITL's ground is 4.2 m below ours at the shelf) down to a flat shelf. Aiming
+    # at our DEM's height it touched down 34 m and rested 54 m past the point; aiming at the
+    # ground as the vehicle's terrain puts it, 2 m and 23 m.
+    "shelf": (None, (46.13, -29.80), (46.12, -29.775)),
 }
 
 
