@@ -172,7 +172,8 @@ def plane_ends(terrain: Terrain, home: Point, start_agl_m: float, goal: Point,
             f"no clear climb-out for a plane from the start: the best, heading {h:.0f} deg "
             f"to {t:g} m, climbs out {climb_out[best]:.1f} m above ground and circles "
             f"{ring[best]:.1f} m above it (required {required_m:g} m) at WP_LOITER_RAD "
-            f"{radius:g} m", field="route.start")
+            f"{radius:g} m", field="route.start" if heading_deg is None
+            else "route.start.heading_deg")
     t, h, top = tops[int(np.flatnonzero(ok)[0])]
     need = required_m + margin_m
     start_alt = max(top[2], _cone(terrain, top, top, goal, pad_m, need, climb_deg))

@@ -12,6 +12,7 @@ import pytest
 
 from gcs_planner.app import PlannerService
 from gcs_planner.cli import main
+from gcs_planner.errors import InputError
 from gcs_planner.mission import save_mission
 from gcs_planner.request import load_request, parse_request
 from gcs_planner.terrain.dem import Dem
@@ -154,3 +155,15 @@ def test_a_plane_mission_round_trips_through_the_files_other_ground_stations_ope
     if suffix == ".plan":  # QGC's vehicleType 1 (fixed wing): it plans and flies it as a plane
         assert json.loads(path.read_text())["mission"]["vehicleType"] == 1
         assert back.vehicle_type == 1
+
+
+def test_a_takeoff_heading_into_a_cliff_is_refused_naming_the_heading(tmp_path):
+    dem = _cliff(tmp_path)  # the plateau begins 220 m east of the start
+    path = tmp_path / "east.toml"
+    path.write_text(f'[terrain]\ndem = "{dem.name}"\n[route]\n'
+                    'start = { lat = 0.01, lon = 0.008, heading_deg = 90 }\n'
+                    'goal = { lat = 0.019, lon = 0.002 }\n' + PLANE)
+    with pytest.raises(InputError) as err:
+        PlannerService().plan(load_request(path))
+    assert err.value.field == "route.start.heading_deg"
+    assert "no clear climb-out" in str(err.value) and "heading 90 deg" in str(err.value)
