@@ -183,7 +183,7 @@ def route_request(request: MissionRequest, terrain: Terrain, name: str) -> Route
         units=p.units, iterations=p.iterations, agents=p.agents,
         terrain_name=str(request.dem) if request.dem else name,
         paper=None if request.paper is None else PAPER_ENVIRONMENTS[request.paper](),
-        source=_source(request))
+        source=_source(request), airspace=request.airspace if request.airspace.zones else None)
 
 
 def plan_verdict(plan: RoutePlan, route: Verdict, written: Verdict) -> tuple[bool, str]:

@@ -29,6 +29,15 @@ __all__ = ["Problem", "BoxProblem", "PathProblem", "ColumnProfiles"]
 FloatArray = NDArray[np.float64]
 
 
+class PointExcess(Protocol):
+    """A term checked at fixed x columns like the ground (``planning.zones.ZoneTerm``)."""
+
+    def select(self, index: NDArray[np.intp]) -> PointExcess: ...
+
+    def excess(self, y: FloatArray, z: FloatArray | None = None,
+               ground: FloatArray | None = None) -> FloatArray: ...
+
+
 class Problem(Protocol):
     """What an optimizer needs: box bounds and a vectorized cost."""
 
@@ -78,6 +87,14 @@ class ColumnProfiles:
         self._columns = np.ascontiguousarray(heights, dtype=np.float64)
         self._y0, self._dy = float(grid.y0), float(grid.dy)
 
+    @classmethod
+    def of(cls, columns: FloatArray, y0: float, dy: float) -> ColumnProfiles:
+        """Profiles from (k, rows) values on rows ``y0 + j dy`` (e.g. ``planning.zones``)."""
+        out = object.__new__(cls)
+        out._columns = np.ascontiguousarray(columns, dtype=np.float64)
+        out._y0, out._dy = float(y0), float(dy)
+        return out
+
     def select(self, index: ArrayLike) -> ColumnProfiles:
         """The profiles of columns ``index`` (in that order), without recomputing them."""
         out = object.__new__(ColumnProfiles)
@@ -124,6 +141,8 @@ class PathProblem:
     e.g. from the ground under each plane, so real-terrain searches skip hopeless heights.
     ``columns`` (None: the grid's own bilinear ground) gives the ground the cost checks at
     the planes and samples, as (k, rows) heights on the grid's rows for k fixed x positions.
+    ``zones`` (None: none) gives, for the same x positions, a term whose excess at the nodes
+    and samples is added to their height excess (``planning.zones``: airspace).
     """
 
     terrain: HeightGrid
@@ -135,6 +154,10 @@ class PathProblem:
     config: CostConfig = field(default_factory=CostConfig)
     plane_z_bounds: tuple[FloatArray, FloatArray] | None = None
     columns: Callable[[FloatArray], FloatArray] | None = field(default=None, repr=False)
+    zones: Callable[[FloatArray], PointExcess] | None = field(default=None, repr=False)
+    _zone_inner: PointExcess | None = field(init=False, repr=False)
+    _zone_samples: PointExcess | None = field(init=False, repr=False)
+    _zone_edges: PointExcess | None = field(init=False, repr=False)
     _x: FloatArray = field(init=False, repr=False)
     _inner: ColumnProfiles = field(init=False, repr=False)
     _end_excess: float = field(init=False, repr=False)
@@ -171,12 +194,17 @@ class PathProblem:
         object.__setattr__(self, "_x", x)
         object.__setattr__(self, "_inner", profiles.select(plane[1:-1]))
         object.__setattr__(self, "_edges", profiles.select(
-            (plane[:-1, None] + np.arange(count + 2)).ravel()))
+            (plane[:-1, None] + np.arange(count + 2)).ravel()))  # as edges below
         object.__setattr__(self, "_end_excess", self._endpoint_excess(x))
         object.__setattr__(self, "_dx", x[1:] - x[:-1])
         object.__setattr__(self, "_ends", np.array([self.start[1:], self.goal[1:]])[..., None])
         object.__setattr__(self, "_samples", profiles.select(sample) if segments else None)
         object.__setattr__(self, "_fractions", fractions)
+        term = None if self.zones is None else self.zones(all_x)
+        edges = (plane[:-1, None] + np.arange(count + 2)).ravel()
+        for name, index in (("_zone_inner", plane[1:-1]), ("_zone_samples", sample),
+                            ("_zone_edges", edges)):
+            object.__setattr__(self, name, None if term is None else term.select(index))
 
     def _endpoint_excess(self, x: FloatArray) -> float:
         """Positive height excess of the fixed start and goal (eq. 22), summed."""
@@ -249,21 +277,47 @@ class PathProblem:
         nodes[:, 1:-1] = X.reshape(paths, self.n_planes - 2, 2).transpose(2, 1, 0)
         d = nodes[:, 1:] - nodes[:, :-1]
         y, z = nodes[0, 1:-1], nodes[1, 1:-1]
-        excess = height_excess(z, self._inner.ground(y), self.config)
-        if self._samples is not None:
-            excess = np.concatenate([excess, self._sample_excess(nodes, d)])
+        ground = self._inner.ground(y)
+        parts = [height_excess(z, ground, self.config)]
+        if self._zone_inner is not None:
+            parts.append(self._zone_inner.excess(y, z, ground))
+        if self._samples is not None or self._zone_samples is not None:
+            f = self._fractions[:, None]
+            samples = nodes[:, :-1, None, :] + d[:, :, None, :] * f  # (2, n-1, S, M)
+            shape = (-1, nodes.shape[2])
+            sy, sz = samples[0].reshape(shape), samples[1].reshape(shape)
+            sground = (self._samples or self._inner_samples()).ground(sy)
+            if self._samples is not None:  # segments mode: h_min at the samples too
+                parts.append(sample_excess(sz, sground, self.config))
+            if self._zone_samples is not None:
+                parts.append(self._zone_samples.excess(sy, sz, sground))
+        excess = parts[0] if len(parts) == 1 else np.concatenate(parts)
         return segment_cost(self._dx, d[0], d[1], excess, self.config, self._end_excess)
 
-    def _sample_excess(self, nodes: FloatArray, d: FloatArray) -> FloatArray:
-        """((n-1) S, M) height excess at the interior samples of every segment (segments mode).
+    def _inner_samples(self) -> ColumnProfiles:
+        """The ground at the segment samples when the cost does not check it there (zones
+        with a band above ground still need it)."""
+        count = self.config.segment_samples
+        plane = np.arange(self.n_planes) * (count + 1)
+        sample = (plane[:-1, None] + np.arange(1, count + 1)).ravel()
+        edges = (plane[:-1, None] + np.arange(count + 2)).ravel()
+        where = np.searchsorted(edges, sample)
+        return self._edges.select(where)
 
-        ``nodes`` (2, n, M) holds node y and z, ``d`` (2, n-1, M) the segments' dy and dz.
-        """
-        f = self._fractions[:, None]
-        samples = nodes[:, :-1, None, :] + d[:, :, None, :] * f  # (2, n-1, S, M)
-        shape = (-1, nodes.shape[2])
-        ground = self._samples.ground(samples[0].reshape(shape))  # type: ignore
-        return sample_excess(samples[1].reshape(shape), ground, self.config)
+    def edge_zone_excess(self, ya: ArrayLike, yb: ArrayLike) -> FloatArray:
+        """Zone intrusion along straight edges plane i -> i+1 at the points of
+        ``edge_ground`` (..., n-1, S+2), every zone taken as filling its column; zeros
+        without zones."""
+        ya, yb = np.broadcast_arrays(np.asarray(ya, dtype=np.float64),
+                                     np.asarray(yb, dtype=np.float64))
+        f = np.arange(self.config.segment_samples + 2) / (self.config.segment_samples + 1)
+        y = ya[..., None] + (yb - ya)[..., None] * f  # (..., n-1, S+2)
+        if self._zone_edges is None:
+            return np.zeros(y.shape)
+        lead = y.shape[:-2]
+        flat = np.moveaxis(y.reshape(-1, *y.shape[-2:]), 0, -1)  # (n-1, S+2, M)
+        value = self._zone_edges.excess(flat.reshape(-1, flat.shape[-1]))
+        return np.moveaxis(value.reshape(flat.shape), -1, 0).reshape(*lead, *y.shape[-2:])
 
     def edge_ground(self, ya: ArrayLike, yb: ArrayLike) -> FloatArray:
         """Ground the cost checks along straight edges plane i -> i+1, (..., n-1, S+2).

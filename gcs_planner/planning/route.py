@@ -16,6 +16,7 @@ from typing import NamedTuple, NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs_planner.airspace.model import Airspace
 from gcs_planner.errors import InputError
 from gcs_planner.geo import RouteFrame, route_to_geodetic
 from gcs_planner.planning.corridor import Corridor, build_corridor
@@ -23,6 +24,7 @@ from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.options import AltRef, Check, Optimizer, Seeding, Units, parse_option
 from gcs_planner.planning.problem import PathProblem
+from gcs_planner.planning.zones import detour_half_width_m, route_zones, zone_term
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.terrain.synthetic import PaperEnvironment, local_to_geodetic
 
@@ -86,7 +88,9 @@ class RouteRequest:
     route" (corridor, planes; a paper map has 11 planes). ``margin_m`` is extra clearance the
     optimizer aims for, for legs to keep between the optimizer's segment samples; the plan is
     judged against ``limits`` exactly on the DEM itself. Errors name the request key, with
-    ``source`` (the request file) as their path and the DEM in the message.
+    ``source`` (the request file) as their path and the DEM in the message. ``airspace``
+    (None: none) holds the zones the path keeps to and their margin (``planning.zones``);
+    a corridor scaled to the route is widened to pass the keep-out zones across it.
     """
 
     start: Endpoint | MapPoint | None
@@ -105,6 +109,7 @@ class RouteRequest:
     terrain_name: str | None = None
     paper: PaperEnvironment | None = None
     source: str | None = None
+    airspace: Airspace | None = None
 
     def __post_init__(self) -> None:
         for name, kind in (("algorithm", Optimizer), ("seeding", Seeding), ("check", Check),
@@ -265,6 +270,11 @@ def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor | None, 
     z_s = endpoint_amsl_m(s, "start", request)
     z_t = endpoint_amsl_m(t, "goal", request)
     settings = resolve_settings(request, frame)
+    zones = () if request.airspace is None else route_zones(request.airspace, frame)
+    margin = 0.0 if request.airspace is None else request.airspace.margin_m
+    if zones and request.corridor_m is None:  # room to pass the zones across the line
+        half = detour_half_width_m(zones, frame.length_m, margin_m=margin)
+        settings = replace(settings, corridor_m=max(settings.corridor_m, 2.0 * half))
     _check_line(request, frame, 0.5 * settings.dem_spacing_m)
     ceiling = request.limits.ceiling_amsl_m
     if ceiling is not None and max(z_s, z_t) > ceiling:
@@ -278,10 +288,12 @@ def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor | None, 
     _impossible(request, corridor, x, low, high)
     config = replace(config, h_max_m=float(ceiling or high.max() + 1.0))
     half = 0.5 * settings.corridor_m
+    term = None if not zones else zone_term(zones, (-half, half), margin_m=margin,
+                                             sample_step_m=settings.sample_step_m)
     problem = PathProblem(corridor.grid, (0.0, 0.0, z_s), (frame.length_m, 0.0, z_t),
                           settings.n_planes, (-half, half), (float(low.min()),
                                                              float(high.max())),
-                          config, (low, high), columns=corridor.upper_columns)
+                          config, (low, high), columns=corridor.upper_columns, zones=term)
     return problem, corridor, settings
 
 

@@ -88,7 +88,9 @@ def _lane_costs(problem: PathProblem, lanes: FloatArray) -> FloatArray:
     cost = np.hypot(horizontal, rise) + 2.0 * np.maximum(need - np.maximum(za, zb), 0.0)
     too_steep = np.maximum(rise - horizontal * math.tan(c.max_climb_rad), 0.0)
     over = np.maximum(np.maximum(need, np.maximum(za, zb)) - c.ceiling_m, 0.0)
-    return cost + _LANE_PENALTY * (too_steep + over)
+    zone = problem.edge_zone_excess(np.swapaxes(ya, 0, -1), np.swapaxes(yb, 0, -1))
+    intrudes = np.maximum(np.swapaxes(zone.max(axis=-1), 0, -1), 0.0)  # (n-1, K, K)
+    return cost + _LANE_PENALTY * (too_steep + over + intrudes)
 
 
 def lane_search_y(problem: PathProblem, lanes: int = 31) -> FloatArray:
@@ -96,7 +98,8 @@ def lane_search_y(problem: PathProblem, lanes: int = 31) -> FloatArray:
 
     A cheap graph search on the corridor: one node per (plane, lane), edges between adjacent
     planes costed by 3-D length, the bump over the highest ground along the edge, and large
-    penalties for climbs past the limit or heights over the ceiling.
+    penalties for climbs past the limit, heights over the ceiling or a zone's margin broken
+    (every zone taken as filling its column).
     """
     ylo, yhi = problem.lower[0], problem.upper[0]
     grid = np.linspace(ylo, yhi, lanes)

@@ -1,7 +1,7 @@
-"""Issue 23, first slice: a request's zones are read, a start inside one is refused in one
-line, and every flown leg is judged against every zone exactly: a plan that crosses a
-keep-out zone is refused naming it (the planner does not yet route around zones), one that
-keeps the margin reports each leg's distance in plan --json."""
+"""Issue 23: a request's zones are read, a start inside one is refused in one line, the
+planner routes around a keep-out zone across the route, and every flown leg is judged
+against every zone exactly: a mission that crosses one is refused naming it, one that keeps
+the margin reports each leg's distance in plan --json."""
 
 from __future__ import annotations
 
@@ -32,15 +32,16 @@ def _distance_m(lat, lon, lat0, lon0):
     return math.hypot(north, east)
 
 
-def test_a_keep_out_circle_across_the_route_is_refused_naming_it():
+def test_a_keep_out_circle_across_the_route_is_flown_around_keeping_the_margin():
     mid = ((ROUTE["start"]["lat"] + ROUTE["goal"]["lat"]) / 2,
            (ROUTE["start"]["lon"] + ROUTE["goal"]["lon"]) / 2)
     result = PlannerService().plan(_request(
-        [{"name": "airfield", "circle": {"lat": mid[0], "lon": mid[1], "radius_m": 200}}]))
-    assert not result.feasible
-    assert result.reason.startswith("as written: leg") and "'airfield'" in result.reason
-    crossing = [d for d in result.zones if not d.ok]
-    assert crossing and all(d.horizontal_m < 0 for d in crossing)  # inside the circle
+        [{"name": "airfield", "circle": {"lat": mid[0], "lon": mid[1], "radius_m": 200}}],
+        margin_m=25))
+    assert result.feasible, result.reason
+    assert min(d.horizontal_m for d in result.zones) >= 25.0
+    # round it, not over it: some leg passes within 100 m of the edge, beside the centre
+    assert min(d.horizontal_m for d in result.zones) < 100.0
 
 
 def test_a_zone_beside_the_route_is_kept_and_reported_per_leg(tmp_path, capsys):
