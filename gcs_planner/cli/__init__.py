@@ -18,6 +18,7 @@ from gcs_planner import __version__
 from gcs_planner.cli import (
     backups,
     bench,
+    fence,
     link,
     mission,
     param,
@@ -35,7 +36,7 @@ __all__ = ["main", "build_parser"]
 
 # One line per command group; each module registers its own subcommands.
 COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, vehicle, sim, plot, backups,
-                          param)
+                          param, fence)
 
 DESCRIPTION = ("Plan safe 3D UAV paths over terrain with the chaotic gravitational search "
                "algorithm, and turn them into MAVLink missions.")

@@ -1,4 +1,5 @@
-"""The vehicle side of the mission protocol: receive, store and serve a mission per profile."""
+"""The vehicle side of the mission protocol: receive, store and serve a mission per profile,
+and (``fence_store``) the fence and rally lists, as ArduPilot keeps them."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from gcs_planner.link.mav import (
     mavlink,
     msg_to_item,
 )
+from gcs_planner.link.sim.fence_store import FenceStore, ListServer, RallyStore
 from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission.commands import DO_JUMP, FRAME_MISSION, NAV_WAYPOINT
 from gcs_planner.mission.items import ItemValueError, MissionItem
@@ -70,6 +72,13 @@ class MissionServer:
         self._count = self._expected = 0
         self._heard_at = self._asked_at = 0.0
         self._last_upload: tuple[Peer, int] | None = None
+        timers = {"request_int": profile.request_int, "rerequest_s": profile.rerequest_s,
+                  "abort_s": profile.abort_s}
+        self.fence = FenceStore()
+        self.rally = RallyStore()
+        self.lists = {1: ListServer(self.fence, me, **timers),  # type: ignore[arg-type]
+                      2: ListServer(self.rally, me, **timers)}  # type: ignore[arg-type]
+        """mission_type -> the server of that list (MAV_MISSION_TYPE_FENCE, _RALLY)."""
 
     def handles(self, msg: Message) -> bool:
         return msg.get_type() in _MISSION_MSGS and addressed_to(msg, self.me)
@@ -78,8 +87,11 @@ class MissionServer:
         if not self.handles(msg):
             return []
         sender = Peer(msg.get_srcSystem(), msg.get_srcComponent())
-        if getattr(msg, "mission_type", 0) not in (0, 255):
-            return [self._ack(sender, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)]
+        mission_type = getattr(msg, "mission_type", 0)
+        if mission_type in self.lists:
+            return self.lists[mission_type].on_message(msg, sender, now)
+        if mission_type not in (0, 255):
+            return [self._ack(sender, mavlink.MAV_MISSION_UNSUPPORTED, mission_type)]
         handler = getattr(self, "_on_" + msg.get_type().lower())
         return handler(msg, sender, now)
 
@@ -249,6 +261,10 @@ class MissionServer:
         return [self._ack(sender, mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)]
 
     def on_tick(self, now: float) -> list[Message]:
+        out = [m for server in self.lists.values() for m in server.on_tick(now)]
+        return out + self._tick_mission(now)
+
+    def _tick_mission(self, now: float) -> list[Message]:
         if self.state is ServerState.SENDING and now - self._heard_at > self.profile.abort_s:
             self.state = ServerState.IDLE
         if self.state is not ServerState.RECEIVING:
