@@ -29,7 +29,7 @@ from gcs_planner.airspace.model import Airspace, AltRef, Circle, Keep, Polygon, 
 from gcs_planner.errors import InputError
 from gcs_planner.toml_keys import only_keys, typed_value
 
-__all__ = ["parse_airspace", "DEFAULT_MARGIN_M"]
+__all__ = ["parse_airspace", "geojson_zones", "simple_polygon", "DEFAULT_MARGIN_M"]
 
 DEFAULT_MARGIN_M = Airspace().margin_m
 _AIRSPACE_KEYS = ("margin_m", "geojson")
@@ -137,7 +137,7 @@ def _toml_polygon(value: Any, field: str, where: str | None) -> Polygon:
     for j, vertex in enumerate(value):
         lat, lon = _pair(vertex, "[lat, lon]", f"{field}[{j}]", where)
         vertices.append((lat, lon))
-    return _polygon(vertices, field, lambda j: f"{field}[{j}]", where)
+    return simple_polygon(vertices, field, lambda j: f"{field}[{j}]", where)
 
 
 def _pair(value: Any, form: str, field: str, where: str | None,
@@ -172,8 +172,8 @@ def _circle(lat: float, lon: float, radius: float | None, field: str,
     return Circle(lat, lon, radius)
 
 
-def _polygon(vertices: list[tuple[float, float]], field: str, vertex: Callable[[int], str],
-             where: str | None) -> Polygon:
+def simple_polygon(vertices: list[tuple[float, float]], field: str,
+                   vertex: Callable[[int], str], where: str | None) -> Polygon:
     """A simple polygon of (lat, lon) ``vertices`` (a closing repeat of the first dropped);
     ``vertex(j)`` names vertex j in errors. Checked in lon/lat: a local equirectangular
     frame is an affine map of it, so it has the same crossings."""
@@ -244,6 +244,15 @@ def _geojson_zones(path: Path, seen: _Seen) -> list[Zone]:
         raise InputError(f"not valid JSON: {err.msg}", path=where, line=err.lineno) from None
     except RecursionError:
         raise InputError("not valid JSON: nested too deeply", path=where) from None
+    return list(geojson_zones(doc, where, seen))
+
+
+def geojson_zones(doc: Any, where: str, seen: _Seen | None = None) -> tuple[Zone, ...]:
+    """The zones of a decoded GeoJSON FeatureCollection ``doc`` (from the file ``where``),
+    in its order: every feature of a zones file, and of a mission's export (``mission.
+    geojson``) those whose ``properties.kind`` is ``"zone"`` (its track, items and rally
+    points are skipped)."""
+    seen = _Seen() if seen is None else seen
     if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
         raise InputError("must be a GeoJSON FeatureCollection", path=where, field="type")
     features = doc.get("features")
@@ -251,8 +260,11 @@ def _geojson_zones(path: Path, seen: _Seen) -> list[Zone]:
         raise InputError("must be an array of features", path=where, field="features")
     zones: list[Zone] = []
     for index, feature in enumerate(features):
-        zones += _feature(feature, index, path, seen)
-    return zones
+        props = feature.get("properties") if isinstance(feature, dict) else None
+        if isinstance(props, dict) and props.get("kind", "zone") != "zone":
+            continue
+        zones += _feature(feature, index, Path(where), seen)
+    return tuple(zones)
 
 
 def _feature(feature: Any, index: int, path: Path, seen: _Seen) -> list[Zone]:
@@ -323,4 +335,4 @@ def _geojson_polygon(rings: Any, field: str, where: str | None) -> Polygon:
                          field=f"{field}[1]")
     ring = f"{field}[0]"
     vertices = [_position(p, f"{ring}[{j}]", where) for j, p in enumerate(rings[0])]
-    return _polygon(vertices, ring, lambda j: f"{ring}[{j}]", where)
+    return simple_polygon(vertices, ring, lambda j: f"{ring}[{j}]", where)

@@ -37,8 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from gcs_planner.airspace.model import Keep, Polygon, Zone
-from gcs_planner.airspace.parse import _feature, _Seen  # parse_airspace's GeoJSON reader
-from gcs_planner.airspace.parse import _polygon as simple_polygon
+from gcs_planner.airspace.parse import geojson_zones, simple_polygon
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.mission.commands import GLOBAL_FRAMES, canonical_frame, frame_name
@@ -64,7 +63,7 @@ from gcs_planner.mission.items import (
 )
 from gcs_planner.mission.model import Mission
 from gcs_planner.mission.plan import dict_to_fence_rally, save_plan
-from gcs_planner.mission.waypoints import HEADER, _row, _rows
+from gcs_planner.mission.waypoints import HEADER, format_row, read_rows
 
 __all__ = ["load_fence", "save_fence", "load_rally", "save_rally", "FENCE_WRITE_SUFFIXES",
            "RALLY_WRITE_SUFFIXES"]
@@ -92,7 +91,7 @@ def load_fence(path: str | os.PathLike[str]) -> tuple[Zone, ...]:
     if _is_json(path, text):
         data = _json(text, where)
         if isinstance(data, dict) and data.get("type") == "FeatureCollection":
-            return _geojson_zones(data, where)
+            return geojson_zones(data, where)
         return dict_to_fence_rally(data, path=where)[0]
     line, first = _first_line(text, where, "fence")
     if first.startswith("QGC WPL"):
@@ -175,7 +174,7 @@ def _format_items(build: Callable[[], list[MissionItem]], path: Path) -> str:
     except ItemValueError as err:
         raise InputError(f"cannot be written as fence or rally items: {err}", path=str(path),
                          field=err.field) from None
-    return "\n".join([HEADER, *(_row(item.seq, item) for item in items)]) + "\n"
+    return "\n".join([HEADER, *(format_row(item.seq, item) for item in items)]) + "\n"
 
 
 def _read(path: str | os.PathLike[str]) -> tuple[str, str]:
@@ -223,24 +222,9 @@ def _first_line(text: str, where: str, what: str) -> tuple[int, str]:
     return lines[0]
 
 
-def _geojson_zones(doc: dict[str, Any], where: str) -> tuple[Zone, ...]:
-    """The zone features of a FeatureCollection (all of a zones file; those of ``kind``
-    ``zone`` in a mission export), by parse_airspace's own feature reader."""
-    features = doc.get("features")
-    if not isinstance(features, list):
-        raise InputError("must be an array of features", path=where, field="features")
-    seen, zones = _Seen(), []
-    for index, feature in enumerate(features):
-        props = feature.get("properties") if isinstance(feature, dict) else None
-        if isinstance(props, dict) and props.get("kind", "zone") != "zone":
-            continue
-        zones += _feature(feature, index, Path(where), seen)
-    return tuple(zones)
-
-
 def _wpl_items(text: str, where: str, mission_type: int) -> tuple[list[MissionItem], list[int]]:
     """The items of a QGC WPL list (every row an item) and the line of each."""
-    _, rows = _rows(text, where)
+    _, rows = read_rows(text, where)
     items = []
     for seq, row in enumerate(rows):
         _, current, frame, command, auto = row.ints

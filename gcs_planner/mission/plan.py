@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from gcs_planner.airspace.model import Circle, Keep, Zone
-from gcs_planner.airspace.parse import _polygon as simple_polygon  # parse_airspace's own check
+from gcs_planner.airspace.parse import simple_polygon  # parse_airspace's own check
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.mission.commands import DO_JUMP, canonical_frame, has_location

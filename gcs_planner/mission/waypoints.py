@@ -23,7 +23,8 @@ from gcs_planner.mission.items import (
 )
 from gcs_planner.mission.model import Firmware, Home, Mission
 
-__all__ = ["format_waypoints", "parse_waypoints", "save_waypoints", "load_waypoints"]
+__all__ = ["format_waypoints", "parse_waypoints", "save_waypoints", "load_waypoints",
+           "format_row", "read_rows"]
 
 logger = logging.getLogger(__name__)
 
@@ -44,7 +45,8 @@ def _num(value: float, decimals: int) -> str:
     return f"{(0.0 if math.isnan(value) else value) + 0.0:.{decimals}f}"
 
 
-def _row(index: int, item: MissionItem) -> str:
+def format_row(index: int, item: MissionItem) -> str:
+    """One tab-separated row of ``item`` as row ``index`` (fence and rally lists too)."""
     params = list(item.params)
     if item.command == DO_JUMP:
         params[0] += 1  # file INDEX counts the home row
@@ -66,7 +68,7 @@ def format_waypoints(mission: Mission) -> str:
     lat, lon, alt = (home.lat_deg, home.lon_deg, home.alt_amsl_m) if home else (0.0, 0.0, 0.0)
     lines = [HEADER, "\t".join(["0", "1", "0", "16", *(["0.00000000"] * 4), _num(lat, 8),
                                 _num(lon, 8), _num(alt, 6), "1"])]
-    lines += [_row(item.seq + 1, item) for item in mission.items]
+    lines += [format_row(item.seq + 1, item) for item in mission.items]
     return "\n".join(lines) + "\n"
 
 
@@ -103,7 +105,8 @@ def _split_row(text: str, line: int, where: str) -> _Row:
     return _Row(line, tuple(ints), tuple(floats))  # type: ignore[arg-type]
 
 
-def _rows(text: str, where: str) -> tuple[bool, list[_Row]]:
+def read_rows(text: str, where: str) -> tuple[bool, list[_Row]]:
+    """(whether the header says a home row leads, the rows) of a QGC WPL text."""
     lines = [(n, s.strip()) for n, s in enumerate(text.splitlines(), start=1)]
     lines = [(n, s) for n, s in lines if s and not s.startswith("#")]
     if not lines:
@@ -165,7 +168,7 @@ def parse_waypoints(text: str, *, path: str = "<text>",
     NaN params become 0 where the autopilot rejects NaN. ``firmware`` is the profile to
     attach (the format does not record it). Raises InputError naming path, line and field.
     """
-    has_home, rows = _rows(text, path)
+    has_home, rows = read_rows(text, path)
     home = _home(rows.pop(0), path) if has_home and rows else None
     offset = 1 if has_home else 0
     items = []

@@ -176,6 +176,20 @@ def test_a_mission_geojson_export_gives_its_fence_zones_back(tmp_path):
         load_rally(path)
 
 
+def test_a_request_reads_the_zones_of_a_mission_export_past_its_track_and_items(tmp_path):
+    from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
+
+    items = tuple(MissionItem(i, 0, 16, x=lat_to_e7(-35.36 + 0.001 * i),
+                              y=lon_to_e7(149.16), z=50.0) for i in range(3))
+    save_geojson(Mission(items, fence=MAVPROXY_ZONES, rally=RALLY), tmp_path / "m.geojson")
+    kinds = {f["properties"]["kind"]
+             for f in json.loads((tmp_path / "m.geojson").read_text())["features"]}
+    assert {"track", "item", "zone", "rally"} <= kinds
+    read = parse_airspace({"airspace": {"geojson": "m.geojson"}}, base=tmp_path,
+                          where="req.toml")
+    assert tuple(z.shape for z in read.zones) == tuple(z.shape for z in MAVPROXY_ZONES)
+
+
 def test_unknown_suffix_is_refused_and_nothing_written(tmp_path):
     with pytest.raises(InputError, match=r"unknown fence file format '\.kml'"):
         save_fence(MAVPROXY_ZONES, tmp_path / "f.kml")
