@@ -95,11 +95,13 @@ class PlannerService:
         route = judge(planned_legs(plan), request.limits)
         mission = (_mission(plan.geodetic, terrain, request.mission) if ends is None else
                    plane_mission(plan.geodetic, terrain, request, ends))
+        # the zones travel with the mission as its geofence (.plan geoFence, GeoJSON)
+        mission = dataclasses.replace(mission, fence=request.airspace.zones)
         written = judge(mission_legs(mission, terrain, route_legs=route.legs), request.limits)
         feasible, reason = plan_verdict(plan, route, written)
         zones = mission_zone_distances(mission, terrain, request.airspace)
         fault = airspace_fault(zones)
-        if feasible and fault is not None:  # the planner does not avoid zones yet (issue 23)
+        if feasible and fault is not None:  # the exact verdict has the last word
             feasible, reason = False, f"as written: {fault}"
         timing = {"plan": time.perf_counter() - started}
         datum = datum_warning(terrain)  # type: ignore[arg-type]

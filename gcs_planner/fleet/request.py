@@ -8,9 +8,10 @@ A fleet request is a mission request whose ``[route]`` is replaced by ``[[vehicl
                    max_delay_s = 600 (the longest departure hold), delay_step_s = 1
     [[vehicles]]   name (letters, digits, - and _; unique), start = {lat, lon, ...},
                    goal = {...}, and optionally firmware, speed_m_s, seed, connection
-    [terrain], [constraints], [planner], [mission]   shared by every vehicle, as in a
-                   single request; a vehicle's firmware, speed_m_s and seed replace the
-                   shared ``mission.firmware``, ``mission.speed_m_s`` and ``planner.seed``
+    [terrain], [constraints], [planner], [mission], [airspace], [[zones]]   shared by
+                   every vehicle, as in a single request (every vehicle keeps to the
+                   zones); a vehicle's firmware, speed_m_s and seed replace the shared
+                   ``mission.firmware``, ``mission.speed_m_s`` and ``planner.seed``
 
 Each vehicle becomes a whole ``MissionRequest`` named ``<fleet>-<vehicle>`` (its files go to
 ``out/<fleet>-<vehicle>.*``), checked by the single request's rules; its errors name the
@@ -39,7 +40,8 @@ _VEHICLE_KEYS = ("name", "start", "goal", "firmware", "speed_m_s", "seed", "conn
 # vehicle key -> the shared request key it replaces
 _SHARED_KEYS = {"start": "route.start", "goal": "route.goal", "firmware": "mission.firmware",
                 "speed_m_s": "mission.speed_m_s", "seed": "planner.seed"}
-_TOP_LEVEL = ("fleet", "vehicles", "terrain", "constraints", "planner", "mission")
+_TOP_LEVEL = ("fleet", "vehicles", "terrain", "constraints", "planner", "mission", "airspace",
+              "zones")
 
 
 @dataclass(frozen=True, slots=True)

@@ -54,8 +54,13 @@ def test_a_zone_beside_the_route_is_kept_and_reported_per_leg(tmp_path, capsys):
         '[airspace]\nmargin_m = 25\n[[zones]]\nname = "village"\n'
         'circle = { lat = 46.125, lon = -29.925, radius_m = 150 }\n')
     assert main(["--quiet", "plan", str(path), "--out", str(tmp_path / "z.waypoints"),
-                 "--json"]) == 0
+                 "--plan-json", str(tmp_path / "z.plan"), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
+    # the zone travels with the mission as its geofence, as QGC writes one
+    fence = json.loads((tmp_path / "z.plan").read_text())["geoFence"]
+    assert fence["circles"] == [{"version": 1, "inclusion": False,
+                                 "circle": {"center": [46.125, -29.925], "radius": 150.0}}]
+    assert fence["polygons"] == []
     rows = out["zones"]
     assert rows and {r["zone"] for r in rows} == {"village"}
     assert all(r["ok"] and r["horizontal_m"] >= 25 for r in rows)
@@ -83,3 +88,25 @@ def test_an_end_inside_a_keep_out_zone_or_outside_the_keep_in_one_is_refused(key
     with pytest.raises(InputError) as err:
         _request([zone])
     assert err.value.field == f"route.{key}" and repr(zone["name"]) in err.value.message
+
+
+def test_every_vehicle_of_a_fleet_keeps_to_the_shared_zones():
+    from gcs_planner.app import FleetService
+    from gcs_planner.fleet.request import parse_fleet
+
+    fleet = parse_fleet({
+        "fleet": {"separation_m": 80, "vertical_separation_m": 25},
+        "vehicles": [{"name": "a", "start": {"lat": 46.06, "lon": -29.94},
+                      "goal": {"lat": 46.10, "lon": -29.90}},
+                     {"name": "b", "start": {"lat": 46.10, "lon": -29.94},
+                      "goal": {"lat": 46.06, "lon": -29.90}}],
+        "planner": {"seed": 3},
+        "airspace": {"margin_m": 30},
+        "zones": [{"name": "crossing", "circle": {"lat": 46.08, "lon": -29.92,
+                                                  "radius_m": 300}}]})
+    plan = FleetService().plan(fleet)
+    for result in plan.results:
+        assert result.feasible, result.reason
+        assert {d.zone for d in result.zones} == {"crossing"}
+        assert min(d.horizontal_m for d in result.zones) >= 30.0
+        assert result.mission.fence == fleet.vehicles[0].request.airspace.zones
