@@ -44,6 +44,11 @@ def _amsl(terrain: Terrain, point: Endpoint, key: str) -> float:
     return point.alt_m + (ground if point.alt_ref is AltRef.AGL else 0.0)
 
 
+ZONE_TURN_DEG = 90.0
+"""The turn whose swing the planner adds to a plane's zone margin (the verdict then judges
+every leg's own swing, ``mission.zones``)."""
+
+
 def vehicle_ground(terrain: Terrain, home: tuple[float, float], at: tuple[float, float]
                    ) -> float:
     """The ground at ``at`` as the vehicle's terrain database puts it once we serve it
@@ -89,7 +94,11 @@ def plane_route(request: MissionRequest, route: RouteRequest, terrain: Terrain
     ends = dataclasses.replace(ends, approach=approach)
     top = Endpoint(ends.top[0], ends.top[1], ends.start_alt_m, AltRef.AMSL)
     arrive = Endpoint(end[0], end[1], ends.goal_alt_m, AltRef.AMSL)
-    return dataclasses.replace(route, start=top, goal=arrive,
+    airspace = route.airspace
+    if airspace is not None:  # it swings wide of its legs in turns: the planner keeps more
+        airspace = dataclasses.replace(airspace,
+                                       margin_m=airspace.margin_m + flight.sway_m(ZONE_TURN_DEG))
+    return dataclasses.replace(route, start=top, goal=arrive, airspace=airspace,
                                margin_m=max(route.margin_m, PLANE_MARGIN_M)), ends
 
 
