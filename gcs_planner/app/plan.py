@@ -23,7 +23,7 @@ import numpy as np
 from gcs_planner.airspace.distance import airspace_fault
 from gcs_planner.app import fly as flying
 from gcs_planner.app.outputs import default_out_folder, output_files
-from gcs_planner.app.plane import plane_mission, plane_route
+from gcs_planner.app.plane import lifted_for_swaths, plane_route
 from gcs_planner.app.result import FloatArray, PlanResult, require_safe
 from gcs_planner.app.vehicle import Connection
 from gcs_planner.errors import InputError
@@ -92,9 +92,11 @@ class PlannerService:
             asked, ends = plane_route(request, asked, terrain)
         plan = plan_route(asked, rng=np.random.default_rng(request.planner.seed),
                           progress=self.progress)
-        route = judge(planned_legs(plan), request.limits)
-        mission = (_mission(plan.geodetic, terrain, request.mission) if ends is None else
-                   plane_mission(plan.geodetic, terrain, request, ends))
+        if ends is None:
+            route = judge(planned_legs(plan), request.limits)
+            mission = _mission(plan.geodetic, terrain, request.mission)
+        else:  # raised where it swings wide over higher ground
+            plan, route, mission, _ = lifted_for_swaths(plan, terrain, request, ends)
         # the zones travel with the mission as its geofence (.plan geoFence, GeoJSON)
         mission = dataclasses.replace(mission, fence=request.airspace.zones)
         written = judge(mission_legs(mission, terrain, route_legs=route.legs), request.limits)

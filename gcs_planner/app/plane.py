@@ -14,8 +14,11 @@ from gcs_planner.errors import InputError
 from gcs_planner.geo import ceil_cm
 from gcs_planner.mission import Home, Mission, build_mission
 from gcs_planner.mission.builder import Finish
+from gcs_planner.mission.legs import Verdict, judge, planned_legs
 from gcs_planner.mission.plane_landing import plane_approach
 from gcs_planner.mission.plane_start import PlaneEnds, plane_ends
+from gcs_planner.mission.track import mission_legs
+from gcs_planner.planning.planner import RoutePlan
 from gcs_planner.planning.route import AltRef, Endpoint, RouteRequest
 from gcs_planner.request import MissionRequest
 from gcs_planner.terrain.dem import Terrain, local_radii_m
@@ -23,7 +26,7 @@ from gcs_planner.terrain.terrain_follow import served_terrain, vehicle_height
 from gcs_planner.vehicles.flight_limits import plane_limits
 from gcs_planner.vehicles.lookup import profile_for
 
-__all__ = ["plane_route", "plane_mission", "CONE_BAND_M", "PLANE_MARGIN_M"]
+__all__ = ["plane_route", "plane_mission", "lifted_for_swaths", "CONE_BAND_M", "PLANE_MARGIN_M"]
 
 CONE_BAND_M = 200.0
 """How far beside the line start-goal the cones of ``plane_ends`` look."""
@@ -117,3 +120,65 @@ def plane_mission(path: object, terrain: Terrain, request: MissionRequest,
                          else ends.finish_alt_m,
                          landing=None if ends.approach is None else (
                              ends.approach.start[:2], ends.approach.touchdown))
+
+
+LIFT_ROUNDS = 4
+LIFT_STEP_M = 1.0
+
+
+def lifted_for_swaths(plan: RoutePlan, terrain: Terrain, request: MissionRequest,
+                      ends: PlaneEnds) -> tuple[RoutePlan, Verdict, Mission, Verdict]:
+    """The plane's plan and its verdict, its mission and the verdict on what it flies
+    (``mission_legs``, with the planned legs' turns). A plan that fails is repaired by
+    raising it, when that makes it safe (else the optimizer's own plan and its refusal
+    stand, which name its steepest leg): nodes the optimizer left too steep apart (its
+    climb limit is a penalty) go up into the limit, a plane climbing first in circles over
+    its start; then where a flown swath proves lower than required (the planner sees the
+    ground under its line, but a plane swings wide of it, by a circle's radius leaving one)
+    the nodes at both ends of the path segment nearest each low point go up by the deficit
+    and a step, a few rounds."""
+    from gcs_planner.planning.planner import raise_nodes
+
+    first = _judged(plan, terrain, request, ends)
+    if _safe(first):
+        return first
+    plan = raise_nodes(plan, np.zeros(len(plan.geodetic)), terrain)
+    for _ in range(LIFT_ROUNDS + 1):
+        judged = _judged(plan, terrain, request, ends)
+        if _safe(judged):
+            return judged
+        required = request.limits.required_m
+        low = [leg for leg in judged[3].legs if not (leg.terminal or leg.jump)
+               and leg.min_clearance_m < required]
+        up = np.zeros(len(plan.geodetic))
+        for leg in low:
+            j = _nearest_segment(plan.geodetic, leg.min_lat, leg.min_lon)
+            need = required - leg.min_clearance_m + LIFT_STEP_M
+            up[j] = max(up[j], need)
+            up[j + 1] = max(up[j + 1], need)
+        plan = raise_nodes(plan, up, terrain)
+    return first
+
+
+def _judged(plan: RoutePlan, terrain: Terrain, request: MissionRequest, ends: PlaneEnds
+            ) -> tuple[RoutePlan, Verdict, Mission, Verdict]:
+    route = judge(planned_legs(plan), request.limits)
+    mission = plane_mission(plan.geodetic, terrain, request, ends)
+    return plan, route, mission, judge(mission_legs(mission, terrain, route_legs=route.legs),
+                                       request.limits)
+
+
+def _safe(judged: tuple[RoutePlan, Verdict, Mission, Verdict]) -> bool:
+    return judged[1].fault is None and judged[3].fault is None
+
+
+def _nearest_segment(path: object, lat: float, lon: float) -> int:
+    """Index j of the path segment j -> j+1 nearest (``lat``, ``lon``), in a flat frame."""
+    rows = np.asarray(path, dtype=np.float64)
+    rn, re = local_radii_m(lat)
+    x = np.radians(rows[:, 1] - lon) * re
+    y = np.radians(rows[:, 0] - lat) * rn
+    dx, dy = np.diff(x), np.diff(y)
+    span = np.maximum(dx * dx + dy * dy, 1e-12)
+    t = np.clip(-(x[:-1] * dx + y[:-1] * dy) / span, 0.0, 1.0)
+    return int(np.argmin(np.hypot(x[:-1] + t * dx, y[:-1] + t * dy)))

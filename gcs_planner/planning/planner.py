@@ -11,6 +11,8 @@ path and a written mission are judged by the same rules.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -37,14 +39,16 @@ from gcs_planner.planning.route import (
 from gcs_planner.planning.seeding import seed_paths, seeded_sampler
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
 from gcs_planner.terrain.clearance import PathClearance
+from gcs_planner.terrain.dem import Terrain
 
-__all__ = ["RoutePlan", "plan_route", "route_sampler"]
+__all__ = ["RoutePlan", "plan_route", "route_sampler", "raise_nodes"]
 
 FloatArray = NDArray[np.float64]
 _UNIFORM_SHARE = 0.2
 _LIFT_ROUNDS = 4
 _LIFT_STEP_M = 0.5
 _MIN_SHARE = 0.05
+_CLIMB_SHARE = 0.98  # raised legs stay just inside the climb limit, against round-off
 
 
 def _frozen(a: FloatArray) -> FloatArray:
@@ -218,3 +222,30 @@ def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame | None, request
         x[1::2] = np.minimum(x[1::2] + up[1:-1], problem.upper[1::2])
     return x, route_xyz, geodetic, geometry
 
+
+
+def raise_nodes(plan: RoutePlan, up_m: FloatArray, terrain: Terrain) -> RoutePlan:
+    """``plan`` with node i raised by ``up_m[i]`` metres (n,), and its neighbours as far as
+    keeps every leg within the climb limit (raised, never lowered: a plane climbs first, in
+    circles over its start), its geometry and exact
+    clearance recomputed: for a caller whose flown path proves lower than the planned one
+    (a plane's swath), so that what it judges stays one RoutePlan (``x`` and ``cost`` stay
+    the optimizer's)."""
+    route_xyz = np.array(plan.route_xyz)
+    z = route_xyz[:, 2] + np.asarray(up_m, dtype=np.float64)
+    rise = np.hypot(*np.diff(route_xyz[:, :2], axis=0).T) * math.tan(
+        math.radians(plan.limits.max_climb_deg) * _CLIMB_SHARE)
+    for _ in range(len(z)):  # a raise spreads one node per pass at most
+        before = z.copy()
+        z[:-1] = np.maximum(z[:-1], z[1:] - rise)  # a climb into node i+1
+        z[1:] = np.maximum(z[1:], z[:-1] - rise)  # a descent from node i
+        if np.array_equal(z, before):
+            break
+    up = z - route_xyz[:, 2]
+    route_xyz[:, 2] = z
+    geodetic = np.array(plan.geodetic)
+    geodetic[:, 2] += up
+    geodetic = quantize_geodetic(geodetic)
+    turns, climbs, clear = segment_geometry(route_xyz, geodetic, terrain)
+    return dataclasses.replace(plan, route_xyz=route_xyz, geodetic=geodetic, turn_deg=turns,
+                               climb_deg=climbs, clearance=clear)

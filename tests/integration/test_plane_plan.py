@@ -15,7 +15,7 @@ from gcs_planner.cli import main
 from gcs_planner.errors import InputError
 from gcs_planner.mission import save_mission
 from gcs_planner.request import load_request, parse_request
-from gcs_planner.terrain.dem import Dem
+from gcs_planner.terrain.dem import Dem, flat_distance_m
 from gcs_planner.terrain.npz import write_npz
 
 ROUTE = """
@@ -40,10 +40,12 @@ def test_a_plane_over_a_cliff_is_refused_in_one_line_naming_leg_limit_and_parame
         tmp_path, capsys):
     dem = _cliff(tmp_path)
     path = tmp_path / "cliff.toml"
+    # no plane can fly it under a 400 m AGL ceiling: climbing first over the plain to the
+    # plateau's height would break it
     path.write_text(f'[terrain]\ndem = "{dem.name}"\n[route]\n'
                     'start = { lat = 0.01, lon = 0.002 }\n'
                     'goal = { lat = 0.01, lon = 0.018 }\n[planner]\niterations = 60\n'
-                    'agents = 20\n' + PLANE)
+                    'agents = 20\n[constraints]\nceiling_agl_m = 400\n' + PLANE)
     out = tmp_path / "cliff.waypoints"
     code = main(["--quiet", "plan", str(path), "--out", str(out)])
     err = capsys.readouterr().err.strip()
@@ -53,6 +55,23 @@ def test_a_plane_over_a_cliff_is_refused_in_one_line_naming_leg_limit_and_parame
     assert len(refusal) == 1, err
     assert "needs a climb of" in refusal[0] and "above the plane's 10.8 deg" in refusal[0]
     assert "(TECS_CLMB_MAX 5 m/s at AIRSPEED_CRUISE 22 m/s)" in refusal[0]
+
+
+def test_a_plane_climbs_first_in_circles_over_its_start_to_cross_a_cliff(tmp_path):
+    dem = _cliff(tmp_path)
+    path = tmp_path / "cliff.toml"
+    path.write_text(f'[terrain]\ndem = "{dem.name}"\n[route]\n'
+                    'start = { lat = 0.01, lon = 0.002 }\n'
+                    'goal = { lat = 0.01, lon = 0.018 }\n[planner]\niterations = 60\n'
+                    'agents = 20\n' + PLANE)
+    result = PlannerService().plan(load_request(path))
+    assert result.feasible, result.reason
+    items = result.mission.items
+    climb = next(i for i in items if i.command == 31)  # NAV_LOITER_TO_ALT over the start
+    assert flat_distance_m(climb.lat_deg, climb.lon_deg, 0.01, 0.002) < 1200.0
+    assert climb.z >= 1500.0 + 30.0  # above the plateau by the clearance before it goes on
+    climbs = [leg.climb_deg for leg in result.judged.legs]
+    assert max(climbs) <= 10.8  # every leg within TECS_CLMB_MAX at cruise
 
 
 def test_plan_json_reports_airframe_and_limits_with_their_sources(tmp_path, capsys):
