@@ -13,7 +13,8 @@ from numpy.typing import ArrayLike, NDArray
 from gcs_planner.terrain.interp import bilinear
 
 __all__ = ["Bounds", "Dem", "HeightSource", "Terrain", "TileSet", "datum_is_amsl", "datum_warning",
-           "local_radii_m", "flat_distance_m", "tile_key", "tile_name"]
+           "local_radii_m", "flat_distance_m", "tile_key", "tile_name", "on_lattice",
+           "lattice_height"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -108,6 +109,23 @@ def flat_distance_m(lat_deg: float, lon_deg: float, to_lat_deg: float, to_lon_de
                       math.radians(to_lon_deg - lon_deg) * east)
 
 
+def on_lattice(shape: tuple[int, int], r: FloatArray, c: FloatArray) -> BoolArray:
+    """True where fractional post indices (r, c) lie on a lattice of ``shape`` posts (edges
+    included, within ``EDGE_TOLERANCE``)."""
+    rows, cols = shape
+    tol = EDGE_TOLERANCE
+    return (r >= -tol) & (r <= rows - 1 + tol) & (c >= -tol) & (c <= cols - 1 + tol)
+
+
+def lattice_height(heights: FloatArray, r: FloatArray, c: FloatArray) -> FloatArray:
+    """Bilinear height at fractional post indices (r, c); NaN off the lattice or where a
+    post around the point is void. Round-off (a post's own position recomputed in floats)
+    is snapped onto the post."""
+    r = np.where(np.abs(r - np.rint(r)) < _SNAP, np.rint(r), r)
+    c = np.where(np.abs(c - np.rint(c)) < _SNAP, np.rint(c), c)
+    return np.where(on_lattice(heights.shape, r, c), bilinear(heights, r, c), np.nan)
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Dem:
     """One DEM tile: heights on posts ``lat0 - r*dlat``, ``lon0 + c*dlon`` (rows north to south).
@@ -186,10 +204,7 @@ class Dem:
 
     def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray:
         """True where (lat, lon) lies inside the lattice of posts (edges included)."""
-        r, c = self._fractional_index(lat, lon)
-        rows, cols = self.shape
-        tol = EDGE_TOLERANCE
-        return (r >= -tol) & (r <= rows - 1 + tol) & (c >= -tol) & (c <= cols - 1 + tol)
+        return on_lattice(self.shape, *self._fractional_index(lat, lon))
 
     def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray:
         """Bilinear height (metres) at (lat, lon) degrees, any broadcastable shapes.
@@ -198,11 +213,7 @@ class Dem:
         void: an unknown height must never become a number (NOTES 1.3). Inside the
         ``EDGE_TOLERANCE`` band the query is clamped onto the posts (``terrain.interp``).
         """
-        r, c = self._fractional_index(lat, lon)
-        # Snap round-off (a post's own lat/lon recomputed in floats) onto the post.
-        r = np.where(np.abs(r - np.rint(r)) < _SNAP, np.rint(r), r)
-        c = np.where(np.abs(c - np.rint(c)) < _SNAP, np.rint(c), c)
-        return np.where(self.contains(lat, lon), bilinear(self.heights, r, c), np.nan)
+        return lattice_height(self.heights, *self._fractional_index(lat, lon))
 
     def height_at(self, lat: float, lon: float) -> float:
         """Bilinear height (metres) at one point, degrees; NaN where void or outside."""

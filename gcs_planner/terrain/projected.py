@@ -17,14 +17,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gcs_planner.terrain.dem import EDGE_TOLERANCE, Bounds
-from gcs_planner.terrain.interp import bilinear
+from gcs_planner.terrain.dem import Bounds, lattice_height, on_lattice
 
 __all__ = ["ProjectedDem"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
-_SNAP = 1e-9  # post units
 _EDGE_SAMPLES = 64  # points per grid edge when its outline is mapped to lat/lon
 
 
@@ -133,21 +131,12 @@ class ProjectedDem:
 
     def contains(self, lat: ArrayLike, lon: ArrayLike) -> BoolArray:
         """True where (lat, lon) lies inside the lattice of posts (edges included)."""
-        r, c = self.grid_index(lat, lon)
-        rows, cols = self.shape
-        tol = EDGE_TOLERANCE
-        return (r >= -tol) & (r <= rows - 1 + tol) & (c >= -tol) & (c <= cols - 1 + tol)
+        return on_lattice(self.shape, *self.grid_index(lat, lon))
 
     def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray:
         """Bilinear height (metres) of the grid's posts at (lat, lon) degrees; NaN outside or
         where a post around the point is NODATA."""
-        r, c = self.grid_index(lat, lon)
-        r = np.where(np.abs(r - np.rint(r)) < _SNAP, np.rint(r), r)
-        c = np.where(np.abs(c - np.rint(c)) < _SNAP, np.rint(c), c)
-        rows, cols = self.shape
-        tol = EDGE_TOLERANCE
-        inside = (r >= -tol) & (r <= rows - 1 + tol) & (c >= -tol) & (c <= cols - 1 + tol)
-        return np.where(inside, bilinear(self.heights, r, c), np.nan)
+        return lattice_height(self.heights, *self.grid_index(lat, lon))
 
     def height_at(self, lat: float, lon: float) -> float:
         return float(self.height(lat, lon))
