@@ -43,7 +43,7 @@ from gcs_planner.mission.legs import Verdict, judge, planned_legs
 from gcs_planner.mission.track import mission_legs
 from gcs_planner.mission.zones import mission_zone_distances
 from gcs_planner.planning.budget import WorkEstimate, check_budget, plan_estimate
-from gcs_planner.planning.planner import RoutePlan, plan_route
+from gcs_planner.planning.planner import RoutePlan, ease_into_ends, plan_route, raise_nodes
 from gcs_planner.planning.route import MAX_DEFAULT_PLANES, RouteRequest
 from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest
@@ -93,8 +93,7 @@ class PlannerService:
         plan = plan_route(asked, rng=np.random.default_rng(request.planner.seed),
                           progress=self.progress)
         if ends is None:
-            route = judge(planned_legs(plan), request.limits)
-            mission = _mission(plan.geodetic, terrain, request.mission)
+            plan, route, mission = _copter(plan, terrain, request)
         else:  # raised where it swings wide over higher ground
             plan, route, mission, _ = lifted_for_swaths(plan, terrain, request, ends)
         # the zones travel with the mission as its geofence (.plan geoFence, GeoJSON)
@@ -175,6 +174,22 @@ def request_terrain(request: MissionRequest) -> tuple[Terrain, str]:
         raise InputError("DEM file or folder not found", path=str(request.dem),
                          field="terrain.dem")
     return load_dem(request.dem), request.dem.name
+
+
+def _copter(plan: RoutePlan, terrain: Terrain, request: MissionRequest
+            ) -> tuple[RoutePlan, Verdict, Mission]:
+    """The plan, its verdict and mission; a plan the optimizer left too steep somewhere (its
+    climb limit is a penalty) is raised into the limit, or eased into its fixed start and
+    goal, when that makes it safe (judged exactly again)."""
+    route = judge(planned_legs(plan), request.limits)
+    if route.fault is not None:
+        raised = raise_nodes(plan, np.zeros(len(plan.geodetic)), terrain, fixed_ends=True)
+        for repaired in (raised, ease_into_ends(raised, terrain)):
+            again = judge(planned_legs(repaired), request.limits)
+            if again.fault is None:
+                plan, route = repaired, again
+                break
+    return plan, route, _mission(plan.geodetic, terrain, request.mission)
 
 
 def route_request(request: MissionRequest, terrain: Terrain, name: str) -> RouteRequest:

@@ -41,7 +41,7 @@ from gcs_planner.progress import ProgressEvent, ProgressFn, report
 from gcs_planner.terrain.clearance import PathClearance
 from gcs_planner.terrain.dem import Terrain
 
-__all__ = ["RoutePlan", "plan_route", "route_sampler", "raise_nodes"]
+__all__ = ["RoutePlan", "plan_route", "route_sampler", "raise_nodes", "ease_into_ends"]
 
 FloatArray = NDArray[np.float64]
 _UNIFORM_SHARE = 0.2
@@ -224,23 +224,53 @@ def _lift(problem: PathProblem, x: FloatArray, frame: RouteFrame | None, request
 
 
 
-def raise_nodes(plan: RoutePlan, up_m: FloatArray, terrain: Terrain) -> RoutePlan:
+def raise_nodes(plan: RoutePlan, up_m: FloatArray, terrain: Terrain, *,
+                fixed_ends: bool = False) -> RoutePlan:
     """``plan`` with node i raised by ``up_m[i]`` metres (n,), and its neighbours as far as
     keeps every leg within the climb limit (raised, never lowered: a plane climbs first, in
-    circles over its start), its geometry and exact
+    circles over its start; with ``fixed_ends`` the start and goal keep their heights, the
+    request's), its geometry and exact
     clearance recomputed: for a caller whose flown path proves lower than the planned one
     (a plane's swath), so that what it judges stays one RoutePlan (``x`` and ``cost`` stay
     the optimizer's)."""
     route_xyz = np.array(plan.route_xyz)
     z = route_xyz[:, 2] + np.asarray(up_m, dtype=np.float64)
-    rise = np.hypot(*np.diff(route_xyz[:, :2], axis=0).T) * math.tan(
-        math.radians(plan.limits.max_climb_deg) * _CLIMB_SHARE)
+    rise = _rises(plan)
+    ends = (z[0], z[-1])
     for _ in range(len(z)):  # a raise spreads one node per pass at most
         before = z.copy()
         z[:-1] = np.maximum(z[:-1], z[1:] - rise)  # a climb into node i+1
         z[1:] = np.maximum(z[1:], z[:-1] - rise)  # a descent from node i
+        if fixed_ends:
+            z[0], z[-1] = ends
         if np.array_equal(z, before):
             break
+    return _with_heights(plan, z, terrain)
+
+
+def ease_into_ends(plan: RoutePlan, terrain: Terrain) -> RoutePlan:
+    """``plan`` with the nodes next to its fixed start and goal lowered as far as keeps the
+    legs from and to them within the climb limit (a descent into the goal, a climb out of
+    the start too steep; the nodes further in follow). Lowering may cost clearance: the
+    caller judges the result exactly."""
+    route_xyz = np.array(plan.route_xyz)
+    z = route_xyz[:, 2].copy()
+    rise = _rises(plan)
+    for i in range(1, len(z) - 1):  # out of the start, forwards
+        z[i] = min(z[i], z[i - 1] + rise[i - 1])
+    for i in range(len(z) - 2, 0, -1):  # into the goal, backwards
+        z[i] = min(z[i], z[i + 1] + rise[i])
+    return _with_heights(plan, z, terrain)
+
+
+def _rises(plan: RoutePlan) -> FloatArray:
+    """The most each leg may climb or sink, metres (just inside the limit)."""
+    return np.hypot(*np.diff(plan.route_xyz[:, :2], axis=0).T) * math.tan(
+        math.radians(plan.limits.max_climb_deg) * _CLIMB_SHARE)
+
+
+def _with_heights(plan: RoutePlan, z: FloatArray, terrain: Terrain) -> RoutePlan:
+    route_xyz = np.array(plan.route_xyz)
     up = z - route_xyz[:, 2]
     route_xyz[:, 2] = z
     geodetic = np.array(plan.geodetic)

@@ -110,3 +110,19 @@ def test_every_vehicle_of_a_fleet_keeps_to_the_shared_zones():
         assert {d.zone for d in result.zones} == {"crossing"}
         assert min(d.horizontal_m for d in result.zones) >= 30.0
         assert result.mission.fence == fleet.vehicles[0].request.airspace.zones
+
+
+def test_a_zone_with_a_low_ceiling_is_flown_over_and_one_with_a_floor_is_flown_round():
+    mid = ((ROUTE["start"]["lat"] + ROUTE["goal"]["lat"]) / 2,
+           (ROUTE["start"]["lon"] + ROUTE["goal"]["lon"]) / 2)
+    circle = {"lat": mid[0], "lon": mid[1], "radius_m": 600}
+    over = PlannerService().plan(_request(
+        [{"name": "low", "circle": circle, "ceiling_m": 20, "alt_ref": "agl"}], margin_m=25))
+    assert over.feasible, over.reason
+    inside = [d for d in over.zones if d.horizontal_m < 0]
+    assert inside and all(d.vertical_clear and d.ok for d in inside)  # across it, above it
+    # from 30 m above ground up: under it would break the 30 m clearance, so round it
+    round_ = PlannerService().plan(_request(
+        [{"name": "high", "circle": circle, "floor_m": 30, "alt_ref": "agl"}], margin_m=25))
+    assert round_.feasible, round_.reason
+    assert min(d.horizontal_m for d in round_.zones) >= 25.0

@@ -137,3 +137,34 @@ def test_routes_are_planned_around_a_zone_across_their_middle(tile):
         required = result.request.limits.required_m
         assert min(leg.min_clearance_m for leg in result.judged.legs) >= required
     assert planned >= math.ceil(0.95 * tried), (planned, tried)
+
+
+def test_a_route_stays_inside_an_l_shaped_keep_in_zone_by_the_margin():
+    # on the default tile: the straight line from the south-west arm to the north-east arm
+    # leaves the L; the route turns its corner inside it
+    start, goal = (46.062, -29.945), (46.098, -29.905)
+    site = [[46.055, -29.955], [46.055, -29.925], [46.085, -29.925], [46.085, -29.895],
+            [46.105, -29.895], [46.105, -29.935], [46.075, -29.935], [46.075, -29.955]]
+    zone = {"name": "site", "keep": "in", "polygon": site}
+    result = PlannerService().plan(parse_request({
+        "route": {"start": {"lat": start[0], "lon": start[1], "alt_m": 60},
+                  "goal": {"lat": goal[0], "lon": goal[1], "alt_m": 60}},
+        "planner": {"seed": 1}, "airspace": {"margin_m": MARGIN_M}, "zones": [zone],
+        # the goal lies below a 1400 m slope: a copter may dive into it steeper than 45 deg
+        "constraints": {"max_climb_deg": 60}}))
+    assert result.feasible, result.reason
+    mission = result.mission
+    points = [(mission.home.lat_deg, mission.home.lon_deg)]
+    points += [(i.lat_deg, i.lon_deg) for i in mission.positional_items if (i.x, i.y) != (0, 0)]
+    lat0, lon0 = site[0]
+    ring = [_metres(lat, lon, lat0, lon0) for lat, lon in site]
+    edges = list(zip(ring, ring[1:] + ring[:1], strict=True))
+    assert _leg_distance(start, goal, {"polygon": site}) < 0.0  # the line leaves the L
+    for p, q in zip(points[:-1], points[1:], strict=True):
+        pa, pb = _metres(*p, lat0, lon0), _metres(*q, lat0, lon0)
+        assert _inside(pa, ring) and _inside(pb, ring)
+        assert not any(_crosses(pa, pb, c, d) for c, d in edges)
+        least = min(min(_point_segment(pa, c, d), _point_segment(pb, c, d),
+                        _point_segment(c, pa, pb), _point_segment(d, pa, pb))
+                    for c, d in edges)
+        assert least >= MARGIN_M - 0.5
