@@ -1,5 +1,7 @@
 """Fence and rally lists on a vehicle from files: what ``fence``/``rally`` upload, download
-and clear call (issue 23 point 4), and their ``--json`` documents.
+and clear call (issue 23 point 4); and ``fly --fence``'s fence, checked against the
+vehicle's fence parameters, uploaded and enforced before arming (``fence_check``,
+``arm_fence``). Their ``--json`` documents are in ``app.serialize``.
 
 Zone files: a request ``.toml`` (its ``[airspace]``/``[[zones]]``) or a ``.geojson`` zones
 file, read here; ``.plan``, ``QGC WPL`` and MAVProxy fence and rally files through
@@ -15,7 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gcs_planner.airspace.model import Circle, Zone
+import numpy as np
+
+from gcs_planner.airspace.model import Keep, Zone
 from gcs_planner.airspace.parse import parse_airspace
 from gcs_planner.app.vehicle import Connection, PreflightFn, VehicleFn, gated, open_vehicle
 from gcs_planner.errors import InputError
@@ -25,12 +29,14 @@ from gcs_planner.preflight import Action
 from gcs_planner.progress import ProgressFn
 
 if TYPE_CHECKING:
+    from gcs_planner.app.result import PlanResult
+    from gcs_planner.link import VehicleLink
     from gcs_planner.link.fence_ops import ListReport
     from gcs_planner.link.gate import GateOptions
 
 __all__ = ["ListFile", "load_zones", "load_rally_points", "upload_fence_file",
            "upload_rally_file", "download_fence", "download_rally", "clear_list_on",
-           "zones_json", "rally_json", "report_json", "FENCE_FILES"]
+           "FENCE_FILES", "FenceCheck", "FenceArmed", "fence_check", "arm_fence"]
 
 FENCE_FILES = "gcs_planner.mission.fence_files"
 
@@ -183,30 +189,136 @@ def clear_list_on(connection: Connection, mission_type: int, *,
         clear_list(link, mission_type, timeouts=connection.timeouts())
 
 
-# --- --json (belongs with the other schemas in app/serialize.py) ---------------------------
-def zones_json(zones: tuple[Zone, ...]) -> list[dict[str, Any]]:
-    """Each zone: name, keep, and its circle or polygon (degrees, metres)."""
-    out: list[dict[str, Any]] = []
-    for z in zones:
-        shape: dict[str, Any]
-        if isinstance(z.shape, Circle):
-            shape = {"circle": {"lat": z.shape.lat, "lon": z.shape.lon,
-                                "radius_m": z.shape.radius_m}}
-        else:
-            shape = {"polygon": [list(v) for v in z.shape.vertices]}
-        out.append({"name": z.name, "keep": z.keep.value, **shape})
-    return out
+# --- fly --fence -----------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class FenceCheck:
+    """The vehicle's fence parameters as read before anything is sent: ``types`` (its
+    FENCE_TYPE), the other fences FENCE_ENABLE turns on with ours (``also``: each one's
+    name and limit as text), and how far from home / how high above it the flight goes."""
+
+    types_param: str
+    types: int
+    enable_param: str
+    also: tuple[str, ...]
+    farthest_m: float
+    highest_m: float
 
 
-def rally_json(points: tuple[RallyPoint, ...]) -> list[dict[str, Any]]:
-    """Each rally point: lat, lon, alt_m and whether it is above home."""
-    return [{"lat": p.lat, "lon": p.lon, "alt_m": p.alt_m, "relative": p.relative}
-            for p in points]
+@dataclass(frozen=True, slots=True)
+class FenceArmed:
+    """What ``fly --fence`` put on the vehicle before arming: the zones, their verified
+    upload, FENCE_ENABLE before and as read back, and the check it passed."""
+
+    zones: tuple[Zone, ...]
+    report: ListReport
+    enabled_before: float
+    enabled: float
+    check: FenceCheck
 
 
-def report_json(report: ListReport) -> dict[str, Any]:
-    """An upload's report."""
-    return {"list": report.name, "items": report.count, "acked": report.acked,
-            "verified": report.verified, "firmware": report.firmware.name.lower(),
-            "elapsed_s": report.elapsed_s, "retries": report.retries,
-            "backup_items": None if report.backup is None else len(report.backup)}
+def _reach(result: PlanResult) -> tuple[float, float]:
+    """The farthest the flight goes from its home (m, horizontally) and the highest above
+    it (m): at the path's vertices and the mission's positional items, where straight legs
+    reach their extremes."""
+    import pymap3d
+
+    home = result.mission.home
+    path = result.path
+    lat0, lon0, h0 = ((home.lat_deg, home.lon_deg, home.alt_amsl_m) if home is not None
+                      else (float(path[0][0]), float(path[0][1]), float(path[0][2])))
+    points = [(float(p[0]), float(p[1])) for p in path]
+    points += [(i.lat_deg, i.lon_deg) for i in result.mission.items if i.positional
+               and (i.x, i.y) != (0, 0)]
+    farthest = 0.0
+    for lat, lon in points:
+        east, north, _ = pymap3d.geodetic2enu(lat, lon, h0, lat0, lon0, h0)
+        farthest = max(farthest, float(np.hypot(east, north)))
+    highest = max((float(p[2]) - h0 for p in path), default=0.0)
+    return farthest, highest
+
+
+def fence_check(link: VehicleLink, result: PlanResult, connection: Connection) -> FenceCheck:
+    """Before anything is sent for ``fly --fence``: the request has zones, the firmware has
+    fence parameters we know, FENCE_TYPE enforces uploaded fences (bit 2, value 4; never
+    set by us: ArduPilot's docs leave the fence types to the operator), every other fence
+    FENCE_ENABLE turns on (the circle round home, the ceiling) leaves room for the whole
+    flight, and no leg passes over or under a keep-out zone (a fence has no floor or
+    ceiling). InputError (exit 2, nothing sent) naming the parameter or zone otherwise."""
+    from gcs_planner.link.param_ops import get_param, param_timeouts
+    from gcs_planner.mission.model import Firmware
+    from gcs_planner.vehicles.ardupilot import ARDUPILOT_FENCE
+
+    zones = result.request.airspace.zones
+    if not zones:
+        raise InputError("fly --fence: the request has no zones to fence; nothing was sent",
+                         field="zones")
+    vehicle = link.require_vehicle()
+    if vehicle.firmware is not Firmware.ARDUPILOT:
+        raise InputError(f"fly --fence: enforcing a fence on {vehicle.firmware.name} is not "
+                         "supported (ArduPilot: FENCE_ENABLE); upload it with 'fence upload' "
+                         "and enable it on the vehicle; nothing was sent", field="--fence")
+    facts = ARDUPILOT_FENCE
+    timeouts = param_timeouts(connection.transfer_s)
+
+    def value(name: str) -> float:
+        return float(get_param(link, name, timeouts=timeouts).value)
+
+    types = int(value(facts.types))
+    named = ", ".join(name for bit, name in facts.bit_names if types & bit) or "none"
+    if not types & facts.zones_bit:
+        raise InputError(
+            f"fly --fence: {facts.types} is {types} ({named}): without bit {facts.zones_bit} "
+            f"(inclusion/exclusion circles and polygons) the vehicle ignores an uploaded "
+            f"fence; set {facts.types} to {types | facts.zones_bit} on the vehicle (its "
+            "other fence types are the operator's choice); nothing was sent",
+            field=facts.types)
+    _over_or_under(result)
+    farthest, highest = _reach(result)
+    margin = value(facts.margin)
+    also: list[str] = []
+    if types & facts.circle_bit:
+        radius = value(facts.radius)
+        if farthest >= radius - margin:
+            raise InputError(
+                f"fly --fence: {facts.types} {types} also enables the circle centred on home "
+                f"({facts.radius} {radius:g} m, {facts.margin} {margin:g} m), but the flight "
+                f"goes {farthest:.0f} m from home: raise {facts.radius} or clear bit "
+                f"{facts.circle_bit} of {facts.types}; nothing was sent", field=facts.radius)
+        also.append(f"circle centred on home ({facts.radius} {radius:g} m)")
+    if types & facts.alt_max_bit:
+        ceiling = value(facts.alt_max)
+        if highest >= ceiling - margin:
+            raise InputError(
+                f"fly --fence: {facts.types} {types} also enables the ceiling "
+                f"({facts.alt_max} {ceiling:g} m above home, {facts.margin} {margin:g} m), "
+                f"but the flight climbs {highest:.0f} m above home: raise {facts.alt_max} or "
+                f"clear bit {facts.alt_max_bit} of {facts.types}; nothing was sent",
+                field=facts.alt_max)
+        also.append(f"max altitude ({facts.alt_max} {ceiling:g} m above home)")
+    return FenceCheck(facts.types, types, facts.enable, tuple(also), farthest, highest)
+
+
+def _over_or_under(result: PlanResult) -> None:
+    """A leg that clears a keep-out zone only vertically would breach the vehicle's fence."""
+    for d in result.zones:
+        if d.keep is Keep.OUT and d.horizontal_m <= 0.0:
+            raise InputError(
+                f"fly --fence: leg {d.leg} passes over or under zone {d.zone!r}, which the "
+                "vehicle's fence takes as a breach (a fence has no floor or ceiling); fly "
+                "without --fence or replan around it; nothing was sent", field="zones")
+
+
+def arm_fence(link: VehicleLink, result: PlanResult, check: FenceCheck, connection: Connection,
+              *, progress: ProgressFn | None = None) -> FenceArmed:
+    """Upload the request's zones as the vehicle's fence (verified by read-back,
+    transactional: a failure raises TransferError and leaves the old fence), then set
+    FENCE_ENABLE to 1 and read it back; no other parameter is changed."""
+    from gcs_planner.link.fence_ops import upload_fence
+    from gcs_planner.link.param_ops import param_timeouts, set_param
+
+    zones = result.request.airspace.zones
+    report = upload_fence(link, zones, verify=True, timeouts=connection.timeouts(),
+                          progress=progress)
+    done = set_param(link, check.enable_param, 1,
+                     timeouts=param_timeouts(connection.transfer_s))
+    return FenceArmed(zones, report, float(done.old.value), float(done.new.value), check)

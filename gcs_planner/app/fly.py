@@ -25,6 +25,7 @@ from gcs_planner.preflight import Action
 from gcs_planner.progress import ProgressFn
 
 if TYPE_CHECKING:
+    from gcs_planner.app.fence import FenceArmed, FenceCheck
     from gcs_planner.link import Vehicle, VehicleLink
     from gcs_planner.link.flight import OnAlarm
     from gcs_planner.link.gate import ExtraChecks
@@ -63,7 +64,8 @@ def fly_plan(result: PlanResult, connection: Connection, *,
              before_flight: Callable[[VehicleLink, PlanResult], None] | None = None,
              takeover_item: int | None = None, ready_s: float = 60.0,
              start_item: int | None = None, on_alarm: OnAlarm = "loiter",
-             alarm_margin_m: float = 10.0, stall_s: float = 30.0,
+             alarm_margin_m: float = 10.0, stall_s: float = 30.0, fence: bool = False,
+             on_fence: Callable[[FenceArmed], None] | None = None,
              **options: Unpack[VehicleOptions]) -> PlanResult:
     """Upload, verify, start the mission as the vehicle's firmware needs and follow it
     until the last item is reached (and, for a LAND, the vehicle has disarmed).
@@ -82,16 +84,31 @@ def fly_plan(result: PlanResult, connection: Connection, *,
     air, no progress for ``stall_s`` or a height below the required clearance less
     ``alarm_margin_m`` end it with one line and ``on_alarm`` commanded; ``start_item``
     flies from that wire item on (``fly --from-item``).
+
+    ``fence`` (``fly --fence``): the request's zones become the vehicle's fence before it
+    arms. Its fence parameters are judged before anything is sent (``app.fence.fence_check``:
+    InputError naming the parameter or zone), then, after the mission, the fence is uploaded
+    and read back identical and FENCE_ENABLE set to 1 and read back (``arm_fence``;
+    ``on_fence`` gets what was done); a failure there stops the flight before arming.
     """
     from gcs_planner.link import for_vehicle
     from gcs_planner.link.flight import fly_mission
 
     progress = options["progress"]
     notes: list[str] = []
+    checked: list[FenceCheck] = []
     with _uploaded(result, connection, Action.FLY, notes=notes, takeover_item=takeover_item,
                    ready_s=ready_s, extra=lambda state: _transit(result, state, force,
                                                                  start_item),
+                   before_upload=(lambda link: checked.append(_fence_check(
+                       link, result, connection))) if fence else None,
                    **options) as (link, vehicle, result):
+        if checked:
+            from gcs_planner.app.fence import arm_fence
+
+            armed = arm_fence(link, result, checked[0], connection, progress=progress)
+            if on_fence is not None:
+                on_fence(armed)
         if before_flight is not None:
             before_flight(link, result)
         limit = flight_timeout_s or _flight_time_s(result) * 2.0 + 60.0
@@ -104,10 +121,19 @@ def fly_plan(result: PlanResult, connection: Connection, *,
     return with_warnings(dataclasses.replace(result, flight=log), *notes)
 
 
+def _fence_check(link: VehicleLink, result: PlanResult, connection: Connection
+                 ) -> FenceCheck:
+    from gcs_planner.app.fence import fence_check
+
+    return fence_check(link, result, connection)
+
+
 @contextmanager
 def _uploaded(result: PlanResult, connection: Connection, action: Action, *,
               notes: list[str], takeover_item: int | None = None, ready_s: float = 0.0,
-              extra: ExtraChecks | None = None, progress: ProgressFn | None = None,
+              extra: ExtraChecks | None = None,
+              before_upload: Callable[[VehicleLink], None] | None = None,
+              progress: ProgressFn | None = None,
               backup_path: Path | None = None, backup_vehicle: str | None = None,
               on_preflight: Callable[[Preflight], None] | None = None
               ) -> Iterator[tuple[VehicleLink, Vehicle, PlanResult]]:
@@ -115,7 +141,7 @@ def _uploaded(result: PlanResult, connection: Connection, action: Action, *,
     yields the link, the vehicle and the result with the upload, the backup and the
     vehicle's note. The pre-flight gate (``app.vehicle.gated``, with ``extra`` checks) may
     refuse the vehicle before anything is sent; its result, warnings included, goes to
-    ``on_preflight``.
+    ``on_preflight``; ``before_upload`` may still refuse the vehicle (raise) after it.
 
     The plan's DEM is served to the vehicle's terrain requests while the link is open
     (the terrain the mission was checked on is then the vehicle's); what could not be
@@ -138,6 +164,8 @@ def _uploaded(result: PlanResult, connection: Connection, action: Action, *,
             from gcs_planner.app.plane_checks import check_plane
 
             check_plane(link, result)  # its own parameters and heading, before anything is sent
+        if before_upload is not None:
+            before_upload(link)
         done = upload_with_backup(link, result.mission, connection.timeouts(), verify=True,
                                   backup_path=backup_path, progress=progress,
                                   backup_vehicle=backup_vehicle)

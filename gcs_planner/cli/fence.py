@@ -73,8 +73,9 @@ def run_upload(args: argparse.Namespace, ui: Ui) -> int:
                                 on_vehicle=connected(ui), gate=_gate(args),
                                 on_preflight=preflight_shower(ui, seen))
     if args.json:
-        ui.print_json({"command": f"{args.kind} upload", "file": str(args.file),
-                       **fence.report_json(report)})
+        from gcs_planner.app.serialize import list_upload_json
+
+        ui.print_json(list_upload_json(args.kind, args.file, report))
         return 0
     state = "verified" if report.verified else "accepted, not verified"
     retries = f", {report.retries} retries" if report.retries else ""
@@ -86,21 +87,17 @@ def run_upload(args: argparse.Namespace, ui: Ui) -> int:
 
 def run_download(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.app import fence
+    from gcs_planner.app.serialize import list_download_json
 
     read = fence.download_fence if args.kind == "fence" else fence.download_rally
     with ui.progress("Download", 0) as progress:
         got = read(connection(args), args.out, progress=progress, on_vehicle=connected(ui))
-    if args.kind == "fence":
-        listed, n = fence.zones_json(got.zones), len(got.zones)
-        items = sum(1 if "circle" in z else len(z["polygon"]) for z in listed)
-    else:
-        listed, n = fence.rally_json(got.points), len(got.points)
-        items = n
+    doc = list_download_json(args.kind, got)
     if args.json:
-        ui.print_json({"command": f"{args.kind} download", "items": items,
-                       "out": None if got.path is None else str(got.path),
-                       "zones" if args.kind == "fence" else "points": listed})
+        ui.print_json(doc)
         return 0
+    listed = doc["zones"] if args.kind == "fence" else doc["points"]
+    n, items = len(listed), doc["items"]
     where = f" to {got.path}" if got.path is not None else ""
     ui.out.print(f"downloaded {_count(args.kind, n)} ({items} items){where}")
     if got.path is None:
@@ -128,9 +125,10 @@ def run_clear(args: argparse.Namespace, ui: Ui) -> int:
 
     fence.clear_list_on(connection(args), _TYPES[args.kind], on_vehicle=connected(ui),
                         gate=_gate(args), on_preflight=preflight_shower(ui, []))
-    name = "fence" if args.kind == "fence" else "rally list"
     if args.json:
-        ui.print_json({"command": f"{args.kind} clear", "cleared": name})
+        from gcs_planner.app.serialize import list_clear_json
+
+        ui.print_json(list_clear_json(args.kind))
     else:
-        ui.out.print(f"vehicle {name} cleared")
+        ui.out.print(f"vehicle {'fence' if args.kind == 'fence' else 'rally list'} cleared")
     return 0

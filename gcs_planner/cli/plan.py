@@ -31,8 +31,9 @@ if TYPE_CHECKING:  # the app (terrain readers, planner) is imported when a comma
     from rich.table import Table
 
     from gcs_planner.app import FleetRequest, MissionRequest, PlannerService, PlanResult, Preflight
+    from gcs_planner.app.fence import FenceArmed
 
-__all__ = ["register", "summary_table", "legs_table"]
+__all__ = ["register", "summary_table", "legs_table", "fence_line"]
 
 
 # CLI flag -> request key; the flags override the request file.
@@ -90,6 +91,10 @@ def _flight_options(fly: argparse.ArgumentParser) -> None:
     fly.add_argument("--stall-timeout", type=SECONDS, default=30.0, metavar="S",
                      help="alarm after S seconds without progress along the mission "
                           "(default 30)")
+    fly.add_argument("--fence", action="store_true",
+                     help="before arming, upload the request's zones as the vehicle's fence "
+                          "(verified by read-back) and set FENCE_ENABLE=1 (ArduPilot; its "
+                          "FENCE_TYPE must include inclusion/exclusion zones)")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -188,24 +193,42 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.app import FleetRequest, PlannerService
 
     request = _load(args)
+    fence = args.fence
     if isinstance(request, FleetRequest):
+        if fence:
+            raise InputError("fly --fence takes a single vehicle's request", field="--fence")
         return run_fleet_fly(args, ui, request)
     if not args.connect or len(args.connect) != 1:
         raise InputError("give the vehicle's connection once: --connect CONN",
                          field="--connect")
+    if fence and not request.airspace.zones:
+        raise InputError("fly --fence: the request has no zones to fence; nothing was sent",
+                         path=str(args.request), field="zones")
     from gcs_planner.cli.vehicle import preflight_shower
 
     seen: list[Preflight] = []
+    armed: list[FenceArmed] = []
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress, on_preflight=preflight_shower(ui, seen))
         result = _plan(service, request, ui, as_json=args.json, scheduler=args.scheduler)
         said = len(result.warnings)
-        result = service.fly(result, connection(args, args.connect[0]), force=args.force,
-                             takeover_item=args.takeover, ready_s=args.ready_timeout,
-                             start_item=args.from_item, on_alarm=args.on_alarm,
-                             alarm_margin_m=args.alarm_margin, stall_s=args.stall_timeout)
+        options = {"force": args.force, "takeover_item": args.takeover,
+                   "ready_s": args.ready_timeout, "start_item": args.from_item,
+                   "on_alarm": args.on_alarm, "alarm_margin_m": args.alarm_margin,
+                   "stall_s": args.stall_timeout}
+        if fence:  # PlannerService.fly does not pass the fence on (yet): app.fly does it
+            from gcs_planner.app.fly import fly_plan
+
+            result = fly_plan(result, connection(args, args.connect[0]), fence=True,
+                              on_fence=armed.append, progress=progress, backup_path=None,
+                              backup_vehicle=None, on_preflight=service.on_preflight,
+                              **options)
+        else:
+            result = service.fly(result, connection(args, args.connect[0]),
+                                 **options)
         _warn_new(ui, result, said)
-    _show(ui, result, as_json=args.json, preflight=seen[-1] if seen else None)
+    _show(ui, result, as_json=args.json, preflight=seen[-1] if seen else None,
+          fence=armed[0] if armed else None)
     return 0
 
 
@@ -234,11 +257,14 @@ def run_demo(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def _show(ui: Ui, result: PlanResult, *, as_json: bool,
-          preflight: Preflight | None = None) -> None:
+          preflight: Preflight | None = None, fence: FenceArmed | None = None) -> None:
     if as_json:
-        from gcs_planner.app.serialize import plan_json
+        from gcs_planner.app.serialize import fence_armed_json, plan_json
 
-        ui.print_json(plan_json(result, preflight))
+        doc = plan_json(result, preflight)
+        if fence is not None:
+            doc["fence"] = fence_armed_json(fence)
+        ui.print_json(doc)
         return
     ui.out.print(summary_table(result))
     ui.out.print(legs_table(result))
@@ -250,6 +276,8 @@ def _show(ui: Ui, result: PlanResult, *, as_json: bool,
         up = result.upload
         ui.out.print(f"uploaded {items_text(up.mission_items, up.home_row)} to "
                      f"{up.firmware.name}: {'verified' if up.verified else 'NOT verified'}")
+    if fence is not None:
+        ui.out.print(fence_line(fence))
     if result.flight is not None:
         flight = result.flight
         reached = flight.reached
@@ -258,6 +286,17 @@ def _show(ui: Ui, result: PlanResult, *, as_json: bool,
                f"; lowest AGL seen en route {flight.min_agl_m:.1f} m over our DEM")
         ui.out.print(f"flown to the end: {len(reached)} items reached, seq {reached[0]}.."
                      f"{reached[-1]}{end}{low}")
+
+
+def fence_line(armed: FenceArmed) -> str:
+    """``fly --fence``: what the vehicle enforces from now on."""
+    check, report = armed.check, armed.report
+    n = len(armed.zones)
+    also = f"; it also enforces the {' and the '.join(check.also)}" if check.also else ""
+    return (f"fence of {n} zone{'' if n == 1 else 's'} ({report.count} items) uploaded to "
+            f"{report.firmware.name}: {'verified' if report.verified else 'NOT verified'}; "
+            f"{check.enable_param} {armed.enabled:g} (was {armed.enabled_before:g}, read "
+            f"back), {check.types_param} {check.types} left as it was{also}")
 
 
 def summary_table(result: PlanResult) -> Table:

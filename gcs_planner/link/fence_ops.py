@@ -1,10 +1,10 @@
 """Fence and rally lists on a ``VehicleLink``: upload (transactional, verified by read-back),
 download, clear (MAV_MISSION_TYPE_FENCE and _RALLY, issue 23 point 4).
 
-The transaction is ``ops.upload_mission``'s (backup, retries, cancel, restore, Ctrl-C), run
-on the other list through ``_TypedLink``: a view of the link that gives every transfer
-machine the list's ``mission_type``. What the vehicle keeps after a failure follows
-ArduPilot's source (May 2025):
+The transaction is the missions' (``ops.transact``: backup, retries, cancel, restore,
+Ctrl-C) on the list's ``mission_type``, compared by ``diff_list``. What the vehicle keeps
+after a failure is its firmware's ``MissionProtocol.atomic_list``, from ArduPilot's source
+(May 2025):
 
 - fence (``MissionItemProtocol_Fence``): items go to a buffer and are written only when the
   last one arrived and the whole list validated (``AC_PolyFence_loader::write_fence``); a
@@ -13,8 +13,8 @@ ArduPilot's source (May 2025):
   restore: the vehicle ``keeps its previous fence``.
 - rally (``MissionItemProtocol_Rally``): MISSION_COUNT truncates the list (``RALLY_TOTAL``)
   and each item is written as it arrives, as ArduPilot's missions are; a failed upload may
-  leave old and new points mixed, so the backup is uploaded again and verified (PX4, whose
-  storage is atomic, keeps the old list).
+  leave old and new points mixed, so the backup is uploaded again and verified (PX4, which
+  keeps two copies of each list in dataman, keeps the old one).
 
 ArduPilot keeps a rally altitude as int16 whole metres (``RallyLocation.alt``, truncated), so
 rally altitudes are sent rounded up to whole metres (never lower than asked), which makes
@@ -27,18 +27,16 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from gcs_planner.airspace.model import Zone
 from gcs_planner.errors import Interrupted
-from gcs_planner.link.connection import Vehicle, VehicleLink
+from gcs_planner.link.connection import VehicleLink
 from gcs_planner.link.control import ClearMachine
-from gcs_planner.link.mav import Message
-from gcs_planner.link.ops import _Transaction, download_items
-from gcs_planner.link.transfer import Timeouts, TransferError
-from gcs_planner.link.upload import UploadResult
+from gcs_planner.link.ops import download_items, transact
+from gcs_planner.link.transfer import LIST_NOUNS, Timeouts, TransferError
 from gcs_planner.mission.fence import (
     FENCE,
     RALLY,
@@ -57,7 +55,7 @@ __all__ = ["ListReport", "LIST_NAMES", "upload_list", "download_list", "clear_li
            "diff_list", "upload_fence", "download_fence", "clear_fence", "upload_rally",
            "download_rally", "clear_rally", "rally_for_wire"]
 
-LIST_NAMES = {FENCE: "fence", RALLY: "rally list"}
+LIST_NAMES = {FENCE: LIST_NOUNS[FENCE], RALLY: LIST_NOUNS[RALLY]}
 """mission_type -> what messages call the list."""
 
 
@@ -80,31 +78,10 @@ class ListReport:
         return LIST_NAMES[self.mission_type]
 
 
-class _TypedLink:
-    """The link as seen by one list's transfers: every machine it runs gets
-    ``mission_type``, and every MISSION_ACK it sends (a cancel) carries it."""
-
-    def __init__(self, link: VehicleLink, mission_type: int) -> None:
-        self._link, self.mission_type = link, mission_type
-
-    def run(self, machine: Any, *, wait_s: float) -> Any:
-        machine.mission_type = self.mission_type
-        return self._link.run(machine, wait_s=wait_s)
-
-    def send(self, msg: Message) -> None:
-        if msg.get_type() == "MISSION_ACK":
-            msg.mission_type = self.mission_type
-        self._link.send(msg)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._link, name)
-
-
-def _typed(link: VehicleLink, mission_type: int) -> VehicleLink:
+def _check_type(mission_type: int) -> None:
     if mission_type not in LIST_NAMES:
         raise ValueError(f"mission_type must be {FENCE} (fence) or {RALLY} (rally), "
                          f"got {mission_type!r}")
-    return cast(VehicleLink, _TypedLink(link, mission_type))
 
 
 def _f32(value: float) -> float:
@@ -129,64 +106,6 @@ def diff_list(sent: Sequence[MissionItem], got: Sequence[MissionItem]) -> list[s
     return diffs
 
 
-class _ListTransaction(_Transaction):
-    """``ops._Transaction`` on a fence or rally list: its own read-back comparison, no
-    mission conversions, and the storage rule of that list (module docstring)."""
-
-    def __init__(self, link: VehicleLink, vehicle: Vehicle, items: tuple[MissionItem, ...],
-                 timeouts: Timeouts, progress: ProgressFn | None, *, mission_type: int,
-                 restore_tries: int) -> None:
-        super().__init__(_typed(link, mission_type), vehicle, items, timeouts, progress,
-                         restore_tries=restore_tries)
-        self.mission_type = mission_type
-        # the fence is buffered until complete on every firmware we know; rally points are
-        # written as they arrive wherever missions are (ArduPilot)
-        self.mixes = mission_type == RALLY and not vehicle.profile.protocol.atomic
-
-    def _attempt(self, verify: bool, attempt: int) -> ListReport:  # type: ignore[override]
-        result: UploadResult = self._timed(  # type: ignore[assignment]
-            "upload", lambda: self._upload(self.items, "upload"))
-        self.changed = True
-        if verify or not result.acked:
-            self._timed("verify", self._verify)
-        return ListReport(self.mission_type, len(self.items), result.acked,
-                          verify or not result.acked, self.firmware,
-                          self.link.clock() - self._t0, attempt, self.backup)
-
-    def _verify(self) -> None:
-        try:
-            got = download_items(self.link, timeouts=self.t, progress=self._progress("verify"),
-                                 stage="verify")
-        except TransferError as err:
-            raise TransferError(f"could not read the mission back: {err.detail}",
-                                stage="verify", seq=err.seq, result=err.result,
-                                vehicle_mission="unknown") from None
-        diffs = diff_list(self.items, got)
-        if diffs:
-            more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
-            raise TransferError(f"read-back differs: {diffs[0]}{more}", stage="verify",
-                                result="MISMATCH",
-                                vehicle_mission="mixed" if self.mixes else "unknown")
-
-    def _holds(self, items: tuple[MissionItem, ...], got: tuple[MissionItem, ...]) -> bool:
-        return not diff_list(items, got)
-
-
-def _named(err: TransferError | Interrupted, mission_type: int) -> TransferError | Interrupted:
-    """The same error with "mission" read as the list's name (the shared texts say
-    mission: ``transfer.state_text``)."""
-    name = LIST_NAMES[mission_type]
-    text = (str(err).replace("previous mission", f"previous {name}")
-            .replace("vehicle's mission", f"vehicle's {name}")
-            .replace("the mission", f"the {name}").replace("its mission", f"its {name}"))
-    if isinstance(err, Interrupted):
-        return Interrupted(text)
-    out = TransferError(err.reason, stage=err.stage or "upload", seq=err.seq, result=err.result,
-                        field=err.field, vehicle_mission=err.vehicle_mission)
-    out.args = (text,)
-    return out
-
-
 def upload_list(link: VehicleLink, items: Sequence[MissionItem], mission_type: int, *,
                 verify: bool = True, timeouts: Timeouts | None = None,
                 progress: ProgressFn | None = None, retries: int = 3) -> ListReport:
@@ -203,32 +122,24 @@ def upload_list(link: VehicleLink, items: Sequence[MissionItem], mission_type: i
     Interrupted
         Ctrl-C; the message says what the vehicle holds.
     """
-    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-        raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+    _check_type(mission_type)
     vehicle = link.require_vehicle()
     wire = tuple(dataclasses.replace(item, seq=i, mission_type=mission_type, current=0)
                  for i, item in enumerate(items))
-    job = _ListTransaction(link, vehicle, wire, timeouts if timeouts is not None
-                           else Timeouts(), progress, mission_type=mission_type,
-                           restore_tries=max(retries, 3) + 1)
-    try:
-        return job.run(verify=verify, retries=retries, restore="backup",  # type: ignore[return-value]
-                       backup=True, on_backup=None)
-    except TransferError as err:
-        raise _named(err, mission_type) from None
-    except KeyboardInterrupt:
-        raise _named(job.interrupted("backup"), mission_type) from None
+    done = transact(link, wire, mission_type=mission_type, compare=diff_list, verify=verify,
+                    timeouts=timeouts, progress=progress, retries=retries)
+    return ListReport(mission_type, done.count, done.acked, done.verified, vehicle.firmware,
+                      done.elapsed_s, done.retries, done.backup)
 
 
 def download_list(link: VehicleLink, mission_type: int, *, timeouts: Timeouts | None = None,
                   progress: ProgressFn | None = None) -> tuple[MissionItem, ...]:
     """The vehicle's fence or rally list as wire items. Interrupted on Ctrl-C (cancelled
     at the vehicle; a download changes nothing)."""
+    _check_type(mission_type)
     try:
-        return download_items(_typed(link, mission_type), timeouts=timeouts,
-                              progress=progress)
-    except TransferError as err:
-        raise _named(err, mission_type) from None
+        return download_items(link, timeouts=timeouts, progress=progress,
+                              mission_type=mission_type)
     except KeyboardInterrupt:
         raise Interrupted(f"interrupted during download: the download was cancelled; the "
                           f"vehicle's {LIST_NAMES[mission_type]} is unchanged") from None
@@ -238,13 +149,18 @@ def clear_list(link: VehicleLink, mission_type: int, *, timeouts: Timeouts | Non
                ) -> None:
     """Delete the vehicle's fence or rally list (MISSION_CLEAR_ALL of that type); raises
     TransferError (list unchanged) on refusal, e.g. ArduPilot while it is receiving one."""
+    _check_type(mission_type)
     machine = ClearMachine(link.require_vehicle().peer, timeouts=timeouts, me=link.me,
                            mission_type=mission_type)
     t = machine.timeouts
     try:
         link.run(machine, wait_s=t.ack_s * (t.retries + 2)).result()
     except TransferError as err:
-        raise _named(err, mission_type) from None
+        if err.result == "TIMEOUT":
+            raise
+        # ClearMachine words its refusal for missions
+        raise TransferError(f"vehicle refused to clear its {LIST_NAMES[mission_type]}",
+                            stage="clear", result=err.result, noun=err.noun) from None
 
 
 def upload_fence(link: VehicleLink, zones: Sequence[Zone], **options: Any) -> ListReport:

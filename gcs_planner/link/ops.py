@@ -1,5 +1,6 @@
 """Mission operations on a ``VehicleLink``: upload (transactional, verified), download,
-clear, set current."""
+clear, set current; and the transaction itself (``transact``), which fence and rally lists
+(``fence_ops``) run as missions do."""
 
 from __future__ import annotations
 
@@ -18,7 +19,13 @@ from gcs_planner.link.control import (
     cancel_message,
 )
 from gcs_planner.link.download import DownloadMachine
-from gcs_planner.link.transfer import Timeouts, TransferError, VehicleMission, state_text
+from gcs_planner.link.transfer import (
+    Timeouts,
+    TransferError,
+    VehicleMission,
+    list_noun,
+    state_text,
+)
 from gcs_planner.link.upload import UploadMachine, UploadResult
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Mission
@@ -27,9 +34,12 @@ from gcs_planner.progress import ProgressFn
 from gcs_planner.vehicles.lookup import PROFILES
 
 __all__ = ["UploadReport", "Restore", "upload_items", "download_items", "download_mission",
-           "upload_mission", "clear_mission", "set_current", "for_vehicle", "cancel_upload"]
+           "upload_mission", "clear_mission", "set_current", "for_vehicle", "cancel_upload",
+           "Compare", "Transacted", "transact"]
 
 Restore = Literal["backup", "clear"]
+Compare = Callable[[Sequence[MissionItem], Sequence[MissionItem]], list[str]]
+"""Differences between the list sent and its read-back, as lines (empty: the same)."""
 
 logger = logging.getLogger(__name__)
 
@@ -83,36 +93,40 @@ def _run(link: VehicleLink, machine: UploadMachine | DownloadMachine | CancelMac
 
 
 def upload_items(link: VehicleLink, items: Sequence[MissionItem], *,
-                 timeouts: Timeouts | None = None, progress: ProgressFn | None = None
-                 ) -> UploadResult:
+                 timeouts: Timeouts | None = None, progress: ProgressFn | None = None,
+                 mission_type: int = 0) -> UploadResult:
     """Upload a wire list as is (no verification, no backup); raises TransferError on failure."""
     vehicle = link.require_vehicle()
     t = timeouts if timeouts is not None else Timeouts()
     machine = UploadMachine(items, vehicle.peer, timeouts=t, me=link.me, progress=progress,
-                            mixed_on_failure=not vehicle.profile.protocol.atomic)
+                            mixed_on_failure=not vehicle.profile.protocol.atomic_list(
+                                mission_type), mission_type=mission_type)
     _run(link, machine, t.deadline_s(len(machine.items)))
     return machine.result()
 
 
-def cancel_upload(link: VehicleLink, *, timeouts: Timeouts | None = None) -> bool:
+def cancel_upload(link: VehicleLink, *, timeouts: Timeouts | None = None,
+                  mission_type: int = 0) -> bool:
     """Tell the vehicle to stop receiving (``CancelMachine``); True once it went quiet."""
-    machine = CancelMachine(link.require_vehicle().peer, timeouts=timeouts, me=link.me)
+    machine = CancelMachine(link.require_vehicle().peer, timeouts=timeouts, me=link.me,
+                            mission_type=mission_type)
     t = machine.timeouts
     _run(link, machine, t.ack_s * (t.retries + 2))
     return machine.result()
 
 
 def download_items(link: VehicleLink, *, timeouts: Timeouts | None = None,
-                   progress: ProgressFn | None = None, stage: str = "download"
-                   ) -> tuple[MissionItem, ...]:
-    """The vehicle's mission as wire items (ArduPilot: home at seq 0).
+                   progress: ProgressFn | None = None, stage: str = "download",
+                   mission_type: int = 0) -> tuple[MissionItem, ...]:
+    """The vehicle's list of ``mission_type`` as wire items (the mission: ArduPilot's home
+    at seq 0).
 
     Ctrl-C cancels the download at the vehicle and raises KeyboardInterrupt.
     """
     vehicle = link.require_vehicle()
     t = timeouts if timeouts is not None else Timeouts()
     machine = DownloadMachine(vehicle.peer, timeouts=t, me=link.me, progress=progress,
-                              stage=stage)
+                              stage=stage, mission_type=mission_type)
     # the count is unknown until MISSION_COUNT; allow the largest mission a vehicle holds
     _run(link, machine, t.deadline_s(1000))
     return machine.result().items
@@ -180,16 +194,66 @@ def upload_mission(link: VehicleLink, mission: Mission, *, verify: bool = True,
         Ctrl-C; the message says what the vehicle holds (a second Ctrl-C during the restore
         aborts it: the mission may then be mixed).
     """
+    _check_options(retries, restore, backup)
+    vehicle = link.require_vehicle()
+    done = transact(link, for_vehicle(mission, vehicle), verify=verify, timeouts=timeouts,
+                    progress=progress, retries=retries, restore=restore, backup=backup,
+                    on_backup=None if on_backup is None else lambda items: on_backup(
+                        from_vehicle_items(items, firmware=vehicle.firmware)))
+    return UploadReport(done.count, done.acked, done.verified, vehicle.firmware,
+                        done.elapsed_s, upload_s=done.seconds["upload"],
+                        verify_s=done.seconds["verify"], backup_s=done.seconds["backup"],
+                        retries=done.retries,
+                        backup=None if done.backup is None else from_vehicle_items(
+                            done.backup, firmware=vehicle.firmware))
+
+
+def _check_options(retries: int, restore: Restore, backup: bool) -> None:
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
     if restore not in ("backup", "clear"):
         raise ValueError(f"restore must be 'backup' or 'clear', got {restore!r}")
     if restore == "backup" and not backup:
         raise ValueError("restore='backup' needs backup=True")
+
+
+@dataclass(frozen=True, slots=True)
+class Transacted:
+    """What ``transact`` achieved: the wire list's ``count``, the final ACK, whether a
+    read-back matched, failed attempts before the good one, the whole time and its split
+    (``seconds``: backup, upload, verify), and the list the vehicle held before."""
+
+    count: int
+    acked: bool
+    verified: bool
+    retries: int
+    elapsed_s: float
+    seconds: dict[str, float]
+    backup: tuple[MissionItem, ...] | None
+
+
+def transact(link: VehicleLink, items: Sequence[MissionItem], *, mission_type: int = 0,
+             compare: Compare | None = None, mixes: bool | None = None, verify: bool = True,
+             timeouts: Timeouts | None = None, progress: ProgressFn | None = None,
+             retries: int = 3, restore: Restore = "backup", backup: bool = True,
+             on_backup: Callable[[tuple[MissionItem, ...]], None] | None = None
+             ) -> Transacted:
+    """Replace the vehicle's list of ``mission_type`` (0 mission, 1 fence, 2 rally) with the
+    wire list ``items`` as one transaction, as ``upload_mission`` describes: backup (handed
+    to ``on_backup`` before anything is sent), upload, read-back compared by ``compare``
+    (default ``wire.diff_items`` for the firmware), retries, cancel, restore.
+
+    ``mixes``: a failed upload may leave old and new items mixed, so the backup is put back
+    (default: the firmware's ``MissionProtocol.atomic_list`` says it does not). Messages
+    name the list (``transfer.LIST_NOUNS``). Raises TransferError or Interrupted, saying
+    what the vehicle holds.
+    """
+    _check_options(retries, restore, backup)
     vehicle = link.require_vehicle()
-    job = _Transaction(link, vehicle, for_vehicle(mission, vehicle),
+    job = _Transaction(link, vehicle, tuple(items),
                        timeouts if timeouts is not None else Timeouts(), progress,
-                       restore_tries=max(retries, 3) + 1)
+                       restore_tries=max(retries, 3) + 1, mission_type=mission_type,
+                       compare=compare, mixes=mixes)
     try:
         return job.run(verify=verify, retries=retries, restore=restore, backup=backup,
                        on_backup=on_backup)
@@ -207,25 +271,37 @@ def _retryable(err: TransferError) -> bool:
 
 
 class _Transaction:
-    """The steps of ``upload_mission`` and what the vehicle may hold after each."""
+    """The steps of ``transact`` and what the vehicle may hold after each."""
 
     def __init__(self, link: VehicleLink, vehicle: Vehicle, items: tuple[MissionItem, ...],
-                 timeouts: Timeouts, progress: ProgressFn | None, *, restore_tries: int
-                 ) -> None:
+                 timeouts: Timeouts, progress: ProgressFn | None, *, restore_tries: int,
+                 mission_type: int = 0, compare: Compare | None = None,
+                 mixes: bool | None = None) -> None:
         self.link, self.vehicle, self.items = link, vehicle, items
         self.t, self.progress = timeouts, progress
         self.restore_tries = restore_tries  # the safety net gets at least 4 attempts
         self.machine: UploadMachine | None = None  # the upload running or last run
         self.firmware = vehicle.firmware
-        self.mixes = not vehicle.profile.protocol.atomic  # writes items as they arrive
+        self.mission_type, self.noun = mission_type, list_noun(mission_type)
+        self.compare: Compare = compare if compare is not None else (
+            lambda sent, got: diff_items(sent, got, self.firmware))
+        # writes items as they arrive (ArduPilot's mission and rally points)
+        self.mixes = (not vehicle.profile.protocol.atomic_list(mission_type) if mixes is None
+                      else mixes)
         self.backup: tuple[MissionItem, ...] | None = None
         self.stage = "backup"
         self.sending = False  # a MISSION_COUNT of ours may be in progress at the vehicle
-        self.changed = False  # the vehicle's mission may differ from the backup
+        self.changed = False  # the vehicle's list may differ from the backup
         self.worst: VehicleMission = "unknown"  # what a failed restore leaves: "mixed" once
-        # a failed transfer may have left items of two missions, else only "unknown"
+        # a failed transfer may have left items of two lists, else only "unknown"
         self.seconds = {"backup": 0.0, "upload": 0.0, "verify": 0.0}
         self._t0 = link.clock()
+
+    def _error(self, message: str, err: TransferError | None = None, *, stage: str,
+               result: str | None = None, vehicle_mission: VehicleMission) -> TransferError:
+        return TransferError(message, stage=stage, seq=None if err is None else err.seq,
+                             result=result if err is None else err.result,
+                             vehicle_mission=vehicle_mission, noun=self.noun)
 
     def _timed(self, stage: str, step: Callable[[], object]) -> object:
         self.stage, t0 = stage, self.link.clock()
@@ -240,12 +316,16 @@ class _Transaction:
             return None
         return lambda event: outer(dataclasses.replace(event, stage=stage))
 
+    def _download(self, stage: str, progress_stage: str) -> tuple[MissionItem, ...]:
+        return download_items(self.link, timeouts=self.t, progress=self._progress(
+            progress_stage), stage=stage, mission_type=self.mission_type)
+
     def run(self, *, verify: bool, retries: int, restore: Restore, backup: bool,
-            on_backup: Callable[[Mission], None] | None) -> UploadReport:
+            on_backup: Callable[[tuple[MissionItem, ...]], None] | None) -> Transacted:
         if backup:
             self.backup = self._timed("backup", self._read_backup)  # type: ignore[assignment]
             if on_backup is not None:
-                on_backup(from_vehicle_items(self.backup or (), firmware=self.firmware))
+                on_backup(self.backup or ())
         failures: list[TransferError] = []
         for attempt in range(retries + 1):
             try:
@@ -260,51 +340,44 @@ class _Transaction:
 
     def _read_backup(self) -> tuple[MissionItem, ...]:
         try:
-            return download_items(self.link, timeouts=self.t,
-                                  progress=self._progress("backup"), stage="backup")
+            return self._download("backup", "backup")
         except TransferError as err:
-            raise TransferError(
-                f"could not read the vehicle's mission before replacing it: {err.detail}; "
-                "nothing was sent (if its mission cannot be read, clear it first)",
-                stage="backup", seq=err.seq, result=err.result,
-                vehicle_mission="unchanged") from None
+            raise self._error(
+                f"could not read the vehicle's {self.noun} before replacing it: "
+                f"{err.detail}; nothing was sent (if its {self.noun} cannot be read, clear "
+                "it first)", err, stage="backup", vehicle_mission="unchanged") from None
 
     def _upload(self, items: tuple[MissionItem, ...], stage: str) -> UploadResult:
         self.sending = True
         self.machine = UploadMachine(items, self.vehicle.peer, timeouts=self.t, me=self.link.me,
-                                     progress=self._progress(stage), mixed_on_failure=self.mixes)
+                                     progress=self._progress(stage), mixed_on_failure=self.mixes,
+                                     mission_type=self.mission_type)
         _run(self.link, self.machine, self.t.deadline_s(len(items)))
         result = self.machine.result()
         self.sending = False
         return result
 
-    def _attempt(self, verify: bool, attempt: int) -> UploadReport:
+    def _attempt(self, verify: bool, attempt: int) -> Transacted:
         result: UploadResult = self._timed(  # type: ignore[assignment]
             "upload", lambda: self._upload(self.items, "upload"))
         self.changed = True  # accepted (or, without the final ACK, settled by read-back)
         if verify or not result.acked:
             self._timed("verify", self._verify)
-        return UploadReport(len(self.items), result.acked, verify or not result.acked,
-                            self.firmware, self.link.clock() - self._t0,
-                            upload_s=self.seconds["upload"], verify_s=self.seconds["verify"],
-                            backup_s=self.seconds["backup"], retries=attempt,
-                            backup=None if self.backup is None else from_vehicle_items(
-                                self.backup, firmware=self.firmware))
+        return Transacted(len(self.items), result.acked, verify or not result.acked, attempt,
+                          self.link.clock() - self._t0, dict(self.seconds), self.backup)
 
     def _verify(self) -> None:
         try:
-            got = download_items(self.link, timeouts=self.t, progress=self._progress("verify"),
-                                 stage="verify")
+            got = self._download("verify", "verify")
         except TransferError as err:
-            raise TransferError(f"could not read the mission back: {err.detail}",
-                                stage="verify", seq=err.seq, result=err.result,
-                                vehicle_mission="unknown") from None
-        diffs = diff_items(self.items, got, self.firmware)
+            raise self._error(f"could not read the {self.noun} back: {err.detail}", err,
+                              stage="verify", vehicle_mission="unknown") from None
+        diffs = self.compare(self.items, got)
         if diffs:
             more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
-            raise TransferError(f"read-back differs: {diffs[0]}{more}", stage="verify",
-                                result="MISMATCH", vehicle_mission="mixed" if self.mixes
-                                else "unknown")
+            raise self._error(f"read-back differs: {diffs[0]}{more}", stage="verify",
+                              result="MISMATCH",
+                              vehicle_mission="mixed" if self.mixes else "unknown")
 
     def _note_failure(self, err: TransferError) -> None:
         if err.vehicle_mission == "mixed":
@@ -318,7 +391,7 @@ class _Transaction:
                     self._cancel()
 
     def _cancel(self) -> None:
-        if not cancel_upload(self.link, timeouts=self.t):
+        if not cancel_upload(self.link, timeouts=self.t, mission_type=self.mission_type):
             logger.info("the vehicle kept asking for items after the cancel")
 
     def _give_up(self, failures: list[TransferError], restore: Restore) -> TransferError:
@@ -334,7 +407,8 @@ class _Transaction:
         if self.changed:
             left = self._restore(restore)
         return TransferError(reason, stage=first.stage or "upload", seq=first.seq,
-                             result=first.result, field=first.field, vehicle_mission=left)
+                             result=first.result, field=first.field, vehicle_mission=left,
+                             noun=self.noun)
 
     def _restore(self, restore: Restore) -> VehicleMission:
         """Put the backup back (or clear) and verify it by read-back; what the vehicle holds."""
@@ -344,8 +418,7 @@ class _Transaction:
         for _ in range(self.restore_tries):
             try:
                 self._upload(items, "restore")
-                got = download_items(self.link, timeouts=self.t,
-                                     progress=self._progress("restore check"), stage="restore")
+                got = self._download("restore", "restore check")
             except TransferError as err:
                 logger.info("restore failed: %s", err)
                 self._note_failure(err)
@@ -359,7 +432,9 @@ class _Transaction:
 
     def _holds(self, items: tuple[MissionItem, ...], got: tuple[MissionItem, ...]) -> bool:
         if items:
-            return not diff_items(items, got, self.firmware)
+            return not self.compare(items, got)
+        if self.mission_type != 0:
+            return not got
         return not from_vehicle_items(got, firmware=self.firmware).items  # a home row may stay
 
     def interrupted(self, restore: Restore) -> Interrupted:
@@ -368,18 +443,18 @@ class _Transaction:
         try:
             if self.sending:
                 self.sending = False
-                # atomic storage keeps the old mission unless the vehicle had every item
+                # atomic storage keeps the old list unless the vehicle had every item
                 whole = self.machine is not None and len(self.machine.served) == len(
                     self.machine.items)
                 self.changed = self.changed or self.mixes or whole
                 self._cancel()
             left: VehicleMission = self._restore(restore) if self.changed else "unchanged"
         except KeyboardInterrupt:
-            self.link.send(cancel_message(self.vehicle.peer))
+            self.link.send(cancel_message(self.vehicle.peer, self.mission_type))
             return Interrupted(f"interrupted during {stage}, and again during the restore"
-                               f"{state_text('mixed' if self.mixes else 'unknown')}")
+                               f"{state_text('mixed' if self.mixes else 'unknown', self.noun)}")
         what = "nothing was sent" if stage == "backup" else "the upload was cancelled"
-        return Interrupted(f"interrupted during {stage}: {what}{state_text(left)}")
+        return Interrupted(f"interrupted during {stage}: {what}{state_text(left, self.noun)}")
 
 
 def clear_mission(link: VehicleLink, *, timeouts: Timeouts | None = None) -> None:

@@ -11,7 +11,8 @@ from gcs_planner.errors import OperationError
 from gcs_planner.link.mav import FIELD_RESULTS, GCS, Message, Peer, addressed_to, is_from
 
 __all__ = ["Timeouts", "TransferError", "Transfer", "Machine", "VehicleMission",
-           "mission_msg_for_us", "RESULT_FIELDS", "RttEstimator", "state_text"]
+           "mission_msg_for_us", "RESULT_FIELDS", "RttEstimator", "state_text", "LIST_NOUNS",
+           "list_noun"]
 
 VehicleMission = Literal["unchanged", "restored", "mixed", "unknown", "cleared"]
 """What the vehicle holds after a failed or interrupted change: its previous mission
@@ -114,39 +115,51 @@ class RttEstimator:
         return 0.0 if self.srtt_s is None else self.srtt_s + 4.0 * self.rttvar_s
 
 
+LIST_NOUNS = {0: "mission", 1: "fence", 2: "rally list"}
+"""MAV_MISSION_TYPE -> what messages call that list."""
+
+
+def list_noun(mission_type: int) -> str:
+    """What messages call the list of ``mission_type`` (``LIST_NOUNS``, else "list")."""
+    return LIST_NOUNS.get(mission_type, "list")
+
+
 _STATE_TEXT = {
-    "unchanged": "; the vehicle keeps its previous mission",
-    "restored": "; the vehicle's previous mission was restored and verified by read-back",
-    "mixed": "; the vehicle's mission may now MIX old and new items (ArduPilot stores items "
+    "unchanged": "; the vehicle keeps its previous {noun}",
+    "restored": "; the vehicle's previous {noun} was restored and verified by read-back",
+    "mixed": "; the vehicle's {noun} may now MIX old and new items (ArduPilot stores items "
              "as they arrive): re-upload or clear it before flying",
-    "unknown": "; the vehicle's mission may have changed: download it to check, or clear it",
-    "cleared": "; the vehicle's mission was cleared (verified by read-back)",
+    "unknown": "; the vehicle's {noun} may have changed: download it to check, or clear it",
+    "cleared": "; the vehicle's {noun} was cleared (verified by read-back)",
 }
 
 
-def state_text(vehicle_mission: VehicleMission) -> str:
-    """What the vehicle holds, as the tail of a message: ``"; the vehicle keeps ..."``."""
-    return _STATE_TEXT[vehicle_mission]
+def state_text(vehicle_mission: VehicleMission, noun: str = "mission") -> str:
+    """What the vehicle holds, as the tail of a message: ``"; the vehicle keeps ..."``;
+    ``noun`` names the list ("mission", "fence", "rally list": ``LIST_NOUNS``)."""
+    return _STATE_TEXT[vehicle_mission].format(noun=noun)
 
 
 class TransferError(OperationError):
     """A transfer failed; says what the vehicle now holds (``vehicle_mission``).
 
     ``field`` names the item field a MAV_MISSION_RESULT blames, where it does; ``reason`` is
-    the message without the field and the vehicle's state.
+    the message without the field and the vehicle's state; ``noun`` what the list is called
+    in that state ("mission", "fence", "rally list").
     """
 
     def __init__(self, message: str, *, stage: str, seq: int | None = None,
                  result: str | None = None, field: str | None = None,
-                 vehicle_mission: VehicleMission = "unchanged") -> None:
+                 vehicle_mission: VehicleMission = "unchanged", noun: str = "mission") -> None:
         self.field = field
         self.reason = message
         self.detail = message if field is None else f"field {field}: {message}"
         self.vehicle_mission: VehicleMission = vehicle_mission
+        self.noun = noun
         if field is not None:
             message = f"field {field}: {message}"
         if stage in ("upload", "verify", "backup", "restore") or vehicle_mission != "unchanged":
-            message += _STATE_TEXT[vehicle_mission]
+            message += state_text(vehicle_mission, noun)
         super().__init__(message, stage=stage, seq=seq, result=result)
 
 
@@ -211,6 +224,11 @@ class Machine(Generic[S, R]):
     def done(self) -> bool:
         return self.state.value in ("done", "failed")
 
+    @property
+    def noun(self) -> str:
+        """What messages call the list this machine moves (``list_noun``)."""
+        return list_noun(self.mission_type)
+
     def result(self) -> R:
         """The outcome; raises the TransferError if the transfer failed."""
         if self.error is not None:
@@ -274,7 +292,8 @@ class Machine(Generic[S, R]):
     def _fail(self, message: str, *, seq: int | None = None, result: str | None = None,
               field: str | None = None) -> None:
         self.error = TransferError(message, stage=self.stage, seq=seq, result=result,
-                                   field=field, vehicle_mission=self._left_behind(result))
+                                   field=field, vehicle_mission=self._left_behind(result),
+                                   noun=self.noun)
         self.state = type(self.state)("failed")
 
     def _left_behind(self, result: str | None) -> VehicleMission:

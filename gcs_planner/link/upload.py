@@ -49,8 +49,9 @@ class UploadMachine(Machine[UploadState, UploadResult]):
     MISSION_REQUEST and MISSION_REQUEST_INT alike with MISSION_ITEM_INT (a repeated request
     with ``Timeouts.repeat_copies`` copies) and never push items on our own timer, except the
     last one when the final ACK went missing (NOTES 5.4).
-    ``mixed_on_failure`` says whether the vehicle overwrites its mission as items arrive
-    (ArduPilot), so a failure after COUNT may leave old and new items mixed.
+    ``mixed_on_failure`` says whether the vehicle overwrites its list as items arrive
+    (ArduPilot's mission and rally points, ``MissionProtocol.atomic_list``), so a failure
+    after COUNT may leave old and new items mixed; ``mission_type`` picks the list.
     """
 
     stage = "upload"
@@ -85,7 +86,7 @@ class UploadMachine(Machine[UploadState, UploadResult]):
 
     def _on_request(self, seq: int, now: float) -> list[Message]:
         if seq >= len(self.items):
-            self._fail(f"vehicle requested item {seq} of a {len(self.items)}-item mission",
+            self._fail(f"vehicle requested item {seq} of a {len(self.items)}-item {self.noun}",
                        seq=seq)
             return []
         self._heard_at = now
@@ -125,7 +126,7 @@ class UploadMachine(Machine[UploadState, UploadResult]):
     def _fail_pending(self) -> None:
         assert self._pending is not None
         _, name, seq, code = self._pending
-        what = "rejected the mission" if seq is None else "rejected the item"
+        what = f"rejected the {self.noun}" if seq is None else "rejected the item"
         if code == mavlink.MAV_MISSION_OPERATION_CANCELLED:  # ArduPilot's timeout, PX4 cancel
             what = "cancelled the upload"
         self._fail(f"vehicle {what}", seq=seq, result=name,

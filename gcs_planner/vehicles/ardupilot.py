@@ -26,12 +26,13 @@ from gcs_planner.vehicles.protocol import (
     COMMON_COMMANDS,
     NO_TERRAIN_FRAMES,
     SPLINE_WAYPOINT,
+    FenceParams,
     MissionProtocol,
 )
 from gcs_planner.vehicles.rates import ARDUCOPTER_RATES, ARDUPLANE_RATES
 from gcs_planner.vehicles.telemetry import ARDUCOPTER_GROUPS, EKF, Telemetry
 
-__all__ = ["ARDUCOPTER", "ARDUPLANE", "ARDUPILOT_PROTOCOL", "ARDUCOPTER_PARAMS",
+__all__ = ["ARDUCOPTER", "ARDUPLANE", "ARDUPILOT_PROTOCOL", "ARDUPILOT_FENCE", "ARDUCOPTER_PARAMS",
            "ARDUPLANE_PARAMS", "ARDUCOPTER_BANNER", "ARDUPLANE_BANNER"]
 
 ARDUPILOT_PROTOCOL = MissionProtocol(
@@ -40,8 +41,19 @@ ARDUPILOT_PROTOCOL = MissionProtocol(
     positional_frames=NO_TERRAIN_FRAMES | {FRAME_MISSION, FRAME_TERRAIN, FRAME_TERRAIN_INT},
     command_frames=None, commands=COMMON_COMMANDS | {SPLINE_WAYPOINT}, home_item=True,
     centimetre_altitudes=True, nan_params_as_zero=True, keeps_autocontinue=False,
-    command_frame_readback=0)
-"""Shared by every ArduPilot vehicle (AP_Mission, MissionItemProtocol_Waypoints)."""
+    command_frame_readback=0, buffered_lists=frozenset({1}))
+"""Shared by every ArduPilot vehicle (AP_Mission, MissionItemProtocol_Waypoints; the fence
+is buffered until complete, rally points are written as they arrive)."""
+
+ARDUPILOT_FENCE = FenceParams(
+    enable="FENCE_ENABLE", types="FENCE_TYPE", zones_bit=4, circle_bit=2, radius="FENCE_RADIUS",
+    alt_max_bit=1, alt_max="FENCE_ALT_MAX", margin="FENCE_MARGIN",
+    bit_names=((1, "max altitude"), (2, "circle centred on home"),
+               (4, "inclusion/exclusion circles and polygons"), (8, "min altitude")))
+"""AC_Fence (May 2025): FENCE_TYPE bits AC_FENCE_TYPE_ALT_MAX 1, _CIRCLE 2, _POLYGON 4 (the
+uploaded fence: polygons and circles alike, ``AC_PolyFence_loader::breached``), _ALT_MIN 8;
+FENCE_ENABLE 1 enables every configured type but the floor (``AC_Fence::update``).
+Defaults: Copter 7, Plane 4."""
 
 # ArduCopter, values and types read from SITL (copter.parm defaults, May 2025 build): the
 # parameters a ground station reads before a flight and those the simulator gives a meaning.
@@ -61,7 +73,9 @@ ARDUCOPTER_PARAMS = (
     Param("MAV_SYSID", INT16, 1), Param("MAV_GCS_SYSID", INT16, 255),
     Param("FENCE_ENABLE", INT8, 0), Param("FENCE_TYPE", INT8, 7),
     Param("FENCE_ACTION", INT8, 1), Param("FENCE_ALT_MAX", REAL32, 100),
-    Param("FENCE_RADIUS", REAL32, 150), Param("FS_GCS_ENABLE", INT8, 0),
+    Param("FENCE_RADIUS", REAL32, 150), Param("FENCE_MARGIN", REAL32, 2),
+    Param("FENCE_TOTAL", INT8, 0), Param("RALLY_TOTAL", INT8, 0),
+    Param("FS_GCS_ENABLE", INT8, 0),
     Param("FS_THR_ENABLE", INT8, 1), Param("BATT_MONITOR", INT8, 4),
     Param("BATT_CAPACITY", INT32, 3300), Param("BATT_LOW_VOLT", REAL32, 10.5),
     Param("BATT_CRT_VOLT", REAL32, 0), Param("BATT_LOW_MAH", REAL32, 0),
@@ -71,6 +85,9 @@ ARDUCOPTER_PARAMS = (
     Param("STAT_FLTTIME", INT32, 0), Param("STAT_RUNTIME", INT32, 0),
     Param("BARO1_GND_PRESS", REAL32, 101324.9765625, read_only=True),
 )
+# FENCE_TOTAL and RALLY_TOTAL are INT8 on that build (AC_Fence ``AP_Int8 _total``, AP_Rally);
+# the vehicle sets them itself after every fence or rally change (write_fence: fence items
+# but the return point, + 2, or 0 below 3 such items; the number of rally points).
 # ArduPlane, read from SITL the same way (plane.parm): AIRSPEED_CRUISE, AIRSPEED_MIN,
 # AIRSPEED_MAX, WP_RADIUS and WP_LOITER_RAD come from that file, the rest are defaults.
 # Plane has no DISARM_DELAY: it disarms LAND_DISARMDELAY s after a landing only.
@@ -91,7 +108,8 @@ ARDUPLANE_PARAMS = (
     Param("MAV_GCS_SYSID", INT16, 255), Param("FENCE_ENABLE", INT8, 0),
     Param("FENCE_TYPE", INT8, 4), Param("FENCE_ACTION", INT8, 1),
     Param("FENCE_ALT_MAX", REAL32, 100), Param("FENCE_RADIUS", REAL32, 300),
-    Param("FS_GCS_ENABL", INT8, 0), Param("THR_FAILSAFE", INT8, 1),
+    Param("FENCE_MARGIN", REAL32, 2), Param("FENCE_TOTAL", INT8, 0),
+    Param("RALLY_TOTAL", INT8, 0), Param("FS_GCS_ENABL", INT8, 0), Param("THR_FAILSAFE", INT8, 1),
     Param("BATT_MONITOR", INT8, 4), Param("BATT_CAPACITY", INT32, 3300),
     Param("BATT_LOW_VOLT", REAL32, 0), Param("BATT_CRT_VOLT", REAL32, 0),
     Param("BATT_LOW_MAH", REAL32, 0), Param("BATT_ARM_VOLT", REAL32, 0),

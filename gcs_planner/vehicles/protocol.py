@@ -16,8 +16,8 @@ from gcs_planner.mavlink_ids import (
     Firmware,
 )
 
-__all__ = ["MissionProtocol", "COMMON_COMMANDS", "SPLINE_WAYPOINT", "NO_TERRAIN_FRAMES",
-           "TERRAIN_FRAMES"]
+__all__ = ["MissionProtocol", "FenceParams", "COMMON_COMMANDS", "SPLINE_WAYPOINT",
+           "NO_TERRAIN_FRAMES", "TERRAIN_FRAMES"]
 
 SPLINE_WAYPOINT = 82  # MAV_CMD_NAV_SPLINE_WAYPOINT (ArduPilot only)
 # Commands every profile's validation table knows (a subset of what the firmwares support):
@@ -42,7 +42,10 @@ class MissionProtocol:
     request_int : request items with MISSION_REQUEST_INT (PX4) or MISSION_REQUEST (ArduPilot).
     rerequest_s, abort_s : re-request the expected item / give up after this silence.
     abort_ack : send OPERATION_CANCELLED on abort (ArduPilot) or go idle silently (PX4).
-    atomic : keep the old mission until the whole new one is in (PX4).
+    atomic : keep the old list until the whole new one is in, for every list (PX4 since
+        v1.14: dataman holds two copies of the mission, the fence and the safe (rally)
+        points, and ``mavlink_mission.cpp`` switches ``mission_dataman_id`` /
+        ``fence_dataman_id`` / ``safepoint_dataman_id`` only once a transfer completed).
     nack_out_of_order : INVALID_SEQUENCE for an unexpected item (ArduPilot) or ignore (PX4).
     reack_last : answer a repeat of the last item after completion with ACCEPTED (PX4).
     busy_answers_partner : a MISSION_COUNT during an upload is refused to the transfer
@@ -59,6 +62,10 @@ class MissionProtocol:
     keeps_autocontinue : ``autocontinue`` is stored as sent (ArduPilot always reads 1).
     command_frame_readback : the frame non-positional items read back in (ArduPilot 0;
         None: as sent).
+    buffered_lists : MAV_MISSION_TYPEs kept whole until the last item arrived even where
+        ``atomic`` is False: ArduPilot's fence (``MissionItemProtocol_Fence`` buffers it and
+        ``AC_PolyFence_loader::write_fence`` writes it once validated), while its mission and
+        rally points (``MissionItemProtocol_Rally``) are written as they arrive.
     """
 
     firmware: Firmware
@@ -79,10 +86,16 @@ class MissionProtocol:
     nan_params_as_zero: bool = False
     keeps_autocontinue: bool = True
     command_frame_readback: int | None = None
+    buffered_lists: frozenset[int] = frozenset()
 
     @property
     def name(self) -> str:
         return self.firmware.name.lower()
+
+    def atomic_list(self, mission_type: int = 0) -> bool:
+        """True when a failed upload of that list (0 mission, 1 fence, 2 rally) leaves the
+        old one whole: ``atomic`` storage, or a list in ``buffered_lists``."""
+        return self.atomic or mission_type in self.buffered_lists
 
     def with_timing(self, *, rerequest_s: float | None = None,
                     abort_s: float | None = None) -> MissionProtocol:
@@ -91,3 +104,30 @@ class MissionProtocol:
             self, rerequest_s=self.rerequest_s if rerequest_s is None else rerequest_s,
             abort_s=self.abort_s if abort_s is None else abort_s)
 
+
+
+@dataclass(frozen=True, slots=True)
+class FenceParams:
+    """The parameters that make a firmware enforce an uploaded fence, and the other fences
+    the same switch turns on (ArduPilot ``AC_Fence``).
+
+    Attributes
+    ----------
+    enable : set to 1 to enforce every fence type configured (``FENCE_ENABLE``).
+    types : the bitmask of configured fence types (``FENCE_TYPE``).
+    zones_bit : its bit for the uploaded inclusion/exclusion circles and polygons (4).
+    circle_bit, radius : the circle centred on home and its radius in metres.
+    alt_max_bit, alt_max : the ceiling above home, metres.
+    margin : the distance the vehicle keeps from a fence, metres.
+    bit_names : each bit's name, as the parameter's documentation words it.
+    """
+
+    enable: str
+    types: str
+    zones_bit: int
+    circle_bit: int
+    radius: str
+    alt_max_bit: int
+    alt_max: str
+    margin: str
+    bit_names: tuple[tuple[int, str], ...]

@@ -25,6 +25,8 @@ from gcs_planner.link.fence_ops import (
     upload_list,
     upload_rally,
 )
+from gcs_planner.link.mav import mavlink
+from gcs_planner.link.param_ops import get_param
 from gcs_planner.mission import Firmware
 from gcs_planner.mission.fence import FENCE, RALLY, RallyPoint, fence_items
 from gcs_planner.mission.items import MissionItem
@@ -65,6 +67,50 @@ def test_fence_round_trip_verifies_and_downloads_the_same_zones(ardupilot):
     with server.lock:
         assert vehicle.server.fence.total == 4 + 1 + 3 + 2  # FENCE_TOTAL as ArduPilot sets it
         assert vehicle.server.version == mission_version  # the mission was not touched
+
+
+def test_fence_total_and_rally_total_follow_the_lists_as_arducopter_sets_them(ardupilot):
+    _, _, link, _ = ardupilot
+    assert get_param(link, "FENCE_TOTAL").value == 0
+    upload_fence(link, (SITE, AIRFIELD, TOWER), timeouts=QUICK)
+    total = get_param(link, "FENCE_TOTAL")
+    assert total.value == 4 + 1 + 3 + 2 and total.param_type == mavlink.MAV_PARAM_TYPE_INT8
+    upload_fence(link, (AIRFIELD, OTHER), timeouts=QUICK)  # 2 circles: below 3, so 0
+    assert get_param(link, "FENCE_TOTAL").value == 0
+    upload_rally(link, (RallyPoint(46.07, -29.93, 50.0), RallyPoint(46.06, -29.93, 50.0)),
+                 timeouts=QUICK)
+    assert get_param(link, "RALLY_TOTAL").value == 2
+    clear_rally(link, timeouts=QUICK)
+    assert get_param(link, "RALLY_TOTAL").value == 0
+
+
+def _ring(n: int) -> Zone:
+    """A keep-in polygon of ``n`` vertices around the simulator's home."""
+    import math
+
+    turn = [2 * math.pi * k / n for k in range(n)]
+    return Zone("ring", Keep.IN, Polygon(tuple((46.06 + 0.01 * math.cos(a),
+                                                -29.94 + 0.01 * math.sin(a)) for a in turn)))
+
+
+def test_a_simulated_plane_stores_arduplanes_672_fence_bytes_and_50_rally_points(sim_udp, gcs):
+    _, _, conn = sim_udp(FAST[Firmware.ARDUPILOT], mav_type=mavlink.MAV_TYPE_FIXED_WING)
+    plane = gcs(conn)
+    assert upload_fence(plane, (_ring(80),), timeouts=QUICK).verified  # 4 + 2 + 8 * 80 bytes
+    with pytest.raises(TransferError, match="NO_SPACE.*keeps its previous fence"):
+        upload_fence(plane, (_ring(85),), timeouts=QUICK)  # 84 items at most
+    points = tuple(RallyPoint(46.0 + 0.001 * i, -29.9, 40.0) for i in range(51))
+    with pytest.raises(TransferError, match="NO_SPACE.*keeps its previous rally list"):
+        upload_rally(plane, points, timeouts=QUICK)
+    assert upload_rally(plane, points[:50], timeouts=QUICK).verified
+
+
+def test_a_simulated_copter_has_arducopters_smaller_fence(ardupilot):
+    _, _, copter, _ = ardupilot
+    with pytest.raises(TransferError, match="NO_SPACE"):
+        upload_fence(copter, (_ring(80),), timeouts=QUICK)  # 70 items at most
+    assert upload_rally(copter, tuple(RallyPoint(46.0 + 0.001 * i, -29.9, 40.0)
+                                      for i in range(46)), timeouts=QUICK).verified
 
 
 def test_fence_reads_back_in_frame_0_whatever_frame_it_was_sent_in(ardupilot):
@@ -258,3 +304,150 @@ def test_cli_fence_download_to_a_plan_reads_back_the_zones(ardupilot, tmp_path):
     down = _cli("fence", "download", "--connect", conn, "--out", "fence.plan", cwd=tmp_path)
     assert down.returncode == 0, down.stderr
     assert _same_zones(load_fence(tmp_path / "fence.plan"), (SITE, AIRFIELD))
+
+
+# --- fly --fence ---------------------------------------------------------------------------
+FENCED_ROUTE = """
+[route]
+start = { lat = 46.06, lon = -29.94, alt_m = 40 }
+goal = { lat = 46.10, lon = -29.90, alt_m = 40 }
+[planner]
+iterations = 120
+[airspace]
+margin_m = 25
+[[zones]]
+name = "site"
+keep = "in"
+polygon = [[46.05, -29.95], [46.05, -29.89], [46.11, -29.89], [46.11, -29.95]]
+[[zones]]
+name = "airfield"
+keep = "out"
+circle = { lat = 46.085, lon = -29.935, radius_m = 400 }
+"""
+FENCED_ZONES = (
+    Zone("site", Keep.IN, Polygon(((46.05, -29.95), (46.05, -29.89), (46.11, -29.89),
+                                   (46.11, -29.95)))),
+    Zone("airfield", Keep.OUT, Circle(46.085, -29.935, 400.0)))
+
+
+def _fenced(tmp_path: Path, text: str = FENCED_ROUTE) -> Path:
+    path = tmp_path / "fenced.toml"
+    path.write_text(text)
+    return path
+
+
+def _sim_at_the_start(sim_udp):
+    """An ArduCopter-profile simulator at the route's start on the default tile; it notes
+    FENCE_ENABLE and its fence when it arms."""
+    from gcs_planner.link.sim import ARDUPILOT
+    from gcs_planner.mission import Home
+    from gcs_planner.terrain.default_tile import default_dem
+
+    home = Home.from_deg(46.06, -29.94, round(default_dem().height_at(46.06, -29.94), 2))
+    vehicle, server, conn = sim_udp(ARDUPILOT.with_timing(rerequest_s=0.02, abort_s=1.0),
+                                    speedup=400.0, position_s=0.05, home=home,
+                                    terrain=default_dem())
+    at_arming: list[tuple[float, list[int]]] = []
+    arm = vehicle._arm
+
+    def noting(now: float):
+        at_arming.append((vehicle.params["FENCE_ENABLE"],
+                          [i.command for i in vehicle.server.fence.items]))
+        return arm(now)
+
+    vehicle._arm = noting
+    return vehicle, server, conn, at_arming
+
+
+def _fly(path: Path, conn: str, *extra: str) -> int:
+    from gcs_planner.cli import main as cli_main
+
+    return cli_main(["--quiet", "fly", str(path), "--connect", conn, "--fence", *extra])
+
+
+@pytest.mark.slow
+def test_fly_fence_uploads_the_zones_and_enables_the_fence_before_arming(
+        tmp_path, capsys, sim_udp):
+    import json
+
+    vehicle, server, conn, at_arming = _sim_at_the_start(sim_udp)
+    with server.lock:
+        vehicle.params.values["FENCE_TYPE"] = 4.0  # the operator's choice: zones only
+    code = _fly(_fenced(tmp_path), conn, "--json")
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    result = json.loads(captured.out)
+    fence = result["fence"]
+    assert fence["verified"] and fence["items"] == 5 and fence["list"] == "fence"
+    assert (fence["enable_param"], fence["enabled_before"], fence["enabled"]) == (
+        "FENCE_ENABLE", 0, 1)
+    assert fence["types"] == 4 and fence["also"] == []
+    assert [z["keep"] for z in fence["zones"]] == ["in", "out"]
+    assert result["flight"]["landed"]
+    wire = [i.command for i in fence_items(FENCED_ZONES)]
+    assert at_arming and at_arming[0] == (1.0, wire)  # enforced before it armed
+    with server.lock:
+        assert vehicle.params["FENCE_TYPE"] == 4 and vehicle.params["FENCE_TOTAL"] == 4 + 1 + 2
+
+
+@pytest.mark.slow
+def test_fly_fence_says_what_it_enforces(tmp_path, capsys, sim_udp):
+    vehicle, server, conn, _ = _sim_at_the_start(sim_udp)
+    with server.lock:
+        vehicle.params.values["FENCE_RADIUS"] = 9000.0  # the circle round home leaves room
+        vehicle.params.values["FENCE_ALT_MAX"] = 2000.0
+    code = _fly(_fenced(tmp_path), conn)
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    text = " ".join(captured.out.split())  # the console wraps long lines
+    line = text[text.index("fence of"):]
+    assert line.startswith("fence of 2 zones (5 items) uploaded to ARDUPILOT: verified; "
+                           "FENCE_ENABLE 1 (was 0, read back), FENCE_TYPE 7 left as it was")
+    assert "circle centred on home (FENCE_RADIUS 9000 m)" in line
+    assert "max altitude (FENCE_ALT_MAX 2000 m above home)" in line
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("params, names", [
+    ({}, "FENCE_RADIUS 150 m"),  # ArduCopter's FENCE_TYPE 7: the 150 m circle round home
+    ({"FENCE_TYPE": 3.0}, "FENCE_TYPE is 3 (max altitude, circle centred on home)"),
+    ({"FENCE_TYPE": 5.0}, "FENCE_ALT_MAX 100 m above home"),
+])
+def test_fly_fence_refuses_fence_parameters_that_would_not_work_naming_them(
+        tmp_path, capsys, sim_udp, params, names):
+    vehicle, server, conn, at_arming = _sim_at_the_start(sim_udp)
+    with server.lock:
+        vehicle.params.values.update(params)
+    code = _fly(_fenced(tmp_path), conn)
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 2 and names in err and "nothing was sent" in err, err
+    with server.lock:
+        assert vehicle.mission == () and vehicle.server.fence.items == [] and not at_arming
+        assert vehicle.params["FENCE_ENABLE"] == 0 and vehicle.params["FENCE_TYPE"] == \
+            params.get("FENCE_TYPE", 7)
+
+
+def test_fly_fence_without_zones_is_refused_before_anything_is_sent(tmp_path, capsys,
+                                                                     sim_udp):
+    vehicle, server, conn, _ = _sim_at_the_start(sim_udp)
+    bare = FENCED_ROUTE[:FENCED_ROUTE.index("[airspace]")]
+    code = _fly(_fenced(tmp_path, bare), conn)
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "no zones" in err and "fenced.toml" in err
+    with server.lock:
+        assert vehicle.mission == () and vehicle.params["FENCE_ENABLE"] == 0
+
+
+@pytest.mark.slow
+def test_a_failed_fence_upload_stops_the_flight_before_arming(tmp_path, capsys, sim_udp):
+    vehicle, server, conn, at_arming = _sim_at_the_start(sim_udp)
+    with server.lock:
+        vehicle.params.values["FENCE_TYPE"] = 4.0
+        vehicle.server.fence.storage_bytes = 40  # the old fence (none) stays: write_fence fails
+    code = _fly(_fenced(tmp_path), conn)
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 1 and "the vehicle keeps its previous fence" in err, err
+    with server.lock:
+        assert not at_arming and not vehicle.armed and vehicle.server.fence.items == []
+        assert vehicle.params["FENCE_ENABLE"] == 0
+        assert len(vehicle.mission) > 1  # the mission went first, verified

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -130,3 +131,47 @@ def test_fence_round_trip_on_arduplane(plane_factory):
         report = upload_fence(link, FENCE_ZONES)
         assert report.verified, plane.log_tail(15)
         assert _got(link) == _wire(FENCE_ZONES)
+
+
+# --- fly --fence on ArduCopter ---------------------------------------------------------------
+_open = contextlib.contextmanager(_link)
+FLY_START, FLY_GOAL = (46.117, -29.93373), (46.11256, -29.91541)  # test_sitl_flight's valley
+FLY_ZONES = [
+    {"name": "valley", "keep": "in", "polygon": [[46.105, -29.945], [46.105, -29.905],
+                                                 [46.125, -29.905], [46.125, -29.945]]},
+    {"name": "mast", "keep": "out", "circle": {"lat": 46.122, "lon": -29.915,
+                                               "radius_m": 150}},
+]
+
+
+def test_fly_fence_flies_inside_the_enforced_fence_on_arducopter(sitl_factory):
+    """ArduCopter's FENCE_TYPE 7 also enforces its 150 m circle round home and the 100 m
+    ceiling: the operator (this test) widens them, fly --fence changes only FENCE_ENABLE."""
+    from gcs_planner.app import PlannerService
+    from gcs_planner.app.fly import fly_plan
+    from gcs_planner.app.vehicle import Connection
+    from gcs_planner.link.param_ops import set_param
+    from gcs_planner.request import parse_request
+
+    service = PlannerService()
+    result = service.plan(parse_request({
+        "route": {"start": {"lat": FLY_START[0], "lon": FLY_START[1], "alt_m": 40},
+                  "goal": {"lat": FLY_GOAL[0], "lon": FLY_GOAL[1], "alt_m": 40}},
+        "planner": {"iterations": 150, "seed": 2}, "airspace": {"margin_m": 25},
+        "zones": FLY_ZONES, "mission": {"speed_m_s": 12, "takeoff_alt_m": 40}}))
+    assert result.feasible, result.reason
+    sitl = sitl_factory(home=result.mission.home)
+    with _open(sitl) as link:
+        set_param(link, "FENCE_RADIUS", 3000)
+        set_param(link, "FENCE_ALT_MAX", 400)
+    armed = []
+    flown = fly_plan(result, Connection(sitl.connection, heartbeat_s=15.0, transfer_s=15.0),
+                     fence=True, on_fence=armed.append, progress=None, backup_path=None,
+                     backup_vehicle=None, on_preflight=None)
+    assert flown.flight is not None and flown.flight.landed, sitl.log_tail(20)
+    assert armed[0].report.verified and armed[0].enabled == 1 and armed[0].check.types == 7
+    with _open(sitl) as link:
+        assert get_param(link, "FENCE_ENABLE").value == 1
+        assert get_param(link, "FENCE_TYPE").value == 7  # left as it was
+        assert _got(link) == _wire(result.request.airspace.zones)
+        assert get_param(link, "FENCE_TOTAL").value == 4 + 1 + 2

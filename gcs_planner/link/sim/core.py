@@ -13,6 +13,7 @@ import math
 
 from gcs_planner.link.mav import Message, Peer, mavlink
 from gcs_planner.link.sim.config import SimConfig
+from gcs_planner.link.sim.fence_store import list_storage
 from gcs_planner.link.sim.flight import Flight, Phase
 from gcs_planner.link.sim.health import GPS_FIXES, Battery
 from gcs_planner.link.sim.kinematics import flight_for
@@ -24,6 +25,7 @@ from gcs_planner.link.sim.terrain import TerrainDatabase
 from gcs_planner.mission.commands import FRAME_GLOBAL, NAV_WAYPOINT
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Home
+from gcs_planner.vehicles.airframes import Airframe
 from gcs_planner.vehicles.profile import FirmwareProfile
 
 __all__ = ["VehicleCore", "FORCE_ARM", "whole"]
@@ -53,7 +55,8 @@ class VehicleCore:
         self.config = c = config if config is not None else SimConfig()
         self.facts: FirmwareProfile = c.facts
         self.me = Peer(c.system, c.component)
-        self.server = MissionServer(c.profile, self.me, capacity=c.capacity)
+        self.server = MissionServer(c.profile, self.me, capacity=c.capacity,
+                                    list_bytes=list_storage(self.facts.airframe is Airframe.PLANE))
         self.server.busy_check = lambda: self.flying
         self.flight: Flight = flight_for(self.facts, c.home, terrain=c.terrain,
                                          heading_deg=c.heading_deg)

@@ -25,7 +25,10 @@
   back in frame 3.
 
 Capacities are ArduCopter's on a 32 KiB board (``StorageManager``): 560 fence bytes (70
-items), 690 rally bytes (46 points); ArduPlane has 672 (84) and 750 (50).
+items), 690 rally bytes (46 points); ArduPlane has 672 (84) and 750 (50), which a simulated
+plane gets (``list_storage``). The vehicle keeps its FENCE_TOTAL and RALLY_TOTAL parameters
+equal to ``FenceStore.total`` and ``RallyStore.total`` (``SimVehicle``), sent unasked when
+they change, as ``set_and_save`` does.
 """
 
 from __future__ import annotations
@@ -40,13 +43,20 @@ from gcs_planner.link.mav import Message, Peer, item_to_msg, mavlink, msg_to_ite
 from gcs_planner.mission.items import ItemValueError, MissionItem
 
 __all__ = ["FenceStore", "RallyStore", "ListServer", "COPTER_FENCE_BYTES",
-           "COPTER_RALLY_BYTES", "PLANE_FENCE_BYTES", "PLANE_RALLY_BYTES"]
+           "COPTER_RALLY_BYTES", "PLANE_FENCE_BYTES", "PLANE_RALLY_BYTES", "list_storage"]
 
 logger = logging.getLogger(__name__)
 
 COPTER_FENCE_BYTES, COPTER_RALLY_BYTES = 48 + 256 + 256, 90 + 300 + 300
 PLANE_FENCE_BYTES, PLANE_RALLY_BYTES = 160 + 256 + 256, 150 + 300 + 300
 _RALLY_SIZE = 15  # sizeof(RallyLocation)
+
+
+def list_storage(plane: bool) -> tuple[int, int]:
+    """(fence bytes, rally bytes) of ArduPlane (``plane``) or ArduCopter's storage layout."""
+    if plane:
+        return PLANE_FENCE_BYTES, PLANE_RALLY_BYTES
+    return COPTER_FENCE_BYTES, COPTER_RALLY_BYTES
 _FENCE_FRAMES = frozenset({0, 3, 5, 6, 10, 11})
 _RALLY_FRAMES = frozenset({3, 6})
 _RETURN, _POLY_IN, _POLY_OUT, _CIRCLE_IN, _CIRCLE_OUT = 5000, 5001, 5002, 5003, 5004
@@ -128,7 +138,8 @@ class FenceStore:
         if not _valid_fence(new) or _fence_bytes(new) > self.storage_bytes:
             return _ERROR
         self.items = new
-        vertices = sum(1 for i in new if i.command != _RETURN)
+        # write_fence's total_vertex_count: polygon vertices and circles (a uint8_t)
+        vertices = sum(1 for i in new if i.command != _RETURN) % 256
         self.total = vertices + 2 if vertices >= 3 else 0
         return _ACCEPTED
 

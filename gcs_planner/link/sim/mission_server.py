@@ -18,7 +18,7 @@ from gcs_planner.link.mav import (
     mavlink,
     msg_to_item,
 )
-from gcs_planner.link.sim.fence_store import FenceStore, ListServer, RallyStore
+from gcs_planner.link.sim.fence_store import FenceStore, ListServer, RallyStore, list_storage
 from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission.commands import DO_JUMP, FRAME_MISSION, NAV_WAYPOINT
 from gcs_planner.mission.items import ItemValueError, MissionItem
@@ -60,7 +60,9 @@ class MissionServer:
     """Pure protocol logic; ``on_message``/``on_tick`` return the messages to send."""
 
     def __init__(self, profile: VehicleProfile, me: Peer, *, capacity: int | None = None,
-                 mission: tuple[MissionItem, ...] = ()) -> None:
+                 mission: tuple[MissionItem, ...] = (),
+                 list_bytes: tuple[int, int] = list_storage(plane=False)) -> None:
+        """``list_bytes``: the fence's and the rally points' storage (``list_storage``)."""
         self.profile, self.me = profile, me
         self.capacity = profile.capacity if capacity is None else capacity
         self.mission: list[MissionItem] = list(mission)
@@ -74,8 +76,8 @@ class MissionServer:
         self._last_upload: tuple[Peer, int] | None = None
         timers = {"request_int": profile.request_int, "rerequest_s": profile.rerequest_s,
                   "abort_s": profile.abort_s}
-        self.fence = FenceStore()
-        self.rally = RallyStore()
+        self.fence = FenceStore(list_bytes[0])
+        self.rally = RallyStore(list_bytes[1])
         self.lists = {1: ListServer(self.fence, me, **timers),  # type: ignore[arg-type]
                       2: ListServer(self.rally, me, **timers)}  # type: ignore[arg-type]
         """mission_type -> the server of that list (MAV_MISSION_TYPE_FENCE, _RALLY)."""

@@ -106,7 +106,7 @@ class SimVehicle(CommandHandling, ModeControl, ArmingControl, Reporting, Terrain
                                      mavlink.MAV_MISSION_NO_SPACE)]
         out = self.server.on_message(msg, now)
         self._mission_changed()
-        return out
+        return out + self._list_totals()
 
     def _on_heartbeat(self, msg: Message, now: float) -> list[Message]:
         peer = Peer(msg.get_srcSystem(), msg.get_srcComponent())
@@ -123,6 +123,16 @@ class SimVehicle(CommandHandling, ModeControl, ArmingControl, Reporting, Terrain
             return self._on_do_set_mode(msg, now)
         return self._on_other_command(msg, now)
 
+    def _list_totals(self) -> list[Message]:
+        """FENCE_TOTAL and RALLY_TOTAL follow the stored lists, as ArduPilot sets them
+        (``set_and_save``, each change sent to the ground stations unasked)."""
+        out = []
+        for name, total in (("FENCE_TOTAL", self.server.fence.total),
+                            ("RALLY_TOTAL", self.server.rally.total)):
+            if name in self.params and self.params[name] != total:
+                out.append(self.params.set_internal(name, total))
+        return out
+
     def _mission_changed(self) -> None:
         if self.server.version != self._version:
             self._version = self.server.version
@@ -135,7 +145,7 @@ class SimVehicle(CommandHandling, ModeControl, ArmingControl, Reporting, Terrain
         self._clock(now)
         out = self.server.on_tick(now)
         self._mission_changed()
-        out += self._home_news
+        out += self._list_totals() + self._home_news
         self._home_news = []
         if not self._booted and not self.booting(now):
             self._booted = True

@@ -279,3 +279,34 @@ def test_a_second_ctrl_c_during_the_restore_says_the_mission_may_be_mixed(sim_ud
                                           "mission may now MIX old and new items"):
         upload_mission(link, waypoints(100, alt_m=900.0), timeouts=QUICK,
                        progress=_interrupt_main_at("upload", 50, ("restore", 20)))
+
+
+def test_the_storage_rule_of_each_list_is_a_firmware_fact():
+    from gcs_planner.vehicles.ardupilot import ARDUPILOT_PROTOCOL
+    from gcs_planner.vehicles.px4 import PX4_PROTOCOL
+
+    # ArduPilot: mission and rally written as they arrive, the fence buffered until complete
+    assert [ARDUPILOT_PROTOCOL.atomic_list(t) for t in (0, 1, 2)] == [False, True, False]
+    assert [PX4_PROTOCOL.atomic_list(t) for t in (0, 1, 2)] == [True, True, True]
+
+
+def test_a_rally_transaction_that_reads_back_different_is_restored_and_says_rally_list(
+        sim_udp, gcs):
+    from gcs_planner.link.ops import transact
+    from gcs_planner.mission.fence import RALLY, RallyPoint, rally_items
+
+    vehicle, server, conn = sim_udp(FAST[Firmware.ARDUPILOT])
+    link = gcs(conn)
+    old = tuple(rally_items((RallyPoint(46.07, -29.93, 50.0),)))
+    assert transact(link, old, mission_type=RALLY, timeouts=QUICK).verified
+    new = tuple(rally_items((RallyPoint(46.08, -29.93, 60.0), RallyPoint(46.09, -29.9, 60.0))))
+    with pytest.raises(TransferError) as raised:
+        transact(link, new, mission_type=RALLY, timeouts=QUICK,
+                 compare=lambda sent, got: ["item 0: always different"] if len(sent) == 2
+                 else [])
+    text = str(raised.value)
+    assert "read-back differs: item 0: always different" in text
+    assert "the vehicle's previous rally list was restored" in text and "mission" not in text
+    with server.lock:
+        assert vehicle.server.rally.points == [(460_700_000, -299_300_000, 50)]
+        assert vehicle.mission == ()  # the mission was never touched
