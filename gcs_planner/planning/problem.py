@@ -142,7 +142,8 @@ class PathProblem:
     ``columns`` (None: the grid's own bilinear ground) gives the ground the cost checks at
     the planes and samples, as (k, rows) heights on the grid's rows for k fixed x positions.
     ``zones`` (None: none) gives, for the same x positions, a term whose excess at the nodes
-    and samples is added to their height excess (``planning.zones``: airspace).
+    and samples is added to their height excess (``planning.zones``: airspace); ``guide_y``
+    (n,) a track the seeds also follow (the shortest way round the zones).
     """
 
     terrain: HeightGrid
@@ -155,6 +156,7 @@ class PathProblem:
     plane_z_bounds: tuple[FloatArray, FloatArray] | None = None
     columns: Callable[[FloatArray], FloatArray] | None = field(default=None, repr=False)
     zones: Callable[[FloatArray], PointExcess] | None = field(default=None, repr=False)
+    guide_y: FloatArray | None = field(default=None, repr=False)
     _zone_inner: PointExcess | None = field(init=False, repr=False)
     _zone_samples: PointExcess | None = field(init=False, repr=False)
     _zone_edges: PointExcess | None = field(init=False, repr=False)

@@ -24,7 +24,13 @@ from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.options import AltRef, Check, Optimizer, Seeding, Units, parse_option
 from gcs_planner.planning.problem import PathProblem
-from gcs_planner.planning.zones import detour_half_width_m, route_zones, zone_term
+from gcs_planner.planning.zones import (
+    DETOUR_SLACK_M,
+    detour_half_width_m,
+    guide_track,
+    route_zones,
+    zone_term,
+)
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.terrain.synthetic import PaperEnvironment, local_to_geodetic
 
@@ -272,8 +278,13 @@ def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor | None, 
     settings = resolve_settings(request, frame)
     zones = () if request.airspace is None else route_zones(request.airspace, frame)
     margin = 0.0 if request.airspace is None else request.airspace.margin_m
+    guide = None
+    if zones:
+        assert request.airspace is not None
+        guide = guide_track(request.airspace, s, t, settings.sample_step_m)
     if zones and request.corridor_m is None:  # room to pass the zones across the line
-        half = detour_half_width_m(zones, frame.length_m, margin_m=margin)
+        half = (detour_half_width_m(zones, frame.length_m, margin_m=margin) if guide is None
+                else float(np.abs(guide[:, 1]).max()) + DETOUR_SLACK_M)
         settings = replace(settings, corridor_m=max(settings.corridor_m, 2.0 * half))
     _check_line(request, frame, 0.5 * settings.dem_spacing_m)
     ceiling = request.limits.ceiling_amsl_m
@@ -290,10 +301,14 @@ def route_problem(request: RouteRequest) -> tuple[PathProblem, Corridor | None, 
     half = 0.5 * settings.corridor_m
     term = None if not zones else zone_term(zones, (-half, half), margin_m=margin,
                                              sample_step_m=settings.sample_step_m)
+    guide_y = None
+    if guide is not None and np.all(np.diff(guide[:, 0]) >= 0.0):  # a track along x
+        guide_y = np.interp(x, guide[:, 0], guide[:, 1])
     problem = PathProblem(corridor.grid, (0.0, 0.0, z_s), (frame.length_m, 0.0, z_t),
                           settings.n_planes, (-half, half), (float(low.min()),
                                                              float(high.max())),
-                          config, (low, high), columns=corridor.upper_columns, zones=term)
+                          config, (low, high), columns=corridor.upper_columns, zones=term,
+                          guide_y=guide_y)
     return problem, corridor, settings
 
 

@@ -119,12 +119,16 @@ def lane_search_y(problem: PathProblem, lanes: int = 31) -> FloatArray:
 
 
 def seed_paths(problem: PathProblem, lanes: int = 31) -> FloatArray:
-    """(2, D) decision vectors: the terrain-following straight line and lane-search track."""
+    """(m, D) decision vectors: the terrain-following straight line and lane-search track,
+    and the problem's guide track when it has one (the shortest way round its zones)."""
     straight = problem.straight_line()
     y_line, _ = problem.node_yz(straight)
-    tracks = np.stack([y_line, lane_search_y(problem, lanes)])
+    found = [y_line, lane_search_y(problem, lanes)]
+    if problem.guide_y is not None:
+        found.append(np.clip(problem.guide_y, problem.lower[0], problem.upper[0]))
+    tracks = np.stack(found)
     z = terrain_following_z(problem, tracks)
-    X = np.empty((2, problem.dimension))
+    X = np.empty((len(found), problem.dimension))
     X[:, 0::2], X[:, 1::2] = tracks[:, 1:-1], z[:, 1:-1]
     return X
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -34,14 +35,19 @@ from gcs_planner.airspace.model import Airspace, AltRef, Circle, Keep, Zone
 from gcs_planner.geo import RouteFrame, geodetic_to_route
 from gcs_planner.planning.problem import ColumnProfiles
 
-__all__ = ["ROW_M", "BOW_M", "RouteZone", "ZoneTerm", "route_zones", "zone_term",
-           "detour_half_width_m"]
+if TYPE_CHECKING:
+    from gcs_planner.planning.route import Endpoint
+
+__all__ = ["ROW_M", "BOW_M", "DETOUR_SLACK_M", "RouteZone", "ZoneTerm", "route_zones",
+           "zone_term", "detour_half_width_m", "guide_track"]
 
 FloatArray = NDArray[np.float64]
 ROW_M = 2.0
 BOW_M = 2.0
 VERTICAL_M = 5.0
 """How far above a ceiling (or below a floor) a point must be to pass over (under) a zone."""
+DETOUR_SLACK_M = 200.0
+"""How much wider than the shortest way round the zones reaches the corridor is, each side."""
 _FAR = -1.0  # what a row far from every zone holds (any value <= 0 is clear; clamped up)
 
 
@@ -179,8 +185,23 @@ def zone_term(zones: tuple[RouteZone, ...], y_bounds: tuple[float, float], *,
     return build
 
 
+def guide_track(airspace: Airspace, start: Endpoint, goal: Endpoint, sample_step_m: float
+                ) -> FloatArray | None:
+    """(k, 2) the shortest horizontal way from ``start`` to ``goal`` round the zones at the
+    margin the planner keeps (``airspace.visibility``), in the route frame; None when none
+    keeps it (the planner then searches without a guide and the verdict decides)."""
+    from gcs_planner.airspace.visibility import shortest_path
+    from gcs_planner.errors import InputError
+
+    kept = Airspace(airspace.zones, _need(airspace.margin_m, sample_step_m))
+    try:
+        return shortest_path((start.lat, start.lon), (goal.lat, goal.lon), kept).xy
+    except InputError:
+        return None
+
+
 def detour_half_width_m(zones: tuple[RouteZone, ...], length_m: float, *, margin_m: float,
-                        slack_m: float = 200.0) -> float:
+                        slack_m: float = DETOUR_SLACK_M) -> float:
     """Half the corridor a route needs to pass the keep-out zones across its line: of the
     zones (and runs of overlapping ones) that the straight line from (0, 0) to
     (``length_m``, 0) meets within the margin, the farther side's reach past it on the
