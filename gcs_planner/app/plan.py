@@ -54,6 +54,7 @@ from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
 from gcs_planner.vehicles.airframes import Airframe
 
 if TYPE_CHECKING:
+    from gcs_planner.app.fence import FenceArmed
     from gcs_planner.link import VehicleLink
     from gcs_planner.link.flight import OnAlarm
     from gcs_planner.preflight import Preflight
@@ -139,15 +140,18 @@ class PlannerService:
             before_flight: Callable[[VehicleLink, PlanResult], None] | None = None,
             takeover_item: int | None = None, ready_s: float = 60.0,
             start_item: int | None = None, on_alarm: OnAlarm = "loiter",
-            alarm_margin_m: float = 10.0, stall_s: float = 30.0) -> PlanResult:
+            alarm_margin_m: float = 10.0, stall_s: float = 30.0, fence: bool = False,
+            on_fence: Callable[[FenceArmed], None] | None = None) -> PlanResult:
         """Upload, verify, start and follow the mission (``app.fly.fly_plan``, which says
-        what is judged before anything is sent and what the flight watch does)."""
+        what is judged before anything is sent and what the flight watch does); ``fence``
+        uploads the request's zones as the vehicle's fence and enables it before arming
+        (``on_fence`` gets what it enforces)."""
         return flying.fly_plan(
             result, _connection(connection, timeout_s, firmware),
             flight_timeout_s=flight_timeout_s, force=force, before_flight=before_flight,
             takeover_item=takeover_item, ready_s=ready_s, start_item=start_item,
-            on_alarm=on_alarm, alarm_margin_m=alarm_margin_m, stall_s=stall_s,
-            **self._vehicle_options())
+            on_alarm=on_alarm, alarm_margin_m=alarm_margin_m, stall_s=stall_s, fence=fence,
+            on_fence=on_fence, **self._vehicle_options())
 
     def _vehicle_options(self) -> flying.VehicleOptions:
         return {"progress": self.progress, "backup_path": self.backup_path,

@@ -216,16 +216,8 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
                    "ready_s": args.ready_timeout, "start_item": args.from_item,
                    "on_alarm": args.on_alarm, "alarm_margin_m": args.alarm_margin,
                    "stall_s": args.stall_timeout}
-        if fence:  # PlannerService.fly does not pass the fence on (yet): app.fly does it
-            from gcs_planner.app.fly import fly_plan
-
-            result = fly_plan(result, connection(args, args.connect[0]), fence=True,
-                              on_fence=armed.append, progress=progress, backup_path=None,
-                              backup_vehicle=None, on_preflight=service.on_preflight,
-                              **options)
-        else:
-            result = service.fly(result, connection(args, args.connect[0]),
-                                 **options)
+        result = service.fly(result, connection(args, args.connect[0]), fence=fence,
+                             on_fence=armed.append, **options)
         _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json, preflight=seen[-1] if seen else None,
           fence=armed[0] if armed else None)
