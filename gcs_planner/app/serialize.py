@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from gcs_planner.planning.limits import LimitSource
     from gcs_planner.preflight import Preflight
     from gcs_planner.request import MissionRequest
-    from gcs_planner.terrain.dem import Dem, TileSet
+    from gcs_planner.terrain.dem import Dem, Terrain
 
 __all__ = ["to_text", "write_json", "finite", "plan_json", "limits_json", "fleet_json",
            "schedule_json", "pair_json", "show_json", "check_json",
@@ -309,7 +309,7 @@ def _finite_or_none(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def height_json(terrain: Dem | TileSet, lat: float, lon: float) -> JsonObject:
+def height_json(terrain: Terrain, lat: float, lon: float) -> JsonObject:
     """``terrain height``: ``lat``, ``lon``, ``height_m`` (null unless ok) and ``status``:
     ``ok``, ``void`` (a hole in the DEM) or ``outside`` (not covered)."""
     height = terrain.height_at(lat, lon)

@@ -14,8 +14,9 @@ from gcs_planner.progress import ProgressFn
 if TYPE_CHECKING:
     from gcs_planner.link.terrain_server import TerrainServing, TerrainStats
     from gcs_planner.terrain.dem import Terrain
+    from gcs_planner.terrain.projected import ProjectedDem
 
-__all__ = ["load_terrain", "info", "height", "serve_terrain"]
+__all__ = ["load_terrain", "info", "height", "projected_json", "serve_terrain"]
 
 
 def load_terrain(path: Path | None, *, field: str | None = None) -> Terrain | None:
@@ -34,14 +35,55 @@ def load_terrain(path: Path | None, *, field: str | None = None) -> Terrain | No
 
 
 def info(path: str | Path) -> list[dict[str, Any]]:
-    """``serialize.dem_json`` of each tile of the DEM file or folder at ``path``."""
+    """``serialize.dem_json`` of each tile of the DEM file or folder at ``path``, or
+    :func:`projected_json` of a projected DEM."""
     from gcs_planner.app.serialize import dem_json
     from gcs_planner.terrain.dem import TileSet
     from gcs_planner.terrain.io import load_dem
+    from gcs_planner.terrain.projected import ProjectedDem
 
     terrain = load_dem(path)
+    if isinstance(terrain, ProjectedDem):
+        return [projected_json(terrain)]
     return [dem_json(d) for d in (terrain.tiles if isinstance(terrain, TileSet)
                                   else (terrain,))]
+
+
+def projected_json(dem: ProjectedDem) -> dict[str, Any]:
+    """One projected DEM (``terrain info``): ``file``; ``crs`` with ``epsg`` (the code the file
+    states, null for a user-defined CRS), ``identified_epsg`` (the EPSG CRS PROJ finds it
+    equal to, or null), ``name``, ``unit`` and ``unit_m`` (metres per grid unit); ``rows``,
+    ``cols``; ``bounds`` (lat/lon box of the post centres, degrees, on the CRS's own datum);
+    ``grid_extent`` (x/y of the outer post centres, grid units); ``spacing_grid`` (``dx``,
+    ``dy``, grid units); ``spacing_m``; ``resolution``; ``height_min_m``/``height_max_m``
+    (null: all NODATA); ``voids`` (NODATA posts) and ``void_fraction``; ``vertical_datum``."""
+    import numpy as np
+
+    crs, h = dem.crs, dem.heights
+    stated = crs.to_json_dict().get("id") or {}
+    valid = h[~np.isnan(h)]
+    ns_m, ew_m = dem.spacing_m
+    rows, cols = dem.shape
+    b = dem.bounds
+    return {
+        "file": dem.source,
+        "crs": {"epsg": int(stated["code"]) if stated.get("authority") == "EPSG" else None,
+                "identified_epsg": crs.to_epsg(), "name": crs.name,
+                "unit": crs.axis_info[0].unit_name, "unit_m": dem.unit_m},
+        "rows": rows,
+        "cols": cols,
+        "bounds": {"south": b.south, "west": b.west, "north": b.north, "east": b.east},
+        "grid_extent": {"x_min": dem.x0, "x_max": dem.x0 + (cols - 1) * dem.dx,
+                        "y_min": dem.y0 - (rows - 1) * dem.dy, "y_max": dem.y0},
+        "spacing_grid": {"dx": dem.dx, "dy": dem.dy},
+        "spacing_m": {"north_south": ns_m, "east_west": ew_m},
+        "resolution": dem.resolution,
+        "height_min_m": float(valid.min()) if valid.size else None,
+        "height_max_m": float(valid.max()) if valid.size else None,
+        "voids": dem.void_count,
+        "void_fraction": dem.void_count / h.size,
+        "vertical_datum": dem.vertical_datum,
+    }
 
 
 def height(path: str | Path, lat: float, lon: float) -> dict[str, Any]:

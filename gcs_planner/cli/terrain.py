@@ -16,7 +16,7 @@ if TYPE_CHECKING:  # rich and the app load when a command runs
 
     from gcs_planner.app import TerrainStats, Vehicle
 
-__all__ = ["register", "info_table", "tiles_table", "served_line"]
+__all__ = ["register", "info_table", "tiles_table", "served_line", "crs_label"]
 
 LATITUDE = float_in(-90.0, 90.0, what="a latitude in degrees")
 LONGITUDE = float_in(-180.0, 180.0, what="a longitude in degrees")
@@ -44,15 +44,46 @@ def _rows(s: dict[str, Any]) -> list[tuple[str, str]]:
     ]
 
 
+def crs_label(crs: dict[str, Any]) -> str:
+    """'EPSG:32633 WGS 84 / UTM zone 33N', or a user-defined CRS's name (and the EPSG CRS
+    PROJ finds it equal to)."""
+    if crs["epsg"] is not None:
+        return f"EPSG:{crs['epsg']} {crs['name']}"
+    same = (f"; PROJ finds it equal to EPSG:{crs['identified_epsg']}"
+            if crs["identified_epsg"] else "")
+    return f"{crs['name']} (user-defined in the file{same})"
+
+
+def _projected_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    b, g, sp, grid = s["bounds"], s["grid_extent"], s["spacing_m"], s["spacing_grid"]
+    unit = s["crs"]["unit"]
+    return [
+        ("file", s["file"]),
+        ("CRS", crs_label(s["crs"])),
+        ("size", f"{s['rows']} rows x {s['cols']} columns"),
+        ("grid x", f"{g['x_min']:.3f} .. {g['x_max']:.3f} {unit} (post centres)"),
+        ("grid y", f"{g['y_min']:.3f} .. {g['y_max']:.3f} {unit} (post centres)"),
+        ("latitude", f"{b['south']:.7f} .. {b['north']:.7f}"),
+        ("longitude", f"{b['west']:.7f} .. {b['east']:.7f}"),
+        ("pixel size", f"{grid['dx']:g} x {grid['dy']:g} {unit} = {sp['east_west']:.3f} m E-W "
+                       f"x {sp['north_south']:.3f} m N-S"),
+        ("resolution", s["resolution"]),
+        ("height", f"{_metres(s['height_min_m'])} .. {_metres(s['height_max_m'])} m"),
+        ("NODATA", f"{s['voids']} posts ({100 * s['void_fraction']:.2f} %)"),
+        ("vertical datum", s["vertical_datum"]),
+    ]
+
+
 def info_table(summary: dict[str, Any]) -> Table:
-    """One tile as a two-column table (of ``serialize.dem_json``): where it is, how fine,
-    heights, voids, datum."""
+    """One tile as a two-column table (of ``serialize.dem_json``, or ``app.terrain.
+    projected_json`` for a projected DEM): where it is, how fine, heights, voids, datum."""
     from rich.table import Table
 
-    table = Table(title="DEM tile", show_header=False)
+    projected = "crs" in summary
+    table = Table(title="projected DEM" if projected else "DEM tile", show_header=False)
     table.add_column("field", style="bold")
     table.add_column("value", overflow="fold")
-    for name, value in _rows(summary):
+    for name, value in (_projected_rows(summary) if projected else _rows(summary)):
         table.add_row(name, value)
     return table
 
@@ -135,8 +166,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Install ``terrain info``, ``terrain height`` and ``terrain serve``."""
     group = subparsers.add_parser("terrain", help="inspect DEM tiles and query heights")
     commands = group.add_subparsers(dest="terrain_command", metavar="COMMAND", required=True)
-    info = commands.add_parser("info", help="bounds, size, spacing, heights, voids, datum")
-    info.add_argument("file", help="DEM file (.hgt, .hgt.zip, .tif, .npz) or folder of tiles")
+    info = commands.add_parser(
+        "info", help="CRS, bounds, size, spacing, heights, voids (NODATA), vertical datum")
+    info.add_argument("file", help="DEM file (.hgt, .hgt.zip, .tif in EPSG:4326 or a projected "
+                                   "CRS, .npz) or folder of tiles")
     info.add_argument("--json", action="store_true", help="print JSON instead of a table")
     info.set_defaults(func=_info)
     height = commands.add_parser(

@@ -113,7 +113,9 @@ def write_default_tile(path: str | os.PathLike[str] = DEFAULT_TILE_PATH) -> Path
 def default_dem() -> Dem:
     """The committed default tile if this is a source checkout, else the same tile rebuilt."""
     if DEFAULT_TILE_PATH.is_file():
-        return read_geotiff(DEFAULT_TILE_PATH)
+        dem = read_geotiff(DEFAULT_TILE_PATH)
+        assert isinstance(dem, Dem)  # the tile is EPSG:4326
+        return dem
     return build_default_dem()
 
 

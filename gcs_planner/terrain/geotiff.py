@@ -1,4 +1,4 @@
-"""Geographic (EPSG:4326) GeoTIFF DEMs through tifffile: one reader and one writer."""
+"""GeoTIFF DEMs through tifffile: a reader (EPSG:4326 or projected) and an EPSG:4326 writer."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import tifffile
@@ -22,12 +22,24 @@ import tifffile
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_bytes_atomic
 from gcs_planner.terrain.dem import Dem
+from gcs_planner.terrain.geokeys import (
+    MODEL_PROJECTED,
+    model_type,
+    parse_geokeys,
+    projected_crs,
+    vertical_datum,
+    vertical_unit_m,
+    wkt_in_tags,
+)
+
+if TYPE_CHECKING:
+    from gcs_planner.terrain.projected import ProjectedDem
 
 __all__ = ["read_geotiff", "write_geotiff", "geotiff_bytes", "MAX_POSTS"]
 
 # Codecs tifffile decodes without imagecodecs: none, PackBits, Deflate (both tag values).
 _BUILTIN_CODECS = {1, 8, 32773, 32946}
-_EPSG_WGS84, _DEGREE, _GEOGRAPHIC, _PROJECTED, _PIXEL_IS_POINT = 4326, 9102, 2, 1, 2
+_EPSG_WGS84, _DEGREE, _GEOGRAPHIC, _PIXEL_IS_POINT = 4326, 9102, 2, 2
 _VERTICAL_EPSG = {5773: "EGM96 geoid", 3855: "EGM2008 geoid", 5714: "MSL height"}
 _DTED_DATUM = {"E96": "EGM96 geoid", "E08": "EGM2008 geoid", "MSL": "MSL height"}
 _MIN_TIFF_BYTES = 8 + 2 + 12 + 4  # header, then an IFD of one tag: no image fits in less
@@ -37,11 +49,11 @@ MAX_POSTS = 200_000_000
 
 
 @dataclass(frozen=True, slots=True)
-class _Georef:
-    lat0: float  # centre of row 0 (after any flip to north-up), degrees
-    lon0: float  # centre of column 0, degrees
-    dlat: float
-    dlon: float
+class _Grid:
+    x0: float  # centre of column 0, CRS x (longitude for EPSG:4326)
+    y0: float  # centre of row 0 (after any flip to north-up), CRS y (latitude)
+    dx: float
+    dy: float
     flip_rows: bool  # raster stored south-up (negative ScaleY)
 
 
@@ -50,7 +62,9 @@ def _tifffile_warnings(sink: list[str]) -> Iterator[None]:
     """Collect (and keep off the console) what tifffile logs while it reads a damaged file."""
 
     def keep(record: logging.LogRecord) -> bool:
-        sink.append(record.getMessage()[:120])
+        message = record.getMessage()
+        if "GDAL_NODATA" not in message:  # read by _nodata, which names a bad one itself
+            sink.append(message[:120])
         return False
 
     tiff_logger = logging.getLogger("tifffile")
@@ -67,16 +81,9 @@ def _have_imagecodecs() -> bool:
 
 def _require_geographic(geo: dict[str, Any], path: Path) -> None:
     model = int(geo.get("GTModelTypeGeoKey", 0))
-    if model == _PROJECTED:
-        code = geo.get("ProjectedCSTypeGeoKey")
-        crs = f"EPSG:{int(code)}" if code is not None else "unknown"
-        raise InputError(
-            f"projected CRS ({crs}) not supported; reproject to geographic EPSG:4326 "
-            "(e.g. gdalwarp -t_srs EPSG:4326)",
-            path=path,
-        )
-    if model != _GEOGRAPHIC:
-        raise InputError(f"not a geographic GeoTIFF (GTModelTypeGeoKey={model})", path=path)
+    if model != _GEOGRAPHIC:  # projected ones (1) are read by _read_projected
+        raise InputError(f"GTModelTypeGeoKey (1024) = {model}: neither projected (1) nor "
+                         "geographic (2)", path=path)
     gcs = geo.get("GeographicTypeGeoKey")
     if gcs is None or int(gcs) != _EPSG_WGS84:
         found = "not stated" if gcs is None else f"EPSG:{int(gcs)}"
@@ -85,25 +92,75 @@ def _require_geographic(geo: dict[str, Any], path: Path) -> None:
         raise InputError("geographic units must be degrees", path=path)
 
 
-def _georeference(geo: dict[str, Any] | None, path: Path) -> _Georef:
-    """Post (0, 0) centre and spacing from ModelTiepoint/ModelPixelScale (NOTES 2.1)."""
+def _tag(page: tifffile.TiffPage, code: int) -> Any:
+    tag = page.tags.get(code)
+    return None if tag is None else tag.value
+
+
+def _grid(page: tifffile.TiffPage, pixel_is_point: bool, path: Path) -> _Grid:
+    """Post (0, 0) centre and spacing from ModelTiepoint/ModelPixelScale, or from an unrotated
+    ModelTransformation (NOTES 2.1): PixelIsArea tiepoints are moved half a pixel inward."""
+    scale, tie, matrix = _tag(page, 33550), _tag(page, 33922), _tag(page, 34264)
+    if (scale is None or tie is None) and matrix is not None:
+        m = [float(v) for v in np.ravel(matrix)]
+        if len(m) != 16 or m[1] != 0 or m[4] != 0:
+            raise InputError("rotated/sheared raster (ModelTransformation) not supported",
+                             path=path)
+        scale, tie = (m[0], -m[5], 0.0), (0.0, 0.0, 0.0, m[3], m[7], 0.0)
+    if scale is None or tie is None:
+        raise InputError("no georeference (ModelTiepoint/ModelPixelScale missing)", path=path)
+    t = [float(v) for v in np.ravel(tie)]
+    if len(t) != 6:
+        raise InputError(f"{len(t) // 6} tiepoints found; exactly one is supported", path=path)
+    sx, sy = (float(v) for v in np.ravel(scale)[:2])
+    if not (sx > 0 and sy != 0 and math.isfinite(sx) and math.isfinite(sy)):
+        raise InputError(f"bad ModelPixelScale ({sx}, {sy})", path=path)
+    i, j, _, x, y, _ = t
+    half = 0.0 if pixel_is_point else 0.5
+    return _Grid(x0=x + (half - i) * sx, y0=y - (half - j) * sy, dx=sx, dy=abs(sy),
+                 flip_rows=sy < 0)
+
+
+def _georeference(geo: dict[str, Any] | None, page: tifffile.TiffPage, path: Path) -> _Grid:
+    """The EPSG:4326 grid: x is longitude, y latitude."""
     if geo is None or "ModelPixelScale" not in geo or "ModelTiepoint" not in geo:
         if geo is not None and "ModelTransformation" in geo:
             raise InputError("rotated/sheared raster (ModelTransformation) not supported",
                              path=path)
         raise InputError("no georeference (ModelTiepoint/ModelPixelScale missing)", path=path)
     _require_geographic(geo, path)
-    tie = [float(v) for v in np.ravel(geo["ModelTiepoint"])]
-    if len(tie) != 6:
-        raise InputError(f"{len(tie) // 6} tiepoints found; exactly one is supported", path=path)
-    sx, sy = (float(v) for v in np.ravel(geo["ModelPixelScale"])[:2])
-    if not (sx > 0 and sy != 0 and math.isfinite(sx) and math.isfinite(sy)):
-        raise InputError(f"bad ModelPixelScale ({sx}, {sy})", path=path)
-    i, j, _, x, y, _ = tie
-    half = 0.0 if int(geo.get("GTRasterTypeGeoKey", 1)) == _PIXEL_IS_POINT else 0.5
-    lon0 = x + (half - i) * sx
-    lat0 = y - (half - j) * sy
-    return _Georef(lat0=lat0, lon0=lon0, dlat=abs(sy), dlon=sx, flip_rows=sy < 0)
+    return _grid(page, int(geo.get("GTRasterTypeGeoKey", 1)) == _PIXEL_IS_POINT, path)
+
+
+def _nodata(page: tifffile.TiffPage, path: Path) -> float | None:
+    """GDAL_NODATA (42113) as a number (NaN for "nan"); None without the tag."""
+    value = _tag(page, 42113)
+    if value is None:
+        return None
+    text = str(value).strip().strip("\x00").strip()
+    try:
+        return float(text.replace(",", "."))
+    except ValueError:
+        raise InputError(f"GDAL_NODATA tag (42113) = {text[:40]!r} is not a number",
+                         path=path) from None
+
+
+def _heights(raw: np.ndarray, nodata: float | None) -> np.ndarray:
+    """float64 heights with NODATA (compared in the raster's own type, as GDAL does) -> NaN."""
+    with np.errstate(over="ignore", invalid="ignore"):  # signalling NaNs, out-of-range NODATA
+        heights = raw.astype(np.float64)
+        target = raw.dtype.type(nodata) if nodata is not None and raw.dtype.kind == "f" else None
+    if nodata is None or math.isnan(nodata):
+        return heights  # NaN samples are NaN already
+    if target is not None:
+        heights[raw == target] = np.nan
+    elif raw.dtype.kind not in "iu":  # e.g. a damaged SampleFormat
+        heights[raw == nodata] = np.nan
+    elif nodata.is_integer():
+        limits = np.iinfo(raw.dtype)
+        if limits.min <= nodata <= limits.max:
+            heights[raw == int(nodata)] = np.nan
+    return heights
 
 
 def _vertical_datum(geo: dict[str, Any], page: tifffile.TiffPage) -> str:
@@ -163,18 +220,21 @@ def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
     return raw
 
 
-def read_geotiff(path: str | os.PathLike[str]) -> Dem:
-    """Load a single-band EPSG:4326 GeoTIFF DEM as a :class:`Dem`.
+def read_geotiff(path: str | os.PathLike[str]) -> Dem | ProjectedDem:
+    """Load a single-band GeoTIFF DEM: EPSG:4326 as a :class:`Dem`, a projected CRS (an EPSG
+    code, a user-defined projection from its GeoKeys, or GDAL's/ESRI's WKT) as a
+    :class:`ProjectedDem` on its own posts.
 
     PixelIsArea tiepoints are moved half a pixel to the post centre; PixelIsPoint ones are
-    the post already (NOTES 2.1). GDAL_NODATA (and NaN) samples become NaN voids.
+    the post already (NOTES 2.1). GDAL_NODATA (any number, or "nan") and NaN samples become
+    NaN voids (unknown ground).
 
     Raises
     ------
     InputError
-        If the file is not a TIFF, has no scale+tiepoint georeference, is not geographic
-        EPSG:4326, has several bands, needs a codec that is not installed, or is
-        truncated or corrupt.
+        If the file is not a TIFF, has no scale+tiepoint georeference, is geographic but not
+        EPSG:4326, has a GeoKey or tag that is not understood (named, with its value), has
+        several bands, needs a codec that is not installed, or is truncated or corrupt.
     """
     p = Path(path)
     warnings: list[str] = []
@@ -191,10 +251,13 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem:
                 raise InputError("not a GeoTIFF: no image in the file (truncated?)", path=p)
             page = tif.pages.first
             _check_raster(page, p, size)
+            if model_type(_tag(page, 34735)) == MODEL_PROJECTED:
+                warnings.clear()  # what follows is this reader's own finding, named
+                return _read_projected(page, p)
             geo = tif.geotiff_metadata
-            ref = _georeference(geo, p)
+            ref = _georeference(geo, page, p)
             raw = _read_pixels(page, p)
-            nodata = page.nodata
+            nodata = _nodata(page, p)
             datum = _vertical_datum(geo, page)  # type: ignore[arg-type]
     except InputError as err:
         if warnings and "truncated" not in err.message:
@@ -208,19 +271,49 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem:
         raise InputError(f"not a TIFF file or damaged: {err}", path=p) from None
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror or err}", path=p) from None
-    heights = raw.astype(np.float64)
-    if nodata is not None and not (isinstance(nodata, float) and math.isnan(nodata)):
-        heights[raw == nodata] = np.nan
-    lat0 = ref.lat0
-    if ref.flip_rows:  # stored south-up: the last raster row is the north edge
-        heights = heights[::-1]
-        lat0 = ref.lat0 + (heights.shape[0] - 1) * ref.dlat
-    arcsec = f'{ref.dlat * 3600:.4g}" x {ref.dlon * 3600:.4g}"'
+    heights, lat0 = _north_up(_heights(raw, nodata), ref)
+    arcsec = f'{ref.dy * 3600:.4g}" x {ref.dx * 3600:.4g}"'
     try:
-        return Dem(heights, lat0=lat0, lon0=ref.lon0, dlat=ref.dlat, dlon=ref.dlon,
+        return Dem(heights, lat0=lat0, lon0=ref.x0, dlat=ref.dy, dlon=ref.dx,
                    source=str(p), resolution=f"{arcsec} GeoTIFF", vertical_datum=datum)
     except ValueError as err:  # e.g. a tiepoint off the globe
         raise InputError(f"not a usable DEM: {err}", path=p) from None
+
+
+def _north_up(heights: np.ndarray, ref: _Grid) -> tuple[np.ndarray, float]:
+    """Rows north to south, and the y of row 0's centre."""
+    if not ref.flip_rows:
+        return heights, ref.y0
+    # stored south-up: the last raster row is the north edge
+    return heights[::-1], ref.y0 + (heights.shape[0] - 1) * ref.dy
+
+
+def _read_projected(page: tifffile.TiffPage, path: Path) -> ProjectedDem:
+    """A projected GeoTIFF on its own posts (no resampling), heights in metres."""
+    from gcs_planner.terrain.projected import ProjectedDem
+
+    keys = parse_geokeys(_tag(page, 34735), _tag(page, 34736), _tag(page, 34737), path)
+    wkt = wkt_in_tags(keys, _tag(page, 42112))
+    crs = projected_crs(keys, wkt)
+    ref = _grid(page, keys.code(1025) == _PIXEL_IS_POINT, path)
+    datum = vertical_datum(keys, wkt)
+    height_unit_m = vertical_unit_m(keys)
+    unit_m = float(crs.axis_info[0].unit_conversion_factor)
+    if height_unit_m is None and unit_m != 1.0:
+        datum += "; height unit not stated (VerticalUnitsGeoKey): metres assumed"
+    heights, y0 = _north_up(_heights(_read_pixels(page, path), _nodata(page, path)), ref)
+    if height_unit_m is not None and height_unit_m != 1.0:
+        heights = heights * height_unit_m
+    unit = crs.axis_info[0].unit_name
+    size = (f"{ref.dx:g} m x {ref.dy:g} m" if unit_m == 1.0 else
+            f"{ref.dx:g} x {ref.dy:g} {unit} ({ref.dx * unit_m:.4g} m x {ref.dy * unit_m:.4g} m)")
+    try:
+        return ProjectedDem(heights, x0=ref.x0, y0=y0, dx=ref.dx, dy=ref.dy, crs=crs,
+                            source=str(path), resolution=f"{size} GeoTIFF",
+                            vertical_datum=datum)
+    except (ValueError, RuntimeError) as err:  # pyproj's CRSError/ProjError are RuntimeErrors
+        raise InputError(f"not a usable DEM: {str(err).splitlines()[0][:160]}",
+                         path=path) from None
 
 
 def _geokeys(pixel_is_point: bool, vertical_epsg: int | None) -> list[int]:

@@ -10,11 +10,12 @@ from gcs_planner.errors import InputError
 from gcs_planner.terrain.dem import Dem, TileSet, tile_name
 from gcs_planner.terrain.geotiff import read_geotiff
 from gcs_planner.terrain.npz import read_npz
+from gcs_planner.terrain.projected import ProjectedDem
 from gcs_planner.terrain.srtm import read_hgt
 
 __all__ = ["SUFFIXES", "load_dem", "load_tiles", "is_dem_file"]
 
-_READERS: dict[str, Callable[[Path], Dem]] = {
+_READERS: dict[str, Callable[[Path], Dem | ProjectedDem]] = {
     ".hgt": read_hgt,
     ".hgt.zip": read_hgt,
     ".tif": read_geotiff,
@@ -40,7 +41,7 @@ def is_dem_file(path: str | os.PathLike[str]) -> bool:
     return p.is_file() and _suffix(p) is not None
 
 
-def _load_file(path: Path) -> Dem:
+def _load_file(path: Path) -> Dem | ProjectedDem:
     suffix = _suffix(path)
     if suffix is None:
         raise InputError(f"unknown DEM format; expected one of {', '.join(SUFFIXES)}", path=path)
@@ -52,7 +53,7 @@ def _cell(dem: Dem) -> tuple[int, int]:
 
 
 def load_tiles(paths: Iterable[str | os.PathLike[str]]) -> TileSet:
-    """Load several tile files as one :class:`TileSet`.
+    """Load several tile files (lat/lon DEMs, not projected ones) as one :class:`TileSet`.
 
     One tile per 1-degree cell: two files for one cell (``N43E006.hgt`` beside
     ``N43E006.tiff``, or any two DEMs centred in the same cell) are refused naming both, as
@@ -65,7 +66,13 @@ def load_tiles(paths: Iterable[str | os.PathLike[str]]) -> TileSet:
         If a file cannot be read, none is given, or two tiles cover the same 1-degree cell.
     """
     files = [Path(p) for p in paths]
-    dems = [_load_file(f) for f in files]
+    dems: list[Dem] = []
+    for file in files:
+        dem = _load_file(file)
+        if isinstance(dem, ProjectedDem):  # tiles are filed by 1-degree cell, on lat/lon posts
+            raise InputError(f"a projected DEM ({dem.describe_crs()}) cannot be a tile of a "
+                             "folder or list yet; give this file on its own", path=file)
+        dems.append(dem)
     if not dems:
         raise InputError("no DEM tiles given")
     seen: dict[tuple[int, int], Path] = {}
@@ -78,8 +85,12 @@ def load_tiles(paths: Iterable[str | os.PathLike[str]]) -> TileSet:
     return TileSet(tuple(dems))
 
 
-def load_dem(path: str | os.PathLike[str]) -> Dem | TileSet:
+def load_dem(path: str | os.PathLike[str]) -> Dem | ProjectedDem | TileSet:
     """Read a DEM file (``.hgt``, ``.hgt.zip``, ``.tif``/``.tiff``, ``.npz``) or a folder.
+
+    A DEM on lat/lon posts (SRTM, EPSG:4326 GeoTIFF, ``.npz``) is a :class:`Dem`; a GeoTIFF in
+    a projected CRS (UTM, national grids, LAEA, user-defined) is a :class:`ProjectedDem` kept
+    on its own grid's posts, never resampled.
 
     A folder becomes a :class:`TileSet` of every DEM file directly inside it (sorted by name),
     one tile per 1-degree cell (see :func:`load_tiles`).
@@ -88,7 +99,7 @@ def load_dem(path: str | os.PathLike[str]) -> Dem | TileSet:
     ------
     InputError
         If the path does not exist, the format is unknown, a file is bad, or a folder holds no
-        DEM file or two tiles for the same cell.
+        DEM file, two tiles for the same cell, or a projected DEM.
     """
     p = Path(path)
     if p.is_dir():

@@ -23,6 +23,7 @@ __all__ = ["ProjectedDem"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+_WGS84 = "EPSG:4326"
 _EDGE_SAMPLES = 64  # points per grid edge when its outline is mapped to lat/lon
 
 
@@ -49,7 +50,7 @@ class ProjectedDem:
     crs: Any  # pyproj.CRS (pyproj is imported lazily: the default install reads SRTM without)
     source: str = ""
     resolution: str = ""
-    vertical_datum: str = "unknown (assumed AMSL)"
+    vertical_datum: str = "unknown (assumed EGM96 AMSL)"
     _to_grid: Any = field(init=False, repr=False)
     _to_geodetic: Any = field(init=False, repr=False)
 
@@ -69,11 +70,12 @@ class ProjectedDem:
         object.__setattr__(self, "crs", crs)
         for name in ("x0", "y0", "dx", "dy"):
             object.__setattr__(self, name, float(getattr(self, name)))
-        geodetic = crs.geodetic_crs
+        # our lat/lon are WGS 84 (GPS, MAVLink): through PROJ's best transformation to the
+        # grid's datum (GDA94, NAD83, ETRS89 differ from it by up to a few metres)
         object.__setattr__(self, "_to_grid",
-                           Transformer.from_crs(geodetic, crs, always_xy=True))
+                           Transformer.from_crs(_WGS84, crs, always_xy=True))
         object.__setattr__(self, "_to_geodetic",
-                           Transformer.from_crs(crs, geodetic, always_xy=True))
+                           Transformer.from_crs(crs, _WGS84, always_xy=True))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -99,7 +101,7 @@ class ProjectedDem:
         return int(np.count_nonzero(np.isnan(self.heights)))
 
     def grid_xy(self, lat: ArrayLike, lon: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """CRS (x, y) of (lat, lon) degrees on the CRS's own geodetic datum."""
+        """CRS (x, y) of WGS 84 (lat, lon) degrees."""
         lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, dtype=np.float64),
                                            np.asarray(lon, dtype=np.float64))
         x, y = self._to_grid.transform(lon_a, lat_a)
@@ -142,6 +144,12 @@ class ProjectedDem:
         return float(self.height(lat, lon))
 
     def describe_crs(self) -> str:
-        """'EPSG:32633 WGS 84 / UTM zone 33N', or the CRS's name when it has no code."""
-        code = self.crs.to_epsg()
-        return f"EPSG:{code} {self.crs.name}" if code else self.crs.name
+        """'EPSG:32633 WGS 84 / UTM zone 33N' when the file states the code, else the CRS's
+        name, marked user-defined, with the EPSG code PROJ finds equal to it if any (never
+        passed off as the file's own)."""
+        ident = self.crs.to_json_dict().get("id") or {}
+        code = ident.get("code") if ident.get("authority") == "EPSG" else None
+        if code:
+            return f"EPSG:{code} {self.crs.name}"
+        same = self.crs.to_epsg(min_confidence=90)
+        return f"{self.crs.name} (user-defined{f', = EPSG:{same}' if same else ''})"

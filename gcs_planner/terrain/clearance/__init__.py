@@ -12,7 +12,8 @@ for drawing and for independent (brute-force) checks; no sampler decides safety.
 The package, one job per module: ``results`` (the records returned), ``geometry`` (checks,
 takeoff and landing legs, samples for drawing), ``cuts`` (where legs are cut: tile
 hand-overs, degree lines), ``follow`` (the vehicle's own grid under a frame-10 leg),
-``walk`` (the compiled exact cell walk), ``stretches`` (running it tile by tile) and
+``walk`` (the compiled exact cell walk), ``stretches`` (running it tile by tile),
+``projected`` (legs and swaths mapped onto a projected grid's own posts, ``ProjectedDem``) and
 ``exact`` (``leg_clearance``, ``segment_clearance``).
 """
 

@@ -11,9 +11,11 @@ from gcs_planner.terrain.clearance.geometry import (
     horizontal_m,
     terminal_legs,
 )
+from gcs_planner.terrain.clearance.projected import projected_stretches
 from gcs_planner.terrain.clearance.results import PathClearance, frozen
 from gcs_planner.terrain.clearance.stretches import stretches
 from gcs_planner.terrain.dem import Terrain
+from gcs_planner.terrain.projected import ProjectedDem
 from gcs_planner.terrain.terrain_follow import FollowedLegs
 
 __all__ = ["leg_clearance", "segment_clearance"]
@@ -30,7 +32,10 @@ def leg_clearance(points: ArrayLike, terrain: Terrain) -> PathClearance:
         i+1 and runs linearly in lat, lon and altitude (as autopilots track it in a local
         flat frame; within ~2 m of the geodesic for legs under 10 km).
     terrain : a ``Dem`` or ``TileSet``; its bilinear surface is the ground (tile seams are
-        handed over where ``TileSet.height`` hands them over, never averaged).
+        handed over where ``TileSet.height`` hands them over, never averaged). Or a
+        ``ProjectedDem``: the bilinear surface of its own posts in the grid's (x, y), the
+        legs mapped onto it within ``projected.CHORD_TOLERANCE_M`` (every clearance within
+        ``projected.clearance_bound_m`` of the true one).
 
     Returns
     -------
@@ -44,7 +49,7 @@ def leg_clearance(points: ArrayLike, terrain: Terrain) -> PathClearance:
     ValueError
         If ``points`` is malformed (shape, non-finite, latitude range, antimeridian).
     TypeError
-        If ``terrain`` is neither a ``Dem`` nor a ``TileSet``.
+        If ``terrain`` is not a ``Dem``, ``TileSet`` or ``ProjectedDem``.
     """
     p = check_points(points)
     return segment_clearance(p[:-1], p[1:], terrain, terminal=terminal_legs(p))
@@ -70,7 +75,10 @@ def segment_clearance(a: ArrayLike, b: ArrayLike, terrain: Terrain, *,
     horizontal = horizontal_m(a, b)
     if follow is not None and follow.agl_m.shape != (n, 2):
         raise ValueError(f"follow.agl_m must have shape ({n}, 2), got {follow.agl_m.shape}")
-    pieces = stretches(a, b, terrain, follow, horizontal)
+    if isinstance(terrain, ProjectedDem):
+        pieces = projected_stretches(a, b, terrain, follow, horizontal)
+    else:
+        pieces = stretches(a, b, terrain, follow, horizontal)
     starts = np.searchsorted(pieces.leg, np.arange(n))
     known = np.where(np.isnan(pieces.low), np.inf, pieces.low)
     order = np.lexsort((known, pieces.leg))  # per leg, the lowest stretch first

@@ -43,10 +43,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from gcs_planner.terrain.clearance.exact import segment_clearance
 from gcs_planner.terrain.clearance.geometry import check_legs
+from gcs_planner.terrain.clearance.projected import swath_candidates
 from gcs_planner.terrain.clearance.results import frozen
 from gcs_planner.terrain.clearance.stretches import _owner, _tiles
 from gcs_planner.terrain.dem import EDGE_TOLERANCE, Dem, Terrain, TileSet, local_radii_m
 from gcs_planner.terrain.interp import bilinear
+from gcs_planner.terrain.projected import ProjectedDem
 
 __all__ = ["SwathClearance", "swath_clearance"]
 
@@ -242,13 +244,14 @@ def swath_clearance(a: ArrayLike, b: ArrayLike, terrain: Terrain, *,
     Parameters
     ----------
     a, b : (L, 3) arrays of (lat deg, lon deg, alt AMSL m), as ``segment_clearance``.
-    terrain : a ``Dem`` or ``TileSet``.
+    terrain : a ``Dem``, ``TileSet`` or ``ProjectedDem`` (whose swath is proven on its own
+        grid within ``projected.clearance_bound_m`` and micrometres: ``projected``).
     half_width_m : W, metres either side of the leg (scalar or (L,), >= 0).
     extend_m : E, metres before the start (at the start altitude) and after the end (at
         the end altitude) (scalar or (L,), >= 0).
 
     Raises ``ValueError`` for malformed legs or a negative or non-finite W or E, and
-    ``TypeError`` if ``terrain`` is neither a ``Dem`` nor a ``TileSet``.
+    ``TypeError`` if ``terrain`` is not a ``Dem``, ``TileSet`` or ``ProjectedDem``.
     """
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 3 or a.shape != b.shape or a.shape[0] < 1:
@@ -257,11 +260,14 @@ def swath_clearance(a: ArrayLike, b: ArrayLike, terrain: Terrain, *,
     n = a.shape[0]
     half = _per_leg(half_width_m, n, "half_width_m")
     extend = _per_leg(extend_m, n, "extend_m")
-    tiles = _tiles(terrain)
+    tiles = () if isinstance(terrain, ProjectedDem) else _tiles(terrain)
     rects = _rects(a, b, half, extend)
     ea, eb, edge_leg = _edges(rects)
     edges = segment_clearance(ea, eb, terrain)
-    leg, clear, lat, lon, ground = _candidates(rects, terrain, tiles)
+    if isinstance(terrain, ProjectedDem):
+        leg, clear, lat, lon, ground = swath_candidates(rects, terrain)
+    else:
+        leg, clear, lat, lon, ground = _candidates(rects, terrain, tiles)
     unknown = np.zeros(n, dtype=bool)
     np.logical_or.at(unknown, edge_leg, edges.unknown)
     unknown[leg[np.isnan(ground)]] = True

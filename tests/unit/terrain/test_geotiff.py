@@ -107,11 +107,14 @@ def test_writer_round_trips_heights_georeference_and_voids(tmp_path, point):
     assert tie[3] == (-71.25 if point else -71.5)
 
 
-def test_projected_geotiff_is_refused_with_the_epsg_code(tmp_path):
+def test_a_projected_geotiff_is_read_on_its_own_grid_naming_its_crs(tmp_path):
+    from gcs_planner.terrain.projected import ProjectedDem
+
     keys = geokeys((1024, 1), (1025, 1), (3072, 32632))
     path = write_tiff(tmp_path / "utm.tif", grid(), keys)
-    with pytest.raises(InputError, match=r"utm.tif: projected CRS \(EPSG:32632\) not supported"):
-        read_geotiff(path)
+    dem = read_geotiff(path)
+    assert isinstance(dem, ProjectedDem)
+    assert dem.describe_crs() == "EPSG:32632 WGS 84 / UTM zone 32N"
 
 
 def test_other_geographic_crs_is_refused(tmp_path):
