@@ -18,6 +18,9 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs_planner.airspace.distance import ZoneDistance, airspace_fault
+from gcs_planner.airspace.model import Airspace, Zone
+from gcs_planner.airspace.parse import DEFAULT_MARGIN_M, parse_airspace
 from gcs_planner.app.terrain import load_terrain
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.mission.commands import command_name, frame_name
@@ -40,6 +43,7 @@ from gcs_planner.mission.track import (
     track_array,
 )
 from gcs_planner.mission.wire import mission_warnings
+from gcs_planner.mission.zones import mission_zone_distances
 from gcs_planner.mission_lint import coverage_error, jump_warnings
 from gcs_planner.terrain.dem import Terrain, datum_warning
 from gcs_planner.vehicles.lookup import profile_for
@@ -72,6 +76,7 @@ class MissionView:
     items: tuple[ItemView, ...]
     terrain: Terrain | None
     warnings: tuple[str, ...]
+    zones: tuple[ZoneDistance, ...] = ()  # with a DEM: every leg against every zone
 
     @property
     def seq_offset(self) -> int:
@@ -95,6 +100,12 @@ class CheckResult:
     judged: Verdict
     warnings: tuple[str, ...]
     terrain: Terrain | None = field(default=None, repr=False, compare=False)  # the DEM read
+    zones: tuple[ZoneDistance, ...] = ()  # every leg against every zone checked
+
+    @property
+    def zone_fault(self) -> str | None:
+        """The first leg closer to a zone than the margin (None: none, or no zones)."""
+        return airspace_fault(self.zones)
 
     @property
     def verdict(self) -> VerdictStatus:
@@ -122,9 +133,12 @@ class CheckResult:
         return self.judged.offending
 
     def raise_if_unsafe(self) -> None:
-        """OperationError naming every offending leg (seqs, DO_JUMP, clearance) when unsafe."""
+        """OperationError naming every offending leg (seqs, DO_JUMP, clearance) when unsafe,
+        or the first leg closer to a zone than the margin."""
         bad = self.offending
         if not bad:
+            if self.zone_fault is not None:
+                raise OperationError(f"{self.path}: unsafe: {self.zone_fault}")
             return
         named = ", ".join(f"{leg.index} (seq {leg.from_seq}->{leg.to_seq}"
                           f"{', DO_JUMP' if leg.jump else ''}, "
@@ -172,11 +186,16 @@ def _item_view(item: MissionItem, mission: Mission, terrain: Terrain | None,
     return ItemView(item, item.seq + offset, amsl, agl, legs.get(item.seq + offset))
 
 
-def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = None
-         ) -> MissionView:
-    """The mission file's items with AMSL, and given ``dem`` AGL and leg clearance; its
+def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = None,
+         zones: Path | None = None, zone_margin_m: float | None = None) -> MissionView:
+    """The mission file's items with AMSL, and given ``dem`` AGL, leg clearance and each
+    leg's distance to the zones (``zones``, else a .plan's own geoFence; as ``check``); its
     warnings include a DO_JUMP loop the vehicle never leaves."""
     mission = load_mission(path, firmware=firmware)
+    airspace = zones_to_check(mission, zones, zone_margin_m)
+    if zones is not None and dem is None:
+        raise InputError("--zones needs --dem: a leg's place over the ground decides its "
+                         "distance to a zone's floor or ceiling", field="--zones")
     terrain = load_terrain(dem)
     legs: dict[int, float] = {}
     if terrain is not None:  # the lowest clearance of the leg ending at each item
@@ -184,19 +203,54 @@ def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = Non
                 if not leg.jump}
     offset = profile_for(mission.firmware, mission.vehicle_type).seq_offset
     items = tuple(_item_view(item, mission, terrain, legs, offset) for item in mission.items)
+    distances = (mission_zone_distances(mission, terrain, airspace)
+                 if terrain is not None and airspace.zones else ())
     return MissionView(path, mission, items, terrain,
-                       (*_warnings(mission, terrain), *jump_warnings(mission)))
+                       (*_warnings(mission, terrain), *jump_warnings(mission)), distances)
 
 
 def check(path: Path, dem: Path, *, clearance_m: float, vertical_error_m: float = 0.0,
-          firmware: Firmware | None = None) -> CheckResult:
-    """Every leg's exact clearance above the DEM; the verdict is on the result, and its
-    warnings include a DO_JUMP loop the vehicle never leaves."""
+          firmware: Firmware | None = None, zones: Path | None = None,
+          zone_margin_m: float | None = None) -> CheckResult:
+    """Every leg's exact clearance above the DEM, and with zones (``zones``: a request, a
+    GeoJSON or any fence file; else a .plan's own geoFence) every leg's distance to each,
+    against ``zone_margin_m`` (default the request's margin, else 25 m); the verdict is on
+    the result, and its warnings include a DO_JUMP loop the vehicle never leaves."""
     mission = load_mission(path, firmware=firmware)
+    airspace = zones_to_check(mission, zones, zone_margin_m)
     terrain = load_terrain(dem)
     legs = mission_legs(mission, terrain)  # type: ignore[arg-type]
+    distances = (mission_zone_distances(mission, terrain, airspace)  # type: ignore[arg-type]
+                 if airspace.zones else ())
     return CheckResult(path, mission, judge(legs, ClearanceLimit(clearance_m, vertical_error_m)),
-                       (*_warnings(mission, terrain), *jump_warnings(mission)), terrain)
+                       (*_warnings(mission, terrain), *jump_warnings(mission)), terrain,
+                       distances)
+
+
+def zones_to_check(mission: Mission, zones: Path | None, margin_m: float | None) -> Airspace:
+    """The airspace a file is checked against: the zones of ``zones`` (a request keeps its
+    own margin unless ``margin_m`` is given), else the mission's own fence, at ``margin_m``
+    or the default margin."""
+    from gcs_planner.app.fence import load_zones
+
+    if zones is None:
+        found, margin = mission.fence, None
+    elif zones.suffix.lower() == ".toml":
+        found, margin = _request_zones(zones)
+    else:
+        found, margin = load_zones(zones), None
+    if margin_m is not None:
+        margin = margin_m
+    return Airspace(tuple(found), DEFAULT_MARGIN_M if margin is None else margin)
+
+
+def _request_zones(path: Path) -> tuple[tuple[Zone, ...], float]:
+    from gcs_planner.request import read_toml
+
+    read = parse_airspace(read_toml(path), base=path.parent, where=str(path))
+    if not read.zones:
+        raise InputError("holds no zones", path=str(path), field="zones")
+    return read.zones, read.margin_m
 
 
 def convert(source: Path, output: Path, *, firmware: Firmware | None = None,

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 from gcs_planner.planning.limits import LIMIT_UNITS, RequestKey
 
 if TYPE_CHECKING:
+    from gcs_planner.airspace.distance import ZoneDistance
     from gcs_planner.airspace.model import Zone
     from gcs_planner.app.fence import FenceArmed, ListFile
     from gcs_planner.app.files import CheckResult, Converted, MissionView
@@ -109,7 +110,7 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
         "airframe": result.request.airframe.value, "limits": limits_json(result.request),
         "takeoff_heading_deg": result.mission.takeoff_heading_deg,
         "plane": plane_json(result),
-        "zones": zones_json(result),
+        "zones": zones_json(result.zones),
     }
     if result.upload is not None:
         up = result.upload
@@ -128,16 +129,16 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     return out
 
 
-def zones_json(result: PlanResult) -> list[JsonObject]:
-    """Every flown leg's distance to every zone of the request, in leg order: ``leg`` (a leg
-    report's ``leg``), ``zone``, ``keep`` (``out``/``in``), ``horizontal_m`` (to the edge;
-    negative inside a keep-out zone or outside the keep-in one), ``at_lat``/``at_lon`` (where
-    on the leg), ``vertical_clear`` (over its ceiling or under its floor), ``margin_m``,
-    ``ok``; [] without zones."""
+def zones_json(zones: Sequence[ZoneDistance]) -> list[JsonObject]:
+    """Every flown leg's distance to every zone (a plan's request's, a checked file's), in
+    leg order: ``leg`` (a leg report's ``leg``), ``zone``, ``keep`` (``out``/``in``),
+    ``horizontal_m`` (to the edge; negative inside a keep-out zone or outside the keep-in
+    one), ``at_lat``/``at_lon`` (where on the leg), ``vertical_clear`` (over its ceiling or
+    under its floor), ``margin_m``, ``ok``; [] without zones."""
     return [{"leg": d.leg, "zone": d.zone, "keep": d.keep.value,
              "horizontal_m": d.horizontal_m, "at_lat": d.lat, "at_lon": d.lon,
              "vertical_clear": d.vertical_clear, "margin_m": d.margin_m, "ok": d.ok}
-            for d in result.zones]
+            for d in zones]
 
 
 def plane_json(result: PlanResult) -> JsonObject | None:
@@ -235,7 +236,8 @@ def show_json(path: Path, view: MissionView) -> JsonObject:
     """``show``: ``file``, ``firmware``, ``home`` (``lat_deg``, ``lon_deg``, ``alt_amsl_m``
     or null), ``items`` numbered by wire ``seq`` (``command``, ``command_name``, ``frame``,
     ``params``, ``lat_deg``/``lon_deg`` (null unless positional), ``z``, ``alt_amsl_m``,
-    ``agl_m``, ``leg_min_clearance_m``: null if unknown) and the firmware's ``warnings``."""
+    ``agl_m``, ``leg_min_clearance_m``: null if unknown), the firmware's ``warnings`` and
+    ``zones`` (``zones_json``; [] without zones or a DEM)."""
     from gcs_planner.mission.commands import command_name
     from gcs_planner.mission.wire import mission_warnings
 
@@ -252,7 +254,8 @@ def show_json(path: Path, view: MissionView) -> JsonObject:
     return {"file": str(path), "firmware": view.mission.firmware.name,
             "home": None if home is None else {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg,
                                                "alt_amsl_m": home.alt_amsl_m},
-            "items": items, "warnings": list(mission_warnings(view.mission))}
+            "items": items, "warnings": list(mission_warnings(view.mission)),
+            "zones": zones_json(view.zones)}
 
 
 def check_json(path: Path, result: CheckResult) -> JsonObject:
@@ -262,8 +265,16 @@ def check_json(path: Path, result: CheckResult) -> JsonObject:
     ``legs`` (``LegReport.to_json``: ``leg``, ``from_seq``/``to_seq`` wire, ``kind``,
     ``min_clearance_m`` at ``at_lat``/``at_lon``/``at_fraction``, ``max_agl_m``,
     ``length_m``, ``terminal`` (takeoff/landing), ``jump`` (a DO_JUMP's leg back),
-    ``status``, ...; null where unknown) and the ``offending_legs``."""
-    return {"file": str(path), **result.judged.to_json()}
+    ``status``, ...; null where unknown) and the ``offending_legs``; with zones (``check
+    --zones``, or a .plan's geoFence) ``zones`` (``zones_json``), a leg closer than the
+    margin making the verdict unsafe with that ``reason``."""
+    doc = {"file": str(path), **result.judged.to_json()}
+    if result.zones:
+        doc["zones"] = zones_json(result.zones)
+        fault = result.zone_fault
+        if fault is not None:
+            doc.update(verdict="unsafe", feasible=False, reason=fault)
+    return doc
 
 
 def convert_json(source: Path, done: Converted) -> JsonObject:

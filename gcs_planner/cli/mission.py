@@ -36,6 +36,11 @@ def register(subparsers: Any) -> None:
     show = subparsers.add_parser("show", help="table of a .waypoints/.plan mission")
     show.add_argument("file", type=Path)
     show.add_argument("--dem", type=Path, help="DEM file or folder: adds AGL and leg clearance")
+    show.add_argument("--zones", type=Path, metavar="FILE",
+                      help="with --dem: each leg's least distance to these zones (default: a "
+                           ".plan's own geoFence)")
+    show.add_argument("--zone-margin", type=METRES, metavar="M",
+                      help="least distance from a zone (default: the request's, else 25 m)")
     show.add_argument("--firmware", **fw)
     show.add_argument("--json", action="store_true", help="print the items as JSON")
     show.set_defaults(func=run_show)
@@ -47,6 +52,11 @@ def register(subparsers: Any) -> None:
                        help=f"required clearance in metres (default {DEFAULT_CLEARANCE_M:g})")
     check.add_argument("--vertical-error", type=METRES, default=0.0, metavar="M",
                        help="the DEM's vertical error, added to the clearance (default 0)")
+    check.add_argument("--zones", type=Path, metavar="FILE",
+                       help="also judge every leg against these zones (a request, .geojson "
+                            "or fence file; default: a .plan's own geoFence)")
+    check.add_argument("--zone-margin", type=METRES, metavar="M",
+                       help="least distance from a zone (default: the request's, else 25 m)")
     check.add_argument("--firmware", **fw)
     check.add_argument("--json", action="store_true",
                        help="print the verdict and per-leg clearance as JSON")
@@ -163,12 +173,15 @@ def _warn_all(ui: Ui, warnings: tuple[str, ...]) -> None:
 def run_show(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.app import files, serialize
 
-    view = files.show(args.file, firmware=args.firmware, dem=args.dem)
+    view = files.show(args.file, firmware=args.firmware, dem=args.dem, zones=args.zones,
+                      zone_margin_m=args.zone_margin)
     if args.json:
         ui.print_json(serialize.show_json(args.file, view))
     else:
         title = f"{args.file.name}: {len(view.items)} items, {view.mission.firmware.name}"
         ui.out.print(mission_table(view, title=title))
+        for line in zone_lines(view):
+            ui.out.print(line)
     _warn_all(ui, view.warnings)
     return 0
 
@@ -178,7 +191,8 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.app.outputs import zero_clearance_warning
 
     result = files.check(args.file, args.dem, clearance_m=args.clearance,
-                         vertical_error_m=args.vertical_error, firmware=args.firmware)
+                         vertical_error_m=args.vertical_error, firmware=args.firmware,
+                         zones=args.zones, zone_margin_m=args.zone_margin)
     uncovered = files.coverage_error(result.mission, result.legs, args.dem,
                                      result.terrain)  # type: ignore[arg-type]
     if uncovered is not None:
@@ -190,10 +204,27 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
         ui.warn("fewer than two flight positions: no legs to check")
     elif not args.json:
         ui.out.print(legs_table(result))
+    if result.zones and not args.json:
+        for line in zone_lines(result):
+            ui.out.print(line)
     result.raise_if_unsafe()
     if not args.json and result.legs:
         ui.out.print(_ok_line(result))
     return 0
+
+
+def zone_lines(view: CheckResult | MissionView) -> list[str]:
+    """One line per zone checked: the least distance of any leg from it, and where."""
+    lines = []
+    for name in dict.fromkeys(d.zone for d in view.zones):
+        mine = [d for d in view.zones if d.zone == name]
+        least = min(mine, key=lambda d: d.horizontal_m)
+        state = "OK" if all(d.ok for d in mine) else "TOO CLOSE"
+        over = " (passes over or under it)" if least.vertical_clear else ""
+        lines.append(f"zone {name!r} (keep {least.keep.value}): least {least.horizontal_m:.1f} m "
+                     f"from its edge on leg {least.leg} near {least.lat:.6f}, {least.lon:.6f}"
+                     f"{over}; margin {least.margin_m:g} m: {state}")
+    return lines
 
 
 def _ok_line(result: CheckResult) -> str:

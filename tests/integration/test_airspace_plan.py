@@ -126,3 +126,40 @@ def test_a_zone_with_a_low_ceiling_is_flown_over_and_one_with_a_floor_is_flown_r
         [{"name": "high", "circle": circle, "floor_m": 30, "alt_ref": "agl"}], margin_m=25))
     assert round_.feasible, round_.reason
     assert min(d.horizontal_m for d in round_.zones) >= 25.0
+
+
+def test_check_and_show_judge_a_file_against_zones_and_a_plan_against_its_geofence(
+        tmp_path, capsys):
+    from gcs_planner.terrain.default_tile import DEFAULT_TILE_PATH
+
+    mid = ((ROUTE["start"]["lat"] + ROUTE["goal"]["lat"]) / 2,
+           (ROUTE["start"]["lon"] + ROUTE["goal"]["lon"]) / 2)
+    request = tmp_path / "z.toml"
+    request.write_text(
+        '[route]\nstart = { lat = 46.117, lon = -29.93373, alt_m = 40 }\n'
+        'goal = { lat = 46.11256, lon = -29.91541, alt_m = 40 }\n[planner]\nseed = 2\n'
+        f'[airspace]\nmargin_m = 25\n[[zones]]\nname = "airfield"\n'
+        f'circle = {{ lat = {mid[0]}, lon = {mid[1]}, radius_m = 200 }}\n')
+    files = (tmp_path / "z.waypoints", tmp_path / "z.plan")
+    assert main(["--quiet", "plan", str(request), "--out", str(files[0]), "--plan-json",
+                 str(files[1])]) == 0
+    capsys.readouterr()
+    dem = str(DEFAULT_TILE_PATH)
+    # the .waypoints against the request's zones (its margin): safe, the zone reported
+    assert main(["--quiet", "check", str(files[0]), "--dem", dem, "--zones", str(request),
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["verdict"] == "safe" and {z["zone"] for z in doc["zones"]} == {"airfield"}
+    least = min(z["horizontal_m"] for z in doc["zones"])
+    assert 25.0 <= least < 100.0
+    # the .plan against its own geoFence, at a margin wider than the route keeps: unsafe
+    assert main(["--quiet", "check", str(files[1]), "--dem", dem, "--zone-margin",
+                 str(least + 10.0)]) == 1
+    out, err = capsys.readouterr()
+    assert "TOO CLOSE" in out and "keep-out zone 'fence 1'" in err
+    assert len(err.strip().splitlines()) == 1
+    assert main(["--quiet", "show", str(files[1]), "--dem", dem, "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)["zones"]
+    assert min(z["horizontal_m"] for z in shown) == pytest.approx(least, abs=0.01)
+    # zones need the ground: show --zones without --dem is refused
+    assert main(["--quiet", "show", str(files[0]), "--zones", str(request)]) == 2
