@@ -8,18 +8,20 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Literal
 
+from gcs_planner.errors import InputError
 from gcs_planner.fileio import check_outputs
+from gcs_planner.mission.fence_files import FENCE_WRITE_SUFFIXES
 from gcs_planner.mission.files import READ_SUFFIXES
 from gcs_planner.request import MissionRequest
 
-__all__ = ["FORMAT_SUFFIXES", "OutputSource", "chosen_outputs", "output_files",
+__all__ = ["FORMAT_SUFFIXES", "OutputSource", "chosen_outputs", "output_files", "output_kinds",
            "default_out_folder", "check_plan_outputs", "clearance_warnings",
            "zero_clearance_warning", "check_outputs"]
 
 # The suffixes each output kind is written with (``save_mission`` picks the format by them).
 FORMAT_SUFFIXES: dict[str, tuple[str, ...]] = {
     "waypoints": tuple(s for s in READ_SUFFIXES if s != ".plan"),
-    "plan": (".plan",), "geojson": (".geojson",)}
+    "plan": (".plan",), "geojson": (".geojson",), "fence": FENCE_WRITE_SUFFIXES}
 
 OutputSource = Literal["given", "request", "default"]
 
@@ -28,6 +30,13 @@ def output_files(request: MissionRequest, overrides: Mapping[str, Path | None] |
                  ) -> list[Path]:
     """Files to write: the CLI's, else the request's ``[output]``, else all three in out/."""
     return list(chosen_outputs(request, overrides)[1].values())
+
+
+def output_kinds(request: MissionRequest, overrides: Mapping[str, Path | None] | None = None
+                 ) -> dict[str, Path]:
+    """``output_files`` by kind (``waypoints``, ``plan``, ``geojson``; ``fence``: the zones
+    alone, as a fence file)."""
+    return chosen_outputs(request, overrides)[1]
 
 
 def chosen_outputs(request: MissionRequest, overrides: Mapping[str, Path | None] | None = None
@@ -62,6 +71,8 @@ def check_plan_outputs(request: MissionRequest, outputs: Mapping[str, Path | Non
               "request": lambda kind: f"output.{kind}",
               "default": lambda kind: f"default {kind} output"}[source]
     named = {option(kind): (kind, path) for kind, path in chosen.items()}
+    if "fence" in chosen and not request.airspace.zones:
+        raise InputError("the request has no zones to write as a fence", field=option("fence"))
     check_outputs({option: path for option, (_, path) in named.items()},
                   suffixes={option: FORMAT_SUFFIXES[kind] for option, (kind, _) in named.items()
                             if kind in FORMAT_SUFFIXES},

@@ -22,7 +22,7 @@ import numpy as np
 
 from gcs_planner.airspace.distance import airspace_fault
 from gcs_planner.app import fly as flying
-from gcs_planner.app.outputs import default_out_folder, output_files
+from gcs_planner.app.outputs import default_out_folder, output_kinds
 from gcs_planner.app.plane import lifted_for_swaths, plane_route
 from gcs_planner.app.result import FloatArray, PlanResult, require_safe
 from gcs_planner.app.vehicle import Connection
@@ -39,6 +39,7 @@ from gcs_planner.mission import (
     mission_warnings,
     save_mission,
 )
+from gcs_planner.mission.fence_files import save_fence
 from gcs_planner.mission.legs import Verdict, judge, planned_legs
 from gcs_planner.mission.track import mission_legs
 from gcs_planner.mission.zones import mission_zone_distances
@@ -116,13 +117,17 @@ class PlannerService:
                ) -> PlanResult:
         """Write the mission files (atomically); refuses an unsafe plan."""
         require_safe(result, "export")
-        files = tuple(output_files(result.request, outputs))
+        kinds = output_kinds(result.request, outputs)
+        files = tuple(kinds.values())
         default = default_out_folder(result.request)
         for path in files:
             require_folder(path, create=path.parent == default)
         with all_or_nothing(files) as temps:
-            for temp in temps:
-                save_mission(result.mission, temp, terrain=result.terrain)
+            for kind, temp in zip(kinds, temps, strict=True):
+                if kind == "fence":
+                    save_fence(result.mission.fence, temp)
+                else:
+                    save_mission(result.mission, temp, terrain=result.terrain)
         return dataclasses.replace(result, files=result.files + files)
 
     def upload(self, result: PlanResult, connection: Connection | str, *,

@@ -45,7 +45,8 @@ _OVERRIDES = {
     "vertical_error": "terrain.vertical_error_m",
 }
 # how errors name the files of ``plan``'s options, and of ``demo --out-dir``
-CLI_OPTIONS = {"waypoints": "--out", "plan": "--plan-json", "geojson": "--geojson"}
+CLI_OPTIONS = {"waypoints": "--out", "plan": "--plan-json", "geojson": "--geojson",
+               "fence": "--fence"}
 DEMO_OPTIONS = {kind: f"--out-dir ({kind})" for kind in OUTPUT_KINDS}
 
 
@@ -103,6 +104,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plan.add_argument("--out", type=Path, metavar="FILE.waypoints")
     plan.add_argument("--plan-json", type=Path, metavar="FILE.plan")
     plan.add_argument("--geojson", type=Path, metavar="FILE.geojson")
+    plan.add_argument("--fence", type=Path, metavar="FILE",
+                      help="also write the request's zones as a fence file (.plan, .geojson, "
+                           ".fence/.txt/.waypoints QGC WPL)")
     plan.add_argument("--upload", metavar="CONN", nargs="?", const="",
                       help="also upload and verify over MAVLink (a fleet: --upload alone, "
                            "each vehicle to its own connection)")
@@ -176,7 +180,8 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
     if args.connect:
         raise InputError("--connect NAME=CONN is for fleet requests; give --upload CONN",
                          field="--connect")
-    outputs = {"waypoints": args.out, "plan": args.plan_json, "geojson": args.geojson}
+    outputs = {"waypoints": args.out, "plan": args.plan_json, "geojson": args.geojson,
+               "fence": args.fence}
     with stage_progress(ui) as progress:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json, outputs=outputs,

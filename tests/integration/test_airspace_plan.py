@@ -10,6 +10,7 @@ import math
 
 import pytest
 
+from gcs_planner.airspace.model import Circle
 from gcs_planner.app import PlannerService
 from gcs_planner.cli import main
 from gcs_planner.errors import InputError
@@ -163,3 +164,28 @@ def test_check_and_show_judge_a_file_against_zones_and_a_plan_against_its_geofen
     assert min(z["horizontal_m"] for z in shown) == pytest.approx(least, abs=0.01)
     # zones need the ground: show --zones without --dem is refused
     assert main(["--quiet", "show", str(files[0]), "--zones", str(request)]) == 2
+
+
+def test_plan_fence_writes_the_zones_as_a_fence_file_and_refuses_a_request_without(
+        tmp_path, capsys):
+    from gcs_planner.mission.fence_files import load_fence
+
+    request = tmp_path / "z.toml"
+    request.write_text(
+        '[route]\nstart = { lat = 46.117, lon = -29.93373, alt_m = 40 }\n'
+        'goal = { lat = 46.11256, lon = -29.91541, alt_m = 40 }\n[planner]\nseed = 2\n'
+        '[[zones]]\nname = "village"\n'
+        'circle = { lat = 46.125, lon = -29.925, radius_m = 150 }\n')
+    fence = tmp_path / "z.fence"
+    assert main(["--quiet", "plan", str(request), "--out", str(tmp_path / "z.waypoints"),
+                 "--fence", str(fence)]) == 0
+    zones = load_fence(fence)
+    assert [z.shape for z in zones] == [Circle(46.125, -29.925, 150.0)]
+    bare = tmp_path / "bare.toml"
+    bare.write_text(request.read_text().split("[[zones]]")[0])
+    capsys.readouterr()
+    assert main(["--quiet", "plan", str(bare), "--out", str(tmp_path / "b.waypoints"),
+                 "--fence", str(tmp_path / "b.fence")]) == 2
+    err = capsys.readouterr().err
+    assert "--fence" in err and "no zones" in err
+    assert not (tmp_path / "b.waypoints").exists() and not (tmp_path / "b.fence").exists()
