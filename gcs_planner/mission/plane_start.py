@@ -30,11 +30,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from gcs_planner.errors import InputError
 from gcs_planner.mission.plane_landing import Approach
 from gcs_planner.mission.plane_track import local_enu, moved, ring_pieces
 from gcs_planner.terrain.dem import Dem, Terrain, TileSet, local_radii_m
+from gcs_planner.terrain.projected import ProjectedDem
 from gcs_planner.vehicles.flight_limits import PlaneFlight
 
 __all__ = ["PlaneEnds", "plane_ends", "HEADINGS", "TAKEOFF_STEPS_M"]
@@ -82,28 +84,57 @@ def _cone(terrain: Terrain, at: Point, start: Point, goal: Point, band_m: float,
     rn, re = local_radii_m(at[0])
     ge, gn = local_enu(start, goal)
     length = max(math.hypot(ge, gn), 1e-6)
-    tiles: tuple[Dem, ...] = terrain.tiles if isinstance(terrain, TileSet) else (
-        (terrain,) if isinstance(terrain, Dem) else ())
-    for tile in tiles:
-        rows = np.arange(tile.heights.shape[0])
-        cols = np.arange(tile.heights.shape[1])
-        lats = tile.lat0 - rows * tile.dlat
-        lons = tile.lon0 + cols * tile.dlon
-        r = rows[(lats >= south) & (lats <= north)]
-        c = cols[(lons >= west) & (lons <= east)]
-        if r.size == 0 or c.size == 0:
-            continue
-        g = tile.heights[np.ix_(r, c)]
-        pn = np.radians(lats[r] - start[0])[:, None] * rn
-        pe = np.radians(lons[c] - start[1])[None, :] * re
+    for lat, lon, g in _posts_in(terrain, box):
+        pn = np.radians(lat - start[0]) * rn
+        pe = np.radians(lon - start[1]) * re
         along = np.clip((pe * ge + pn * gn) / length, 0.0, length)
         off = np.hypot(pe - along * ge / length, pn - along * gn / length)
-        dn = np.radians(lats[r] - at[0])[:, None] * rn
-        de = np.radians(lons[c] - at[1])[None, :] * re
+        dn = np.radians(lat - at[0]) * rn
+        de = np.radians(lon - at[1]) * re
         need = np.where(off <= band_m, g + required_m - np.hypot(dn, de) * slope, np.nan)
         if np.any(np.isfinite(need)):
             best = max(best, float(np.nanmax(need)))
     return best
+
+
+FloatArray = NDArray[np.float64]
+
+
+def _posts_in(terrain: Terrain, box: tuple[float, float, float, float]
+              ) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    """(lat, lon, height) arrays of the DEM posts in ``box`` (south, north, west, east), per
+    tile: a lat/lon tile's by its rows and columns, a projected grid's by the window of its
+    posts around the box's corners mapped to it, kept if inside the box."""
+    south, north, west, east = box
+    out = []
+    tiles = terrain.tiles if isinstance(terrain, TileSet) else (terrain,)
+    for tile in tiles:
+        if isinstance(tile, Dem):
+            rows = np.arange(tile.heights.shape[0])
+            cols = np.arange(tile.heights.shape[1])
+            lats = tile.lat0 - rows * tile.dlat
+            lons = tile.lon0 + cols * tile.dlon
+            r = rows[(lats >= south) & (lats <= north)]
+            c = cols[(lons >= west) & (lons <= east)]
+            if r.size and c.size:
+                lat, lon = np.meshgrid(lats[r], lons[c], indexing="ij")
+                out.append((lat, lon, tile.heights[np.ix_(r, c)]))
+        elif isinstance(tile, ProjectedDem):
+            ri, ci = tile.grid_index(np.array([south, south, north, north]),
+                                     np.array([west, east, west, east]))
+            n_rows, n_cols = tile.shape
+            r0 = max(int(np.floor(ri.min())) - 1, 0)
+            r1 = min(int(np.ceil(ri.max())) + 1, n_rows - 1)
+            c0 = max(int(np.floor(ci.min())) - 1, 0)
+            c1 = min(int(np.ceil(ci.max())) + 1, n_cols - 1)
+            if r0 > r1 or c0 > c1:
+                continue
+            r, c = np.mgrid[r0:r1 + 1, c0:c1 + 1]
+            lat, lon = tile.post_lat_lon(r, c)
+            inside = (lat >= south) & (lat <= north) & (lon >= west) & (lon <= east)
+            out.append((lat, lon, np.where(inside, tile.heights[r0:r1 + 1, c0:c1 + 1],
+                                           np.nan)))
+    return out
 
 
 def _box(start: tuple[float, float], goal: tuple[float, float], pad_m: float
