@@ -6,7 +6,11 @@ A request has six optional tables; unknown tables or keys are rejected by name::
                    (paper scenarios: start/goal = {x, y, z} in the map's metres)
     [terrain]      dem = "file or folder" (relative to the request) | paper = "simple"|"complex"
                    (default: the embedded default tile terrain/default_N46W030.tif),
-                   vertical_error_m = 0 (the DEM's vertical error, added to every clearance)
+                   vertical_error_m = 0 (the DEM's vertical error, added to every clearance),
+                   vertical = "egm96"|"egm2008"|"ellipsoid"|"navd88"|"ahd"|...|"EPSG:nnnn"
+                   (the heights' datum when the file states none; converted to EGM96,
+                   ``terrain.vertical``), nodata = "refuse"|"fill", fill_margin_m = 10,
+                   fallback = "second DEM" for NODATA posts (``terrain.nodata``)
     [constraints]  clearance_m = 30 (paper: 5), ceiling_agl_m, ceiling_amsl_m (paper: 200),
                    max_turn_deg = 60, max_climb_deg = 45
     [planner]      algorithm = "cgsa"|"gsa"|"mfo", agents = 50, iterations = 400 (paper: 3000),
@@ -55,6 +59,7 @@ from gcs_planner.planning.limits import (
 from gcs_planner.planning.options import Check, Optimizer, Seeding, Units
 from gcs_planner.planning.route import PAPER_PLANES, Endpoint, MapPoint
 from gcs_planner.preflight import PreflightLimits
+from gcs_planner.terrain.io import DemRules
 from gcs_planner.toml_keys import only_keys, typed_value
 from gcs_planner.vehicles.airframes import Airframe, airframe_of
 from gcs_planner.vehicles.flight_limits import plane_limits
@@ -126,6 +131,7 @@ class MissionRequest:
     preflight: PreflightLimits = PreflightLimits()
     speed_source: LimitSource = _SPEED_KEY
     airspace: Airspace = field(default_factory=Airspace)
+    dem_rules: DemRules = DemRules()
 
     @property
     def airframe(self) -> Airframe:
@@ -181,7 +187,7 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     route = _table(merged, "route", where)
     only_keys(route, ("start", "goal"), "route", where)
     terrain = _table(merged, "terrain", where)
-    only_keys(terrain, ("dem", "paper", "vertical_error_m"), "terrain", where)
+    only_keys(terrain, ("dem", "paper", "vertical_error_m", *_DEM_RULE_KEYS), "terrain", where)
     if "dem" in terrain and "paper" in terrain:
         raise InputError("give either 'dem' or 'paper', not both", path=where, field="terrain")
     paper = typed_value(terrain, "paper", str, "terrain", where)
@@ -189,6 +195,7 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
         raise InputError(f"must be one of {', '.join(PAPER_MAPS)}, got {paper!r}", path=where,
                          field="terrain.paper")
     dem = typed_value(terrain, "dem", str, "terrain", where)
+    dem_rules = _dem_rules(terrain, paper, base, where)
     constraints = _table(merged, "constraints", where)
     only_keys(constraints, (*_CONSTRAINT_KEYS, *_PREFLIGHT_KEYS), "constraints", where)
     preflight = _at(where, lambda: PreflightLimits(**_values(
@@ -217,9 +224,44 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
         start=_point(route, "start", paper, where), goal=_point(route, "goal", paper, where),
         dem=None if dem is None else base / dem, paper=paper, limits=limits, planner=planner,
         mission=mission, preflight=preflight, speed_source=speed_source, airspace=airspace,
-        outputs=Outputs(**{k: base / v for k, v in output.items()}), source=source)
+        outputs=Outputs(**{k: base / v for k, v in output.items()}), source=source,
+        dem_rules=dem_rules)
     _check_semantics(request, where)
     return request
+
+
+_DEM_RULE_KEYS = ("vertical", "nodata", "fill_margin_m", "fallback")
+NODATA_RULES = ("refuse", "fill")
+
+
+def _dem_rules(terrain: Mapping[str, Any], paper: str | None, base: Path,
+               where: str | None) -> DemRules:
+    """``[terrain]`` vertical, nodata, fill_margin_m and fallback, checked at the door."""
+    from gcs_planner.terrain.vertical import parse_vertical
+
+    given = [k for k in _DEM_RULE_KEYS if k in terrain]
+    if paper is not None and given:
+        raise InputError("applies to a DEM, not a paper map", path=where,
+                         field=f"terrain.{given[0]}")
+    vertical = typed_value(terrain, "vertical", str, "terrain", where)
+    if vertical is not None:
+        try:
+            parse_vertical(vertical)
+        except ValueError as err:
+            raise InputError(str(err), path=where, field="terrain.vertical") from None
+    rule = typed_value(terrain, "nodata", str, "terrain", where) or "refuse"
+    if rule not in NODATA_RULES:
+        raise InputError(f"must be one of {', '.join(NODATA_RULES)}, got {rule!r}", path=where,
+                         field="terrain.nodata")
+    margin = typed_value(terrain, "fill_margin_m", float, "terrain", where)
+    if margin is not None and rule != "fill":
+        raise InputError('only with nodata = "fill"', path=where, field="terrain.fill_margin_m")
+    if margin is not None and margin < 0:
+        raise InputError(f"must be >= 0, got {margin:g}", path=where,
+                         field="terrain.fill_margin_m")
+    fallback = typed_value(terrain, "fallback", str, "terrain", where)
+    return DemRules(vertical=vertical, fill=rule == "fill", fill_margin_m=margin,
+                    fallback=None if fallback is None else base / fallback)
 
 
 def _at(where: str | None, build: Any) -> Any:

@@ -31,6 +31,7 @@ _WGS84_E2 = 6.69437999014e-3
 
 # Gravity-related (geoid / mean sea level) vertical CRS codes: EGM96, EGM2008, MSL height, EGM84.
 _AMSL_EPSG = frozenset({5773, 3855, 5714, 5798})
+_STATED_END = re.compile(r", converted from | \(per \[terrain\] vertical")
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,10 +80,15 @@ def datum_is_amsl(label: str) -> bool:
     """True when a DEM's ``vertical_datum`` label names a geoid or mean-sea-level datum.
 
     Heights on such a datum are AMSL to within a metre or so, which is what AGL and clearance
-    assume. False for an unknown/assumed label, an ellipsoidal or unrecognised EPSG code
+    assume (EGM2008 and EGM84 differ from ArduPilot's EGM96 by up to metres where gravity
+    data were sparse; a request converts them, ``vertical.to_amsl``). Only the datum the
+    heights are on counts, not one a label says they were converted from. False for an
+    unknown/assumed label, an ellipsoidal or unrecognised EPSG code
     (e.g. ``"EPSG:4979"``), or an empty label.
     """
-    text = label.lower()
+    # a converted DEM's label states its datum first, then what it was converted from, and a
+    # request's datum first, then what the file said (``vertical.to_amsl``)
+    text = _STATED_END.split(label.lower(), maxsplit=1)[0]
     if not text.strip() or "unknown" in text or "assumed" in text:
         return False
     codes = [int(code) for code in re.findall(r"epsg:\s*(\d+)", text)]
@@ -338,6 +344,11 @@ def datum_warning(terrain: Dem | TileSet | None) -> str | None:
     if terrain is None:
         return None
     tiles = terrain.tiles if isinstance(terrain, TileSet) else (terrain,)
+    kept = list(dict.fromkeys(t.vertical_datum for t in tiles
+                              if "taken as EGM96" in t.vertical_datum))
+    if kept:  # another geoid model, unconverted for want of its grids (vertical.to_amsl)
+        return (f"DEM heights {', '.join(repr(k) for k in kept)}: used as ArduPilot's AMSL "
+                "(EGM96) unconverted; the geoid models differ by decimetres to metres")
     labels = list(dict.fromkeys(t.vertical_datum for t in tiles
                                 if not datum_is_amsl(t.vertical_datum)))
     if not labels:

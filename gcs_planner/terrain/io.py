@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 from gcs_planner.errors import InputError
 from gcs_planner.terrain.dem import Dem, TileSet, tile_name
@@ -13,7 +15,27 @@ from gcs_planner.terrain.npz import read_npz
 from gcs_planner.terrain.projected import ProjectedDem
 from gcs_planner.terrain.srtm import read_hgt
 
-__all__ = ["SUFFIXES", "load_dem", "load_tiles", "is_dem_file"]
+__all__ = ["SUFFIXES", "DemRules", "load_dem", "load_tiles", "is_dem_file", "apply_rules"]
+
+D = TypeVar("D", Dem, ProjectedDem)
+
+
+@dataclass(frozen=True, slots=True)
+class DemRules:
+    """What a request's ``[terrain]`` says about the DEM's heights (``request.py``).
+
+    ``vertical``: the datum of heights whose file states none (``terrain.vertical``:
+    ``vertical.parse_vertical``), None: as the file says, else EGM96 assumed; ``fill``:
+    fill NODATA holes (``nodata = "fill"``, ``nodata.fill_dem``) ``fill_margin_m`` above
+    their highest rim; ``fallback``: a second DEM whose heights NODATA posts take.
+    With ``convert`` False heights stay in the file's datum (``terrain info``/``height``).
+    """
+
+    vertical: str | None = None
+    fill: bool = False
+    fill_margin_m: float | None = None
+    fallback: Path | None = None
+    convert: bool = True
 
 _READERS: dict[str, Callable[[Path], Dem | ProjectedDem]] = {
     ".hgt": read_hgt,
@@ -85,7 +107,8 @@ def load_tiles(paths: Iterable[str | os.PathLike[str]]) -> TileSet:
     return TileSet(tuple(dems))
 
 
-def load_dem(path: str | os.PathLike[str]) -> Dem | ProjectedDem | TileSet:
+def load_dem(path: str | os.PathLike[str], rules: DemRules | None = None
+             ) -> Dem | ProjectedDem | TileSet:
     """Read a DEM file (``.hgt``, ``.hgt.zip``, ``.tif``/``.tiff``, ``.npz``) or a folder.
 
     A DEM on lat/lon posts (SRTM, EPSG:4326 GeoTIFF, ``.npz``) is a :class:`Dem`; a GeoTIFF in
@@ -95,18 +118,69 @@ def load_dem(path: str | os.PathLike[str]) -> Dem | ProjectedDem | TileSet:
     A folder becomes a :class:`TileSet` of every DEM file directly inside it (sorted by name),
     one tile per 1-degree cell (see :func:`load_tiles`).
 
+    With ``rules`` (a request's ``[terrain]``), :func:`apply_rules` converts the heights to
+    EGM96 (ArduPilot's AMSL) and fills NODATA as asked; without, the file's heights as read.
+
     Raises
     ------
     InputError
         If the path does not exist, the format is unknown, a file is bad, or a folder holds no
-        DEM file, two tiles for the same cell, or a projected DEM.
+        DEM file, two tiles for the same cell, or a projected DEM; and as ``apply_rules``.
     """
     p = Path(path)
     if p.is_dir():
         files = sorted(f for f in p.iterdir() if is_dem_file(f))
         if not files:
             raise InputError(f"no DEM files ({', '.join(SUFFIXES)}) in folder", path=p)
-        return load_tiles(files)
-    if not p.exists():
+        terrain: Dem | ProjectedDem | TileSet = load_tiles(files)
+    elif not p.exists():
         raise InputError("no such file", path=p)
-    return _load_file(p)
+    else:
+        terrain = _load_file(p)
+    return terrain if rules is None else apply_rules(terrain, rules)
+
+
+def apply_rules(terrain: Dem | ProjectedDem | TileSet, rules: DemRules
+                ) -> Dem | ProjectedDem | TileSet:
+    """``terrain`` (each tile of a set) in EGM96 heights (``vertical.to_amsl``; the file's
+    datum, else ``rules.vertical``), its NODATA posts given the fallback DEM's heights (in
+    EGM96 too), then, with ``rules.fill``, the remaining holes filled (``nodata.fill_dem``).
+
+    Raises
+    ------
+    InputError
+        Naming the key: a bad ``vertical``, one contradicting the file, a missing PROJ grid
+        (named, with how to install it), a fallback file that cannot be read.
+    """
+    from gcs_planner.terrain.vertical import parse_vertical
+
+    try:
+        requested = None if rules.vertical is None else parse_vertical(rules.vertical)
+    except ValueError as err:
+        raise InputError(str(err), field="terrain.vertical") from None
+    other = None
+    if rules.fallback is not None:
+        if not rules.fallback.exists():
+            raise InputError("fallback DEM file or folder not found", path=rules.fallback,
+                             field="terrain.fallback")
+        other = load_dem(rules.fallback, DemRules(convert=rules.convert))
+
+    def one(dem: D) -> D:
+        from gcs_planner.terrain import nodata
+        from gcs_planner.terrain.vertical import to_amsl
+
+        if rules.convert:
+            dem = to_amsl(dem, requested)
+        if other is not None:
+            dem = nodata.with_fallback(dem, other)
+        if rules.fill:
+            margin = (nodata.DEFAULT_FILL_MARGIN_M if rules.fill_margin_m is None
+                      else rules.fill_margin_m)
+            dem = nodata.fill_dem(dem, margin)
+        return dem
+
+    if isinstance(terrain, TileSet):
+        return TileSet(tuple(one(tile) for tile in terrain.tiles))
+    if isinstance(terrain, ProjectedDem):
+        return one(terrain)
+    return one(terrain)
