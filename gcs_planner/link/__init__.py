@@ -16,18 +16,15 @@ from gcs_planner.link.flight import (
 )
 from gcs_planner.link.mav import GCS, Peer
 from gcs_planner.link.ops import (
-    Restore,
     UploadReport,
-    cancel_upload,
     clear_mission,
-    download_items,
     download_mission,
     for_vehicle,
     set_current,
-    upload_items,
     upload_mission,
 )
 from gcs_planner.link.ports import check_connection, free_udp_port
+from gcs_planner.link.transaction import Restore, cancel_upload, download_items, upload_items
 from gcs_planner.link.transfer import RttEstimator, Timeouts, TransferError
 from gcs_planner.link.upload import UploadMachine, UploadResult
 

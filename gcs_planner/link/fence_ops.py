@@ -35,7 +35,7 @@ from gcs_planner.airspace.model import Zone
 from gcs_planner.errors import Interrupted
 from gcs_planner.link.connection import VehicleLink
 from gcs_planner.link.control import ClearMachine
-from gcs_planner.link.ops import download_items, transact
+from gcs_planner.link.transaction import download_items, transact
 from gcs_planner.link.transfer import LIST_NOUNS, Timeouts, TransferError
 from gcs_planner.mission.fence import (
     FENCE,

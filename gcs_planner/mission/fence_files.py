@@ -62,7 +62,8 @@ from gcs_planner.mission.items import (
     wire_float,
 )
 from gcs_planner.mission.model import Mission
-from gcs_planner.mission.plan import dict_to_fence_rally, save_plan
+from gcs_planner.mission.plan import save_plan
+from gcs_planner.mission.plan_fence import dict_to_fence_rally
 from gcs_planner.mission.waypoints import HEADER, format_row, read_rows
 
 __all__ = ["load_fence", "save_fence", "load_rally", "save_rally", "FENCE_WRITE_SUFFIXES",

@@ -1,29 +1,19 @@
 """QGroundControl ``.plan`` files (JSON, mission version 2): one writer, one reader (NOTES 3.2).
 
-Also the geofence, ``geoFence`` (version 2: ``polygons`` ``{version 1, inclusion, polygon:
-[[lat, lon], ...]}``, then ``circles`` ``{version 1, inclusion, circle: {center, radius}}``),
-as ``Mission.fence`` (zones ``fence N``, file order), and ``rallyPoints`` (version 2,
-``points`` ``[[lat, lon, alt above home], ...]``) as ``Mission.rally``: the JSON of QGC's
-GeoFenceController, QGCFencePolygon/Circle and RallyPointController. A ``breachReturn`` is
-checked and dropped (a Mission has no place for it).
+The geofence and rally points in them (``geoFence``, ``rallyPoints``) are ``plan_fence``'s.
 """
 
 from __future__ import annotations
 
 import json
-import logging
 import math
 import os
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from gcs_planner.airspace.model import Circle, Keep, Zone
-from gcs_planner.airspace.parse import simple_polygon  # parse_airspace's own check
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.mission.commands import DO_JUMP, canonical_frame, has_location
-from gcs_planner.mission.fence import RallyPoint
 from gcs_planner.mission.geojson import EXPORT_ONLY as GEOJSON_EXPORT_ONLY
 from gcs_planner.mission.items import (
     ItemValueError,
@@ -35,17 +25,21 @@ from gcs_planner.mission.items import (
     wire_int32,
 )
 from gcs_planner.mission.model import Firmware, Home, Mission
+from gcs_planner.mission.plan_fence import (
+    PlanDoc,
+    fence_to_dict,
+    rally_to_dict,
+    read_fence,
+    read_rally,
+)
 
 __all__ = ["plan_to_dict", "dict_to_plan", "format_plan", "parse_plan", "save_plan",
-           "load_plan", "fence_to_dict", "rally_to_dict", "dict_to_fence_rally"]
+           "load_plan"]
 
 # MAV_FRAME -> QGC AltitudeMode (QGroundControlQmlGlobal.h): 1 Relative, 2 Absolute, 4 Terrain.
 _ALT_MODE = {3: 1, 0: 2, 10: 4}
 _FIRMWARE_TYPES = {int(f): f for f in Firmware}  # .plan firmwareType is MAV_AUTOPILOT
 _GEOJSON_TYPES = ("FeatureCollection", "Feature")
-_FENCE_VERSION, _SHAPE_VERSION, _RALLY_VERSION = 2, 1, 2  # GeoFenceController, QGCFence*, Rally
-
-logger = logging.getLogger(__name__)
 
 
 def _json_num(value: float) -> float | None:
@@ -89,36 +83,6 @@ def plan_to_dict(mission: Mission) -> dict[str, Any]:
     }
 
 
-def fence_to_dict(zones: Sequence[Zone]) -> dict[str, Any]:
-    """The ``geoFence`` object of ``zones``: polygons, then circles, each in the zones' order.
-    Names, floors and ceilings are not in the format (QGC's fence is horizontal)."""
-    polygons: list[dict[str, Any]] = []
-    circles: list[dict[str, Any]] = []
-    for zone in zones:
-        inclusion = zone.keep is Keep.IN
-        if isinstance(zone.shape, Circle):
-            c = zone.shape
-            circles.append({"version": _SHAPE_VERSION, "inclusion": inclusion,
-                            "circle": {"center": [c.lat, c.lon], "radius": c.radius_m}})
-        else:
-            polygons.append({"version": _SHAPE_VERSION, "inclusion": inclusion,
-                             "polygon": [[lat, lon] for lat, lon in zone.shape.vertices]})
-    return {"version": _FENCE_VERSION, "polygons": polygons, "circles": circles}
-
-
-def rally_to_dict(points: Sequence[RallyPoint]) -> dict[str, Any]:
-    """The ``rallyPoints`` object; InputError (no path) for an AMSL point: QGC uploads a
-    .plan's rally altitudes above home (MAV_FRAME_GLOBAL_RELATIVE_ALT, RallyPointManager)."""
-    rows = []
-    for index, point in enumerate(points):
-        if not point.relative:
-            raise InputError(f"rally point {index + 1} is AMSL ({point.alt_m:g} m); a .plan "
-                             "keeps rally altitudes above home", field=f"rallyPoints.points"
-                             f"[{index}]")
-        rows.append([point.lat, point.lon, point.alt_m])
-    return {"version": _RALLY_VERSION, "points": rows}
-
-
 def format_plan(mission: Mission) -> str:
     """The .plan text; NaN is null and ``allow_nan=False`` catches any leak."""
     return json.dumps(plan_to_dict(mission), indent=2, allow_nan=False) + "\n"
@@ -134,43 +98,7 @@ def save_plan(mission: Mission, path: str | os.PathLike[str]) -> None:
     write_text_atomic(path, text)
 
 
-class _Doc:
-    """Typed access to a parsed JSON document; every failure names its JSON path."""
-
-    def __init__(self, where: str) -> None:
-        self.where = where
-
-    def fail(self, jpath: str, message: str) -> InputError:
-        return InputError(message, path=self.where, field=jpath)
-
-    def get(self, obj: dict[str, Any], key: str, jpath: str, kind: type | tuple[type, ...],
-            default: Any = ...) -> Any:
-        if key not in obj:
-            if default is ...:
-                raise self.fail(f"{jpath}.{key}" if jpath else key, "missing")
-            return default
-        value = obj[key]
-        kinds = kind if isinstance(kind, tuple) else (kind,)
-        if isinstance(value, bool) and bool not in kinds:
-            value = None  # JSON true/false is not a number
-        if not isinstance(value, kinds):
-            names = " or ".join(k.__name__ for k in kinds)
-            raise self.fail(f"{jpath}.{key}" if jpath else key,
-                            f"expected {names}, got {obj[key]!r:.40}")
-        return value
-
-    def number(self, value: Any, jpath: str, *, null_ok: bool = False) -> float:
-        if value is None and null_ok:
-            return math.nan
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(jpath, f"expected a number, got {value!r:.40}")
-        try:
-            return float(value)
-        except OverflowError:  # a JSON integer beyond any double, e.g. 1 followed by 400 zeros
-            raise self.fail(jpath, f"number too large ({len(str(abs(value)))} digits)") from None
-
-
-def _header(doc: _Doc, data: Any) -> dict[str, Any]:
+def _header(doc: PlanDoc, data: Any) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise doc.fail("$", "expected a JSON object")
     if "fileType" not in data and data.get("type") in _GEOJSON_TYPES:
@@ -185,7 +113,7 @@ def _header(doc: _Doc, data: Any) -> dict[str, Any]:
     return mission
 
 
-def _home(doc: _Doc, mission: dict[str, Any]) -> Home:
+def _home(doc: PlanDoc, mission: dict[str, Any]) -> Home:
     jpath = "mission.plannedHomePosition"
     raw = doc.get(mission, "plannedHomePosition", "mission", list)
     if len(raw) != 3:
@@ -211,7 +139,7 @@ _ITEM_FIELD = {"x": "params[4]", "y": "params[5]", "latitude": "params[4]",
                "autocontinue": "autoContinue"}
 
 
-def _item(doc: _Doc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionItem:
+def _item(doc: PlanDoc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionItem:
     jpath = f"mission.items[{index}]"
     if not isinstance(raw, dict):
         raise doc.fail(jpath, "expected an object")
@@ -244,7 +172,7 @@ def _item(doc: _Doc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionI
         raise doc.fail(f"{jpath}.{field}", str(err)) from None
 
 
-def _jump_ids(doc: _Doc, items: list[Any]) -> dict[int, int]:
+def _jump_ids(doc: PlanDoc, items: list[Any]) -> dict[int, int]:
     ids: dict[int, int] = {}
     for index, raw in enumerate(items):
         jump_id = raw.get("doJumpId", index + 1) if isinstance(raw, dict) else index + 1
@@ -254,121 +182,13 @@ def _jump_ids(doc: _Doc, items: list[Any]) -> dict[int, int]:
     return ids
 
 
-def _position(doc: _Doc, value: Any, jpath: str, size: tuple[int, ...]) -> list[float]:
-    """A QGC coordinate ``[lat, lon(, alt)]`` of ``size`` values, lat/lon in range."""
-    if not isinstance(value, list) or len(value) not in size:
-        got = f"{len(value)} values" if isinstance(value, list) else type(value).__name__
-        raise doc.fail(jpath, f"expected {' or '.join(map(str, size))} values (latitude, "
-                       f"longitude{'' if 2 in size else ', altitude'}), got {got}")
-    out = [doc.number(v, f"{jpath}[{k}]") for k, v in enumerate(value)]
-    for k, (limit, name) in enumerate(((90.0, "latitude"), (180.0, "longitude"))):
-        if not abs(out[k]) <= limit:
-            raise doc.fail(f"{jpath}[{k}]", f"{name} {out[k]} outside [-{limit:g}, {limit:g}]")
-    return out
-
-
-def _shape_head(doc: _Doc, raw: Any, jpath: str) -> Keep:
-    """The ``version`` (1) and ``inclusion`` every QGC fence shape carries."""
-    if not isinstance(raw, dict):
-        raise doc.fail(jpath, "expected an object")
-    version = doc.get(raw, "version", jpath, int)
-    if version != _SHAPE_VERSION:
-        raise doc.fail(f"{jpath}.version", f"expected {_SHAPE_VERSION}, got {version} (a "
-                       "newer QGC form this reader does not know)")
-    return Keep.IN if doc.get(raw, "inclusion", jpath, bool) else Keep.OUT
-
-
-def _fence_polygon(doc: _Doc, raw: Any, jpath: str, name: str) -> Zone:
-    keep = _shape_head(doc, raw, jpath)
-    listed = doc.get(raw, "polygon", jpath, list)
-    vertices = [_position(doc, v, f"{jpath}.polygon[{j}]", (2, 3)) for j, v in
-                enumerate(listed)]
-    # QGC draws any ring; ArduPilot and our distances need a simple one (parse_airspace).
-    shape = simple_polygon([(v[0], v[1]) for v in vertices], f"{jpath}.polygon",
-                           lambda j: f"{jpath}.polygon[{j}]", doc.where)
-    return Zone(name, keep, shape)
-
-
-def _fence_circle(doc: _Doc, raw: Any, jpath: str, name: str) -> Zone:
-    keep = _shape_head(doc, raw, jpath)
-    circle = doc.get(raw, "circle", jpath, dict)
-    lat, lon, *_ = _position(doc, doc.get(circle, "center", f"{jpath}.circle", list),
-                             f"{jpath}.circle.center", (2, 3))
-    radius = doc.number(doc.get(circle, "radius", f"{jpath}.circle", (int, float)),
-                        f"{jpath}.circle.radius")
-    if not (math.isfinite(radius) and radius > 0):
-        raise doc.fail(f"{jpath}.circle.radius",
-                       f"must be a finite radius > 0 metres, got {radius}")
-    return Zone(name, keep, Circle(lat, lon, radius))
-
-
-def _section(doc: _Doc, data: dict[str, Any], key: str, listed: tuple[str, ...],
-             version: int) -> dict[str, Any] | None:
-    """``data[key]`` in ``version``; None if absent or version 1 with nothing in ``listed``
-    (QGC ignores version 1; we refuse one that holds something, never dropping it unseen)."""
-    section = data.get(key)
-    if section is not None and not isinstance(section, dict):
-        raise doc.fail(key, "expected an object")
-    found = 1 if section is None else section.get("version", 1)
-    if isinstance(found, bool) or found not in (1, version):
-        raise doc.fail(f"{key}.version", f"expected {version}, got {found!r:.40}")
-    if section is not None and found == 1 and any(section.get(k) for k in listed):
-        raise doc.fail(f"{key}.version", "version 1 (QGC before 3.2) is not read; open and "
-                       "save the plan in a current QGroundControl")
-    return None if section is None or found == 1 else section
-
-
-def _fence(doc: _Doc, data: dict[str, Any]) -> tuple[Zone, ...]:
-    fence = _section(doc, data, "geoFence", ("polygon", "polygons", "circles"), _FENCE_VERSION)
-    if fence is None:
-        return ()
-    polygons = doc.get(fence, "polygons", "geoFence", list)
-    circles = doc.get(fence, "circles", "geoFence", list)
-    zones = [_fence_polygon(doc, raw, f"geoFence.polygons[{i}]", f"fence {i + 1}")
-             for i, raw in enumerate(polygons)]
-    zones += [_fence_circle(doc, raw, f"geoFence.circles[{i}]",
-                            f"fence {len(polygons) + i + 1}") for i, raw in enumerate(circles)]
-    if fence.get("breachReturn") is not None:
-        _position(doc, fence["breachReturn"], "geoFence.breachReturn", (3,))
-        logger.warning("%s: geoFence.breachReturn is not kept (a mission holds no fence "
-                       "return point)", doc.where)
-    return tuple(zones)
-
-
-def _rally(doc: _Doc, data: dict[str, Any]) -> tuple[RallyPoint, ...]:
-    rally = _section(doc, data, "rallyPoints", ("points",), _RALLY_VERSION)
-    if rally is None:
-        return ()
-    points = []
-    for i, raw in enumerate(doc.get(rally, "points", "rallyPoints", list)):
-        jpath = f"rallyPoints.points[{i}]"
-        lat, lon, alt = _position(doc, raw, jpath, (3,))
-        try:
-            points.append(RallyPoint(lat, lon, wire_float("altitude", alt), relative=True))
-        except ItemValueError as err:
-            raise doc.fail(f"{jpath}[2]", str(err)) from None
-    return tuple(points)
-
-
-def dict_to_fence_rally(data: Any, *, path: str = "<plan>"
-                        ) -> tuple[tuple[Zone, ...], tuple[RallyPoint, ...]]:
-    """The geoFence zones and rally points of a parsed .plan object without reading its
-    mission (a plan with survey items still gives its fence); InputError naming the key."""
-    doc = _Doc(path)
-    if not isinstance(data, dict):
-        raise doc.fail("$", "expected a JSON object")
-    if doc.get(data, "fileType", "", str) != "Plan":
-        raise doc.fail("fileType", f"expected 'Plan', got {data['fileType']!r:.40}")
-    return _fence(doc, data), _rally(doc, data)
-
-
 def dict_to_plan(data: Any, *, path: str = "<plan>") -> Mission:
     """A Mission from a parsed .plan object; raises InputError naming the JSON path.
 
     A .plan has no ``current`` flag (QGC sets it at upload), so items read back with 0;
     null params are NaN where the autopilot allows it, else 0.
     """
-    doc = _Doc(path)
+    doc = PlanDoc(path)
     mission = _header(doc, data)
     firmware_type = doc.get(mission, "firmwareType", "mission", int)
     if firmware_type not in _FIRMWARE_TYPES:
@@ -385,7 +205,7 @@ def dict_to_plan(data: Any, *, path: str = "<plan>") -> Mission:
     try:
         return Mission(items, home, _FIRMWARE_TYPES[firmware_type],
                        doc.get(mission, "vehicleType", "mission", int, 2), **speeds,
-                       fence=_fence(doc, data), rally=_rally(doc, data))
+                       fence=read_fence(doc, data), rally=read_rally(doc, data))
     except ItemValueError as err:
         where = f"mission.items[{err.index}]" if err.index is not None else "mission"
         raise doc.fail(f"{where}.{_ITEM_FIELD.get(err.field, err.field)}", str(err)) from None

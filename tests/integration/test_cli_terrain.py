@@ -114,7 +114,7 @@ def write_projected(path: Path, values: dict, *, x: float, y: float, d: float,
                     heights: np.ndarray, nodata: str | None = None) -> Path:
     import tifffile
 
-    from gcs_planner.terrain.geokeys import encode_geokeys
+    from gcs_planner.terrain.geokey_directory import encode_geokeys
 
     directory, doubles, ascii = encode_geokeys(values)
     tags = [(33550, "d", 3, (d, d, 0.0), True), (33922, "d", 6, (0, 0, 0, x, y, 0), True),

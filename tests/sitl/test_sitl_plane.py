@@ -150,8 +150,8 @@ def test_a_plane_whose_parameters_climb_slower_is_refused_before_anything_is_sen
         plane_factory):
     from gcs_planner.errors import InputError
     from gcs_planner.link import VehicleLink
-    from gcs_planner.link.ops import download_items
     from gcs_planner.link.param_ops import set_param
+    from gcs_planner.link.transaction import download_items
 
     dem_name, start, goal = ROUTES["valley"]
     service = PlannerService()

@@ -15,12 +15,8 @@ import pymap3d
 import pytest
 from pymap3d.vincenty import vdist
 
-from gcs_planner.airspace.distance import (
-    ZoneDistance,
-    _Frame,
-    airspace_fault,
-    leg_zone_distances,
-)
+from gcs_planner.airspace.distance import ZoneDistance, airspace_fault, leg_zone_distances
+from gcs_planner.airspace.geometry import Frame
 from gcs_planner.airspace.model import Airspace, AltRef, Circle, Keep, Polygon, Zone
 
 LAT0, LON0 = 45.0, 7.0
@@ -254,7 +250,7 @@ def test_keep_in_circle_and_polygon() -> None:
 def test_frame_error_over_10_km() -> None:
     """Distances in the airspace's plane against vincenty for points 10 km from its origin
     (measured: under 1 cm; the docstring says so)."""
-    frame = _Frame(LAT0, LON0)
+    frame = Frame(LAT0, LON0)
     worst = 0.0
     for bearing in range(0, 360, 45):
         c, s = math.cos(math.radians(bearing)), math.sin(math.radians(bearing))

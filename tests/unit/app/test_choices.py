@@ -43,7 +43,8 @@ def test_choices_equal_the_request_limits():
 
     assert (choices.MAX_AGENTS, choices.MAX_PLANES, choices.DEFAULT_CLEARANCE_M) == (
         MAX_AGENTS, MAX_PLANES, DEFAULT_CLEARANCE_M)
-    assert choices.OUTPUT_KINDS == tuple(FORMAT_SUFFIXES)
+    # the mission files a plan writes by default; a fence file only when asked (--fence)
+    assert choices.OUTPUT_KINDS == tuple(k for k in FORMAT_SUFFIXES if k != "fence")
 
 
 def test_building_the_parser_imports_no_heavy_module():

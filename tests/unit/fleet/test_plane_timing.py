@@ -13,17 +13,15 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.fleet.request import Separation
-from gcs_planner.fleet.schedule import schedule_fleet
-from gcs_planner.fleet.timing import (
+from gcs_planner.fleet.plane_kinematics import (
     CIRCLE_VZ_SHARE,
     CLIMB_OUT_DEG,
     LIFT_OFF_M,
     LIFT_OFF_S,
-    fleet_frame,
-    flight_profile,
-    home_frame,
 )
+from gcs_planner.fleet.request import Separation
+from gcs_planner.fleet.schedule import schedule_fleet
+from gcs_planner.fleet.timing import fleet_frame, flight_profile, home_frame
 from gcs_planner.mission import Home, Mission
 from gcs_planner.mission.items import MissionItem, lat_to_e7, lon_to_e7
 from gcs_planner.terrain.dem import Dem

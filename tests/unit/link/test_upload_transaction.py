@@ -292,7 +292,7 @@ def test_the_storage_rule_of_each_list_is_a_firmware_fact():
 
 def test_a_rally_transaction_that_reads_back_different_is_restored_and_says_rally_list(
         sim_udp, gcs):
-    from gcs_planner.link.ops import transact
+    from gcs_planner.link.transaction import transact
     from gcs_planner.mission.fence import RALLY, RallyPoint, rally_items
 
     vehicle, server, conn = sim_udp(FAST[Firmware.ARDUPILOT])

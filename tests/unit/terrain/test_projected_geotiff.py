@@ -12,7 +12,8 @@ import tifffile
 from pyproj import CRS, Transformer
 
 from gcs_planner.errors import InputError
-from gcs_planner.terrain.geokeys import encode_geokeys, parse_geokeys, projected_crs
+from gcs_planner.terrain.geokey_directory import encode_geokeys, parse_geokeys
+from gcs_planner.terrain.geokeys import projected_crs
 from gcs_planner.terrain.geotiff import read_geotiff
 from gcs_planner.terrain.projected import ProjectedDem
 
