@@ -1,7 +1,7 @@
 """Fence and rally lists on a ``VehicleLink``: upload (transactional, verified by read-back),
 download, clear (MAV_MISSION_TYPE_FENCE and _RALLY, issue 23 point 4).
 
-The transaction is the missions' (``ops.transact``: backup, retries, cancel, restore,
+The transaction is the missions' (``transaction.transact``: backup, retries, cancel, restore,
 Ctrl-C) on the list's ``mission_type``, compared by ``diff_list``. What the vehicle keeps
 after a failure is its firmware's ``MissionProtocol.atomic_list``, from ArduPilot's source
 (May 2025):
