@@ -20,6 +20,7 @@ from gcs_planner.cli import (
     bench,
     fence,
     link,
+    map,
     mission,
     param,
     plan,
@@ -36,7 +37,7 @@ __all__ = ["main", "build_parser"]
 
 # One line per command group; each module registers its own subcommands.
 COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, vehicle, sim, plot, backups,
-                          param, fence)
+                          param, fence, map)
 
 DESCRIPTION = ("Plan safe 3D UAV paths over terrain with the chaotic gravitational search "
                "algorithm, and turn them into MAVLink missions.")

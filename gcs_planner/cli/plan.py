@@ -112,6 +112,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                            "each vehicle to its own connection)")
     plan.add_argument("--connect", action="append", metavar="NAME=CONN",
                       help="a fleet vehicle's connection, over the request's (repeatable)")
+    plan.add_argument("--html", type=Path, metavar="PAGE.html",
+                      help="also write the plan's offline map page (docs/map.md)")
     _request_options(plan)
     plan.set_defaults(func=run_plan)
     fly = subparsers.add_parser("fly", help="plan, upload, verify, arm, AUTO and follow the "
@@ -173,6 +175,10 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.app import FleetRequest, PlannerService
 
     request = _load(args)
+    if args.html is not None:  # checked before any planning (app.map)
+        from gcs_planner.app.map import check_page_output
+
+        check_page_output(args.html, field="--html", fleet=isinstance(request, FleetRequest))
     if isinstance(request, FleetRequest):
         return run_fleet_plan(args, ui, request)
     if args.upload == "":
@@ -186,11 +192,17 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
         service = PlannerService(progress=progress)
         result = _plan(service, request, ui, as_json=args.json, outputs=outputs,
                        scheduler=args.scheduler)
+        if args.html is not None:
+            from gcs_planner.app.map import write_plan_page
+
+            write_plan_page(result, args.html)
         if args.upload:
             said = len(result.warnings)
             result = service.upload(result, connection(args, args.upload))
             _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json)
+    if args.html is not None and not args.json:
+        ui.out.print(f"wrote {args.html}")
     return 0
 
 

@@ -43,6 +43,8 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "slow: takes more than a few seconds")
+    config.addinivalue_line("markers", "browser: opens a page in headless Chromium (skips "
+                                       "when chromium, chromedriver or selenium is absent)")
     config.addinivalue_line("markers", "sitl: runs a real ArduPilot SITL binary (skips when "
                                        f"absent: --sitl-dir or ${ENV_VAR})")
 

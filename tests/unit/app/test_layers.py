@@ -32,8 +32,9 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"mission", "request", "mission_lint", "plot"}),
     # the fleet (requests, timing, schedule) plans missions for many vehicles, beside link
     frozenset({"link", "fleet"}),
-    # the public pytest plugin drives the link and the simulator like the application does
-    frozenset({"app", "testing"}),
+    # the public pytest plugin drives the link and the simulator like the application does;
+    # the map page draws what the application judged
+    frozenset({"app", "testing", "mapview"}),
     # the console script's entry runs the CLI
     frozenset({"cli", "console", "__main__"}),
 )
