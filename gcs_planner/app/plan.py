@@ -10,6 +10,7 @@ requests plan through any executor (``plan_requests``), each seeded by its own r
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
@@ -45,13 +46,15 @@ from gcs_planner.mission.track import mission_legs
 from gcs_planner.mission.zones import mission_zone_distances
 from gcs_planner.planning.budget import WorkEstimate, check_budget, plan_estimate
 from gcs_planner.planning.planner import RoutePlan, ease_into_ends, plan_route, raise_nodes
-from gcs_planner.planning.route import MAX_DEFAULT_PLANES, RouteRequest
+from gcs_planner.planning.route import MAX_DEFAULT_PLANES, Endpoint, RouteRequest
 from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
-from gcs_planner.terrain.dem import Terrain, datum_warning
+from gcs_planner.terrain.dem import Bounds, Terrain, datum_warning, flat_distance_m, local_radii_m
+from gcs_planner.terrain.geotiff import read_geotiff
 from gcs_planner.terrain.io import load_dem
 from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
+from gcs_planner.terrain.window import raster_posts
 from gcs_planner.vehicles.airframes import Airframe
 
 if TYPE_CHECKING:
@@ -171,9 +174,18 @@ def _connection(connection: Connection | str, timeout_s: float,
                       firmware=firmware)
 
 
+WINDOW_POSTS = 16_000_000
+"""GeoTIFFs with more posts than this (SRTM1/Copernicus 1-degree tiles have 13 million) are
+read only around the route (``route_window``); smaller ones whole, as before."""
+WINDOW_MARGIN_M = {Airframe.COPTER: 300.0, Airframe.PLANE: 3000.0}
+"""Read beyond the corridor: a copter's takeoff/landing verticals and the exact checks of
+legs at the corridor's edge; a plane's climb-out, circles (swinging a loiter radius wide)
+and landing approach (up to 1.8 km plus the circle it glides from)."""
+
+
 def request_terrain(request: MissionRequest) -> tuple[Terrain, str]:
     """The request's DEM (file or folder), paper map, or the embedded default tile, and its
-    name."""
+    name; a big GeoTIFF only in the window around the route (``route_window``)."""
     if request.paper is not None:
         env = PAPER_ENVIRONMENTS[request.paper]()
         return paper_dem(env), f"paper {request.paper} map"
@@ -182,7 +194,38 @@ def request_terrain(request: MissionRequest) -> tuple[Terrain, str]:
     if not request.dem.exists():
         raise InputError("DEM file or folder not found", path=str(request.dem),
                          field="terrain.dem")
+    box = route_window(request)
+    if box is not None:
+        return read_geotiff(request.dem, window=box), request.dem.name
     return load_dem(request.dem), request.dem.name
+
+
+def route_window(request: MissionRequest) -> Bounds | None:
+    """The lat/lon box of the DEM a plan of ``request`` reads, when its DEM is a GeoTIFF of
+    more than ``WINDOW_POSTS`` posts: the start-goal box grown by half the widest corridor the
+    planner uses (``planner.corridor_m``, else 0.3 x the length within 300-2000 m, as
+    ``planning.route.resolve_settings``) plus ``WINDOW_MARGIN_M``. None (read it all) for
+    other DEMs, a route not given in lat/lon, or zones without ``planner.corridor_m`` (their
+    detour widens the corridor by as much as they need). Ground outside the window is
+    off-DEM: a leg that reaches it is refused as unknown ground, never assumed clear."""
+    s, g, dem = request.start, request.goal, request.dem
+    if (dem is None or not isinstance(s, Endpoint) or not isinstance(g, Endpoint)
+            or not dem.is_file() or not dem.name.lower().endswith((".tif", ".tiff"))):
+        return None
+    corridor = request.planner.corridor_m
+    if (request.airspace.zones and corridor is None) or raster_posts(dem) <= WINDOW_POSTS:
+        return None
+    if corridor is None:  # the default, rounded up (resolve_settings rounds to 10 m)
+        length = flat_distance_m(s.lat, s.lon, g.lat, g.lon)
+        corridor = float(np.clip(0.3 * length * 1.01 + 10.0, 300.0, 2000.0))
+    grow = 0.5 * corridor + WINDOW_MARGIN_M.get(request.airframe, 3000.0)
+    south, north = min(s.lat, g.lat), max(s.lat, g.lat)
+    meridian, _ = local_radii_m(0.5 * (south + north))
+    dlat = math.degrees(grow / meridian)
+    _, parallel = local_radii_m(min(max(abs(south - dlat), abs(north + dlat)), 89.0))
+    dlon = math.degrees(grow / parallel)
+    return Bounds(south=south - dlat, west=min(s.lon, g.lon) - dlon, north=north + dlat,
+                  east=max(s.lon, g.lon) + dlon)
 
 
 def _copter(plan: RoutePlan, terrain: Terrain, request: MissionRequest

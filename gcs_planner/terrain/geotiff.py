@@ -21,7 +21,7 @@ import tifffile
 
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_bytes_atomic
-from gcs_planner.terrain.dem import Dem
+from gcs_planner.terrain.dem import Bounds, Dem
 from gcs_planner.terrain.geokeys import (
     MODEL_PROJECTED,
     model_type,
@@ -31,6 +31,7 @@ from gcs_planner.terrain.geokeys import (
     vertical_unit_m,
     wkt_in_tags,
 )
+from gcs_planner.terrain.window import PixelWindow, raster_window, read_window
 
 if TYPE_CHECKING:
     from gcs_planner.terrain.projected import ProjectedDem
@@ -177,16 +178,18 @@ def _vertical_datum(geo: dict[str, Any], page: tifffile.TiffPage) -> str:
     return "unknown (assumed AMSL)"
 
 
-def _check_raster(page: tifffile.TiffPage, path: Path, file_size: int) -> None:
+def _check_raster(page: tifffile.TiffPage, path: Path, file_size: int, *,
+                  windowed: bool = False) -> None:
     """Refuse, before decoding, rasters that are not one band of >= 2x2 posts, that would not
-    fit in memory, or whose strips or tiles reach past the end of the file."""
+    fit in memory (unless only a window is read: checked on the window), or whose strips or
+    tiles reach past the end of the file."""
     if page.samplesperpixel != 1 or page.ndim != 2:
         raise InputError(f"expected one band of heights, got shape {page.shape}", path=path)
     rows, cols = page.shape
     if rows < 2 or cols < 2:
         raise InputError(f"raster is {rows} x {cols} posts; a DEM needs at least 2 x 2",
                          path=path)
-    if rows * cols > MAX_POSTS:
+    if rows * cols > MAX_POSTS and not windowed:
         raise InputError(f"raster is {rows} x {cols} posts, more than the {MAX_POSTS:,} this "
                          "reader loads; crop it to the area flown (e.g. gdal_translate "
                          "-projwin)", path=path)
@@ -196,7 +199,9 @@ def _check_raster(page: tifffile.TiffPage, path: Path, file_size: int) -> None:
                          f"{file_size} bytes", path=path)
 
 
-def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
+def _read_pixels(page: tifffile.TiffPage, path: Path, window: PixelWindow | None = None
+                 ) -> np.ndarray:
+    """The raster (or only its posts in ``window``), as stored."""
     codec = page.compression
     if int(codec) not in _BUILTIN_CODECS and not _have_imagecodecs():
         name = getattr(codec, "name", str(codec))
@@ -205,8 +210,14 @@ def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
             "pip install 'gcs-planner[compression]'",
             path=path,
         )
+    if window is not None and math.prod(window.shape) > MAX_POSTS:
+        raise InputError(f"the window read around the route is {window.shape[0]} x "
+                         f"{window.shape[1]} posts, more than the {MAX_POSTS:,} this reader "
+                         "loads; plan a shorter route", path=path)
+    if window is None and int(page.predictor) == 3 and not _have_imagecodecs():
+        window = PixelWindow(0, page.shape[0], 0, page.shape[1])  # tifffile needs imagecodecs
     try:
-        raw = page.asarray()
+        raw = page.asarray() if window is None else read_window(page, window)
     except ImportError as err:
         raise InputError(f"cannot decode raster: {err}", path=path) from None
     except (zlib.error, ValueError, KeyError, EOFError, RuntimeError) as err:
@@ -214,13 +225,14 @@ def _read_pixels(page: tifffile.TiffPage, path: Path) -> np.ndarray:
         # codec (zlib.error, imagecodecs' RuntimeError subclasses) or the reader fails.
         raise InputError(f"truncated or corrupt raster, cannot decode it: {err}",
                          path=path) from None
-    if raw.shape != page.shape:
+    if raw.shape != (page.shape if window is None else window.shape):
         raise InputError(f"corrupt raster: decoded {raw.shape}, the header says {page.shape}",
                          path=path)
     return raw
 
 
-def read_geotiff(path: str | os.PathLike[str]) -> Dem | ProjectedDem:
+def read_geotiff(path: str | os.PathLike[str], *, window: Bounds | None = None
+                 ) -> Dem | ProjectedDem:
     """Load a single-band GeoTIFF DEM: EPSG:4326 as a :class:`Dem`, a projected CRS (an EPSG
     code, a user-defined projection from its GeoKeys, or GDAL's/ESRI's WKT) as a
     :class:`ProjectedDem` on its own posts.
@@ -228,6 +240,10 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem | ProjectedDem:
     PixelIsArea tiepoints are moved half a pixel to the post centre; PixelIsPoint ones are
     the post already (NOTES 2.1). GDAL_NODATA (any number, or "nan") and NaN samples become
     NaN voids (unknown ground).
+
+    ``window``: read only the posts covering this lat/lon box (and two around it), the
+    strips or tiles under it on demand (``terrain.window``): a DEM of exactly the file's
+    posts there, its georeference offset by the window's origin; ground beyond is off-DEM.
 
     Raises
     ------
@@ -250,13 +266,15 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem | ProjectedDem:
             if not tif.pages:
                 raise InputError("not a GeoTIFF: no image in the file (truncated?)", path=p)
             page = tif.pages.first
-            _check_raster(page, p, size)
+            _check_raster(page, p, size, windowed=window is not None)
             if model_type(_tag(page, 34735)) == MODEL_PROJECTED:
                 warnings.clear()  # what follows is this reader's own finding, named
-                return _read_projected(page, p)
+                return _read_projected(page, p, window)
             geo = tif.geotiff_metadata
             ref = _georeference(geo, page, p)
-            raw = _read_pixels(page, p)
+            win = None if window is None else _pixel_window(window, page, ref)
+            raw = _read_pixels(page, p, win)
+            ref = _offset(ref, win)
             nodata = _nodata(page, p)
             datum = _vertical_datum(geo, page)  # type: ignore[arg-type]
     except InputError as err:
@@ -275,9 +293,33 @@ def read_geotiff(path: str | os.PathLike[str]) -> Dem | ProjectedDem:
     arcsec = f'{ref.dy * 3600:.4g}" x {ref.dx * 3600:.4g}"'
     try:
         return Dem(heights, lat0=lat0, lon0=ref.x0, dlat=ref.dy, dlon=ref.dx,
-                   source=str(p), resolution=f"{arcsec} GeoTIFF", vertical_datum=datum)
+                   source=str(p), resolution=f"{arcsec} GeoTIFF{_of_file(win, page)}",
+                   vertical_datum=datum)
     except ValueError as err:  # e.g. a tiepoint off the globe
         raise InputError(f"not a usable DEM: {err}", path=p) from None
+
+
+def _pixel_window(box: Bounds, page: tifffile.TiffPage, ref: _Grid, crs: Any = None
+                  ) -> PixelWindow:
+    rows, cols = page.shape
+    return raster_window(box, (rows, cols), x0=ref.x0, y0=ref.y0, dx=ref.dx, dy=ref.dy,
+                         flip_rows=ref.flip_rows, crs=crs)
+
+
+def _offset(ref: _Grid, win: PixelWindow | None) -> _Grid:
+    """The grid of the window's posts: post (0, 0) is the file's (row0, col0)."""
+    if win is None:
+        return ref
+    y0 = ref.y0 + win.row0 * ref.dy if ref.flip_rows else ref.y0 - win.row0 * ref.dy
+    return _Grid(x0=ref.x0 + win.col0 * ref.dx, y0=y0, dx=ref.dx, dy=ref.dy,
+                 flip_rows=ref.flip_rows)
+
+
+def _of_file(win: PixelWindow | None, page: tifffile.TiffPage) -> str:
+    if win is None:
+        return ""
+    return (f", window {win.shape[0]} x {win.shape[1]} of its {page.shape[0]} x "
+            f"{page.shape[1]} posts")
 
 
 def _north_up(heights: np.ndarray, ref: _Grid) -> tuple[np.ndarray, float]:
@@ -288,7 +330,8 @@ def _north_up(heights: np.ndarray, ref: _Grid) -> tuple[np.ndarray, float]:
     return heights[::-1], ref.y0 + (heights.shape[0] - 1) * ref.dy
 
 
-def _read_projected(page: tifffile.TiffPage, path: Path) -> ProjectedDem:
+def _read_projected(page: tifffile.TiffPage, path: Path, window: Bounds | None = None
+                    ) -> ProjectedDem:
     """A projected GeoTIFF on its own posts (no resampling), heights in metres."""
     from gcs_planner.terrain.projected import ProjectedDem
 
@@ -301,7 +344,10 @@ def _read_projected(page: tifffile.TiffPage, path: Path) -> ProjectedDem:
     unit_m = float(crs.axis_info[0].unit_conversion_factor)
     if height_unit_m is None and unit_m != 1.0:
         datum += "; height unit not stated (VerticalUnitsGeoKey): metres assumed"
-    heights, y0 = _north_up(_heights(_read_pixels(page, path), _nodata(page, path)), ref)
+    win = None if window is None else _pixel_window(window, page, ref, crs)
+    raw = _read_pixels(page, path, win)
+    ref = _offset(ref, win)
+    heights, y0 = _north_up(_heights(raw, _nodata(page, path)), ref)
     if height_unit_m is not None and height_unit_m != 1.0:
         heights = heights * height_unit_m
     unit = crs.axis_info[0].unit_name
@@ -309,7 +355,7 @@ def _read_projected(page: tifffile.TiffPage, path: Path) -> ProjectedDem:
             f"{ref.dx:g} x {ref.dy:g} {unit} ({ref.dx * unit_m:.4g} m x {ref.dy * unit_m:.4g} m)")
     try:
         return ProjectedDem(heights, x0=ref.x0, y0=y0, dx=ref.dx, dy=ref.dy, crs=crs,
-                            source=str(path), resolution=f"{size} GeoTIFF",
+                            source=str(path), resolution=f"{size} GeoTIFF{_of_file(win, page)}",
                             vertical_datum=datum)
     except (ValueError, RuntimeError) as err:  # pyproj's CRSError/ProjError are RuntimeErrors
         raise InputError(f"not a usable DEM: {str(err).splitlines()[0][:160]}",

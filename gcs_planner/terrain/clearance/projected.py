@@ -189,7 +189,7 @@ def projected_stretches(a: FloatArray, b: FloatArray, dem: ProjectedDem,
     # the walk reads row = (0 - u) / 1 and col = (v - 0) / 1 of its (u, v) = base + t step
     base = np.column_stack([-start[:, 0], start[:, 1], profile[leg, 2]])
     step = np.column_stack([-slope[:, 0], slope[:, 1], climb[leg, 2]])
-    grid = Grid(np.asarray(dem.heights, dtype=np.float64), 0.0, 0.0, 1.0, 1.0)
+    grid = Grid(dem.heights, 0.0, 0.0, 1.0, 1.0)  # as stored: the walk reads float32 too
     return walk_stretches([grid], owner, leg, t0, t1, base, step, a, d, follow)
 
 
@@ -280,6 +280,6 @@ def _posts_in(r: _Rects, dem: ProjectedDem, rect: IntArray, s0: FloatArray, s1: 
     keep = ((s > 0) & (s < r.length[q]) & (np.abs(w) < r.width[q])
             & (s >= s0[piece]) & ((s < s1[piece]) | (s1[piece] >= r.length[q])))
     q, rr, cc, s, lat, lon = q[keep], rr[keep], cc[keep], s[keep], lat[keep], lon[keep]
-    ground = bilinear(np.asarray(dem.heights, dtype=np.float64), rr, cc)
+    ground = bilinear(dem.heights, rr, cc)
     z = r.z0[q] + (r.z1[q] - r.z0[q]) * (s / r.length[q])
     return r.leg[q].astype(np.intp), z - ground, lat, lon, ground

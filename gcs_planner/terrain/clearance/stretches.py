@@ -104,7 +104,7 @@ class Grid:
     """One grid of posts as the walk reads it: the post indices of a stretch are
     ``((lat0 - u) / dlat, (v - lon0) / dlon)`` for its points ``(u, v) = base + t step``."""
 
-    heights: FloatArray
+    heights: NDArray[np.floating]  # as stored: float32 or float64
     lat0: float
     lon0: float
     dlat: float

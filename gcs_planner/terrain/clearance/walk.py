@@ -42,7 +42,7 @@ def _axis_cell(u0: float, du: float, start: float, stop: float, size: int
 
 
 @compiled
-def walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon: float,
+def walk_cells(heights: NDArray[np.floating], lat0: float, lon0: float, dlat: float, dlon: float,
                own: FloatArray, a: FloatArray, d: FloatArray, oa: FloatArray, od: FloatArray,
                t0: FloatArray, t1: FloatArray, out: FloatArray, unknown: BoolArray,
                pieces: IntArray) -> None:  # pragma: no cover - compiled
@@ -99,8 +99,9 @@ def walk_cells(heights: FloatArray, lat0: float, lon0: float, dlat: float, dlon:
             c0, fca, fcb = _axis_cell(base[1], slope[1], start, stop, size[1])
             x0, fxa, fxb = _axis_cell(base[2], slope[2], start, stop, size[2])
             y0, fya, fyb = _axis_cell(base[3], slope[3], start, stop, size[3])
-            h00, h01 = heights[r0, c0], heights[r0, c0 + 1]
-            h10, h11 = heights[r0 + 1, c0], heights[r0 + 1, c0 + 1]
+            # posts as stored (float32 or float64), the arithmetic always in float64
+            h00, h01 = float(heights[r0, c0]), float(heights[r0, c0 + 1])
+            h10, h11 = float(heights[r0 + 1, c0]), float(heights[r0 + 1, c0 + 1])
             v00, v01, v10, v11 = own[x0, y0], own[x0, y0 + 1], own[x0 + 1, y0], own[x0 + 1, y0 + 1]
             if math.isnan(h00 + h01 + h10 + h11 + v00 + v01 + v10 + v11):
                 void = True
