@@ -52,7 +52,8 @@ from gcs_planner.request import MissionRequest
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Bounds, Terrain, datum_warning, flat_distance_m, local_radii_m
 from gcs_planner.terrain.geotiff import read_geotiff
-from gcs_planner.terrain.io import load_dem
+from gcs_planner.terrain.io import DemRules, apply_rules, load_dem
+from gcs_planner.terrain.nodata import terrain_notes
 from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
 from gcs_planner.terrain.window import raster_posts
 from gcs_planner.vehicles.airframes import Airframe
@@ -111,7 +112,8 @@ class PlannerService:
             feasible, reason = False, f"as written: {fault}"
         timing = {"plan": time.perf_counter() - started}
         datum = datum_warning(terrain)  # type: ignore[arg-type]
-        warnings = (*([datum] if datum else []), *mission_warnings(mission))
+        warnings = (*([datum] if datum else []), *terrain_notes(terrain),
+                    *mission_warnings(mission))
         return PlanResult(request, name, plan.geodetic, written, feasible, reason, plan.cost,
                           mission, plan.history, MappingProxyType(timing), warnings,
                           terrain=terrain, zones=zones)
@@ -195,9 +197,10 @@ def request_terrain(request: MissionRequest) -> tuple[Terrain, str]:
         raise InputError("DEM file or folder not found", path=str(request.dem),
                          field="terrain.dem")
     box = route_window(request)
-    if box is not None:
-        return read_geotiff(request.dem, window=box), request.dem.name
-    return load_dem(request.dem), request.dem.name
+    if box is not None:  # the request's datum and NODATA rules, as load_dem applies them
+        window = apply_rules(read_geotiff(request.dem, window=box), request.dem_rules)
+        return window, request.dem.name
+    return load_dem(request.dem, request.dem_rules), request.dem.name
 
 
 def route_window(request: MissionRequest) -> Bounds | None:
@@ -326,12 +329,14 @@ def attached_terrain(request: MissionRequest) -> Terrain:
     """The request's terrain (``request_terrain``), loaded once per process for each DEM
     file or folder (as long as its modification time stays), paper map or the default."""
     dem = None if request.dem is None else request.dem.resolve()
-    return _terrain(request.paper, dem, _modified_ns(dem))
+    return _terrain(request.paper, dem, _modified_ns(dem), request.dem_rules)
 
 
 @lru_cache(maxsize=4)
-def _terrain(paper: str | None, dem: Path | None, modified_ns: int | None) -> Terrain:
-    return request_terrain(MissionRequest(name="terrain", dem=dem, paper=paper))[0]
+def _terrain(paper: str | None, dem: Path | None, modified_ns: int | None,
+             rules: DemRules) -> Terrain:
+    return request_terrain(MissionRequest(name="terrain", dem=dem, paper=paper,
+                                          dem_rules=rules))[0]
 
 
 def _modified_ns(dem: Path | None) -> int | None:

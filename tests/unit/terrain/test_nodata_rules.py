@@ -102,10 +102,12 @@ def test_a_plan_over_a_filled_hole_passes_check_and_says_what_was_filled(tmp_pat
     assert (f"121 NODATA post(s) in 1 hole(s) filled ([terrain] nodata = \"fill\": highest "
             f"bordering post + 15 m): 121 at (46.072222, 7.027778) set to {rim_top + 15:.1f} m"
             ) in note
-    # plan on the filled heights (written losslessly), then check the mission as written
-    write_npz(filled, tmp_path / "filled.npz")
-    result = PlannerService().plan(_request(tmp_path, _route(dem), dem="filled.npz"))
+    # the request plans on the filled heights itself, and says what was filled
+    result = PlannerService().plan(request)
     assert result.feasible, result.reason
+    assert note in result.warnings
+    # the mission as written, checked over those heights (written losslessly)
+    write_npz(filled, tmp_path / "filled.npz")
     save_mission(result.mission, tmp_path / "m.waypoints")
     checked = files.check(tmp_path / "m.waypoints", tmp_path / "filled.npz", clearance_m=30)
     assert checked.verdict == "safe", checked.judged.reason
