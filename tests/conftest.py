@@ -54,6 +54,8 @@ def _caches_in_tmp(tmp_path_factory):
 
 @pytest.fixture(autouse=True)
 def _state_in_tmp(tmp_path_factory, monkeypatch):
-    """Vehicle-mission backups go to ``$XDG_STATE_HOME/gcs-planner/backups``: a temporary
-    folder per test (subprocesses inherit it), never the user's or the checkout."""
+    """Vehicle-mission backups go to ``$XDG_STATE_HOME/gcs-planner/backups`` and signing keys
+    to ``$XDG_CONFIG_HOME/gcs-planner/keys``: temporary folders per test (subprocesses
+    inherit them), never the user's or the checkout."""
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("state")))
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path_factory.mktemp("config")))

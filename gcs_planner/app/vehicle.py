@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gcs_planner.errors import InputError, Interrupted
+from gcs_planner.errors import InputError, Interrupted, OperationError
 from gcs_planner.fileio import require_folder
 from gcs_planner.mission.files import load_mission, save_mission
 from gcs_planner.mission.model import Firmware, Mission
@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from gcs_planner.link import Restore, Timeouts, UploadReport, Vehicle, VehicleLink
     from gcs_planner.link.gate import ExtraChecks, GateOptions
     from gcs_planner.link.operator import Switched
+    from gcs_planner.link.signing import LinkSigning
     from gcs_planner.link.terrain_server import TerrainServing
     from gcs_planner.preflight import Preflight
     from gcs_planner.terrain.dem import HeightSource
@@ -55,7 +56,9 @@ class Connection:
     slow to answer needs more than one slow to appear); ``firmware`` the mission profile used
     whatever the HEARTBEAT says (the vehicle's ``note`` then says so); ``target_system`` and
     ``target_component`` pick one vehicle on a shared link (None: the first heard);
-    ``gcs_sysid`` is our own system id (255, as QGroundControl and Mission Planner).
+    ``gcs_sysid`` is our own system id (255, as QGroundControl and Mission Planner);
+    ``sign`` the name of the signing key (``key new``) every packet is signed with, and
+    without which nothing received is accepted (None: unsigned MAVLink).
     """
 
     url: str
@@ -66,6 +69,7 @@ class Connection:
     target_system: int | None = None
     target_component: int | None = None
     gcs_sysid: int = 255
+    sign: str | None = None
 
     def timeouts(self) -> Timeouts:
         """The transfers' deadlines and retries for this connection."""
@@ -103,8 +107,8 @@ def home_row(mission: Mission) -> bool:
 @contextmanager
 def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None,
                  terrain: HeightSource | None = None, warn: Callable[[str], None] | None = None,
-                 on_terrain: Callable[[TerrainServing], None] | None = None
-                 ) -> Iterator[VehicleLink]:
+                 on_terrain: Callable[[TerrainServing], None] | None = None,
+                 signing: LinkSigning | None = None) -> Iterator[VehicleLink]:
     """An open link whose vehicle has answered (``link.require_vehicle()``); closed on exit.
 
     ``on_vehicle`` sees the vehicle (its firmware, and a ``note`` to warn with) before
@@ -113,16 +117,23 @@ def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None,
     asks as soon as it has a position, and flies terrain-frame items (and, in SITL, its
     ground) over what it was given. ``warn`` hears once of blocks it asked for that the DEM
     cannot give; ``on_terrain`` gets the running server (its ``stats()``). Raises InputError
-    for a connection that cannot open, OperationError when no vehicle answers within
-    ``heartbeat_s``.
+    for a connection that cannot open (or a ``sign`` key that cannot be read: nothing is
+    sent then), OperationError when no vehicle answers within ``heartbeat_s``. When signing
+    explains a failure (the vehicle signs and we do not, or with another key), the
+    OperationError says so first (``signing_diagnosis``). ``signing`` overrides
+    ``connection.sign`` (``signing setup`` hears the vehicle before it has the key).
     """
     from gcs_planner.link import Peer, VehicleLink
     from gcs_planner.link.connection import PROBE_S
+    from gcs_planner.link.signing import LinkSigning
+    from gcs_planner.link.signing_keys import load_key
     from gcs_planner.link.terrain_server import serve_terrain
 
+    if signing is None and connection.sign is not None:
+        signing = LinkSigning(load_key(connection.sign))
     me = Peer(connection.gcs_sysid, 190)
     with VehicleLink.open(connection.url, baud=connection.baud, me=me,
-                          probe_s=PROBE_S) as link:
+                          probe_s=PROBE_S, signing=signing) as link, _signing_named(link):
         vehicle = link.wait_vehicle(connection.heartbeat_s, firmware=connection.firmware,
                                     system=connection.target_system,
                                     component=connection.target_component)
@@ -135,6 +146,22 @@ def open_vehicle(connection: Connection, *, on_vehicle: VehicleFn | None = None,
             if on_terrain is not None:
                 on_terrain(serving)
             yield link
+
+
+@contextmanager
+def _signing_named(link: VehicleLink) -> Iterator[None]:
+    """A failed operation on a vehicle that heard nothing of ours because of signing ends in
+    one line saying so, and that nothing was changed (the vehicle ignored what we sent)."""
+    try:
+        yield
+    except (OperationError, InputError) as err:
+        if getattr(err, "result", None) == "SIGNING" or link.signing_stats().good:
+            raise
+        why = link.signing_diagnosis()
+        if why is None:
+            raise
+        raise OperationError(f"{why}; nothing was changed on the vehicle ({err})",
+                             stage="link", result="SIGNING") from err
 
 
 def gated(link: VehicleLink, action: Action, gate: GateOptions | None = None, *,

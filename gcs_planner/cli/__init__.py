@@ -19,12 +19,14 @@ from gcs_planner.cli import (
     backups,
     bench,
     fence,
+    key,
     link,
     map,
     mission,
     param,
     plan,
     plot,
+    signing,
     sim,
     terrain,
     vehicle,
@@ -37,7 +39,7 @@ __all__ = ["main", "build_parser"]
 
 # One line per command group; each module registers its own subcommands.
 COMMAND_MODULES: tuple = (plan, bench, terrain, mission, link, vehicle, sim, plot, backups,
-                          param, fence, map)
+                          param, fence, map, key, signing)
 
 DESCRIPTION = ("Plan safe 3D UAV paths over terrain with the chaotic gravitational search "
                "algorithm, and turn them into MAVLink missions.")

@@ -7,7 +7,7 @@ import math
 from collections.abc import Callable
 
 __all__ = ["int_at_least", "float_in", "SECONDS", "SPEEDUP", "PROBABILITY", "METRES",
-           "MAX_TIMEOUT_S", "add_executor_options"]
+           "MAX_TIMEOUT_S", "add_executor_options", "sign_args", "KEY_NAME"]
 
 
 def float_in(low: float | None = None, high: float | None = None, *, what: str = "a number",
@@ -74,3 +74,14 @@ def add_executor_options(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on a Dask cluster instead: its scheduler, e.g. "
                             "tcp://10.0.0.5:8786 (extra 'dask')")
+
+
+KEY_NAME = "NAME"
+
+
+def sign_args(parser: argparse.ArgumentParser) -> None:
+    """``--sign NAME``: MAVLink 2 signing with a key of ``gcs-planner key list``, for every
+    command that reaches a vehicle (``Connection.sign``)."""
+    parser.add_argument("--sign", metavar=KEY_NAME,
+                        help="sign every packet with key NAME ('gcs-planner key list') and "
+                             "accept only packets signed with it (docs/safety.md, Signing)")

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gcs_planner.app.choices import FIRMWARES, RESTORES
-from gcs_planner.cli.args import SECONDS, int_at_least
+from gcs_planner.cli.args import SECONDS, int_at_least, sign_args
 from gcs_planner.cli.ui import Ui, items_text, mission_count_text, stage_progress
 
 if TYPE_CHECKING:  # the app loads when a command runs
@@ -89,6 +89,7 @@ def connection_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gcs-sysid", type=int_at_least(1, 255), default=255, metavar="ID",
                         help="our own system id (default 255); refused when another ground "
                              "station on the link uses it")
+    sign_args(parser)
 
 
 def connection(args: argparse.Namespace, url: str | None = None) -> Connection:
@@ -101,7 +102,8 @@ def connection(args: argparse.Namespace, url: str | None = None) -> Connection:
                       transfer_s=args.timeout,
                       firmware=None if args.firmware is None else Firmware.parse(args.firmware),
                       target_system=args.target_system,
-                      target_component=args.target_component, gcs_sysid=args.gcs_sysid)
+                      target_component=args.target_component, gcs_sysid=args.gcs_sysid,
+                      sign=getattr(args, "sign", None))
 
 
 def connected(ui: Ui) -> Callable[[Vehicle], None]:

@@ -13,8 +13,17 @@ from typing import Any, TypeVar
 
 from gcs_planner.errors import OperationError
 from gcs_planner.link.control import CommandMachine
-from gcs_planner.link.mav import GCS, Message, Peer, mavlink
+from gcs_planner.link.mav import GCS, Message, Peer, carries_signature, mavlink
 from gcs_planner.link.ports import open_connection
+from gcs_planner.link.signing import (
+    LinkSigning,
+    SigningStats,
+    enable_signing,
+    next_link_id,
+    signing_diagnosis,
+    signing_stats,
+)
+from gcs_planner.link.signing_keys import initial_timestamp, save_timestamp
 from gcs_planner.link.transfer import Timeouts, Transfer
 from gcs_planner.mission.model import Firmware
 from gcs_planner.vehicles import FirmwareProfile, profile_for
@@ -88,11 +97,20 @@ class VehicleLink:
     """
 
     def __init__(self, conn: Any, *, me: Peer = GCS, heartbeat_s: float = 1.0,
-                 clock: Callable[[], float] = time.monotonic, probe_s: float = 0.0) -> None:
+                 clock: Callable[[], float] = time.monotonic, probe_s: float = 0.0,
+                 signing: LinkSigning | None = None) -> None:
         """``probe_s``: until a transfer starts, and at least this long after opening, send
         as ``PROBE_COMPONENT``, so a ground station already using our ids is heard; the first
-        transfer waits for it to pass (``PROBE_S``)."""
+        transfer waits for it to pass (``PROBE_S``). ``signing``: sign what we send and drop
+        what is not signed with its key (``link.signing``), from a timestamp above the last
+        run's (kept in the state folder when the link closes) and a link id of its own."""
         self.conn, self.me, self.clock = conn, me, clock
+        self.signing = signing
+        self.heard_signed = False  # a vehicle HEARTBEAT carried a signature
+        self.answered = 0  # messages addressed to our system: the vehicle hears us
+        if signing is not None:
+            enable_signing(conn.mav, signing, timestamp=initial_timestamp(),
+                           link_id=next_link_id())
         self.probe_s = probe_s
         self._probing = probe_s > 0
         self.heartbeat_s = heartbeat_s
@@ -114,14 +132,16 @@ class VehicleLink:
 
     @classmethod
     def open(cls, connection: str, *, baud: int = 57600, me: Peer = GCS,
-             heartbeat_s: float = 1.0, probe_s: float = 0.0) -> VehicleLink:
-        """Open a connection string (udpin:, udpout:, udp:, tcp:, tcpin:, serial + baud).
+             heartbeat_s: float = 1.0, probe_s: float = 0.0,
+             signing: LinkSigning | None = None) -> VehicleLink:
+        """Open a connection string (udpin:, udpout:, udp:, tcp:, tcpin:, serial + baud),
+        signed with ``signing`` when given.
 
         Raises InputError (one line naming ``connection``) when it cannot be opened.
         """
         conn = open_connection(connection, baud=baud, source_system=me.system,
                                source_component=me.component, retries=1)
-        return cls(conn, me=me, heartbeat_s=heartbeat_s, probe_s=probe_s)
+        return cls(conn, me=me, heartbeat_s=heartbeat_s, probe_s=probe_s, signing=signing)
 
     def __enter__(self) -> VehicleLink:
         return self
@@ -134,7 +154,24 @@ class VehicleLink:
         self._stop.set()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=5)
+        if self.signing is not None:
+            save_timestamp(self.conn.mav.signing.timestamp)
         self.conn.close()
+
+    def signing_stats(self) -> SigningStats:
+        """What signing did to the packets received so far (verified, dropped, counted)."""
+        return signing_stats(self.conn.mav)
+
+    def signing_diagnosis(self) -> str | None:
+        """One line when signing is the likely reason the vehicle answers nothing we send
+        (``link.signing.signing_diagnosis``), else None: never once anything addressed
+        to us arrived (the vehicle heard us then, so signing is not why it failed)."""
+        with self._lock:
+            if self.answered:
+                return None
+            heard = any(m.type not in NOT_VEHICLES for m in self.heartbeats.values())
+        return signing_diagnosis(self.signing_stats(), heard_signed=self.heard_signed,
+                                 heard_vehicle=heard)
 
     def _send_as(self, msg: Message, component: int) -> None:
         """Send ``msg`` from our system's ``component`` instead of our own component."""
@@ -198,6 +235,10 @@ class VehicleLink:
         with self._lock:
             if msg.get_type() == "HEARTBEAT":
                 self.heartbeats[Peer(msg.get_srcSystem(), msg.get_srcComponent())] = msg
+                if msg.type not in NOT_VEHICLES and carries_signature(msg):
+                    self.heard_signed = True
+            elif getattr(msg, "target_system", None) == self.me.system:
+                self.answered += 1
                 self._heard.notify_all()
             out = self._transfer.on_message(msg, now) if self._transfer else []
             for types, q in self._subscribers:
@@ -256,6 +297,10 @@ class VehicleLink:
                         what = (f"no heartbeat from vehicle system {system}, component "
                                 f"{component} (vehicles heard: "
                                 f"{', '.join(map(str, heard)) or 'none'})")
+                    why = self.signing_diagnosis()
+                    if why is not None and not found:
+                        raise OperationError(f"{what} within {timeout_s:g} s; {why}",
+                                             stage="connect", result="SIGNING")
                     raise OperationError(f"{what} within {timeout_s:g} s", stage="connect")
                 self._heard.wait(min(left, 0.1))
 

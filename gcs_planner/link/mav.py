@@ -27,6 +27,7 @@ from gcs_planner.vehicles.altitude import wire_altitude  # noqa: E402
 __all__ = [
     "mavutil", "mavlink", "Message", "Peer", "GCS", "result_name", "item_to_msg",
     "msg_to_item", "is_from", "addressed_to", "command_long", "Codec", "FIELD_RESULTS",
+    "carries_signature",
 ]
 
 mavlink: Any = mavutil.mavlink
@@ -84,6 +85,14 @@ def addressed_to(msg: Message, me: Peer) -> bool:
     system = getattr(msg, "target_system", 0)
     component = getattr(msg, "target_component", 0)
     return system in (0, me.system) and component in (0, me.component)
+
+
+def carries_signature(msg: Message) -> bool:
+    """True when ``msg`` arrived with a MAVLink 2 signature, verified or not: a link that
+    does not sign still sees that the vehicle does (pymavlink's ``get_signed`` says only
+    whether we verified it)."""
+    header = getattr(msg, "_header", None)
+    return bool(header is not None and header.incompat_flags & mavlink.MAVLINK_IFLAG_SIGNED)
 
 
 def command_long(target: Peer, command: int, params: Sequence[float], *,
