@@ -40,6 +40,13 @@ __all__ = ["Endpoint", "MapPoint", "RouteRequest", "RouteSettings", "resolve_set
 
 FloatArray = NDArray[np.float64]
 PLANE_STEP_M = 250.0
+PLANNING_STEP_MIN_M = 30.0
+SURVEY_STEP_M = 10.0
+"""A DEM with posts closer than ``SURVEY_STEP_M`` (a survey or LiDAR grid) is planned as if
+its posts were ``PLANNING_STEP_MIN_M`` apart (SRTM's): at its own 1 m a 5 km route would
+need 30 M corridor posts. The corridor's ground profiles still bound the DEM exactly across
+the corridor (``corridor``), and every leg is proven on the DEM's own posts and lifted where
+it is low (``planner``); SRTM, Copernicus and the default tile keep their own spacing."""
 MAX_DEFAULT_PLANES = 41  # planes a route gets by default at most (one per PLANE_STEP_M)
 PAPER_PLANES = 11  # the paper's n (ALGORITHMS.md 4.5)
 _MAX_SAMPLED_HEADING_DEG = 45.0  # segments up to this far off the axis are sampled finely enough
@@ -167,11 +174,14 @@ def resolve_settings(request: RouteRequest, frame: RouteFrame) -> RouteSettings:
     n = request.n_planes or int(np.clip(math.ceil(length / PLANE_STEP_M) + 1, 6,
                                         MAX_DEFAULT_PLANES))
     dem_step = float(request.terrain.min_spacing_m)
+    # the resolution the optimizer works at: a survey grid's (finer than SURVEY_STEP_M) is
+    # planned as SRTM's, and proven on its own posts
+    seen = PLANNING_STEP_MIN_M if dem_step < SURVEY_STEP_M else dem_step
     step = length / (n - 1)
-    # Samples every <= half the DEM spacing along segments within 45 deg of the route axis.
-    along = 0.5 * dem_step * math.cos(math.radians(_MAX_SAMPLED_HEADING_DEG))
+    # Samples every <= half that spacing along segments within 45 deg of the route axis.
+    along = 0.5 * seen * math.cos(math.radians(_MAX_SAMPLED_HEADING_DEG))
     samples = max(1, math.ceil(step / along) - 1)
-    return RouteSettings(length, float(width), n, step, 0.5 * dem_step, dem_step, samples,
+    return RouteSettings(length, float(width), n, step, 0.5 * seen, dem_step, samples,
                          step / (samples + 1))
 
 

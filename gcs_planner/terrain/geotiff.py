@@ -350,6 +350,7 @@ def _read_projected(page: tifffile.TiffPage, path: Path, window: Bounds | None =
     heights, y0 = _north_up(_heights(raw, _nodata(page, path)), ref)
     if height_unit_m is not None and height_unit_m != 1.0:
         heights = heights * height_unit_m
+    heights.setflags(write=False)  # ours alone: ProjectedDem keeps it without a copy
     unit = crs.axis_info[0].unit_name
     size = (f"{ref.dx:g} m x {ref.dy:g} m" if unit_m == 1.0 else
             f"{ref.dx:g} x {ref.dy:g} {unit} ({ref.dx * unit_m:.4g} m x {ref.dy * unit_m:.4g} m)")

@@ -34,6 +34,7 @@ class ProjectedDem:
     Parameters
     ----------
     heights : (rows, cols) float64, metres above the vertical datum; NaN marks NODATA.
+        Kept as given when already a read-only float64 array (a reader's), else copied.
     x0, y0 : CRS coordinates of the centre of post (0, 0), the north-west post (readers
         resolve PixelIsArea/PixelIsPoint to post centres).
     dx, dy : post spacing in the CRS's axis units, both > 0 (x east with columns, y north
@@ -57,7 +58,9 @@ class ProjectedDem:
     def __post_init__(self) -> None:
         from pyproj import CRS, Transformer
 
-        h = np.array(self.heights, dtype=np.float64)
+        h = np.asarray(self.heights, dtype=np.float64)
+        if h.flags.writeable:  # the caller's: a read-only copy (a reader's own is kept)
+            h = h.copy()
         if h.ndim != 2 or min(h.shape) < 2:
             raise ValueError(f"DEM heights must be 2-D with at least 2x2 posts, got {h.shape}")
         if not (self.dx > 0 and self.dy > 0):
