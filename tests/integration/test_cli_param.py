@@ -14,7 +14,7 @@ import pytest
 from gcs_planner.cli import main
 from gcs_planner.link import free_udp_port
 from gcs_planner.mission import Firmware
-from gcs_planner.param_files import read_params
+from gcs_planner.param_files import NOT_LOADED, read_params
 from gcs_planner.testing import BOOTED
 from gcs_planner.testing import FAST_PROFILES as FAST
 
@@ -113,8 +113,11 @@ def test_save_then_load_sets_only_what_the_file_changes(copter_sim, tmp_path, ca
     lines = out.splitlines()
     assert code == 0 and lines[:2] == ["RTL_ALT: 1500 -> 2500 (verified)",
                                        "WPNAV_SPEED: 1000 -> 1250.5 (verified)"]
-    assert lines[2].endswith(f"2 changed, {len(saved) - 4} unchanged, 2 skipped "
-                             "(FORMAT_VERSION, MIS_TOTAL: never loaded from a file)")
+    skipped = sorted(NOT_LOADED & set(saved))  # counters the vehicle keeps (MAVProxy's list)
+    assert skipped == ["FENCE_TOTAL", "FORMAT_VERSION", "MIS_TOTAL"]
+    assert lines[2].endswith(f"2 changed, {len(saved) - 2 - len(skipped)} unchanged, "
+                             f"{len(skipped)} skipped ({', '.join(skipped)}: never loaded "
+                             "from a file)")
     assert (vehicle.params["RTL_ALT"], vehicle.params["WPNAV_SPEED"]) == (2500, 1250.5)
     code, out, _ = _run(["param", "load", str(edited), *conn, "--json"], capsys)
     assert code == 0 and json.loads(out)["changed"] == []
