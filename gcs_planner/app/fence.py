@@ -10,8 +10,6 @@ file, read here; ``.plan``, ``QGC WPL`` and MAVProxy fence and rally files throu
 
 from __future__ import annotations
 
-import importlib.util
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +22,11 @@ from gcs_planner.airspace.parse import parse_airspace
 from gcs_planner.app.vehicle import Connection, PreflightFn, VehicleFn, gated, open_vehicle
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import require_folder
+from gcs_planner.mission import fence_files
 from gcs_planner.mission.fence import RallyPoint
 from gcs_planner.preflight import Action
 from gcs_planner.progress import ProgressFn
+from gcs_planner.request import read_toml
 
 if TYPE_CHECKING:
     from gcs_planner.app.result import PlanResult
@@ -36,46 +36,21 @@ if TYPE_CHECKING:
 
 __all__ = ["ListFile", "load_zones", "load_rally_points", "upload_fence_file",
            "upload_rally_file", "download_fence", "download_rally", "clear_list_on",
-           "FENCE_FILES", "FenceCheck", "FenceArmed", "fence_check", "arm_fence"]
+           "read_zones", "FenceCheck", "FenceArmed", "fence_check", "arm_fence"]
 
-FENCE_FILES = "gcs_planner.mission.fence_files"
-
-
-def _fence_files() -> Any | None:
-    """The .plan / QGC WPL / MAVProxy reader-writer module, if it is installed."""
-    if importlib.util.find_spec(FENCE_FILES) is None:
-        return None
-    return importlib.import_module(FENCE_FILES)
-
-
-def _other_formats(path: Path, field: str, what: str) -> Any:
-    module = _fence_files()
-    if module is None:
-        raise InputError(f"expected a .toml request or .geojson zones file ({what} in .plan, "
-                         "QGC WPL or MAVProxy files need gcs_planner.mission.fence_files)",
-                         path=str(path), field=field)
-    return module
+def read_zones(path: Path) -> tuple[tuple[Zone, ...], float | None]:
+    """The zones of ``path`` and the margin it states: a request .toml's ``[[zones]]`` (and
+    ``[airspace]``: its margin), or any fence file ``fence_files.load_fence`` reads (.plan,
+    QGC WPL, MAVProxy, GeoJSON; no margin); InputError naming the file, zone and key."""
+    if path.suffix.lower() == ".toml":
+        read = parse_airspace(read_toml(path), base=path.parent, where=str(path))
+        return read.zones, read.margin_m
+    return fence_files.load_fence(path), None
 
 
 def load_zones(path: Path) -> tuple[Zone, ...]:
-    """The zones of ``path`` (request .toml, .geojson, or a fence_files format); InputError
-    naming the file, zone and key, or saying it holds no zones."""
-    suffix = path.suffix.lower()
-    if suffix == ".toml":
-        try:
-            tables = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError) as err:
-            raise InputError(f"cannot read: {err}", path=str(path)) from None
-        except tomllib.TOMLDecodeError as err:
-            raise InputError(f"not valid TOML: {err}", path=str(path)) from None
-        zones = parse_airspace(tables, base=path.parent, where=str(path)).zones
-    elif suffix == ".geojson":
-        if not path.is_file():
-            raise InputError("no such file", path=str(path))
-        zones = parse_airspace({"airspace": {"geojson": path.name}}, base=path.parent,
-                               where=str(path)).zones
-    else:
-        zones = tuple(_other_formats(path, "file", "fences").load_fence(path))
+    """The zones of ``path`` (``read_zones``), refusing a file that holds none."""
+    zones = read_zones(path)[0]
     if not zones:
         raise InputError("no zones to upload as a fence", path=str(path), field="zones")
     return zones
@@ -83,7 +58,7 @@ def load_zones(path: Path) -> tuple[Zone, ...]:
 
 def load_rally_points(path: Path) -> tuple[RallyPoint, ...]:
     """The rally points of a .plan / QGC WPL / MAVProxy rally file (fence_files)."""
-    points = tuple(_other_formats(path, "file", "rally points").load_rally(path))
+    points = fence_files.load_rally(path)
     if not points:
         raise InputError("no rally points to upload", path=str(path), field="rallyPoints")
     return points
@@ -139,12 +114,10 @@ def upload_rally_file(path: Path, connection: Connection, *, verify: bool = True
     return points, report
 
 
-def _check_out(out: Path | None, suffixes: str) -> None:
+def _check_out(out: Path | None, allowed: tuple[str, ...]) -> None:
     """Before anything is read: never download what cannot be written."""
     if out is None:
         return
-    allowed = tuple(getattr(_other_formats(out, "out", "writing fences and rally points"),
-                            suffixes))
     if out.suffix.lower() not in allowed:
         raise InputError(f"expected one of {', '.join(allowed)}", path=str(out), field="out")
     require_folder(out, field="out")
@@ -156,11 +129,11 @@ def download_fence(connection: Connection, out: Path | None = None, *,
     """The vehicle's fence as zones, written to ``out`` (fence_files.save_fence) if given."""
     from gcs_planner.link.fence_ops import download_fence as read
 
-    _check_out(out, "FENCE_WRITE_SUFFIXES")
+    _check_out(out, fence_files.FENCE_WRITE_SUFFIXES)
     with open_vehicle(connection, on_vehicle=on_vehicle) as link:
         zones = read(link, timeouts=connection.timeouts(), progress=progress)
     if out is not None:
-        _other_formats(out, "out", "fences").save_fence(zones, out)
+        fence_files.save_fence(zones, out)
     return ListFile(zones=zones, path=out)
 
 
@@ -170,11 +143,11 @@ def download_rally(connection: Connection, out: Path | None = None, *,
     """The vehicle's rally points, written to ``out`` (fence_files.save_rally) if given."""
     from gcs_planner.link.fence_ops import download_rally as read
 
-    _check_out(out, "RALLY_WRITE_SUFFIXES")
+    _check_out(out, fence_files.RALLY_WRITE_SUFFIXES)
     with open_vehicle(connection, on_vehicle=on_vehicle) as link:
         points = read(link, timeouts=connection.timeouts(), progress=progress)
     if out is not None:
-        _other_formats(out, "out", "rally points").save_rally(points, out)
+        fence_files.save_rally(points, out)
     return ListFile(points=points, path=out)
 
 

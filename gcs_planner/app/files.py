@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.airspace.distance import ZoneDistance, airspace_fault
-from gcs_planner.airspace.model import Airspace, Zone
-from gcs_planner.airspace.parse import DEFAULT_MARGIN_M, parse_airspace
+from gcs_planner.airspace.model import Airspace
+from gcs_planner.airspace.parse import DEFAULT_MARGIN_M
 from gcs_planner.app.terrain import load_terrain
 from gcs_planner.errors import InputError, OperationError
 from gcs_planner.mission.commands import command_name, frame_name
@@ -231,26 +231,17 @@ def zones_to_check(mission: Mission, zones: Path | None, margin_m: float | None)
     """The airspace a file is checked against: the zones of ``zones`` (a request keeps its
     own margin unless ``margin_m`` is given), else the mission's own fence, at ``margin_m``
     or the default margin."""
-    from gcs_planner.app.fence import load_zones
+    from gcs_planner.app.fence import read_zones
 
     if zones is None:
         found, margin = mission.fence, None
-    elif zones.suffix.lower() == ".toml":
-        found, margin = _request_zones(zones)
     else:
-        found, margin = load_zones(zones), None
+        found, margin = read_zones(zones)
+        if not found:
+            raise InputError("holds no zones", path=str(zones), field="zones")
     if margin_m is not None:
         margin = margin_m
     return Airspace(tuple(found), DEFAULT_MARGIN_M if margin is None else margin)
-
-
-def _request_zones(path: Path) -> tuple[tuple[Zone, ...], float]:
-    from gcs_planner.request import read_toml
-
-    read = parse_airspace(read_toml(path), base=path.parent, where=str(path))
-    if not read.zones:
-        raise InputError("holds no zones", path=str(path), field="zones")
-    return read.zones, read.margin_m
 
 
 def convert(source: Path, output: Path, *, firmware: Firmware | None = None,
