@@ -9,6 +9,6 @@ returns the page as a string; ``app.map`` reads the files and writes it.
 from __future__ import annotations
 
 from gcs_planner.mapview.data import MapView, page_data
-from gcs_planner.mapview.page import check_tiles, page_html
+from gcs_planner.mapview.page import PageExtra, check_tiles, page_html
 
-__all__ = ["MapView", "page_data", "page_html", "check_tiles"]
+__all__ = ["MapView", "PageExtra", "page_data", "page_html", "check_tiles"]

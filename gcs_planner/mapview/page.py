@@ -12,6 +12,8 @@ from __future__ import annotations
 import html
 import json
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -24,7 +26,18 @@ from gcs_planner.mapview.data import MapView, page_data
 from gcs_planner.mapview.shade import RAMP, Shaded, shade, window
 from gcs_planner.mission.legs import clearance_text
 
-__all__ = ["page_html", "check_tiles", "base_layer"]
+__all__ = ["page_html", "check_tiles", "base_layer", "PageExtra"]
+
+
+@dataclass(frozen=True, slots=True)
+class PageExtra:
+    """A layer another module adds to the page (the flown track, the live vehicle, ...):
+    its data inlined as ``<script type='application/json' id='extra-NAME'>`` and its
+    script run after the page's own, which leaves ``window.gcsMap`` (map, data) to it."""
+
+    name: str
+    data: dict[str, Any]
+    script: str
 
 
 def check_tiles(url: str | None, *, field: str = "--tiles") -> None:
@@ -111,8 +124,9 @@ def _header(view: MapView, doc: dict[str, Any]) -> str:
             f"<div class='facts'>{''.join(facts)}</div></header>")
 
 
-def page_html(view: MapView) -> str:
-    """The whole page as one string (what ``app.map`` writes, and notebooks can show)."""
+def page_html(view: MapView, extras: Sequence[PageExtra] = ()) -> str:
+    """The whole page as one string (what ``app.map`` writes, and notebooks can show),
+    with each of ``extras`` after the page's own layers."""
     check_tiles(view.tiles)
     doc = page_data(view)
     doc["base"] = _base_json(base_layer(view))
@@ -133,6 +147,9 @@ def page_html(view: MapView) -> str:
         f"<script type='application/json' id='map-data'>{_script_json(doc)}</script>",
         f"<script>{assets.leaflet_js()}</script>",
         f"<script>{assets.page_js()}</script>",
+        *(f"<script type='application/json' id='extra-{html.escape(extra.name)}'>"
+          f"{_script_json(extra.data)}</script><script>{extra.script}</script>"
+          for extra in extras),
         "</body></html>",
         "",
     ])
