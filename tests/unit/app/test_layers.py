@@ -24,7 +24,8 @@ LAYERS: tuple[frozenset[str], ...] = (
                "param_files", "mavlink_ids", "toml_keys"}),
     # the ground, and the zones over it (geometry both)
     frozenset({"terrain", "airspace"}),
-    frozenset({"planning"}),
+    # the planners: routes (CGSA) and survey lines, both over the ground
+    frozenset({"planning", "survey"}),
     # the pre-flight limits and verdict judge a vehicle's state by its airframe
     frozenset({"vehicles", "preflight"}),
     # the request (planning options, pre-flight limits, mission options), the mission
