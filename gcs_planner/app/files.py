@@ -10,6 +10,7 @@ check (compiled) loads only when a DEM is given.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,8 +24,9 @@ from gcs_planner.airspace.model import Airspace
 from gcs_planner.airspace.parse import DEFAULT_MARGIN_M
 from gcs_planner.app.terrain import load_terrain
 from gcs_planner.errors import InputError, OperationError
-from gcs_planner.mission.commands import command_name, frame_name
-from gcs_planner.mission.files import load_mission, save_mission
+from gcs_planner.mission.commands import FRAME_RELATIVE, command_name, frame_name
+from gcs_planner.mission.complex_items import ComplexItem, pattern_json
+from gcs_planner.mission.files import load_mission, read_mission, save_mission
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.legs import (
     ClearanceLimit,
@@ -34,7 +36,7 @@ from gcs_planner.mission.legs import (
     clearance_text,
     judge,
 )
-from gcs_planner.mission.model import Firmware, Mission
+from gcs_planner.mission.model import Firmware, Home, Mission
 from gcs_planner.mission.track import (
     flight_track,
     item_alt_amsl,
@@ -42,7 +44,13 @@ from gcs_planner.mission.track import (
     terrain_frame_note,
     track_array,
 )
-from gcs_planner.mission.wire import mission_warnings
+from gcs_planner.mission.unchecked import (
+    UncheckedItem,
+    checked_legs,
+    needs_home,
+    unchecked_items,
+)
+from gcs_planner.mission.wire import mission_warnings, to_vehicle_items
 from gcs_planner.mission.zones import mission_zone_distances
 from gcs_planner.mission_lint import coverage_error, jump_warnings
 from gcs_planner.terrain.dem import Terrain, datum_warning
@@ -51,14 +59,18 @@ from gcs_planner.vehicles.lookup import profile_for
 __all__ = ["ItemView", "MissionView", "CheckResult", "Converted", "show", "check", "convert",
            "PlotTrack", "plot_track", "plot_mission", "plot_table1", "required_text",
            "clearance_text", "coverage_error", "command_name", "frame_name",
-           "mission_warnings"]
+           "mission_warnings", "UncheckedItem", "HomeArg", "vehicle_home", "needs_home",
+           "pattern_json"]
+
+HomeArg = tuple[float, float, float | None]  # --home LAT,LON[,ALT]: ALT None: ground there
 
 
 @dataclass(frozen=True, slots=True)
 class ItemView:
     """One item as the vehicle numbers it (``wire_seq``), with its heights: AMSL and AGL
     (NaN where unknown or not positional) and the lowest clearance of the leg that ends at
-    it (None: no leg does, or no DEM)."""
+    it (None: no leg does, or no DEM). ``item`` holds what is sent: a DO_JUMP's target as
+    a wire seq and a command's frame as the firmware gets it (``seq`` stays neutral)."""
 
     item: MissionItem
     wire_seq: int
@@ -77,6 +89,9 @@ class MissionView:
     terrain: Terrain | None
     warnings: tuple[str, ...]
     zones: tuple[ZoneDistance, ...] = ()  # with a DEM: every leg against every zone
+    unchecked: tuple[UncheckedItem, ...] = ()  # items no leg's clearance judges
+    complex_items: tuple[ComplexItem, ...] = ()  # a .plan's survey/corridor patterns
+    notes: tuple[str, ...] = ()  # what the reader forgave (also first in ``warnings``)
 
     @property
     def seq_offset(self) -> int:
@@ -101,6 +116,19 @@ class CheckResult:
     warnings: tuple[str, ...]
     terrain: Terrain | None = field(default=None, repr=False, compare=False)  # the DEM read
     zones: tuple[ZoneDistance, ...] = ()  # every leg against every zone checked
+    unchecked: tuple[UncheckedItem, ...] = ()  # items the verdict does not judge
+    complex_items: tuple[ComplexItem, ...] = ()  # a .plan's survey/corridor patterns
+
+    @property
+    def seq_offset(self) -> int:
+        """1 where the firmware numbers a home row 0 (ArduPilot)."""
+        return profile_for(self.mission.firmware, self.mission.vehicle_type).seq_offset
+
+    @property
+    def unproven(self) -> tuple[UncheckedItem, ...]:
+        """The unchecked items the flown path depends on: while there is one, a safe verdict
+        on the checked legs does not cover the whole flight."""
+        return tuple(u for u in self.unchecked if u.flown)
 
     @property
     def zone_fault(self) -> str | None:
@@ -148,6 +176,16 @@ class CheckResult:
             f"{required_text(self.clearance_m, self.vertical_error_m)} clearance (takeoff and "
             f"landing verticals: below ground) or without DEM data: legs {named}")
 
+    def raise_if_unproven(self) -> None:
+        """OperationError naming the items whose flown path was not checked (exit 1: the
+        check does not say the mission is safe)."""
+        left = self.unproven
+        if left:
+            seqs = ", ".join(str(u.wire_seq) for u in left[:12])
+            more = f" and {len(left) - 12} more" if len(left) > 12 else ""
+            raise OperationError(f"{self.path}: not proven: {len(left)} flown items not "
+                                 f"checked (seq {seqs}{more}); see the unchecked items")
+
 
 @dataclass(frozen=True, slots=True)
 class Converted:
@@ -179,7 +217,7 @@ def _item_view(item: MissionItem, mission: Mission, terrain: Terrain | None,
     """``legs`` holds the lowest clearance of the leg ending at each wire seq. AGL is NaN
     also for items "here" at 0/0, whose position the vehicle decides."""
     amsl = agl = math.nan
-    if item.positional:
+    if item.positional and not (mission.home is None and item.frame == FRAME_RELATIVE):
         amsl = item_alt_amsl(item, mission.home, terrain, seq_offset=offset)
         if terrain is not None and not math.isnan(amsl) and (item.x or item.y):
             agl = amsl - terrain.height_at(item.lat_deg, item.lon_deg)
@@ -191,7 +229,8 @@ def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = Non
     """The mission file's items with AMSL, and given ``dem`` AGL, leg clearance and each
     leg's distance to the zones (``zones``, else a .plan's own geoFence; as ``check``); its
     warnings include a DO_JUMP loop the vehicle never leaves."""
-    mission = load_mission(path, firmware=firmware)
+    loaded = read_mission(path, firmware=firmware)
+    mission = loaded.mission
     airspace = zones_to_check(mission, zones, zone_margin_m)
     if zones is not None and dem is None:
         raise InputError("--zones needs --dem: a leg's place over the ground decides its "
@@ -199,32 +238,81 @@ def show(path: Path, *, firmware: Firmware | None = None, dem: Path | None = Non
     terrain = load_terrain(dem)
     legs: dict[int, float] = {}
     if terrain is not None:  # the lowest clearance of the leg ending at each item
-        legs = {leg.to_seq: leg.min_clearance_m for leg in mission_legs(mission, terrain)
+        legs = {leg.to_seq: leg.min_clearance_m for leg in checked_legs(mission, terrain)
                 if not leg.jump}
     offset = profile_for(mission.firmware, mission.vehicle_type).seq_offset
-    items = tuple(_item_view(item, mission, terrain, legs, offset) for item in mission.items)
+    items = tuple(_item_view(item, mission, terrain, legs, offset)
+                  for item in _as_sent(mission))
     distances = (mission_zone_distances(mission, terrain, airspace)
-                 if terrain is not None and airspace.zones else ())
+                 if terrain is not None and airspace.zones and not needs_home(mission) else ())
     return MissionView(path, mission, items, terrain,
-                       (*_warnings(mission, terrain), *jump_warnings(mission)), distances)
+                       (*loaded.notes, *_warnings(mission, terrain), *jump_warnings(mission)),
+                       distances, unchecked_items(mission), loaded.complex_items, loaded.notes)
+
+
+def _as_sent(mission: Mission) -> tuple[MissionItem, ...]:
+    """The items with the frame and params the upload sends (``to_vehicle_items``), their
+    neutral seq kept; as read when the firmware would refuse a frame (its warning says so)."""
+    try:
+        wire = to_vehicle_items(mission)
+    except InputError:
+        return mission.items
+    sent = wire[len(wire) - len(mission.items):]  # past ArduPilot's home item
+    return tuple(dataclasses.replace(out, seq=item.seq)
+                 for item, out in zip(mission.items, sent, strict=True))
+
+
+def vehicle_home(home: HomeArg, terrain: Terrain) -> Home:
+    """The home ``check --home`` gives: its altitude, or the DEM's ground there (ArduPilot
+    sets home where the vehicle arms, on the ground). InputError naming ``--home``."""
+    lat, lon, alt = home
+    if alt is None:
+        alt = float(terrain.height_at(lat, lon))
+        if not math.isfinite(alt):
+            raise InputError(f"the DEM has no ground height at {lat:g}, {lon:g}: give the "
+                             "home altitude (LAT,LON,ALT)", field="--home")
+    try:
+        return Home.from_deg(lat, lon, alt)
+    except ValueError as err:
+        raise InputError(str(err), field="--home") from None
 
 
 def check(path: Path, dem: Path, *, clearance_m: float, vertical_error_m: float = 0.0,
           firmware: Firmware | None = None, zones: Path | None = None,
-          zone_margin_m: float | None = None) -> CheckResult:
+          zone_margin_m: float | None = None, home: HomeArg | None = None) -> CheckResult:
     """Every leg's exact clearance above the DEM, and with zones (``zones``: a request, a
     GeoJSON or any fence file; else a .plan's own geoFence) every leg's distance to each,
     against ``zone_margin_m`` (default the request's margin, else 25 m); the verdict is on
-    the result, and its warnings include a DO_JUMP loop the vehicle never leaves."""
-    mission = load_mission(path, firmware=firmware)
+    the result, and its warnings include a DO_JUMP loop the vehicle never leaves.
+
+    ``home`` is the vehicle's home (``--home``; altitude None: the DEM's ground there): it
+    replaces the file's planned home, so items relative to home are judged where the
+    vehicle will fly them. Without a home, a file that leaves it to the vehicle has its
+    home-relative items listed as unchecked (``unchecked``) and the rest judged.
+    """
+    loaded = read_mission(path, firmware=firmware)
+    mission = loaded.mission
     airspace = zones_to_check(mission, zones, zone_margin_m)
-    terrain = load_terrain(dem)
-    legs = mission_legs(mission, terrain)  # type: ignore[arg-type]
-    distances = (mission_zone_distances(mission, terrain, airspace)  # type: ignore[arg-type]
-                 if airspace.zones else ())
+    terrain: Terrain = load_terrain(dem)  # type: ignore[assignment]
+    notes = list(loaded.notes)
+    if home is not None:
+        given = vehicle_home(home, terrain)
+        if mission.home is not None and mission.home != given:
+            notes.append(f"--home {given.lat_deg:.7f}, {given.lon_deg:.7f}, "
+                         f"{given.alt_amsl_m:.2f} m replaces the file's planned home")
+        elif home[2] is None:
+            notes.append(f"home altitude {given.alt_amsl_m:.2f} m AMSL is the DEM's ground "
+                         "at --home (the vehicle sets home where it arms)")
+        mission = dataclasses.replace(mission, home=given)
+    legs = checked_legs(mission, terrain)
+    partial = needs_home(mission)
+    if partial and airspace.zones:
+        notes.append("zones not checked: home is unknown (give --home)")
+    distances = (mission_zone_distances(mission, terrain, airspace)
+                 if airspace.zones and not partial else ())
     return CheckResult(path, mission, judge(legs, ClearanceLimit(clearance_m, vertical_error_m)),
-                       (*_warnings(mission, terrain), *jump_warnings(mission)), terrain,
-                       distances)
+                       (*notes, *_warnings(mission, terrain), *jump_warnings(mission)), terrain,
+                       distances, unchecked_items(mission), loaded.complex_items)
 
 
 def zones_to_check(mission: Mission, zones: Path | None, margin_m: float | None) -> Airspace:
@@ -247,12 +335,17 @@ def zones_to_check(mission: Mission, zones: Path | None, margin_m: float | None)
 def convert(source: Path, output: Path, *, firmware: Firmware | None = None,
             dem: Path | None = None) -> Converted:
     """Write ``source`` as ``output`` (format by suffix; ``dem`` adds AGL to GeoJSON)."""
-    mission = load_mission(source, firmware=firmware)
+    loaded = read_mission(source, firmware=firmware)
+    mission = loaded.mission
     terrain = load_terrain(dem)
     if output.resolve() == source.resolve():
         raise InputError("output is the input file; choose another name", path=str(output))
-    save_mission(mission, output, terrain=terrain)
-    return Converted(mission, output, _warnings(mission))
+    save_mission(mission, output, terrain=terrain, complex_items=loaded.complex_items)
+    kept = output.suffix.lower() == ".plan" or not loaded.complex_items
+    flat = () if kept else (f"{len(loaded.complex_items)} complex items (survey/corridor) "
+                            f"written as their mission items: {output.suffix} holds no "
+                            "pattern",)
+    return Converted(mission, output, (*loaded.notes, *_warnings(mission), *flat))
 
 
 @dataclass(frozen=True, slots=True)

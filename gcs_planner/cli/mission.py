@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gcs_planner.app.choices import DEFAULT_CLEARANCE_M
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import METRES
 from gcs_planner.cli.ui import Ui
 
@@ -29,13 +30,29 @@ def _firmware(text: str) -> Firmware:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def _home_arg(text: str) -> tuple[float, float, float | None]:
+    """``LAT,LON[,ALT]``: degrees, and metres AMSL (omitted: the DEM's ground there)."""
+    parts = text.split(",")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        values = []
+    if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected LAT,LON or LAT,LON,ALT, got {text!r}")
+    if not (-90 <= values[0] <= 90 and -180 <= values[1] <= 180):
+        raise argparse.ArgumentTypeError(f"latitude or longitude out of range: {text!r}")
+    return values[0], values[1], values[2] if len(values) == 3 else None
+
+
 def register(subparsers: Any) -> None:
     """Install ``show``, ``check`` and ``convert``."""
     fw = {"type": _firmware, "default": None, "metavar": "{ardupilot,px4}",
           "help": "firmware profile (a .waypoints file does not say; default ardupilot)"}
     show = subparsers.add_parser("show", help="table of a .waypoints/.plan mission")
     show.add_argument("file", type=Path)
-    show.add_argument("--dem", type=Path, help="DEM file or folder: adds AGL and leg clearance")
+    show.add_argument("--dem", type=Path, action=DemOption,
+                      help="DEM file, folder or .vrt (repeat for tiles): adds AGL and leg "
+                           "clearance")
     show.add_argument("--zones", type=Path, metavar="FILE",
                       help="with --dem: each leg's least distance to these zones (default: a "
                            ".plan's own geoFence)")
@@ -47,7 +64,8 @@ def register(subparsers: Any) -> None:
     check = subparsers.add_parser("check", help="check every leg's clearance above terrain; "
                                   "exit 1 when unsafe")
     check.add_argument("file", type=Path)
-    check.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
+    check.add_argument("--dem", type=Path, action=DemOption, required=True,
+                       help="DEM file, folder or .vrt (repeat for the tiles of one mosaic)")
     check.add_argument("--clearance", type=METRES, default=DEFAULT_CLEARANCE_M, metavar="M",
                        help=f"required clearance in metres (default {DEFAULT_CLEARANCE_M:g})")
     check.add_argument("--vertical-error", type=METRES, default=0.0, metavar="M",
@@ -57,6 +75,10 @@ def register(subparsers: Any) -> None:
                             "or fence file; default: a .plan's own geoFence)")
     check.add_argument("--zone-margin", type=METRES, metavar="M",
                        help="least distance from a zone (default: the request's, else 25 m)")
+    check.add_argument("--home", type=_home_arg, metavar="LAT,LON[,ALT]",
+                       help="the vehicle's home (where it will arm; ALT omitted: the DEM's "
+                            "ground there): replaces the file's, so items relative to home "
+                            "are checked; without it a zero home row leaves them unchecked")
     check.add_argument("--firmware", **fw)
     check.add_argument("--json", action="store_true",
                        help="print the verdict and per-leg clearance as JSON")
@@ -66,7 +88,8 @@ def register(subparsers: Any) -> None:
                                     "export-only)")
     convert.add_argument("input", type=Path)
     convert.add_argument("output", type=Path)
-    convert.add_argument("--dem", type=Path, help="DEM for AGL in a GeoJSON export")
+    convert.add_argument("--dem", type=Path, action=DemOption,
+                         help="DEM for AGL in a GeoJSON export (repeatable: tiles)")
     convert.add_argument("--firmware", **fw)
     convert.add_argument("--json", action="store_true",
                          help="print the output file and item count as JSON")
@@ -139,6 +162,26 @@ def _item_row(view: ItemView, dem: bool) -> list[str]:
     return row
 
 
+def unchecked_table(items: tuple[Any, ...]) -> Table:
+    """The items the verdict does not judge (``UncheckedItem``): seq, command, whether the
+    flown path depends on it, and why."""
+    from rich import box
+    from rich.table import Table
+
+    from gcs_planner.app.files import command_name
+
+    table = Table(title="unchecked items", box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1),
+                  pad_edge=False)
+    for name in ("seq", "command", "flown", "why"):
+        table.add_column(name, justify="right" if name == "seq" else "left",
+                         overflow="fold")
+    for item in items:
+        table.add_row(str(item.wire_seq), command_name(item.command),
+                      "yes" if item.flown else "no", item.reason,
+                      style="yellow" if item.flown else None)
+    return table
+
+
 def legs_table(result: CheckResult) -> Table:
     """One row per leg of the verdict: its end items (wire seq; "jump" for a DO_JUMP's leg
     back), exact min clearance, where, highest AGL, length, and its status (OK/LOW/NO DATA;
@@ -176,12 +219,20 @@ def run_show(args: argparse.Namespace, ui: Ui) -> int:
     view = files.show(args.file, firmware=args.firmware, dem=args.dem, zones=args.zones,
                       zone_margin_m=args.zone_margin)
     if args.json:
-        ui.print_json(serialize.show_json(args.file, view))
+        doc = serialize.show_json(args.file, view)
+        doc["warnings"] = [*view.notes, *doc["warnings"]]
+        doc["unchecked"] = [u.to_json() for u in view.unchecked]
+        doc["complex_items"] = files.pattern_json(view.complex_items, view.seq_offset)
+        ui.print_json(doc)
     else:
         title = f"{args.file.name}: {len(view.items)} items, {view.mission.firmware.name}"
         ui.out.print(mission_table(view, title=title))
         for line in zone_lines(view):
             ui.out.print(line)
+        for group in view.complex_items:
+            first = group.first + view.seq_offset
+            ui.out.print(f"{group.kind}: seq {first}-{first + group.count - 1} "
+                         f"({group.count} items as QGC uploads them)")
     _warn_all(ui, view.warnings)
     return 0
 
@@ -192,22 +243,32 @@ def run_check(args: argparse.Namespace, ui: Ui) -> int:
 
     result = files.check(args.file, args.dem, clearance_m=args.clearance,
                          vertical_error_m=args.vertical_error, firmware=args.firmware,
-                         zones=args.zones, zone_margin_m=args.zone_margin)
-    uncovered = files.coverage_error(result.mission, result.legs, args.dem,
-                                     result.terrain)  # type: ignore[arg-type]
-    if uncovered is not None:
-        raise uncovered
+                         zones=args.zones, zone_margin_m=args.zone_margin, home=args.home)
+    if not files.needs_home(result.mission):  # else the legs without home are judged alone
+        uncovered = files.coverage_error(result.mission, result.legs, args.dem,
+                                         result.terrain)  # type: ignore[arg-type]
+        if uncovered is not None:
+            raise uncovered
     _warn_all(ui, (*result.warnings, *zero_clearance_warning(args.clearance, "--clearance")))
     if args.json:
-        ui.print_json(serialize.check_json(args.file, result))
+        doc = serialize.check_json(args.file, result)
+        doc["unchecked"] = [u.to_json() for u in result.unchecked]
+        doc["complex_items"] = files.pattern_json(result.complex_items, result.seq_offset)
+        if result.unproven and doc["verdict"] == "safe":
+            doc.update(verdict="unproven", feasible=False,
+                       reason=f"{len(result.unproven)} flown items not checked")
+        ui.print_json(doc)
     if not result.legs:
         ui.warn("fewer than two flight positions: no legs to check")
     elif not args.json:
         ui.out.print(legs_table(result))
+    if result.unchecked and not args.json:
+        ui.out.print(unchecked_table(result.unchecked))
     if result.zones and not args.json:
         for line in zone_lines(result):
             ui.out.print(line)
     result.raise_if_unsafe()
+    result.raise_if_unproven()
     if not args.json and result.legs:
         ui.out.print(_ok_line(result))
     return 0

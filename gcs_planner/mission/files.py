@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 from gcs_planner.errors import InputError
+from gcs_planner.mission.complex_items import ComplexItem
 from gcs_planner.mission.geojson import EXPORT_ONLY, save_geojson
 from gcs_planner.mission.model import Firmware, Mission
 from gcs_planner.mission.plan import load_plan, save_plan
 from gcs_planner.mission.waypoints import load_waypoints, save_waypoints
 from gcs_planner.terrain.dem import HeightSource
 
-__all__ = ["READ_SUFFIXES", "WRITE_SUFFIXES", "load_mission", "save_mission"]
+__all__ = ["READ_SUFFIXES", "WRITE_SUFFIXES", "Loaded", "load_mission", "read_mission",
+           "save_mission"]
+
+logger = logging.getLogger(__name__)
 
 _WAYPOINTS = (".waypoints", ".txt", ".mission")
 _GEOJSON = (".geojson",)  # export only: see mission.geojson
@@ -25,9 +31,9 @@ def _is_plan(path: Path) -> bool:
     suffix = path.suffix.lower()
     if suffix == ".plan":
         return True
-    if suffix in _WAYPOINTS:
+    if suffix == ".waypoints":
         return False
-    try:
+    try:  # .txt and .mission: MAVProxy's QGC WPL text, or a QGC .mission (JSON)
         with path.open("rb") as handle:
             head = handle.read(64).lstrip(b"\xef\xbb\xbf \t\r\n")
     except OSError as err:
@@ -35,8 +41,20 @@ def _is_plan(path: Path) -> bool:
     return head.startswith(b"{")
 
 
-def load_mission(path: str | os.PathLike[str], *, firmware: Firmware | None = None) -> Mission:
-    """Read a .waypoints or .plan file (any other name is read as a .plan if it holds JSON).
+@dataclass(frozen=True, slots=True)
+class Loaded:
+    """A mission file as read: the mission, what the reader forgave (``notes``: one line
+    each, naming the file and its lines), and a .plan's ComplexItems (kept for the .plan
+    round trip and ``--json``)."""
+
+    mission: Mission
+    notes: tuple[str, ...] = ()
+    complex_items: tuple[ComplexItem, ...] = ()
+
+
+def read_mission(path: str | os.PathLike[str], *, firmware: Firmware | None = None) -> Loaded:
+    """Read a .waypoints or .plan file (any other name is read as a .plan if it holds JSON),
+    with its notes and complex items (``Loaded``).
 
     GeoJSON, by suffix or by content, is refused: it is export-only (``geojson.EXPORT_ONLY``).
 
@@ -47,22 +65,37 @@ def load_mission(path: str | os.PathLike[str], *, firmware: Firmware | None = No
     if p.suffix.lower() in _GEOJSON:
         raise InputError(EXPORT_ONLY, path=str(p))
     if _is_plan(p):
-        mission = load_plan(p)
+        found: list[ComplexItem] = []
+        mission = load_plan(p, complex_out=found)
         if firmware is not None and firmware != mission.firmware:
             mission = dataclasses.replace(mission, firmware=firmware)
-        return mission
-    return load_waypoints(p, firmware=Firmware.ARDUPILOT if firmware is None else firmware)
+        return Loaded(mission, (), tuple(found))
+    notes: list[str] = []
+    mission = load_waypoints(p, firmware=Firmware.ARDUPILOT if firmware is None else firmware,
+                             notes=notes)
+    return Loaded(mission, tuple(notes))
+
+
+def load_mission(path: str | os.PathLike[str], *, firmware: Firmware | None = None) -> Mission:
+    """The mission of ``read_mission``; its notes go to the log as warnings (the CLI shows
+    them), for callers that only want the items (upload, backups, the map)."""
+    loaded = read_mission(path, firmware=firmware)
+    for note in loaded.notes:
+        logger.warning("%s", note)
+    return loaded.mission
 
 
 def save_mission(mission: Mission, path: str | os.PathLike[str], *,
-                 terrain: HeightSource | None = None) -> None:
+                 terrain: HeightSource | None = None,
+                 complex_items: tuple[ComplexItem, ...] = ()) -> None:
     """Write ``mission`` atomically in the format its suffix names (GeoJSON uses ``terrain``
-    for AGL). Raises InputError for an unknown suffix.
+    for AGL; a .plan keeps ``complex_items`` as ComplexItems, other formats hold their
+    items only). Raises InputError for an unknown suffix.
     """
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix == ".plan":
-        save_plan(mission, p)
+        save_plan(mission, p, complex_items)
     elif suffix in _WAYPOINTS:
         save_waypoints(mission, p)
     elif suffix in _GEOJSON:

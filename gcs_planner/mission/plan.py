@@ -14,6 +14,7 @@ from typing import Any
 from gcs_planner.errors import InputError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.mission.commands import DO_JUMP, canonical_frame, has_location
+from gcs_planner.mission.complex_items import ComplexItem, expand_complex, with_items
 from gcs_planner.mission.geojson import EXPORT_ONLY as GEOJSON_EXPORT_ONLY
 from gcs_planner.mission.items import (
     ItemValueError,
@@ -63,8 +64,29 @@ def _item_dict(item: MissionItem) -> dict[str, Any]:
     return out
 
 
-def plan_to_dict(mission: Mission) -> dict[str, Any]:
-    """The .plan JSON object: fileType Plan, version 1, mission version 2, SimpleItems only."""
+def _items_json(mission: Mission, complex_items: tuple[ComplexItem, ...]) -> list[Any]:
+    """The items list: SimpleItems, with each of ``complex_items`` that still fits the
+    mission written back as its ComplexItem (its ``Items`` from ours)."""
+    simple = [_item_dict(item) for item in mission.items]
+    out: list[Any] = []
+    starts = {c.first: c for c in complex_items
+              if c.count > 0 and c.first + c.count <= len(simple)}
+    index = 0
+    while index < len(simple):
+        group = starts.get(index)
+        if group is None:
+            out.append(simple[index])
+            index += 1
+        else:
+            out.append(with_items(group, simple[index:index + group.count]))
+            index += group.count
+    return out
+
+
+def plan_to_dict(mission: Mission, complex_items: tuple[ComplexItem, ...] = ()
+                 ) -> dict[str, Any]:
+    """The .plan JSON object: fileType Plan, version 1, mission version 2; SimpleItems, and
+    the ComplexItems a .plan we read held (``complex_items``), with their patterns."""
     home = mission.home
     frames = {item.frame for item in mission.positional_items}
     plan_mode = _ALT_MODE.get(frames.pop(), 0) if len(frames) == 1 else 0  # 0 = Mixed
@@ -76,23 +98,24 @@ def plan_to_dict(mission: Mission) -> dict[str, Any]:
             "hoverSpeed": mission.hover_speed_m_s, "globalPlanAltitudeMode": plan_mode,
             "plannedHomePosition": ([home.lat_deg, home.lon_deg, home.alt_amsl_m] if home
                                     else [0.0, 0.0, 0.0]),
-            "items": [_item_dict(item) for item in mission.items],
+            "items": _items_json(mission, complex_items),
         },
         "geoFence": fence_to_dict(mission.fence),
         "rallyPoints": rally_to_dict(mission.rally),
     }
 
 
-def format_plan(mission: Mission) -> str:
+def format_plan(mission: Mission, complex_items: tuple[ComplexItem, ...] = ()) -> str:
     """The .plan text; NaN is null and ``allow_nan=False`` catches any leak."""
-    return json.dumps(plan_to_dict(mission), indent=2, allow_nan=False) + "\n"
+    return json.dumps(plan_to_dict(mission, complex_items), indent=2, allow_nan=False) + "\n"
 
 
-def save_plan(mission: Mission, path: str | os.PathLike[str]) -> None:
+def save_plan(mission: Mission, path: str | os.PathLike[str],
+              complex_items: tuple[ComplexItem, ...] = ()) -> None:
     """Write ``mission`` as a .plan file atomically; InputError naming the file for what the
     format cannot hold (an AMSL rally point)."""
     try:
-        text = format_plan(mission)
+        text = format_plan(mission, complex_items)
     except InputError as err:
         raise InputError(err.message, path=str(path), field=err.field) from None
     write_text_atomic(path, text)
@@ -103,6 +126,8 @@ def _header(doc: PlanDoc, data: Any) -> dict[str, Any]:
         raise doc.fail("$", "expected a JSON object")
     if "fileType" not in data and data.get("type") in _GEOJSON_TYPES:
         raise InputError(GEOJSON_EXPORT_ONLY, path=doc.where)
+    if "fileType" not in data and "items" in data and "plannedHomePosition" in data:
+        return _legacy_mission(doc, data)  # a QGC .mission file, before .plan existed
     if doc.get(data, "fileType", "", str) != "Plan":
         raise doc.fail("fileType", f"expected 'Plan', got {data['fileType']!r:.40}")
     if doc.get(data, "version", "", int) != 1:
@@ -110,6 +135,21 @@ def _header(doc: PlanDoc, data: Any) -> dict[str, Any]:
     mission = doc.get(data, "mission", "", dict)
     if doc.get(mission, "version", "mission", int) != 2:
         raise doc.fail("mission.version", f"expected 2, got {mission['version']!r}")
+    return mission
+
+
+def _legacy_mission(doc: PlanDoc, data: dict[str, Any]) -> dict[str, Any]:
+    """The mission object of a QGC ``.mission`` file (``MissionController``'s JSON V1/V2
+    mission formats: the mission at the top; in V1 the home is a SimpleItem)."""
+    version = doc.get(data, "version", "", int)
+    if version not in (1, 2):
+        raise doc.fail("version", f"expected a .mission file of version 1 or 2, got {version}")
+    mission = dict(data)
+    home = mission["plannedHomePosition"]
+    if isinstance(home, dict):  # V1: {"coordinate": [lat, lon, alt], ...}
+        mission["plannedHomePosition"] = doc.get(home, "coordinate",
+                                                 "plannedHomePosition", list)
+    mission.setdefault("firmwareType", int(Firmware.ARDUPILOT))
     return mission
 
 
@@ -139,14 +179,36 @@ _ITEM_FIELD = {"x": "params[4]", "y": "params[5]", "latitude": "params[4]",
                "autocontinue": "autoContinue"}
 
 
-def _item(doc: PlanDoc, raw: Any, index: int, jump_ids: dict[int, int]) -> MissionItem:
-    jpath = f"mission.items[{index}]"
+def _v3_item(doc: PlanDoc, raw: dict[str, Any], jpath: str) -> dict[str, Any]:
+    """A SimpleItem in QGC's current form (params[7]) from the older ones
+    (``MissionItem::_convertJsonV1ToV2`` and ``_convertJsonV2ToV3``): V1 has param1..param4
+    keys and type "missionItem", V2 a 4-value params list and a coordinate."""
+    item = dict(raw)
+    if "params" not in item:
+        item["params"] = [doc.get(raw, f"param{k}", jpath, (int, float)) for k in (1, 2, 3, 4)]
+        if item.get("type") == "missionItem":
+            item["type"] = "SimpleItem"
+    if "coordinate" in item:
+        coordinate = doc.get(raw, "coordinate", jpath, list)
+        params = doc.get(item, "params", jpath, list)
+        if len(coordinate) != 3 or len(params) != 4:
+            raise doc.fail(f"{jpath}.coordinate", "expected 4 params and a coordinate of 3 "
+                           f"values (latitude, longitude, altitude), got {len(params)} and "
+                           f"{len(coordinate)}")
+        item["params"] = [*params, *coordinate]
+    return item
+
+
+def _item(doc: PlanDoc, raw: Any, index: int, jump_ids: dict[int, int],
+          jpath: str | None = None) -> MissionItem:
+    jpath = jpath or f"mission.items[{index}]"
     if not isinstance(raw, dict):
         raise doc.fail(jpath, "expected an object")
+    raw = _v3_item(doc, raw, jpath)
     kind = doc.get(raw, "type", jpath, str)
     if kind != "SimpleItem":
-        raise doc.fail(f"{jpath}.type", f"{kind!r:.40} is not supported (SimpleItem only; "
-                       "convert survey/corridor items to waypoints in QGC first)")
+        raise doc.fail(f"{jpath}.type", f"{kind!r:.40} is not supported here (SimpleItem, "
+                       "or a ComplexItem in the mission's items)")
     command = doc.get(raw, "command", jpath, int)
     frame = canonical_frame(doc.get(raw, "frame", jpath, int))
     auto = int(doc.get(raw, "autoContinue", jpath, bool, True))
@@ -172,21 +234,42 @@ def _item(doc: PlanDoc, raw: Any, index: int, jump_ids: dict[int, int]) -> Missi
         raise doc.fail(f"{jpath}.{field}", str(err)) from None
 
 
-def _jump_ids(doc: PlanDoc, items: list[Any]) -> dict[int, int]:
+def _jump_ids(doc: PlanDoc, items: list[tuple[Any, str]]) -> dict[int, int]:
     ids: dict[int, int] = {}
-    for index, raw in enumerate(items):
+    for index, (raw, jpath) in enumerate(items):
         jump_id = raw.get("doJumpId", index + 1) if isinstance(raw, dict) else index + 1
         if isinstance(jump_id, bool) or not isinstance(jump_id, int):
-            raise doc.fail(f"mission.items[{index}].doJumpId", f"not an integer: {jump_id!r:.40}")
+            raise doc.fail(f"{jpath}.doJumpId", f"not an integer: {jump_id!r:.40}")
         ids.setdefault(jump_id, index)
     return ids
 
 
-def dict_to_plan(data: Any, *, path: str = "<plan>") -> Mission:
+def _flatten(doc: PlanDoc, raw_items: list[Any], complex_out: list[ComplexItem] | None
+             ) -> list[tuple[Any, str]]:
+    """Every item the mission uploads with its JSON path: SimpleItems as they are, each
+    ComplexItem as its expanded items (``complex_items``), recorded in ``complex_out``."""
+    flat: list[tuple[Any, str]] = []
+    for index, raw in enumerate(raw_items):
+        jpath = f"mission.items[{index}]"
+        if isinstance(raw, dict) and raw.get("type") == "ComplexItem":
+            inner = expand_complex(raw, jpath, doc.where)
+            if complex_out is not None:
+                complex_out.append(ComplexItem(str(raw.get("complexItemType")), len(flat),
+                                               len(inner), raw))
+            flat.extend(inner)
+        else:
+            flat.append((raw, jpath))
+    return flat
+
+
+def dict_to_plan(data: Any, *, path: str = "<plan>",
+                 complex_out: list[ComplexItem] | None = None) -> Mission:
     """A Mission from a parsed .plan object; raises InputError naming the JSON path.
 
     A .plan has no ``current`` flag (QGC sets it at upload), so items read back with 0;
-    null params are NaN where the autopilot allows it, else 0.
+    null params are NaN where the autopilot allows it, else 0. Survey and corridor-scan
+    ComplexItems become the items QGC uploads (``complex_items``), each recorded in
+    ``complex_out``; SimpleItems of QGC's older formats (V1, V2) are read too.
     """
     doc = PlanDoc(path)
     mission = _header(doc, data)
@@ -195,9 +278,9 @@ def dict_to_plan(data: Any, *, path: str = "<plan>") -> Mission:
         raise doc.fail("mission.firmwareType", f"{firmware_type} is not 3 (ArduPilot), "
                        "12 (PX4) or 0 (generic)")
     home = _home(doc, mission)
-    raw_items = doc.get(mission, "items", "mission", list)
-    jump_ids = _jump_ids(doc, raw_items)
-    items = tuple(_item(doc, raw, i, jump_ids) for i, raw in enumerate(raw_items))
+    flat = _flatten(doc, doc.get(mission, "items", "mission", list), complex_out)
+    jump_ids = _jump_ids(doc, flat)
+    items = tuple(_item(doc, raw, i, jump_ids, jpath) for i, (raw, jpath) in enumerate(flat))
     speeds = {}
     for key, name in (("cruiseSpeed", "cruise_speed_m_s"), ("hoverSpeed", "hover_speed_m_s")):
         speeds[name] = doc.number(doc.get(mission, key, "mission", (int, float), 15.0
@@ -207,7 +290,7 @@ def dict_to_plan(data: Any, *, path: str = "<plan>") -> Mission:
                        doc.get(mission, "vehicleType", "mission", int, 2), **speeds,
                        fence=read_fence(doc, data), rally=read_rally(doc, data))
     except ItemValueError as err:
-        where = f"mission.items[{err.index}]" if err.index is not None else "mission"
+        where = flat[err.index][1] if err.index is not None else "mission"
         raise doc.fail(f"{where}.{_ITEM_FIELD.get(err.field, err.field)}", str(err)) from None
 
 
@@ -215,7 +298,8 @@ def _reject_constant(name: str) -> float:
     raise ValueError(f"{name} is not JSON (use null)")
 
 
-def parse_plan(text: str, *, path: str = "<plan>") -> Mission:
+def parse_plan(text: str, *, path: str = "<plan>",
+               complex_out: list[ComplexItem] | None = None) -> Mission:
     """A Mission from .plan text; invalid JSON and bad fields raise InputError."""
     try:
         data = json.loads(text, parse_constant=_reject_constant)
@@ -225,10 +309,11 @@ def parse_plan(text: str, *, path: str = "<plan>") -> Mission:
         raise InputError("not valid JSON: nested too deeply", path=path) from None
     except ValueError as err:
         raise InputError(f"not valid JSON: {err}", path=path) from None
-    return dict_to_plan(data, path=path)
+    return dict_to_plan(data, path=path, complex_out=complex_out)
 
 
-def load_plan(path: str | os.PathLike[str]) -> Mission:
+def load_plan(path: str | os.PathLike[str], *,
+              complex_out: list[ComplexItem] | None = None) -> Mission:
     """Read a .plan file; see ``parse_plan``."""
     try:
         text = Path(path).read_bytes().decode("utf-8-sig")
@@ -236,4 +321,4 @@ def load_plan(path: str | os.PathLike[str]) -> Mission:
         raise InputError(f"cannot read: {err.strerror}", path=str(path)) from None
     except UnicodeDecodeError as err:
         raise InputError(f"not UTF-8 text (byte {err.start})", path=str(path)) from None
-    return parse_plan(text, path=str(path))
+    return parse_plan(text, path=str(path), complex_out=complex_out)

@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # the exact check is compiled (numba): loaded only when a leg
 
 __all__ = ["TrackPoint", "TrackLeg", "item_alt_amsl", "flight_track", "flight_legs",
            "track_array", "mission_clearance", "mission_legs", "follows_terrain",
-           "terrain_frame_note", "plane_flight"]
+           "terrain_frame_note", "plane_flight", "is_flown"]
 
 # NAV_ROI (80) and NAV_PATHPLANNING (81) carry a location the vehicle does not fly to.
 _NOT_FLOWN = frozenset({80, 81})
@@ -115,6 +115,11 @@ def item_alt_amsl(item: MissionItem, home: Home | None, terrain: HeightSource | 
 
 def _flown(item: MissionItem) -> bool:
     return item.positional and item.command < 100 and item.command not in _NOT_FLOWN
+
+
+def is_flown(item: MissionItem) -> bool:
+    """True for an item the vehicle flies to (a NAV command with a position, not an ROI)."""
+    return _flown(item)
 
 
 def flight_track(mission: Mission, terrain: HeightSource | None = None
@@ -328,3 +333,4 @@ def mission_legs(mission: Mission, terrain: Terrain, *,
     seqs = [(leg.start.wire_seq, leg.end.wire_seq) for leg in legs]
     return reports_from_clearance(clearance, seqs, alts, kinds, turn_deg=turns,
                                   climb_deg=climbs)
+

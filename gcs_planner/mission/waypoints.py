@@ -84,11 +84,16 @@ class _Row:
     floats: tuple[float, ...]  # param1..param4, p5, p6, p7
 
 
-def _split_row(text: str, line: int, where: str) -> _Row:
+def _split_row(text: str, line: int, where: str, extra: list[int] | None = None) -> _Row:
+    """``extra``: where to note a line with fields past the 12th (Mission Planner ignores
+    them); None refuses them (pymavlink's rule)."""
     fields = text.split()  # tabs or spaces, as pymavlink and Mission Planner read
-    if len(fields) != 12:
+    if len(fields) < 12 or (len(fields) > 12 and extra is None):
         raise InputError(f"expected 12 fields, got {len(fields)}", path=where, line=line,
                          field="row")
+    if len(fields) > 12 and extra is not None:
+        extra.append(line)
+        fields = fields[:12]
     ints, floats = [], []
     for col, token in enumerate(fields):
         name = COLUMNS[col]
@@ -105,8 +110,42 @@ def _split_row(text: str, line: int, where: str) -> _Row:
     return _Row(line, tuple(ints), tuple(floats))  # type: ignore[arg-type]
 
 
-def read_rows(text: str, where: str) -> tuple[bool, list[_Row]]:
-    """(whether the header says a home row leads, the rows) of a QGC WPL text."""
+# QGC WPL 100 "action" -> MAV_CMD, as pymavlink's MAVWPLoader._read_waypoints_v100 maps them.
+_V100_COMMANDS = {2: 22, 3: 20, 4: 21, 24: 22, 26: 21, 25: 16, 27: 17}
+# The 110 column each 110 field comes from in a 13-field 100 row (seq, frame, action, param3,
+# param4, param1, param2, current, longitude, latitude, altitude, -, autocontinue).
+_V100_ORDER = (0, 7, 1, 2, 5, 6, 3, 4, 9, 8, 10, 12)
+
+
+def _v100_row(text: str, line: int, where: str) -> str:
+    """A QGC WPL 100 row (13 fields, its own column order and action numbers) as a 110 row."""
+    fields = text.split()
+    if len(fields) != 13:
+        raise InputError(f"expected 13 fields in a 'QGC WPL 100' row, got {len(fields)}",
+                         path=where, line=line, field="row")
+    action = int(fields[2]) if _INT_RE.fullmatch(fields[2]) else None
+    if action not in _V100_COMMANDS:
+        raise InputError(f"unknown 'QGC WPL 100' action {fields[2]!r:.20}", path=where,
+                         line=line, field="command")
+    out = [fields[k] for k in _V100_ORDER]
+    out[3] = str(_V100_COMMANDS[action])
+    return "\t".join(out)
+
+
+def _lines_text(lines: list[int]) -> str:
+    return ("line " if len(lines) == 1 else "lines ") + ", ".join(map(str, lines[:8])) + (
+        f" and {len(lines) - 8} more" if len(lines) > 8 else "")
+
+
+def read_rows(text: str, where: str, notes: list[str] | None = None
+              ) -> tuple[bool, list[_Row]]:
+    """(whether the header says a home row leads, the rows) of a QGC WPL text.
+
+    Without ``notes`` the index column must count 0, 1, 2, ... (fence and rally files).
+    With it, rows are taken in file order whatever their index, as pymavlink's
+    ``MAVWPLoader`` and Mission Planner load them (a gap or duplicate is renumbered, and
+    extra fields past the 12th are ignored), and ``notes`` gets one line naming the rows.
+    """
     lines = [(n, s.strip()) for n, s in enumerate(text.splitlines(), start=1)]
     lines = [(n, s) for n, s in lines if s and not s.startswith("#")]
     if not lines:
@@ -117,11 +156,27 @@ def read_rows(text: str, where: str) -> tuple[bool, list[_Row]]:
     if has_home is None:
         raise InputError(f"expected 'QGC WPL 110' or 'QGC WPL 120', got {header[:40]!r}",
                          path=where, line=number, field="header")
-    rows = [_split_row(s, n, where) for n, s in lines[1:]]
-    for expected, row in enumerate(rows):
-        if row.ints[0] != expected:
-            raise InputError(f"index {row.ints[0]} out of order, expected {expected}",
-                             path=where, line=row.line, field="index")
+    extra: list[int] | None = [] if notes is not None else None
+    name = " ".join(header.split())
+    if name == "QGC WPL PB 110":
+        raise InputError("'QGC WPL PB 110' is pymavlink's protobuf text layout, not rows; "
+                         "save the mission as 'QGC WPL 110'", path=where, line=number,
+                         field="header")
+    body = [(n, _v100_row(s, n, where) if name == "QGC WPL 100" else s) for n, s in lines[1:]]
+    rows = [_split_row(s, n, where, extra) for n, s in body]
+    moved = [row.line for expected, row in enumerate(rows) if row.ints[0] != expected]
+    if moved and notes is None:
+        row = next(r for r in rows if r.line == moved[0])
+        raise InputError(f"index {row.ints[0]} out of order, expected {rows.index(row)}",
+                         path=where, line=row.line, field="index")
+    if notes is not None and moved:
+        notes.append(f"{where}: {_lines_text(moved)}: index out of sequence (a gap or a "
+                     "duplicate), renumbered in file order as MAVProxy and Mission Planner "
+                     "load it; DO_JUMP targets are kept as written, so they name rows by "
+                     "their place in the file")
+    if extra and notes is not None:
+        notes.append(f"{where}: {_lines_text(extra)}: fields past the 12th ignored (as "
+                     "Mission Planner reads them)")
     return has_home, rows
 
 
@@ -161,14 +216,23 @@ _FIELD_COLUMN = {"x": "latitude", "y": "longitude", "z": "altitude", "seq": "ind
 
 
 def parse_waypoints(text: str, *, path: str = "<text>",
-                    firmware: Firmware = Firmware.ARDUPILOT) -> Mission:
+                    firmware: Firmware = Firmware.ARDUPILOT,
+                    notes: list[str] | None = None) -> Mission:
     """Read QGC WPL 110/120 text (LF or CRLF, tabs or spaces, ``#`` lines skipped).
 
     Row 0 of a 110 file is the home; 120 files have none. Frames 5/6/11 read as 0/3/10,
     NaN params become 0 where the autopilot rejects NaN. ``firmware`` is the profile to
-    attach (the format does not record it). Raises InputError naming path, line and field.
+    attach (the format does not record it). Gaps and duplicates in the index column are
+    renumbered in file order (``read_rows``), each noted in ``notes`` (default: logged as
+    a warning). Raises InputError naming path, line and field.
     """
-    has_home, rows = read_rows(text, path)
+    found: list[str] = []
+    has_home, rows = read_rows(text, path, found)
+    if notes is None:
+        for note in found:
+            logger.warning("%s", note)
+    else:
+        notes.extend(found)
     home = _home(rows.pop(0), path) if has_home and rows else None
     offset = 1 if has_home else 0
     items = []
@@ -189,7 +253,8 @@ def parse_waypoints(text: str, *, path: str = "<text>",
 
 
 def load_waypoints(path: str | os.PathLike[str], *,
-                   firmware: Firmware = Firmware.ARDUPILOT) -> Mission:
+                   firmware: Firmware = Firmware.ARDUPILOT,
+                   notes: list[str] | None = None) -> Mission:
     """Read a .waypoints file; see ``parse_waypoints``. Unreadable files raise InputError."""
     try:
         data = Path(path).read_bytes()
@@ -199,4 +264,4 @@ def load_waypoints(path: str | os.PathLike[str], *,
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         raise InputError(f"not UTF-8 text (byte {err.start})", path=str(path)) from None
-    return parse_waypoints(text, path=str(path), firmware=firmware)
+    return parse_waypoints(text, path=str(path), firmware=firmware, notes=notes)

@@ -114,8 +114,6 @@ BAD_WAYPOINTS = {
     "header": ("QGC WPL 999\n", "bad.waypoints:1: field 'header'"),
     "11 fields": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\n",
                   "bad.waypoints:2: field 'row'"),
-    "13 fields": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\t1\n",
-                  "bad.waypoints:2: field 'row'"),
     "command": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"
                 "1\t0\t3\t16.5\t0\t0\t0\t0\t1\t2\t3\t1\n", "bad.waypoints:3: field 'command'"),
     "lat 95": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"

@@ -103,7 +103,7 @@ def test_bad_fields_name_their_json_path():
     assert _bad(_plan(firmwareType=4)).field == "mission.firmwareType"
     data = _plan()
     data["mission"]["items"][1] = {"type": "ComplexItem", "complexItemType": "survey"}
-    assert "SimpleItem only" in str(_bad(data))
+    assert "has no TransectStyleComplexItem.Items" in str(_bad(data))
 
 
 def test_nan_tokens_and_broken_json_are_input_errors():

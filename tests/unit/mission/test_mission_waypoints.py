@@ -153,7 +153,6 @@ def _row(*, current="0", frame="3", command="16", p1="0", p4="0", lat="46.5", lo
 BAD = {
     "header": ("QGC WPL 999\n", 1, "header"),
     "11 fields": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\n", 2, "row"),
-    "13 fields": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\t9\n", 2, "row"),
     "command": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"
                 "1\t0\t3\twp\t0\t0\t0\t0\t1\t2\t3\t1\n", 3, "command"),
     "lat 95": ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n"
