@@ -20,12 +20,11 @@ from gcs_planner.vehicles.conduct import (
     ModeRules,
     Reports,
 )
+from gcs_planner.vehicles.mission_commands import ARDUCOPTER_COMMANDS
 from gcs_planner.vehicles.params import INT8, INT16, INT32, REAL32, Param, ParamSet
 from gcs_planner.vehicles.profile import FirmwareProfile, FlightStart
 from gcs_planner.vehicles.protocol import (
-    COMMON_COMMANDS,
     NO_TERRAIN_FRAMES,
-    SPLINE_WAYPOINT,
     FenceParams,
     MissionProtocol,
 )
@@ -39,11 +38,13 @@ ARDUPILOT_PROTOCOL = MissionProtocol(
     Firmware.ARDUPILOT, request_int=False, rerequest_s=1.0, abort_s=8.0,
     abort_ack=True, atomic=False, nack_out_of_order=True, reack_last=False,
     positional_frames=NO_TERRAIN_FRAMES | {FRAME_MISSION, FRAME_TERRAIN, FRAME_TERRAIN_INT},
-    command_frames=None, commands=COMMON_COMMANDS | {SPLINE_WAYPOINT}, home_item=True,
+    command_frames=None, commands=ARDUCOPTER_COMMANDS.commands, home_item=True,
     centimetre_altitudes=True, nan_params_as_zero=True, keeps_autocontinue=False,
     command_frame_readback=0, buffered_lists=frozenset({1}))
 """Shared by every ArduPilot vehicle (AP_Mission, MissionItemProtocol_Waypoints; the fence
-is buffered until complete, rally points are written as they arrive)."""
+is buffered until complete, rally points are written as they arrive). ``commands``: every
+command AP_Mission converts (``mission_commands``, where ArduPlane's table lacks
+NAV_SPLINE_WAYPOINT)."""
 
 ARDUPILOT_FENCE = FenceParams(
     enable="FENCE_ENABLE", types="FENCE_TYPE", zones_bit=4, circle_bit=2, radius="FENCE_RADIUS",

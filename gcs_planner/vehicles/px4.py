@@ -11,6 +11,7 @@ from gcs_planner.vehicles.conduct import (
     ModeRules,
     Reports,
 )
+from gcs_planner.vehicles.mission_commands import PX4_COMMANDS
 from gcs_planner.vehicles.modes import (
     AUTO_ENABLED,
     GUIDED_ENABLED,
@@ -25,7 +26,7 @@ from gcs_planner.vehicles.modes import (
 )
 from gcs_planner.vehicles.params import INT32, REAL32, Param, ParamSet
 from gcs_planner.vehicles.profile import FirmwareProfile, FlightStart
-from gcs_planner.vehicles.protocol import COMMON_COMMANDS, NO_TERRAIN_FRAMES, MissionProtocol
+from gcs_planner.vehicles.protocol import NO_TERRAIN_FRAMES, MissionProtocol
 from gcs_planner.vehicles.rates import PX4_RATES
 from gcs_planner.vehicles.telemetry import ESTIMATOR, PX4_NORMAL_PERIODS, Telemetry
 
@@ -36,8 +37,9 @@ PX4_PROTOCOL = MissionProtocol(
     Firmware.PX4, request_int=True, rerequest_s=0.25, abort_s=5.0,
     abort_ack=False, atomic=True, nack_out_of_order=False, reack_last=True,
     busy_answers_partner=True, positional_frames=NO_TERRAIN_FRAMES,
-    command_frames=frozenset({FRAME_MISSION}), commands=COMMON_COMMANDS)
-"""mavlink_mission.cpp: MISSION_REQUEST_INT, the old mission kept until the new one is in."""
+    command_frames=frozenset({FRAME_MISSION}), commands=PX4_COMMANDS.commands)
+"""mavlink_mission.cpp: MISSION_REQUEST_INT, the old mission kept until the new one is in;
+``commands`` as parse_mavlink_mission_item takes them (``mission_commands.PX4_COMMANDS``)."""
 
 # PX4 (parameter defaults of PX4 v1.14, multicopter): speeds in m/s, delays in s.
 PX4_PARAMS = (

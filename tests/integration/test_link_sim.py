@@ -116,11 +116,11 @@ def test_ardupilot_sim_stores_truncated_centimetres_as_the_real_firmware_does():
     raw = mavlink.MAVLink_mission_item_int_message(
         1, 1, 1, 0, 16, 0, 1, 0, 2.0, 0, 0, 461000000, -299000000, 1079.5895157572866, 0)
     stored = vehicle.server._as_stored(msg_to_item(raw))
-    assert stored.z == 1079.58
+    assert stored.z == 1079.5799560546875  # whole cm x 0.01 in float32, as SITL reads it
     rounded_up = msg_to_item(item_to_msg(MissionItem(seq=1, frame=0, command=16, x=461000000,
                                                      y=-299000000, z=1079.5895157572866),
                                          VEHICLE))
-    assert vehicle.server._as_stored(rounded_up).z == 1079.59
+    assert vehicle.server._as_stored(rounded_up).z == 1079.5899658203125
 
 
 def _count(n: int):

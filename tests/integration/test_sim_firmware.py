@@ -353,7 +353,9 @@ def test_ardupilot_reads_seq_0_back_as_its_own_home_never_the_uploaded_row():
     assert lb.run(UploadMachine(items, VEHICLE)).result().acked
     got = lb.run(DownloadMachine(VEHICLE)).result().items
     assert (got[0].x, got[0].y, got[0].z, got[0].frame) == (0, 0, 0.0, 0)  # as SITL
-    assert got[1:] == _stored(items[1:])
+    # ArduPilot keeps NAV_LAND's param4 as a direction flag: 0 reads back as 1 (SITL)
+    assert got[1:] == tuple(dataclasses.replace(i, param4=1.0) if i.command == 21 else i
+                            for i in _stored(items[1:]))
     result, _, out = _command(vehicle, lb.now, 512, 242)
     assert result == ACCEPTED and of_type(out, "HOME_POSITION") == []  # no home yet
     lb.advance(2.0)  # the estimator has a position: home is where the vehicle stands

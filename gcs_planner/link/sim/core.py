@@ -26,6 +26,7 @@ from gcs_planner.mission.commands import FRAME_GLOBAL, NAV_WAYPOINT
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Firmware, Home
 from gcs_planner.vehicles.airframes import Airframe
+from gcs_planner.vehicles.mission_commands import command_table
 from gcs_planner.vehicles.profile import FirmwareProfile
 
 __all__ = ["VehicleCore", "FORCE_ARM", "whole"]
@@ -55,8 +56,10 @@ class VehicleCore:
         self.config = c = config if config is not None else SimConfig()
         self.facts: FirmwareProfile = c.facts
         self.me = Peer(c.system, c.component)
-        self.server = MissionServer(c.profile, self.me, capacity=c.capacity,
-                                    list_bytes=list_storage(self.facts.airframe is Airframe.PLANE))
+        plane = self.facts.airframe is Airframe.PLANE
+        self.server = MissionServer(
+            c.profile, self.me, capacity=c.capacity, list_bytes=list_storage(plane),
+            commands=command_table(c.profile.firmware, plane=True) if plane else None)
         self.server.busy_check = lambda: self.flying
         self.flight: Flight = flight_for(self.facts, c.home, terrain=c.terrain,
                                          heading_deg=c.heading_deg)

@@ -3,6 +3,7 @@ and (``fence_store``) the fence and rally lists, as ArduPilot keeps them."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import logging
 import math
@@ -23,6 +24,15 @@ from gcs_planner.link.sim.profiles import VehicleProfile
 from gcs_planner.mission.commands import DO_JUMP, FRAME_MISSION, NAV_WAYPOINT
 from gcs_planner.mission.items import ItemValueError, MissionItem
 from gcs_planner.vehicles.altitude import ardupilot_centimetres
+from gcs_planner.vehicles.mission_commands import (
+    CommandTable,
+    ardupilot_altitude,
+    command_table,
+    px4_frame_ok,
+    stored_param,
+    stored_xy,
+    stored_z,
+)
 
 __all__ = ["ServerState", "MissionServer", "validate_item"]
 
@@ -41,8 +51,18 @@ class ServerState(Enum):
     SENDING = "sending"
 
 
-def validate_item(item: MissionItem, profile: VehicleProfile, count: int) -> int | None:
-    """The MAV_MISSION_RESULT the autopilot would answer ``item`` with, or None if fine."""
+_LOCATION_ALT_MAX_M = 83000  # AP_Mission: |z| at or above this is INVALID_PARAM7
+_LAT_MAX, _LON_MAX = 900_000_000, 1_800_000_000  # check_lat / check_lng, degE7
+
+
+def validate_item(item: MissionItem, profile: VehicleProfile, count: int,
+                  table: CommandTable | None = None) -> int | None:
+    """The MAV_MISSION_RESULT the autopilot would answer ``item`` with, or None if fine.
+
+    With the firmware's ``table`` (``vehicles.mission_commands``) the command and frame
+    rules are the firmware's own; without, the profile's ``commands`` list and frames."""
+    if table is not None:
+        return _validate_by_table(item, profile, count, table)
     if item.command not in profile.commands:
         return mavlink.MAV_MISSION_UNSUPPORTED
     if item.positional and item.frame not in profile.positional_frames:
@@ -50,8 +70,38 @@ def validate_item(item: MissionItem, profile: VehicleProfile, count: int) -> int
     if (not item.positional and profile.command_frames is not None
             and item.frame not in profile.command_frames):
         return mavlink.MAV_MISSION_UNSUPPORTED  # PX4: DO_ items only in MAV_FRAME_MISSION
-    low = 1 if profile.home_item else 0  # ArduPilot refuses a jump to home (seq 0)
-    if item.command == DO_JUMP and not (low <= item.param1 < count and item.param1.is_integer()):
+    return _jump_error(item, profile, count, item.param1)
+
+
+def _validate_by_table(item: MissionItem, profile: VehicleProfile, count: int,
+                       table: CommandTable) -> int | None:
+    if table.by_frame and not px4_frame_ok(item.frame):
+        return mavlink.MAV_MISSION_UNSUPPORTED_FRAME  # PX4 looks at the frame first
+    form = table.form(item.command, item.frame)
+    if form is None:
+        return mavlink.MAV_MISSION_UNSUPPORTED
+    if form.location and not table.by_frame:  # AP_Mission: stored_in_location checks
+        if item.frame not in profile.positional_frames:
+            return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+        if abs(item.x) > _LAT_MAX:
+            return mavlink.MAV_MISSION_INVALID_PARAM5_X
+        if abs(item.y) > _LON_MAX:
+            return mavlink.MAV_MISSION_INVALID_PARAM6_Y
+        if abs(item.z) >= _LOCATION_ALT_MAX_M:
+            return mavlink.MAV_MISSION_INVALID_PARAM7
+    target = stored_param(form, 1, item.params) if profile.home_item else item.param1
+    return _jump_error(item, profile, count, target)
+
+
+def _jump_error(item: MissionItem, profile: VehicleProfile, count: int, target: float
+                ) -> int | None:
+    """DO_JUMP to an item the mission does not have: ArduPilot (MissionItemProtocol_
+    Waypoints::append_item) refuses a target (as stored, uint16) of 0 (home) or >= COUNT;
+    PX4 and the generic profile a target outside the list or not whole."""
+    if item.command != DO_JUMP:
+        return None
+    low = 1 if profile.home_item else 0
+    if not (low <= target < count and target.is_integer()):
         return mavlink.MAV_MISSION_ERROR
     return None
 
@@ -61,9 +111,14 @@ class MissionServer:
 
     def __init__(self, profile: VehicleProfile, me: Peer, *, capacity: int | None = None,
                  mission: tuple[MissionItem, ...] = (),
-                 list_bytes: tuple[int, int] = list_storage(plane=False)) -> None:
-        """``list_bytes``: the fence's and the rally points' storage (``list_storage``)."""
+                 list_bytes: tuple[int, int] = list_storage(plane=False),
+                 commands: CommandTable | None = None) -> None:
+        """``list_bytes``: the fence's and the rally points' storage (``list_storage``);
+        ``commands``: what the firmware accepts and how it stores it (None: the table of
+        the profile's firmware, ArduCopter's for ArduPilot; the generic profile has none
+        and keeps items as sent)."""
         self.profile, self.me = profile, me
+        self.commands = commands if commands is not None else command_table(profile.firmware)
         self.capacity = profile.capacity if capacity is None else capacity
         self.mission: list[MissionItem] = list(mission)
         self.version = 0  # bumped whenever the stored mission changes
@@ -176,12 +231,23 @@ class MissionServer:
         return [self._ack(sender, mavlink.MAV_MISSION_ERROR)]
 
     def _decode(self, msg: Message) -> tuple[int | None, MissionItem]:
+        placeholder = MissionItem(seq=0, frame=FRAME_MISSION, command=NAV_WAYPOINT)
+        table = self.commands
+        if table is not None and not table.by_frame:
+            # ArduPilot converts by command first (sanity_check_params aside) and looks at
+            # the frame only of commands it stores with a location
+            form = table.form(msg.command, msg.frame)
+            if form is None:
+                return _unsupported_result(msg), placeholder
+            if not form.location and msg.frame != 0:
+                msg = copy.copy(msg)
+                msg.frame = 0  # ignored, and read back as 0
         try:
             item = msg_to_item(msg)
         except ItemValueError as err:
             code = FIELD_RESULTS.get(err.field, mavlink.MAV_MISSION_INVALID)
-            return code, MissionItem(seq=0, frame=FRAME_MISSION, command=NAV_WAYPOINT)
-        return validate_item(item, self.profile, self._count), item
+            return code, placeholder
+        return validate_item(item, self.profile, self._count, table), item
 
     def _accept(self, item: MissionItem) -> None:
         stored = self._as_stored(item)
@@ -195,17 +261,33 @@ class MissionServer:
 
     def _as_stored(self, item: MissionItem) -> MissionItem:
         """What the vehicle keeps (ArduPilot: altitude as int32 cm, truncated; autocontinue
-        not kept; NaN params, such as yaw, as 0)."""
+        not kept; NaN params, such as yaw, as 0); with the firmware's command table each
+        field in its stored form, and the frame it reads back in."""
         p = self.profile
         changes: dict[str, Any] = {"current": 0}
+        params = item.params
         if p.nan_params_as_zero:
-            changes.update({f"param{i}": 0.0 if math.isnan(v) else v
-                            for i, v in enumerate(item.params, start=1)})
-        if p.centimetre_altitudes and item.positional:
-            changes["z"] = ardupilot_centimetres(item.z) / 100
+            params = _nan_as_zero(params)
+            changes.update({f"param{i}": v for i, v in enumerate(params, start=1)})
         if not p.keeps_autocontinue:
             changes["autocontinue"] = 1
-        return dataclasses.replace(item, **changes)
+        form = self.commands.form(item.command, item.frame) if self.commands else None
+        if form is None:
+            if p.centimetre_altitudes and item.positional:
+                changes["z"] = ardupilot_centimetres(item.z) / 100
+            return dataclasses.replace(item, **changes)
+        changes.update({f"param{i}": stored_param(form, i, params) for i in range(1, 5)})
+        if form.location:
+            if p.centimetre_altitudes:
+                changes["z"] = ardupilot_altitude(item.z)
+            if p.command_frame_readback is not None and item.frame == FRAME_MISSION:
+                changes["frame"] = 0  # ArduPilot: MISSION is absolute, read back as GLOBAL
+        else:
+            changes["x"], changes["y"] = stored_xy(form, item.x, item.y)
+            changes["z"] = stored_z(form, item.z)
+            if p.command_frame_readback is not None:
+                changes["frame"] = p.command_frame_readback
+        return _replaced(item, changes)
 
     def _store(self, items: list[MissionItem]) -> None:
         self.mission = list(items)
@@ -234,7 +316,8 @@ class MissionServer:
         self._heard_at = now
         item = self.mission[msg.seq]
         readback = self.profile.command_frame_readback
-        if readback is not None and not item.positional:  # ArduPilot: DO_ items in frame 0
+        if readback is not None and not item.positional and self.commands is None:
+            # ArduPilot: DO_ items in frame 0 (with a command table: set when stored)
             item = dataclasses.replace(item, frame=readback)
         return [item_to_msg(item, sender, round_up=False)]
 
@@ -281,3 +364,30 @@ class MissionServer:
         if now - self._asked_at >= self.profile.rerequest_s:
             return self._request(now)
         return []
+
+
+def _unsupported_result(msg: Message) -> int:
+    """ArduPilot's answer to a command it has no conversion for: sanity_check_params runs
+    first (a non-finite param n is INVALID_PARAMn, as SITL answers a NaN param1 of any
+    command), else UNSUPPORTED."""
+    for i in range(1, 5):
+        if not math.isfinite(getattr(msg, f"param{i}")):
+            return int(FIELD_RESULTS[f"param{i}"])
+    return int(mavlink.MAV_MISSION_UNSUPPORTED)
+
+
+def _nan_as_zero(params: tuple[float, float, float, float]
+                 ) -> tuple[float, float, float, float]:
+    a, b, c, d = (0.0 if math.isnan(v) else v for v in params)
+    return a, b, c, d
+
+
+def _replaced(item: MissionItem, changes: dict[str, Any]) -> MissionItem:
+    """``item`` with ``changes``; a stored param no MissionItem may hold (ArduPilot's
+    float16 NAV_SCRIPT_TIME args overflow to inf, as SITL reads them back) is set after
+    validation, so the download carries it as the firmware does."""
+    raw = {k: v for k, v in changes.items() if isinstance(v, float) and math.isinf(v)}
+    stored = dataclasses.replace(item, **{**changes, **dict.fromkeys(raw, 0.0)})
+    for name, value in raw.items():
+        object.__setattr__(stored, name, value)
+    return stored
