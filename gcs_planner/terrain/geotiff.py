@@ -146,10 +146,17 @@ def _nodata(page: tifffile.TiffPage, path: Path) -> float | None:
                          path=path) from None
 
 
-def _heights(raw: np.ndarray, nodata: float | None) -> np.ndarray:
-    """float64 heights with NODATA (compared in the raster's own type, as GDAL does) -> NaN."""
+def _heights(raw: np.ndarray, nodata: float | None, *, keep_float32: bool = False
+             ) -> np.ndarray:
+    """float64 heights with NODATA (compared in the raster's own type, as GDAL does) -> NaN.
+
+    ``keep_float32``: a float32 raster the caller owns (a fresh read) stays float32, its
+    NODATA set to NaN in place: every value is the file's exactly either way, and a survey
+    tile's window is not copied into twice the memory (the clearance walk and the bilinear
+    interpolator compute in float64 from float32 posts)."""
     with np.errstate(over="ignore", invalid="ignore"):  # signalling NaNs, out-of-range NODATA
-        heights = raw.astype(np.float64)
+        own = keep_float32 and raw.dtype == np.float32 and raw.flags.writeable
+        heights = raw if own else raw.astype(np.float64)
         target = raw.dtype.type(nodata) if nodata is not None and raw.dtype.kind == "f" else None
     if nodata is None or math.isnan(nodata):
         return heights  # NaN samples are NaN already
@@ -347,9 +354,9 @@ def _read_projected(page: tifffile.TiffPage, path: Path, window: Bounds | None =
     win = None if window is None else _pixel_window(window, page, ref, crs)
     raw = _read_pixels(page, path, win)
     ref = _offset(ref, win)
-    heights, y0 = _north_up(_heights(raw, _nodata(page, path)), ref)
+    heights, y0 = _north_up(_heights(raw, _nodata(page, path), keep_float32=True), ref)
     if height_unit_m is not None and height_unit_m != 1.0:
-        heights = heights * height_unit_m
+        heights = heights.astype(np.float64) * height_unit_m
     heights.setflags(write=False)  # ours alone: ProjectedDem keeps it without a copy
     unit = crs.axis_info[0].unit_name
     size = (f"{ref.dx:g} m x {ref.dy:g} m" if unit_m == 1.0 else

@@ -33,8 +33,10 @@ class ProjectedDem:
 
     Parameters
     ----------
-    heights : (rows, cols) float64, metres above the vertical datum; NaN marks NODATA.
-        Kept as given when already a read-only float64 array (a reader's), else copied.
+    heights : (rows, cols) float64 (or float32, kept so: a survey raster's posts as stored,
+        half the memory; every height computed from them is float64), metres above the
+        vertical datum; NaN marks NODATA. Kept as given when already read-only (a reader's),
+        else copied.
     x0, y0 : CRS coordinates of the centre of post (0, 0), the north-west post (readers
         resolve PixelIsArea/PixelIsPoint to post centres).
     dx, dy : post spacing in the CRS's axis units, both > 0 (x east with columns, y north
@@ -58,7 +60,9 @@ class ProjectedDem:
     def __post_init__(self) -> None:
         from pyproj import CRS, Transformer
 
-        h = np.asarray(self.heights, dtype=np.float64)
+        h = np.asarray(self.heights)
+        if h.dtype != np.float32:  # float32 posts (a survey raster's) are kept as stored
+            h = np.asarray(h, dtype=np.float64)
         if h.flags.writeable:  # the caller's: a read-only copy (a reader's own is kept)
             h = h.copy()
         if h.ndim != 2 or min(h.shape) < 2:
