@@ -1,10 +1,11 @@
 """Mission requests: TOML files in ``missions/`` with a documented default for every key.
 
-A request has six optional tables; unknown tables or keys are rejected by name::
+A request has seven optional tables; unknown tables or keys are rejected by name::
 
     [route]        start = {lat, lon, alt_m = 50, alt_ref = "agl"|"amsl"}, goal = {...}
                    (paper scenarios: start/goal = {x, y, z} in the map's metres)
-    [terrain]      dem = "file or folder" (relative to the request) | paper = "simple"|"complex"
+    [terrain]      dem = "file or folder" (relative to the request), or a list of them (the
+                   tiles of one mosaic, ``terrain.io.load_dem``) | paper = "simple"|"complex"
                    (default: the embedded default tile terrain/default_N46W030.tif),
                    vertical_error_m = 0 (the DEM's vertical error, added to every clearance),
                    vertical = "egm96"|"egm2008"|"ellipsoid"|"navd88"|"ahd"|...|"EPSG:nnnn"
@@ -13,7 +14,8 @@ A request has six optional tables; unknown tables or keys are rejected by name::
                    fallback = "second DEM" for NODATA posts (``terrain.nodata``)
     [constraints]  clearance_m = 30 (paper: 5), ceiling_agl_m, ceiling_amsl_m (paper: 200),
                    max_turn_deg = 60, max_climb_deg = 45
-    [planner]      algorithm = "cgsa"|"gsa"|"mfo", agents = 50, iterations = 400 (paper: 3000),
+    [planner]      algorithm = "cgsa"|"gsa"|"mfo", mfo_variant = "paper"|"reference"
+                   (``planning.mfo``), agents = 50, iterations = 400 (paper: 3000),
                    planes (auto; paper: 11), corridor_m (auto), seed = 0,
                    seeding = "terrain"|"uniform", check = "segments"|"waypoints",
                    units = "deg"|"rad" (texts of their enums: ``options.option_names``)
@@ -26,6 +28,12 @@ A request has six optional tables; unknown tables or keys are rejected by name::
                    ``vehicles.flight_limits``)
     [output]       waypoints, plan, geojson: files relative to the request
                    (default out/<request name>.waypoints, .plan, .geojson)
+    [survey]       polygon = [[lat, lon], ...] | corridor = [...] with width_m, agl_m | gsd_cm,
+                   camera = {sensor_w_mm, sensor_h_mm, focal_mm, image_w_px, image_h_px},
+                   front_overlap_pct = 75, side_overlap_pct = 65, angle_deg = "auto",
+                   agl_tolerance_m = 5, turnaround_m = 20 (``survey.spec``); then [route]
+                   start is the takeoff (default: under the survey's entry) and goal where
+                   it ends (default: the start), both optional (``app.survey``)
 
 Overrides (CLI flags) use dotted keys, e.g. ``{"planner.seed": 3}``, and are checked like
 the file's own keys.
@@ -56,10 +64,18 @@ from gcs_planner.planning.limits import (
     RequestKey,
     VehicleParams,
 )
-from gcs_planner.planning.options import Check, Optimizer, Seeding, Units
+from gcs_planner.planning.options import (
+    DEFAULT_MFO_VARIANT,
+    Check,
+    MfoVariant,
+    Optimizer,
+    Seeding,
+    Units,
+)
 from gcs_planner.planning.route import PAPER_PLANES, Endpoint, MapPoint
 from gcs_planner.preflight import PreflightLimits
-from gcs_planner.terrain.io import DemRules
+from gcs_planner.survey.spec import SurveySpec, parse_survey
+from gcs_planner.terrain.io import DemFiles, DemRules
 from gcs_planner.toml_keys import only_keys, typed_value
 from gcs_planner.vehicles.airframes import Airframe, airframe_of
 from gcs_planner.vehicles.flight_limits import plane_limits
@@ -90,6 +106,7 @@ _SPEED_KEY = RequestKey("mission.speed_m_s")
 @dataclass(frozen=True, slots=True)
 class PlannerOptions:
     algorithm: Optimizer = Optimizer.CGSA
+    mfo_variant: MfoVariant = DEFAULT_MFO_VARIANT  # used when algorithm is mfo
     agents: int = 50
     iterations: int = DEM_ITERATIONS  # a paper map's default: PAPER_ITERATIONS
     planes: int | None = None  # None: scaled to the route (paper map: 11)
@@ -121,7 +138,7 @@ class MissionRequest:
     name: str
     start: Endpoint | MapPoint | None = None
     goal: Endpoint | MapPoint | None = None
-    dem: Path | None = None
+    dem: Path | DemFiles | None = None
     paper: str | None = None
     limits: Limits = Limits()
     planner: PlannerOptions = field(default_factory=PlannerOptions)
@@ -132,6 +149,7 @@ class MissionRequest:
     speed_source: LimitSource = _SPEED_KEY
     airspace: Airspace = field(default_factory=Airspace)
     dem_rules: DemRules = DemRules()
+    survey: SurveySpec | None = None
 
     @property
     def airframe(self) -> Airframe:
@@ -153,7 +171,7 @@ class MissionRequest:
 
 
 _TOP_LEVEL = ("route", "terrain", "constraints", "planner", "mission", "output", "airspace",
-              "zones")
+              "zones", "survey")
 
 
 def load_request(path: str | Path, overrides: Mapping[str, Any] | None = None) -> MissionRequest:
@@ -194,7 +212,7 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     if paper is not None and paper not in PAPER_MAPS:
         raise InputError(f"must be one of {', '.join(PAPER_MAPS)}, got {paper!r}", path=where,
                          field="terrain.paper")
-    dem = typed_value(terrain, "dem", str, "terrain", where)
+    dem = _dem_paths(terrain, base, where)
     dem_rules = _dem_rules(terrain, paper, base, where)
     constraints = _table(merged, "constraints", where)
     only_keys(constraints, (*_CONSTRAINT_KEYS, *_PREFLIGHT_KEYS), "constraints", where)
@@ -222,12 +240,29 @@ def parse_request(data: Mapping[str, Any], *, source: Path | None = None,
     request = MissionRequest(
         name=source.stem if source is not None else "request",
         start=_point(route, "start", paper, where), goal=_point(route, "goal", paper, where),
-        dem=None if dem is None else base / dem, paper=paper, limits=limits, planner=planner,
+        dem=dem, paper=paper, limits=limits, planner=planner,
         mission=mission, preflight=preflight, speed_source=speed_source, airspace=airspace,
         outputs=Outputs(**{k: base / v for k, v in output.items()}), source=source,
-        dem_rules=dem_rules)
+        dem_rules=dem_rules, survey=_survey(merged, where))
     _check_semantics(request, where)
     return request
+
+
+def _dem_paths(terrain: Mapping[str, Any], base: Path, where: str | None
+               ) -> Path | DemFiles | None:
+    """``[terrain] dem``: one file or folder, or a non-empty list of them (a mosaic's tiles),
+    relative to the request; one path however given, a tuple for several."""
+    if "dem" not in terrain:
+        return None
+    value = terrain["dem"]
+    if isinstance(value, str):
+        return base / value
+    if (not isinstance(value, list | tuple) or not value
+            or not all(isinstance(v, str) for v in value)):
+        raise InputError(f"must be a file or folder name, or a non-empty list of them, got "
+                         f"{value!r}", path=where, field="terrain.dem")
+    paths = DemFiles(dict.fromkeys(base / v for v in value))  # a tile named twice is one
+    return paths[0] if len(paths) == 1 else paths
 
 
 _DEM_RULE_KEYS = ("vertical", "nodata", "fill_margin_m", "fallback")
@@ -401,8 +436,21 @@ def _point(route: Mapping[str, Any], key: str, paper: str | None,
         raise InputError(err.message, path=where, field=f"{name}.{err.field}") from None
 
 
+def _survey(data: Mapping[str, Any], where: str | None) -> SurveySpec | None:
+    if "survey" not in data:
+        return None
+    try:
+        return parse_survey(data["survey"])
+    except InputError as err:
+        raise InputError(err.message, path=where, field=err.field) from None
+
+
 def _check_semantics(request: MissionRequest, where: str | None) -> None:
-    if request.paper is None and (request.start is None or request.goal is None):
+    if request.survey is not None and request.paper is not None:
+        raise InputError("a survey is planned over a DEM, not a paper map", path=where,
+                         field="survey")
+    if (request.paper is None and request.survey is None
+            and (request.start is None or request.goal is None)):
         raise InputError("a route needs both start and goal (only paper maps have defaults)",
                          path=where, field="route")
     p = request.planner

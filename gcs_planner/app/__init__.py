@@ -15,9 +15,12 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from gcs_planner.app.fleet import FleetPlan, FleetService
+    from gcs_planner.app.live_map import fly_page
+    from gcs_planner.app.map import page_html
     from gcs_planner.app.plan import PlannerService, plan_requests
     from gcs_planner.app.result import PlanResult
     from gcs_planner.app.simulate import simulated_vehicle
+    from gcs_planner.app.track_map import track_page
     from gcs_planner.app.vehicle import Connection
     from gcs_planner.fleet.request import FleetRequest, load_any
     from gcs_planner.link import Timeouts, UploadReport, Vehicle, VehicleLink
@@ -51,14 +54,17 @@ _HOMES = {
     "TerrainStats": "gcs_planner.link.terrain_server",
     "BackupFile": "gcs_planner.link.backup", "backup_folder": "gcs_planner.link.backup",
     "list_backups": "gcs_planner.link.backup",
+    # the map pages as strings, for notebooks (IPython.display.HTML)
+    "page_html": "gcs_planner.app.map", "track_page": "gcs_planner.app.track_map",
+    "fly_page": "gcs_planner.app.live_map",
 }
 
 __all__ = ["Action", "BackupFile", "Connection", "Firmware", "FleetPlan", "FleetRequest",
            "FleetService", "GateOptions", "LoadReport", "Mission", "MissionRequest",
            "ParamValue", "PlanResult", "PlannerService", "Preflight", "PreflightLimits",
            "SimConfig", "TerrainStats", "Timeouts", "UploadReport", "Vehicle", "VehicleLink",
-           "VehicleState", "Verdict", "backup_folder", "list_backups", "load_any",
-           "load_request", "plan_requests", "simulated_vehicle"]
+           "VehicleState", "Verdict", "backup_folder", "fly_page", "list_backups", "load_any",
+           "load_request", "page_html", "plan_requests", "simulated_vehicle", "track_page"]
 
 
 def __getattr__(name: str) -> Any:

@@ -8,14 +8,15 @@ real enums, tables and constants.
 
 from __future__ import annotations
 
-__all__ = ["FIRMWARES", "OPTIMIZERS", "ALTITUDE_FRAMES", "FINISHES", "CHECKS", "UNITS",
-           "PAPER_ORDER", "AIRFRAMES", "GPS_FIXES", "ON_ALARM", "RESTORES", "ACTIONS",
+__all__ = ["FIRMWARES", "OPTIMIZERS", "MFO_VARIANTS", "ALTITUDE_FRAMES", "FINISHES", "CHECKS",
+           "UNITS", "PAPER_ORDER", "AIRFRAMES", "GPS_FIXES", "ON_ALARM", "RESTORES", "ACTIONS",
            "MAX_AGENTS", "MAX_PLANES", "DEFAULT_CLEARANCE_M", "SIM_HOME_DEG", "OUTPUT_KINDS"]
 
 # mission.model.Firmware, planning.options.Optimizer, mission AltitudeFrame and Finish,
 # planning.options.Check and Units, as ``option_names`` spells them
 FIRMWARES = ("generic", "ardupilot", "px4")
 OPTIMIZERS = ("cgsa", "gsa", "mfo")
+MFO_VARIANTS = ("paper", "reference")  # planning.options.MfoVariant, the default first
 ALTITUDE_FRAMES = ("amsl", "relative", "terrain")
 FINISHES = ("land", "rtl", "loiter")
 CHECKS = ("segments", "waypoints")

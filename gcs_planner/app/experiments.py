@@ -14,7 +14,14 @@ from gcs_planner.planning.experiment import (
     Table1Settings,
     run_table1,
 )
-from gcs_planner.planning.options import Check, Optimizer, Units, parse_option
+from gcs_planner.planning.options import (
+    DEFAULT_MFO_VARIANT,
+    Check,
+    MfoVariant,
+    Optimizer,
+    Units,
+    parse_option,
+)
 
 __all__ = ["table1_settings", "table1_warning", "table1_steps", "run_table1", "PAPER_TABLE1",
            "AlgorithmStats", "Table1Settings", "open_executor"]
@@ -23,14 +30,16 @@ BUDGET_FIELDS = "--runs x --iterations x --agents x --planes"
 
 
 def table1_settings(*, runs: int, iterations: int, agents: int, planes: int, check: str,
-                    units: str, seed: int, algorithms: Sequence[str]) -> Table1Settings:
+                    units: str, seed: int, algorithms: Sequence[str],
+                    mfo_variant: str = DEFAULT_MFO_VARIANT) -> Table1Settings:
     """The settings of a Table 1 run, options spelt as the CLI does (``segments``, ``deg``,
-    algorithm names in any case)."""
+    algorithm names in any case, ``paper``/``reference`` for MFO)."""
     return Table1Settings(runs=runs, iterations=iterations, agents=agents, planes=planes,
                           check=parse_option(Check, check), units=parse_option(Units, units),
                           seed=seed,
                           algorithms=tuple(parse_option(Optimizer, a.lower())
-                                           for a in algorithms))
+                                           for a in algorithms),
+                          mfo_variant=parse_option(MfoVariant, mfo_variant))
 
 
 def table1_warning(settings: Table1Settings) -> str | None:

@@ -31,8 +31,8 @@ if TYPE_CHECKING:
     from gcs_planner.link.signing import SetupReport
 
 __all__ = ["KeyInfo", "new_key", "import_passphrase", "list_keys", "remove_key",
-           "keys_folder", "key_json", "is_usb_link", "Signed", "setup_signing",
-           "remove_signing", "signed_json"]
+           "keys_folder", "load_key", "is_usb_link", "Signed", "setup_signing",
+           "remove_signing"]
 
 SITL_SERIAL0 = 5760
 _LOCAL = ("127.0.0.1", "localhost", "::1")
@@ -41,12 +41,6 @@ _LOCAL = ("127.0.0.1", "localhost", "::1")
 def import_passphrase(name: str, passphrase: str) -> KeyInfo:
     """Save MAVProxy's key for ``passphrase`` (``passphrase_key``) as ``name``."""
     return import_key(name, passphrase_key(passphrase))
-
-
-def key_json(info: KeyInfo) -> dict[str, Any]:
-    """A key as ``--json`` shows it: name, created (UTC), fingerprint, file; no key bytes."""
-    return {"name": info.name, "created": info.created.isoformat(),
-            "fingerprint": info.fingerprint, "path": str(info.path)}
 
 
 def is_usb_link(url: str) -> bool:
@@ -122,13 +116,3 @@ def _timeouts(connection: Connection) -> Any:
     from gcs_planner.link import Timeouts
 
     return Timeouts(ack_s=1.0, retries=max(3, int(connection.transfer_s)))
-
-
-def signed_json(command: str, signed: Signed) -> dict[str, Any]:
-    """``signing setup``/``remove --json``: the vehicle, the key (no bytes) and the counts."""
-    stats = signed.report.stats
-    return {"command": command, "vehicle": str(signed.vehicle.peer),
-            "key": None if signed.key is None else key_json(signed.key),
-            "setup_signing_sent": signed.report.sends, "verified": signed.report.verified,
-            "signing": {"good": stats.good, "bad_signature": stats.bad_signature,
-                        "unsigned_dropped": stats.unsigned_dropped}}

@@ -51,11 +51,16 @@ from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest
 from gcs_planner.terrain.default_tile import DEFAULT_TILE_NAME, default_dem
 from gcs_planner.terrain.dem import Bounds, Terrain, datum_warning, flat_distance_m, local_radii_m
-from gcs_planner.terrain.geotiff import read_geotiff
-from gcs_planner.terrain.io import DemRules, apply_rules, load_dem
+from gcs_planner.terrain.io import (
+    DemFiles,
+    DemRules,
+    dem_paths,
+    load_dem,
+    modified_ns,
+    windowed_posts,
+)
 from gcs_planner.terrain.nodata import terrain_notes
 from gcs_planner.terrain.synthetic import PAPER_ENVIRONMENTS, paper_dem
-from gcs_planner.terrain.window import raster_posts
 from gcs_planner.vehicles.airframes import Airframe
 
 if TYPE_CHECKING:
@@ -89,8 +94,12 @@ class PlannerService:
 
     def plan(self, request: MissionRequest) -> PlanResult:
         """Plan ``request`` and build its mission. Infeasible plans are returned, not raised."""
-        started = time.perf_counter()
         check_budget(estimate(request), fields=BUDGET_FIELDS, path=_source(request))
+        if request.survey is not None:
+            from gcs_planner.app.survey import plan_survey_request
+
+            return plan_survey_request(request, self.progress)
+        started = time.perf_counter()
         terrain, name = request_terrain(request)
         asked = route_request(request, terrain, name)
         ends = None
@@ -132,16 +141,17 @@ class PlannerService:
                 if kind == "fence":
                     save_fence(result.mission.fence, temp)
                 else:
-                    save_mission(result.mission, temp, terrain=result.terrain)
+                    save_mission(result.mission, temp, terrain=result.terrain,
+                                 complex_items=result.complex_items)
         return dataclasses.replace(result, files=result.files + files)
 
     def upload(self, result: PlanResult, connection: Connection | str, *,
                timeout_s: float = 10.0, firmware: Firmware | None = None,
-               takeover_item: int | None = None) -> PlanResult:
+               takeover_item: int | None = None, sign: str | None = None) -> PlanResult:
         """Upload and verify the mission (``app.fly.upload_plan``); raises OperationError
         unless verified. ``connection`` is a ``Connection`` or a mavutil string with
-        ``timeout_s`` and ``firmware`` for the rest."""
-        return flying.upload_plan(result, _connection(connection, timeout_s, firmware),
+        ``timeout_s``, ``firmware`` and ``sign`` (a key of ``key list``) for the rest."""
+        return flying.upload_plan(result, _connection(connection, timeout_s, firmware, sign),
                                   takeover_item=takeover_item, **self._vehicle_options())
 
     def fly(self, result: PlanResult, connection: Connection | str, *, timeout_s: float = 10.0,
@@ -151,13 +161,14 @@ class PlannerService:
             takeover_item: int | None = None, ready_s: float = 60.0,
             start_item: int | None = None, on_alarm: OnAlarm = "loiter",
             alarm_margin_m: float = 10.0, stall_s: float = 30.0, fence: bool = False,
-            on_fence: Callable[[FenceArmed], None] | None = None) -> PlanResult:
+            on_fence: Callable[[FenceArmed], None] | None = None,
+            sign: str | None = None) -> PlanResult:
         """Upload, verify, start and follow the mission (``app.fly.fly_plan``, which says
         what is judged before anything is sent and what the flight watch does); ``fence``
         uploads the request's zones as the vehicle's fence and enables it before arming
-        (``on_fence`` gets what it enforces)."""
+        (``on_fence`` gets what it enforces); ``sign`` signs a link given as a string."""
         return flying.fly_plan(
-            result, _connection(connection, timeout_s, firmware),
+            result, _connection(connection, timeout_s, firmware, sign),
             flight_timeout_s=flight_timeout_s, force=force, before_flight=before_flight,
             takeover_item=takeover_item, ready_s=ready_s, start_item=start_item,
             on_alarm=on_alarm, alarm_margin_m=alarm_margin_m, stall_s=stall_s, fence=fence,
@@ -169,11 +180,16 @@ class PlannerService:
 
 
 def _connection(connection: Connection | str, timeout_s: float,
-                firmware: Firmware | None) -> Connection:
+                firmware: Firmware | None, sign: str | None = None) -> Connection:
+    """``connection`` as a Connection: one given goes through as it is (its ``sign`` with
+    it, unless it has none and ``sign`` names a key); a mavutil string gets ``timeout_s``,
+    ``firmware`` and ``sign`` (a key of ``key list`` that signs the link; None: unsigned)."""
     if isinstance(connection, Connection):
+        if sign is not None and connection.sign is None:
+            return dataclasses.replace(connection, sign=sign)
         return connection
     return Connection(connection, heartbeat_s=timeout_s, transfer_s=timeout_s,
-                      firmware=firmware)
+                      firmware=firmware, sign=sign)
 
 
 WINDOW_POSTS = 16_000_000
@@ -193,30 +209,29 @@ def request_terrain(request: MissionRequest) -> tuple[Terrain, str]:
         return paper_dem(env), f"paper {request.paper} map"
     if request.dem is None:
         return default_dem(), DEFAULT_TILE_NAME
-    if not request.dem.exists():
-        raise InputError("DEM file or folder not found", path=str(request.dem),
-                         field="terrain.dem")
-    box = route_window(request)
-    if box is not None:  # the request's datum and NODATA rules, as load_dem applies them
-        window = apply_rules(read_geotiff(request.dem, window=box), request.dem_rules)
-        return window, request.dem.name
-    return load_dem(request.dem, request.dem_rules), request.dem.name
+    for path in dem_paths(request.dem):  # one file or folder, or a mosaic's tiles
+        if not path.exists():
+            raise InputError("DEM file or folder not found", path=str(path),
+                             field="terrain.dem")
+    # the request's datum and NODATA rules; a big DEM only around the route
+    return (load_dem(request.dem, request.dem_rules, window=route_window(request)),
+            request.dem.name)
 
 
 def route_window(request: MissionRequest) -> Bounds | None:
-    """The lat/lon box of the DEM a plan of ``request`` reads, when its DEM is a GeoTIFF of
-    more than ``WINDOW_POSTS`` posts: the start-goal box grown by half the widest corridor the
+    """The lat/lon box of the DEM a plan of ``request`` reads, when its GeoTIFFs and VRTs
+    (one file, a folder or a mosaic's tiles: ``io.windowed_posts``) hold more than
+    ``WINDOW_POSTS`` posts: the start-goal box grown by half the widest corridor the
     planner uses (``planner.corridor_m``, else 0.3 x the length within 300-2000 m, as
     ``planning.route.resolve_settings``) plus ``WINDOW_MARGIN_M``. None (read it all) for
     other DEMs, a route not given in lat/lon, or zones without ``planner.corridor_m`` (their
     detour widens the corridor by as much as they need). Ground outside the window is
     off-DEM: a leg that reaches it is refused as unknown ground, never assumed clear."""
     s, g, dem = request.start, request.goal, request.dem
-    if (dem is None or not isinstance(s, Endpoint) or not isinstance(g, Endpoint)
-            or not dem.is_file() or not dem.name.lower().endswith((".tif", ".tiff"))):
+    if dem is None or not isinstance(s, Endpoint) or not isinstance(g, Endpoint):
         return None
     corridor = request.planner.corridor_m
-    if (request.airspace.zones and corridor is None) or raster_posts(dem) <= WINDOW_POSTS:
+    if (request.airspace.zones and corridor is None) or windowed_posts(dem) <= WINDOW_POSTS:
         return None
     if corridor is None:  # the default, rounded up (resolve_settings rounds to 10 m)
         length = flat_distance_m(s.lat, s.lon, g.lat, g.lon)
@@ -253,7 +268,8 @@ def route_request(request: MissionRequest, terrain: Terrain, name: str) -> Route
     p = request.planner
     return RouteRequest(
         request.start, request.goal, terrain, request.limits, corridor_m=p.corridor_m,
-        n_planes=p.planes, algorithm=p.algorithm, seeding=p.seeding, check=p.check,
+        n_planes=p.planes, algorithm=p.algorithm, mfo_variant=p.mfo_variant,
+        seeding=p.seeding, check=p.check,
         units=p.units, iterations=p.iterations, agents=p.agents,
         terrain_name=str(request.dem) if request.dem else name,
         paper=None if request.paper is None else PAPER_ENVIRONMENTS[request.paper](),
@@ -333,19 +349,15 @@ def attached_terrain(request: MissionRequest) -> Terrain:
 
 
 @lru_cache(maxsize=4)
-def _terrain(paper: str | None, dem: Path | None, modified_ns: int | None,
+def _terrain(paper: str | None, dem: Path | DemFiles | None, modified: int | None,
              rules: DemRules) -> Terrain:
     return request_terrain(MissionRequest(name="terrain", dem=dem, paper=paper,
                                           dem_rules=rules))[0]
 
 
-def _modified_ns(dem: Path | None) -> int | None:
-    if dem is None:
-        return None
-    try:
-        return dem.stat().st_mtime_ns
-    except OSError:  # gone since it was planned on: request_terrain says so
-        return None
+def _modified_ns(dem: Path | DemFiles | None) -> int | None:
+    # None when gone since it was planned on: request_terrain says so
+    return None if dem is None else modified_ns(dem)
 
 
 def plan_single(service: PlannerService, request: MissionRequest,

@@ -17,8 +17,10 @@ if TYPE_CHECKING:
     from gcs_planner.airspace.distance import ZoneDistance
     from gcs_planner.link import FlightLog, UploadReport
     from gcs_planner.mission import Mission
+    from gcs_planner.mission.complex_items import ComplexItem
     from gcs_planner.mission.legs import LegReport, Verdict
     from gcs_planner.request import MissionRequest
+    from gcs_planner.survey.plan import SurveyPlan
     from gcs_planner.terrain.dem import Terrain
 
 __all__ = ["PlanResult", "FloatArray", "with_warnings", "require_safe"]
@@ -34,7 +36,9 @@ class PlanResult:
     it; ``judged`` the one verdict (``mission.legs.judge``) on the mission's flown legs
     (numbered by wire seq) with their exact clearance on the DEM; ``feasible``/``reason``
     the plan's: the planned path's verdict, then the written mission's; ``cost`` F1..F4 and F;
-    ``zones`` every flown leg's distance to every zone of the request (``mission.zones``).
+    ``zones`` every flown leg's distance to every zone of the request (``mission.zones``);
+    ``survey`` a survey request's lines, photos and coverage proof (``app.survey``), and
+    ``complex_items`` the QGC ComplexItems a ``.plan`` export keeps (the survey's).
     """
 
     request: MissionRequest
@@ -54,6 +58,8 @@ class PlanResult:
     flight: FlightLog | None = None
     terrain: Terrain | None = field(default=None, repr=False, compare=False)
     zones: tuple[ZoneDistance, ...] = ()
+    survey: SurveyPlan | None = field(default=None, repr=False, compare=False)
+    complex_items: tuple[ComplexItem, ...] = field(default=(), repr=False, compare=False)
 
     def __getstate__(self) -> list[object]:
         """Pickled with ``cost`` and ``timing_s`` as dicts (a ``MappingProxyType`` does not

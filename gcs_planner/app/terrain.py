@@ -3,25 +3,47 @@ ground height at a point (``height``), and serving it to a vehicle (``serve_terr
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import argparse
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from gcs_planner.app.vehicle import Connection, VehicleFn, open_vehicle
 from gcs_planner.errors import InputError
-from gcs_planner.progress import ProgressFn
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the CLI's parser uses ``DemOption``: this module imports nothing heavy
+    from gcs_planner.app.vehicle import Connection, VehicleFn
     from gcs_planner.link.terrain_server import TerrainServing, TerrainStats
+    from gcs_planner.progress import ProgressFn
     from gcs_planner.terrain.dem import Terrain
+    from gcs_planner.terrain.io import DemPaths
     from gcs_planner.terrain.projected import ProjectedDem
 
-__all__ = ["load_terrain", "info", "height", "projected_json", "serve_terrain"]
+__all__ = ["DemOption", "load_terrain", "info", "height", "projected_json", "serve_terrain"]
 
 
-def load_terrain(path: Path | None, *, field: str | None = None) -> Terrain | None:
-    """The DEM file or folder at ``path`` (None: none given). ``field`` names the option
-    that gave it in the InputError of a file that cannot be read."""
+class DemOption(argparse.Action):
+    """``--dem PATH``, repeatable: once, the path (a file, folder or ``.vrt``); repeated, a
+    ``terrain.io.DemFiles`` of every path given, the tiles of one mosaic. Repeating the
+    option, not splitting one value on commas, keeps any file name (commas included) valid
+    and lets the shell's globbing be written ``--dem a.tif --dem b.tif``."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: str | Sequence[Any] | None, option_string: str | None = None
+                 ) -> None:
+        path = Path(str(values))
+        given = getattr(namespace, self.dest, None)
+        if given is None:
+            setattr(namespace, self.dest, path)
+        else:
+            from gcs_planner.terrain.io import DemFiles
+
+            before = tuple(given) if isinstance(given, tuple) else (given,)
+            setattr(namespace, self.dest, DemFiles(dict.fromkeys((*before, path))))
+
+
+def load_terrain(path: DemPaths | None, *, field: str | None = None) -> Terrain | None:
+    """The DEM file, folder or list of them at ``path`` (None: none given). ``field`` names
+    the option that gave it in the InputError of a file that cannot be read."""
     if path is None:
         return None
     from gcs_planner.terrain.io import load_dem
@@ -34,7 +56,7 @@ def load_terrain(path: Path | None, *, field: str | None = None) -> Terrain | No
         raise InputError(err.message, path=err.path, line=err.line, field=field) from None
 
 
-def info(path: str | Path) -> list[dict[str, Any]]:
+def info(path: DemPaths) -> list[dict[str, Any]]:
     """``serialize.dem_json`` of each tile of the DEM file or folder at ``path``, or
     :func:`projected_json` of a projected DEM."""
     from gcs_planner.app.serialize import dem_json
@@ -56,8 +78,12 @@ def projected_json(dem: ProjectedDem) -> dict[str, Any]:
     ``cols``; ``bounds`` (lat/lon box of the post centres, degrees, on the CRS's own datum);
     ``grid_extent`` (x/y of the outer post centres, grid units); ``spacing_grid`` (``dx``,
     ``dy``, grid units); ``spacing_m``; ``resolution``; ``height_min_m``/``height_max_m``
-    (null: all NODATA); ``voids`` (NODATA posts) and ``void_fraction``; ``vertical_datum``."""
+    (null: all NODATA); ``voids`` (NODATA posts) and ``void_fraction``; ``vertical_datum``;
+    for a mosaic (``terrain.mosaic``) also ``tiles`` (its files) and ``uncovered`` (posts no
+    tile gives, counted in ``voids`` too)."""
     import numpy as np
+
+    from gcs_planner.terrain.mosaic import ProjectedMosaic
 
     crs, h = dem.crs, dem.heights
     stated = crs.to_json_dict().get("id") or {}
@@ -65,6 +91,8 @@ def projected_json(dem: ProjectedDem) -> dict[str, Any]:
     ns_m, ew_m = dem.spacing_m
     rows, cols = dem.shape
     b = dem.bounds
+    mosaic = ({"tiles": list(dem.tiles), "uncovered": int(np.count_nonzero(~dem.covered))}
+              if isinstance(dem, ProjectedMosaic) else {})
     return {
         "file": dem.source,
         "crs": {"epsg": int(stated["code"]) if stated.get("authority") == "EPSG" else None,
@@ -83,10 +111,11 @@ def projected_json(dem: ProjectedDem) -> dict[str, Any]:
         "voids": dem.void_count,
         "void_fraction": dem.void_count / h.size,
         "vertical_datum": dem.vertical_datum,
+        **mosaic,
     }
 
 
-def height(path: str | Path, lat: float, lon: float) -> dict[str, Any]:
+def height(path: DemPaths, lat: float, lon: float) -> dict[str, Any]:
     """``serialize.height_json`` of the DEM file or folder at ``path``: the height there
     and whether it is ``ok``, ``void`` or ``outside``."""
     from gcs_planner.app.serialize import height_json
@@ -95,7 +124,7 @@ def height(path: str | Path, lat: float, lon: float) -> dict[str, Any]:
     return height_json(load_dem(path), lat, lon)
 
 
-def serve_terrain(connection: Connection, dem: Path | None = None, *,
+def serve_terrain(connection: Connection, dem: DemPaths | None = None, *,
                   duration_s: float | None = None, on_vehicle: VehicleFn | None = None,
                   warn: Callable[[str], None] | None = None,
                   progress: ProgressFn | None = None) -> TerrainStats:
@@ -109,6 +138,7 @@ def serve_terrain(connection: Connection, dem: Path | None = None, *,
     """
     import threading
 
+    from gcs_planner.app.vehicle import open_vehicle
     from gcs_planner.progress import ProgressEvent, report
     from gcs_planner.terrain.default_tile import default_dem
 

@@ -6,7 +6,15 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gcs_planner.app.choices import CHECKS, MAX_AGENTS, MAX_PLANES, OPTIMIZERS, PAPER_ORDER, UNITS
+from gcs_planner.app.choices import (
+    CHECKS,
+    MAX_AGENTS,
+    MAX_PLANES,
+    MFO_VARIANTS,
+    OPTIMIZERS,
+    PAPER_ORDER,
+    UNITS,
+)
 from gcs_planner.cli.args import add_executor_options, int_at_least
 from gcs_planner.cli.ui import Ui
 
@@ -16,6 +24,7 @@ if TYPE_CHECKING:  # the experiment (and its optimizers) is imported when the co
     from gcs_planner.app.experiments import AlgorithmStats, Table1Settings
 
 __all__ = ["register", "table1_tables"]
+
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -37,6 +46,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     table1.add_argument("--seed", type=int_at_least(0), default=0)
     table1.add_argument("--algorithms", type=_algorithm_list, default=PAPER_ORDER,
                         help="comma-separated subset of " + ",".join(PAPER_ORDER))
+    table1.add_argument("--mfo-variant", choices=MFO_VARIANTS, default=MFO_VARIANTS[0],
+                        help="MFO as the paper ran it (mealpy's OriginalMFO, default) or "
+                             "Mirjalili's reference code (docs/benchmarks.md, MFO variants)")
     table1.add_argument("--json", type=Path, metavar="FILE", help="also write the results here")
     add_executor_options(table1)
     table1.set_defaults(func=run_table1_command)
@@ -60,7 +72,8 @@ def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
 
     settings = experiments.table1_settings(
         runs=args.runs, iterations=args.iterations, agents=args.agents, planes=args.planes,
-        check=args.check, units=args.units, seed=args.seed, algorithms=args.algorithms)
+        check=args.check, units=args.units, seed=args.seed, algorithms=args.algorithms,
+        mfo_variant=args.mfo_variant)
     check_outputs({"--json": args.json})  # before the runs, not after them
     warning = experiments.table1_warning(settings)
     if warning:
@@ -77,13 +90,16 @@ def run_table1_command(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def table1_tables(stats: list[AlgorithmStats], settings: Table1Settings) -> tuple[Table, Table]:
-    """The paper's layout (mean, std per algorithm, ours beside the paper's) and the details."""
+    """The paper's layout (mean, std per algorithm, ours beside the paper's) and the details
+    (best, worst, the share of runs that end feasible, time)."""
     from rich.table import Table
 
     from gcs_planner.app.experiments import PAPER_TABLE1
 
     caption = (f"{settings.runs} runs, N = {settings.agents}, T = {settings.iterations}, "
-               f"n = {settings.planes}, checks: {settings.check}, penalties in {settings.units}")
+               f"n = {settings.planes}, checks: {settings.check}, penalties in {settings.units}"
+               + (f", MFO: {settings.mfo_variant}" if "mfo" in settings.algorithms
+                  else ""))
     main = Table(title="Table 1: final cost over runs", caption=caption)
     main.add_column("Environment")
     main.add_column("")

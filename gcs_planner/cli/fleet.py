@@ -35,10 +35,17 @@ def run_fleet_plan(args: argparse.Namespace, ui: Ui, fleet: FleetRequest) -> int
         raise InputError("for a fleet give --upload alone; each vehicle's connection comes "
                          "from the request or --connect NAME=CONN", field="--upload")
     links = connections(args, fleet) if args.upload is not None else None
+    page = getattr(args, "html", None)  # checked before planning (cli.plan.run_plan)
     with _planned(args, ui, fleet) as (service, plan):
+        if page is not None:
+            from gcs_planner.app.map import write_fleet_page
+
+            write_fleet_page(plan, page, tiles=getattr(args, "tiles", None))
         if links is not None:
             plan = service.upload(plan, links)
     _show(ui, plan, as_json=args.json)
+    if page is not None and not args.json:
+        ui.out.print(f"wrote {page}")
     return _exit(plan)
 
 
@@ -84,7 +91,9 @@ def _exit(plan: FleetPlan) -> int:
 
 
 def connections(args: argparse.Namespace, fleet: FleetRequest) -> dict[str, Connection]:
-    """Each vehicle's connection: ``--connect NAME=CONN`` over the request's ``connection``."""
+    """Each vehicle's connection: ``--connect NAME=CONN`` over the request's ``connection``;
+    ``--sign KEY`` signs every vehicle's link with that one key (one operator, one key given
+    to each vehicle with ``signing setup``; every connecting command takes one ``--sign``)."""
     urls = {v.name: v.connection for v in fleet.vehicles if v.connection}
     for given in args.connect or ():
         name, sep, url = given.partition("=")

@@ -49,7 +49,7 @@ def _line(info: KeyInfo) -> str:
 
 
 def _show(ui: Ui, args: argparse.Namespace, verb: str, info: KeyInfo) -> int:
-    from gcs_planner.app.keys import key_json
+    from gcs_planner.app.serialize.keys import key_json
 
     if args.json:
         ui.print_json(key_json(info))
@@ -83,11 +83,12 @@ def run_import(args: argparse.Namespace, ui: Ui) -> int:
 
 
 def run_list(args: argparse.Namespace, ui: Ui) -> int:
-    from gcs_planner.app.keys import key_json, keys_folder, list_keys
+    from gcs_planner.app.keys import keys_folder, list_keys
+    from gcs_planner.app.serialize.keys import key_list_json
 
     folder, found = keys_folder(), list_keys()
     if args.json:
-        ui.print_json({"folder": str(folder), "keys": [key_json(k) for k in found]})
+        ui.print_json(key_list_json(folder, found))
     elif not found:
         ui.out.print(f"no keys in {folder} ('key new NAME' makes one)", soft_wrap=True)
     else:

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gcs_planner.app.choices import FIRMWARES, RESTORES
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import SECONDS, int_at_least, sign_args
 from gcs_planner.cli.ui import Ui, items_text, mission_count_text, stage_progress
 
@@ -47,9 +48,9 @@ def register(subparsers: Any) -> None:
     up.add_argument("--restore", choices=RESTORES, default="backup",
                     help="if the upload fails or is interrupted: upload the backup again "
                          "(default) or clear the vehicle's mission; either is verified")
-    up.add_argument("--dem", type=Path, metavar="DEM",
+    up.add_argument("--dem", type=Path, action=DemOption, metavar="DEM",
                     help="serve this DEM to the vehicle's terrain requests while connected "
-                         "(ArduPilot terrain-frame missions)")
+                         "(ArduPilot terrain-frame missions; repeatable: tiles)")
     takeover_arg(up)
     up.set_defaults(func=run_upload)
     down = subparsers.add_parser("download", help="download the vehicle's mission to a file")

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from gcs_planner.app.choices import DEFAULT_CLEARANCE_M
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import METRES
 from gcs_planner.cli.ui import Ui
 
@@ -17,8 +18,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                  ".plan mission over the DEM's hillshade (works offline)")
     page.add_argument("file", type=Path)
     page.add_argument("--out", type=Path, required=True, metavar="PAGE.html")
-    page.add_argument("--dem", type=Path, help="DEM file or folder: hillshade, AGL, every "
-                      "leg's exact clearance and the profile")
+    page.add_argument("--dem", type=Path, action=DemOption,
+                      help="DEM file, folder or .vrt (repeat for tiles): hillshade, AGL, "
+                           "every leg's exact clearance and the profile")
     page.add_argument("--zones", type=Path, metavar="FILE",
                       help="zones to show (a request, .geojson or fence file; default: a "
                            ".plan's own geoFence)")

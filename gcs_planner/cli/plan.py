@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from gcs_planner.app.choices import (
     ALTITUDE_FRAMES,
@@ -15,6 +15,7 @@ from gcs_planner.app.choices import (
     OPTIMIZERS,
     OUTPUT_KINDS,
 )
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import (
     METRES,
     SECONDS,
@@ -25,6 +26,7 @@ from gcs_planner.cli.args import (
 from gcs_planner.cli.fleet import run_fleet_fly, run_fleet_plan
 from gcs_planner.cli.link import connection, connection_args, takeover_arg
 from gcs_planner.cli.ui import Ui, items_text, stage_progress
+from gcs_planner.cli.vehicle import map_args, wants_map
 from gcs_planner.errors import InputError
 
 if TYPE_CHECKING:  # the app (terrain readers, planner) is imported when a command runs
@@ -51,7 +53,9 @@ DEMO_OPTIONS = {kind: f"--out-dir ({kind})" for kind in OUTPUT_KINDS}
 
 
 def _request_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--dem", help="DEM file or folder (overrides [terrain] dem)")
+    parser.add_argument("--dem", action=DemOption,
+                        help="DEM file, folder or .vrt, repeated for the tiles of one mosaic "
+                             "(overrides [terrain] dem)")
     parser.add_argument("--seed", type=int_at_least(0))
     parser.add_argument("--algorithm", choices=OPTIMIZERS)
     parser.add_argument("--iterations", type=int_at_least(1))
@@ -96,6 +100,10 @@ def _flight_options(fly: argparse.ArgumentParser) -> None:
                      help="before arming, upload the request's zones as the vehicle's fence "
                           "(verified by read-back) and set FENCE_ENABLE=1 (ArduPilot; its "
                           "FENCE_TYPE must include inclusion/exclusion zones)")
+    fly.add_argument("--track", type=Path, metavar="TRACK.html",
+                     help="after the flight, however it ends, write the flown track over the "
+                          "plan's map, coloured by height above our DEM, with its summary")
+    map_args(fly, "while it flies")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -114,6 +122,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="a fleet vehicle's connection, over the request's (repeatable)")
     plan.add_argument("--html", type=Path, metavar="PAGE.html",
                       help="also write the plan's offline map page (docs/map.md)")
+    plan.add_argument("--tiles", metavar="URL",
+                      help="with --html, also offer online map tiles from this {z}/{x}/{y} "
+                           "URL (the page stays offline without it)")
     _request_options(plan)
     plan.set_defaults(func=run_plan)
     fly = subparsers.add_parser("fly", help="plan, upload, verify, arm, AUTO and follow the "
@@ -145,8 +156,10 @@ def _load(args: argparse.Namespace) -> MissionRequest | FleetRequest:
     from gcs_planner.app import load_any
 
     overrides = {key: getattr(args, flag) for flag, key in _OVERRIDES.items()}
-    if overrides["terrain.dem"] is not None:
-        overrides["terrain.dem"] = str(Path(overrides["terrain.dem"]).resolve())
+    dem = overrides["terrain.dem"]
+    if dem is not None:  # one path, or the tiles of a repeated --dem (``DemOption``)
+        overrides["terrain.dem"] = ([str(p.resolve()) for p in dem] if isinstance(dem, tuple)
+                                    else str(Path(dem).resolve()))
     return load_any(args.request, overrides)
 
 
@@ -175,10 +188,13 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.app import FleetRequest, PlannerService
 
     request = _load(args)
+    if args.tiles is not None and args.html is None:
+        raise InputError("online tiles are for the map page: give --html PAGE.html too",
+                         field="--tiles")
     if args.html is not None:  # checked before any planning (app.map)
         from gcs_planner.app.map import check_page_output
 
-        check_page_output(args.html, field="--html", fleet=isinstance(request, FleetRequest))
+        check_page_output(args.html, field="--html", tiles=args.tiles)
     if isinstance(request, FleetRequest):
         return run_fleet_plan(args, ui, request)
     if args.upload == "":
@@ -195,7 +211,7 @@ def run_plan(args: argparse.Namespace, ui: Ui) -> int:
         if args.html is not None:
             from gcs_planner.app.map import write_plan_page
 
-            write_plan_page(result, args.html)
+            write_plan_page(result, args.html, tiles=args.tiles)
         if args.upload:
             said = len(result.warnings)
             result = service.upload(result, connection(args, args.upload))
@@ -211,9 +227,16 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
 
     request = _load(args)
     fence = args.fence
+    if args.track is not None:  # checked before any planning
+        from gcs_planner.app.track_map import check_track_output
+
+        check_track_output(args.track)
     if isinstance(request, FleetRequest):
         if fence:
             raise InputError("fly --fence takes a single vehicle's request", field="--fence")
+        if args.track is not None or wants_map(args):
+            raise InputError("fly --track and --map take a single vehicle's request",
+                             field="--track" if args.track is not None else "--map")
         return run_fleet_fly(args, ui, request)
     if not args.connect or len(args.connect) != 1:
         raise InputError("give the vehicle's connection once: --connect CONN",
@@ -233,12 +256,29 @@ def run_fly(args: argparse.Namespace, ui: Ui) -> int:
                    "ready_s": args.ready_timeout, "start_item": args.from_item,
                    "on_alarm": args.on_alarm, "alarm_margin_m": args.alarm_margin,
                    "stall_s": args.stall_timeout}
-        result = service.fly(result, connection(args, args.connect[0]), fence=fence,
-                             on_fence=armed.append, **options)
+        if args.track is not None or wants_map(args):
+            result = _fly_followed(args, ui, service, result, fence=fence,
+                                   on_fence=armed.append, **options)
+        else:
+            result = service.fly(result, connection(args, args.connect[0]), fence=fence,
+                                 on_fence=armed.append, **options)
         _warn_new(ui, result, said)
     _show(ui, result, as_json=args.json, preflight=seen[-1] if seen else None,
           fence=armed[0] if armed else None)
     return 0
+
+
+def _fly_followed(args: argparse.Namespace, ui: Ui, service: PlannerService,
+                  result: PlanResult, **options: Any) -> PlanResult:
+    """``fly --track``/``--map``: the flight with its telemetry tap, the live map served
+    while it flies and the track written however it ends."""
+    from gcs_planner.app.track_map import fly_followed
+    from gcs_planner.cli.vehicle import flight_map
+
+    with flight_map(args, ui, result) as state:
+        return fly_followed(service, result, connection(args, args.connect[0]),
+                            track=args.track, state=state, warn=ui.warn,
+                            on_track=lambda path: ui.err.print(f"wrote {path}"), **options)
 
 
 def _warn_new(ui: Ui, result: PlanResult, said: int) -> None:
@@ -340,7 +380,9 @@ def summary_table(result: PlanResult) -> Table:
     rows += [
         ("max climb / turn", f"{max((s.climb_deg for s in route), default=0.0):.1f} / "
                              f"{max((s.turn_deg for s in route), default=0.0):.1f} deg"),
-        ("cost F", f"{result.cost['F']:.1f} (length {result.cost['F1']:.1f})"),
+        *([("cost F", f"{result.cost['F']:.1f} (length {result.cost['F1']:.1f})")]
+          if "F" in result.cost else []),
+        *survey_rows(result),
         ("planning", f"{result.timing_s['plan']:.2f} s, {result.request.planner.algorithm}, "
                      f"seed {result.request.planner.seed}"),
         ("verdict", verdict),
@@ -348,6 +390,26 @@ def summary_table(result: PlanResult) -> Table:
     for name, value in rows:
         table.add_row(name, value)
     return table
+
+
+def survey_rows(result: PlanResult) -> list[tuple[str, str]]:
+    """A survey's summary lines: height, lines, photos, GSD, coverage (none for a route)."""
+    survey = result.survey
+    if survey is None:
+        return []
+    c = survey.coverage
+    angle = "along the corridor" if survey.angle_deg is None else f"at {survey.angle_deg:g} deg"
+    covered = ("[green]covered[/]" if c.uncovered_m2 <= 0.01
+               else f"[red]{c.uncovered_m2:.1f} m2 uncovered[/]")
+    return [
+        ("survey", f"{len(survey.lines)} lines {angle}, {survey.spacing_m:.1f} m apart, "
+                   f"{survey.agl_m:g} +- {survey.spec.agl_tolerance_m:g} m above the DEM"),
+        ("photos", f"{survey.photo_count} every {survey.trigger_m:.1f} m, GSD "
+                   f"{c.gsd_min_cm:.2f}/{c.gsd_median_cm:.2f}/{c.gsd_max_cm:.2f} cm "
+                   "(min/median/max)"),
+        ("coverage", f"{c.polygon_m2 / 1e4:.2f} ha {covered}, least overlap front "
+                     f"{c.least_front_overlap_pct:.0f} %, side {c.least_side_overlap_pct:.0f} %"),
+    ]
 
 
 def legs_table(result: PlanResult) -> Table:

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from gcs_planner.app.choices import DEFAULT_CLEARANCE_M
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import METRES
 from gcs_planner.cli.ui import Ui
 
@@ -19,7 +20,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     mission = kinds.add_parser("mission", help="map (hillshade, legs coloured by clearance) "
                                "and vertical profile of a .waypoints/.plan mission")
     mission.add_argument("file", type=Path)
-    mission.add_argument("--dem", type=Path, required=True, help="DEM file or folder")
+    mission.add_argument("--dem", type=Path, action=DemOption, required=True,
+                         help="DEM file, folder or .vrt (repeat for the tiles of one mosaic)")
     mission.add_argument("--clearance", type=METRES, default=DEFAULT_CLEARANCE_M,
                          help="required clearance in metres, marked on both plots "
                               f"(default {DEFAULT_CLEARANCE_M:g}, as plan)")

@@ -41,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _show(ui: Ui, args: argparse.Namespace, signed: Signed, line: str) -> int:
-    from gcs_planner.app.keys import signed_json
+    from gcs_planner.app.serialize.keys import signed_json
 
     if args.json:
         ui.print_json(signed_json(f"signing {args.signing_command}", signed))

@@ -1,13 +1,16 @@
-"""``sim``: be a simulated vehicle on one or more MAVLink connections until Ctrl-C (exit 0)."""
+"""``sim``: be a simulated vehicle on one or more MAVLink connections until Ctrl-C (exit 0);
+with ``--key`` it enforces MAVLink 2 signing as ArduPilot does (docs/simulator.md)."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from gcs_planner.app.choices import AIRFRAMES, FIRMWARES, GPS_FIXES, SIM_HOME_DEG
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import PROBABILITY, SPEEDUP, int_at_least
 from gcs_planner.cli.ui import Ui
 from gcs_planner.errors import InputError
@@ -39,9 +42,9 @@ def register(subparsers: Any) -> None:
                      help="where the vehicle boots, degrees and metres AMSL (default "
                           f"{SIM_HOME_DEG[0]:g},{SIM_HOME_DEG[1]:g}); without ALT: the "
                           "ground height of --dem there, else 0 m")
-    sim.add_argument("--dem", type=Path, metavar="PATH",
-                     help="DEM file or folder: ground for --home without ALT, for landing "
-                          "and for terrain-relative items")
+    sim.add_argument("--dem", type=Path, action=DemOption, metavar="PATH",
+                     help="DEM file, folder or .vrt (repeat for tiles): ground for --home "
+                          "without ALT, for landing and for terrain-relative items")
     sim.add_argument("--airframe", choices=AIRFRAMES, default="quadrotor",
                      metavar="TYPE", help="MAV_TYPE the HEARTBEAT reports (quadrotor, "
                                           "hexarotor, fixed_wing, ...; default quadrotor); "
@@ -53,7 +56,28 @@ def register(subparsers: Any) -> None:
     sim.add_argument("--battery", type=_percent, default=100.0, metavar="PCT",
                      help="battery charge at boot, percent (default 100); drains slowly "
                           "while armed")
+    sim.add_argument("--key", metavar="NAME",
+                     help="boot with signing key NAME ('gcs-planner key list'): unsigned and "
+                          "wrongly signed packets are dropped except on the USB ports, and "
+                          "everything the vehicle sends is signed; without it the vehicle "
+                          "has no key until a SETUP_SIGNING gives it one")
+    sim.add_argument("--usb", type=_ports, default=(0,), metavar="N[,N...]|none",
+                     help="the --listen ports (0 = the first) that are USB for signing, as "
+                          "SITL's SERIAL0 (default 0); 'none' for none")
     sim.set_defaults(func=run_sim)
+
+
+def _ports(text: str) -> tuple[int, ...]:
+    if text.strip().lower() == "none":
+        return ()
+    try:
+        ports = tuple(int(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected port indexes like 0 or 0,2, or 'none'; "
+                                         f"got {text!r}") from None
+    if any(p < 0 for p in ports):
+        raise argparse.ArgumentTypeError(f"port indexes are >= 0, got {text!r}")
+    return ports
 
 
 def _percent(text: str) -> float:
@@ -93,11 +117,20 @@ def parse_home(text: str) -> tuple[float, float, float | None]:
 
 def sim_config(args: argparse.Namespace) -> SimConfig:
     """The SimConfig of ``sim``'s options; InputError names --home or --dem when bad."""
+    from gcs_planner.app.keys import load_key
     from gcs_planner.app.simulate import sim_config as config
 
-    return config(args.profile, home=None if args.home is None else parse_home(args.home),
-                  dem=args.dem, capacity=args.capacity, speedup=args.speedup,
-                  airframe=args.airframe, gps_fix=args.gps_fix, battery_pct=args.battery)
+    usb = getattr(args, "usb", (0,))
+    listen = getattr(args, "listen", None) or [""]
+    if any(p >= len(listen) for p in usb):
+        raise InputError(f"--usb {','.join(map(str, usb))}: there are {len(listen)} --listen "
+                         f"ports, numbered from 0", field="usb")
+    built = config(args.profile, home=None if args.home is None else parse_home(args.home),
+                   dem=args.dem, capacity=args.capacity, speedup=args.speedup,
+                   airframe=args.airframe, gps_fix=args.gps_fix, battery_pct=args.battery)
+    name = getattr(args, "key", None)
+    key = None if name is None else load_key(name).secret
+    return dataclasses.replace(built, signing_key=key, usb_ports=usb)
 
 
 def run_sim(args: argparse.Namespace, ui: Ui) -> int:
@@ -114,7 +147,19 @@ def run_sim(args: argparse.Namespace, ui: Ui) -> int:
             ui.err.print(f"simulated {args.profile} vehicle on {ports} at "
                          f"{h.lat_deg:.7f},{h.lon_deg:.7f}, {h.alt_amsl_m:.2f} m AMSL "
                          "(Ctrl-C stops)", soft_wrap=True)
-            server.serve_forever()  # OperationError (exit 1, one line) if the thread dies
+            ui.err.print(_signing_note(args, server.signing.stats()), soft_wrap=True)
+            try:
+                server.serve_forever()  # OperationError (exit 1, one line) if it dies
+            finally:
+                ui.err.print(server.signing.stats().line(), soft_wrap=True)
     except KeyboardInterrupt:  # the sockets are closed by the with block on its way out
         ui.err.print("simulated vehicle stopped")
     return 0
+
+
+def _signing_note(args: argparse.Namespace, stats: Any) -> str:
+    usb = ", ".join(args.listen[p] for p in args.usb) or "none"
+    if stats.signing:
+        return (f"signing with key {args.key} (fingerprint {stats.fingerprint}); USB "
+                f"ports, which accept unsigned packets: {usb}")
+    return f"no signing key (a SETUP_SIGNING gives one); USB ports: {usb}"

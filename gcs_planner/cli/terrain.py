@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import SECONDS, float_in
 from gcs_planner.cli.link import connection, connection_args
 from gcs_planner.cli.ui import Ui, stage_progress
@@ -184,8 +185,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     serve.add_argument("--connect", required=True, metavar="CONN",
                        help="mavutil connection to the vehicle (a second port beside the "
                             "ground station that flies it, e.g. tcp:HOST:5762)")
-    serve.add_argument("--dem", type=Path, metavar="DEM",
-                       help="DEM file or folder of tiles (default: the embedded default tile)")
+    serve.add_argument("--dem", type=Path, action=DemOption, metavar="DEM",
+                       help="DEM file, folder or .vrt; repeat for tiles (default: the "
+                            "embedded default tile)")
     serve.add_argument("--timeout", type=SECONDS, default=10.0, metavar="S",
                        help="seconds to wait for the vehicle's heartbeat (default 10)")
     serve.add_argument("--duration", type=SECONDS, metavar="S",

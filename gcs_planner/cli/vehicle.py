@@ -7,11 +7,13 @@ judged (``preflight_table``, stderr) and puts them in ``--json`` (``Preflight.to
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from gcs_planner.app.terrain import DemOption
 from gcs_planner.cli.args import SECONDS
 from gcs_planner.cli.link import connect_args, connected, connection
 from gcs_planner.cli.ui import Ui, stage_progress
@@ -19,9 +21,11 @@ from gcs_planner.cli.ui import Ui, stage_progress
 if TYPE_CHECKING:  # rich and the app load when a command runs
     from rich.table import Table
 
-    from gcs_planner.app import Preflight, VehicleState
+    from gcs_planner.app import PlanResult, Preflight, VehicleState
+    from gcs_planner.app.live_map import LatestState
 
-__all__ = ["register", "preflight_table", "state_table", "preflight_shower"]
+__all__ = ["register", "preflight_table", "state_table", "preflight_shower", "map_args",
+           "wants_map", "flight_map"]
 
 
 def register(subparsers: Any) -> None:
@@ -30,8 +34,10 @@ def register(subparsers: Any) -> None:
     connect_args(status)
     status.add_argument("--watch", type=SECONDS, nargs="?", const=1.0, metavar="S",
                         help="refresh every S seconds (default 1) until Ctrl-C")
-    status.add_argument("--dem", type=Path, metavar="DEM",
-                        help="compare the vehicle's home with this DEM's ground")
+    status.add_argument("--dem", type=Path, action=DemOption, metavar="DEM",
+                        help="compare the vehicle's home with this DEM's ground (repeat "
+                             "--dem for the tiles of one mosaic)")
+    map_args(status, "until Ctrl-C")
     status.set_defaults(func=run_status)
     mode = subparsers.add_parser("mode", help="switch the flight mode (verified)")
     mode.add_argument("name", help="a mode of the vehicle's own table, e.g. RTL, LOITER, AUTO")
@@ -49,10 +55,48 @@ def register(subparsers: Any) -> None:
     disarm.set_defaults(func=run_command, action="disarm")
 
 
+def map_args(parser: argparse.ArgumentParser, until: str) -> None:
+    """``--map``, ``--map-port``, ``--map-host``: the live map page (docs/map.md)."""
+    parser.add_argument("--map", action="store_true",
+                        help="serve the live map (position, heading, altitude, mode, mission "
+                             f"item) on http://127.0.0.1 {until}; prints its URL")
+    parser.add_argument("--map-port", type=int, metavar="N",
+                        help="the live map's port (default: a free one; implies --map)")
+    parser.add_argument("--map-host", metavar="HOST",
+                        help="listen on HOST instead of 127.0.0.1 (warned: others can see "
+                             "where the vehicle is; implies --map)")
+
+
+def wants_map(args: argparse.Namespace) -> bool:
+    return bool(args.map or args.map_port is not None or args.map_host is not None)
+
+
+def _url_printer(ui: Ui) -> Callable[[str], None]:
+    def said(url: str) -> None:  # on stderr, so --json's stdout stays one document
+        ui.err.print(f"live map: {url} (open it in a browser)", soft_wrap=True)
+
+    return said
+
+
+@contextmanager
+def flight_map(args: argparse.Namespace, ui: Ui, result: PlanResult
+               ) -> Iterator[LatestState | None]:
+    """``fly --map``: the plan's live page served while the block runs (None without)."""
+    if not wants_map(args):
+        yield None
+        return
+    from gcs_planner.app.live_map import LatestState, fly_page, live_server
+
+    state = LatestState()
+    with live_server(fly_page(result), state, host=args.map_host, port=args.map_port,
+                     warn=ui.warn, on_url=_url_printer(ui)):
+        yield state
+
+
 def _limits_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--dem", type=Path, metavar="DEM",
+    parser.add_argument("--dem", type=Path, action=DemOption, metavar="DEM",
                         help="refuse when the vehicle's home is farther than "
-                             "--home-tolerance from this DEM's ground")
+                             "--home-tolerance from this DEM's ground (repeatable: tiles)")
     parser.add_argument("--home-tolerance", type=float, default=30.0, metavar="M",
                         help="home vs DEM tolerance, metres (default 30)")
     parser.add_argument("--battery-min", type=float, default=30.0, metavar="PCT",
@@ -134,6 +178,14 @@ def run_status(args: argparse.Namespace, ui: Ui) -> int:
     from gcs_planner.app.vehicle import vehicle_state
 
     terrain = load_terrain(args.dem)
+    if wants_map(args):
+        from gcs_planner.app.live_map import serve_status_map
+
+        serve_status_map(connection(args), terrain=terrain,
+                         dem_name="" if args.dem is None else args.dem.name,
+                         host=args.map_host, port=args.map_port, warn=ui.warn,
+                         on_url=_url_printer(ui), on_vehicle=connected(ui))
+        return 0
     if args.watch is None:
         pre = vehicle_state(connection(args), on_vehicle=connected(ui), terrain=terrain)
         if args.json:

@@ -14,8 +14,8 @@ import re
 from functools import cache
 from importlib import resources
 
-__all__ = ["leaflet_js", "leaflet_css", "page_js", "page_css", "ALLOWED_URLS",
-           "LEAFLET_VERSION"]
+__all__ = ["leaflet_js", "leaflet_css", "page_js", "page_css", "survey_js", "survey_css",
+           "ALLOWED_URLS", "LEAFLET_VERSION"]
 
 LEAFLET_VERSION = "1.9.4"
 ALLOWED_URLS = ("http://www.w3.org/2000/svg",)  # an XML namespace, never fetched
@@ -53,3 +53,14 @@ def page_js() -> str:
 @cache
 def page_css() -> str:
     return _text("static", "map.css")
+
+
+@cache
+def survey_js() -> str:
+    """The survey layers' script (only a survey's page carries it)."""
+    return _text("static", "survey.js")
+
+
+@cache
+def survey_css() -> str:
+    return _text("static", "survey.css")

@@ -22,11 +22,14 @@ import numpy as np
 from gcs_planner.airspace.model import Circle
 from gcs_planner.errors import InputError
 from gcs_planner.mapview import assets
-from gcs_planner.mapview.data import MapView, page_data
+from gcs_planner.mapview.data import FleetView, MapView, fleet_page_data, page_data
 from gcs_planner.mapview.shade import RAMP, Shaded, shade, window
 from gcs_planner.mission.legs import clearance_text
+from gcs_planner.mission.model import Mission
 
-__all__ = ["page_html", "check_tiles", "base_layer", "PageExtra"]
+__all__ = ["page_html", "check_tiles", "base_layer", "PageExtra", "View"]
+
+View = MapView | FleetView
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,7 +55,7 @@ def check_tiles(url: str | None, *, field: str = "--tiles") -> None:
                          "https://tile.example.org/{z}/{x}/{y}.png", field=field)
 
 
-def base_layer(view: MapView) -> Shaded | None:
+def base_layer(view: View) -> Shaded | None:
     """The DEM shaded around everything the page shows (None: no DEM, or none of it
     under the mission)."""
     if view.terrain is None:
@@ -64,18 +67,25 @@ def base_layer(view: MapView) -> Shaded | None:
     return None if box is None else shade(view.terrain, box)
 
 
-def _extent(view: MapView) -> tuple[list[float], list[float]]:
-    """Latitudes and longitudes of the items, the home and the zones' vertices/centres."""
+def _missions(view: View) -> list[Mission]:
+    if isinstance(view, FleetView):
+        return [v.view.mission for v in view.vehicles]
+    return [view.mission]
+
+
+def _extent(view: View) -> tuple[list[float], list[float]]:
+    """Latitudes and longitudes of the items, the homes and the zones' vertices/centres."""
     lats: list[float] = []
     lons: list[float] = []
-    for item in view.mission.items:
-        if item.positional and (item.x or item.y):
-            lats.append(item.lat_deg)
-            lons.append(item.lon_deg)
-    home = view.mission.home
-    if home is not None:
-        lats.append(home.lat_deg)
-        lons.append(home.lon_deg)
+    for mission in _missions(view):
+        for item in mission.items:
+            if item.positional and (item.x or item.y):
+                lats.append(item.lat_deg)
+                lons.append(item.lon_deg)
+        home = mission.home
+        if home is not None:
+            lats.append(home.lat_deg)
+            lons.append(home.lon_deg)
     for zone in view.zones:
         shape = zone.shape
         points = [(shape.lat, shape.lon)] if isinstance(shape, Circle) else shape.vertices
@@ -100,22 +110,33 @@ def _script_json(doc: dict[str, Any]) -> str:
     return json.dumps(doc, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
 
 
-def _header(view: MapView, doc: dict[str, Any]) -> str:
-    judged = view.judged
-    low = judged.min_clearance_m
+def _low_span(low: float, ident: str) -> str:
+    """A clearance as ``clearance_text`` writes it, the exact figure in ``data-value``."""
     exact = "" if math.isnan(low) else repr(float(low))
-    shown = clearance_text(low)
-    status = judged.status.value
-    facts = [
-        f"<span>DEM: <b id='dem-name'>{html.escape(view.dem_name or 'none')}</b></span>",
-        f"<span>{len(view.mission.items)} items, {html.escape(view.mission.firmware.name)}"
-        "</span>",
-        f"<span>lowest clearance <b><span id='lowest-clearance' data-value='{exact}'>"
-        f"{shown}</span> m</b> (exact, en route)</span>",
-        f"<span>required {judged.required_m:g} m</span>",
-        f"<span class='{'unsafe' if status == 'unsafe' else 'safe'}' id='verdict'>"
-        f"{html.escape(status)}</span>",
-    ]
+    return (f"<span id='{ident}' data-value='{exact}'>"
+            f"{clearance_text(low)}</span>")
+
+
+def _verdict(status: str) -> str:
+    return (f"<span class='{'unsafe' if status == 'unsafe' else 'safe'}' id='verdict'>"
+            f"{html.escape(status)}</span>")
+
+
+def _header(view: View, doc: dict[str, Any]) -> str:
+    dem = f"<span>DEM: <b id='dem-name'>{html.escape(view.dem_name or 'none')}</b></span>"
+    if isinstance(view, FleetView):
+        facts = [dem, _fleet_facts(view)]
+    else:
+        judged = view.judged
+        facts = [
+            dem,
+            f"<span>{len(view.mission.items)} items, "
+            f"{html.escape(view.mission.firmware.name)}</span>",
+            f"<span>lowest clearance <b>{_low_span(judged.min_clearance_m, 'lowest-clearance')}"
+            " m</b> (exact, en route)</span>",
+            f"<span>required {judged.required_m:g} m</span>",
+            _verdict(judged.status.value),
+        ]
     if doc["zones"]:
         facts.append(f"<span>{len(doc['zones'])} zones</span>")
     if doc["rally"]:
@@ -124,14 +145,77 @@ def _header(view: MapView, doc: dict[str, Any]) -> str:
             f"<div class='facts'>{''.join(facts)}</div></header>")
 
 
-def page_html(view: MapView, extras: Sequence[PageExtra] = ()) -> str:
+def _fleet_facts(fleet: FleetView) -> str:
+    """The fleet's lowest clearance, its least separation and whether it is separated."""
+    close = [p for p in fleet.pairs if math.isfinite(p.horizontal_m)]
+    least = min(close, key=lambda p: p.horizontal_m, default=None)
+    separated = all(p.separated for p in fleet.pairs)
+    required = {v.view.judged.required_m for v in fleet.vehicles}
+    parts = [f"<span>{len(fleet.vehicles)} vehicles</span>",
+             f"<span>lowest clearance <b>{_low_span(fleet.min_clearance_m, 'lowest-clearance')}"
+             " m</b> (exact, en route)</span>",
+             f"<span>required {'/'.join(f'{r:g}' for r in sorted(required))} m</span>"]
+    if least is not None:
+        parts.append(f"<span>least separation <b><span id='least-separation' data-value='"
+                     f"{least.horizontal_m!r}'>{least.horizontal_m:.1f}</span> m</b> "
+                     f"({html.escape(least.a)}-{html.escape(least.b)}; minimum "
+                     f"{fleet.separation_m:g} m or {fleet.vertical_separation_m:g} m above)"
+                     "</span>")
+    parts.append(_verdict("separated" if separated else "unsafe"))
+    return "".join(parts)
+
+
+def _fleet_panel(fleet: FleetView, doc: dict[str, Any]) -> str:
+    """Under the map: the time slider, each vehicle's figures and each pair's minimum
+    (a click moves the slider to it)."""
+    rows = []
+    for v, data in zip(fleet.vehicles, doc["vehicles"], strict=True):
+        low = _low_span(v.view.judged.min_clearance_m, f"clearance-{v.name}")
+        rows.append(
+            f"<tr class='vehicle' data-name='{html.escape(v.name)}'><td><i style='background:"
+            f"{data['colour']}'></i>{html.escape(v.name)}</td><td>hold {v.delay_s:g} s</td>"
+            f"<td>lowest clearance {low} m</td><td class='where'></td></tr>")
+    pairs = []
+    for k, p in enumerate(fleet.pairs):
+        ident = html.escape(f"{p.a}-{p.b}")
+        if not math.isfinite(p.horizontal_m):
+            pairs.append(f"<tr class='pair' data-pair='{k}'><td>{ident}</td>"
+                         "<td colspan='3'>never airborne together</td></tr>")
+            continue
+        within = ("" if p.vertical_within_m is None else
+                  f", {p.vertical_within_m:.1f} m apart vertically while closer than "
+                  f"{fleet.separation_m:g} m")
+        pairs.append(
+            f"<tr class='pair' data-pair='{k}' title='show it on the map and the slider'>"
+            f"<td>{ident}</td><td><span class='separation' data-value='{p.horizontal_m!r}'>"
+            f"{p.horizontal_m:.1f}</span> m apart</td><td>at {p.at_s:.0f} s, "
+            f"{p.vertical_m:.1f} m height difference{within}</td>"
+            f"<td class='{'safe' if p.separated else 'unsafe'}'>"
+            f"{'separated' if p.separated else 'NOT separated'}</td></tr>")
+    return ("<div id='timeline'><button id='play' type='button'>\u25B6</button>"
+            "<input id='time-slider' type='range' min='0' step='0.5' value='0'>"
+            "<span id='time-readout'></span></div>"
+            f"<div id='fleet'><table id='vehicles'>{''.join(rows)}</table>"
+            f"<table id='pairs'><caption>least horizontal distance of each pair on the "
+            f"schedule</caption>{''.join(pairs)}</table></div>")
+
+
+def page_html(view: View, extras: Sequence[PageExtra] = ()) -> str:
     """The whole page as one string (what ``app.map`` writes, and notebooks can show),
-    with each of ``extras`` after the page's own layers."""
+    with each of ``extras`` after the page's own layers; ``view`` one vehicle's or a
+    fleet's."""
     check_tiles(view.tiles)
-    doc = page_data(view)
+    fleet = isinstance(view, FleetView)
+    doc = fleet_page_data(view) if isinstance(view, FleetView) else page_data(view)
     doc["base"] = _base_json(base_layer(view))
     doc["tiles_host"] = urlsplit(view.tiles).netloc if view.tiles else None
     title = html.escape(f"{view.title} over {view.dem_name}" if view.dem_name else view.title)
+    survey = doc.get("survey")  # a survey's layers and figures: a route's page has none
+    panel = ""
+    if survey:
+        from gcs_planner.mapview.survey import survey_panel
+
+        panel = survey_panel(survey["figures"])
     return "\n".join([
         "<!DOCTYPE html>",
         "<html lang='en'><head><meta charset='utf-8'>",
@@ -140,13 +224,17 @@ def page_html(view: MapView, extras: Sequence[PageExtra] = ()) -> str:
         f"<title>{title}</title>",
         f"<style>{assets.leaflet_css()}</style>",
         f"<style>{assets.page_css()}</style>",
-        "</head><body>",
+        f"<style>{assets.survey_css()}</style>" if survey else "",
+        "</head><body class='fleet'>" if fleet else "</head><body>",
         _header(view, doc),
         "<div id='map'></div>",
+        _fleet_panel(view, doc) if isinstance(view, FleetView) else "",
+        panel,
         "<div id='profile'></div>",
         f"<script type='application/json' id='map-data'>{_script_json(doc)}</script>",
         f"<script>{assets.leaflet_js()}</script>",
         f"<script>{assets.page_js()}</script>",
+        f"<script>{assets.survey_js()}</script>" if survey else "",
         *(f"<script type='application/json' id='extra-{html.escape(extra.name)}'>"
           f"{_script_json(extra.data)}</script><script>{extra.script}</script>"
           for extra in extras),

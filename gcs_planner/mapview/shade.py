@@ -27,6 +27,9 @@ FloatArray = NDArray[np.float64]
 MAX_SIDE_PX = 1500  # the image's long side at most: a page of a few MB over a whole tile
 MIN_SIDE_PX = 64
 LEVEL_STEP = 4  # colours rounded down to multiples of this: half the PNG, no visible bands
+# zlib's level: 6 writes a whole tile's image 8 % larger than 9 in a seventh of the time
+# (0.93 MB in 1.0 s against 0.86 MB in 6.7 s, bench/map_render.py over N44W072)
+ZLIB_LEVEL = 6
 # the height ramp, low to high (fraction of the window's height range, RGB 0..255): lowland
 # green, yellow, brown, grey rock, snow; no sea blue (heights are ground, not water)
 RAMP: tuple[tuple[float, tuple[int, int, int]], ...] = (
@@ -140,4 +143,4 @@ def png_bytes(rgb: NDArray[np.uint8]) -> bytes:
 
     header = struct.pack(">IIBBBBB", cols, rows, 8, 2, 0, 0, 0)
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
-            + chunk(b"IDAT", zlib.compress(lines.tobytes(), 9)) + chunk(b"IEND", b""))
+            + chunk(b"IDAT", zlib.compress(lines.tobytes(), ZLIB_LEVEL)) + chunk(b"IEND", b""))

@@ -73,7 +73,19 @@ def format_waypoints(mission: Mission) -> str:
 
 
 def save_waypoints(mission: Mission, path: str | os.PathLike[str]) -> None:
-    """Write ``mission`` as a .waypoints file atomically (old file or new, never half)."""
+    """Write ``mission`` as a .waypoints file atomically (old file or new, never half).
+
+    PX4 reads a NaN param as "unchanged" (a waypoint's yaw: keep the heading) and 0 as a
+    value (yaw 0: face north); the format cannot hold NaN, so writing one is warned about,
+    naming the items (a .plan keeps them)."""
+    if mission.firmware is Firmware.PX4:
+        lossy = [item.seq + 1 for item in mission.items
+                 if any(math.isnan(value) for value in item.params)]
+        if lossy:
+            shown = ", ".join(map(str, lossy[:8])) + (", ..." if len(lossy) > 8 else "")
+            logger.warning("%s: PX4 reads NaN params as 'unchanged' but .waypoints holds 0 "
+                           "(a yaw of 0 faces north) for row(s) %s; save a .plan to keep "
+                           "them", path, shown)
     write_text_atomic(path, format_waypoints(mission))
 
 

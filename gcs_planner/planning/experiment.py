@@ -12,10 +12,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.executors import InlineExecutor, run_ordered
-from gcs_planner.planning.algorithms import ALGORITHMS
+from gcs_planner.planning.algorithms import ALGORITHMS, algorithm
 from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.engine import minimize_batch, spawn_generators
-from gcs_planner.planning.options import PAPER_ORDER, Check, Optimizer, Units, parse_option
+from gcs_planner.planning.options import (
+    DEFAULT_MFO_VARIANT,
+    PAPER_ORDER,
+    Check,
+    MfoVariant,
+    Optimizer,
+    Units,
+    parse_option,
+)
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.planning.result import Budget, RunResult
 from gcs_planner.progress import ProgressEvent, ProgressFn, report
@@ -40,7 +48,8 @@ _RELATIVE_COST = {Optimizer.GSA: 1.65, Optimizer.MFO: 1.15, Optimizer.CGSA: 1.0}
 
 @dataclass(frozen=True, slots=True)
 class Table1Settings:
-    """The paper's settings are the defaults (section 4.1)."""
+    """The paper's settings are the defaults (section 4.1); ``mfo_variant`` is the MFO
+    that reproduces its row (``planning.mfo``)."""
 
     runs: int = 30
     iterations: int = 3000
@@ -51,6 +60,7 @@ class Table1Settings:
     seed: int = 0
     algorithms: tuple[Optimizer, ...] = PAPER_ORDER
     environments: tuple[str, ...] = ("simple", "complex")
+    mfo_variant: MfoVariant = DEFAULT_MFO_VARIANT
 
     def __post_init__(self) -> None:
         if self.runs < 1:
@@ -61,6 +71,8 @@ class Table1Settings:
             parse_option(Optimizer, a, "algorithms") for a in self.algorithms))
         object.__setattr__(self, "check", parse_option(Check, self.check, "check"))
         object.__setattr__(self, "units", parse_option(Units, self.units, "units"))
+        object.__setattr__(self, "mfo_variant",
+                           parse_option(MfoVariant, self.mfo_variant, "mfo_variant"))
         unknown = [e for e in self.environments if e not in PAPER_ENVIRONMENTS]
         if unknown:
             raise ValueError(f"unknown environment {unknown[0]!r}")
@@ -142,7 +154,7 @@ def _run_here(settings: Table1Settings, pairs: list[tuple[str, Optimizer]],
         rngs = spawn_generators(seed, settings.runs)
         offset = index * budget.iterations
         batches.append(minimize_batch(
-            problems[env], ALGORITHMS[alg](), budget, rngs=rngs,
+            problems[env], algorithm(alg, settings.mfo_variant), budget, rngs=rngs,
             progress=_shifted(progress, offset, len(pairs) * budget.iterations,
                               f"{env} {alg.name}")))
     return batches
@@ -183,8 +195,8 @@ def _run_chunk(chunk: _Chunk) -> tuple[tuple[Any, ...], ...]:
     problem = paper_problem(PAPER_ENVIRONMENTS[chunk.environment](), settings)
     # a copy: spawning advances a SeedSequence, which threads (Dask's) would share
     rngs = spawn_generators(copy.deepcopy(chunk.seed), settings.runs)[chunk.start:chunk.stop]
-    results = minimize_batch(problem, ALGORITHMS[chunk.algorithm](), _budget(settings),
-                             rngs=rngs)
+    results = minimize_batch(problem, algorithm(chunk.algorithm, settings.mfo_variant),
+                             _budget(settings), rngs=rngs)
     return tuple(tuple(dict(v) if isinstance(v, Mapping) else v
                        for v in (getattr(r, f.name) for f in fields(r))) for r in results)
 

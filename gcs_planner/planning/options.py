@@ -10,8 +10,8 @@ from enum import StrEnum
 
 from gcs_planner.toml_keys import option_names, parse_option
 
-__all__ = ["Optimizer", "PAPER_ORDER", "Seeding", "Check", "Units", "AltRef", "option_names",
-           "parse_option"]
+__all__ = ["Optimizer", "PAPER_ORDER", "MfoVariant", "DEFAULT_MFO_VARIANT", "Seeding", "Check",
+           "Units", "AltRef", "option_names", "parse_option"]
 
 
 class Optimizer(StrEnum):
@@ -24,6 +24,18 @@ class Optimizer(StrEnum):
 
 PAPER_ORDER = (Optimizer.MFO, Optimizer.GSA, Optimizer.CGSA)
 """Table 1's columns; the experiment spawns its seeds in this order."""
+
+
+class MfoVariant(StrEnum):
+    """A request's ``planner.mfo_variant`` (``planning.mfo``): Mirjalili's reference MFO, or
+    the variant (mealpy's ``OriginalMFO``) that reproduces the paper's Table 1."""
+
+    PAPER = "paper"
+    REFERENCE = "reference"
+
+
+DEFAULT_MFO_VARIANT = MfoVariant.PAPER
+"""The MFO that reproduces Table 1 (docs/benchmarks.md, "MFO variants")."""
 
 
 class Seeding(StrEnum):

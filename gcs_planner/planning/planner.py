@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs_planner.geo import RouteFrame, quantize_geodetic
-from gcs_planner.planning.algorithms import ALGORITHMS
+from gcs_planner.planning.algorithms import algorithm
 from gcs_planner.planning.engine import Sampler, minimize, uniform_sampler
 from gcs_planner.planning.limits import Limits
 from gcs_planner.planning.options import Seeding
@@ -174,7 +174,7 @@ def plan_route(request: RouteRequest, *, rng: np.random.Generator,
     lap("problem")
     sampler, _ = route_sampler(problem, request.seeding)
     lap("seed")
-    run = minimize(problem, ALGORITHMS[request.algorithm](),
+    run = minimize(problem, algorithm(request.algorithm, request.mfo_variant),
                    Budget(request.iterations, request.agents), rng=rng, progress=progress,
                    sampler=sampler)
     lap("optimize")

@@ -22,7 +22,16 @@ from gcs_planner.geo import RouteFrame, route_to_geodetic
 from gcs_planner.planning.corridor import Corridor, build_corridor
 from gcs_planner.planning.cost import CostConfig
 from gcs_planner.planning.limits import Limits
-from gcs_planner.planning.options import AltRef, Check, Optimizer, Seeding, Units, parse_option
+from gcs_planner.planning.options import (
+    DEFAULT_MFO_VARIANT,
+    AltRef,
+    Check,
+    MfoVariant,
+    Optimizer,
+    Seeding,
+    Units,
+    parse_option,
+)
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.planning.zones import (
     DETOUR_SLACK_M,
@@ -114,6 +123,7 @@ class RouteRequest:
     n_planes: int | None = None
     margin_m: float = 2.0
     algorithm: Optimizer = Optimizer.CGSA
+    mfo_variant: MfoVariant = DEFAULT_MFO_VARIANT  # used when algorithm is mfo
     seeding: Seeding = Seeding.TERRAIN
     check: Check = Check.SEGMENTS
     units: Units = Units.DEG
@@ -125,8 +135,8 @@ class RouteRequest:
     airspace: Airspace | None = None
 
     def __post_init__(self) -> None:
-        for name, kind in (("algorithm", Optimizer), ("seeding", Seeding), ("check", Check),
-                           ("units", Units)):
+        for name, kind in (("algorithm", Optimizer), ("mfo_variant", MfoVariant),
+                           ("seeding", Seeding), ("check", Check), ("units", Units)):
             object.__setattr__(self, name, parse_option(kind, getattr(self, name), name))
         checks = ((self.margin_m >= 0, "margin_m", "must be >= 0", self.margin_m),
                   (self.corridor_m is None or self.corridor_m > 0, "planner.corridor_m",

@@ -2,9 +2,8 @@
 width, as QGroundControl's corridor scan flies them, and the corridor as an area to cover.
 
 ``n = ceil(width / spacing)`` lines are centred across the width (at most half a spacing
-from each side). Each offset line is lengthened at its end to a whole number of trigger
-distances, so its last photo lies at or past the corridor's end and the line flown either
-way takes the same photos.
+from each side). Each offset line is lengthened at its end so its last photo lies at or
+past the corridor's end (``lines.Line``).
 """
 
 from __future__ import annotations
@@ -14,7 +13,7 @@ import math
 import numpy as np
 import shapely
 
-from gcs_planner.survey.lines import Line
+from gcs_planner.survey.lines import TAIL, Line
 
 __all__ = ["corridor_area", "corridor_lines"]
 
@@ -49,8 +48,9 @@ def corridor_lines(centre: shapely.LineString, width_m: float, spacing_m: float,
         length = float(shapely.LineString(coords).length)
         steps = max(0, math.ceil(length / trigger_m - 1e-9))
         coords = _extend(coords, steps * trigger_m - length, at_end=True)
-        before = _extend(coords[:2], turnaround_m, at_end=False)[0]
-        after = _extend(coords[-2:], turnaround_m, at_end=True)[-1]
+        beyond = turnaround_m + TAIL * trigger_m
+        before = _extend(coords[:2], beyond, at_end=False)[0]
+        after = _extend(coords[-2:], beyond, at_end=True)[-1]
         path = tuple((float(x), float(y)) for x, y in coords)
         line = Line(path, (float(before[0]), float(before[1])),
                     (float(after[0]), float(after[1])), steps + 1)

@@ -26,7 +26,8 @@ FloatArray = NDArray[np.float64]
 @dataclass(frozen=True, slots=True)
 class Photos:
     """Every photo: ENU position (P, 2) metres, height above the DEM (P,), the index of its
-    line (P,), and each line's unit direction (L, 2)."""
+    line (P,), and the unit direction (P, 2) of the leg it is taken on (a corridor's line
+    turns at its bends, and the camera with it)."""
 
     xy: FloatArray
     agl_m: FloatArray
@@ -52,9 +53,8 @@ class Coverage:
 def footprints(photos: Photos, camera: Camera) -> list[shapely.Polygon]:
     """Each photo's image rectangle on the ground (ENU metres)."""
     out = []
-    for (x, y), agl, k in zip(photos.xy, photos.agl_m, photos.line, strict=True):
+    for (x, y), agl, (ux, uy) in zip(photos.xy, photos.agl_m, photos.direction, strict=True):
         across, along = camera.footprint_m(float(agl))
-        ux, uy = photos.direction[k]
         vx, vy = uy, -ux  # to the right of the track
         corners = [(x + sa * along / 2 * ux + sc * across / 2 * vx,
                     y + sa * along / 2 * uy + sc * across / 2 * vy)
@@ -87,7 +87,7 @@ def _least_side(photos: Photos, camera: Camera) -> float:
         centres.append(photos.xy[idx].mean(axis=0))
     best = np.inf
     for k in range(len(lines) - 1):
-        u = photos.direction[lines[k]]
+        u = photos.direction[np.flatnonzero(photos.line == lines[k])[0]]
         normal = np.array([u[1], -u[0]])
         spacing = abs(float(np.dot(centres[k + 1] - centres[k], normal)))
         pair = min(widths[k], widths[k + 1])

@@ -1,15 +1,15 @@
-"""Survey lines over a polygon: parallel lines at the camera's spacing, each long enough
-that its photos cover its whole strip of the polygon, flown as a lawnmower.
+"""Survey lines over a polygon: parallel lines at the camera's spacing, whose photos cover
+the line's whole strip of the polygon, flown as a lawnmower.
 
-Everything is in the survey's local tangent plane (ENU metres at the polygon's first vertex,
-``airspace.geometry.Frame``); the lines run along ``angle_deg`` (a bearing, clockwise from
-north). Lines are centred across the polygon's width: ``n = ceil(width / spacing)`` lines
-leave at most half a spacing to each side, which an image's half width covers. Each line's
-photos cover the whole strip ``|x - line| <= spacing / 2`` of the polygon (not only where
-the line itself crosses the polygon, as QGroundControl does), so slanted edges are covered
-too: the first photo is taken ``reach_m`` inside the strip's start (at most half an image's
-length at the lowest height flown), and the camera-on span is a whole number of trigger distances long, reaching
-at least as far inside its end, so the last photo covers it.
+Everything is in the survey's local tangent plane (ENU metres); the lines run along
+``angle_deg`` (a bearing, clockwise from north). Lines are centred across the polygon's
+width: ``n = ceil(width / spacing)`` lines leave at most half a spacing to each side, which
+an image's half width covers. Each line's photos cover its whole strip ``|x - line| <=
+spacing / 2`` of the polygon (not only where the line itself crosses the polygon, as
+QGroundControl's do), so slanted and concave edges are covered too: the first photo is taken
+``reach_m`` inside the strip's start (at most half an image's length at the lowest height
+flown), and photos follow every trigger distance until one lies at least as far inside the
+strip's far end.
 """
 
 from __future__ import annotations
@@ -21,16 +21,23 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-__all__ = ["Line", "survey_lines", "best_angle", "rotate"]
+__all__ = ["Line", "survey_lines", "best_angle", "rotate", "TAIL"]
+
+TAIL = 0.5
+"""The camera stays on this many trigger distances past a line's last photo: AP_Camera fires
+at the first position at least the distance from the previous photo, so each interval comes
+out a little long, and a line ending exactly at its last photo could lose it."""
 
 FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
 class Line:
-    """One survey line in ENU metres: camera on along ``path`` (straight, or a corridor's
-    bends), photos at its start and every ``trigger_m`` along it (``photos`` in all);
-    ``in_at``/``out_at`` ``turnaround_m`` before and after, where the vehicle turns."""
+    """One survey line in ENU metres: ``path`` (straight, or a corridor's bends) runs from
+    its first photo to its last, one every ``trigger_m`` (``photos`` in all), so flown
+    either way it takes the same photos; the camera stays on ``TAIL`` of a trigger distance
+    past the last; ``in_at``/``out_at``, that and ``turnaround_m`` beyond the ends, are
+    where the vehicle turns."""
 
     path: tuple[tuple[float, float], ...]
     in_at: tuple[float, float]
@@ -105,7 +112,8 @@ def survey_lines(polygon: shapely.Polygon, angle_deg: float, spacing_m: float,
             y0 = need = (y_low + y_high) / 2.0
         steps = max(0, math.ceil((need - y0) / trigger_m - 1e-9))
         y1 = y0 + steps * trigger_m
-        ys = [y0 - turnaround_m, y0, y1, y1 + turnaround_m]
+        beyond = turnaround_m + TAIL * trigger_m
+        ys = [y0 - beyond, y0, y1, y1 + beyond]
         if k % 2:
             ys.reverse()
         pts = rotate(np.array([[x, y] for y in ys]), -angle_deg)

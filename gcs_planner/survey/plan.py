@@ -21,7 +21,7 @@ from gcs_planner.errors import InputError
 from gcs_planner.survey.corridor import corridor_area, corridor_lines
 from gcs_planner.survey.coverage import Coverage, Photos, coverage
 from gcs_planner.survey.follow import CannotFollow, FollowedPath, follow_terrain
-from gcs_planner.survey.lines import Line, best_angle, survey_lines
+from gcs_planner.survey.lines import TAIL, Line, best_angle, survey_lines
 from gcs_planner.survey.spec import SurveySpec
 from gcs_planner.terrain.dem import Terrain
 
@@ -29,6 +29,11 @@ __all__ = ["SurveyPlan", "plan_survey", "Origin"]
 
 FloatArray = NDArray[np.float64]
 _UNCOVERED_M2 = 0.01  # shapely's rounding on a km2 area; more is a real hole
+TRIGGER_CHECK_HZ = 50.0
+"""AP_Camera checks the distance from the last photo 50 times a second, so each photo fires
+up to ``speed / 50`` m late (measured on ArduCopter SITL: 12.52-12.72 m for 12.5 m at
+10 m/s). The photos are proven where they fall when every one fires that late (the widest
+gaps), and the camera stays on long enough for the last of them."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,16 +77,24 @@ class SurveyPlan:
         return int(self.photos.xy.shape[0])
 
 
-def _course(lines: list[Line]) -> tuple[FloatArray, list[int], list[int]]:
-    """ENU vertices flown in order, and where each line's camera goes on and off."""
+def _course(lines: list[Line], trigger_m: float, late_m: float, turnaround_m: float
+            ) -> tuple[FloatArray, list[int], list[int]]:
+    """ENU vertices flown in order, and where each line's camera goes on (its first photo)
+    and off: ``TAIL`` of a trigger distance past its last photo, plus as far as the photos
+    can drift when each fires ``late_m`` late; the turn ``turnaround_m`` beyond that."""
     pts: list[tuple[float, float]] = []
     on, off = [], []
     for line in lines:
         pts.append(line.in_at)
         on.append(len(pts))
         pts.extend(line.path)
+        last, toward = np.asarray(line.end), np.asarray(line.out_at)
+        u = (toward - last) / np.hypot(*(toward - last))
+        tail = last + (TAIL * trigger_m + (line.photos - 1) * late_m) * u
+        out = tail + turnaround_m * u
+        pts.append((float(tail[0]), float(tail[1])))
         off.append(len(pts) - 1)
-        pts.append(line.out_at)
+        pts.append((float(out[0]), float(out[1])))
     return np.array(pts, dtype=np.float64), on, off
 
 
@@ -93,16 +106,17 @@ def _photos(lines: list[Line], trigger_m: float, path: FollowedPath, origin: Ori
         seg = flown_xy[on[k]:off[k] + 1]
         alt = path.points[on[k]:off[k] + 1, 2]
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(seg, axis=0).T))])
-        d = np.minimum(np.arange(line.photos) * trigger_m, along[-1])
+        d = np.minimum(np.arange(line.photos) * trigger_m, along[-1])  # late: drifted
         xy = np.column_stack([np.interp(d, along, seg[:, 0]), np.interp(d, along, seg[:, 1])])
         ground = terrain.height(*origin.latlon(xy).T)
         xy_all.append(xy)
         agl_all.append(np.interp(d, along, alt) - ground)
         line_of.append(np.full(line.photos, k, dtype=np.intp))
-        u = np.asarray(line.end) - np.asarray(line.start)
-        dirs.append(u / np.hypot(*u))
+        leg = np.clip(np.searchsorted(along, d, side="right") - 1, 0, len(seg) - 2)
+        u = seg[leg + 1] - seg[leg]
+        dirs.append(u / np.hypot(u[:, 0], u[:, 1])[:, None])
     return Photos(np.concatenate(xy_all), np.concatenate(agl_all), np.concatenate(line_of),
-                  np.array(dirs, dtype=np.float64))
+                  np.concatenate(dirs).astype(np.float64))
 
 
 def _area(spec: SurveySpec, origin: Origin) -> tuple[shapely.Polygon, shapely.LineString | None]:
@@ -156,10 +170,11 @@ def entry_orders(lines: list[Line]) -> list[list[Line]]:
 
 def plan_survey(spec: SurveySpec, terrain: Terrain, *, clearance_m: float = 0.0,
                 start: tuple[float, float] | None = None,
-                finish: tuple[float, float] | None = None) -> SurveyPlan:
+                finish: tuple[float, float] | None = None,
+                speed_m_s: float = 10.0) -> SurveyPlan:
     """The survey held ``spec.height_m()`` +- ``agl_tolerance_m`` above ``terrain``,
     entered at the corner that makes start -> survey -> finish shortest (lat, lon; None:
-    the survey's own length)."""
+    the survey's own length), flown at ``speed_m_s`` (how late a photo may fire)."""
     agl = spec.height_m()
     tol = spec.agl_tolerance_m
     if agl - tol < clearance_m:
@@ -178,14 +193,15 @@ def plan_survey(spec: SurveySpec, terrain: Terrain, *, clearance_m: float = 0.0,
                              field="survey.side_overlap_pct")
         lines, angle = _lines(spec, area, centre, spacing, trigger)
         lines = _best_order(lines, origin, start, finish)
-        course, on, off = _course(lines)
+        late = speed_m_s / TRIGGER_CHECK_HZ
+        course, on, off = _course(lines, trigger, late, spec.turnaround_m)
         try:
             path = follow_terrain(origin.latlon(course), terrain, agl, tol)
         except CannotFollow as err:
             raise InputError(str(err), field="survey.agl_tolerance_m") from None
         on_i = np.array([int(np.flatnonzero(path.source == i)[0]) for i in on], dtype=np.intp)
         off_i = np.array([int(np.flatnonzero(path.source == i)[0]) for i in off], dtype=np.intp)
-        photos = _photos(lines, trigger, path, origin, terrain, on_i, off_i)
+        photos = _photos(lines, trigger + late, path, origin, terrain, on_i, off_i)
         covered = coverage(area, photos, spec.camera)
         if covered.uncovered_m2 <= _UNCOVERED_M2:
             break

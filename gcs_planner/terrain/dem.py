@@ -262,6 +262,13 @@ class TileSet:
     first other tile that contains the point used. Heights of two tiles are never averaged:
     real neighbours disagree on their shared edge by up to 174 m (NOTES 1.1).
 
+    Seam rule: inside its cell each tile's own bilinear surface is the ground; on a line where
+    the answering tile's posts end and another tile's reach (the shared edge row or column of
+    SRTM neighbours) the higher of the two is. The exact clearance proof does the same: a
+    leg is cut at every tile edge and each stretch walked on its own tile up to the seam, so
+    the seam point is judged on both tiles' posts and the lower clearance kept. A clearance
+    proven over a set thus holds over each tile's own ground, whichever tile is right.
+
     Raises ``ValueError`` if two tiles share a cell; ``io.load_dem`` turns that into an
     ``InputError`` naming both files.
     """
@@ -326,18 +333,65 @@ class TileSet:
         return owner
 
     def height(self, lat: ArrayLike, lon: ArrayLike) -> FloatArray:
-        """Bilinear height (metres) from the one tile that owns each query; NaN if void/outside."""
+        """Bilinear height (metres) from the one tile that owns each query, the higher of two
+        on a seam (class docstring); NaN if void/outside."""
         lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float))
         owner = self.owner(lat_a, lon_a)
         out = np.full(lat_a.shape, np.nan)
         for i in np.unique(owner[owner >= 0]):
             sel = owner == i
             out[sel] = self.tiles[i].height(lat_a[sel], lon_a[sel])
+        if len(self.tiles) > 1:  # on a seam line, the other tile's edge too: the higher
+            near = self._on_some_edge(lat_a, lon_a) & (owner >= 0)
+            for i in np.unique(owner[near]):
+                sel = np.flatnonzero(near & (owner == i))
+                mine = _edges(self.tiles[i], lat_a.flat[sel], lon_a.flat[sel])
+                edge = mine.any(axis=1)  # few: the rest is read from its tile alone
+                if not edge.any():
+                    continue
+                sel, mine = sel[edge], mine[edge]
+                for j, dem in enumerate(self.tiles):
+                    if j == i:
+                        continue
+                    theirs = _edges(dem, lat_a.flat[sel], lon_a.flat[sel])
+                    # facing edges: my north and their south, my east and their west, ...
+                    meet = (mine & theirs[:, [1, 0, 3, 2]]).any(axis=1)
+                    if meet.any():
+                        at = sel[meet]
+                        # NaN from either stays NaN: the proof finds that side unknown too
+                        out.flat[at] = np.maximum(out.flat[at], dem.height(lat_a.flat[at],
+                                                                           lon_a.flat[at]))
+        return out
+
+    def _on_some_edge(self, lat: FloatArray, lon: FloatArray) -> BoolArray:
+        """A cheap first pass of ``_edges``: True where a point lies on the latitude or the
+        longitude of some tile's outer post line (whole degrees for SRTM: a few compares)."""
+        lines: dict[tuple[int, float], float] = {}
+        for dem in self.tiles:
+            b = dem.bounds
+            for axis, value, step in ((0, b.north, dem.dlat), (0, b.south, dem.dlat),
+                                      (1, b.west, dem.dlon), (1, b.east, dem.dlon)):
+                key = (axis, value)
+                lines[key] = max(lines.get(key, 0.0), 2.0 * _SNAP * step)
+        out = np.zeros(lat.shape, dtype=bool)
+        for (axis, value), tol in lines.items():
+            out |= np.abs((lat if axis == 0 else lon) - value) <= tol
         return out
 
     def height_at(self, lat: float, lon: float) -> float:
         """Height (metres) at one point from the tile that owns it; NaN if void/outside."""
         return float(self.height(lat, lon))
+
+def _edges(dem: Dem, lat: FloatArray, lon: FloatArray) -> BoolArray:
+    """(K, 4): whether each point lies on the north, south, west, east outer post line of
+    ``dem`` (to round-off, not the whole ``EDGE_TOLERANCE`` band, inside which the proof too
+    reads one tile) and within the tile along it: where a neighbour's posts take over."""
+    r, c = dem._fractional_index(lat, lon)
+    rows, cols = dem.shape
+    inside = on_lattice(dem.shape, r, c)
+    return np.column_stack([np.abs(r) <= _SNAP, np.abs(r - (rows - 1)) <= _SNAP,
+                            np.abs(c) <= _SNAP, np.abs(c - (cols - 1)) <= _SNAP]) & inside[:, None]
+
 
 def datum_warning(terrain: Dem | TileSet | None) -> str | None:
     """One line when a DEM's vertical datum is not a geoid/MSL one (AGL assumes AMSL)."""

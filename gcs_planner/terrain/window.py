@@ -19,7 +19,9 @@ from __future__ import annotations
 import importlib.util
 import math
 import mmap
+import os
 import zlib
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -174,20 +176,30 @@ def read_window(page: tifffile.TiffPage, win: PixelWindow) -> np.ndarray:
         return out
     own_float = _own_float_predictor(page)
     decode = page.decode
-    for i in indices:
+
+    def decoded(i: int, data: bytes) -> tuple[np.ndarray, int, int]:
         top, left = (i // across) * th, (i % across) * tw
-        if not counts[i]:  # an empty segment: what tifffile's full read fills it with
-            _place(out, np.full((th, tw), page.nodata, dtype=out.dtype), top, left, win)
-            continue
-        fh.seek(offsets[i])
-        data = fh.read(counts[i])
         if own_float:
             seg_rows = min(th, page.shape[0] - top) if not page.is_tiled else th
             plain = zlib.decompress(data) if int(page.compression) in _DEFLATE else data
-            block = _unpredict_float(plain, seg_rows, tw, dtype)
-        else:
-            segment, where, _ = decode(data, i, jpegtables=page.jpegtables)
-            block = np.asarray(segment)[0, :, :, 0]
-            top, left = int(where[2]), int(where[3])
-        _place(out, block, top, left, win)
+            return _unpredict_float(plain, seg_rows, tw, dtype), top, left
+        segment, where, _ = decode(data, i, jpegtables=page.jpegtables)
+        return np.asarray(segment)[0, :, :, 0], int(where[2]), int(where[3])
+
+    # the codecs (zlib, imagecodecs) let go of the GIL: decode on every core, a batch at a
+    # time so that only a batch of decoded segments waits to be placed
+    workers = min(4, os.cpu_count() or 1)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        for start in range(0, len(indices), 8 * workers):
+            pending = []
+            for i in indices[start:start + 8 * workers]:
+                if not counts[i]:  # an empty segment: what tifffile's full read fills it with
+                    top, left = (i // across) * th, (i % across) * tw
+                    _place(out, np.full((th, tw), page.nodata, dtype=out.dtype), top, left,
+                           win)
+                    continue
+                fh.seek(offsets[i])
+                pending.append(pool.submit(decoded, i, fh.read(counts[i])))
+            for job in pending:
+                _place(out, *job.result(), win)
     return out

@@ -40,5 +40,5 @@ GENERIC = FirmwareProfile(
     mode_rules=ModeRules(refused_result="TEMPORARILY_REJECTED", failed_text="",
                          failed_severity=4, mission_start=MissionStart.ARMED_FIRST),
     reports=Reports(sensors=(PX4_SENSORS,) * 3),
-    z_tol_m=1e-3, param_tol=1e-4)
+    z_tol_m=1e-3, param_tol=1e-4, survey_camera="capture")
 """Any other MAVLink vehicle (MAV_AUTOPILOT neither ArduPilot nor PX4)."""

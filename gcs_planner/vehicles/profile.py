@@ -46,7 +46,10 @@ class FirmwareProfile:
     ``start`` (how a mission is started), ``rates`` (how fast it flies), ``protocol`` (its
     mission server: accepted commands and frames, timers, storage), ``telemetry`` (what it
     streams), ``params`` (its parameters), ``arming``, ``mode_rules`` and ``reports`` (how
-    it acts on the link), ``kinematics`` (how the simulator flies it: "copter" or "plane").
+    it acts on the link), ``kinematics`` (how the simulator flies it: "copter" or "plane"),
+    ``survey_camera`` (how a survey fires its camera: "distance", DO_SET_CAM_TRIGG_DIST, which
+    ArduPilot and PX4 missions run; "capture", the MAVLink camera protocol's
+    IMAGE_START_CAPTURE at an interval and IMAGE_STOP_CAPTURE, the common set's way).
     """
 
     firmware: Firmware
@@ -65,6 +68,7 @@ class FirmwareProfile:
     param_tol: float
     takeoff_here: bool = False
     kinematics: str = "copter"
+    survey_camera: str = "distance"
 
     # --- the ground station's mission rules, from what the vehicle accepts and stores ----
     @property

@@ -38,8 +38,10 @@ class Opened:
     failed: list[str] = field(default_factory=list)
 
 
-@pytest.fixture(scope="session")
-def chrome():
+def _launch(*, loopback_direct: bool):
+    """Headless Chromium with the network off. ``loopback_direct``: 127.0.0.1 is reached
+    without the (closed) proxy, for pages served there (``fly --map``); otherwise every
+    request, loopback included, goes to the closed proxy port."""
     webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed "
                                     "(pip install '.[browser]')")
     binary, driver = _first(BROWSERS), _first(DRIVERS)
@@ -51,14 +53,31 @@ def chrome():
     options = webdriver.ChromeOptions()
     options.binary_location = binary
     closed = _closed_port()  # nothing listens there: a proxied request is refused
+    bypass = () if loopback_direct else ("--proxy-bypass-list=<-loopback>",)
     for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1280,900",
                 "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1",
-                f"--proxy-server=http://127.0.0.1:{closed}", "--proxy-bypass-list=<-loopback>",
+                f"--proxy-server=http://127.0.0.1:{closed}", *bypass,
                 "--no-first-run", "--disable-background-networking",
                 "--disable-component-update", "--disable-sync"):
         options.add_argument(arg)
     options.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
-    browser = webdriver.Chrome(service=Service(driver), options=options)
+    return webdriver.Chrome(service=Service(driver), options=options)
+
+
+@pytest.fixture(scope="session")
+def chrome():
+    browser = _launch(loopback_direct=False)
+    try:
+        yield browser
+    finally:
+        browser.quit()
+
+
+@pytest.fixture(scope="module")
+def live_chrome():
+    """As ``chrome``, but a page served on 127.0.0.1 is reached directly: every other host
+    resolves to nothing and every other request goes to the closed proxy port."""
+    browser = _launch(loopback_direct=True)
     try:
         yield browser
     finally:

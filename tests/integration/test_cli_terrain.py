@@ -198,10 +198,21 @@ def test_projected_tile_with_an_unknown_projection_exits_2_naming_the_geokey(cap
     assert len(err.strip().splitlines()) == 1 and "damaged" not in err
 
 
-def test_a_folder_holding_a_projected_tile_is_refused_naming_it(capsys, tmp_path,
-                                                               survey_tile):
+def test_a_folder_of_a_projected_tile_is_a_mosaic_and_lat_lon_tiles_beside_it_are_refused(
+        capsys, tmp_path, survey_tile):
+    import numpy as np
+
+    from gcs_planner.terrain.dem import Dem
+    from gcs_planner.terrain.geotiff import write_geotiff
+
+    code, out, err = run(capsys, "terrain", "info", str(tmp_path), "--json")
+    assert (code, err) == (0, "")
+    info = json.loads(out)
+    assert info["tiles"] == [str(survey_tile)] and info["uncovered"] == 0
+    assert (info["rows"], info["cols"]) == (30, 40) and info["voids"] == 2
+    write_geotiff(Dem(np.zeros((11, 11)), -10.0, 104.0, 0.1, 0.1), tmp_path / "srtm.tif")
     code, _, err = run(capsys, "terrain", "info", str(tmp_path))
-    assert code == 2
+    assert code == 2 and len(err.strip().splitlines()) == 1
     assert "lidar_mga48.tif: a projected DEM (GDA94 / MGA zone 48 (user-defined, = " \
-           "EPSG:28348)) cannot be a tile of a folder or list yet; give this file on its " \
-           "own" in err
+           "EPSG:28348)) cannot share a mosaic with lat/lon tiles such as " \
+           f"{tmp_path / 'srtm.tif'}; give one kind" in err

@@ -15,6 +15,7 @@ from gcs_planner.app.serialize.fence import (
     rally_points_json,
 )
 from gcs_planner.app.serialize.files import check_json, convert_json, show_json
+from gcs_planner.app.serialize.keys import key_json, key_list_json, signed_json
 from gcs_planner.app.serialize.plan import (
     fleet_json,
     limits_json,
@@ -22,6 +23,7 @@ from gcs_planner.app.serialize.plan import (
     plan_json,
     plane_json,
     schedule_json,
+    survey_json,
     table1_json,
     zones_json,
 )
@@ -49,4 +51,5 @@ __all__ = ["JsonObject", "to_text", "write_json", "finite", "plan_json", "zones_
            "command_json", "param_json", "param_entry", "param_set_json", "param_show_json",
            "param_save_json", "param_load_json", "backups_json", "table1_json",
            "fence_zones_json", "rally_points_json", "list_upload_json", "list_download_json",
-           "list_clear_json", "fence_armed_json"]
+           "list_clear_json", "fence_armed_json", "key_json", "key_list_json",
+           "signed_json", "survey_json"]

@@ -4,6 +4,7 @@ separation report, and of the paper's experiment (``bench table1``)."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -20,7 +21,7 @@ if TYPE_CHECKING:
     from gcs_planner.preflight import Preflight
     from gcs_planner.request import MissionRequest
 
-__all__ = ["plan_json", "zones_json", "plane_json", "limits_json", "pair_json",
+__all__ = ["plan_json", "survey_json", "zones_json", "plane_json", "limits_json", "pair_json",
            "schedule_json", "fleet_json", "table1_json"]
 
 
@@ -52,6 +53,7 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
         "takeoff_heading_deg": result.mission.takeoff_heading_deg,
         "plane": plane_json(result),
         "zones": zones_json(result.zones),
+        "survey": survey_json(result),
     }
     if result.upload is not None:
         up = result.upload
@@ -68,6 +70,28 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
     if preflight is not None:
         out["preflight"] = preflight.to_json()
     return out
+
+
+def survey_json(result: PlanResult) -> JsonObject | None:
+    """A survey's figures (null for a route): its height band, line spacing and angle,
+    trigger distance, lines, photos, the GSD they achieve (min/median/max, cm/px), the
+    uncovered area (0 when the coverage is proven) and the least overlaps achieved."""
+    survey = result.survey
+    if survey is None:
+        return None
+    c = survey.coverage
+    return {"agl_m": survey.agl_m, "agl_tolerance_m": survey.spec.agl_tolerance_m,
+            "spacing_m": survey.spacing_m, "trigger_distance_m": survey.trigger_m,
+            "angle_deg": survey.angle_deg, "lines": len(survey.lines),
+            "photos": survey.photo_count, "area_m2": c.polygon_m2,
+            "uncovered_m2": c.uncovered_m2,
+            "least_front_overlap_pct": _finite(c.least_front_overlap_pct),
+            "least_side_overlap_pct": _finite(c.least_side_overlap_pct),
+            "gsd_cm": {"min": c.gsd_min_cm, "median": c.gsd_median_cm, "max": c.gsd_max_cm}}
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
 
 
 def zones_json(zones: Sequence[ZoneDistance]) -> list[JsonObject]:
@@ -186,7 +210,7 @@ def table1_json(stats: Sequence[AlgorithmStats], settings: Table1Settings) -> Js
         "settings": {
             "runs": settings.runs, "iterations": settings.iterations, "agents": settings.agents,
             "planes": settings.planes, "check": settings.check, "units": settings.units,
-            "seed": settings.seed,
+            "seed": settings.seed, "mfo_variant": str(settings.mfo_variant),
         },
         "paper": {env: {a.name: {"mean": m, "std": sd} for a, (m, sd) in algs.items()}
                   for env, algs in PAPER_TABLE1.items()},

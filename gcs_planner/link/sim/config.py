@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from gcs_planner.link.mav import mavlink
 from gcs_planner.link.sim.health import GPS_FIXES
@@ -71,6 +71,11 @@ class SimConfig:
     arming refused with "PreArm: GPS 1: Bad fix"). ``battery_pct`` is the charge at boot, which
     drains by ``battery_drain_pct_per_min`` per simulated minute while armed (3S pack, 12.6 V
     full; ArduPilot refuses to arm below BATT_LOW_VOLT 10.5 V, about 22 %).
+
+    ``signing_key``: the 32-byte MAVLink 2 signing key the vehicle boots with (None: none
+    until a SETUP_SIGNING gives it one; ``signing_gate``); kept out of ``repr``.
+    ``usb_ports``: the indexes of the server's ports that are USB (ArduPilot's channel 0,
+    SITL's SERIAL0): they accept unsigned and wrongly signed packets even while signing.
     """
 
     profile: VehicleProfile = ARDUPILOT
@@ -96,6 +101,8 @@ class SimConfig:
     battery_pct: float = 100.0
     battery_drain_pct_per_min: float = 0.3
     heading_deg: float = 0.0
+    signing_key: bytes | None = field(default=None, repr=False)
+    usb_ports: tuple[int, ...] = (0,)
 
     def __post_init__(self) -> None:
         if not isinstance(self.home, Home):
@@ -127,6 +134,11 @@ class SimConfig:
         drain = self.battery_drain_pct_per_min
         if not (math.isfinite(drain) and drain >= 0):
             raise ValueError(f"battery_drain_pct_per_min must be >= 0, got {drain}")
+        key = self.signing_key
+        if key is not None and not (isinstance(key, bytes) and len(key) == 32):
+            raise ValueError("signing_key must be 32 bytes (a MAVLink 2 signing key)")
+        if not all(isinstance(p, int) and p >= 0 for p in self.usb_ports):
+            raise ValueError(f"usb_ports must be port indexes >= 0, got {self.usb_ports!r}")
         if not (isinstance(self.mav_type, int) and 0 <= self.mav_type <= 255):
             raise ValueError(f"mav_type must be a MAV_TYPE in 0..255, got {self.mav_type!r}")
 

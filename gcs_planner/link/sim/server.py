@@ -3,7 +3,9 @@ behind the fault shim, in one thread.
 
 Every message the vehicle sends goes out on every port; what comes in on one port is routed
 as ArduPilot routes it (``routing.Router``): a ground station's HEARTBEAT, broadcasts and
-messages for other systems are forwarded, unchanged, to the other ports.
+messages for other systems are forwarded, unchanged, to the other ports. With a signing key
+(``SimConfig.signing_key``, or one a SETUP_SIGNING gives) the ``signing_gate`` drops what is
+not signed with it, except on the ports marked ``usb``, and signs what the vehicle sends.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
 import numpy as np
@@ -21,6 +23,7 @@ from gcs_planner.link.faults import FaultConfig, FaultShim
 from gcs_planner.link.mav import Message
 from gcs_planner.link.ports import open_connection
 from gcs_planner.link.sim.routing import Router
+from gcs_planner.link.sim.signing_gate import SigningGate
 from gcs_planner.link.sim.vehicle import SimVehicle
 
 __all__ = ["SimServer"]
@@ -33,17 +36,28 @@ class SimServer:
     several connections (a sequence: one port per ground station).
 
     Faults apply to both directions, each with its own generator spawned from ``seed``.
+    ``usb``: the indexes of the ports that count as USB for signing (ArduPilot's channel 0,
+    SITL's SERIAL0; None: the vehicle's ``usb_ports``, the first port by default);
+    ``signing`` (the ``SigningGate``) holds the counts.
     Use as a context manager; ``stop()`` joins the thread and closes the sockets.
     """
 
     def __init__(self, vehicle: SimVehicle, connection: str | Sequence[str], *,
                  faults: FaultConfig | None = None, seed: int = 0, tick_s: float = 0.002,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic,
+                 usb: Collection[int] | None = None) -> None:
         self.vehicle = vehicle
         self.connections = (connection,) if isinstance(connection, str) else tuple(connection)
         if not self.connections:
             raise ValueError("SimServer needs at least one connection")
         self.connection = self.connections[0]
+        c = vehicle.config
+        usb = c.usb_ports if usb is None else usb
+        if any(not 0 <= p < len(self.connections) for p in usb):
+            raise ValueError(f"usb ports must be indexes of the {len(self.connections)} "
+                             f"connections, got {sorted(usb)}")
+        self.signing = SigningGate(c.signing_key, usb=usb,
+                                   gps_time=time.time if c.gps_fix == "3d" else None)
         config = faults if faults is not None else FaultConfig()
         up, down = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
         # in: (port, message); out: (port, forwarded message) or (None, the vehicle's own)
@@ -134,10 +148,12 @@ class SimServer:
             with self.lock:
                 out: list[tuple[int | None, Message]] = []
                 for source, msg in self.ingress.pop_due(now):
+                    if not self.signing.accept(msg, source):
+                        continue
                     local, forward = self.router.route(msg, source)
                     out += [(p, msg) for p in forward]
                     if local:
-                        out += [(None, m) for m in self.vehicle.on_message(msg, now)]
+                        out += [(None, m) for m in self._local(msg, source, now)]
                 out += [(None, m) for m in self.vehicle.on_tick(now)]
             for packet in out:
                 self.egress.push(packet, now)
@@ -150,14 +166,18 @@ class SimServer:
             else:  # pymavlink waits on one socket only
                 time.sleep(self.tick_s)
 
-    @staticmethod
-    def _send(conns: list[Any], port: int | None, msg: Message) -> None:
-        """The vehicle's own messages to every port; a forwarded one, unchanged (its sender's
-        ids and sequence), to ``port``."""
+    def _local(self, msg: Message, port: int, now: float) -> list[Message]:
+        if msg.get_type() == "SETUP_SIGNING":
+            return self.signing.setup(msg, port, armed=self.vehicle.armed)
+        return self.vehicle.on_message(msg, now)
+
+    def _send(self, conns: list[Any], port: int | None, msg: Message) -> None:
+        """The vehicle's own messages to every port (signed while signing is on); a
+        forwarded one, unchanged (its sender's ids, sequence and signature), to ``port``."""
         for conn in conns if port is None else [conns[port]]:
             try:
                 if port is None:
-                    conn.mav.send(msg)
+                    self.signing.send(conn, msg)
                 else:
                     conn.write(msg.get_msgbuf())
             except OSError as err:

@@ -11,11 +11,21 @@ from gcs_planner.app import choices
 
 def test_choices_equal_the_enums_they_spell():
     from gcs_planner.mission import AltitudeFrame, Finish, Firmware
-    from gcs_planner.planning.options import PAPER_ORDER, Check, Optimizer, Units, option_names
+    from gcs_planner.planning.options import (
+        DEFAULT_MFO_VARIANT,
+        PAPER_ORDER,
+        Check,
+        MfoVariant,
+        Optimizer,
+        Units,
+        option_names,
+    )
     from gcs_planner.preflight import Action
 
     assert choices.FIRMWARES == option_names(Firmware)
     assert choices.OPTIMIZERS == option_names(Optimizer)
+    assert set(choices.MFO_VARIANTS) == set(option_names(MfoVariant))
+    assert choices.MFO_VARIANTS[0] == DEFAULT_MFO_VARIANT.value
     assert choices.ALTITUDE_FRAMES == option_names(AltitudeFrame)
     assert choices.FINISHES == option_names(Finish)
     assert choices.CHECKS == option_names(Check)

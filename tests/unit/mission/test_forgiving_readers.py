@@ -198,3 +198,22 @@ def test_the_protobuf_layout_is_refused_in_one_line():
     with pytest.raises(InputError) as info:
         _parse("QGC WPL PB 110\nwaypoint {\n  command: 16\n}\n")
     assert (info.value.line, info.value.field) == (1, "header") and "protobuf" in str(info.value)
+
+
+def test_a_px4_nan_param_written_to_waypoints_is_warned_about(tmp_path, caplog):
+    import math as _math
+
+    from gcs_planner.mission.items import MissionItem
+    from gcs_planner.mission.model import Firmware, Home, Mission
+    from gcs_planner.mission.waypoints import save_waypoints
+
+    home = Home.from_deg(47.0, 8.0, 400.0)
+    items = (MissionItem(seq=0, frame=3, command=16, param4=_math.nan, x=470000000,
+                         y=80000000, z=30.0),)
+    with caplog.at_level("WARNING"):
+        save_waypoints(Mission(items, home, Firmware.PX4), tmp_path / "px4.waypoints")
+    assert "row(s) 1" in caplog.text and "unchanged" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING"):
+        save_waypoints(Mission(items, home, Firmware.ARDUPILOT), tmp_path / "ap.waypoints")
+    assert caplog.text == ""

@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gcs_planner.planning.algorithms import ALGORITHMS
+from gcs_planner.planning.algorithms import ALGORITHMS, algorithm
 from gcs_planner.planning.chaos import kbest_schedule
 from gcs_planner.planning.engine import minimize, minimize_batch
 from gcs_planner.planning.gsa import Gsa, GsaConfig, masses
 from gcs_planner.planning.mfo import flame_count
-from gcs_planner.planning.options import Optimizer
+from gcs_planner.planning.options import MfoVariant, Optimizer
 from gcs_planner.planning.problem import BoxProblem
 from gcs_planner.planning.result import Budget
 
@@ -63,8 +63,10 @@ def test_best_stays_inside_the_bounds_when_the_optimum_is_outside(name):
     assert 4.0 <= result.cost < 9.0  # better than the box centre, never past the corner
 
 
-def test_mfo_clips_to_the_corner_nearest_an_outside_optimum():
-    assert run(Optimizer.MFO, SHIFTED, Budget(100, 10), 0).cost == pytest.approx(4.0, abs=1e-9)
+def test_reference_mfo_clips_to_the_corner_nearest_an_outside_optimum():
+    reference = algorithm(Optimizer.MFO, MfoVariant.REFERENCE)  # the paper's re-draws instead
+    result = minimize(SHIFTED, reference, Budget(100, 10), rng=np.random.default_rng(0))
+    assert result.cost == pytest.approx(4.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("name", ALGORITHMS)

@@ -66,10 +66,9 @@ def covered(plan: SurveyPlan, spec_camera: dict[str, float]) -> tuple[int, int]:
     pts = pts[inside]
     hit = np.zeros(len(pts), bool)
     ph = plan.photos
-    for (x, y), agl, k in zip(ph.xy, ph.agl_m, ph.line, strict=True):
+    for (x, y), agl, u in zip(ph.xy, ph.agl_m, ph.direction, strict=True):
         across = spec_camera["sensor_w_mm"] * agl / spec_camera["focal_mm"]
         along = across * spec_camera["image_h_px"] / spec_camera["image_w_px"]
-        u = ph.direction[k]
         d = pts - (x, y)
         hit |= (np.abs(d @ u) <= along / 2) & (np.abs(d @ np.array([u[1], -u[0]])) <= across / 2)
     return len(pts), int(np.count_nonzero(~hit))
@@ -134,3 +133,29 @@ def test_spacing_and_photo_count_within_5_percent_of_qgc(tile: str, polygon: lis
     transects, shots = qgc_counts(plan)
     assert abs(len(plan.lines) - transects) <= max(1, 0.05 * transects)
     assert plan.photo_count == pytest.approx(shots, rel=0.05)
+
+
+def test_corridor_with_a_bend_is_held_and_covered() -> None:
+    dem = load_dem(terrain_sample("N43E006.hgt"))
+    assert isinstance(dem, Dem)
+    road = [[43.80, 6.60], [43.806, 6.606], [43.806, 6.616]]
+    spec = parse_survey({"corridor": road, "width_m": 150, "agl_m": 70, "camera": CAMERA,
+                         "agl_tolerance_m": 4})
+    plan = plan_survey(spec, dem, clearance_m=30)
+    assert plan.angle_deg is None
+    assert len(plan.lines) == math.ceil(150 / plan.spacing_m)
+    assert plan.path.clearance.min_clearance_m.min() >= 66.0
+    assert plan.path.clearance.max_agl_m.max() <= 74.0
+    agl = sampled_agl(plan, dem)
+    assert agl.min() >= 66.0 - 1e-6 and agl.max() <= 74.0 + 1e-6
+    # the corridor is 150 m wide about the road: about its length times its width
+    length = sum(math.dist(pymap3d.geodetic2enu(*a, 0, *b, 0)[:2], (0, 0))
+                 for a, b in zip(road[:-1], road[1:], strict=True))
+    assert plan.area.area == pytest.approx(length * 150, rel=0.05)
+    total, missed = covered(plan, CAMERA)
+    assert total > 500 and missed == 0
+    assert plan.coverage.uncovered_m2 == pytest.approx(0.0, abs=0.01)
+    # the camera turns with the line at the bend: north-east, then east
+    bearings = np.degrees(np.arctan2(plan.photos.direction[:, 0], plan.photos.direction[:, 1]))
+    first = plan.photos.line == 0
+    assert {round(b) for b in bearings[first]} >= {round(bearings[first][0]), 90}

@@ -44,9 +44,9 @@ def test_folder_becomes_a_tileset_of_its_dem_files(tmp_path):
 def test_missing_path_unknown_format_and_empty_folder_are_input_errors(tmp_path):
     with pytest.raises(InputError, match="nothere.hgt: no such file"):
         load_dem(tmp_path / "nothere.hgt")
-    (tmp_path / "dem.asc").write_text("ncols 2")
-    with pytest.raises(InputError, match=r"dem.asc: unknown DEM format; expected one of .hgt"):
-        load_dem(tmp_path / "dem.asc")
+    (tmp_path / "dem.xyz").write_text("ncols 2")
+    with pytest.raises(InputError, match=r"dem.xyz: unknown DEM format; expected one of .hgt"):
+        load_dem(tmp_path / "dem.xyz")
     empty = tmp_path / "empty"
     empty.mkdir()
     with pytest.raises(InputError, match="empty: no DEM files"):
