@@ -22,7 +22,6 @@ from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from gcs_planner.terrain.dem import Dem, TileSet
 from gcs_planner.terrain.projected import ProjectedDem
@@ -77,6 +76,8 @@ class Hole:
 def fill_holes(heights: FloatArray, margin_m: float) -> tuple[FloatArray, list[Hole]]:
     """``heights`` with each hole (connected NaN posts) set to its rim's highest known post
     + ``margin_m``; a hole with no known post around it (the whole grid) stays NaN."""
+    from scipy import ndimage  # here: it takes 0.25 s to import, and most DEMs have no holes
+
     out = np.array(heights, dtype=np.float64)
     void = np.isnan(out)
     labels, count = ndimage.label(void, structure=_EIGHT)
