@@ -30,8 +30,11 @@ LOOPBACK_TIMEOUTS = Timeouts(ack_s=0.1, retries=5, idle_s=0.8, item_retry_s=0.02
 
 def sample_waypoints(n: int, firmware: Firmware = Firmware.ARDUPILOT, *, alt_m: float = 500.0
                      ) -> Mission:
-    """A neutral mission of ``n`` AMSL waypoints with distinct, exact values."""
-    items = tuple(MissionItem(seq=i, frame=0, command=16, param2=2.0,
+    """A neutral mission of ``n`` AMSL waypoints with distinct, exact values, each one the
+    firmware keeps: ArduCopter stores a waypoint's delay but no acceptance radius
+    (``AP_Mission``: WPNAV_RADIUS decides), so its sample has none; PX4's has 2 m."""
+    radius = 0.0 if firmware is Firmware.ARDUPILOT else 2.0
+    items = tuple(MissionItem(seq=i, frame=0, command=16, param2=radius,
                               x=461_000_000 + 137 * i, y=-299_000_000 - 91 * i,
                               z=alt_m + 0.25 * i) for i in range(n))
     return Mission(items, Home.from_deg(46.1, -29.9, 420.0), firmware)
