@@ -15,72 +15,37 @@ A .plan written for PX4 is sent as an ArduPilot mission (the home row added).
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-import time
-from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import pytest
 
 from gcs_planner.errors import InputError
-from gcs_planner.link import mav
-from gcs_planner.link.mav import Codec, Peer, item_to_msg, mavlink, msg_to_item
+from gcs_planner.link.mav import item_to_msg, mavlink, msg_to_item
 from gcs_planner.link.sim import ARDUPILOT, SimConfig, SimVehicle, airframe_type
 from gcs_planner.mission import Firmware, Mission
 from gcs_planner.mission.files import read_mission
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.wire import to_vehicle_items
 from gcs_planner.testing import BOOTED, Sitl
+from tests.raw_mission import (
+    TARGET,
+    VEHICLE,
+    InProcessWire,
+    Wire,
+    download,
+    mavutil_wire,
+    upload,
+    wait_accepting,
+)
 
 pytestmark = pytest.mark.sitl
 
 CORPUS = Path(__file__).resolve().parents[1] / "data" / "ecosystem"
 FILES = sorted(p for p in CORPUS.iterdir() if p.name != "README.md")
-GCS = Peer(255, 190)
-VEHICLE = Peer(1, 1)
-TARGET = (VEHICLE.system, VEHICLE.component)
 MISSION_FRAME, RELATIVE = 2, 3
-
-
-class Wire(Protocol):
-    def send(self, msg: Any) -> None: ...
-    def recv(self, types: tuple[str, ...], timeout_s: float) -> Any | None: ...
-
-
-@dataclasses.dataclass
-class _Mavutil:
-    conn: Any
-
-    def send(self, msg: Any) -> None:
-        self.conn.mav.send(msg)
-
-    def recv(self, types: tuple[str, ...], timeout_s: float) -> Any | None:
-        return self.conn.recv_match(type=list(types), blocking=True, timeout=timeout_s)
-
-
-class _InProcess:
-    """Our SimVehicle driven directly: each message packed and parsed as on a socket."""
-
-    def __init__(self, vehicle: SimVehicle) -> None:
-        self.vehicle, self._gcs, self._vehicle = vehicle, Codec(GCS), Codec(VEHICLE)
-        self._out: list[Any] = []
-        self._now = 0.0
-
-    def send(self, msg: Any) -> None:
-        self._now += 0.001
-        for parsed in self._vehicle.parse(self._gcs.pack(msg)):
-            replies = self.vehicle.on_message(parsed, self._now)
-            self._out += [m for r in replies for m in self._gcs.parse(self._vehicle.pack(r))]
-
-    def recv(self, types: tuple[str, ...], timeout_s: float) -> Any | None:
-        while self._out:
-            msg = self._out.pop(0)
-            if msg.get_type() in types:
-                return msg
-        return None
 
 
 def _wire(mission: Mission) -> tuple[MissionItem, ...]:
@@ -99,31 +64,11 @@ def _wire(mission: Mission) -> tuple[MissionItem, ...]:
 
 def _upload(wire: Wire, items: tuple[MissionItem, ...]) -> tuple[int, int]:
     """Upload ``items`` (seq 0 the home row): the MISSION_ACK type and the last seq asked."""
-    wire.send(mavlink.MAVLink_mission_count_message(*TARGET, len(items), 0))
-    last, deadline = -1, time.monotonic() + 20
-    while time.monotonic() < deadline:
-        msg = wire.recv(("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"), 2.0)
-        if msg is None:
-            continue
-        if msg.get_type() == "MISSION_ACK":
-            return msg.type, last
-        last = msg.seq
-        wire.send(item_to_msg(items[last], VEHICLE))
-    raise AssertionError("no MISSION_ACK")
+    return upload(wire, len(items), lambda seq: item_to_msg(items[seq], VEHICLE))
 
 
 def _download(wire: Wire) -> list[MissionItem]:
-    wire.send(mavlink.MAVLink_mission_request_list_message(*TARGET, 0))
-    count = wire.recv(("MISSION_COUNT",), 5.0)
-    assert count is not None
-    out = []
-    for seq in range(count.count):
-        wire.send(mavlink.MAVLink_mission_request_int_message(*TARGET, seq, 0))
-        it = wire.recv(("MISSION_ITEM_INT",), 5.0)
-        assert it is not None and it.seq == seq
-        out.append(msg_to_item(it))
-    wire.send(mavlink.MAVLink_mission_ack_message(*TARGET, 0, 0))
-    return out
+    return [msg_to_item(it) for it in download(wire)]
 
 
 def _clear(wire: Wire) -> None:
@@ -132,13 +77,8 @@ def _clear(wire: Wire) -> None:
     assert ack is not None and ack.type == mavlink.MAV_MISSION_ACCEPTED
 
 
-def _wait_accepting(wire: Wire, timeout_s: float = 30.0) -> None:
-    """Until an upload succeeds: SITL answers NO_SPACE while its storage comes up."""
-    home = (MissionItem(0, 0, 16),)
-    deadline = time.monotonic() + timeout_s
-    while _upload(wire, home)[0] != mavlink.MAV_MISSION_ACCEPTED:
-        assert time.monotonic() < deadline, "SITL never accepted a mission"
-        time.sleep(0.3)
+def _wait_accepting(wire: Wire) -> None:
+    wait_accepting(lambda: _upload(wire, (MissionItem(0, 0, 16),))[0])
 
 
 def _fields(item: MissionItem) -> tuple[Any, ...]:
@@ -176,17 +116,6 @@ def assert_corpus_alike(real: Wire, ours: Wire) -> dict[str, int]:
     return refused
 
 
-@contextlib.contextmanager
-def _mavutil(connection: str) -> Iterator[_Mavutil]:
-    conn = mav.mavutil.mavlink_connection(connection, source_system=GCS.system,
-                                          source_component=GCS.component)
-    try:
-        conn.wait_heartbeat(timeout=10)
-        yield _Mavutil(conn)
-    finally:
-        conn.close()
-
-
 ARC, SPLINE = 36, 82  # NAV_ARC_WAYPOINT: neither airframe; NAV_SPLINE_WAYPOINT: Copter only
 ARC_FILES = {"ardupilot_ArcWPMissionTest.txt": 2, "ardupilot_plane_items.txt": 6,
              "mavproxy_copter-mission-geometry.txt": 3}
@@ -194,13 +123,13 @@ SPLINE_FILES = {"ardupilot_copter_spline_mission.txt": 3,
                 "ardupilot_copter_spline_terrain_wp.txt": 2}
 
 
-def _ours(airframe: str) -> _InProcess:
+def _ours(airframe: str) -> InProcessWire:
     plane = {"mav_type": airframe_type("fixed_wing")} if airframe == "plane" else {}
-    return _InProcess(SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED, **plane)))  # type: ignore[arg-type]
+    return InProcessWire(SimVehicle(SimConfig(profile=ARDUPILOT, **BOOTED, **plane)))  # type: ignore[arg-type]
 
 
 def test_arducopter_sitl_stores_every_corpus_file_as_our_simulator_does(sitl: Sitl):
-    with _mavutil(sitl.connection) as real:
+    with mavutil_wire(sitl.connection) as real:
         _wait_accepting(real)
         refused = assert_corpus_alike(real, _ours("copter"))
     assert refused == ARC_FILES
@@ -208,7 +137,7 @@ def test_arducopter_sitl_stores_every_corpus_file_as_our_simulator_does(sitl: Si
 
 def test_arduplane_sitl_stores_every_corpus_file_as_our_simulator_does(plane_factory):
     plane = plane_factory()
-    with _mavutil(plane.connection) as real:
+    with mavutil_wire(plane.connection) as real:
         _wait_accepting(real)
         refused = assert_corpus_alike(real, _ours("plane"))
     assert refused == {**ARC_FILES, **SPLINE_FILES}

@@ -13,22 +13,27 @@ forms. A scan of all 218 commands takes well under a second on SITL.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import time
-from collections.abc import Iterator
-from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import pytest
 
-from gcs_planner.link import mav
-from gcs_planner.link.mav import Codec, Peer, mavlink
+from gcs_planner.link.mav import mavlink
 from gcs_planner.link.sim import ARDUPILOT, MissionServer, SimConfig
 from gcs_planner.testing import Sitl
 from gcs_planner.testing.simulator import run_simulator
 from gcs_planner.vehicles.mission_commands import ARDUPLANE_COMMANDS
+from tests.raw_mission import (
+    TARGET,
+    VEHICLE,
+    InProcessWire,
+    Wire,
+    download,
+    mavutil_wire,
+    upload,
+    wait_accepting,
+)
 
 pytestmark = pytest.mark.sitl
 
@@ -41,48 +46,7 @@ VALUES = {  # param1..param4, z: fractions, above 255 / 65535, negative, int8 ed
     "int8": (2.0, 170.0, 1.0007, 200.0, 7.0),
 }
 FRAMES = (3, 2, 10, 1)  # relative, MISSION, terrain, LOCAL_NED (refused with a location)
-GCS = Peer(255, 190)
 BOOTED_ARDUCOPTER = SimConfig(profile=ARDUPILOT, boot_s=0.0, prearm_s=0.0)  # no NO_SPACE
-VEHICLE = Peer(1, 1)
-TARGET = (VEHICLE.system, VEHICLE.component)
-
-
-class Wire(Protocol):
-    def send(self, msg: Any) -> None: ...
-    def recv(self, types: tuple[str, ...], timeout_s: float) -> Any | None: ...
-
-
-@dataclass
-class _Mavutil:
-    conn: Any
-
-    def send(self, msg: Any) -> None:
-        self.conn.mav.send(msg)
-
-    def recv(self, types: tuple[str, ...], timeout_s: float) -> Any | None:
-        return self.conn.recv_match(type=list(types), blocking=True, timeout=timeout_s)
-
-
-class _InProcess:
-    """A MissionServer driven directly: each message packed and parsed as on a socket."""
-
-    def __init__(self, server: MissionServer) -> None:
-        self.server, self._gcs, self._vehicle = server, Codec(GCS), Codec(VEHICLE)
-        self._out: list[Any] = []
-        self._now = 0.0
-
-    def send(self, msg: Any) -> None:
-        self._now += 0.001
-        for parsed in self._vehicle.parse(self._gcs.pack(msg)):
-            replies = self.server.on_message(parsed, self._now)
-            self._out += [m for r in replies for m in self._gcs.parse(self._vehicle.pack(r))]
-
-    def recv(self, types: tuple[str, ...], timeout_s: float) -> Any | None:
-        while self._out:
-            msg = self._out.pop(0)
-            if msg.get_type() in types:
-                return msg
-        return None
 
 
 Item = tuple[int, int, float, float, float, float, int, int, float]
@@ -91,36 +55,20 @@ Stored = tuple[Any, ...]
 
 def _upload(wire: Wire, items: list[Item]) -> tuple[int, int]:
     """Upload home + ``items``: the MISSION_ACK type and the last seq requested."""
-    wire.send(mavlink.MAVLink_mission_count_message(*TARGET, len(items) + 1, 0))
-    last, deadline = -1, time.monotonic() + 20
-    while time.monotonic() < deadline:
-        msg = wire.recv(("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"), 2.0)
-        if msg is None:
-            continue
-        if msg.get_type() == "MISSION_ACK":
-            return msg.type, last
-        last = msg.seq
-        c, f, p1, p2, p3, p4, x, y, z = (items[last - 1] if last else
+    def item(seq: int) -> Any:
+        c, f, p1, p2, p3, p4, x, y, z = (items[seq - 1] if seq else
                                          (16, 0, 0.0, 0.0, 0.0, 0.0, LAT, LON, 100.0))
-        wire.send(mavlink.MAVLink_mission_item_int_message(
-            *TARGET, last, f, c, 0, 1, p1, p2, p3, p4, x, y, z, 0))
-    raise AssertionError("no MISSION_ACK")
+        return mavlink.MAVLink_mission_item_int_message(
+            *TARGET, seq, f, c, 0, 1, p1, p2, p3, p4, x, y, z, 0)
+
+    return upload(wire, len(items) + 1, item)
 
 
 def _download(wire: Wire) -> list[Stored]:
-    wire.send(mavlink.MAVLink_mission_request_list_message(*TARGET, 0))
-    count = wire.recv(("MISSION_COUNT",), 5.0)
-    assert count is not None
-    out = []
-    for seq in range(count.count):
-        wire.send(mavlink.MAVLink_mission_request_int_message(*TARGET, seq, 0))
-        it = wire.recv(("MISSION_ITEM_INT",), 5.0)
-        assert it is not None and it.seq == seq
-        out.append((it.command, it.frame, *(float(np.float32(v)) for v in (
-            it.param1, it.param2, it.param3, it.param4)), it.x, it.y,
-            float(np.float32(it.z)), it.autocontinue))
-    wire.send(mavlink.MAVLink_mission_ack_message(*TARGET, 0, 0))
-    return out[1:]  # seq 0 is each vehicle's own home
+    return [(it.command, it.frame, *(float(np.float32(v)) for v in (
+        it.param1, it.param2, it.param3, it.param4)), it.x, it.y,
+        float(np.float32(it.z)), it.autocontinue)
+        for it in download(wire)[1:]]  # seq 0 is each vehicle's own home
 
 
 def scan(wire: Wire, frame: int, values: tuple[float, ...]) -> tuple[dict[int, int],
@@ -143,12 +91,8 @@ def scan(wire: Wire, frame: int, values: tuple[float, ...]) -> tuple[dict[int, i
     return refused, dict(zip(accepted, _download(wire), strict=True))
 
 
-def _wait_accepting(wire: Wire, timeout_s: float = 30.0) -> None:
-    """Until an upload succeeds: SITL answers NO_SPACE while its storage comes up."""
-    deadline = time.monotonic() + timeout_s
-    while _upload(wire, [(16, 0, 0, 0, 0, 0, LAT, LON, 10.0)])[0] != 0:
-        assert time.monotonic() < deadline, "SITL never accepted a mission"
-        time.sleep(0.3)
+def _wait_accepting(wire: Wire) -> None:
+    wait_accepting(lambda: _upload(wire, [(16, 0, 0, 0, 0, 0, LAT, LON, 10.0)])[0])
 
 
 def _name(command: int) -> str:
@@ -175,28 +119,17 @@ def assert_same_scans(real: Wire, ours: Wire) -> None:
             assert 40 <= len(stored_real) < len(COMMANDS)  # a real mix, not all or none
 
 
-@contextlib.contextmanager
-def _mavutil(connection: str) -> Iterator[_Mavutil]:
-    conn = mav.mavutil.mavlink_connection(connection, source_system=GCS.system,
-                                      source_component=GCS.component)
-    try:
-        conn.wait_heartbeat(timeout=10)
-        yield _Mavutil(conn)
-    finally:
-        conn.close()
-
-
 def test_arducopter_and_the_simulator_accept_and_store_every_command_alike(sitl: Sitl):
-    with _mavutil(sitl.connection) as real, \
+    with mavutil_wire(sitl.connection) as real, \
             run_simulator(BOOTED_ARDUCOPTER, monitor=False) as sim, \
-            _mavutil(sim.connection) as ours:
+            mavutil_wire(sim.connection) as ours:
         _wait_accepting(real)
         assert_same_scans(real, ours)
 
 
 def test_arduplane_and_the_plane_table_accept_and_store_every_command_alike(plane_factory):
     plane = plane_factory()
-    ours = _InProcess(MissionServer(ARDUPILOT, VEHICLE, commands=ARDUPLANE_COMMANDS))
-    with _mavutil(plane.connection) as real:
+    ours = InProcessWire(MissionServer(ARDUPILOT, VEHICLE, commands=ARDUPLANE_COMMANDS))
+    with mavutil_wire(plane.connection) as real:
         _wait_accepting(real)
         assert_same_scans(real, ours)
