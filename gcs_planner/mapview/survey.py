@@ -11,36 +11,18 @@ figures are those ``plan --json`` gives in its ``survey`` block, unrounded.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 import shapely
 
+from gcs_planner.app.serialize.plan import survey_figures
 from gcs_planner.survey.coverage import footprints
 from gcs_planner.survey.plan import SurveyPlan
 
-__all__ = ["survey_data", "survey_figures", "survey_panel"]
+__all__ = ["survey_data", "survey_panel"]
 
 DIGITS = 7  # degrees: about a centimetre, as the page's other coordinates
-
-
-def _finite(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
-
-
-def survey_figures(survey: SurveyPlan) -> dict[str, Any]:
-    """The figures of ``plan --json``'s ``survey`` block (app/serialize/plan.py), the same
-    keys and values."""
-    c = survey.coverage
-    return {"agl_m": survey.agl_m, "agl_tolerance_m": survey.spec.agl_tolerance_m,
-            "spacing_m": survey.spacing_m, "trigger_distance_m": survey.trigger_m,
-            "angle_deg": survey.angle_deg, "lines": len(survey.lines),
-            "photos": survey.photo_count, "area_m2": c.polygon_m2,
-            "uncovered_m2": c.uncovered_m2,
-            "least_front_overlap_pct": _finite(c.least_front_overlap_pct),
-            "least_side_overlap_pct": _finite(c.least_side_overlap_pct),
-            "gsd_cm": {"min": c.gsd_min_cm, "median": c.gsd_median_cm, "max": c.gsd_max_cm}}
 
 
 def _rounded(latlon: np.ndarray) -> list[list[float]]:

@@ -4,11 +4,10 @@ separation report, and of the paper's experiment (``bench table1``)."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from gcs_planner.app.serialize.text import JsonObject
+from gcs_planner.app.serialize.text import JsonObject, finite
 from gcs_planner.planning.limits import LIMIT_UNITS, RequestKey
 
 if TYPE_CHECKING:
@@ -20,9 +19,10 @@ if TYPE_CHECKING:
     from gcs_planner.planning.limits import LimitSource
     from gcs_planner.preflight import Preflight
     from gcs_planner.request import MissionRequest
+    from gcs_planner.survey.plan import SurveyPlan
 
-__all__ = ["plan_json", "survey_json", "zones_json", "plane_json", "limits_json", "pair_json",
-           "schedule_json", "fleet_json", "table1_json"]
+__all__ = ["plan_json", "survey_json", "survey_figures", "zones_json", "plane_json",
+           "limits_json", "pair_json", "schedule_json", "fleet_json", "table1_json"]
 
 
 def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObject:
@@ -73,25 +73,24 @@ def plan_json(result: PlanResult, preflight: Preflight | None = None) -> JsonObj
 
 
 def survey_json(result: PlanResult) -> JsonObject | None:
-    """A survey's figures (null for a route): its height band, line spacing and angle,
-    trigger distance, lines, photos, the GSD they achieve (min/median/max, cm/px), the
-    uncovered area (0 when the coverage is proven) and the least overlaps achieved."""
-    survey = result.survey
-    if survey is None:
-        return None
+    """A survey's figures (``survey_figures``; null for a route)."""
+    return None if result.survey is None else survey_figures(result.survey)
+
+
+def survey_figures(survey: SurveyPlan) -> JsonObject:
+    """A survey's height band, line spacing and angle, trigger distance, lines, photos, the
+    GSD they achieve (min/median/max, cm/px), the uncovered area (0 when the coverage is
+    proven) and the least overlaps achieved: ``plan --json``'s ``survey`` and the map page's
+    survey panel."""
     c = survey.coverage
     return {"agl_m": survey.agl_m, "agl_tolerance_m": survey.spec.agl_tolerance_m,
             "spacing_m": survey.spacing_m, "trigger_distance_m": survey.trigger_m,
             "angle_deg": survey.angle_deg, "lines": len(survey.lines),
             "photos": survey.photo_count, "area_m2": c.polygon_m2,
             "uncovered_m2": c.uncovered_m2,
-            "least_front_overlap_pct": _finite(c.least_front_overlap_pct),
-            "least_side_overlap_pct": _finite(c.least_side_overlap_pct),
+            "least_front_overlap_pct": finite(c.least_front_overlap_pct),
+            "least_side_overlap_pct": finite(c.least_side_overlap_pct),
             "gsd_cm": {"min": c.gsd_min_cm, "median": c.gsd_median_cm, "max": c.gsd_max_cm}}
-
-
-def _finite(value: float) -> float | None:
-    return value if math.isfinite(value) else None
 
 
 def zones_json(zones: Sequence[ZoneDistance]) -> list[JsonObject]:
