@@ -17,9 +17,7 @@
     ".live-readout .state { color: #b0bec5; font-size: 11px; }";
   document.head.appendChild(style);
 
-  function fmt(value, digits) {
-    return value === null || value === undefined ? "-" : value.toFixed(digits);
-  }
+  var fmt = g.fmt;
   function set(id, text) { document.getElementById(id).textContent = text; }
 
   var readout = L.control({ position: "topright" });

@@ -396,7 +396,8 @@
   }
 
   // a fleet: the time slider, each vehicle where the separation check has it, the pairs
-  var gcsMap = { map: map, data: data, show: show, unhover: unhover, vehicles: vehicles };
+  var gcsMap = { map: map, data: data, show: show, unhover: unhover, vehicles: vehicles,
+    fmt: fmt, esc: esc };  // fmt and esc for the extra layers (track.js, live.js)
   if (fleet) { drawFleet(gcsMap); }
 
   function drawFleet(api) {

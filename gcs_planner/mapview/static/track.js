@@ -18,14 +18,7 @@
     " .track-end-icon { color: #263238; }";
   document.head.appendChild(style);
 
-  function fmt(value, digits) {
-    return value === null || value === undefined ? "-" : value.toFixed(digits);
-  }
-  function esc(text) {
-    return String(text).replace(/[&<>"]/g, function (c) {
-      return { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" }[c];
-    });
-  }
+  var fmt = g.fmt, esc = g.esc;
   function colour(band) { return band < 0 ? t.no_dem_colour : t.bands[band].colour; }
 
   // a pale casing under the whole track, so it stands out from the planned legs
