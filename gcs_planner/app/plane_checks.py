@@ -31,7 +31,10 @@ __all__ = ["PLANE_PARAMS", "HEADING_TOLERANCE_DEG", "check_plane", "vehicle_flig
            "judge_on_vehicle"]
 
 PLANE_PARAMS = {"AIRSPEED_CRUISE": "m/s", "TECS_CLMB_MAX": "m/s", "TECS_SINK_MAX": "m/s",
-                "WP_LOITER_RAD": "m", "RTL_ALTITUDE": "m", "ROLL_LIMIT_DEG": "deg"}
+                "WP_LOITER_RAD": "m", "RTL_ALTITUDE": "m", "ROLL_LIMIT_DEG": "deg",
+                "ALT_SLOPE_MIN": "m"}
+OLD_NAMES = {"ALT_SLOPE_MIN": "GLIDE_SLOPE_MIN"}
+"""What ArduPlane called a parameter before 4.7, read when the vehicle lacks the new name."""
 HEADING_TOLERANCE_DEG = 10.0
 """How far the plane may point from the plan's takeoff heading before its climb-out is
 judged along where it points instead."""
@@ -43,13 +46,16 @@ def vehicle_flight(values: dict[str, float]) -> PlaneFlight:
     """How the plane flies with its parameters ``values`` (``PLANE_PARAMS``)."""
     return PlaneFlight(values["AIRSPEED_CRUISE"], values["TECS_CLMB_MAX"],
                        values["TECS_SINK_MAX"], abs(values["WP_LOITER_RAD"]),
-                       values["RTL_ALTITUDE"], values["ROLL_LIMIT_DEG"])
+                       values["RTL_ALTITUDE"], values["ROLL_LIMIT_DEG"],
+                       values["ALT_SLOPE_MIN"])
 
 
 def judge_on_vehicle(result: PlanResult, values: dict[str, float],
                      heading_deg: float | None) -> str | None:
     """Why the plan cannot be flown by the vehicle with parameters ``values`` pointing at
     ``heading_deg`` (None: as planned), or None when it can."""
+    from gcs_planner.app.plane_survey import pattern_turns_cleared
+
     flight = vehicle_flight(values)
     mission = result.mission
     planned = mission.takeoff_heading_deg
@@ -65,7 +71,9 @@ def judge_on_vehicle(result: PlanResult, values: dict[str, float],
             *others, LimitOrigin("max_climb_deg", VehicleParams("plane", params))))
     assert result.terrain is not None
     try:
-        verdict = judge(plane_legs(mission, result.terrain, flight), limits)
+        legs = pattern_turns_cleared(plane_legs(mission, result.terrain, flight),
+                                     result.complex_items)
+        verdict = judge(legs, limits)
     except InputError as err:  # a circle tighter than it turns
         return f"with the vehicle's parameters: {err.message}"
     if verdict.feasible:
@@ -75,6 +83,18 @@ def judge_on_vehicle(result: PlanResult, values: dict[str, float],
         f" pointing at {heading_deg:.0f} deg (the plan's takeoff heading is {planned:.0f} "
         "deg: line it up)")
     return f"with the vehicle's parameters ({shown}){where}: {verdict.reason}"
+
+
+def _read(link: VehicleLink, name: str) -> float:
+    """``name``'s value, or its name before 4.7's (``OLD_NAMES``) when the vehicle lacks it."""
+    from gcs_planner.link.param_ops import get_param
+
+    try:
+        return float(get_param(link, name).value)
+    except InputError:
+        if name not in OLD_NAMES:
+            raise
+        return float(get_param(link, OLD_NAMES[name]).value)
 
 
 def _apart(a: float, b: float) -> float:
@@ -93,12 +113,10 @@ def _heading(link: VehicleLink) -> float | None:
 def check_plane(link: VehicleLink, result: PlanResult) -> None:
     """Read the plane's parameters and heading and judge the plan with them; InputError
     (nothing sent) naming the leg, the limit and the parameters when it cannot be flown."""
-    from gcs_planner.link.param_ops import get_param
-
     names = [*PLANE_PARAMS]
     if any(item.command == _DO_LAND_START for item in result.mission.items):
         names.append("RTL_AUTOLAND")
-    values = {name: float(get_param(link, name).value) for name in names}
+    values = {name: _read(link, name) for name in names}
     if values.get("RTL_AUTOLAND") == 0:
         raise InputError("the mission lands through DO_LAND_START and the vehicle's "
                          "RTL_AUTOLAND is 0, so ArduPlane will not arm: set RTL_AUTOLAND "

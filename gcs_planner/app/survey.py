@@ -5,7 +5,8 @@ switched on and off along each line, and the mission judged as written like ever
 
 ``[route] start`` is where the vehicle takes off (default: under the survey's entry) and
 ``goal`` where it lands or ends (default: back at the start; without a start, at the
-survey's exit). Planes are refused for now: their turnarounds need the turn radius.
+survey's exit). A plane's survey is planned by ``app.plane_survey``: its lines ordered for
+its turns, a climb-out and a landing approach as for its routes.
 """
 
 from __future__ import annotations
@@ -17,9 +18,9 @@ from types import MappingProxyType
 import numpy as np
 
 from gcs_planner.app.result import FloatArray, PlanResult
-from gcs_planner.errors import InputError
 from gcs_planner.mission import mission_warnings
 from gcs_planner.mission.legs import judge
+from gcs_planner.mission.model import Mission
 from gcs_planner.mission.survey_items import node_items, survey_complex_item, with_camera
 from gcs_planner.mission.track import mission_legs
 from gcs_planner.planning.planner import RoutePlan, plan_route
@@ -53,19 +54,65 @@ def _at(point: FloatArray, agl_m: float) -> Endpoint:
 def plan_survey_request(request: MissionRequest, progress: ProgressFn | None = None
                         ) -> PlanResult:
     """Plan ``request`` (its ``survey`` set) into a proven, camera-triggering mission."""
-    from gcs_planner.app.plan import _mission, request_terrain
+    from gcs_planner.app.plan import request_terrain
 
     assert request.survey is not None
-    if request.airframe is Airframe.PLANE:
-        raise InputError("surveys are planned for copters only so far (a plane's turnarounds "
-                         "need its turn radius)", path=request.source, field="mission.vehicle")
     started = time.perf_counter()
     terrain, name = request_terrain(request)
+    plane = request.airframe is Airframe.PLANE
+    if plane:
+        from gcs_planner.app.plane_survey import plan_plane_survey
+
+        flown = plan_plane_survey(request, terrain, name, progress)
+        survey, path, mission, offset, plans = (flown.survey, flown.path, flown.mission,
+                                                flown.offset, list(flown.plans))
+        nodes, on, off = flown.nodes, flown.camera_on, flown.camera_off
+        speed = flown.flight.ground_speed_m_s
+    else:
+        survey, path, mission, offset, plans = _copter_survey(request, terrain, name,
+                                                              progress)
+        nodes, on, off = len(survey.path.points), survey.camera_on, survey.camera_off
+        speed = request.mission.cruise_speed_m_s
+    profile = profile_for(request.mission.firmware, request.mission.vehicle_type)
+    capture_s = survey.trigger_m / speed if profile.survey_camera == "capture" else None
+    mission = with_camera(mission, node_items(mission, len(path), plane=plane),
+                          (on + offset).tolist(), (off + offset).tolist(),
+                          survey.trigger_m, capture_s=capture_s)
+    items = node_items(mission, len(path), plane=plane)
+    first, last = items[offset], items[offset + nodes - 1]
+    pattern = survey_complex_item(survey, first, last - first + 1)
+    mission = dataclasses.replace(mission, fence=request.airspace.zones)
+    legs = mission_legs(mission, terrain)
+    if plane:
+        from gcs_planner.app.plane_survey import pattern_turns_cleared
+
+        legs = pattern_turns_cleared(legs, (pattern,))
+    written = judge(legs, request.limits)
+    feasible, reason = _verdict(written.feasible, written.reason, survey)
+    datum = datum_warning(terrain)  # type: ignore[arg-type]
+    warnings = (*([datum] if datum else []), *terrain_notes(terrain),
+                *mission_warnings(mission))
+    cost = dict(plans[0].cost) if plans else {}
+    history = plans[0].history if plans else np.zeros(0)
+    timing = MappingProxyType({"plan": time.perf_counter() - started})
+    return PlanResult(request, name, path, written, feasible, reason, cost, mission,
+                      history, timing, warnings, terrain=terrain, survey=survey,
+                      complex_items=(pattern,))
+
+
+def _copter_survey(request: MissionRequest, terrain: Terrain, name: str,
+                   progress: ProgressFn | None
+                   ) -> tuple[SurveyPlan, FloatArray, Mission, int, list[RoutePlan]]:
+    """A copter's survey: the held lines, transits from the start and to the goal, the
+    mission, the path index of the survey's first waypoint, the transit plans."""
+    from gcs_planner.app.plan import _mission
+
     start, goal = request.start, request.goal
     if goal is None:
         goal = start
     assert start is None or isinstance(start, Endpoint)
     assert goal is None or isinstance(goal, Endpoint)
+    assert request.survey is not None
     survey = plan_survey(request.survey, terrain, clearance_m=request.required_clearance_m,
                          start=None if start is None else (start.lat, start.lon),
                          finish=None if goal is None else (goal.lat, goal.lon),
@@ -84,29 +131,7 @@ def plan_survey_request(request: MissionRequest, progress: ProgressFn | None = N
         plans.append(out)
         parts.append(out.geodetic[1:])
     path = np.concatenate(parts)
-    mission = _mission(path, terrain, request.mission)
-    profile = profile_for(request.mission.firmware, request.mission.vehicle_type)
-    speed = request.mission.cruise_speed_m_s
-    capture_s = survey.trigger_m / speed if profile.survey_camera == "capture" else None
-    mission = with_camera(mission, node_items(mission, len(path)),
-                          (survey.camera_on + offset).tolist(),
-                          (survey.camera_off + offset).tolist(),
-                          survey.trigger_m, capture_s=capture_s)
-    items = node_items(mission, len(path))
-    first, last = items[offset], items[offset + len(held) - 1]
-    pattern = survey_complex_item(survey, first, last - first + 1)
-    mission = dataclasses.replace(mission, fence=request.airspace.zones)
-    written = judge(mission_legs(mission, terrain), request.limits)
-    feasible, reason = _verdict(written.feasible, written.reason, survey)
-    datum = datum_warning(terrain)  # type: ignore[arg-type]
-    warnings = (*([datum] if datum else []), *terrain_notes(terrain),
-                *mission_warnings(mission))
-    cost = dict(plans[0].cost) if plans else {}
-    history = plans[0].history if plans else np.zeros(0)
-    timing = MappingProxyType({"plan": time.perf_counter() - started})
-    return PlanResult(request, name, path, written, feasible, reason, cost, mission,
-                      history, timing, warnings, terrain=terrain, survey=survey,
-                      complex_items=(pattern,))
+    return survey, path, _mission(path, terrain, request.mission), offset, plans
 
 
 def _verdict(feasible: bool, reason: str, survey: SurveyPlan) -> tuple[bool, str]:

@@ -403,7 +403,9 @@ def survey_rows(result: PlanResult) -> list[tuple[str, str]]:
                else f"[red]{c.uncovered_m2:.1f} m2 uncovered[/]")
     return [
         ("survey", f"{len(survey.lines)} lines {angle}, {survey.spacing_m:.1f} m apart, "
-                   f"{survey.agl_m:g} +- {survey.spec.agl_tolerance_m:g} m above the DEM"),
+                   f"{survey.agl_m:g} +- {survey.spec.agl_tolerance_m:g} m above the DEM"
+                   + ("" if survey.flown_agl_m is None else
+                      " (flown {:.1f}-{:.1f} m, modelled)".format(*survey.flown_agl_m))),
         ("photos", f"{survey.photo_count} every {survey.trigger_m:.1f} m, GSD "
                    f"{c.gsd_min_cm:.2f}/{c.gsd_median_cm:.2f}/{c.gsd_max_cm:.2f} cm "
                    "(min/median/max)"),

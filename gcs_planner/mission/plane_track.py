@@ -121,6 +121,8 @@ def _profile(a: Point, b: Point, carry: float, flight: PlaneFlight
     descending) as ``w = exp(-x / lag_m)`` decays: ``d = carry w + lag (1 - w)``. Rising,
     that is below its tangent at 0 (capped at ``lag``); falling, below its chord over
     ``3 lag_m`` (and constant after). The bound is the line ``a`` -> ``b`` less that.
+    A descent by less than ALT_SLOPE_MIN is targeted at once, not sloped, and flown as
+    a lag from where the plane entered towards ``b``: its bound is the lower of the two.
     """
     e, n = local_enu(a, b)
     length = math.hypot(e, n)
@@ -128,6 +130,11 @@ def _profile(a: Point, b: Point, carry: float, flight: PlaneFlight
     if length < 1e-3:
         low = min(z0, z1) - carry
         return [(0.0, low), (1.0, low)], carry
+    if 0.0 < z0 - z1 < flight.alt_slope_min_m:
+        # targeted at once (ALT_SLOPE_MIN): the plane sinks towards z1 sooner than the
+        # sloped line does, but never below it nor below where it entered
+        low = min(z1, z0 - carry)
+        return [(0.0, low), (1.0, low)], max(0.0, carry - (z0 - z1))
     climb = max(z1 - z0, 0.0) / length * flight.ground_speed_m_s
     lag = flight.lag_s * climb
     span = flight.lag_m if lag >= carry else _DECAY * flight.lag_m

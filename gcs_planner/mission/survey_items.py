@@ -18,7 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.mission.commands import FRAME_MISSION, NAV_WAYPOINT
+from gcs_planner.mission.commands import (
+    FRAME_MISSION,
+    NAV_LOITER_TO_ALT,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+)
 from gcs_planner.mission.complex_items import ITEMS_KEY, TRANSECT_KEY, ComplexItem
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Mission
@@ -32,10 +37,16 @@ IMAGE_START_CAPTURE, IMAGE_STOP_CAPTURE = 2000, 2001
 CAMERA_COMMANDS = frozenset({DO_SET_CAM_TRIGG_DIST, IMAGE_START_CAPTURE, IMAGE_STOP_CAPTURE})
 
 
-def node_items(mission: Mission, nodes: int) -> list[int]:
-    """The index of the waypoint item of each of the ``nodes`` path nodes the mission was
-    built from (``mission.builder`` writes one NAV_WAYPOINT per node, in order)."""
+def node_items(mission: Mission, nodes: int, *, plane: bool = False) -> list[int]:
+    """The index of the item of each of the ``nodes`` path nodes the mission was built from
+    (``mission.builder`` writes one NAV_WAYPOINT per node, in order). A plane's first node
+    is the top of its climb-out, reached by NAV_TAKEOFF (or the climbing circle after it),
+    and its landing adds the approach waypoint after the last node."""
     waypoints = [k for k, item in enumerate(mission.items) if item.command == NAV_WAYPOINT]
+    if plane:
+        first = max(k for k, item in enumerate(mission.items[:waypoints[0]])
+                    if item.command in (NAV_TAKEOFF, NAV_LOITER_TO_ALT))
+        waypoints = [first, *waypoints[:nodes - 1]]
     if len(waypoints) != nodes:
         raise ValueError(f"the mission has {len(waypoints)} waypoints for {nodes} nodes")
     return waypoints

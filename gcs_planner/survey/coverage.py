@@ -10,6 +10,7 @@ reported, with the ground sample distance each photo gets.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,11 +51,12 @@ class Coverage:
     gsd_max_cm: float
 
 
-def footprints(photos: Photos, camera: Camera) -> list[shapely.Polygon]:
-    """Each photo's image rectangle on the ground (ENU metres)."""
+def footprints(photos: Photos, camera: Camera, margin_m: float = 0.0) -> list[shapely.Polygon]:
+    """Each photo's image rectangle on the ground (ENU metres), ``margin_m`` less on every
+    side: what it covers wherever within ``margin_m`` of its planned place it is taken."""
     out = []
     for (x, y), agl, (ux, uy) in zip(photos.xy, photos.agl_m, photos.direction, strict=True):
-        across, along = camera.footprint_m(float(agl))
+        across, along = (max(d - 2.0 * margin_m, 0.0) for d in camera.footprint_m(float(agl)))
         vx, vy = uy, -ux  # to the right of the track
         corners = [(x + sa * along / 2 * ux + sc * across / 2 * vx,
                     y + sa * along / 2 * uy + sc * across / 2 * vy)
@@ -85,19 +87,26 @@ def _least_side(photos: Photos, camera: Camera) -> float:
         idx = photos.line == k
         widths.append(min(camera.footprint_m(float(a))[0] for a in photos.agl_m[idx]))
         centres.append(photos.xy[idx].mean(axis=0))
+    u = photos.direction[0]
+    normal = np.array([u[1], -u[0]])
+    across = np.array([float(np.dot(c, normal)) for c in centres])
+    order = np.argsort(across)  # side by side, whatever order they are flown in
     best = np.inf
-    for k in range(len(lines) - 1):
-        u = photos.direction[np.flatnonzero(photos.line == lines[k])[0]]
-        normal = np.array([u[1], -u[0]])
-        spacing = abs(float(np.dot(centres[k + 1] - centres[k], normal)))
-        pair = min(widths[k], widths[k + 1])
-        best = min(best, ((widths[k] + widths[k + 1]) / 2 - spacing) / pair)
+    for i, j in zip(order[:-1], order[1:], strict=True):
+        pair = min(widths[i], widths[j])
+        best = min(best, ((widths[i] + widths[j]) / 2 - (across[j] - across[i])) / pair)
     return 100.0 * float(best)
 
 
-def coverage(polygon: shapely.Polygon, photos: Photos, camera: Camera) -> Coverage:
-    """The proof that ``photos`` cover ``polygon`` (ENU metres), and what they achieve."""
-    union = shapely.union_all(footprints(photos, camera))
+def coverage(polygon: shapely.Polygon, photos: Photos, camera: Camera,
+             margin_m: float = 0.0, lowest_m: float | None = None) -> Coverage:
+    """The proof that ``photos`` cover ``polygon`` (ENU metres), each taken anywhere within
+    ``margin_m`` of its place (a plane's cross-track error) and, with ``lowest_m``, as low
+    as that above the DEM (a plane flies its height less exactly than it is held), and
+    what they achieve at their planned heights."""
+    low = photos if lowest_m is None else dataclasses.replace(
+        photos, agl_m=np.minimum(photos.agl_m, lowest_m))
+    union = shapely.union_all(footprints(low, camera, margin_m))
     gsd = np.array([camera.gsd_cm(float(a)) for a in photos.agl_m])
     left = polygon.difference(union).area
     return Coverage(

@@ -22,6 +22,7 @@ from gcs_planner.survey.corridor import corridor_area, corridor_lines
 from gcs_planner.survey.coverage import Coverage, Photos, coverage
 from gcs_planner.survey.follow import CannotFollow, FollowedPath, follow_terrain
 from gcs_planner.survey.lines import TAIL, Line, best_angle, survey_lines
+from gcs_planner.survey.plane_pattern import PlanePattern, plane_order
 from gcs_planner.survey.spec import SurveySpec
 from gcs_planner.terrain.dem import Terrain
 
@@ -71,18 +72,26 @@ class SurveyPlan:
     camera_off: NDArray[np.intp]
     photos: Photos
     coverage: Coverage
+    flown_agl_m: tuple[float, float] | None = None
+    """A plane's least and most height above our DEM on the lines as modelled
+    (``vehicles.plane_altitude``); None for a copter, which flies the held path."""
 
     @property
     def photo_count(self) -> int:
         return int(self.photos.xy.shape[0])
 
 
-def _course(lines: list[Line], trigger_m: float, late_m: float, turnaround_m: float
-            ) -> tuple[FloatArray, list[int], list[int]]:
+def _course(lines: list[Line], trigger_m: float, late_m: float, turnaround_m: float,
+            runup_m: float = 0.0) -> tuple[FloatArray, list[int], list[int]]:
     """ENU vertices flown in order, and where each line's camera goes on (its first photo)
     and off: ``TAIL`` of a trigger distance past its last photo, plus as far as the photos
-    can drift when each fires ``late_m`` late; the turn ``turnaround_m`` beyond that."""
+    can drift when each fires ``late_m`` late; the turn ``turnaround_m`` beyond that. With
+    ``runup_m``, the first line is entered from that much further back along it."""
     pts: list[tuple[float, float]] = []
+    if runup_m > 0:
+        a, b = np.asarray(lines[0].in_at), np.asarray(lines[0].start)
+        back = a - runup_m * (b - a) / max(float(np.hypot(*(b - a))), 1e-9)
+        pts.append((float(back[0]), float(back[1])))
     on, off = [], []
     for line in lines:
         pts.append(line.in_at)
@@ -150,16 +159,17 @@ def _crossing(area: shapely.Polygon) -> FloatArray:
 
 
 def _lines(spec: SurveySpec, area: shapely.Polygon, centre: shapely.LineString | None,
-           spacing: float, trigger: float) -> tuple[list[Line], float | None]:
+           spacing: float, trigger: float, turnaround_m: float
+           ) -> tuple[list[Line], float | None]:
     if centre is not None:
         assert spec.width_m is not None
-        return corridor_lines(centre, spec.width_m, spacing, trigger, spec.turnaround_m), None
+        return corridor_lines(centre, spec.width_m, spacing, trigger, turnaround_m), None
     angle = best_angle(area, spacing) if spec.angle_deg is None else spec.angle_deg
     # an end photo covers half an image's length beyond it (at the lowest height flown);
     # half of that is used, half left as margin for the trigger's latency and position error
     lowest = spec.height_m() - spec.agl_tolerance_m
     reach = spec.camera.footprint_m(lowest)[1] / 4.0
-    return survey_lines(area, angle, spacing, trigger, spec.turnaround_m, reach), angle
+    return survey_lines(area, angle, spacing, trigger, turnaround_m, reach), angle
 
 
 def entry_orders(lines: list[Line]) -> list[list[Line]]:
@@ -171,10 +181,13 @@ def entry_orders(lines: list[Line]) -> list[list[Line]]:
 def plan_survey(spec: SurveySpec, terrain: Terrain, *, clearance_m: float = 0.0,
                 start: tuple[float, float] | None = None,
                 finish: tuple[float, float] | None = None,
-                speed_m_s: float = 10.0) -> SurveyPlan:
+                speed_m_s: float = 10.0, pattern: PlanePattern | None = None
+                ) -> SurveyPlan:
     """The survey held ``spec.height_m()`` +- ``agl_tolerance_m`` above ``terrain``,
     entered at the corner that makes start -> survey -> finish shortest (lat, lon; None:
-    the survey's own length), flown at ``speed_m_s`` (how late a photo may fire)."""
+    the survey's own length), flown at ``speed_m_s`` over the ground (how late a photo may
+    fire); a plane's ``pattern`` orders the lines for its turns and lengthens their
+    lead-ins (``survey.plane_pattern``)."""
     agl = spec.height_m()
     tol = spec.agl_tolerance_m
     if agl - tol < clearance_m:
@@ -184,25 +197,37 @@ def plan_survey(spec: SurveySpec, terrain: Terrain, *, clearance_m: float = 0.0,
     first = spec.polygon[0] if spec.polygon else spec.corridor[0]
     origin = Origin(*first)
     area, centre = _area(spec, origin)
+    band = tol if pattern is None else tol - pattern.alt_error_m
+    if band <= 0:
+        assert pattern is not None
+        raise InputError(f"a plane holds its height above the ground to within "
+                         f"{pattern.alt_error_m:g} m: agl_tolerance_m must be larger",
+                         field="survey.agl_tolerance_m")
     scale = 1.0
+    turnaround = spec.turnaround_m if pattern is None else max(spec.turnaround_m,
+                                                               pattern.lead_m)
     for _ in range(2):
         spacing = spec.overlaps.spacing_m(spec.camera, agl) * scale
         trigger = spec.overlaps.trigger_m(spec.camera, agl) * scale
         if spacing <= 0 or trigger <= 0:
             raise InputError("overlaps of 100 % leave no distance between photos",
                              field="survey.side_overlap_pct")
-        lines, angle = _lines(spec, area, centre, spacing, trigger)
+        lines, angle = _lines(spec, area, centre, spacing, trigger, turnaround)
+        if pattern is not None:
+            lines = plane_order(lines, pattern.gap_m)
         lines = _best_order(lines, origin, start, finish)
         late = speed_m_s / TRIGGER_CHECK_HZ
-        course, on, off = _course(lines, trigger, late, spec.turnaround_m)
+        course, on, off = _course(lines, trigger, late, turnaround,
+                                  0.0 if pattern is None else pattern.runup_m)
         try:
-            path = follow_terrain(origin.latlon(course), terrain, agl, tol)
+            path = follow_terrain(origin.latlon(course), terrain, agl, band)
         except CannotFollow as err:
             raise InputError(str(err), field="survey.agl_tolerance_m") from None
         on_i = np.array([int(np.flatnonzero(path.source == i)[0]) for i in on], dtype=np.intp)
         off_i = np.array([int(np.flatnonzero(path.source == i)[0]) for i in off], dtype=np.intp)
         photos = _photos(lines, trigger + late, path, origin, terrain, on_i, off_i)
-        covered = coverage(area, photos, spec.camera)
+        covered = coverage(area, photos, spec.camera) if pattern is None else coverage(
+            area, photos, spec.camera, pattern.cross_track_m, agl - tol)
         if covered.uncovered_m2 <= _UNCOVERED_M2:
             break
         scale = (agl - tol) / agl  # space for the lowest images the band allows

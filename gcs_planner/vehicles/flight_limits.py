@@ -60,7 +60,8 @@ class PlaneFlight:
     Speeds m/s, distances m. ``ground_speed_m_s`` is the airspeed times ``TAS_FACTOR`` (what
     its climb is planned with); ``climb_m_s``/``sink_m_s`` TECS_CLMB_MAX/TECS_SINK_MAX;
     ``loiter_radius_m`` WP_LOITER_RAD; ``rtl_alt_m`` RTL_ALTITUDE above home;
-    ``roll_limit_deg`` ROLL_LIMIT_DEG.
+    ``roll_limit_deg`` ROLL_LIMIT_DEG; ``alt_slope_min_m`` ALT_SLOPE_MIN (a smaller
+    change of altitude between waypoints is flown at once, not sloped).
     """
 
     airspeed_m_s: float
@@ -69,6 +70,7 @@ class PlaneFlight:
     loiter_radius_m: float
     rtl_alt_m: float
     roll_limit_deg: float = 65.0
+    alt_slope_min_m: float = 15.0
     lag_s: float = 4.0
     ground_run_m: float = 60.0
 
@@ -127,6 +129,6 @@ def plane_limits(profile: FirmwareProfile) -> PlaneLimits:
     climb = ParamValue("TECS_CLMB_MAX", value("TECS_CLMB_MAX"), "m/s")
     flight = PlaneFlight(airspeed.value, climb.value, value("TECS_SINK_MAX"),
                          value("WP_LOITER_RAD"), value("RTL_ALTITUDE"),
-                         value("ROLL_LIMIT_DEG"))
+                         value("ROLL_LIMIT_DEG"), value("ALT_SLOPE_MIN"))
     return PlaneLimits(airspeed, flight.climb_deg,
                        VehicleParams(profile.airframe.value, (climb, airspeed)), flight)

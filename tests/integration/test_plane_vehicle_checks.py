@@ -12,7 +12,8 @@ from gcs_planner.app.plane_checks import judge_on_vehicle
 from gcs_planner.request import parse_request
 
 DEFAULTS = {"AIRSPEED_CRUISE": 22.0, "TECS_CLMB_MAX": 5.0, "TECS_SINK_MAX": 5.0,
-            "WP_LOITER_RAD": 80.0, "RTL_ALTITUDE": 100.0, "ROLL_LIMIT_DEG": 65.0}
+            "WP_LOITER_RAD": 80.0, "RTL_ALTITUDE": 100.0, "ROLL_LIMIT_DEG": 65.0,
+            "ALT_SLOPE_MIN": 15.0}
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ Every figure below was measured on SITL (docs/simulator.md "Fixed wing" says whe
   climb at ``CLIMB_OUT_DEG`` while the speed rises to ``CLIMB_OUT_SPEED`` x the cruise
   ground speed, until the item's altitude ("Takeoff complete").
 - Altitude (TECS): the target is the next item's altitude, sloped along the leg when the leg
-  changes it by ``GLIDE_SLOPE_MIN_M`` or more (ArduPlane's GLIDE_SLOPE_MIN, 15 m; smaller
+  changes it by ``ALT_SLOPE_MIN_M`` or more (ArduPlane's ALT_SLOPE_MIN, 15 m; smaller
   steps are flown at once); the plane follows the target with a lag of ``TECS_LAG_S``,
   at most ``rates.climb_m_s``/``rates.descent_m_s`` (TECS_CLMB_MAX/TECS_SINK_MAX, 5 m/s) on a
   leg, ``LOITER_VZ_M_S`` on a circle (banked, it made 3.3-3.5 m/s where 5 were asked).
@@ -64,7 +64,7 @@ CLIMB_OUT_SPEED = 1.16  # climb-out ground speed / cruise ground speed (SITL 27 
 CLIMB_OUT_TAU_S = 1.0  # time constant of the speed rising to it after lift-off
 TECS_LAG_S = 3.0  # altitude lag behind the target (SITL: a 9.7 m step decayed with 2-3 s)
 LOITER_VZ_M_S = 3.5  # climb and sink on a circle (SITL: 3.4 up, 3.3 down on average)
-GLIDE_SLOPE_MIN_M = 15.0  # GLIDE_SLOPE_MIN: smaller altitude changes are not sloped
+ALT_SLOPE_MIN_M = 15.0  # ALT_SLOPE_MIN (GLIDE_SLOPE_MIN before 4.7): smaller changes are not sloped
 L1_S = 3.6  # L1 distance in seconds of flight: NAVL1_PERIOD 15 x damping 0.75 / pi
 TURN_RATE_DEG_S = 24.0  # the fastest turn (a 45 deg bank at 23 m/s)
 WP_RADIUS_M = 50.0  # plane.parm WP_RADIUS
@@ -229,7 +229,7 @@ class PlaneFlight(Flight):
         pos_n, pos_e = self._offset(p_lat, p_lon, self.lat, self.lon)
         along = (pos_n * leg_n + pos_e * leg_e) / leg if leg > 1e-6 else leg
         target = final
-        if abs(final - p_alt) >= GLIDE_SLOPE_MIN_M and leg > 1e-6:
+        if abs(final - p_alt) >= ALT_SLOPE_MIN_M and leg > 1e-6:
             target = p_alt + (final - p_alt) * min(max(along / leg, 0.0), 1.0)
         speed = self.speed_m_s * tas_factor(self.alt)
         # L1: aim at the point L1_S of flight ahead along the line (the waypoint at the end)

@@ -85,3 +85,24 @@ def test_a_climbing_leg_is_proven_below_its_line_by_the_climb_lag():
     ends = plane_path(mission, dem, FLIGHT)
     route = next(p for p in ends if p.from_seq == 2)
     assert route.pieces[-1][1][2] == pytest.approx(300.0 - FLIGHT.lag_s * rate, abs=1e-6)
+
+
+@pytest.mark.parametrize("drop, low_at_start", [(10.0, True), (40.0, False)])
+def test_a_small_descent_is_proven_at_its_lower_end_from_the_start(drop, low_at_start):
+    """ArduPlane targets a descent of less than ALT_SLOPE_MIN at once: over 3.3 km from
+    60 m to 50 m it is at 50 m long before the line gets there, so the whole leg is
+    proven at 50 m; a larger descent is sloped along the leg, and proven on that line."""
+    dem = _dem(None)
+    items = list(_mission(1).items)
+    items[1] = MissionItem(seq=1, frame=0, command=16, x=items[1].x, y=items[1].y,
+                           z=50.0 + drop)
+    items[2] = MissionItem(seq=2, frame=0, command=16, x=items[2].x, y=items[2].y, z=50.0)
+    mission = Mission(tuple(items), _mission(1).home, vehicle_type=1, takeoff_heading_deg=0.0)
+    route = next(p for p in plane_path(mission, dem, FLIGHT) if p.from_seq == 2)
+    start_alt = route.pieces[0][0][2]
+    end_alt = route.pieces[-1][1][2]
+    assert end_alt <= 50.0 + 1e-6
+    if low_at_start:  # the flown altitude sinks towards 50 m from the start
+        assert start_alt <= 50.0 + 1e-6
+    else:  # sloped: the bound starts near its upper end
+        assert start_alt > 50.0 + drop / 2.0

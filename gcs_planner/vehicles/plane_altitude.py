@@ -1,0 +1,110 @@
+"""How ArduPlane flies the altitudes of a run of waypoints, and the altitudes to command so
+that it flies a given profile (a survey's height above the ground).
+
+ArduPlane slopes its target altitude along a leg only when the leg changes the altitude by
+ALT_SLOPE_MIN (15 m) or more (``Plane::set_offset_altitude_location``: the offset from
+the previous waypoint's altitude is zeroed below it); a smaller change is targeted at once,
+from the leg's start. TECS then follows the target as a first-order lag.
+
+Measured on ArduPlane SITL (4.7.0-dev, plane.parm) over nine survey lines of 960 m up a
+7-9 % slope, 100 m above our DEM: commanded at the held height, it flew 8.6 m below it and
+7.9 m above; this model, with a time constant of ``TECS_TIME_CONSTANT_S`` (100 m of flight
+at its 23.3 m/s there), predicted every flown altitude on the lines within 1.4-2.7 m.
+Commanded by ``commanded_altitudes`` instead, it flew 96.9-104.4 m above our DEM there
+(the model said 96.5-102.8 m), and 98.5-100.7 m over gentler ground.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["TECS_TIME_CONSTANT_S", "ALT_SLOPE_MIN_M", "flown_altitudes",
+           "commanded_altitudes"]
+
+FloatArray = NDArray[np.float64]
+
+TECS_TIME_CONSTANT_S = 4.3
+ALT_SLOPE_MIN_M = 15.0
+"""ArduPlane's ALT_SLOPE_MIN default (GLIDE_SLOPE_MIN before 4.7)."""
+
+
+def _leg_end(z_from: float, z_to: float, y: float, length: float, lag_m: float,
+             slope_min_m: float) -> float:
+    """The altitude flown at the end of a leg ``length`` m long from a waypoint at
+    ``z_from`` to one at ``z_to``, entered at ``y``."""
+    e = float(np.exp(-length / lag_m))
+    if abs(z_to - z_from) < slope_min_m or length <= 0:
+        return z_to + (y - z_to) * e
+    k = lag_m / length * (1.0 - e)
+    return z_to - (z_to - z_from) * k + (y - z_from) * e
+
+
+def flown_altitudes(s_wp: FloatArray, z_wp: FloatArray, lag_m: float, s: FloatArray, *,
+                    y0: float | None = None, slope_min_m: float = ALT_SLOPE_MIN_M
+                    ) -> FloatArray:
+    """The altitude flown at the distances ``s`` along a run of waypoints at distances
+    ``s_wp`` (increasing) commanded at ``z_wp``, entered at the first at ``y0`` (its own
+    altitude by default), by a plane whose height lags its target by ``lag_m`` of flight."""
+    s_wp, z_wp, s = (np.asarray(a, dtype=np.float64) for a in (s_wp, z_wp, s))
+    y = float(z_wp[0]) if y0 is None else float(y0)
+    out = np.full(s.shape, np.nan)
+    for i in range(len(s_wp) - 1):
+        a, b = float(s_wp[i]), float(s_wp[i + 1])
+        z_from, z_to = float(z_wp[i]), float(z_wp[i + 1])
+        length = b - a
+        mine = (s >= a) & ((s < b) if i < len(s_wp) - 2 else (s <= b))
+        x = s[mine] - a
+        w = np.exp(-x / lag_m)
+        if abs(z_to - z_from) < slope_min_m or length <= 0:
+            out[mine] = z_to + (y - z_to) * w
+        else:
+            g = (z_to - z_from) / length
+            out[mine] = z_from + g * x - g * lag_m * (1.0 - w) + (y - z_from) * w
+        y = _leg_end(z_from, z_to, y, length, lag_m, slope_min_m)
+    return out
+
+def _response(s_wp: FloatArray, lag_m: float, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The altitude flown at ``s`` as ``A @ z + b * y0`` for waypoint altitudes ``z`` whose
+    legs all change by less than ALT_SLOPE_MIN (each targeted at once, from its start)."""
+    n = len(s_wp)
+    leg = np.clip(np.searchsorted(s_wp, s, side="right") - 1, 0, n - 2)
+    w = np.exp(-(s - s_wp[leg]) / lag_m)
+    e = np.exp(-np.diff(s_wp) / lag_m)
+    entered = np.zeros((n - 1, n + 1))  # row i: the altitude entering leg i, over (z, y0)
+    entered[0, n] = 1.0
+    for i in range(1, n - 1):
+        entered[i] = e[i - 1] * entered[i - 1]
+        entered[i, i] += 1.0 - e[i - 1]
+    rows = w[:, None] * entered[leg]
+    rows[np.arange(len(s)), leg + 1] += 1.0 - w
+    return rows[:, :n], rows[:, n]
+
+
+def commanded_altitudes(s_wp: FloatArray, s: FloatArray, target: FloatArray,
+                        weight: FloatArray, lag_m: float, *, smooth_m: float = 0.1
+                        ) -> FloatArray:
+    """The waypoint altitudes (at distances ``s_wp`` along a run, increasing) that make the
+    plane fly nearest, by weighted least squares, the altitudes ``target`` at distances
+    ``s``; the first waypoint is at its own target (it is arrived at) and the plane enters
+    there at it. ``smooth_m`` weighs the change of climb from leg to leg (per metre of
+    target), so that the commands stay a smooth run of small steps rather than a ringing
+    one: inverting the lag exactly amplifies every bump of the ground. Assumes the legs
+    change by less than ALT_SLOPE_MIN; ``flown_altitudes`` says what they give."""
+    s_wp, s, target, weight = (np.asarray(a, dtype=np.float64)
+                               for a in (s_wp, s, target, weight))
+    z0 = float(np.interp(s_wp[0], s, target))
+    a, b = _response(s_wp, lag_m, s)
+    rhs = (target - (a[:, 0] + b) * z0) * weight
+    lhs = a[:, 1:] * weight[:, None]
+    n = len(s_wp)
+    bend = np.zeros((max(n - 2, 0), n))
+    idx = np.arange(n - 2)
+    bend[idx, idx], bend[idx, idx + 1], bend[idx, idx + 2] = 1.0, -2.0, 1.0
+    scale = math.sqrt(smooth_m * len(s) / max(n - 2, 1))
+    lhs = np.vstack([lhs, scale * bend[:, 1:]])
+    rhs = np.concatenate([rhs, -scale * bend[:, 0] * z0])
+    z = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+    return np.concatenate([[z0], z])

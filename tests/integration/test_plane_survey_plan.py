@@ -1,0 +1,135 @@
+"""A plane's survey planned whole on the default tile, checked from its mission items
+alone: consecutive lines at least two loiter radii apart, a straight run of the lead-in
+before every line's first photo, and the height the plane flies on the lines (ArduPlane's
+altitude rule replayed on the items' altitudes every metre) within the tolerance of
+``agl_m`` over our DEM; requests it cannot meet are refused naming the key."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pymap3d
+import pytest
+
+from gcs_planner.app import PlannerService
+from gcs_planner.app.plane_survey import PLANE_LEAD_M
+from gcs_planner.errors import InputError
+from gcs_planner.mission.commands import NAV_WAYPOINT
+from gcs_planner.request import parse_request
+from gcs_planner.vehicles.plane_altitude import TECS_TIME_CONSTANT_S, flown_altitudes
+
+DO_SET_CAM_TRIGG_DIST = 206
+SHELF = {"lat": 46.12, "lon": -29.775, "alt_m": 40, "alt_ref": "agl"}
+GENTLE = [[46.1215, -29.7700], [46.1215, -29.7600], [46.1255, -29.7600], [46.1255, -29.7700]]
+SLOPE = [[46.1080, -29.7775], [46.1080, -29.7650], [46.1120, -29.7650], [46.1120, -29.7775]]
+CAMERA = {"sensor_w_mm": 13.2, "sensor_h_mm": 8.8, "focal_mm": 8.8, "image_w_px": 5472,
+          "image_h_px": 3648}
+LOITER_RADIUS_M = 80.0  # ArduPlane's WP_LOITER_RAD default
+
+
+def _request(polygon: list[list[float]], tolerance: float, **route: Any):
+    return parse_request({
+        "route": route if route else {"start": SHELF},
+        "constraints": {"clearance_m": 30.0},
+        "planner": {"iterations": 60, "seed": 2},
+        "mission": {"vehicle": "plane", "finish": "land", "takeoff_alt_m": 40},
+        "survey": {"polygon": polygon, "agl_m": 100, "agl_tolerance_m": tolerance,
+                   "side_overlap_pct": 65, "front_overlap_pct": 75, "camera": CAMERA}})
+
+
+@pytest.fixture(scope="module")
+def gentle():
+    return PlannerService().plan(_request(GENTLE, 4.0))
+
+
+def _lines(mission) -> list[tuple[int, int]]:
+    """(camera-on, camera-off) item indices: the waypoint before each trigger on and off."""
+    items, out, on = mission.items, [], None
+    for k, item in enumerate(items):
+        if item.command == DO_SET_CAM_TRIGG_DIST:
+            wp = max(j for j in range(k) if items[j].command == NAV_WAYPOINT)
+            if item.param1 > 0:
+                on = wp
+            else:
+                out.append((on, wp))
+    return out
+
+
+def _enu(mission, idx: list[int]) -> np.ndarray:
+    home = mission.home
+    pts = [mission.items[k] for k in idx]
+    e, n, _ = pymap3d.geodetic2enu([p.lat_deg for p in pts], [p.lon_deg for p in pts], 0.0,
+                                   home.lat_deg, home.lon_deg, 0.0)
+    return np.column_stack([e, n])
+
+
+def test_consecutive_lines_are_two_loiter_radii_apart(gentle) -> None:
+    assert gentle.feasible, gentle.reason
+    lines = _lines(gentle.mission)
+    assert len(lines) == len(gentle.survey.lines) == 9
+    ends = [_enu(gentle.mission, [a, b]) for a, b in lines]
+    u = (ends[0][1] - ends[0][0]) / np.linalg.norm(ends[0][1] - ends[0][0])
+    across = np.array([-u[1], u[0]])
+    offsets = np.array([float(e[0] @ across) for e in ends])
+    spacing = np.diff(np.sort(offsets))
+    assert spacing == pytest.approx(np.full(8, gentle.survey.spacing_m), abs=1.0)
+    assert np.abs(np.diff(offsets)).min() >= 2.0 * LOITER_RADIUS_M - 1.0, offsets
+    for a, b in zip(ends[:-1], ends[1:], strict=True):  # each flown against the last
+        assert float((a[1] - a[0]) @ (b[1] - b[0])) < 0.0
+
+
+def test_every_line_is_entered_from_a_straight_lead_in(gentle) -> None:
+    mission = gentle.mission
+    waypoints = [k for k, item in enumerate(mission.items) if item.command == NAV_WAYPOINT]
+    for on, off in _lines(mission):
+        a, b = _enu(mission, [on, off])
+        u = (b - a) / np.linalg.norm(b - a)
+        before = [k for k in waypoints if k < on][::-1]
+        pts = _enu(mission, before)
+        back = (pts - a) @ -u
+        cross = np.abs((pts - a) @ np.array([-u[1], u[0]]))
+        straight = back[np.cumprod(cross < 1.0).astype(bool)]
+        assert straight.size and straight.max() >= PLANE_LEAD_M - 1.0, (on, straight)
+
+
+def test_the_height_flown_on_the_lines_stays_in_the_band(gentle) -> None:
+    mission, dem, survey = gentle.mission, gentle.terrain, gentle.survey
+    lines = _lines(mission)
+    first = min(k for k, item in enumerate(mission.items)
+                if item.command == NAV_WAYPOINT and k >= lines[0][0] - 40)
+    run = [k for k in range(first, lines[-1][1] + 1)
+           if mission.items[k].command == NAV_WAYPOINT]
+    xy = _enu(mission, run)
+    s_wp = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    assert {mission.items[k].frame for k in run} == {0}  # MAV_FRAME_GLOBAL: AMSL
+    z_wp = np.array([mission.items[k].z for k in run])
+    speed = 22.0 * 1.06  # AIRSPEED_CRUISE, as a true airspeed ~580 m up
+    lag = TECS_TIME_CONSTANT_S * speed
+    worst = 0.0
+    for on, off in lines:
+        s = np.arange(s_wp[run.index(on)], s_wp[run.index(off)], 1.0)
+        y = flown_altitudes(s_wp, z_wp, lag, s)
+        e, n = (np.interp(s, s_wp, xy[:, k]) for k in (0, 1))
+        lat, lon, _ = pymap3d.enu2geodetic(e, n, 0.0, mission.home.lat_deg,
+                                           mission.home.lon_deg, 0.0)
+        agl = y - dem.height(lat, lon)
+        worst = max(worst, float(np.abs(agl - survey.agl_m).max()))
+    assert worst <= 4.0 - 3.0 + 0.5, worst  # the band less the 3 m kept for model error
+
+
+@pytest.mark.parametrize(("polygon", "tolerance", "field", "words"), [
+    (GENTLE, 3.0, "survey.agl_tolerance_m", "within 3 m"),
+    (SLOPE, 6.0, "survey.agl_tolerance_m", "lags its commands"),
+])
+def test_a_tolerance_the_plane_cannot_hold_is_refused(polygon, tolerance, field, words) -> None:
+    with pytest.raises(InputError) as err:
+        PlannerService().plan(_request(polygon, tolerance))
+    assert err.value.field == field and words in err.value.message, str(err.value)
+
+
+def test_a_plane_survey_without_a_start_is_refused() -> None:
+    request = _request(GENTLE, 4.0, goal=SHELF)
+    with pytest.raises(InputError) as err:
+        PlannerService().plan(request)
+    assert err.value.field == "route.start", str(err.value)
