@@ -106,17 +106,30 @@ def camera_lines(result: PlanResult) -> list[tuple[int, int]]:
     return list(zip(on, off, strict=True))
 
 
-def line_xy(survey: SurveyPlan) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Each line's first and last photo point, ENU metres (in the order flown)."""
-    return [(np.asarray(line.start), np.asarray(line.end)) for line in survey.lines]
+def line_paths(survey: SurveyPlan) -> list[np.ndarray]:
+    """Each line's photo polyline (a corridor's bends), first photo to last, ENU metres
+    (in the order flown)."""
+    return [np.asarray(line.path, dtype=np.float64) for line in survey.lines]
 
 
-def along_across(xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray,
-                                                                          np.ndarray]:
-    """Distance along a -> b from a, and the unsigned distance off that line, metres."""
-    u = (b - a) / np.hypot(*(b - a))
-    d = xy - a
-    return d @ u, np.abs(d[:, 0] * u[1] - d[:, 1] * u[0])
+def path_length(path: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(path, axis=0).T).sum())
+
+
+def along_across(xy: np.ndarray, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance along the polyline ``path`` from its start (its end segments extended:
+    negative before it), and the unsigned distance off it, metres."""
+    a, d = path[:-1], np.diff(path, axis=0)
+    seg = np.hypot(*d.T)
+    t = ((xy[:, None, :] - a[None]) * d[None]).sum(axis=2) / np.maximum(seg ** 2, 1e-9)
+    lo, hi = np.zeros(len(seg)), np.ones(len(seg))
+    lo[0], hi[-1] = -np.inf, np.inf
+    t = np.clip(t, lo, hi)
+    dist = np.hypot(*(xy[:, None, :] - (a[None] + t[..., None] * d[None])).transpose(2, 0, 1))
+    j = np.argmin(dist, axis=1)
+    rows = np.arange(len(xy))
+    start = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
+    return start[j] + t[rows, j] * seg[j], dist[rows, j]
 
 
 def commanded_alt(survey: SurveyPlan, k: int, pts: np.ndarray) -> np.ndarray:
@@ -137,16 +150,19 @@ def commanded_alt(survey: SurveyPlan, k: int, pts: np.ndarray) -> np.ndarray:
 
 def photo_lines(photos: list[Feedback], survey: SurveyPlan) -> np.ndarray:
     """The line each photo was taken on (nearest line, -1 when more than half a spacing
-    from every line or outside its ends by more than a trigger distance)."""
+    from every line, more than a trigger distance before its first photo or more than half
+    one past its camera-off waypoint: the camera stays on past the last planned photo for
+    the trigger's drift, so one more photo may be taken there)."""
     if not photos:
         return np.zeros(0, dtype=np.intp)
     xy = survey.origin.xy(np.array([[p.lat_deg, p.lon_deg] for p in photos]))
     best = np.full(len(photos), -1, dtype=np.intp)
     best_off = np.full(len(photos), survey.spacing_m / 2.0)
-    for k, (a, b) in enumerate(line_xy(survey)):
-        along, off = along_across(xy, a, b)
-        length = float(np.hypot(*(b - a)))
-        inside = (along >= -survey.trigger_m) & (along <= length + survey.trigger_m)
+    offs = survey.origin.xy(survey.path.points[survey.camera_off, :2])
+    for k, path in enumerate(line_paths(survey)):
+        along, off = along_across(xy, path)
+        last = float(along_across(offs[k:k + 1], path)[0][0])
+        inside = (along >= -survey.trigger_m) & (along <= last + survey.trigger_m / 2.0)
         better = inside & (off < best_off)
         best[better], best_off[better] = k, off[better]
     return best
@@ -184,7 +200,7 @@ def report(result: PlanResult, survey: SurveyPlan, recorder: SurveyRecorder,
           f"{survey.trigger_m:.2f} m; CAMERA_FEEDBACK {len(photos)} distinct img_idx "
           f"{photos[0].img_idx if photos else '-'}..{photos[-1].img_idx if photos else '-'}, "
           f"{int(np.count_nonzero(on_line < 0))} off every line")
-    for k, ((a, b), (wp_on, wp_off)) in enumerate(zip(line_xy(survey), lines, strict=True)):
+    for k, (path, (wp_on, wp_off)) in enumerate(zip(line_paths(survey), lines, strict=True)):
         mine = [p for p, n in zip(photos, on_line, strict=True) if n == k]
         planned = survey.lines[k].photos
         flown = track.between(wp_on, wp_off)
@@ -192,9 +208,9 @@ def report(result: PlanResult, survey: SurveyPlan, recorder: SurveyRecorder,
         text = f"line {k} (wp {wp_on}->{wp_off}): photos {len(mine)}/{planned}"
         if mine:
             xy = survey.origin.xy(np.array([[p.lat_deg, p.lon_deg] for p in mine]))
-            along, off = along_across(xy, a, b)
+            along, off = along_across(xy, path)
             gaps = np.diff(along)
-            text += (f", first {along[0]:+.1f} m, last {along[-1] - np.hypot(*(b - a)):+.1f} m"
+            text += (f", first {along[0]:+.1f} m, last {along[-1] - path_length(path):+.1f} m"
                      f" from the planned ends, spacing {gaps.mean():.2f} m "
                      f"({gaps.min():.2f}..{gaps.max():.2f})" if len(gaps) else "")
             shot = np.array([[p.lat_deg, p.lon_deg, p.alt_msl_m] for p in mine])
@@ -203,7 +219,7 @@ def report(result: PlanResult, survey: SurveyPlan, recorder: SurveyRecorder,
                      f"{photo_agl.min():.1f}..{photo_agl.max():.1f} m")
         if len(pts):
             agl = pts[:, 2] - dem.height(pts[:, 0], pts[:, 1])
-            _, cross = along_across(survey.origin.xy(pts[:, :2]), a, b)
+            _, cross = along_across(survey.origin.xy(pts[:, :2]), path)
             over = pts[:, 2] - commanded_alt(survey, k, pts)
             text += (f"; track {len(pts)} pts AGL {agl.min():.1f}..{agl.max():.1f} m, "
                      f"flown - commanded {over.min():+.1f}..{over.max():+.1f} m, "

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import pymap3d
 from numpy.typing import NDArray
 
 from gcs_planner.app.plane import lifted_for_swaths, plane_mission, plane_route
@@ -33,6 +34,7 @@ from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest
 from gcs_planner.survey.plan import SurveyPlan, plan_survey
 from gcs_planner.survey.plane_pattern import pattern_for
+from gcs_planner.survey.spec import SurveySpec
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.vehicles.flight_limits import PlaneFlight, plane_limits, tas_factor
 from gcs_planner.vehicles.lookup import profile_for
@@ -50,7 +52,8 @@ PLANE_LEAD_M = 150.0
 ArduPlane SITL, ``docs/surveys.md``)."""
 PLANE_CROSS_TRACK_M = 20.0
 """How far off its line the plane may fly while its camera is on: ArduPlane SITL flew the
-lines after 150 m lead-ins within 13.5 m of them, and its photos within 13.8 m."""
+lines after 150 m lead-ins within 13.5 m of them, and its photos within 13.8 m; more at a
+corridor's bends (``_largest_bend_deg``)."""
 PLANE_ALT_ERROR_M = 3.0
 """How far from its modelled height the plane may fly (``vehicles.plane_altitude``: the
 model met every altitude ArduPlane SITL flew on the lines within 2.7 m)."""
@@ -58,6 +61,10 @@ RESAMPLE_M = 50.0
 """The most between a plane's survey waypoints: half its lag, so each command moves it."""
 FLOWN_STEP_M = 1.0
 SOLVE_STEP_M = 5.0
+CLIMB_MARGIN = 0.95
+"""Of the climb limit, for the survey's own legs (their ends are stored in cm and degE7)."""
+STEP_MARGIN_M = 1.0
+"""Below ALT_SLOPE_MIN, for every survey leg: it stays targeted at once, as modelled."""
 OFF_LINE_WEIGHT = 0.1
 """How much the held height counts off the lines (turnarounds, run-ups) against the
 height above the ground on them."""
@@ -83,6 +90,19 @@ class PlaneSurvey:
     flight: PlaneFlight
 
 
+def _largest_bend_deg(spec: SurveySpec) -> float:
+    """A corridor's sharpest bend (0 for a polygon's straight lines): the plane swings wide
+    of its lines there (``PlaneFlight.sway_m``; ArduPlane SITL flew 18 m off its lines
+    at a corridor's 53 deg bends)."""
+    if not spec.corridor or len(spec.corridor) < 3:
+        return 0.0
+    lat0, lon0 = spec.corridor[0]
+    e, n, _ = pymap3d.geodetic2enu([p[0] for p in spec.corridor], [p[1] for p in spec.corridor],
+                                   0.0, lat0, lon0, 0.0)
+    heading = np.degrees(np.arctan2(np.diff(e), np.diff(n)))
+    return float(np.abs((np.diff(heading) + 180.0) % 360.0 - 180.0).max())
+
+
 def _endpoint(point: FloatArray) -> Endpoint:
     return Endpoint(float(point[0]), float(point[1]), float(point[2]), AltRef.AMSL)
 
@@ -102,16 +122,19 @@ def plan_plane_survey(request: MissionRequest, terrain: Terrain, name: str,
                                       request.mission.vehicle_type)).flight
     ground = terrain.height_at(*(request.survey.polygon or request.survey.corridor)[0])
     speed = flight.airspeed_m_s * tas_factor(float(ground) + request.survey.height_m())
-    pattern = pattern_for(flight.loiter_radius_m, PLANE_LEAD_M, PLANE_CROSS_TRACK_M,
+    cross_track = max(PLANE_CROSS_TRACK_M, flight.sway_m(_largest_bend_deg(request.survey)))
+    pattern = pattern_for(flight.loiter_radius_m, PLANE_LEAD_M, cross_track,
                           PLANE_ALT_ERROR_M)
     survey = plan_survey(request.survey, terrain, clearance_m=request.required_clearance_m,
                          start=(start.lat, start.lon), finish=(goal.lat, goal.lon),
                          speed_m_s=flight.ground_speed_m_s, pattern=pattern)
     lag_m = TECS_TIME_CONSTANT_S * speed
-    commanded = _commanded(survey, terrain, lag_m)
+    climb_deg = min(flight.climb_deg, request.limits.max_climb_deg) * CLIMB_MARGIN
+    commanded = _commanded(survey, terrain, lag_m, climb_deg,
+                           flight.alt_slope_min_m - STEP_MARGIN_M)
     band = request.survey.agl_tolerance_m - PLANE_ALT_ERROR_M
     flown_agl = _flown_band(survey, commanded, terrain, lag_m, flight.alt_slope_min_m,
-                            band)
+                            band, climb_deg)
     held = commanded.points
     rng = np.random.default_rng(request.planner.seed)
 
@@ -152,13 +175,15 @@ class _Commanded:
     index: NDArray[np.intp]
 
 
-def _commanded(survey: SurveyPlan, terrain: Terrain, lag_m: float) -> _Commanded:
+def _commanded(survey: SurveyPlan, terrain: Terrain, lag_m: float, climb_deg: float,
+               step_m: float) -> _Commanded:
     """Waypoints along the survey's course (its own vertices, and between them every
     ``RESAMPLE_M`` at most: shorter legs would ask the plane for steps it cannot follow),
     their altitudes solved (``commanded_altitudes``) for the plane to fly ``agl_m`` above
     our DEM on the lines and the held height off them, despite its lag; the held path's
     other vertices are not waypoints (the flown height is judged against the ground every
-    metre instead, ``_flown_band``)."""
+    metre instead, ``_flown_band``). No leg climbs or sinks steeper than ``climb_deg`` or
+    by ``step_m`` or more."""
     held = survey.path.points
     xy = survey.origin.xy(held[:, :2])
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
@@ -183,12 +208,14 @@ def _commanded(survey: SurveyPlan, terrain: Terrain, lag_m: float) -> _Commanded
         lon = np.interp(s[line], along, held[:, 1])
         aim[line] = np.asarray(terrain.height(lat, lon), dtype=np.float64) + survey.agl_m
         weight[line] = 1.0
-    rows[:, 2] = commanded_altitudes(s_at, s, aim, weight, lag_m)
+    legs = np.diff(s_at)
+    most = np.minimum(legs * math.tan(math.radians(climb_deg)), step_m)
+    rows[:, 2] = commanded_altitudes(s_at, s, aim, weight, lag_m, max_step_m=most)
     return _Commanded(rows, s_at, target, index)
 
 
 def _flown_band(survey: SurveyPlan, commanded: _Commanded, terrain: Terrain, lag_m: float,
-                slope_min_m: float, band_m: float) -> tuple[float, float]:
+                slope_min_m: float, band_m: float, climb_deg: float) -> tuple[float, float]:
     """The least and most height above our DEM the plane is modelled to fly at, every
     metre, while its camera is on; InputError naming where when that leaves ``agl_m`` +-
     ``band_m``."""
@@ -206,7 +233,8 @@ def _flown_band(survey: SurveyPlan, commanded: _Commanded, terrain: Terrain, lag
             raise InputError(
                 f"near {lat[worst]:.6f}, {lon[worst]:.6f} the plane would fly "
                 f"{agl[worst]:.1f} m above the ground (its height lags its commands by "
-                f"{lag_m:.0f} m of flight), outside {survey.agl_m:g} +- {band_m:g} m "
+                f"{lag_m:.0f} m of flight, and they climb {climb_deg:.1f} deg at most), "
+                f"outside {survey.agl_m:g} +- {band_m:g} m "
                 f"(agl_tolerance_m less the {PLANE_ALT_ERROR_M:g} m it may err by): widen "
                 "the tolerance or survey gentler ground", field="survey.agl_tolerance_m")
         lo, hi = min(lo, float(agl.min())), max(hi, float(agl.max()))

@@ -72,6 +72,9 @@ class SurveyPlan:
     camera_off: NDArray[np.intp]
     photos: Photos
     coverage: Coverage
+    cross_track_m: float = 0.0
+    """How far off its place each photo may be taken, as the coverage is proven (a plane's
+    cross-track error; 0 for a copter)."""
     flown_agl_m: tuple[float, float] | None = None
     """A plane's least and most height above our DEM on the lines as modelled
     (``vehicles.plane_altitude``); None for a copter, which flies the held path."""
@@ -232,7 +235,8 @@ def plan_survey(spec: SurveySpec, terrain: Terrain, *, clearance_m: float = 0.0,
             break
         scale = (agl - tol) / agl  # space for the lowest images the band allows
     return SurveyPlan(spec, origin, area, agl, spacing, trigger, angle, tuple(lines), path,
-                      on_i, off_i, photos, covered)
+                      on_i, off_i, photos, covered,
+                      cross_track_m=0.0 if pattern is None else pattern.cross_track_m)
 
 
 def _best_order(lines: list[Line], origin: Origin, start: tuple[float, float] | None,

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import lsq_linear
 
 __all__ = ["TECS_TIME_CONSTANT_S", "ALT_SLOPE_MIN_M", "flown_altitudes",
            "commanded_altitudes"]
@@ -84,27 +85,30 @@ def _response(s_wp: FloatArray, lag_m: float, s: FloatArray) -> tuple[FloatArray
 
 
 def commanded_altitudes(s_wp: FloatArray, s: FloatArray, target: FloatArray,
-                        weight: FloatArray, lag_m: float, *, smooth_m: float = 0.1
-                        ) -> FloatArray:
+                        weight: FloatArray, lag_m: float, *, max_step_m: FloatArray,
+                        smooth_m: float = 0.1) -> FloatArray:
     """The waypoint altitudes (at distances ``s_wp`` along a run, increasing) that make the
     plane fly nearest, by weighted least squares, the altitudes ``target`` at distances
     ``s``; the first waypoint is at its own target (it is arrived at) and the plane enters
-    there at it. ``smooth_m`` weighs the change of climb from leg to leg (per metre of
-    target), so that the commands stay a smooth run of small steps rather than a ringing
-    one: inverting the lag exactly amplifies every bump of the ground. Assumes the legs
-    change by less than ALT_SLOPE_MIN; ``flown_altitudes`` says what they give."""
-    s_wp, s, target, weight = (np.asarray(a, dtype=np.float64)
-                               for a in (s_wp, s, target, weight))
+    there at it. Each leg changes the altitude by ``max_step_m`` (one per leg) at most: the
+    climb it may be written with, and less than ALT_SLOPE_MIN, as this model assumes.
+    ``smooth_m`` weighs the change of climb from leg to leg (per metre of target), so that
+    the commands stay a smooth run of small steps rather than a ringing one: inverting the
+    lag exactly amplifies every bump of the ground. ``flown_altitudes`` says what they
+    give."""
+    s_wp, s, target, weight, max_step_m = (np.asarray(a, dtype=np.float64)
+                                           for a in (s_wp, s, target, weight, max_step_m))
+    n = len(s_wp)
     z0 = float(np.interp(s_wp[0], s, target))
     a, b = _response(s_wp, lag_m, s)
-    rhs = (target - (a[:, 0] + b) * z0) * weight
-    lhs = a[:, 1:] * weight[:, None]
-    n = len(s_wp)
     bend = np.zeros((max(n - 2, 0), n))
     idx = np.arange(n - 2)
     bend[idx, idx], bend[idx, idx + 1], bend[idx, idx + 2] = 1.0, -2.0, 1.0
     scale = math.sqrt(smooth_m * len(s) / max(n - 2, 1))
-    lhs = np.vstack([lhs, scale * bend[:, 1:]])
-    rhs = np.concatenate([rhs, -scale * bend[:, 0] * z0])
-    z = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
-    return np.concatenate([[z0], z])
+    rows = np.vstack([a * weight[:, None], scale * bend])
+    rhs = np.concatenate([(target - b * z0) * weight, np.zeros(len(bend))])
+    # unknowns: the legs' steps d (z = z0 + cumsum), bounded
+    steps = np.tril(np.ones((n, n - 1)), -1)
+    fit = lsq_linear(rows @ steps, rhs - rows.sum(axis=1) * z0,
+                     bounds=(-max_step_m, max_step_m), method="bvls")
+    return z0 + steps @ fit.x

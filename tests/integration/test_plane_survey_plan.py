@@ -133,3 +133,24 @@ def test_a_plane_survey_without_a_start_is_refused() -> None:
     with pytest.raises(InputError) as err:
         PlannerService().plan(request)
     assert err.value.field == "route.start", str(err.value)
+
+
+def test_a_corridor_is_proven_for_the_sway_at_its_sharpest_bend() -> None:
+    corridor = [[46.1215, -29.7700], [46.1240, -29.7650], [46.1225, -29.7580]]
+    request = parse_request({
+        "route": {"start": SHELF}, "constraints": {"clearance_m": 30.0},
+        "planner": {"iterations": 60, "seed": 2},
+        "mission": {"vehicle": "plane", "finish": "land", "takeoff_alt_m": 40},
+        "survey": {"corridor": corridor, "width_m": 200, "agl_m": 100, "agl_tolerance_m": 5,
+                   "camera": CAMERA}})
+    result = PlannerService().plan(request)
+    assert result.feasible, result.reason
+    e, n, _ = pymap3d.geodetic2enu([p[0] for p in corridor], [p[1] for p in corridor], 0.0,
+                                   corridor[0][0], corridor[0][1], 0.0)
+    headings = np.degrees(np.arctan2(np.diff(e), np.diff(n)))
+    bend = abs((headings[1] - headings[0] + 180.0) % 360.0 - 180.0)
+    assert 45.0 < bend < 60.0
+    assert result.survey.cross_track_m == pytest.approx(10.0 + 20.0 * bend / 90.0, abs=0.01)
+    assert result.survey.coverage.uncovered_m2 <= 0.01
+    lo, hi = result.survey.flown_agl_m
+    assert 100.0 - 2.0 <= lo <= hi <= 100.0 + 2.0

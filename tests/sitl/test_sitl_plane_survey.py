@@ -1,18 +1,19 @@
 """A plane's survey flown on ArduPlane SITL by ``fly`` (issue 29 point 5: planes, whose
 turnarounds respect the turn radius).
 
-A polygon of about 770 x 440 m east of the default tile's flat shelf, 100 m above our DEM.
-The plane takes off from the shelf and lands back on it. ``plan`` orders the lines so that
-consecutive lines are at least two loiter radii apart, and enters each one 150 m before its
-first photo (``survey.plane_pattern``). A second connection (SITL's SERIAL1) hears what the
-vehicle says it did:
+Two polygons (gentle ground and a slope) and a bent corridor near the default tile's flat
+shelf, 100 m above our DEM. The plane takes off from the shelf and lands back on it.
+``plan`` orders the lines so that consecutive lines are at least two loiter radii apart
+(where the area is wide enough), and enters each one 150 m before its first photo
+(``survey.plane_pattern``). A second connection (SITL's SERIAL1) hears what the vehicle
+says it did:
 
 - CAMERA_FEEDBACK numbers the planned photos within 5 %, and none is taken off the lines;
 - no "SIM Hit ground" before the landing;
 - positions between each line's camera-on and camera-off waypoints stay within
   ``agl_tolerance_m`` of ``agl_m`` over our DEM, as ``plan`` promised (a plane flies the
   altitudes it is commanded, AMSL, so SITL's own ground does not enter: no tracking
-  allowance as for copters), and within ``PLANE_CROSS_TRACK_M`` of the line, the error
+  allowance as for copters), and within the survey's ``cross_track_m`` of the line, the error
   the coverage proof allows each photo.
 
 Booted from a folder of its own whose ``plane.parm`` adds the servo camera, as the copter's
@@ -31,13 +32,12 @@ from survey_flight import (
     assert_photos,
     camera_lines,
     camera_sitl_dir,
-    line_xy,
+    line_paths,
     on_line_positions,
     report,
 )
 
 from gcs_planner.app import PlannerService
-from gcs_planner.app.plane_survey import PLANE_CROSS_TRACK_M
 from gcs_planner.link import VehicleLink
 from gcs_planner.link.param_ops import get_param, set_param
 from gcs_planner.request import parse_request
@@ -52,22 +52,26 @@ SHELF = (46.12, -29.775)
 AREAS = {
     # north-east of the shelf, 770 x 440 m, the ground 481-501 m AMSL (2-3 %), +- 4 m
     # (plan refuses +- 3: it keeps 3 m for the error of its model of the plane's height)
-    "gentle": ([[46.1215, -29.7700], [46.1215, -29.7600], [46.1255, -29.7600],
-                [46.1255, -29.7700]], 4.0),
+    "gentle": ({"polygon": [[46.1215, -29.7700], [46.1215, -29.7600], [46.1255, -29.7600],
+                            [46.1255, -29.7700]]}, 4.0),
     # south-east of it, 960 x 440 m up a slope of 7-9 % (476-590 m AMSL), +- 7 m (the
     # plane's height lags too much there for less: plan refuses +- 6)
-    "slope": ([[46.1080, -29.7775], [46.1080, -29.7650], [46.1120, -29.7650],
-               [46.1120, -29.7775]], 7.0),
+    "slope": ({"polygon": [[46.1080, -29.7775], [46.1080, -29.7650], [46.1120, -29.7650],
+                           [46.1120, -29.7775]]}, 7.0),
+    # a bent corridor 200 m wide over the gentle ground: 4 lines within 160 m, so some
+    # turns are tighter than the plane's circle and the lead-in must absorb them
+    "corridor": ({"corridor": [[46.1215, -29.7700], [46.1240, -29.7650], [46.1225, -29.7580]],
+                  "width_m": 200.0}, 5.0),
 }
 
 
-def _request(polygon: list[list[float]], tolerance_m: float):
+def _request(area: dict[str, object], tolerance_m: float):
     return parse_request({
         "route": {"start": {"lat": SHELF[0], "lon": SHELF[1], "alt_m": 40, "alt_ref": "agl"}},
         "constraints": {"clearance_m": 30.0},
         "planner": {"iterations": 150, "seed": 2},
         "mission": {"vehicle": "plane", "finish": "land", "takeoff_alt_m": 40},
-        "survey": {"polygon": polygon, "agl_m": AGL_M, "agl_tolerance_m": tolerance_m,
+        "survey": {**area, "agl_m": AGL_M, "agl_tolerance_m": tolerance_m,
                    "side_overlap_pct": 65, "front_overlap_pct": 75, "camera": CAMERA}})
 
 
@@ -75,8 +79,8 @@ def _request(polygon: list[list[float]], tolerance_m: float):
 def test_a_plane_survey_flown_on_sitl_takes_the_planned_photos_on_its_lines(
         area: str, sitl_dir: Path, tmp_path: Path) -> None:
     service = PlannerService()
-    polygon, tolerance = AREAS[area]
-    result = service.plan(_request(polygon, tolerance))
+    shape, tolerance = AREAS[area]
+    result = service.plan(_request(shape, tolerance))
     assert result.feasible, result.reason
     survey, mission = result.survey, result.mission
     assert survey is not None and mission.home is not None
@@ -106,8 +110,8 @@ def test_a_plane_survey_flown_on_sitl_takes_the_planned_photos_on_its_lines(
     assert not hits, recorder.texts
 
     assert_photos(photos, survey, planned)
-    for (wp_on, wp_off), (a, b) in zip(lines, line_xy(survey), strict=True):
+    for (wp_on, wp_off), path in zip(lines, line_paths(survey), strict=True):
         on_line = on_line_positions(track, wp_on, wp_off, dem, AGL_M, tolerance)
-        _, off = along_across(survey.origin.xy(on_line[:, :2]), a, b)
-        assert off.max() <= PLANE_CROSS_TRACK_M, (wp_on, wp_off, float(off.max()))
+        _, off = along_across(survey.origin.xy(on_line[:, :2]), path)
+        assert off.max() <= survey.cross_track_m, (wp_on, wp_off, float(off.max()))
     assert flown.flight is not None and flown.flight.landed

@@ -80,8 +80,9 @@ def survey_json(result: PlanResult) -> JsonObject | None:
 def survey_figures(survey: SurveyPlan) -> JsonObject:
     """A survey's height band, line spacing and angle, trigger distance, lines, photos, the
     GSD they achieve (min/median/max, cm/px), the uncovered area (0 when the coverage is
-    proven), the least overlaps achieved and a plane's modelled height on the lines
-    (``flown_agl_m``, [least, most]; null for a copter): ``plan --json``'s ``survey`` and
+    proven), the least overlaps achieved, how far off its place each photo may be for that
+    proof (``cross_track_m``, a plane's; 0 for a copter) and a plane's modelled height on
+    the lines (``flown_agl_m``, [least, most]; null for a copter): ``plan --json``'s ``survey`` and
     the map page's survey panel."""
     c = survey.coverage
     return {"agl_m": survey.agl_m, "agl_tolerance_m": survey.spec.agl_tolerance_m,
@@ -92,6 +93,7 @@ def survey_figures(survey: SurveyPlan) -> JsonObject:
             "least_front_overlap_pct": finite(c.least_front_overlap_pct),
             "least_side_overlap_pct": finite(c.least_side_overlap_pct),
             "gsd_cm": {"min": c.gsd_min_cm, "median": c.gsd_median_cm, "max": c.gsd_max_cm},
+            "cross_track_m": survey.cross_track_m,
             "flown_agl_m": None if survey.flown_agl_m is None else list(survey.flown_agl_m)}
 
 

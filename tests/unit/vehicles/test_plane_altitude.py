@@ -53,11 +53,24 @@ def test_commands_make_the_plane_fly_a_bumpy_slope_much_closer_than_the_profile_
     s_wp = np.arange(0.0, 2001.0, 50.0)
     s = np.arange(0.0, 2000.0, 5.0)
     target = 500.0 + 0.08 * np.clip(s - 300.0, 0.0, None) + 3.0 * np.sin(s / 120.0)
-    z = commanded_altitudes(s_wp, s, target, np.ones(len(s)), LAG_M)
+    z = commanded_altitudes(s_wp, s, target, np.ones(len(s)), LAG_M,
+                            max_step_m=np.full(len(s_wp) - 1, 14.0))
     assert z[0] == pytest.approx(target[0])
-    assert np.abs(np.diff(z)).max() < 15.0  # every leg targeted at once, as modelled
     flown = flown_altitudes(s_wp, z, LAG_M, s)
     plain = flown_altitudes(s_wp, np.interp(s_wp, s, target), LAG_M, s)
     led, held = np.abs(flown - target).max(), np.abs(plain - target).max()
     assert held > 6.0  # commanded at the profile, the lag costs the height
     assert led < held / 3.0, (led, held)
+
+
+def test_each_leg_steps_by_no_more_than_it_is_allowed() -> None:
+    """A cliff the plane cannot climb: the commands climb as steeply as they may (5 m a
+    leg here) and no more, and the plane flies short of the cliff's top."""
+    s_wp = np.arange(0.0, 1001.0, 50.0)
+    s = np.arange(0.0, 1000.0, 5.0)
+    target = np.where(s < 500.0, 500.0, 560.0)
+    z = commanded_altitudes(s_wp, s, target, np.ones(len(s)), LAG_M,
+                            max_step_m=np.full(len(s_wp) - 1, 5.0))
+    assert np.abs(np.diff(z)).max() <= 5.0 + 1e-9
+    assert np.isclose(np.abs(np.diff(z)), 5.0).sum() >= 8  # it climbs at its limit
+    assert flown_altitudes(s_wp, z, LAG_M, s)[s >= 500.0].min() < 530.0
