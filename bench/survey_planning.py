@@ -9,6 +9,10 @@ proof) after a warm-up, median of ``--repeats``; then the whole request
 mission build, the verdict as written) once. Camera: 13.2 x 8.8 mm, 8.8 mm lens, 5472 x 3648
 px, at 80 m, 75/65 % overlap.
 
+Then a plane's survey of ~1 km2 at 100 m on the default tile (from its shelf, landing back
+there): the whole request, median of ``--repeats``, with the time ``commanded_altitudes``
+takes to solve the waypoint altitudes (``vehicles.plane_altitude``).
+
     python bench/survey_planning.py [--repeats 5]
 """
 
@@ -76,6 +80,48 @@ def main() -> None:
                       f"{survey.coverage.uncovered_m2:.2f}", f"{statistics.median(times):.3f}",
                       f"{whole:.2f}", str(result.feasible))
     Console(width=140).print(table)
+    Console(width=140).print(_plane_table(args.repeats))
+
+
+def _plane_table(repeats: int) -> Table:
+    import gcs_planner.app.plane_survey as plane_survey
+
+    solves: list[float] = []
+    solve = plane_survey.commanded_altitudes
+
+    def timed(*args: object, **kwargs: object):  # type: ignore[no-untyped-def]
+        started = time.perf_counter()
+        out = solve(*args, **kwargs)  # type: ignore[arg-type]
+        solves.append(time.perf_counter() - started)
+        return out
+
+    plane_survey.commanded_altitudes = timed  # type: ignore[assignment]
+    shelf = {"lat": 46.12, "lon": -29.775, "alt_m": 40, "alt_ref": "agl"}
+    request = parse_request({
+        "route": {"start": shelf}, "constraints": {"clearance_m": 30.0},
+        "planner": {"iterations": 150}, "mission": {"vehicle": "plane", "finish": "land"},
+        "survey": {"polygon": _square(46.1215, -29.770), "agl_m": 100,
+                   "agl_tolerance_m": 6, "camera": CAMERA}})
+    PlannerService().plan(request)  # warm-up
+    solves.clear()
+    times, result = [], None
+    for _ in range(repeats):
+        started = time.perf_counter()
+        result = PlannerService().plan(request)
+        times.append(time.perf_counter() - started)
+    plane_survey.commanded_altitudes = solve
+    assert result is not None and result.survey is not None
+    survey = result.survey
+    table = Table(title="A plane's survey, ~1 km2 at 100 m AGL on the default tile")
+    for column in ("area ha", "lines", "photos", "mission items", "altitudes solve s",
+                   "whole request s", "flown AGL m (model)", "feasible"):
+        table.add_column(column, justify="right")
+    low, high = survey.flown_agl_m or (math.nan, math.nan)
+    table.add_row(f"{survey.coverage.polygon_m2 / 1e4:.1f}", str(len(survey.lines)),
+                  str(survey.photo_count), str(len(result.mission.items)),
+                  f"{statistics.median(solves):.2f}", f"{statistics.median(times):.2f}",
+                  f"{low:.1f}-{high:.1f}", str(result.feasible))
+    return table
 
 
 if __name__ == "__main__":

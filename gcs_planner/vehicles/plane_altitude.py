@@ -30,6 +30,10 @@ FloatArray = NDArray[np.float64]
 TECS_TIME_CONSTANT_S = 4.3
 ALT_SLOPE_MIN_M = 15.0
 """ArduPlane's ALT_SLOPE_MIN default (GLIDE_SLOPE_MIN before 4.7)."""
+WINDOW = 60
+OVERLAP = 20
+"""Waypoints solved together by ``commanded_altitudes``, and how many of them are solved
+again with the next window (a survey's are 50 m apart at most: 1 km, ten lags)."""
 
 
 def _leg_end(z_from: float, z_to: float, y: float, length: float, lag_m: float,
@@ -95,20 +99,44 @@ def commanded_altitudes(s_wp: FloatArray, s: FloatArray, target: FloatArray,
     ``smooth_m`` weighs the change of climb from leg to leg (per metre of target), so that
     the commands stay a smooth run of small steps rather than a ringing one: inverting the
     lag exactly amplifies every bump of the ground. ``flown_altitudes`` says what they
-    give."""
+    give.
+
+    Solved ``WINDOW`` waypoints at a time, each window's first ``WINDOW - OVERLAP`` kept
+    and the next entered where the plane is then modelled to be: a command's effect has
+    decayed to nothing ``OVERLAP`` waypoints on, and a survey of thousands of waypoints
+    is solved in linear time and memory."""
     s_wp, s, target, weight, max_step_m = (np.asarray(a, dtype=np.float64)
                                            for a in (s_wp, s, target, weight, max_step_m))
     n = len(s_wp)
-    z0 = float(np.interp(s_wp[0], s, target))
+    z = np.empty(n)
+    z[0] = float(np.interp(s_wp[0], s, target))
+    y, i = float(z[0]), 0
+    while i < n - 1:
+        j = min(n - 1, i + WINDOW)
+        mine = (s >= s_wp[i]) & (s <= s_wp[j])
+        z[i + 1:j + 1] = _window(s_wp[i:j + 1], s[mine], target[mine], weight[mine], lag_m,
+                                 max_step_m[i:j], smooth_m, float(z[i]), y)
+        keep = j if j == n - 1 else i + WINDOW - OVERLAP
+        y = float(flown_altitudes(s_wp[i:keep + 1], z[i:keep + 1], lag_m, s_wp[keep:keep + 1],
+                                  y0=y)[0])
+        i = keep
+    return z
+
+
+def _window(s_wp: FloatArray, s: FloatArray, target: FloatArray, weight: FloatArray,
+            lag_m: float, max_step_m: FloatArray, smooth_m: float, z0: float, y0: float
+            ) -> FloatArray:
+    """``commanded_altitudes`` of the waypoints after the first (at ``z0``, the plane
+    entering it at ``y0``): the legs' steps, bounded, by least squares."""
+    n = len(s_wp)
     a, b = _response(s_wp, lag_m, s)
     bend = np.zeros((max(n - 2, 0), n))
     idx = np.arange(n - 2)
     bend[idx, idx], bend[idx, idx + 1], bend[idx, idx + 2] = 1.0, -2.0, 1.0
     scale = math.sqrt(smooth_m * len(s) / max(n - 2, 1))
     rows = np.vstack([a * weight[:, None], scale * bend])
-    rhs = np.concatenate([(target - b * z0) * weight, np.zeros(len(bend))])
-    # unknowns: the legs' steps d (z = z0 + cumsum), bounded
-    steps = np.tril(np.ones((n, n - 1)), -1)
+    rhs = np.concatenate([(target - b * y0) * weight, np.zeros(len(bend))])
+    steps = np.tril(np.ones((n, n - 1)), -1)  # z = z0 + the steps before
     fit = lsq_linear(rows @ steps, rhs - rows.sum(axis=1) * z0,
                      bounds=(-max_step_m, max_step_m), method="bvls")
-    return z0 + steps @ fit.x
+    return z0 + (steps @ fit.x)[1:]

@@ -74,3 +74,18 @@ def test_each_leg_steps_by_no_more_than_it_is_allowed() -> None:
     assert np.abs(np.diff(z)).max() <= 5.0 + 1e-9
     assert np.isclose(np.abs(np.diff(z)), 5.0).sum() >= 8  # it climbs at its limit
     assert flown_altitudes(s_wp, z, LAG_M, s)[s >= 500.0].min() < 530.0
+
+
+def test_solving_in_windows_flies_as_one_solve_of_the_whole_run(monkeypatch) -> None:
+    import gcs_planner.vehicles.plane_altitude as model
+
+    s_wp = np.arange(0.0, 8001.0, 40.0)  # 201 waypoints: four windows
+    s = np.arange(0.0, 8000.0, 5.0)
+    target = 500.0 + 40.0 * np.sin(s / 700.0) + 4.0 * np.sin(s / 90.0)
+    args = (s_wp, s, target, np.ones(len(s)), LAG_M)
+    steps = np.full(len(s_wp) - 1, 14.0)
+    windowed = flown_altitudes(s_wp, commanded_altitudes(*args, max_step_m=steps), LAG_M, s)
+    monkeypatch.setattr(model, "WINDOW", 10_000)
+    whole = flown_altitudes(s_wp, commanded_altitudes(*args, max_step_m=steps), LAG_M, s)
+    assert np.abs(whole - target).max() < 2.0
+    assert np.abs(windowed - whole).max() < 0.2
