@@ -17,6 +17,7 @@ from gcs_planner.app.result import PlanResult
 from gcs_planner.link.mav import mavlink
 from gcs_planner.mission.commands import NAV_WAYPOINT
 from gcs_planner.mission.survey_items import DO_SET_CAM_TRIGG_DIST
+from gcs_planner.request import MissionRequest, parse_request
 from gcs_planner.survey.plan import SurveyPlan
 from gcs_planner.terrain.dem import Terrain
 from gcs_planner.testing import TrackRecorder
@@ -33,6 +34,42 @@ every mode, no roll limit (a vehicle turning at a line's end would otherwise ski
 photo)."""
 PHOTO_TOL = 0.05
 """CAMERA_FEEDBACK photos within 5 % of the planned count (issue 29)."""
+
+PLANE_SHELF = (46.12, -29.775)
+"""The default tile's flat shelf the plane landing test lands on: plane surveys take off
+and land there."""
+PLANE_AGL_M = 100.0
+PLANE_AREAS: dict[str, tuple[dict[str, Any], float]] = {
+    # north-east of the shelf, 770 x 440 m, the ground 481-501 m AMSL (2-3 %), +- 4 m
+    # (plan refuses +- 3: it keeps 3 m for the error of its model of the plane's height)
+    "gentle": ({"polygon": [[46.1215, -29.7700], [46.1215, -29.7600], [46.1255, -29.7600],
+                            [46.1255, -29.7700]]}, 4.0),
+    # south-east of it, 960 x 440 m up a slope of 7-9 % (476-590 m AMSL), +- 7 m (the
+    # plane's height lags too much there for less: plan refuses +- 6)
+    "slope": ({"polygon": [[46.1080, -29.7775], [46.1080, -29.7650], [46.1120, -29.7650],
+                           [46.1120, -29.7775]]}, 7.0),
+    # a bent corridor 200 m wide over the gentle ground: 4 lines within 160 m, so some
+    # turns are tighter than the plane's circle and the lead-in must absorb them
+    "corridor": ({"corridor": [[46.1215, -29.7700], [46.1240, -29.7650], [46.1225, -29.7580]],
+                  "width_m": 200.0}, 5.0),
+}
+"""Plane survey areas near the shelf (the survey table's shape keys) and their
+``agl_tolerance_m``."""
+
+
+def plane_survey_request(area: dict[str, Any], tolerance_m: float, *, iterations: int = 150,
+                         route: dict[str, Any] | None = None) -> MissionRequest:
+    """A plane's survey of ``area`` at ``PLANE_AGL_M``, from the shelf (``route``: instead)
+    with a landing back there."""
+    shelf = {"lat": PLANE_SHELF[0], "lon": PLANE_SHELF[1], "alt_m": 40, "alt_ref": "agl"}
+    return parse_request({
+        "route": route if route is not None else {"start": shelf},
+        "constraints": {"clearance_m": 30.0},
+        "planner": {"iterations": iterations, "seed": 2},
+        "mission": {"vehicle": "plane", "finish": "land", "takeoff_alt_m": 40},
+        "survey": {**area, "agl_m": PLANE_AGL_M, "agl_tolerance_m": tolerance_m,
+                   "side_overlap_pct": 65, "front_overlap_pct": 75, "camera": CAMERA}})
+
 
 
 @dataclass(frozen=True, slots=True)

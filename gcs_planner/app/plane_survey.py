@@ -72,11 +72,11 @@ height above the ground on them."""
 
 @dataclass(frozen=True, slots=True)
 class PlaneSurvey:
-    """The survey, the whole path flown (top of the climb-out .. goal), its mission, the
-    index in the path of the survey's first waypoint and how many it has, the survey's
-    camera-on and camera-off waypoints (indices from its first), the least and most height
-    above the ground the plane is modelled to fly at while its camera is on, the transit
-    plans and how the plane flies."""
+    """The survey (with the height the plane is modelled to fly on its lines,
+    ``SurveyPlan.flown_agl_m``), the whole path flown (top of the climb-out .. goal), its
+    mission, the index in the path of the survey's first waypoint and how many it has, the
+    survey's camera-on and camera-off waypoints (indices from its first), the transit plans
+    and how the plane flies."""
 
     survey: SurveyPlan
     path: FloatArray
@@ -85,7 +85,6 @@ class PlaneSurvey:
     nodes: int
     camera_on: NDArray[np.intp]
     camera_off: NDArray[np.intp]
-    flown_agl_m: tuple[float, float]
     plans: tuple[RoutePlan, ...]
     flight: PlaneFlight
 
@@ -135,10 +134,10 @@ def plan_plane_survey(request: MissionRequest, terrain: Terrain, name: str,
     band = request.survey.agl_tolerance_m - PLANE_ALT_ERROR_M
     flown_agl = _flown_band(survey, commanded, terrain, lag_m, flight.alt_slope_min_m,
                             band, climb_deg)
-    held = commanded.points
+    waypoints = commanded.points
     rng = np.random.default_rng(request.planner.seed)
 
-    entry = _endpoint(held[0])
+    entry = _endpoint(waypoints[0])
     to_entry = dataclasses.replace(request, goal=entry, mission=dataclasses.replace(
         request.mission, finish=Finish.LOITER))
     asked_in, ends_in = plane_route(to_entry, route_request(to_entry, terrain, name), terrain)
@@ -150,28 +149,27 @@ def plan_plane_survey(request: MissionRequest, terrain: Terrain, name: str,
 
     to_goal = dataclasses.replace(request, goal=goal)
     asked_out, ends_out = plane_route(to_goal, route_request(to_goal, terrain, name), terrain)
-    plan_out = plan_route(dataclasses.replace(asked_out, start=_endpoint(held[-1])), rng=rng,
+    plan_out = plan_route(dataclasses.replace(asked_out, start=_endpoint(waypoints[-1])), rng=rng,
                           progress=progress)
 
-    path = np.concatenate([plan_in.geodetic, held[1:], plan_out.geodetic[1:]])
+    path = np.concatenate([plan_in.geodetic, waypoints[1:], plan_out.geodetic[1:]])
     ends = dataclasses.replace(ends_in, goal_alt_m=ends_out.goal_alt_m,
                                finish_alt_m=ends_out.finish_alt_m, approach=ends_out.approach)
     mission = plane_mission(path, terrain, to_goal, ends)
     survey = dataclasses.replace(survey, flown_agl_m=flown_agl)
-    return PlaneSurvey(survey, path, mission, len(plan_in.geodetic) - 1, len(held),
+    return PlaneSurvey(survey, path, mission, len(plan_in.geodetic) - 1, len(waypoints),
                        commanded.index[survey.camera_on], commanded.index[survey.camera_off],
-                       flown_agl, (plan_in, plan_out), flight)
+                       (plan_in, plan_out), flight)
 
 
 @dataclass(frozen=True, slots=True)
 class _Commanded:
-    """The survey's waypoints for a plane: (N, 3) lat, lon, commanded alt AMSL; ``along``
-    their distance along the course (m); ``held`` the height to fly there (AMSL);
-    ``index[i]`` the waypoint the held path's vertex i became."""
+    """The survey's waypoints for a plane: (N, 3) lat, lon, commanded alt AMSL (the
+    first at its held height: the transit arrives there); ``along`` their distance along
+    the course (m); ``index[i]`` the waypoint the held path's vertex i became."""
 
     points: FloatArray
     along: FloatArray
-    held: FloatArray
     index: NDArray[np.intp]
 
 
@@ -198,7 +196,6 @@ def _commanded(survey: SurveyPlan, terrain: Terrain, lag_m: float, climb_deg: fl
     s_at = np.array([*s_new, along[keep[-1]]])
     rows = np.column_stack([np.interp(s_at, along, held[:, k]) for k in range(3)])
     rows[index[keep]] = held[keep]  # the course's own vertices exactly
-    target = rows[:, 2].copy()
     s = np.arange(0.0, along[-1], SOLVE_STEP_M)
     aim = np.interp(s, along, held[:, 2])
     weight = np.full(len(s), OFF_LINE_WEIGHT)
@@ -211,7 +208,7 @@ def _commanded(survey: SurveyPlan, terrain: Terrain, lag_m: float, climb_deg: fl
     legs = np.diff(s_at)
     most = np.minimum(legs * math.tan(math.radians(climb_deg)), step_m)
     rows[:, 2] = commanded_altitudes(s_at, s, aim, weight, lag_m, max_step_m=most)
-    return _Commanded(rows, s_at, target, index)
+    return _Commanded(rows, s_at, index)
 
 
 def _flown_band(survey: SurveyPlan, commanded: _Commanded, terrain: Terrain, lag_m: float,
@@ -219,15 +216,17 @@ def _flown_band(survey: SurveyPlan, commanded: _Commanded, terrain: Terrain, lag
     """The least and most height above our DEM the plane is modelled to fly at, every
     metre, while its camera is on; InputError naming where when that leaves ``agl_m`` +-
     ``band_m``."""
+    along, points = commanded.along, commanded.points
+    lines = [np.arange(along[commanded.index[on]], along[commanded.index[off]], FLOWN_STEP_M)
+             for on, off in zip(survey.camera_on, survey.camera_off, strict=True)]
+    s = np.concatenate(lines)  # every line at once: one pass over the waypoints
+    lat_all, lon_all = (np.interp(s, along, points[:, k]) for k in (0, 1))
+    agl_all = flown_altitudes(along, points[:, 2], lag_m, s, slope_min_m=slope_min_m) \
+        - np.asarray(terrain.height(lat_all, lon_all), dtype=np.float64)
     lo, hi = math.inf, -math.inf
-    for on, off in zip(survey.camera_on, survey.camera_off, strict=True):
-        a, b = commanded.index[on], commanded.index[off]
-        s = np.arange(commanded.along[a], commanded.along[b], FLOWN_STEP_M)
-        y = flown_altitudes(commanded.along, commanded.points[:, 2], lag_m, s,
-                            y0=float(commanded.held[0]), slope_min_m=slope_min_m)
-        lat = np.interp(s, commanded.along, commanded.points[:, 0])
-        lon = np.interp(s, commanded.along, commanded.points[:, 1])
-        agl = y - np.asarray(terrain.height(lat, lon), dtype=np.float64)
+    ends = np.cumsum([len(line) for line in lines])
+    for lat, lon, agl in zip(*(np.split(a, ends[:-1]) for a in (lat_all, lon_all, agl_all)),
+                             strict=True):
         worst = int(np.argmax(np.abs(agl - survey.agl_m)))
         if abs(agl[worst] - survey.agl_m) > band_m:
             raise InputError(

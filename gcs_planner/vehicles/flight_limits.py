@@ -32,7 +32,7 @@ from gcs_planner.planning.limits import ParamValue, VehicleParams
 from gcs_planner.vehicles.profile import FirmwareProfile
 
 __all__ = ["PlaneLimits", "PlaneFlight", "plane_limits", "TAS_FACTOR", "SWAY_TABLE",
-           "tas_factor", "radius_factor"]
+           "ALT_SLOPE_MIN_M", "tas_factor", "radius_factor"]
 
 TAS_FACTOR = 1.193
 """Ground speed over airspeed the climb limit is planned with: ``tas_factor`` at 1800 m."""
@@ -51,6 +51,9 @@ def radius_factor(alt_amsl_m: float) -> float:
 
 SWAY_TABLE = ((0.0, 10.0), (90.0, 30.0), (135.0, 75.0), (180.0, 100.0))
 """(turn deg, sideways departure m): measured 24 m at 90 deg and 72 m at 130 deg, rounded up."""
+ALT_SLOPE_MIN_M = 15.0
+"""ArduPlane's ALT_SLOPE_MIN default (GLIDE_SLOPE_MIN before 4.7): a smaller change of
+altitude between waypoints is targeted at once, not sloped along the leg."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,7 +73,7 @@ class PlaneFlight:
     loiter_radius_m: float
     rtl_alt_m: float
     roll_limit_deg: float = 65.0
-    alt_slope_min_m: float = 15.0
+    alt_slope_min_m: float = ALT_SLOPE_MIN_M
     lag_s: float = 4.0
     ground_run_m: float = 60.0
 

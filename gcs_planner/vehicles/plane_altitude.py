@@ -22,29 +22,36 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import lsq_linear
 
-__all__ = ["TECS_TIME_CONSTANT_S", "ALT_SLOPE_MIN_M", "flown_altitudes",
-           "commanded_altitudes"]
+from gcs_planner.vehicles.flight_limits import ALT_SLOPE_MIN_M
+
+__all__ = ["TECS_TIME_CONSTANT_S", "flown_altitudes", "commanded_altitudes"]
 
 FloatArray = NDArray[np.float64]
 
 TECS_TIME_CONSTANT_S = 4.3
-ALT_SLOPE_MIN_M = 15.0
-"""ArduPlane's ALT_SLOPE_MIN default (GLIDE_SLOPE_MIN before 4.7)."""
 WINDOW = 60
 OVERLAP = 20
 """Waypoints solved together by ``commanded_altitudes``, and how many of them are solved
 again with the next window (a survey's are 50 m apart at most: 1 km, ten lags)."""
 
 
-def _leg_end(z_from: float, z_to: float, y: float, length: float, lag_m: float,
-             slope_min_m: float) -> float:
-    """The altitude flown at the end of a leg ``length`` m long from a waypoint at
-    ``z_from`` to one at ``z_to``, entered at ``y``."""
-    e = float(np.exp(-length / lag_m))
-    if abs(z_to - z_from) < slope_min_m or length <= 0:
-        return z_to + (y - z_to) * e
-    k = lag_m / length * (1.0 - e)
-    return z_to - (z_to - z_from) * k + (y - z_from) * e
+def _legs(s_wp: FloatArray, s: FloatArray) -> NDArray[np.intp]:
+    """The leg (from waypoint i to i + 1) each distance ``s`` lies on; a waypoint's own
+    distance starts the leg after it, the last waypoint's ends the last leg."""
+    return np.clip(np.searchsorted(s_wp, s, side="right") - 1, 0, len(s_wp) - 2)
+
+
+def _on_leg(z_from: FloatArray, z_to: FloatArray, y: FloatArray, length: FloatArray,
+            x: FloatArray, lag_m: float, slope_min_m: float) -> FloatArray:
+    """The altitude flown ``x`` m into legs ``length`` m long from waypoints at ``z_from``
+    to ones at ``z_to``, entered at ``y``: the target at ``z_to`` at once when the leg
+    changes by less than ``slope_min_m``, else sloped along it; the lag either way."""
+    w = np.exp(-x / lag_m)
+    rise = z_to - z_from
+    at_once = (np.abs(rise) < slope_min_m) | (length <= 0)
+    g = np.divide(rise, length, out=np.zeros_like(rise), where=~at_once)
+    sloped = z_from + g * x - g * lag_m * (1.0 - w) + (y - z_from) * w
+    return np.where(at_once, z_to + (y - z_to) * w, sloped)
 
 
 def flown_altitudes(s_wp: FloatArray, z_wp: FloatArray, lag_m: float, s: FloatArray, *,
@@ -52,30 +59,28 @@ def flown_altitudes(s_wp: FloatArray, z_wp: FloatArray, lag_m: float, s: FloatAr
                     ) -> FloatArray:
     """The altitude flown at the distances ``s`` along a run of waypoints at distances
     ``s_wp`` (increasing) commanded at ``z_wp``, entered at the first at ``y0`` (its own
-    altitude by default), by a plane whose height lags its target by ``lag_m`` of flight."""
+    altitude by default), by a plane whose height lags its target by ``lag_m`` of flight
+    (NaN outside the run)."""
     s_wp, z_wp, s = (np.asarray(a, dtype=np.float64) for a in (s_wp, z_wp, s))
+    length = np.diff(s_wp)
+    entered = np.empty(len(length))  # the altitude each leg is entered at
     y = float(z_wp[0]) if y0 is None else float(y0)
-    out = np.full(s.shape, np.nan)
-    for i in range(len(s_wp) - 1):
-        a, b = float(s_wp[i]), float(s_wp[i + 1])
-        z_from, z_to = float(z_wp[i]), float(z_wp[i + 1])
-        length = b - a
-        mine = (s >= a) & ((s < b) if i < len(s_wp) - 2 else (s <= b))
-        x = s[mine] - a
-        w = np.exp(-x / lag_m)
-        if abs(z_to - z_from) < slope_min_m or length <= 0:
-            out[mine] = z_to + (y - z_to) * w
-        else:
-            g = (z_to - z_from) / length
-            out[mine] = z_from + g * x - g * lag_m * (1.0 - w) + (y - z_from) * w
-        y = _leg_end(z_from, z_to, y, length, lag_m, slope_min_m)
+    for i in range(len(length)):
+        entered[i] = y
+        y = float(_on_leg(z_wp[i:i + 1], z_wp[i + 1:i + 2], entered[i:i + 1],
+                          length[i:i + 1], length[i:i + 1], lag_m, slope_min_m)[0])
+    leg = _legs(s_wp, s)
+    out = _on_leg(z_wp[leg], z_wp[leg + 1], entered[leg], length[leg], s - s_wp[leg],
+                  lag_m, slope_min_m)
+    out[(s < s_wp[0]) | (s > s_wp[-1])] = np.nan
     return out
+
 
 def _response(s_wp: FloatArray, lag_m: float, s: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The altitude flown at ``s`` as ``A @ z + b * y0`` for waypoint altitudes ``z`` whose
     legs all change by less than ALT_SLOPE_MIN (each targeted at once, from its start)."""
     n = len(s_wp)
-    leg = np.clip(np.searchsorted(s_wp, s, side="right") - 1, 0, n - 2)
+    leg = _legs(s_wp, s)
     w = np.exp(-(s - s_wp[leg]) / lag_m)
     e = np.exp(-np.diff(s_wp) / lag_m)
     entered = np.zeros((n - 1, n + 1))  # row i: the altitude entering leg i, over (z, y0)

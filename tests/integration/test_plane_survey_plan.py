@@ -6,36 +6,23 @@ altitude rule replayed on the items' altitudes every metre) within the tolerance
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import pymap3d
 import pytest
+from survey_flight import PLANE_AREAS, PLANE_SHELF, camera_lines, plane_survey_request
 
 from gcs_planner.app import PlannerService
 from gcs_planner.app.plane_survey import PLANE_LEAD_M
 from gcs_planner.errors import InputError
 from gcs_planner.mission.commands import NAV_WAYPOINT
-from gcs_planner.request import parse_request
 from gcs_planner.vehicles.plane_altitude import TECS_TIME_CONSTANT_S, flown_altitudes
 
-DO_SET_CAM_TRIGG_DIST = 206
-SHELF = {"lat": 46.12, "lon": -29.775, "alt_m": 40, "alt_ref": "agl"}
-GENTLE = [[46.1215, -29.7700], [46.1215, -29.7600], [46.1255, -29.7600], [46.1255, -29.7700]]
-SLOPE = [[46.1080, -29.7775], [46.1080, -29.7650], [46.1120, -29.7650], [46.1120, -29.7775]]
-CAMERA = {"sensor_w_mm": 13.2, "sensor_h_mm": 8.8, "focal_mm": 8.8, "image_w_px": 5472,
-          "image_h_px": 3648}
 LOITER_RADIUS_M = 80.0  # ArduPlane's WP_LOITER_RAD default
+GENTLE, SLOPE, CORRIDOR = (PLANE_AREAS[k][0] for k in ("gentle", "slope", "corridor"))
 
 
-def _request(polygon: list[list[float]], tolerance: float, **route: Any):
-    return parse_request({
-        "route": route if route else {"start": SHELF},
-        "constraints": {"clearance_m": 30.0},
-        "planner": {"iterations": 60, "seed": 2},
-        "mission": {"vehicle": "plane", "finish": "land", "takeoff_alt_m": 40},
-        "survey": {"polygon": polygon, "agl_m": 100, "agl_tolerance_m": tolerance,
-                   "side_overlap_pct": 65, "front_overlap_pct": 75, "camera": CAMERA}})
+def _request(area, tolerance: float, **route):
+    return plane_survey_request(area, tolerance, iterations=60, route=route or None)
 
 
 @pytest.fixture(scope="module")
@@ -43,17 +30,9 @@ def gentle():
     return PlannerService().plan(_request(GENTLE, 4.0))
 
 
-def _lines(mission) -> list[tuple[int, int]]:
-    """(camera-on, camera-off) item indices: the waypoint before each trigger on and off."""
-    items, out, on = mission.items, [], None
-    for k, item in enumerate(items):
-        if item.command == DO_SET_CAM_TRIGG_DIST:
-            wp = max(j for j in range(k) if items[j].command == NAV_WAYPOINT)
-            if item.param1 > 0:
-                on = wp
-            else:
-                out.append((on, wp))
-    return out
+def _lines(result) -> list[tuple[int, int]]:
+    """(camera-on, camera-off) waypoints' item indices (wire seq - 1: home is seq 0)."""
+    return [(on - 1, off - 1) for on, off in camera_lines(result)]
 
 
 def _enu(mission, idx: list[int]) -> np.ndarray:
@@ -66,7 +45,7 @@ def _enu(mission, idx: list[int]) -> np.ndarray:
 
 def test_consecutive_lines_are_two_loiter_radii_apart(gentle) -> None:
     assert gentle.feasible, gentle.reason
-    lines = _lines(gentle.mission)
+    lines = _lines(gentle)
     assert len(lines) == len(gentle.survey.lines) == 9
     ends = [_enu(gentle.mission, [a, b]) for a, b in lines]
     u = (ends[0][1] - ends[0][0]) / np.linalg.norm(ends[0][1] - ends[0][0])
@@ -82,7 +61,7 @@ def test_consecutive_lines_are_two_loiter_radii_apart(gentle) -> None:
 def test_every_line_is_entered_from_a_straight_lead_in(gentle) -> None:
     mission = gentle.mission
     waypoints = [k for k, item in enumerate(mission.items) if item.command == NAV_WAYPOINT]
-    for on, off in _lines(mission):
+    for on, off in _lines(gentle):
         a, b = _enu(mission, [on, off])
         u = (b - a) / np.linalg.norm(b - a)
         before = [k for k in waypoints if k < on][::-1]
@@ -95,7 +74,7 @@ def test_every_line_is_entered_from_a_straight_lead_in(gentle) -> None:
 
 def test_the_height_flown_on_the_lines_stays_in_the_band(gentle) -> None:
     mission, dem, survey = gentle.mission, gentle.terrain, gentle.survey
-    lines = _lines(mission)
+    lines = _lines(gentle)
     first = min(k for k, item in enumerate(mission.items)
                 if item.command == NAV_WAYPOINT and k >= lines[0][0] - 40)
     run = [k for k in range(first, lines[-1][1] + 1)
@@ -118,31 +97,27 @@ def test_the_height_flown_on_the_lines_stays_in_the_band(gentle) -> None:
     assert worst <= 4.0 - 3.0 + 0.5, worst  # the band less the 3 m kept for model error
 
 
-@pytest.mark.parametrize(("polygon", "tolerance", "field", "words"), [
+@pytest.mark.parametrize(("area", "tolerance", "field", "words"), [
     (GENTLE, 3.0, "survey.agl_tolerance_m", "within 3 m"),
     (SLOPE, 6.0, "survey.agl_tolerance_m", "lags its commands"),
 ])
-def test_a_tolerance_the_plane_cannot_hold_is_refused(polygon, tolerance, field, words) -> None:
+def test_a_tolerance_the_plane_cannot_hold_is_refused(area, tolerance, field, words) -> None:
     with pytest.raises(InputError) as err:
-        PlannerService().plan(_request(polygon, tolerance))
+        PlannerService().plan(_request(area, tolerance))
     assert err.value.field == field and words in err.value.message, str(err.value)
 
 
 def test_a_plane_survey_without_a_start_is_refused() -> None:
-    request = _request(GENTLE, 4.0, goal=SHELF)
+    shelf = {"lat": PLANE_SHELF[0], "lon": PLANE_SHELF[1], "alt_m": 40, "alt_ref": "agl"}
+    request = _request(GENTLE, 4.0, goal=shelf)
     with pytest.raises(InputError) as err:
         PlannerService().plan(request)
     assert err.value.field == "route.start", str(err.value)
 
 
 def test_a_corridor_is_proven_for_the_sway_at_its_sharpest_bend() -> None:
-    corridor = [[46.1215, -29.7700], [46.1240, -29.7650], [46.1225, -29.7580]]
-    request = parse_request({
-        "route": {"start": SHELF}, "constraints": {"clearance_m": 30.0},
-        "planner": {"iterations": 60, "seed": 2},
-        "mission": {"vehicle": "plane", "finish": "land", "takeoff_alt_m": 40},
-        "survey": {"corridor": corridor, "width_m": 200, "agl_m": 100, "agl_tolerance_m": 5,
-                   "camera": CAMERA}})
+    corridor = CORRIDOR["corridor"]
+    request = _request(CORRIDOR, 5.0)
     result = PlannerService().plan(request)
     assert result.feasible, result.reason
     e, n, _ = pymap3d.geodetic2enu([p[0] for p in corridor], [p[1] for p in corridor], 0.0,

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import pytest
 from survey_flight import (
-    CAMERA,
+    PLANE_AGL_M,
+    PLANE_AREAS,
     SurveyRecorder,
     along_across,
     assert_photos,
@@ -34,53 +35,26 @@ from survey_flight import (
     camera_sitl_dir,
     line_paths,
     on_line_positions,
+    plane_survey_request,
     report,
 )
 
 from gcs_planner.app import PlannerService
 from gcs_planner.link import VehicleLink
 from gcs_planner.link.param_ops import get_param, set_param
-from gcs_planner.request import parse_request
 from gcs_planner.testing import arduplane, recording, sitl_home
 
 pytestmark = pytest.mark.sitl
 
 SPEEDUP = 10.0
-AGL_M = 100.0
-SHELF = (46.12, -29.775)
-"""The flat shelf the plane landing test lands on: take off and land there."""
-AREAS = {
-    # north-east of the shelf, 770 x 440 m, the ground 481-501 m AMSL (2-3 %), +- 4 m
-    # (plan refuses +- 3: it keeps 3 m for the error of its model of the plane's height)
-    "gentle": ({"polygon": [[46.1215, -29.7700], [46.1215, -29.7600], [46.1255, -29.7600],
-                            [46.1255, -29.7700]]}, 4.0),
-    # south-east of it, 960 x 440 m up a slope of 7-9 % (476-590 m AMSL), +- 7 m (the
-    # plane's height lags too much there for less: plan refuses +- 6)
-    "slope": ({"polygon": [[46.1080, -29.7775], [46.1080, -29.7650], [46.1120, -29.7650],
-                           [46.1120, -29.7775]]}, 7.0),
-    # a bent corridor 200 m wide over the gentle ground: 4 lines within 160 m, so some
-    # turns are tighter than the plane's circle and the lead-in must absorb them
-    "corridor": ({"corridor": [[46.1215, -29.7700], [46.1240, -29.7650], [46.1225, -29.7580]],
-                  "width_m": 200.0}, 5.0),
-}
 
 
-def _request(area: dict[str, object], tolerance_m: float):
-    return parse_request({
-        "route": {"start": {"lat": SHELF[0], "lon": SHELF[1], "alt_m": 40, "alt_ref": "agl"}},
-        "constraints": {"clearance_m": 30.0},
-        "planner": {"iterations": 150, "seed": 2},
-        "mission": {"vehicle": "plane", "finish": "land", "takeoff_alt_m": 40},
-        "survey": {**area, "agl_m": AGL_M, "agl_tolerance_m": tolerance_m,
-                   "side_overlap_pct": 65, "front_overlap_pct": 75, "camera": CAMERA}})
-
-
-@pytest.mark.parametrize("area", sorted(AREAS))
+@pytest.mark.parametrize("area", sorted(PLANE_AREAS))
 def test_a_plane_survey_flown_on_sitl_takes_the_planned_photos_on_its_lines(
         area: str, sitl_dir: Path, tmp_path: Path) -> None:
     service = PlannerService()
-    shape, tolerance = AREAS[area]
-    result = service.plan(_request(shape, tolerance))
+    shape, tolerance = PLANE_AREAS[area]
+    result = service.plan(plane_survey_request(shape, tolerance))
     assert result.feasible, result.reason
     survey, mission = result.survey, result.mission
     assert survey is not None and mission.home is not None
@@ -111,7 +85,7 @@ def test_a_plane_survey_flown_on_sitl_takes_the_planned_photos_on_its_lines(
 
     assert_photos(photos, survey, planned)
     for (wp_on, wp_off), path in zip(lines, line_paths(survey), strict=True):
-        on_line = on_line_positions(track, wp_on, wp_off, dem, AGL_M, tolerance)
+        on_line = on_line_positions(track, wp_on, wp_off, dem, PLANE_AGL_M, tolerance)
         _, off = along_across(survey.origin.xy(on_line[:, :2]), path)
         assert off.max() <= survey.cross_track_m, (wp_on, wp_off, float(off.max()))
     assert flown.flight is not None and flown.flight.landed

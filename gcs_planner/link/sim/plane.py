@@ -48,7 +48,7 @@ from gcs_planner.mission.commands import (
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Home
 from gcs_planner.terrain.dem import HeightSource
-from gcs_planner.vehicles.flight_limits import radius_factor, tas_factor
+from gcs_planner.vehicles.flight_limits import ALT_SLOPE_MIN_M, radius_factor, tas_factor
 from gcs_planner.vehicles.rates import ARDUPLANE_RATES, FlightRates
 
 __all__ = ["PlaneFlight"]
@@ -64,7 +64,6 @@ CLIMB_OUT_SPEED = 1.16  # climb-out ground speed / cruise ground speed (SITL 27 
 CLIMB_OUT_TAU_S = 1.0  # time constant of the speed rising to it after lift-off
 TECS_LAG_S = 3.0  # altitude lag behind the target (SITL: a 9.7 m step decayed with 2-3 s)
 LOITER_VZ_M_S = 3.5  # climb and sink on a circle (SITL: 3.4 up, 3.3 down on average)
-ALT_SLOPE_MIN_M = 15.0  # ALT_SLOPE_MIN (GLIDE_SLOPE_MIN before 4.7): smaller changes are not sloped
 L1_S = 3.6  # L1 distance in seconds of flight: NAVL1_PERIOD 15 x damping 0.75 / pi
 TURN_RATE_DEG_S = 24.0  # the fastest turn (a 45 deg bank at 23 m/s)
 WP_RADIUS_M = 50.0  # plane.parm WP_RADIUS
