@@ -29,6 +29,7 @@ from gcs_planner.mission.complex_items import ComplexItem
 from gcs_planner.mission.legs import LegKind, LegReport
 from gcs_planner.mission.model import Mission
 from gcs_planner.planning.planner import RoutePlan, plan_route
+from gcs_planner.planning.report import turn_angles_deg
 from gcs_planner.planning.route import AltRef, Endpoint
 from gcs_planner.progress import ProgressFn
 from gcs_planner.request import MissionRequest
@@ -98,8 +99,7 @@ def _largest_bend_deg(spec: SurveySpec) -> float:
     lat0, lon0 = spec.corridor[0]
     e, n, _ = pymap3d.geodetic2enu([p[0] for p in spec.corridor], [p[1] for p in spec.corridor],
                                    0.0, lat0, lon0, 0.0)
-    heading = np.degrees(np.arctan2(np.diff(e), np.diff(n)))
-    return float(np.abs((np.diff(heading) + 180.0) % 360.0 - 180.0).max())
+    return float(turn_angles_deg(np.column_stack([e, n])).max())
 
 
 def _endpoint(point: FloatArray) -> Endpoint:

@@ -23,7 +23,7 @@ import numpy as np
 
 from gcs_planner.survey.lines import Line
 
-__all__ = ["PlanePattern", "plane_order", "lateral_offsets", "turns_apart", "pattern_for"]
+__all__ = ["PlanePattern", "plane_order", "lateral_offsets", "pattern_for"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,14 +76,6 @@ def plane_order(lines: Sequence[Line], gap_m: float) -> list[Line]:
         order.append(nxt)
         left.remove(nxt)
     return [forward[j] if i % 2 == 0 else forward[j].reversed() for i, j in enumerate(order)]
-
-
-def turns_apart(lines: Sequence[Line]) -> list[float]:
-    """How far apart across each pair of consecutive lines is (metres), in order."""
-    if len(lines) < 2:
-        return []
-    offsets = lateral_offsets(lines)
-    return [float(abs(b - a)) for a, b in zip(offsets[:-1], offsets[1:], strict=True)]
 
 
 def pattern_for(loiter_radius_m: float, lead_m: float, cross_track_m: float,

@@ -11,7 +11,7 @@ import shapely
 from gcs_planner.survey.camera import Camera
 from gcs_planner.survey.coverage import Photos, coverage, footprints
 from gcs_planner.survey.lines import Line
-from gcs_planner.survey.plane_pattern import lateral_offsets, plane_order, turns_apart
+from gcs_planner.survey.plane_pattern import lateral_offsets, plane_order
 
 
 def side_by_side(count: int, spacing: float, length: float = 400.0) -> list[Line]:
@@ -39,8 +39,6 @@ def test_each_turn_is_as_wide_as_the_gap_unless_no_line_left_is(count: int, spac
         if abs(b.start[0] - a.start[0]) < gap - 1e-6:
             unflown = set(xs[k + 1:])
             assert all(abs(x - a.start[0]) < gap for x in unflown), (k, xs)
-    apart = [abs(b - a) for a, b in zip(xs[:-1], xs[1:], strict=True)]
-    assert turns_apart(order) == pytest.approx(apart)
 
 
 def test_wide_lines_are_flown_side_by_side() -> None:
